@@ -1,0 +1,147 @@
+"""The worked examples of chapter 2, built with the engine's own types.
+
+NN's lotteries (figs. 2.1-2.5), the Godfather's mood and the informants Mr Perfect
+and Mr Loose (figs. 2.6-2.7, tables 2.1-2.2).  The numbers are the paper's; every
+expected utility is computed, never stored.  Tests and ``sensorplan examples``
+use them; the description library's lottery files describe the same problems.
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+
+from .diagram import Decision, InfluenceDiagram, UtilityTable
+from .network import ChanceVariable
+from .sensing import SensingProblem, SensoryAction, StateVariable
+from .trees import add_chance, add_decision, add_terminal, new_tree
+
+#: Fig. 2.2: (probability, prize) of the state lottery L1 and the family lottery L2.
+L1 = ((0.5, 100.0), (0.5, 20.0))
+L2 = ((0.4, 500.0), (0.6, 10.0))
+#: Fig. 2.3: the lotteries offered after L1's upper outcome.
+L3 = ((0.1, 1500.0), (0.9, 100.0))
+L4 = ((0.3, 800.0), (0.7, 20.0))
+#: Fig. 2.4: ticket prices.
+TICKET = {"a1": 10.0, "a2": 100.0}
+#: Sec. 2.5: the Godfather is in a bad mood 30% of the time, and then L2's big prize is gone.
+P_BAD_MOOD = 0.3
+#: Table 2.1: P(loose | mood), rows happy/angry, columns good/bad.
+LOOSE = np.array([[0.8, 0.1], [0.2, 0.9]])
+#: Table 2.2 as printed, rounded: P(mood | loose), rows good/bad, columns happy/angry.
+LOOSE_POSTERIOR_ROUNDED = np.array([[0.95, 0.34], [0.05, 0.66]])
+
+MOODS = ("good", "bad")
+LOTTERIES = ("state", "family")  # L1 and L2
+OUTCOMES = ("upper", "lower")    # z1 and z2 of each lottery
+
+
+def _lottery(tree: nx.DiGraph, parent: int, label: str, branch: str, outcomes, cost: float = 0.0) -> int:
+    node = add_chance(tree, label, parent, branch=branch, cost=cost)
+    for p, prize in outcomes:
+        add_terminal(tree, prize, node, branch=f"${prize:g}", probability=p)
+    return node
+
+
+def two_lotteries_tree() -> nx.DiGraph:
+    """Fig. 2.2 as a tree: a1 buys L1, a2 buys L2."""
+    tree = new_tree("fig. 2.2")
+    root = add_decision(tree, "NN")
+    _lottery(tree, root, "L1", "a1", L1)
+    _lottery(tree, root, "L2", "a2", L2)
+    return tree
+
+
+def two_lotteries() -> InfluenceDiagram:
+    """Fig. 2.2 as an influence diagram: the outcome z depends on the lottery chosen."""
+    cpt = np.array([[L1[0][0], L2[0][0]], [L1[1][0], L2[1][0]]])
+    prizes = np.array([[L1[0][1], L1[1][1]], [L2[0][1], L2[1][1]]])
+    return InfluenceDiagram(
+        chance=[ChanceVariable("z", OUTCOMES, ("lottery",), cpt)],
+        decisions=[Decision("lottery", ("a1", "a2"))],
+        utilities=[UtilityTable("prize", ("lottery", "z"), prizes)],
+    )
+
+
+def nested_lotteries_tree() -> nx.DiGraph:
+    """Fig. 2.3: L1's upper outcome is the choice between L3 (a3) and L4 (a4).
+
+    The figure replaces the $100 prize of L1 by that choice; its lower outcome
+    stays $20.
+    """
+    tree = new_tree("fig. 2.3")
+    root = add_decision(tree, "NN")
+    l1 = add_chance(tree, "L1", root, branch="a1")
+    choice = add_decision(tree, "NN again", l1, branch="upper", probability=L1[0][0])
+    _lottery(tree, choice, "L3", "a3", L3)
+    _lottery(tree, choice, "L4", "a4", L4)
+    add_terminal(tree, L1[1][1], l1, branch=f"${L1[1][1]:g}", probability=L1[1][0])
+    _lottery(tree, root, "L2", "a2", L2)
+    return tree
+
+
+def ticket_costs_tree() -> nx.DiGraph:
+    """Fig. 2.4: fig. 2.2 with tickets of $10 for L1 and $100 for L2 on the branches."""
+    tree = new_tree("fig. 2.4")
+    root = add_decision(tree, "NN")
+    _lottery(tree, root, "L1", "a1", L1, cost=TICKET["a1"])
+    _lottery(tree, root, "L2", "a2", L2, cost=TICKET["a2"])
+    return tree
+
+
+def _net_prizes() -> np.ndarray:
+    """Prizes less ticket prices, as propagated to the leaves in figs. 2.5-2.7."""
+    return np.array(
+        [[L1[0][1] - TICKET["a1"], L1[1][1] - TICKET["a1"]],
+         [L2[0][1] - TICKET["a2"], L2[1][1] - TICKET["a2"]]]
+    )
+
+
+def godfather() -> InfluenceDiagram:
+    """Fig. 2.6 without the information purchase: the mood, the lottery, its outcome.
+
+    In a bad mood the family lottery's upper prize has probability 0.
+    """
+    mood = ChanceVariable("mood", MOODS, (), np.array([1 - P_BAD_MOOD, P_BAD_MOOD]))
+    # P(z | mood, lottery): axes (z, mood, lottery)
+    cpt = np.empty((2, 2, 2))
+    cpt[:, :, 0] = np.array([L1[0][0], L1[1][0]])[:, None]
+    cpt[:, 0, 1] = [L2[0][0], L2[1][0]]
+    cpt[:, 1, 1] = [0.0, 1.0]
+    outcome = ChanceVariable("z", OUTCOMES, ("mood", "lottery"), cpt)
+    return InfluenceDiagram(
+        chance=[mood, outcome],
+        decisions=[Decision("lottery", LOTTERIES)],
+        utilities=[UtilityTable("prize", ("lottery", "z"), _net_prizes())],
+    )
+
+
+def mr_perfect() -> ChanceVariable:
+    """Mr Perfect's report: always the true mood (sec. 2.6)."""
+    return ChanceVariable("perfect", MOODS, ("mood",), np.eye(2))
+
+
+def mr_loose() -> ChanceVariable:
+    """Mr Loose's report, happy or angry, by table 2.1."""
+    return ChanceVariable("loose", ("happy", "angry"), ("mood",), LOOSE)
+
+
+def godfather_problem(cost_perfect: float = 1.0, cost_loose: float = 1.0) -> SensingProblem:
+    """The same problem in the myopic form of ch. 3: the mood is the world state.
+
+    U(a, mood) is each lottery averaged out over its outcome given the mood, so the
+    sensory actions are the two informants.  The paper prices neither; the costs
+    default to one unit each, so that each ratio equals its EVSI.
+    """
+    d = godfather()
+    net = d.network.variable("z").cpt  # (z, mood, lottery)
+    utility = np.einsum("zml,lz->lm", net, _net_prizes())
+    return SensingProblem(
+        variables=(StateVariable("mood", MOODS, np.array([1 - P_BAD_MOOD, P_BAD_MOOD])),),
+        actions=LOTTERIES,
+        utilities={"mood": utility},
+        sensing=(
+            SensoryAction("perfect", "mood", MOODS, np.eye(2), (cost_perfect,)),
+            SensoryAction("loose", "mood", ("happy", "angry"), LOOSE, (cost_loose,)),
+        ),
+    )

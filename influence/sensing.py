@@ -1,0 +1,310 @@
+"""The myopic sensor-planning decision problem of sec. 3.3 and chapter 4.
+
+The robot's task has actuator actions a and world-state variables z (each with its
+prior); the utility is additive over the variables, U(a, z) = sum_v U_v(a, z_v).
+Each sensory action A_i is a module model M_i reporting x about one variable, with
+P_i(x | z) and a cost C(A_i) summed over the sensors it holds (eq. 4.4).  The
+sensory-action root of fig. 3.1 / 4.4 chooses between the A_i and acting now (A_0).
+
+Two evaluation semantics (DESIGN.md):
+
+``paper`` (default)
+    As in fig. 4.4: A_i's branch is evaluated over its own variable only, with the
+    utilities U(a, z) for z in Z_i (eq. 3.3, 4.2, 4.4); so is its baseline.
+``joint``
+    The exact influence diagram: all variables in every branch, the utility summed
+    over them.  The report still speaks of one variable, but the action chosen
+    after it must also serve the others.
+
+The two agree when the task has one variable.
+
+Example, the Godfather's mood (sec. 2.5-2.6):
+
+>>> import numpy as np
+>>> problem = SensingProblem(
+...     variables=(StateVariable("mood", ("good", "bad"), np.array([0.7, 0.3])),),
+...     actions=("state", "family"),
+...     utilities={"mood": np.array([[50.0, 50.0], [106.0, -90.0]])},
+...     sensing=(SensoryAction("perfect", "mood", ("good", "bad"), np.eye(2), (1.0,)),),
+... )
+>>> a = assess(problem, "perfect")
+>>> round(a.eu_informed, 6), round(a.evsi, 6)
+(89.2, 39.2)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from . import values
+from .diagram import Decision, InfluenceDiagram, UtilityTable
+from .network import PROBABILITY_TOLERANCE, ChanceVariable
+
+Semantics = Literal["paper", "joint"]
+SEMANTICS: tuple[str, ...] = ("paper", "joint")
+
+#: Name of the actuator decision in diagrams built from a sensing problem.
+ACTUATOR = "actuator_action"
+
+
+@dataclass(frozen=True)
+class StateVariable:
+    """A world-state variable: its states and their prior P(z)."""
+
+    name: str
+    states: tuple[str, ...]
+    prior: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "states", tuple(self.states))
+        prior = np.asarray(self.prior, dtype=float)
+        object.__setattr__(self, "prior", prior)
+        if prior.shape != (len(self.states),):
+            raise ValueError(f"variable {self.name!r}: prior needs one entry per state")
+        if np.any(prior < 0) or abs(prior.sum() - 1.0) > PROBABILITY_TOLERANCE:
+            raise ValueError(f"variable {self.name!r}: prior must be >= 0 and sum to 1")
+
+
+@dataclass(frozen=True)
+class SensoryAction:
+    """A_i: a module model reporting on one state variable, at a cost (sec. 3.3, 6.3).
+
+    ``likelihood[j, l] = P_i(x_j | z_l)``; ``costs`` holds C_h(A_i) for each sensor h
+    of the request, and :attr:`cost` is their sum (eq. 4.4).
+    """
+
+    name: str
+    variable: str
+    reports: tuple[str, ...]
+    likelihood: np.ndarray = field(repr=False)
+    costs: tuple[float, ...] = (1.0,)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "reports", tuple(self.reports))
+        object.__setattr__(self, "costs", tuple(float(c) for c in self.costs))
+        likelihood = np.asarray(self.likelihood, dtype=float)
+        object.__setattr__(self, "likelihood", likelihood)
+        if likelihood.ndim != 2 or likelihood.shape[0] != len(self.reports):
+            raise ValueError(f"sensory action {self.name!r}: likelihood needs one row per report")
+        if np.any(likelihood < 0) or not np.allclose(
+            likelihood.sum(axis=0), 1.0, atol=PROBABILITY_TOLERANCE, rtol=0
+        ):
+            raise ValueError(f"sensory action {self.name!r}: every P(. | z) column must sum to 1")
+        if any(c < 0 for c in self.costs):
+            raise ValueError(f"sensory action {self.name!r}: costs must be >= 0")
+
+    @property
+    def cost(self) -> float:
+        """C(A_i) = sum_h C_h(A_i) (eq. 4.4)."""
+        return float(sum(self.costs))
+
+
+@dataclass(frozen=True)
+class SensingProblem:
+    """State variables, actuator actions, per-variable utilities, sensory actions and Delta.
+
+    ``utilities[v][k, l] = U(a_k, z_l)`` for the states z_l of variable v.
+    ``delta`` is the minimum accepted interest rate, EU(A_0) = Delta (eq. 4.3).
+    """
+
+    variables: tuple[StateVariable, ...]
+    actions: tuple[str, ...]
+    utilities: Mapping[str, np.ndarray]
+    sensing: tuple[SensoryAction, ...] = ()
+    delta: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "variables", tuple(self.variables))
+        object.__setattr__(self, "actions", tuple(self.actions))
+        object.__setattr__(self, "sensing", tuple(self.sensing))
+        tables = {k: np.asarray(v, dtype=float) for k, v in self.utilities.items()}
+        object.__setattr__(self, "utilities", tables)
+        names = [v.name for v in self.variables]
+        if len(set(names)) != len(names) or not names:
+            raise ValueError("state variable names must be unique and there must be at least one")
+        if len(set(self.actions)) != len(self.actions) or not self.actions:
+            raise ValueError("actuator actions must be distinct and non-empty")
+        for v in self.variables:
+            table = tables.get(v.name)
+            if table is None or table.shape != (len(self.actions), len(v.states)):
+                raise ValueError(
+                    f"variable {v.name!r}: utilities need shape ({len(self.actions)}, {len(v.states)})"
+                )
+        if set(tables) - set(names):
+            raise ValueError(f"utilities for unknown variables {sorted(set(tables) - set(names))}")
+        seen = set()
+        for s in self.sensing:
+            if s.name in seen:
+                raise ValueError(f"sensory action {s.name!r} is listed twice")
+            seen.add(s.name)
+            if s.variable not in names:
+                raise ValueError(f"sensory action {s.name!r} reports on unknown variable {s.variable!r}")
+            if s.likelihood.shape[1] != len(self.variable(s.variable).states):
+                raise ValueError(f"sensory action {s.name!r}: one likelihood column per state of {s.variable!r}")
+
+    def variable(self, name: str) -> StateVariable:
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise KeyError(name)
+
+    def sensory_action(self, name: str) -> SensoryAction:
+        for s in self.sensing:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """What granting one sensory action is worth (eq. 3.3, 3.4, 4.2, 4.4).
+
+    ``eu_informed`` is sum_j P(x_j) max_a sum_z P(z | x_j) U(a, z) and ``eu_baseline``
+    the matching EU(A_0), both over the variables the semantics asks for;
+    ``evsi`` is their difference and ``ratio`` = EVSI / C(A_i).
+    """
+
+    name: str
+    semantics: str
+    eu_informed: float
+    eu_baseline: float
+    evsi: float
+    cost: float
+
+    @property
+    def ratio(self) -> float:
+        return values.investment_ratio(self.evsi, self.cost)
+
+    @property
+    def eu_with_cost(self) -> float:
+        """EU(A_i) in the classic sense of eq. 3.3: informed value minus cost."""
+        return self.eu_informed - self.cost
+
+
+def action_values(problem: SensingProblem) -> np.ndarray:
+    """EU(a) = sum_v sum_z P(z) U_v(a, z) for every actuator action (eq. 2.3)."""
+    return sum(
+        values.expected_utilities(v.prior, problem.utilities[v.name]) for v in problem.variables
+    )
+
+
+def uninformed(problem: SensingProblem) -> tuple[str, float]:
+    """The action taken now and its value EU(A_0) (eq. 3.4), over all variables."""
+    best, value = values.bayes_decision(action_values(problem))
+    return problem.actions[best], value
+
+
+def check_semantics(semantics: str) -> None:
+    if semantics not in SEMANTICS:
+        raise ValueError(f"semantics must be one of {SEMANTICS}, got {semantics!r}")
+
+
+def _other(problem: SensingProblem, variable: str) -> np.ndarray:
+    """EU(a) earned from every variable except ``variable``."""
+    total = np.zeros(len(problem.actions))
+    for v in problem.variables:
+        if v.name != variable:
+            total = total + values.expected_utilities(v.prior, problem.utilities[v.name])
+    return total
+
+
+def assess(
+    problem: SensingProblem, action: str | SensoryAction, semantics: Semantics = "paper"
+) -> Assessment:
+    """The value of one sensory action under ``semantics``."""
+    check_semantics(semantics)
+    s = action if isinstance(action, SensoryAction) else problem.sensory_action(action)
+    var = problem.variable(s.variable)
+    utility = problem.utilities[var.name]
+    other = _other(problem, var.name) if semantics == "joint" else np.zeros(len(problem.actions))
+    baseline = float(np.max(values.expected_utilities(var.prior, utility) + other))
+    gain = values.evsi(var.prior, s.likelihood, utility, other)
+    return Assessment(s.name, semantics, baseline + gain, baseline, gain, s.cost)
+
+
+def assess_all(problem: SensingProblem, semantics: Semantics = "paper") -> list[Assessment]:
+    """Every sensory action of ``problem``, vectorised per variable (the hot path)."""
+    check_semantics(semantics)
+    results: dict[str, Assessment] = {}
+    for var in problem.variables:
+        group = [s for s in problem.sensing if s.variable == var.name]
+        if not group:
+            continue
+        utility = problem.utilities[var.name]
+        other = _other(problem, var.name) if semantics == "joint" else np.zeros(len(problem.actions))
+        n = max(len(s.reports) for s in group)
+        stacked = np.zeros((len(group), n, len(var.states)))
+        for i, s in enumerate(group):
+            stacked[i, : len(s.reports)] = s.likelihood
+        gains = values.evsi_batch(var.prior, stacked, utility, other)
+        baseline = float(np.max(values.expected_utilities(var.prior, utility) + other))
+        for s, g in zip(group, gains):
+            results[s.name] = Assessment(s.name, semantics, baseline + float(g), baseline, float(g), s.cost)
+    return [results[s.name] for s in problem.sensing]
+
+
+def evpi(
+    problem: SensingProblem, variables: Sequence[str] | None = None, semantics: Semantics = "joint"
+) -> float:
+    """The expected value of perfect information on ``variables`` (default: all).
+
+    ``joint``: the exact value, knowing all of them before acting.  ``paper``: the
+    sum over the variables of each one's value in its own sub-problem (its own
+    utilities only), the bound that the ``paper`` EVSI of any single report on it
+    stays under.
+    """
+    check_semantics(semantics)
+    chosen = [problem.variable(n) for n in (variables if variables is not None else
+                                              [v.name for v in problem.variables])]
+    if semantics == "paper":
+        return float(sum(values.evpi(v.prior, problem.utilities[v.name]) for v in chosen))
+    names = {v.name for v in chosen}
+    base = sum(
+        (values.expected_utilities(v.prior, problem.utilities[v.name])
+         for v in problem.variables if v.name not in names),
+        start=np.zeros(len(problem.actions)),
+    )
+    # value[a, z_1, ..., z_k] = base[a] + sum_i U_i(a, z_i); weight = prod_i P(z_i)
+    value = base.reshape((-1,) + (1,) * len(chosen))
+    weight = np.ones(())
+    for i, v in enumerate(chosen):
+        shape = [1] * len(chosen)
+        shape[i] = len(v.states)
+        value = value + problem.utilities[v.name].reshape((len(problem.actions), *shape))
+        weight = weight * v.prior.reshape(shape)
+    informed = float(np.sum(weight * value.max(axis=0)))
+    return informed - uninformed(problem)[1]
+
+
+def to_influence_diagram(problem: SensingProblem, observe: Sequence[str] = ()) -> InfluenceDiagram:
+    """The exact influence diagram of ``problem`` (the ``joint`` semantics).
+
+    Chance variables: the state variables with their priors and one report
+    variable per sensory action (named after it, parent: its state variable).  One
+    decision, :data:`ACTUATOR`, observing the reports of the sensory actions named
+    in ``observe``.  One utility table per state variable.
+    """
+    chance = [ChanceVariable(v.name, v.states, (), v.prior) for v in problem.variables]
+    chance += [ChanceVariable(s.name, s.reports, (s.variable,), s.likelihood) for s in problem.sensing]
+    decision = Decision(ACTUATOR, problem.actions, tuple(observe))
+    utilities = [
+        UtilityTable(f"U_{v.name}", (ACTUATOR, v.name), problem.utilities[v.name])
+        for v in problem.variables
+    ]
+    return InfluenceDiagram(chance, [decision], utilities)
+
+
+def restricted(problem: SensingProblem, variable: str) -> SensingProblem:
+    """The sub-problem over one variable: what the ``paper`` semantics evaluates."""
+    return SensingProblem(
+        (problem.variable(variable),),
+        problem.actions,
+        {variable: problem.utilities[variable]},
+        tuple(s for s in problem.sensing if s.variable == variable),
+        problem.delta,
+    )
+
