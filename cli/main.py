@@ -1,2 +1,71 @@
-def main():
-    print("hi")
+"""The ``sensorplan`` command: argument parsing, dispatch and exit status.
+
+Exit status: 0 on success, 2 on bad input or usage, 1 on an internal failure.
+Nothing here computes; every subcommand calls the packages and prints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import traceback
+from collections.abc import Sequence
+from importlib.metadata import PackageNotFoundError, version
+
+from . import examples_command
+from .errors import BadInput
+
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _version() -> str:
+    try:
+        return version("sensorplan")
+    except PackageNotFoundError:  # running from a source tree that is not installed
+        return "unknown"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="sensorplan",
+        description="Sensor planning with Bayesian decision analysis: which module, granted "
+        "which sensors, buys the most expected utility per second of sensing?",
+        epilog="Run 'sensorplan COMMAND --help' for a command's options.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    examples_command.register(commands)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: 0 for --help/--version, 2 for usage errors
+        return int(exc.code or 0)
+    try:
+        return int(args.run(args) or EXIT_OK)
+    except BadInput as exc:
+        print(f"sensorplan {args.command}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        # The reader went away (e.g. '| head'); what was written stays valid.
+        sys.stderr.close()
+        return EXIT_OK
+    except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
+        if os.environ.get("SENSORPLAN_TRACEBACK"):
+            traceback.print_exc()
+        print(
+            f"sensorplan {args.command}: internal error: {type(exc).__name__}: {exc}\n"
+            "(set SENSORPLAN_TRACEBACK=1 to see where)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+
+
+def run() -> None:
+    """Console-script entry point."""
+    sys.exit(main())

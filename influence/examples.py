@@ -8,6 +8,8 @@ use them; the description library's lottery files describe the same problems.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import networkx as nx
 import numpy as np
 
@@ -145,3 +147,108 @@ def godfather_problem(cost_perfect: float = 1.0, cost_loose: float = 1.0) -> Sen
             SensoryAction("loose", "mood", ("happy", "angry"), LOOSE, (cost_loose,)),
         ),
     )
+
+
+def information_tree(informant: ChanceVariable) -> nx.DiGraph:
+    """Figs. 2.6-2.7: play now (a_not) or buy the informant's report first (a_buy).
+
+    The price of the information is left off, as in the figures.
+    """
+    from .trees import compose, decision_tree
+
+    d = godfather()
+    informed = d.with_observation([informant.name], extra=[informant])
+    return compose("NN", {"a_not": decision_tree(d), "a_buy": decision_tree(informed)})
+
+
+def figure_tree(figure: str) -> nx.DiGraph:
+    """The decision tree of one of chapter 2's figures, folded back."""
+    from .trees import fold_back, propagate_costs
+
+    builders = {
+        "2.2": two_lotteries_tree,
+        "2.3": nested_lotteries_tree,
+        "2.4": ticket_costs_tree,
+        "2.5": lambda: propagate_costs(ticket_costs_tree()),
+        "2.6": lambda: information_tree(mr_perfect()),
+        "2.7": lambda: information_tree(mr_loose()),
+    }
+    if figure not in builders:
+        raise KeyError(f"no tree for fig. {figure}; choose from {', '.join(builders)}")
+    tree = builders[figure]()
+    fold_back(tree)
+    return tree
+
+
+FIGURES = ("2.2", "2.3", "2.4", "2.5", "2.6", "2.7")
+
+
+@dataclass(frozen=True)
+class Result:
+    """One number of chapter 2: where it is, what the paper prints, what we compute."""
+
+    figure: str
+    quantity: str
+    paper: float
+    computed: float
+    note: str = ""
+
+    @property
+    def match(self) -> bool:
+        """Equal to the paper's printed precision (two decimals)."""
+        return abs(self.paper - self.computed) < 0.005
+
+
+def chapter2_results() -> list[Result]:
+    """Every figure of chapter 2 recomputed through the engine, beside the paper's value."""
+    from . import values
+    from .information import evpi, evsi
+    from .solve import meu
+    from .trees import fold_back, propagate_costs
+
+    out: list[Result] = []
+    t = two_lotteries_tree()
+    fold_back(t)
+    eu = {t.edges[e]["label"]: t.nodes[e[1]]["value"] for e in t.out_edges(t.graph["root"])}
+    out += [Result("2.2", "EU(a1), lottery L1", 60.0, eu["a1"]),
+            Result("2.2", "EU(a2), lottery L2", 206.0, eu["a2"]),
+            Result("2.2", "MEU of the influence diagram", 206.0, meu(two_lotteries()))]
+
+    t = nested_lotteries_tree()
+    fold_back(t)
+    by_label = {d["label"]: d["value"] for _, d in t.nodes(data=True)}
+    out += [Result("2.3", "EU(L3)", 240.0, by_label["L3"]),
+            Result("2.3", "EU(L4), chosen: a4", 254.0, by_label["NN again"]),
+            Result("2.3", "EU at the root, still a2", 206.0, by_label["NN"])]
+
+    t = ticket_costs_tree()
+    fold_back(t)
+    eu = {t.edges[e]["label"]: t.nodes[e[1]]["value"] - t.edges[e]["cost"] for e in t.out_edges(t.graph["root"])}
+    leaves = propagate_costs(t)
+    derived = "fig. 2.2's EU less the ticket (sec. 2.4)"
+    out += [Result("2.4", "EU(a1) less the $10 ticket", 50.0, eu["a1"], derived),
+            Result("2.4", "EU(a2) less the $100 ticket", 106.0, eu["a2"], derived),
+            Result("2.5", "EU with costs moved to the leaves", 106.0, fold_back(leaves), derived)]
+
+    d = godfather()
+    p_upper = d.network.query(["z"], {"lottery": "family"})[0]
+    out += [Result("2.6", "P(z1) of the family lottery, mood unknown", 0.28, float(p_upper)),
+            Result("2.6", "EU(a_not): play without information", 50.0, meu(d)),
+            Result("2.6", "EU(a_buy): buy Mr Perfect's information", 89.2, meu(d) + evpi(d, ["mood"])),
+            Result("2.6", "worth of perfect information", 39.2, evpi(d, ["mood"]))]
+
+    p_report, posterior = values.bayes_rule(d.network.query(["mood"]), LOOSE)
+    problem = godfather_problem()
+    utility = problem.utilities["mood"]
+    rounded = float(p_report @ values.report_values(LOOSE_POSTERIOR_ROUNDED.T, utility))
+    loose = evsi(d, mr_loose())
+    out += [Result("2.7", "P(happy)", 0.59, float(p_report[0])),
+            Result("2.7", "P(angry)", 0.41, float(p_report[1])),
+            Result("2.7", "P(good | happy), table 2.2", 0.95, float(posterior[0, 0])),
+            Result("2.7", "P(good | angry), table 2.2", 0.34, float(posterior[1, 0])),
+            Result("2.7", "EU buying from Mr Loose, from table 2.2 as printed", 77.26, rounded),
+            Result("2.7", "EU buying from Mr Loose, exact from table 2.1", 77.26, meu(d) + loose,
+                   "the paper rounds table 2.2 to two decimals"),
+            Result("2.7", "most worth paying Mr Loose, exact", 27.26, loose,
+                   "the paper rounds table 2.2 to two decimals")]
+    return out

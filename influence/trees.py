@@ -175,6 +175,24 @@ def propagate_costs(tree: nx.DiGraph) -> nx.DiGraph:
     return out
 
 
+def compose(label: str, branches: dict[str, nx.DiGraph], costs: dict[str, float] | None = None) -> nx.DiGraph:
+    """A new decision node ``label`` whose branches lead to copies of the given trees.
+
+    The tree of "buy the information or not" (fig. 2.6-2.7) is ``compose("NN",
+    {"a_not": without, "a_buy": with_info})``.  Returned folded back.
+    """
+    tree = new_tree(label)
+    root = add_decision(tree, label)
+    for branch, sub in branches.items():
+        offset = tree.number_of_nodes()
+        mapping = {n: n + offset for n in sub}
+        tree.add_nodes_from((mapping[n], dict(d)) for n, d in sub.nodes(data=True))
+        tree.add_edges_from((mapping[u], mapping[v], dict(d)) for u, v, d in sub.edges(data=True))
+        tree.add_edge(root, mapping[sub.graph["root"]], label=branch, cost=float((costs or {}).get(branch, 0.0)))
+    fold_back(tree)
+    return tree
+
+
 def optimal_path(tree: nx.DiGraph) -> list[str]:
     """The labels of the optimal branches from the root while they are decisions."""
     labels = []

@@ -1,0 +1,48 @@
+"""``sensorplan examples``: chapter 2's worked examples recomputed beside the paper."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sensorplan.influence.examples import FIGURES, chapter2_results, figure_tree
+
+from .output import format_table, print_json
+from .tree_output import TREE_FORMATS, write_tree
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "examples",
+        help="recompute chapter 2's worked examples (figs. 2.2-2.7) beside the paper's numbers",
+        description="Recompute every number of chapter 2 (NN's lotteries, the Godfather, "
+        "Mr Perfect and Mr Loose) through the influence engine and show it beside the "
+        "value the paper prints; or, with --tree, show one figure's decision tree.",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.add_argument("--tree", choices=FIGURES, metavar="FIG",
+                        help=f"show the folded-back decision tree of one figure ({', '.join(FIGURES)})")
+    parser.add_argument("--format", choices=TREE_FORMATS, default="text",
+                        help="tree output format (default: text outline)")
+    parser.add_argument("-o", "--output", metavar="FILE", help="write the tree to FILE instead of stdout")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.tree:
+        write_tree(figure_tree(args.tree), args.format, args.output)
+        return 0
+    results = chapter2_results()
+    if args.json:
+        print_json({"results": [
+            {"figure": r.figure, "quantity": r.quantity, "paper": r.paper,
+             "computed": r.computed, "match": r.match, "note": r.note}
+            for r in results
+        ]})
+        return 0
+    rows = [
+        (r.figure, r.quantity, f"{r.paper:g}", f"{r.computed:.4f}", "yes" if r.match else "no", r.note)
+        for r in results
+    ]
+    sys.stdout.write(format_table(("fig.", "quantity", "paper", "computed", "match", "note"), rows, right=(2, 3)))
+    return 0

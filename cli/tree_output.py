@@ -1,0 +1,41 @@
+"""Writing a decision tree in the format a user asked for (shared by tree commands)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import networkx as nx
+
+from sensorplan.influence import render, treeio
+
+from .errors import BadInput
+
+TREE_FORMATS = ("text", "dot", "svg", "png", "json", "graphml")
+
+
+def write_tree(tree: nx.DiGraph, fmt: str, output: str | None) -> None:
+    """Print ``tree`` or write it to ``output``; pictures need an output file."""
+    if fmt in render.IMAGE_FORMATS:
+        if not output:
+            raise BadInput(f"--format {fmt} draws a picture: give a file with -o FILE.{fmt}")
+        path = Path(output)
+        if path.suffix.lower() != f".{fmt}":
+            raise BadInput(f"-o {output}: a {fmt} picture needs a file name ending in .{fmt}")
+        _check_writable(path)
+        render.draw(tree, path)
+        return
+    text = render.outline(tree) if fmt == "text" else treeio.serialise(tree, fmt)
+    if output:
+        path = Path(output)
+        _check_writable(path)
+        path.write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+
+
+def _check_writable(path: Path) -> None:
+    if path.is_dir():
+        raise BadInput(f"-o {path}: is a directory, expected a file name")
+    if not path.parent.exists():
+        raise BadInput(f"-o {path}: folder {path.parent} does not exist")

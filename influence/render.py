@@ -1,0 +1,150 @@
+"""Pictures and outlines of decision trees.
+
+:func:`outline` is the text view: one line per branch, the value of every node,
+``*`` on optimal branches and probability x utility at every leaf, so that a reader
+sees why a decision came out as it did.  :func:`draw` writes PNG or SVG: with
+Graphviz's ``dot`` when it is installed (``engine="auto"``), otherwise with
+matplotlib alone, which needs nothing beyond PyPI.  Trees are drawn left to right,
+the paper's implicit time axis.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import networkx as nx
+
+from .treeio import to_dot
+from .trees import CHANCE, DECISION, TERMINAL
+
+_MARK = {DECISION: "[]", CHANCE: "()", TERMINAL: "<|"}
+IMAGE_FORMATS = ("png", "svg")
+
+
+def outline(tree: nx.DiGraph) -> str:
+    """An indented text outline of a folded-back tree.
+
+    >>> from sensorplan.influence import examples, fold_back
+    >>> t = examples.two_lotteries_tree(); _ = fold_back(t)
+    >>> print(outline(t).splitlines()[0])
+    [] NN  EU=206
+    """
+
+    def describe(node: int) -> str:
+        data = tree.nodes[node]
+        text = f"{_MARK.get(data['kind'], '?')} {data['label']}"
+        if "value" in data and data["kind"] != TERMINAL:
+            text += f"  EU={data['value']:.6g}"
+        if "score" in data:
+            text += f"  ratio={data['score']:.6g} (delta={data.get('delta', 0):.6g})"
+        return text
+
+    lines = [describe(tree.graph["root"])]
+
+    def walk(node: int, depth: int) -> None:
+        for _, child, e in tree.out_edges(node, data=True):
+            star = "*" if e.get("optimal") else " "
+            branch = f"{'  ' * depth}{star}-{e['label']}"
+            if "probability" in e:
+                branch += f"  p={e['probability']:.6g}"
+            if e.get("cost"):
+                branch += f"  cost={e['cost']:.6g}"
+            if "score" in e:
+                branch += f"  ratio={e['score']:.6g}"
+            data = tree.nodes[child]
+            if data["kind"] == TERMINAL:
+                u = data["utility"]
+                if "probability" in e:
+                    branch += f"  -> U={u:.6g}  p*U={e['probability'] * u + 0.0:.6g}"
+                else:
+                    branch += f"  -> U={u:.6g}"
+                lines.append(branch)
+            else:
+                lines.append(f"{branch}  {describe(child)}")
+                walk(child, depth + 1)
+
+    walk(tree.graph["root"], 1)
+    return "\n".join(lines) + "\n"
+
+
+def draw(tree: nx.DiGraph, path: str | Path, engine: str = "auto") -> str:
+    """Draw ``tree`` to ``path`` (.png or .svg); return the engine used.
+
+    ``engine``: ``"auto"`` (dot if installed, else matplotlib), ``"dot"`` or
+    ``"matplotlib"``.
+    """
+    path = Path(path)
+    fmt = path.suffix.lstrip(".").lower()
+    if fmt not in IMAGE_FORMATS:
+        raise ValueError(f"cannot draw to {path.name!r}: use a .png or .svg file")
+    if engine not in ("auto", "dot", "matplotlib"):
+        raise ValueError(f"unknown drawing engine {engine!r}")
+    dot = shutil.which("dot")
+    if engine == "dot" and dot is None:
+        raise ValueError("Graphviz's dot is not installed; use engine='matplotlib'")
+    if engine in ("auto", "dot") and dot is not None:
+        subprocess.run([dot, f"-T{fmt}", "-o", str(path)], input=to_dot(tree), text=True, check=True)
+        return "dot"
+    _draw_matplotlib(tree, path)
+    return "matplotlib"
+
+
+def _layout(tree: nx.DiGraph) -> dict[int, tuple[float, float]]:
+    """Leaves one unit apart top to bottom; a parent at the middle of its children."""
+    position: dict[int, tuple[float, float]] = {}
+    next_leaf = [0.0]
+
+    def place(node: int, depth: int) -> float:
+        children = [v for _, v in tree.out_edges(node)]
+        if not children:
+            y = next_leaf[0]
+            next_leaf[0] += 1.0
+        else:
+            ys = [place(c, depth + 1) for c in children]
+            y = (ys[0] + ys[-1]) / 2
+        position[node] = (float(depth), -y)
+        return y
+
+    place(tree.graph["root"], 0)
+    return position
+
+
+def _draw_matplotlib(tree: nx.DiGraph, path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    pos = _layout(tree)
+    depth = max(x for x, _ in pos.values()) + 1
+    leaves = sum(1 for n in tree if tree.out_degree(n) == 0)
+    fig = Figure(figsize=(2.4 * depth + 1.5, max(2.5, 0.42 * leaves + 1.0)))
+    ax = fig.add_subplot()
+    ax.set_axis_off()
+    for u, v, e in tree.edges(data=True):
+        (x0, y0), (x1, y1) = pos[u], pos[v]
+        optimal = e.get("optimal")
+        ax.plot([x0, x0 + 0.25, x1], [y0, y1, y1], color="black" if optimal is not False else "0.65",
+                linewidth=2.2 if optimal else 0.9, zorder=1)
+        text = e["label"]
+        if "probability" in e:
+            text += f"  p={e['probability']:.3g}"
+        if e.get("cost"):
+            text += f"  cost={e['cost']:.3g}"
+        if "score" in e:
+            text += f"  ratio={e['score']:.3g}"
+        ax.text(x0 + 0.3, y1 + 0.08, text, fontsize=7, va="bottom", ha="left")
+    markers = {DECISION: ("s", "#cfe0f5"), CHANCE: ("o", "#f5e3c8"), TERMINAL: ("<", "#ffffff")}
+    for node, data in tree.nodes(data=True):
+        x, y = pos[node]
+        marker, face = markers.get(data["kind"], ("o", "white"))
+        ax.scatter([x], [y], marker=marker, s=160, c=face, edgecolors="black", zorder=2)
+        if data["kind"] == TERMINAL:
+            ax.text(x + 0.08, y, f"{data['utility']:.4g}", fontsize=7, va="center", ha="left")
+        else:
+            caption = data["label"]
+            if "value" in data:
+                caption += f"\n{data['value']:.4g}"
+            ax.text(x, y + 0.18, caption, fontsize=7, va="bottom", ha="center")
+    ax.set_xlim(-0.4, depth - 0.2)
+    fig.tight_layout()
+    fig.savefig(path, format=path.suffix.lstrip(".").lower(), dpi=120)
