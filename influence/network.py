@@ -236,7 +236,7 @@ class ChanceNetwork:
             except FloatingPointError as exc:
                 raise ValueError(f"the evidence {evidence} has probability zero") from exc
         values = np.transpose(factor.values, [factor.variables.index(v) for v in variables])
-        if not np.all(np.isfinite(values)):
+        if not np.all(np.isfinite(values)) or self._impossible(evidence):
             raise ValueError(f"the evidence {evidence} has probability zero")
         # pgmpy orders states as given in state_names; map explicitly all the same.
         for axis, name in enumerate(variables):
@@ -244,6 +244,21 @@ class ChanceNetwork:
             if names != list(self.states(name)):
                 values = np.take(values, [names.index(s) for s in self.states(name)], axis=axis)
         return values
+
+    def _impossible(self, evidence: Mapping[str, str]) -> bool:
+        """Whether the chance part of ``evidence`` has probability zero given the rest.
+
+        pgmpy answers such queries from the tables below the evidence as if it
+        were possible; a conditional on an impossible event is undefined, so we
+        refuse it.
+        """
+        observed = [n for n in evidence if n in self._variables]
+        if not observed:
+            return False
+        settings = {n: s for n, s in evidence.items() if n in self._interventions}
+        factor = self._inference.query(observed, evidence=settings or None, joint=True, show_progress=False)
+        index = tuple(list(factor.state_names[n]).index(evidence[n]) for n in factor.variables)
+        return not factor.values[index] > 0
 
     # -- the vectorised numpy path -------------------------------------------------
     def joint(self) -> np.ndarray:

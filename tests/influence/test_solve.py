@@ -1,0 +1,86 @@
+"""The exact solver against brute-force enumeration of strategies."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from sensorplan.influence import ChanceVariable, Decision, InfluenceDiagram, UtilityTable, decision_tree, solve
+from support.random_diagrams import random_case
+
+
+def _brute_force_meu(diagram: InfluenceDiagram) -> float:
+    """Enumerate every deterministic strategy and take the best expected utility."""
+    joint = diagram.joint_array()
+    utility = diagram.utility_array()
+    decisions = diagram.decisions
+    chance = list(diagram.chance_variables)
+    info = []
+    for k, d in enumerate(decisions):
+        known = [x for x in chance if x in d.observes] + [e.name for e in decisions[:k]]
+        info.append(known)
+    domains = []
+    for k, d in enumerate(decisions):
+        configs = list(itertools.product(*(range(len(diagram.states(n))) for n in info[k])))
+        domains.append([dict(zip(configs, choice)) for choice in
+                        itertools.product(range(len(d.actions)), repeat=len(configs))])
+    best = -np.inf
+    for strategy in itertools.product(*domains):
+        total = 0.0
+        for xs in itertools.product(*(range(len(diagram.states(c))) for c in chance)):
+            state = dict(zip(chance, xs))
+            chosen = {}
+            for k, d in enumerate(decisions):
+                key = tuple(state.get(n, chosen.get(n)) for n in info[k])
+                chosen[d.name] = strategy[k][key]
+            index = tuple(chosen[d.name] for d in decisions) + xs
+            total += joint[index] * utility[index]
+        best = max(best, total)
+    return best
+
+
+def _strategy_count(d: InfluenceDiagram) -> int:
+    count = 1
+    for k, dd in enumerate(d.decisions):
+        known = [*dd.observes, *(e.name for e in d.decisions[:k])]
+        count *= len(dd.actions) ** int(np.prod([len(d.states(x)) for x in known]))
+    return count
+
+
+SMALL = [s for s in range(200) if _strategy_count(random_case(s).diagram) <= 300][:20]
+
+
+@pytest.mark.parametrize("seed", SMALL)
+def test_solver_equals_brute_force_over_all_strategies(seed):
+    d = random_case(seed).diagram
+    assert solve(d).meu == pytest.approx(_brute_force_meu(d), abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(15))
+def test_full_decision_tree_folds_back_to_the_solver_meu(seed):
+    d = random_case(seed).diagram
+    assert decision_tree(d).nodes[0]["value"] == pytest.approx(solve(d).meu, abs=1e-9)
+
+
+def test_policy_follows_the_observation():
+    mood = ChanceVariable("mood", ("good", "bad"), (), np.array([0.7, 0.3]))
+    d = InfluenceDiagram([mood], [Decision("play", ("state", "family"), ("mood",))],
+                         [UtilityTable("U", ("play", "mood"), np.array([[50, 50], [106, -90]]))])
+    solution = solve(d)
+    assert solution.action(d, "play", mood="good") == "family"
+    assert solution.action(d, "play", mood="bad") == "state"
+    assert solution.policy_axes["play"] == ("mood",)
+
+
+def test_observing_what_a_decision_influences_is_refused():
+    z = ChanceVariable("z", ("0", "1"), ("d",), np.full((2, 2), 0.5))
+    with pytest.raises(ValueError, match="influences"):
+        InfluenceDiagram([z], [Decision("d", ("a", "b"), ("z",))], [UtilityTable("U", ("d",), np.zeros(2))])
+
+
+def test_utility_over_unknown_variables_or_of_wrong_shape_is_refused():
+    z = ChanceVariable("z", ("0", "1"), (), np.array([0.5, 0.5]))
+    with pytest.raises(ValueError, match="unknown parent"):
+        InfluenceDiagram([z], [Decision("d", ("a", "b"))], [UtilityTable("U", ("y",), np.zeros(2))])
+    with pytest.raises(ValueError, match="shape"):
+        InfluenceDiagram([z], [Decision("d", ("a", "b"))], [UtilityTable("U", ("d", "z"), np.zeros((2, 3)))])

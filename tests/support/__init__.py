@@ -1,0 +1,1 @@
+"""Helpers shared by the tests: random problems and diagrams, and an independent solver."""

@@ -1,0 +1,53 @@
+"""Our influence diagrams rebuilt in pyAgrum, the independent solver we check against."""
+
+from __future__ import annotations
+
+import itertools
+
+import pyagrum as gum
+
+from sensorplan.influence import InfluenceDiagram
+
+
+def to_pyagrum(diagram: InfluenceDiagram) -> gum.InfluenceDiagram:
+    gid = gum.InfluenceDiagram()
+    ids: dict[str, int] = {}
+    for name in diagram.chance_variables:
+        ids[name] = gid.addChanceNode(gum.LabelizedVariable(name, name, list(diagram.states(name))))
+    for d in diagram.decisions:
+        ids[d.name] = gid.addDecisionNode(gum.LabelizedVariable(d.name, d.name, list(d.actions)))
+    for u in diagram.utilities:
+        ids[u.name] = gid.addUtilityNode(gum.LabelizedVariable(u.name, u.name, 1))
+    for name in diagram.chance_variables:
+        for p in diagram.network.parents(name):
+            gid.addArc(ids[p], ids[name])
+    for d in diagram.decisions:
+        for x in d.observes:
+            gid.addArc(ids[x], ids[d.name])
+    for u in diagram.utilities:
+        for p in u.parents:
+            gid.addArc(ids[p], ids[u.name])
+    for name in diagram.chance_variables:
+        var = diagram.network.variable(name)
+        for combo in itertools.product(*(range(diagram.network.card(p)) for p in var.parents)):
+            where = {p: diagram.states(p)[i] for p, i in zip(var.parents, combo)}
+            column = var.cpt[(slice(None), *combo)].tolist()
+            if where:
+                gid.cpt(ids[name])[where] = column
+            else:
+                gid.cpt(ids[name]).fillWith(column)
+    for u in diagram.utilities:
+        for combo in itertools.product(*(range(diagram.network.card(p)) for p in u.parents)):
+            where = {p: diagram.states(p)[i] for p, i in zip(u.parents, combo)}
+            gid.utility(ids[u.name])[where] = float(u.table[combo])
+    return gid
+
+
+def pyagrum_meu(diagram: InfluenceDiagram) -> float:
+    """The MEU by pyAgrum's Shafer-Shenoy LIMID inference, decisions in our order."""
+    gid = to_pyagrum(diagram)
+    inference = gum.ShaferShenoyLIMIDInference(gid)
+    if len(diagram.decisions) > 1:
+        inference.addNoForgettingAssumption([d.name for d in diagram.decisions])
+    inference.makeInference()
+    return float(inference.MEU()["mean"])
