@@ -1,1 +1,1 @@
-"""cli"""
+"""The ``sensorplan`` command line: argument parsing and output, nothing else."""

@@ -1,0 +1,54 @@
+"""Outlines and pictures of decision trees."""
+
+import shutil
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from sensorplan.influence import render
+from sensorplan.influence.examples import figure_tree
+
+
+def test_outline_shows_values_optimal_branches_and_probability_times_utility():
+    text = render.outline(figure_tree("2.3"))
+    lines = text.splitlines()
+    assert lines[0] == "[] NN  EU=206"
+    assert any(line.strip().startswith("*-a4") and "EU=254" in line for line in lines)
+    assert any("-$1500  p=0.1  -> U=1500  p*U=150" in line for line in lines)
+    assert [line.strip().split()[0] for line in lines if line.strip().startswith("*-")] == ["*-a4", "*-a2"]
+    assert "-0" not in text.replace("-0.", "")
+
+
+def test_outline_of_myopic_tree_shows_ratios_and_delta():
+    from sensorplan.influence import myopic_tree
+    from sensorplan.influence.examples import godfather_problem
+
+    text = render.outline(myopic_tree(godfather_problem()))
+    assert text.splitlines()[0] == "[] sensory action  EU=89.2  ratio=39.2 (delta=0)"
+    assert "*-perfect  cost=1  ratio=39.2" in text
+    assert "-loose  cost=1  ratio=27.16" in text
+
+
+@pytest.mark.parametrize("fmt", ["png", "svg"])
+def test_matplotlib_draws_a_valid_picture_without_graphviz(fmt, tmp_path):
+    path = tmp_path / f"tree.{fmt}"
+    assert render.draw(figure_tree("2.7"), path, engine="matplotlib") == "matplotlib"
+    data = path.read_bytes()
+    if fmt == "png":
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    else:
+        root = ET.fromstring(data)
+        assert root.tag.endswith("svg")
+
+
+def test_auto_engine_uses_dot_only_when_installed(tmp_path):
+    engine = render.draw(figure_tree("2.2"), tmp_path / "t.png")
+    assert engine == ("dot" if shutil.which("dot") else "matplotlib")
+
+
+def test_dot_engine_without_graphviz_and_unknown_suffix_are_refused(tmp_path):
+    if shutil.which("dot") is None:
+        with pytest.raises(ValueError, match="not installed"):
+            render.draw(figure_tree("2.2"), tmp_path / "t.png", engine="dot")
+    with pytest.raises(ValueError, match="png or .svg"):
+        render.draw(figure_tree("2.2"), tmp_path / "t.gif")
