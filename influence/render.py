@@ -23,6 +23,18 @@ _MARK = {DECISION: "[]", CHANCE: "()", TERMINAL: "<|"}
 IMAGE_FORMATS = ("png", "svg")
 
 
+def _edge_caption(edge: dict, digits: int) -> str:
+    """A branch's label with its probability, cost and ratio where it has them."""
+    text = str(edge["label"])
+    if "probability" in edge:
+        text += f"  p={edge['probability']:.{digits}g}"
+    if edge.get("cost"):
+        text += f"  cost={edge['cost']:.{digits}g}"
+    if "score" in edge:
+        text += f"  ratio={edge['score']:.{digits}g}"
+    return text
+
+
 def outline(tree: nx.DiGraph) -> str:
     """An indented text outline of a folded-back tree.
 
@@ -46,13 +58,7 @@ def outline(tree: nx.DiGraph) -> str:
     def walk(node: int, depth: int) -> None:
         for _, child, e in tree.out_edges(node, data=True):
             star = "*" if e.get("optimal") else " "
-            branch = f"{'  ' * depth}{star}-{e['label']}"
-            if "probability" in e:
-                branch += f"  p={e['probability']:.6g}"
-            if e.get("cost"):
-                branch += f"  cost={e['cost']:.6g}"
-            if "score" in e:
-                branch += f"  ratio={e['score']:.6g}"
+            branch = f"{'  ' * depth}{star}-{_edge_caption(e, 6)}"
             data = tree.nodes[child]
             if data["kind"] == TERMINAL:
                 u = data["utility"]
@@ -125,14 +131,7 @@ def _draw_matplotlib(tree: nx.DiGraph, path: Path) -> None:
         optimal = e.get("optimal")
         ax.plot([x0, x0 + 0.25, x1], [y0, y1, y1], color="black" if optimal is not False else "0.65",
                 linewidth=2.2 if optimal else 0.9, zorder=1)
-        text = e["label"]
-        if "probability" in e:
-            text += f"  p={e['probability']:.3g}"
-        if e.get("cost"):
-            text += f"  cost={e['cost']:.3g}"
-        if "score" in e:
-            text += f"  ratio={e['score']:.3g}"
-        ax.text(x0 + 0.3, y1 + 0.08, text, fontsize=7, va="bottom", ha="left")
+        ax.text(x0 + 0.3, y1 + 0.08, _edge_caption(e, 3), fontsize=7, va="bottom", ha="left")
     markers = {DECISION: ("s", "#cfe0f5"), CHANCE: ("o", "#f5e3c8"), TERMINAL: ("<", "#ffffff")}
     for node, data in tree.nodes(data=True):
         x, y = pos[node]

@@ -101,3 +101,19 @@ def test_pgmpy_model_is_a_valid_network_with_decisions_as_roots():
     assert model.check_model()
     assert set(model.get_parents("z")) == {"mood", "lottery"}
     assert model.get_cpds("lottery").values.tolist() == [0.5, 0.5]
+
+
+def test_vectorised_evsi_agrees_with_evsi_from_pgmpy_queries_to_1e_12():
+    from sensorplan.influence import assess_all, to_influence_diagram, values
+
+    problem = examples.godfather_problem()
+    utility = problem.utilities["mood"]
+    for a in assess_all(problem):
+        net = to_influence_diagram(problem, [a.name]).network
+        p_x = net.query([a.name])  # P(x) by variable elimination
+        informed = sum(
+            p_x[j] * values.report_values(net.query(["mood"], {a.name: x})[None], utility)[0]  # P(z | x)
+            for j, x in enumerate(net.states(a.name))
+        )
+        baseline = values.eu_uninformed(net.query(["mood"]), utility)  # P(z)
+        assert abs(a.evsi - (informed - baseline)) < 1e-12
