@@ -1,0 +1,210 @@
+"""Compiling a task, its module models, requests and the current state into the engine.
+
+The state holds the variables the expressions read (``uncertainty`` in metres,
+``beta`` in degrees, ...) and the current beliefs P(z) in world states.  Priors come
+from the state where it has them, else from the task's ``priors`` block; utilities,
+probabilities, costs and Delta are evaluated with that state; each request becomes a
+:class:`~sensorplan.influence.SensoryAction` whose cost is the sum over its sensors
+of C_h(t_h) (eq. 4.4).  Probabilities computed by functions are checked here, at
+evaluation, and any problem is reported at the expression's place.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+
+from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+
+from .errors import DescriptionError
+from .expressions import RESERVED
+from .loader import Descriptions
+from .model import ModuleModel, Request, Task
+from .validate import SUM_TOLERANCE
+from .variables import Grouping
+
+
+@dataclass(frozen=True)
+class State:
+    """What the world tells the planner: state variables and beliefs P(z)."""
+
+    variables: Mapping[str, float] = field(default_factory=dict)
+    beliefs: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "variables", MappingProxyType(dict(self.variables)))
+        object.__setattr__(self, "beliefs", MappingProxyType(dict(self.beliefs)))
+
+    def with_variables(self, **values: float) -> "State":
+        return State({**self.variables, **values}, self.beliefs)
+
+
+def split_state(values: Mapping[str, float], descriptions: Descriptions, task: Task) -> State:
+    """``KEY=VALUE`` pairs as a :class:`State`: world-state names are beliefs, the rest variables."""
+    states = set(task.state_names())
+    for key in values:
+        if key in RESERVED:
+            raise DescriptionError.at("--state", f"'{key}' is a function or constant of the expression "
+                                                 "language and cannot be a state variable")
+    return State({k: v for k, v in values.items() if k not in states},
+                 {k: v for k, v in values.items() if k in states})
+
+
+@dataclass(frozen=True)
+class Compiled:
+    """A compiled task: the sensing problem and, for each sensory action, its request."""
+
+    problem: SensingProblem
+    requests: Mapping[str, Request]
+    grouping: Grouping
+    priors: Mapping[str, float]
+
+
+def _priors(task: Task, grouping: Grouping, state: State) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for var in grouping.variables:
+        given = {z: state.beliefs[z] for z in var.states if z in state.beliefs}
+        for z, p in given.items():
+            if not 0.0 <= p <= 1.0:
+                raise DescriptionError.at("--state", f"{z}={p:g} is not a probability; expected a value in [0, 1]")
+        if len(given) == len(var.states) - 1 and len(var.states) > 1:
+            rest = next(z for z in var.states if z not in given)
+            given[rest] = 1.0 - sum(given.values())
+        if given and len(given) < len(var.states):
+            missing = [z for z in var.states if z not in given]
+            raise DescriptionError.at("--state", f"beliefs for variable '{var.name}' are incomplete; "
+                                                 f"also give {', '.join(f'{z}=P' for z in missing)}")
+        if not given:
+            if not all(z in task.priors for z in var.states):
+                raise DescriptionError.at(task.where, (
+                    f"task '{task.name}': no prior for variable '{var.name}' ({', '.join(var.states)}); "
+                    f"add a priors block or give --state {var.states[0]}=P"))
+            given = {z: task.priors[z].evaluate(state.variables) for z in var.states}
+            where = task.priors[var.states[0]].where
+        else:
+            where = "--state"
+        total = sum(given.values())
+        if any(p < -SUM_TOLERANCE for p in given.values()) or abs(total - 1.0) > SUM_TOLERANCE:
+            raise DescriptionError.at(where, f"priors of variable '{var.name}' sum to {total:g} "
+                                             f"({', '.join(f'{z}={p:g}' for z, p in given.items())}); expected 1")
+        out.update({z: min(max(p, 0.0), 1.0) for z, p in given.items()})
+    return out
+
+
+def _likelihood(model: ModuleModel, states: Sequence[str], state: State, prob) -> np.ndarray:
+    table = np.empty((len(model.reports), len(states)))
+    for j, x in enumerate(model.report_names()):
+        for l, z in enumerate(states):
+            expr = model.probs[(x, z)]
+            value = expr.evaluate(state.variables, prob)
+            if not -SUM_TOLERANCE <= value <= 1.0 + SUM_TOLERANCE:
+                raise DescriptionError.at(expr.where, f"P( {x} | {z} ) = {value:g}{_at(expr, state)} is not a "
+                                                      "probability; expected a value in [0, 1]")
+            table[j, l] = min(max(value, 0.0), 1.0)
+    for l, z in enumerate(states):
+        total = table[:, l].sum()
+        if abs(total - 1.0) > SUM_TOLERANCE:
+            expr = model.probs[(model.report_names()[0], z)]
+            raise DescriptionError.at(expr.where, f"mmodel '{model.name}': P( . | {z} ) sums to {total:g}"
+                                                  f"{_at(expr, state)}; expected 1")
+        table[:, l] /= total
+    return table
+
+
+def _at(expr, state: State) -> str:
+    shown = sorted(n for n in expr.names if n in state.variables)
+    return f" at {', '.join(f'{n}={state.variables[n]:g}' for n in shown)}" if shown else ""
+
+
+def check_request(descriptions: Descriptions, task: Task, request: Request) -> ModuleModel:
+    """The model of a request, after checking that the task may use it and the sensors exist."""
+    if request.model not in descriptions.models:
+        known = ", ".join(m.name for m in descriptions.models_for(task)) or "none"
+        raise DescriptionError.at("--request", f"{request.label()}: no mmodel named '{request.model}' "
+                                               f"(models of task '{task.name}': {known})")
+    model = descriptions.models[request.model]
+    if model.module(task.module_names()) is None:
+        raise DescriptionError.at("--request", f"{request.label()}: mmodel '{model.name}' is not a model of "
+                                               f"any module of task '{task.name}' ({', '.join(task.module_names())})")
+    if not request.times:
+        raise DescriptionError.at("--request", f"{request.label()}: name at least one sensor")
+    for sensor, seconds in request.times.items():
+        if sensor not in descriptions.sensors:
+            raise DescriptionError.at("--request", f"{request.label()}: no sensor named '{sensor}' "
+                                                   f"(sensors: {', '.join(descriptions.sensors) or 'none given'})")
+        if not seconds > 0:
+            raise DescriptionError.at("--request", f"{request.label()}: {sensor}={seconds:g}; "
+                                                   "the time asked for must be > 0 seconds")
+    return model
+
+
+def request_cost(descriptions: Descriptions, request: Request, state: State) -> tuple[float, ...]:
+    """C_h(t_h) for each sensor h of the request (eq. 4.4 sums them)."""
+    costs = []
+    for sensor_name, seconds in request.times.items():
+        sensor = descriptions.sensors[sensor_name]
+        cost = sensor.cost.evaluate(state.with_variables(stime=seconds).variables)
+        if cost < 0:
+            raise DescriptionError.at(sensor.cost.where, f"sensor '{sensor_name}': cost {cost:g} at "
+                                                         f"stime={seconds:g}; costs must be >= 0")
+        costs.append(cost)
+    return tuple(costs)
+
+
+def compile_task(
+    descriptions: Descriptions,
+    task_name: str,
+    state: State = State(),
+    requests: Sequence[Request] = (),
+) -> Compiled:
+    """The sensing problem of ``task_name`` in ``state`` with ``requests`` as its sensory actions."""
+    task = descriptions.task(task_name)
+    grouping = descriptions.variables(task)
+    if grouping.problems:
+        raise DescriptionError(grouping.problems)
+    priors = _priors(task, grouping, state)
+
+    def prob(z: str) -> float:
+        if z not in priors:
+            raise ValueError(f"prob({z!r}): '{z}' is not a world state of task '{task.name}'")
+        return priors[z]
+
+    variables = tuple(StateVariable(v.name, v.states, np.array([priors[z] for z in v.states]))
+                      for v in grouping.variables)
+    utilities = {
+        v.name: np.array([[task.utilities[(a, z)].evaluate(state.variables, prob) for z in v.states]
+                          for a in task.action_names()])
+        for v in grouping.variables
+    }
+    delta = task.delta.evaluate(state.variables, prob)
+    if delta <= 0:
+        raise DescriptionError.at(task.delta.where, f"task '{task.name}': delta = {delta:g}; Delta must be > 0 (eq. 4.3)")
+    sensing, by_label = [], {}
+    for request in requests:
+        model = check_request(descriptions, task, request)
+        label = request.label()
+        if label in by_label:
+            raise DescriptionError.at("--request", f"{label} is requested twice")
+        var = grouping.variable_of(model.state_names()[0])
+        sensing.append(SensoryAction(label, var.name, model.report_names(),
+                                     _likelihood(model, var.states, state, prob),
+                                     request_cost(descriptions, request, state)))
+        by_label[label] = request
+    problem = SensingProblem(variables, task.action_names(), utilities, tuple(sensing), delta)
+    return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))
+
+
+def model_action(descriptions: Descriptions, compiled: Compiled, model_name: str,
+                 state: State = State()) -> SensoryAction:
+    """A module model as a sensory action without sensors (its EVSI needs no cost)."""
+    model = descriptions.models[model_name]
+    var = compiled.grouping.variable_of(model.state_names()[0])
+
+    def prob(z: str) -> float:
+        return compiled.priors[z]
+
+    return SensoryAction(model.name, var.name, model.report_names(), _likelihood(model, var.states, state, prob))
+

@@ -1,0 +1,179 @@
+"""The typed model of the description language (sec. 6.1-6.3).
+
+Sensor S = {phi, N, C(t)}; task T = {lambda, Pi, A, Z, Delta, U} (plus our optional
+priors); module model M = {psi, X, Z, P}; request R = {Omega, t, M}.  Every
+object keeps the place in its file where it was written, so that any later error
+can point there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Mapping
+
+
+@dataclass(frozen=True, order=True)
+class Location:
+    """A place in a description file: ``FILE:LINE:COL`` (1-based)."""
+
+    file: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+@dataclass(frozen=True)
+class Name:
+    """An identifier as written, with its place."""
+
+    text: str
+    where: Location
+
+    def __str__(self) -> str:
+        return self.text
+
+
+@dataclass(frozen=True)
+class Expression:
+    """A quoted expression (cost, delta, utility, probability) and where it stands.
+
+    ``evaluate`` is filled in by :mod:`sensorplan.descriptions.expressions` once
+    the expression has been checked; the source is kept for messages.
+    """
+
+    source: str
+    where: Location
+    evaluate: Any = field(default=None, compare=False, repr=False)
+    names: frozenset[str] = field(default=frozenset(), compare=False)
+    #: The names in the head of the entry this expression belongs to, as written:
+    #: (a, z) of U( a , z ), (x, z) of P( x | z ), (z,) of P( z ).
+    head: tuple["Name", ...] = field(default=(), compare=False, repr=False)
+
+    @property
+    def constant(self) -> bool:
+        """True when the expression depends on no state variable or function."""
+        return not self.names
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """S = {phi, N, C(t)}: a sensor, its number of tokens and its cost function (6.1)."""
+
+    name: str
+    tokens: int
+    cost: Expression
+    where: Location
+
+
+@dataclass(frozen=True)
+class Task:
+    """T = {lambda, Pi, A, Z, Delta, U} (6.2) and the optional priors block.
+
+    ``utilities[(a, z)]`` is U(a, z); ``priors[z]`` is P(z).
+    """
+
+    name: str
+    modules: tuple[Name, ...]
+    actuator_actions: tuple[Name, ...]
+    world_states: tuple[Name, ...]
+    delta: Expression
+    utilities: Mapping[tuple[str, str], Expression]
+    priors: Mapping[str, Expression]
+    where: Location
+
+    def action_names(self) -> tuple[str, ...]:
+        return tuple(a.text for a in self.actuator_actions)
+
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(z.text for z in self.world_states)
+
+    def module_names(self) -> tuple[str, ...]:
+        return tuple(m.text for m in self.modules)
+
+
+@dataclass(frozen=True)
+class ModuleModel:
+    """M = {psi, X, Z, P} (6.3): ``probs[(x, z)]`` is P(x | z)."""
+
+    name: str
+    reports: tuple[Name, ...]
+    world_states: tuple[Name, ...]
+    probs: Mapping[tuple[str, str], Expression]
+    where: Location
+
+    def report_names(self) -> tuple[str, ...]:
+        return tuple(x.text for x in self.reports)
+
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(z.text for z in self.world_states)
+
+    def module(self, modules: tuple[str, ...]) -> str | None:
+        """The purposive module this model describes, among ``modules``.
+
+        A model belongs to module ``m`` when it is named ``m`` or ``m_SUFFIX``
+        (one model per sensor alternative, sec. 4.4.3: ``beta_est_linestriper``);
+        the longest such module name wins.
+        """
+        owners = [m for m in modules if self.name == m or self.name.startswith(m + "_")]
+        return max(owners, key=len) if owners else None
+
+
+@dataclass(frozen=True)
+class Request:
+    """R = {Omega, t, M} (6.3): the sensors with the seconds asked for each, and the model."""
+
+    model: str
+    times: Mapping[str, float]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "times", MappingProxyType(dict(self.times)))
+
+    @property
+    def sensors(self) -> tuple[str, ...]:
+        return tuple(self.times)
+
+    def label(self) -> str:
+        """``MODEL:SENSOR=SECONDS+SENSOR=SECONDS``, the command-line spelling."""
+        return self.model + ":" + "+".join(f"{s}={t:g}" for s, t in self.times.items())
+
+
+@dataclass(frozen=True)
+class Declarations:
+    """The %aa, %ws and %r declarations of a file's preamble, with their places."""
+
+    actions: tuple[Name, ...] = ()
+    world_states: tuple[Name, ...] = ()
+    reports: tuple[Name, ...] = ()
+
+
+@dataclass(frozen=True)
+class CodeSection:
+    """Python text from a preamble or a functions section, and where it starts."""
+
+    text: str
+    where: Location
+
+    @property
+    def empty(self) -> bool:
+        return not self.text.strip()
+
+
+@dataclass(frozen=True)
+class DescriptionFile:
+    """One parsed file: declarations, body items and code sections."""
+
+    path: str
+    declarations: Declarations
+    sensors: tuple[Sensor, ...]
+    tasks: tuple[Task, ...]
+    models: tuple[ModuleModel, ...]
+    preamble: CodeSection | None
+    functions: CodeSection | None
+
+    @property
+    def code(self) -> tuple[CodeSection, ...]:
+        """The non-empty code sections, which run only for trusted files."""
+        return tuple(c for c in (self.preamble, self.functions) if c is not None and not c.empty)

@@ -1,0 +1,256 @@
+"""Parsing sensor, task and module description files (sec. 6.4, appendix A).
+
+The grammar (``grammar.lark``, LALR with lark's contextual lexer) reads the paper's
+syntax with free whitespace and ``#`` comments; this module turns the parse tree
+into the typed model of :mod:`sensorplan.descriptions.model`, checking what a
+single file can show on its own: the fields every task and model needs, each
+given once; duplicate entries; numbers of tokens.  Everything keeps its place.
+
+>>> f = parse_text('%% sensor "vehicle" { 1 "stime" }', "sensors.desc")
+>>> f.sensors[0].name, f.sensors[0].tokens, str(f.sensors[0].where)
+('vehicle', 1, 'sensors.desc:1:4')
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from importlib.resources import files
+
+from lark import Lark, Token, Tree
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from .errors import DescriptionError, Problem
+from .model import (
+    CodeSection,
+    Declarations,
+    DescriptionFile,
+    Expression,
+    Location,
+    ModuleModel,
+    Name,
+    Sensor,
+    Task,
+)
+
+_TERMINAL_NAMES = {
+    "QUOTED": 'a quoted string ("...")',
+    "NAME": "a name",
+    "NUMBER": "a number",
+    "DECLARE": "a declaration (%aa, %ws or %r)",
+    "CODE_BLOCK": "a code block (%{ ... %})",
+    "BODY_START": "'%%' (the start of the main body)",
+    "FUNCTIONS": "'%%' (the start of the functions section)",
+    "$END": "the end of the file",
+}
+
+
+@lru_cache(maxsize=1)
+def _parser() -> Lark:
+    grammar = files("sensorplan.descriptions").joinpath("grammar.lark").read_text(encoding="utf-8")
+    return Lark(grammar, parser="lalr", lexer="contextual", propagate_positions=True, maybe_placeholders=False)
+
+
+def parse_text(text: str, path: str) -> DescriptionFile:
+    """Parse one description file's text; raise :class:`DescriptionError` if it is broken."""
+    if not text.strip():
+        raise DescriptionError.at(Location(path, 1, 1), "the file is empty; expected a sensor, task or module description")
+    try:
+        tree = _parser().parse(text)
+    except UnexpectedInput as exc:
+        raise DescriptionError([_syntax_problem(exc, path, text)]) from None
+    return _Builder(path).file(tree)
+
+
+def _describe_expected(expected: set[str]) -> str:
+    parser = _parser()
+    names = []
+    for terminal in sorted(expected):
+        if terminal in _TERMINAL_NAMES:
+            names.append(_TERMINAL_NAMES[terminal])
+            continue
+        try:
+            pattern = parser.get_terminal(terminal).pattern
+        except KeyError:
+            names.append(terminal)
+            continue
+        names.append(f"'{pattern.value}'" if pattern.type == "str" else terminal)
+    names = sorted(set(names))
+    return names[0] if len(names) == 1 else "one of " + ", ".join(names)
+
+
+def _syntax_problem(exc: UnexpectedInput, path: str, text: str) -> Problem:
+    if isinstance(exc, UnexpectedEOF) or (isinstance(exc, UnexpectedToken) and exc.token.type == "$END"):
+        lines = text.splitlines() or [""]
+        where = Location(path, len(lines), len(lines[-1]) + 1)
+        return Problem(where, f"the file ends too early; expected {_describe_expected(set(exc.expected))}")
+    where = Location(path, exc.line, exc.column)
+    if isinstance(exc, UnexpectedCharacters):
+        char = text[exc.pos_in_stream] if exc.pos_in_stream < len(text) else ""
+        hint = ""
+        if char == '"':
+            hint = " (a quoted string must end on the line it starts)"
+        elif char == "%":
+            hint = " (declarations are %aa, %ws and %r, and come before the first %%)"
+        expected = _describe_expected(set(exc.allowed or ()))
+        return Problem(where, f"unexpected character {char!r}{hint}; expected {expected}")
+    assert isinstance(exc, UnexpectedToken)
+    return Problem(where, f"unexpected {exc.token.value!r}; expected {_describe_expected(set(exc.expected))}")
+
+
+class _Builder:
+    """Parse tree -> typed model, collecting every problem before raising."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.problems: list[Problem] = []
+
+    def at(self, item: Token | Tree) -> Location:
+        if isinstance(item, Token):
+            return Location(self.path, item.line, item.column)
+        return Location(self.path, item.meta.line, item.meta.column)
+
+    def problem(self, where: Location, message: str) -> None:
+        self.problems.append(Problem(where, message))
+
+    # -- leaves ----------------------------------------------------------------------
+    def name(self, tree: Tree) -> Name:
+        token = tree.children[0]
+        return Name(str(token), self.at(token))
+
+    def quoted(self, token: Token, head: tuple[Name, ...] = ()) -> Expression:
+        # The expression starts one column after the opening quote.
+        return Expression(str(token)[1:-1], Location(self.path, token.line, token.column + 1), head=head)
+
+    def names(self, tree: Tree, what: str) -> tuple[Name, ...]:
+        out = [self.name(c) for c in tree.children]
+        seen: dict[str, Name] = {}
+        for n in out:
+            if n.text in seen:
+                self.problem(n.where, f"{what} '{n.text}' is listed twice (first at {seen[n.text].where})")
+            seen.setdefault(n.text, n)
+        return tuple(seen.values())
+
+    # -- file ------------------------------------------------------------------------
+    def file(self, tree: Tree) -> DescriptionFile:
+        preamble_tree = tree.children[0]
+        preamble = None
+        declared: dict[str, list[Name]] = {"%aa": [], "%ws": [], "%r": []}
+        for part in preamble_tree.children:
+            if part.data == "code_block":
+                token = part.children[0]
+                preamble = CodeSection(str(token)[2:-2], self.at(token))
+            else:
+                kind = str(part.children[0])
+                declared[kind] += [self.name(c) for c in part.children[1:]]
+        declarations = Declarations(
+            actions=self._unique(declared["%aa"], "%aa declares"),
+            world_states=self._unique(declared["%ws"], "%ws declares"),
+            reports=self._unique(declared["%r"], "%r declares"),
+        )
+        sensors, tasks, models, functions = [], [], [], None
+        for child in tree.children[1:]:
+            if isinstance(child, Token):
+                continue  # the %% that opens the body
+            if child.data == "sensor":
+                sensors.append(self.sensor(child))
+            elif child.data == "task":
+                tasks.append(self.task(child))
+            elif child.data == "mmodel":
+                models.append(self.mmodel(child))
+            elif child.data == "functions":
+                token = child.children[0]
+                functions = CodeSection(str(token)[2:], self.at(token))
+        if not (sensors or tasks or models):
+            self.problem(Location(self.path, 1, 1),
+                         "the file describes nothing; expected a sensor, task or mmodel after '%%'")
+        if self.problems:
+            raise DescriptionError(self.problems)
+        return DescriptionFile(self.path, declarations, tuple(sensors), tuple(tasks), tuple(models),
+                               preamble, functions)
+
+    def _unique(self, names: list[Name], what: str) -> tuple[Name, ...]:
+        seen: dict[str, Name] = {}
+        for n in names:
+            if n.text in seen:
+                self.problem(n.where, f"{what} '{n.text}' twice (first at {seen[n.text].where})")
+            seen.setdefault(n.text, n)
+        return tuple(seen.values())
+
+    # -- items -----------------------------------------------------------------------
+    def sensor(self, tree: Tree) -> Sensor:
+        name, tokens, cost = tree.children
+        where = self.at(name)
+        count = 0
+        text = str(tokens)
+        if not text.lstrip("+").isdigit() or int(text) < 1:
+            self.problem(self.at(tokens),
+                         f"sensor '{str(name)[1:-1]}': the number of tokens must be a positive integer, got {text}")
+        else:
+            count = int(text)
+        return Sensor(str(name)[1:-1], count, self.quoted(cost), where)
+
+    def _fields(self, tree: Tree, kind: str, label: str, required: tuple[str, ...]) -> dict[str, Tree]:
+        fields: dict[str, Tree] = {}
+        for child in tree.children[1:]:
+            if child.data in fields:
+                self.problem(self.at(child), f"{kind} '{label}': a second '{child.data}' block "
+                                             f"(the first is at {self.at(fields[child.data])})")
+                continue
+            fields[child.data] = child
+        for needed in required:
+            if needed not in fields:
+                spelled = 'delta = "..."' if needed == "delta" else f"{needed} {{ ... }}"
+                self.problem(self.at(tree.children[0]), f"{kind} '{label}' has no '{spelled}'")
+        return fields
+
+    def task(self, tree: Tree) -> Task:
+        label = str(tree.children[0])[1:-1]
+        fields = self._fields(tree, "task", label,
+                              ("modules", "actuator_actions", "world_states", "delta", "utilities"))
+        empty = Tree("none", [])
+        utilities: dict[tuple[str, str], Expression] = {}
+        for entry in fields.get("utilities", empty).children:
+            a, z, value = self.name(entry.children[0]), self.name(entry.children[1]), entry.children[2]
+            key = (a.text, z.text)
+            if key in utilities:
+                self.problem(a.where, f"U( {a.text} , {z.text} ) is given twice (first at {utilities[key].where})")
+                continue
+            utilities[key] = self.quoted(value, (a, z))
+        priors: dict[str, Expression] = {}
+        for entry in fields.get("priors", empty).children:
+            z, value = self.name(entry.children[0]), entry.children[1]
+            if z.text in priors:
+                self.problem(z.where, f"P( {z.text} ) is given twice (first at {priors[z.text].where})")
+                continue
+            priors[z.text] = self.quoted(value, (z,))
+        delta = fields.get("delta")
+        return Task(
+            name=label,
+            modules=self.names(fields.get("modules", empty), "module"),
+            actuator_actions=self.names(fields.get("actuator_actions", empty), "actuator action"),
+            world_states=self.names(fields.get("world_states", empty), "world state"),
+            delta=self.quoted(delta.children[0]) if delta is not None else Expression("0", self.at(tree)),
+            utilities=utilities,
+            priors=priors,
+            where=self.at(tree.children[0]),
+        )
+
+    def mmodel(self, tree: Tree) -> ModuleModel:
+        label = str(tree.children[0])[1:-1]
+        fields = self._fields(tree, "mmodel", label, ("reports", "world_states", "probs"))
+        empty = Tree("none", [])
+        probs: dict[tuple[str, str], Expression] = {}
+        for entry in fields.get("probs", empty).children:
+            x, z, value = self.name(entry.children[0]), self.name(entry.children[1]), entry.children[2]
+            key = (x.text, z.text)
+            if key in probs:
+                self.problem(x.where, f"P( {x.text} | {z.text} ) is given twice (first at {probs[key].where})")
+                continue
+            probs[key] = self.quoted(value, (x, z))
+        return ModuleModel(
+            name=label,
+            reports=self.names(fields.get("reports", empty), "report"),
+            world_states=self.names(fields.get("world_states", empty), "world state"),
+            probs=probs,
+            where=self.at(tree.children[0]),
+        )

@@ -1,0 +1,178 @@
+"""Validation of a set of description files against each other (sec. 6.2-6.4).
+
+A single file is checked by the parser; here the set is: names used must be
+declared (%aa, %ws, %r), names unique across files, utility and probability tables
+complete, a task's modules backed by models whose world states are a subset of the
+task's (6.3), world states grouped consistently into variables, and constant
+probabilities, priors and costs in range.  Every problem is reported at its place.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+from .errors import Problem
+from .model import DescriptionFile, Expression, ModuleModel, Name, Task
+from .variables import group_states
+
+#: Tolerance for constant probabilities to count as summing to 1.
+SUM_TOLERANCE = 1e-6
+
+
+def validate(files: Sequence[DescriptionFile]) -> list[Problem]:
+    problems: list[Problem] = []
+    problems += _unique_names(files)
+    actions = {n.text for f in files for n in f.declarations.actions}
+    states = {n.text for f in files for n in f.declarations.world_states}
+    reports = {n.text for f in files for n in f.declarations.reports}
+    tasks = [t for f in files for t in f.tasks]
+    models = [m for f in files for m in f.models]
+    for f in files:
+        for s in f.sensors:
+            problems += _constant_cost(s.name, s.cost)
+    for t in tasks:
+        problems += _task(t, actions, states)
+    for m in models:
+        problems += _model(m, reports, states if tasks else None)
+    if models:
+        for t in tasks:
+            problems += _task_models(t, models)
+    return problems
+
+
+def _unique_names(files: Sequence[DescriptionFile]) -> list[Problem]:
+    out = []
+    for kind, items in (("sensor", [s for f in files for s in f.sensors]),
+                        ("task", [t for f in files for t in f.tasks]),
+                        ("mmodel", [m for f in files for m in f.models])):
+        first: dict[str, object] = {}
+        for item in items:
+            if item.name in first:
+                out.append(Problem(item.where, f"{kind} '{item.name}' is described twice "
+                                               f"(first at {first[item.name].where})"))
+            first.setdefault(item.name, item)
+    return out
+
+
+def _undeclared(names: Iterable[Name], declared: set[str], what: str, directive: str) -> list[Problem]:
+    return [
+        Problem(n.where, f"{what} '{n.text}' is not declared; add it to a '{directive}' line in a preamble")
+        for n in names if n.text not in declared
+    ]
+
+
+def _constant_cost(name: str, cost: Expression) -> list[Problem]:
+    if cost.names - {"stime"}:
+        return []
+    out = []
+    for stime in (0.0, 1.0, 100.0):
+        value = cost.evaluate({"stime": stime})
+        if value < 0:
+            out.append(Problem(cost.where, f"sensor '{name}': cost {cost.source!r} is {value:g} at stime={stime:g}; "
+                                           "costs must be >= 0"))
+            break
+    return out
+
+
+def _in_unit_interval(expr: Expression, what: str) -> list[Problem]:
+    if not expr.constant:
+        return []
+    value = expr.evaluate({})
+    if not 0.0 <= value <= 1.0:
+        return [Problem(expr.where, f"{what} = {value:g} is not a probability; expected a value in [0, 1]")]
+    return []
+
+
+def _task(t: Task, actions: set[str], states: set[str]) -> list[Problem]:
+    out = _undeclared(t.actuator_actions, actions, "actuator action", "%aa")
+    out += _undeclared(t.world_states, states, "world state", "%ws")
+    own_actions, own_states = set(t.action_names()), set(t.state_names())
+    for (a, z), expr in t.utilities.items():
+        head_a, head_z = expr.head
+        if a not in own_actions:
+            out.append(Problem(head_a.where, f"U( {a} , {z} ): '{a}' is not an actuator action of task '{t.name}' "
+                                             f"(expected one of: {', '.join(t.action_names())})"))
+        if z not in own_states:
+            out.append(Problem(head_z.where, f"U( {a} , {z} ): '{z}' is not a world state of task '{t.name}' "
+                                             f"(expected one of: {', '.join(t.state_names())})"))
+    missing = [f"U( {a} , {z} )" for a in t.action_names() for z in t.state_names() if (a, z) not in t.utilities]
+    if missing:
+        out.append(Problem(t.where, f"task '{t.name}': the utility table is incomplete; missing "
+                                    f"{', '.join(missing)}"))
+    for z, expr in t.priors.items():
+        if z not in own_states:
+            out.append(Problem(expr.head[0].where, f"P( {z} ): '{z}' is not a world state of task '{t.name}'"))
+        out += _in_unit_interval(expr, f"P( {z} )")
+    if t.delta.constant and t.delta.evaluate({}) <= 0:
+        out.append(Problem(t.delta.where, f"task '{t.name}': delta = {t.delta.evaluate({}):g}; "
+                                          "Delta must be > 0 (eq. 4.3)"))
+    return out
+
+
+def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[Problem]:
+    out = _undeclared(m.reports, reports, "report", "%r")
+    if states is not None:
+        out += _undeclared(m.world_states, states, "world state", "%ws")
+    own_reports, own_states = set(m.report_names()), set(m.state_names())
+    for (x, z), expr in m.probs.items():
+        head_x, head_z = expr.head
+        if x not in own_reports:
+            out.append(Problem(head_x.where, f"P( {x} | {z} ): '{x}' is not a report of mmodel '{m.name}' "
+                                             f"(expected one of: {', '.join(m.report_names())})"))
+        if z not in own_states:
+            out.append(Problem(head_z.where, f"P( {x} | {z} ): '{z}' is not a world state of mmodel '{m.name}' "
+                                             f"(expected one of: {', '.join(m.state_names())})"))
+        out += _in_unit_interval(expr, f"P( {x} | {z} )")
+    missing = [f"P( {x} | {z} )" for z in m.state_names() for x in m.report_names() if (x, z) not in m.probs]
+    if missing:
+        out.append(Problem(m.where, f"mmodel '{m.name}': the probability table is incomplete; missing "
+                                    f"{', '.join(missing)}"))
+        return out
+    for z in m.state_names():
+        column = [m.probs[(x, z)] for x in m.report_names()]
+        if all(e.constant for e in column):
+            total = sum(e.evaluate({}) for e in column)
+            if abs(total - 1.0) > SUM_TOLERANCE:
+                out.append(Problem(column[0].where, f"mmodel '{m.name}': P( . | {z} ) sums to {total:g} over the "
+                                                    f"reports {', '.join(m.report_names())}; expected 1"))
+    return out
+
+
+def _task_models(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
+    out = []
+    mine = [m for m in models if m.module(t.module_names()) is not None]
+    for module in t.modules:
+        if not any(m.module(t.module_names()) == module.text for m in mine):
+            out.append(Problem(module.where, f"task '{t.name}': module '{module.text}' has no model; expected an "
+                                             f"mmodel named '{module.text}' or '{module.text}_<sensors>'"))
+    own = set(t.state_names())
+    for m in mine:
+        for z in m.world_states:
+            if z.text not in own:
+                out.append(Problem(z.where, f"mmodel '{m.name}' speaks of world state '{z.text}', which task "
+                                            f"'{t.name}' does not have; a module's world states must be a subset "
+                                            f"of its task's (sec. 6.3)"))
+    if not out:
+        out += group_states(t, mine).problems
+        out += _priors_complete(t, mine)
+    return out
+
+
+def _priors_complete(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
+    out = []
+    for variable in group_states(t, models).variables:
+        given = [z for z in variable.states if z in t.priors]
+        if not given:
+            continue
+        if len(given) != len(variable.states):
+            missing = [z for z in variable.states if z not in t.priors]
+            out.append(Problem(t.priors[given[0]].where, f"task '{t.name}': priors of variable '{variable.name}' "
+                                                         f"are incomplete; missing P( {' ), P( '.join(missing)} )"))
+            continue
+        exprs = [t.priors[z] for z in variable.states]
+        if all(e.constant for e in exprs):
+            total = sum(e.evaluate({}) for e in exprs)
+            if abs(total - 1.0) > SUM_TOLERANCE:
+                out.append(Problem(exprs[0].where, f"task '{t.name}': priors of variable '{variable.name}' sum to "
+                                                   f"{total:g}; expected 1"))
+    return out
