@@ -13,7 +13,9 @@ import traceback
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
-from . import examples_command
+from sensorplan.descriptions.errors import DescriptionError
+
+from . import check_command, examples_command, export_command, tree_command, voi_command
 from .errors import BadInput
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
@@ -35,6 +37,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    check_command.register(commands)
+    voi_command.register(commands)
+    tree_command.register(commands)
+    export_command.register(commands)
     examples_command.register(commands)
     return parser
 
@@ -50,6 +56,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.run(args) or EXIT_OK)
     except BadInput as exc:
         print(f"sensorplan {args.command}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except DescriptionError as exc:
+        print(str(exc), file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         # The reader went away (e.g. '| head'); what was written stays valid.

@@ -189,9 +189,12 @@ def compile_task(
         if label in by_label:
             raise DescriptionError.at("--request", f"{label} is requested twice")
         var = grouping.variable_of(model.state_names()[0])
+        costs = request_cost(descriptions, request, state)
+        if not sum(costs) > 0:
+            raise DescriptionError.at("--request", f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
+                                                   "positive cost")
         sensing.append(SensoryAction(label, var.name, model.report_names(),
-                                     _likelihood(model, var.states, state, prob),
-                                     request_cost(descriptions, request, state)))
+                                     _likelihood(model, var.states, state, prob), costs))
         by_label[label] = request
     problem = SensingProblem(variables, task.action_names(), utilities, tuple(sensing), delta)
     return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))

@@ -180,12 +180,17 @@ class ChanceNetwork:
 
     # -- pgmpy ---------------------------------------------------------------------
     def to_pgmpy(self) -> DiscreteBayesianNetwork:
-        """The pgmpy network (decisions as uniform roots), built once and shared."""
+        """The pgmpy network, built once and shared.
+
+        Decisions that chance variables depend on enter as uniform roots; the rest
+        of the decisions stay out, so the network is the diagram's chance part.
+        """
         if self._model is None:
             model = DiscreteBayesianNetwork()
-            model.add_nodes_from([*self._interventions, *self._order])
+            used = self._used_interventions()
+            model.add_nodes_from([*used, *self._order])
             cpds = []
-            for name, actions in self._interventions.items():
+            for name, actions in used.items():
                 cpds.append(
                     TabularCPD(
                         name,
@@ -212,6 +217,11 @@ class ChanceNetwork:
             self._model = model
         return self._model
 
+    def _used_interventions(self) -> dict[str, tuple[str, ...]]:
+        """The decisions some chance variable depends on (the others stay out of pgmpy)."""
+        parents = {p for v in self._variables.values() for p in v.parents}
+        return {k: v for k, v in self._interventions.items() if k in parents}
+
     def query(
         self, variables: Sequence[str], evidence: Mapping[str, str] | None = None
     ) -> np.ndarray:
@@ -226,6 +236,8 @@ class ChanceNetwork:
         for name, state in evidence.items():
             if state not in self.states(name):
                 raise ValueError(f"{state!r} is not a state of {name!r}")
+        used = self._used_interventions()
+        evidence = {k: v for k, v in evidence.items() if k in self._variables or k in used}
         if self._inference is None:
             self._inference = VariableElimination(self.to_pgmpy())
         with np.errstate(invalid="raise", divide="raise"):

@@ -1,0 +1,91 @@
+"""Options shared by the commands that read description files, and their parsing."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+
+from sensorplan.descriptions.code import library_root
+from sensorplan.descriptions.compile import State, split_state
+from sensorplan.descriptions.loader import Descriptions, load
+from sensorplan.descriptions.model import Request
+from sensorplan.influence import SEMANTICS
+
+from .errors import BadInput
+
+
+def add_files(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("files", nargs="*", metavar="FILE",
+                        help="description files (default: the shipped door library)")
+    parser.add_argument("--trust", action="store_true",
+                        help="run the Python code in these files (preambles and functions sections)")
+
+
+def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: bool = True) -> None:
+    parser.add_argument("--task", required=True, metavar="NAME", help="the task to evaluate")
+    parser.add_argument("--state", action="append", default=[], metavar="KEY=VALUE",
+                        help="a state variable (e.g. uncertainty=0.3) or a belief in a world state "
+                             "(e.g. door_open=0.7); repeat for more")
+    if requests:
+        parser.add_argument("--request", action="append", default=[], metavar="MODEL:SENSOR=SECONDS[+...]",
+                            help="a sensor request: the module model and the seconds asked for each sensor, "
+                                 "e.g. beta_est_linestriper:vehicle=8+linestriper=8; repeat for more")
+    if semantics:
+        parser.add_argument("--semantics", choices=SEMANTICS, default="paper",
+                            help="evaluate a module over its own variable (paper, fig. 4.4) or the exact "
+                                 "diagram over all variables (joint)")
+
+
+def load_files(args: argparse.Namespace) -> Descriptions:
+    files: Sequence[str] = args.files or sorted(str(p) for p in (library_root() / "door").glob("*.desc"))
+    return load(files, trust=args.trust)
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise BadInput(f"{what}: {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise BadInput(f"{what}: {text!r} is not a finite number")
+    return value
+
+
+def parse_state(items: Sequence[str]) -> dict[str, float]:
+    """``KEY=VALUE`` items as a dict of floats."""
+    out: dict[str, float] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key.isidentifier():
+            raise BadInput(f"--state {item!r}: expected KEY=VALUE, e.g. --state uncertainty=0.3")
+        if key in out:
+            raise BadInput(f"--state {key} is given twice")
+        out[key] = _number(value, f"--state {key}")
+    return out
+
+
+def parse_request(text: str) -> Request:
+    """``MODEL:SENSOR=SECONDS[+SENSOR=SECONDS]`` as a :class:`Request`."""
+    model, sep, rest = text.partition(":")
+    if not sep or not model.strip() or not rest.strip():
+        raise BadInput(f"--request {text!r}: expected MODEL:SENSOR=SECONDS[+SENSOR=SECONDS], "
+                       "e.g. pinger_sonars:sonars=1")
+    times: dict[str, float] = {}
+    for part in rest.split("+"):
+        sensor, eq, seconds = part.partition("=")
+        sensor = sensor.strip()
+        if not eq or not sensor:
+            raise BadInput(f"--request {text!r}: {part!r} should be SENSOR=SECONDS")
+        if sensor in times:
+            raise BadInput(f"--request {text!r}: sensor {sensor!r} is named twice")
+        times[sensor] = _number(seconds, f"--request {text!r}: {sensor}")
+    return Request(model.strip(), times)
+
+
+def task_inputs(args: argparse.Namespace, descriptions: Descriptions) -> tuple[State, list[Request]]:
+    """The state and requests given on the command line for ``args.task``."""
+    task = descriptions.task(args.task)
+    state = split_state(parse_state(args.state), descriptions, task)
+    return state, [parse_request(r) for r in getattr(args, "request", [])]

@@ -1,0 +1,48 @@
+"""``sensorplan export``: the compiled diagram of a task in a state, for other tools."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from sensorplan.descriptions.compile import compile_task, model_action
+from sensorplan.influence import SensingProblem, to_influence_diagram
+from sensorplan.influence.diagram_io import FORMATS, diagram_text
+
+from .common import add_files, add_task, load_files, task_inputs
+from .errors import BadInput
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "export", help="write the compiled influence diagram (BN formats, or the whole diagram)",
+        description="Compile a task in a state and write its influence diagram: the chance part in pgmpy's "
+                    "formats (xmlbif, bif, xdsl, net), or the whole diagram with decisions and utilities as "
+                    "pyAgrum BIFXML (id-bifxml) or Hugin NET (id-net).  There is one report node per module "
+                    "model of the task; the actuator decision observes the reports of the --request'ed models.")
+    add_files(parser)
+    add_task(parser, semantics=False)
+    parser.add_argument("--format", choices=FORMATS, required=True, help="output format")
+    parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    descriptions = load_files(args)
+    state, requests = task_inputs(args, descriptions)
+    compiled = compile_task(descriptions, args.task, state, requests)
+    task = descriptions.task(args.task)
+    reports = tuple(model_action(descriptions, compiled, m.name, state) for m in descriptions.models_for(task))
+    p = compiled.problem
+    problem = SensingProblem(p.variables, p.actions, p.utilities, reports, p.delta)
+    observed = list(dict.fromkeys(r.model for r in requests))
+    text = diagram_text(to_influence_diagram(problem, observed), args.format, name=args.task)
+    if args.output:
+        path = Path(args.output)
+        if path.is_dir() or not path.parent.exists():
+            raise BadInput(f"-o {path}: cannot write there (a directory, or its folder does not exist)")
+        path.write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return 0

@@ -1,0 +1,33 @@
+"""``sensorplan tree``: the myopic decision tree of a task (fig. 3.1 / 4.4)."""
+
+from __future__ import annotations
+
+import argparse
+
+from sensorplan.descriptions.compile import compile_task
+from sensorplan.influence import myopic_tree
+
+from .common import add_files, add_task, load_files, task_inputs
+from .tree_output import TREE_FORMATS, write_tree
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "tree", help="the myopic decision tree: sensory action -> report -> actuator action -> state",
+        description="Build and fold back the myopic decision tree of a task in a state with the given "
+                    "requests, and show it (text outline by default) or write it in another format.")
+    add_files(parser)
+    add_task(parser)
+    parser.add_argument("--format", choices=TREE_FORMATS, default="text", help="output format (default: text)")
+    parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    descriptions = load_files(args)
+    state, requests = task_inputs(args, descriptions)
+    compiled = compile_task(descriptions, args.task, state, requests)
+    tree = myopic_tree(compiled.problem, args.semantics)
+    tree.graph["name"] = f"myopic decision tree of {args.task}"
+    write_tree(tree, args.format, args.output)
+    return 0

@@ -1,0 +1,59 @@
+"""``sensorplan voi``: the value of information of a task's modules and requests."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sensorplan.planner.voi import value_of_information
+
+from .common import add_files, add_task, load_files, task_inputs
+from .output import format_table, print_json
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "voi", help="value of information: EVSI, cost, ratio and grants for a task's requests",
+        description="Evaluate a task in a state: EU of every actuator action, acting now (eq. 3.4), EVPI, "
+                    "each module model's EVSI and each request's cost, ratio (eq. 4.4) and grant against "
+                    "Delta (eq. 4.3) and the sensors' tokens.")
+    add_files(parser)
+    add_task(parser)
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.set_defaults(run=run)
+
+
+def _g(x: float) -> str:
+    return f"{x + 0.0:.6g}"
+
+
+def run(args: argparse.Namespace) -> int:
+    descriptions = load_files(args)
+    state, requests = task_inputs(args, descriptions)
+    report = value_of_information(descriptions, args.task, state, requests, args.semantics)
+    if args.json:
+        print_json(report.to_json())
+        return 0
+    out = sys.stdout
+    out.write(f"task {report.task}   semantics {report.semantics}   Delta = {_g(report.delta)}\n")
+    beliefs = "; ".join(f"{v}: " + ", ".join(f"P({z})={_g(report.priors[z])}" for z in s)
+                        for v, s in report.variables.items())
+    out.write(f"beliefs  {beliefs}\n\n")
+    out.write(format_table(("actuator action", "EU(a)", ""),
+                           [(a, _g(v), "<- acting now, EU(A_0) (eq. 3.4)" if a == report.action_uninformed else "")
+                            for a, v in report.actions.items()], right=(1,)))
+    out.write(f"EVPI of all variables: {_g(report.evpi)}\n\n")
+    if report.models:
+        out.write(format_table(("model", "module", "variable", "EVSI", "EU informed", "EU baseline"),
+                               [(m.model, m.module, m.variable, _g(m.evsi), _g(m.eu_informed), _g(m.eu_baseline))
+                                for m in report.models], right=(3, 4, 5)))
+        out.write("\n")
+    if report.requests:
+        rows = [(r.request.label(), _g(r.cost), _g(r.evsi), _g(r.ratio),
+                 ">" if r.ratio > report.delta else "<=", _g(report.delta),
+                 "yes" if r.granted else f"no ({r.reason})") for r in report.requests]
+        out.write(format_table(("request", "cost", "EVSI", "ratio (4.4)", "", "Delta", "granted"), rows,
+                               right=(1, 2, 3)))
+    else:
+        out.write("no requests: give --request MODEL:SENSOR=SECONDS to cost and rank them\n")
+    return 0

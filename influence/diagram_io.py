@@ -1,0 +1,144 @@
+"""Writing influence diagrams for other tools.
+
+The chance part goes out through pgmpy's own writers (XMLBIF, BIF, XDSL, Hugin
+NET).  Those writers know nothing of decisions and utilities, so the whole
+diagram is written here in the two formats that carry them: BIFXML as pyAgrum
+reads it (``pyagrum.loadID``), and the Hugin NET language (``decision`` and
+``utility`` nodes; a decision's potential lists its information parents and has
+no data).  Decisions are chained in their temporal order, the earlier a parent of
+the later, so that the readers see the same no-forgetting order.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import warnings
+from xml.sax.saxutils import escape
+
+import numpy as np
+
+from .diagram import InfluenceDiagram
+from .network import ChanceNetwork
+
+BN_FORMATS = ("xmlbif", "bif", "xdsl", "net")
+ID_FORMATS = ("id-bifxml", "id-net")
+FORMATS = BN_FORMATS + ID_FORMATS
+
+
+def _number(x: float) -> str:
+    return repr(float(x))
+
+
+def bn_text(network: ChanceNetwork, fmt: str) -> str:
+    """The chance part in one of pgmpy's formats (:data:`BN_FORMATS`)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        from pgmpy.readwrite import BIFWriter, NETWriter, XDSLWriter, XMLBIFWriter
+    writers = {"xmlbif": XMLBIFWriter, "bif": BIFWriter, "xdsl": XDSLWriter, "net": NETWriter}
+    if fmt not in writers:
+        raise ValueError(f"unknown network format {fmt!r}; expected one of {BN_FORMATS}")
+    handle, path = tempfile.mkstemp(suffix=f".{fmt}")
+    os.close(handle)
+    try:
+        writers[fmt](network.to_pgmpy()).write(path)
+        with open(path, encoding="utf-8") as f:
+            return f.read()
+    finally:
+        os.unlink(path)
+
+
+def _decision_parents(diagram: InfluenceDiagram) -> dict[str, list[str]]:
+    """Each decision's information parents, plus the decision before it."""
+    out: dict[str, list[str]] = {}
+    previous = None
+    for d in diagram.decisions:
+        out[d.name] = list(d.observes) + ([previous] if previous else [])
+        previous = d.name
+    return out
+
+
+def to_bifxml(diagram: InfluenceDiagram, name: str = "sensorplan") -> str:
+    """The whole diagram as BIFXML 0.3 with ``nature``, ``decision`` and ``utility`` variables.
+
+    Tables list the GIVEN variables slowest first and the FOR variable fastest.
+    """
+    net = diagram.network
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>', '<BIF VERSION="0.3">', "<NETWORK>",
+             f"<NAME>{escape(name)}</NAME>"]
+
+    def variable(kind: str, var: str, outcomes) -> None:
+        lines.append(f'<VARIABLE TYPE="{kind}">')
+        lines.append(f"\t<NAME>{escape(var)}</NAME>")
+        lines.extend(f"\t<OUTCOME>{escape(o)}</OUTCOME>" for o in outcomes)
+        lines.append("</VARIABLE>")
+
+    for v in diagram.chance_variables:
+        variable("nature", v, net.states(v))
+    for d in diagram.decisions:
+        variable("decision", d.name, d.actions)
+    for u in diagram.utilities:
+        variable("utility", u.name, ["0"])
+
+    def definition(var: str, given, table: np.ndarray | None) -> None:
+        lines.append("<DEFINITION>")
+        lines.append(f"\t<FOR>{escape(var)}</FOR>")
+        lines.extend(f"\t<GIVEN>{escape(g)}</GIVEN>" for g in given)
+        if table is not None:
+            lines.append("\t<TABLE>" + " ".join(_number(x) for x in table.ravel()) + "</TABLE>")
+        lines.append("</DEFINITION>")
+
+    for v in diagram.chance_variables:
+        cv = net.variable(v)
+        definition(v, cv.parents, np.moveaxis(cv.cpt, 0, -1))
+    for d, parents in _decision_parents(diagram).items():
+        definition(d, parents, None)
+    for u in diagram.utilities:
+        definition(u.name, u.parents, u.table)
+    lines += ["</NETWORK>", "</BIF>"]
+    return "\n".join(lines) + "\n"
+
+
+def _quoted(names) -> str:
+    return " ".join(f'"{n}"' for n in names)
+
+
+def _nested(table: np.ndarray, indent: str) -> str:
+    """Hugin's data layout: parentheses per parent axis, the last axis innermost."""
+    if table.ndim <= 1:
+        return "(" + " ".join(_number(x) for x in np.atleast_1d(table)) + ")"
+    inner = [_nested(t, indent + " ") for t in table]
+    return "(" + ("\n" + indent + " ").join(inner) + ")"
+
+
+def to_hugin_net(diagram: InfluenceDiagram) -> str:
+    """The whole diagram in the Hugin NET language."""
+    net = diagram.network
+    lines = ["net", "{", "}", ""]
+    for v in diagram.chance_variables:
+        lines += [f"node {v}", "{", f'    label = "{v}";', f"    states = ({_quoted(net.states(v))});", "}", ""]
+    for d in diagram.decisions:
+        lines += [f"decision {d.name}", "{", f'    label = "{d.name}";', f"    states = ({_quoted(d.actions)});",
+                  "}", ""]
+    for u in diagram.utilities:
+        lines += [f"utility {u.name}", "{", f'    label = "{u.name}";', "}", ""]
+    for v in diagram.chance_variables:
+        cv = net.variable(v)
+        head = f"potential ({v} | {' '.join(cv.parents)})" if cv.parents else f"potential ({v})"
+        lines += [head, "{", f"    data = {_nested(np.moveaxis(cv.cpt, 0, -1), '           ')};", "}", ""]
+    for d, parents in _decision_parents(diagram).items():
+        head = f"potential ({d} | {' '.join(parents)})" if parents else f"potential ({d})"
+        lines += [head, "{", "}", ""]
+    for u in diagram.utilities:
+        lines += [f"potential ({u.name} | {' '.join(u.parents)})", "{",
+                  f"    data = {_nested(u.table, '           ')};", "}", ""]
+    return "\n".join(lines)
+
+
+def diagram_text(diagram: InfluenceDiagram, fmt: str, name: str = "sensorplan") -> str:
+    """``diagram`` in any of :data:`FORMATS`."""
+    if fmt == "id-bifxml":
+        return to_bifxml(diagram, name)
+    if fmt == "id-net":
+        return to_hugin_net(diagram)
+    return bn_text(diagram.network, fmt)

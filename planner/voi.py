@@ -1,0 +1,125 @@
+"""The value-of-information report of one planning cycle, as ``sensorplan voi`` shows it.
+
+For a task in a state: EU(a) of every actuator action, acting now (eq. 3.4), the
+EVPI of all the task's variables, each module model's EVSI, and each request's
+cost, ratio (eq. 4.4) and grant decision against Delta with the sensors' tokens.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from sensorplan.descriptions.compile import Compiled, State, compile_task, model_action
+from sensorplan.descriptions.loader import Descriptions
+from sensorplan.descriptions.model import Request
+from sensorplan.influence import action_values, assess, assess_all, uninformed
+from sensorplan.influence import sensing
+
+from .grants import Candidate, decide
+
+
+@dataclass(frozen=True)
+class ModelValue:
+    model: str
+    module: str
+    variable: str
+    evsi: float
+    eu_informed: float
+    eu_baseline: float
+
+
+@dataclass(frozen=True)
+class RequestValue:
+    request: Request
+    costs: tuple[float, ...]
+    evsi: float
+    ratio: float
+    granted: bool
+    reason: str
+
+    @property
+    def cost(self) -> float:
+        return float(sum(self.costs))
+
+
+@dataclass(frozen=True)
+class VoiReport:
+    task: str
+    semantics: str
+    delta: float
+    priors: dict[str, float]
+    variables: dict[str, tuple[str, ...]]
+    actions: dict[str, float]
+    action_uninformed: str
+    eu_uninformed: float
+    evpi: float
+    evpi_by_variable: dict[str, float]
+    models: list[ModelValue]
+    requests: list[RequestValue]
+
+    def to_json(self) -> dict:
+        """The ``voi --json`` document (DESIGN.md's fields and a few more)."""
+        return {
+            "task": self.task,
+            "semantics": self.semantics,
+            "delta": self.delta,
+            "eu_uninformed": self.eu_uninformed,
+            "action_uninformed": self.action_uninformed,
+            "evpi": self.evpi,
+            "evpi_by_variable": self.evpi_by_variable,
+            "actions": [{"action": a, "eu": v} for a, v in self.actions.items()],
+            "variables": [{"variable": v, "states": list(s), "prior": [self.priors[z] for z in s]}
+                          for v, s in self.variables.items()],
+            "models": [{"model": m.model, "module": m.module, "variable": m.variable, "evsi": m.evsi,
+                        "eu_informed": m.eu_informed, "eu_baseline": m.eu_baseline} for m in self.models],
+            "requests": [{"model": r.request.model, "sensors": dict(r.request.times), "costs": list(r.costs),
+                          "cost": r.cost, "evsi": r.evsi, "ratio": r.ratio, "granted": r.granted,
+                          "reason": r.reason} for r in self.requests],
+        }
+
+
+def value_of_information(
+    descriptions: Descriptions,
+    task_name: str,
+    state: State = State(),
+    requests: Sequence[Request] = (),
+    semantics: sensing.Semantics = "paper",
+) -> VoiReport:
+    """Everything ``voi`` reports, computed through the influence engine."""
+    sensing.check_semantics(semantics)
+    compiled: Compiled = compile_task(descriptions, task_name, state, requests)
+    problem = compiled.problem
+    task = descriptions.task(task_name)
+    action, eu0 = uninformed(problem)
+    models = []
+    for m in descriptions.models_for(task):
+        a = assess(problem, model_action(descriptions, compiled, m.name, state), semantics)
+        variable = compiled.grouping.variable_of(m.state_names()[0]).name
+        models.append(ModelValue(m.name, m.module(task.module_names()) or "", variable,
+                                 a.evsi, a.eu_informed, a.eu_baseline))
+    assessments = assess_all(problem, semantics)
+    decisions = decide(
+        [Candidate(a.name, a.ratio, compiled.requests[a.name].sensors) for a in assessments],
+        {name: s.tokens for name, s in descriptions.sensors.items()},
+        problem.delta,
+    )
+    request_values = [
+        RequestValue(compiled.requests[a.name], problem.sensory_action(a.name).costs, a.evsi, a.ratio,
+                     d.granted, d.reason)
+        for a, d in zip(assessments, decisions)
+    ]
+    return VoiReport(
+        task=task_name,
+        semantics=semantics,
+        delta=problem.delta,
+        priors=dict(compiled.priors),
+        variables={v.name: v.states for v in problem.variables},
+        actions=dict(zip(problem.actions, map(float, action_values(problem)))),
+        action_uninformed=action,
+        eu_uninformed=eu0,
+        evpi=sensing.evpi(problem),
+        evpi_by_variable={v.name: sensing.evpi(problem, [v.name], semantics="paper") for v in problem.variables},
+        models=models,
+        requests=request_values,
+    )
