@@ -51,7 +51,8 @@ def run_code(file: DescriptionFile) -> dict[str, Callable[..., object]]:
     Only plain functions defined by the file itself are returned (not imported
     modules or names starting with '_').
     """
-    namespace: dict[str, object] = {"__name__": f"sensorplan_description_{Path(file.path).stem}"}
+    namespace: dict[str, object] = {"__name__": f"sensorplan_description_{Path(file.path).stem}",
+                                    "__file__": str(Path(file.path).resolve())}
     for section in file.code:
         _run(section, namespace)
     return {

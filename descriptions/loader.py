@@ -93,7 +93,8 @@ def load(paths: Iterable[str | Path], trust: bool = False) -> Descriptions:
     """
     problems: list[Problem] = []
     parsed: list[tuple[DescriptionFile, bool]] = []
-    paths = [Path(p) for p in paths]
+    # A file named twice (overlapping shell globs) is read once.
+    paths = list({Path(p).resolve(): Path(p) for p in paths}.values())
     if not paths:
         raise DescriptionError.at("arguments", "no description files given")
     for path in paths:

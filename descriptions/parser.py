@@ -213,14 +213,14 @@ class _Builder:
             a, z, value = self.name(entry.children[0]), self.name(entry.children[1]), entry.children[2]
             key = (a.text, z.text)
             if key in utilities:
-                self.problem(a.where, f"U( {a.text} , {z.text} ) is given twice (first at {utilities[key].where})")
+                self.problem(a.where, f"U( {a.text} , {z.text} ) is given twice (first at {utilities[key].head[0].where})")
                 continue
             utilities[key] = self.quoted(value, (a, z))
         priors: dict[str, Expression] = {}
         for entry in fields.get("priors", empty).children:
             z, value = self.name(entry.children[0]), entry.children[1]
             if z.text in priors:
-                self.problem(z.where, f"P( {z.text} ) is given twice (first at {priors[z.text].where})")
+                self.problem(z.where, f"P( {z.text} ) is given twice (first at {priors[z.text].head[0].where})")
                 continue
             priors[z.text] = self.quoted(value, (z,))
         delta = fields.get("delta")
@@ -244,7 +244,7 @@ class _Builder:
             x, z, value = self.name(entry.children[0]), self.name(entry.children[1]), entry.children[2]
             key = (x.text, z.text)
             if key in probs:
-                self.problem(x.where, f"P( {x.text} | {z.text} ) is given twice (first at {probs[key].where})")
+                self.problem(x.where, f"P( {x.text} | {z.text} ) is given twice (first at {probs[key].head[0].where})")
                 continue
             probs[key] = self.quoted(value, (x, z))
         return ModuleModel(

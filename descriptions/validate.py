@@ -146,16 +146,15 @@ def _task_models(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
             out.append(Problem(module.where, f"task '{t.name}': module '{module.text}' has no model; expected an "
                                              f"mmodel named '{module.text}' or '{module.text}_<sensors>'"))
     own = set(t.state_names())
-    for m in mine:
-        for z in m.world_states:
-            if z.text not in own:
-                out.append(Problem(z.where, f"mmodel '{m.name}' speaks of world state '{z.text}', which task "
-                                            f"'{t.name}' does not have; a module's world states must be a subset "
-                                            f"of its task's (sec. 6.3)"))
-    if not out:
-        out += group_states(t, mine).problems
-        out += _priors_complete(t, mine)
-    return out
+    outside = [
+        Problem(z.where, f"mmodel '{m.name}' speaks of world state '{z.text}', which task '{t.name}' does not "
+                         "have; a module's world states must be a subset of its task's (sec. 6.3)")
+        for m in mine for z in m.world_states if z.text not in own
+    ]
+    if outside:
+        return out + outside
+    grouping = group_states(t, mine)
+    return out + grouping.problems + ([] if grouping.problems else _priors_complete(t, mine))
 
 
 def _priors_complete(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
