@@ -1,0 +1,126 @@
+"""The parser reads the paper's three file kinds and keeps every place."""
+
+from pathlib import Path
+
+import pytest
+
+from sensorplan.descriptions.code import library_root
+from sensorplan.descriptions.errors import DescriptionError
+from sensorplan.descriptions.loader import load, load_library
+from sensorplan.descriptions.parser import parse_text
+
+LIBRARY_FILES = sorted(library_root().glob("*/*.desc"))
+
+APPENDIX_A3 = '''
+%{
+
+#include <stdio.h>
+#include <vwelox.h>
+
+#define FALSE 0
+#define TRUE 1
+
+%}
+
+%r shut up pos_ok pos_bad
+
+%%
+
+mmodel "betaest_linestriper" {
+    reports { shut up }
+    world_states { door_closed door_open }
+    probs {
+        P( shut | door_closed ) = "Pbetaest(door_closed)"
+        P( up | door_closed ) = "1 - Pbetaest(door_closed)"
+        P( shut | door_open ) = "Pbetaest(door_open)"
+        P( up | door_open ) = "1 - Pbetaest(door_open)"
+    }
+}
+
+%%
+
+/* the C functions of A.3 are kept here as raw text */
+static float Pbetaest(ws)
+'''
+
+
+def test_every_library_file_parses():
+    assert {p.parent.name for p in LIBRARY_FILES} == {"door", "lottery"}
+    for path in LIBRARY_FILES:
+        f = parse_text(path.read_text(), str(path))
+        assert f.sensors or f.tasks or f.models
+
+
+@pytest.mark.parametrize("kind", ["door", "lottery"])
+def test_every_library_set_validates(kind):
+    d = load_library(kind)
+    assert d.tasks and d.models and d.sensors
+
+
+def test_appendix_a3_as_printed_parses_with_its_c_code_kept_as_text():
+    f = parse_text(APPENDIX_A3, "a3.desc")
+    (m,) = f.models
+    assert m.name == "betaest_linestriper"
+    assert m.report_names() == ("shut", "up") and m.state_names() == ("door_closed", "door_open")
+    assert m.probs[("up", "door_open")].source == "1 - Pbetaest(door_open)"
+    assert [n.text for n in f.declarations.reports] == ["shut", "up", "pos_ok", "pos_bad"]
+    assert "#include <vwelox.h>" in f.preamble.text
+    assert "static float Pbetaest(ws)" in f.functions.text
+    assert str(m.probs[("shut", "door_closed")].where) == "a3.desc:20:36"
+    assert str(m.where) == "a3.desc:16:8"
+
+
+def test_whitespace_is_free_and_comments_are_ignored():
+    compact = '%aa go abort%ws z1 z2%%task"t"{modules{m}actuator_actions{go abort}world_states{z1 z2}' \
+              'delta="1"utilities{U(go,z1)="1"U(go,z2)="0"U(abort,z1)="0"U(abort,z2)="1"}}'
+    spread = compact.replace("{", " {\n  # a comment, even with %% or U( x , y ) in it\n ").replace("}", "\n}  # done\n")
+    a, b = parse_text(compact, "a.desc").tasks[0], parse_text(spread, "b.desc").tasks[0]
+    assert a.utilities.keys() == b.utilities.keys()
+    assert a.state_names() == b.state_names() == ("z1", "z2")
+
+
+def test_comma_and_bar_both_separate_report_and_state():
+    text = '%%mmodel "m" { reports { x y } world_states { z } probs { P( x , z ) = "0.3" P( y | z ) = "0.7" } }'
+    probs = parse_text(text, "m.desc").models[0].probs
+    assert set(probs) == {("x", "z"), ("y", "z")}
+
+
+def test_priors_block_is_read():
+    text = ('%%task "t" { modules { m } actuator_actions { a } world_states { z1 z2 } delta = "1" '
+            'utilities { U( a , z1 ) = "1" U( a , z2 ) = "2" } priors { P( z1 ) = "0.2" P( z2 ) = "0.8" } }')
+    t = parse_text(text, "t.desc").tasks[0]
+    assert {z: e.source for z, e in t.priors.items()} == {"z1": "0.2", "z2": "0.8"}
+
+
+def test_a_percent_sign_inside_the_functions_section_does_not_end_it():
+    text = '%% sensor "s" { 1 "f(stime)" }\n%%\ndef f(t):\n    return t % 7  # %% is text here\n'
+    f = parse_text(text, "s.desc")
+    assert "return t % 7" in f.functions.text and str(f.functions.where) == "s.desc:2:1"
+
+
+def test_trusted_functions_are_callable_from_expressions(tmp_path):
+    path = tmp_path / "s.desc"
+    path.write_text('%% sensor "s" { 2 "double(stime)" }\n%%\ndef double(t):\n    return 2 * t\n')
+    d = load([path], trust=True)
+    assert d.sensors["s"].cost.evaluate({"stime": 3.0}) == 6.0
+    with pytest.raises(DescriptionError, match="pass --trust"):
+        load([path])
+
+
+def test_errors_in_trusted_code_point_at_the_file_line(tmp_path):
+    path = tmp_path / "s.desc"
+    path.write_text('%% sensor "s" { 2 "stime" }\n%%\n\ndef broken(:\n    pass\n')
+    with pytest.raises(DescriptionError) as info:
+        load([path], trust=True)
+    assert str(info.value).startswith(f"{path}:4:")
+    assert "Python syntax error" in str(info.value)
+
+
+def test_library_files_are_trusted_and_copies_elsewhere_are_not(tmp_path):
+    source = library_root() / "door" / "sensors.desc"
+    copy = tmp_path / "sensors.desc"
+    copy.write_text(source.read_text())
+    assert load([source]).sensors["sonars"].tokens == 1
+    with pytest.raises(DescriptionError, match="code runs only for trusted files"):
+        load([copy])
+    assert Path(source).is_file()
