@@ -7,7 +7,7 @@ import math
 from collections.abc import Sequence
 
 from sensorplan.descriptions.code import library_root
-from sensorplan.descriptions.compile import State, split_state
+from sensorplan.descriptions.compile import Compiled, State, compile_task, split_state
 from sensorplan.descriptions.loader import Descriptions, load
 from sensorplan.descriptions.model import Request
 from sensorplan.influence import SEMANTICS
@@ -82,6 +82,13 @@ def parse_request(text: str) -> Request:
             raise BadInput(f"--request {text!r}: sensor {sensor!r} is named twice")
         times[sensor] = _number(seconds, f"--request {text!r}: {sensor}")
     return Request(model.strip(), times)
+
+
+def compile_from_args(args: argparse.Namespace) -> tuple[Descriptions, Compiled, State, list[Request]]:
+    """Load the files, read --state and --request, and compile ``args.task``."""
+    descriptions = load_files(args)
+    state, requests = task_inputs(args, descriptions)
+    return descriptions, compile_task(descriptions, args.task, state, requests), state, requests
 
 
 def task_inputs(args: argparse.Namespace, descriptions: Descriptions) -> tuple[State, list[Request]]:

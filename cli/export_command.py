@@ -6,11 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from sensorplan.descriptions.compile import compile_task, model_action
+from sensorplan.descriptions.compile import model_action
 from sensorplan.influence import SensingProblem, to_influence_diagram
 from sensorplan.influence.diagram_io import FORMATS, diagram_text
 
-from .common import add_files, add_task, load_files, task_inputs
+from .common import add_files, add_task, compile_from_args
 from .errors import BadInput
 
 
@@ -29,9 +29,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    descriptions = load_files(args)
-    state, requests = task_inputs(args, descriptions)
-    compiled = compile_task(descriptions, args.task, state, requests)
+    descriptions, compiled, state, requests = compile_from_args(args)
     task = descriptions.task(args.task)
     reports = tuple(model_action(descriptions, compiled, m.name, state) for m in descriptions.models_for(task))
     p = compiled.problem

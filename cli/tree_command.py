@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from sensorplan.descriptions.compile import compile_task
 from sensorplan.influence import myopic_tree
 
-from .common import add_files, add_task, load_files, task_inputs
+from .common import add_files, add_task, compile_from_args
 from .tree_output import TREE_FORMATS, write_tree
 
 
@@ -24,9 +23,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    descriptions = load_files(args)
-    state, requests = task_inputs(args, descriptions)
-    compiled = compile_task(descriptions, args.task, state, requests)
+    _, compiled, _, _ = compile_from_args(args)
     tree = myopic_tree(compiled.problem, args.semantics)
     tree.graph["name"] = f"myopic decision tree of {args.task}"
     write_tree(tree, args.format, args.output)

@@ -121,14 +121,22 @@ class _Builder:
         # The expression starts one column after the opening quote.
         return Expression(str(token)[1:-1], Location(self.path, token.line, token.column + 1), head=head)
 
+    def entries(self, block: Tree, spelling: str) -> dict[tuple[str, ...], Expression]:
+        """``U( a , z ) = "..."``-like entries by their head names; a repeat is a problem."""
+        out: dict[tuple[str, ...], Expression] = {}
+        for entry in block.children:
+            *heads, value = entry.children
+            names = tuple(self.name(h) for h in heads)
+            key = tuple(n.text for n in names)
+            if key in out:
+                self.problem(names[0].where, f"{spelling.format(*key)} is given twice "
+                                             f"(first at {out[key].head[0].where})")
+                continue
+            out[key] = self.quoted(value, names)
+        return out
+
     def names(self, tree: Tree, what: str) -> tuple[Name, ...]:
-        out = [self.name(c) for c in tree.children]
-        seen: dict[str, Name] = {}
-        for n in out:
-            if n.text in seen:
-                self.problem(n.where, f"{what} '{n.text}' is listed twice (first at {seen[n.text].where})")
-            seen.setdefault(n.text, n)
-        return tuple(seen.values())
+        return self._unique([self.name(c) for c in tree.children], what, "is listed twice")
 
     # -- file ------------------------------------------------------------------------
     def file(self, tree: Tree) -> DescriptionFile:
@@ -168,11 +176,12 @@ class _Builder:
         return DescriptionFile(self.path, declarations, tuple(sensors), tuple(tasks), tuple(models),
                                preamble, functions)
 
-    def _unique(self, names: list[Name], what: str) -> tuple[Name, ...]:
+    def _unique(self, names: list[Name], what: str, verb: str = "twice") -> tuple[Name, ...]:
+        """The names without repeats; each repeat is a problem at its place."""
         seen: dict[str, Name] = {}
         for n in names:
             if n.text in seen:
-                self.problem(n.where, f"{what} '{n.text}' twice (first at {seen[n.text].where})")
+                self.problem(n.where, f"{what} '{n.text}' {verb} (first at {seen[n.text].where})")
             seen.setdefault(n.text, n)
         return tuple(seen.values())
 
@@ -208,21 +217,8 @@ class _Builder:
         fields = self._fields(tree, "task", label,
                               ("modules", "actuator_actions", "world_states", "delta", "utilities"))
         empty = Tree("none", [])
-        utilities: dict[tuple[str, str], Expression] = {}
-        for entry in fields.get("utilities", empty).children:
-            a, z, value = self.name(entry.children[0]), self.name(entry.children[1]), entry.children[2]
-            key = (a.text, z.text)
-            if key in utilities:
-                self.problem(a.where, f"U( {a.text} , {z.text} ) is given twice (first at {utilities[key].head[0].where})")
-                continue
-            utilities[key] = self.quoted(value, (a, z))
-        priors: dict[str, Expression] = {}
-        for entry in fields.get("priors", empty).children:
-            z, value = self.name(entry.children[0]), entry.children[1]
-            if z.text in priors:
-                self.problem(z.where, f"P( {z.text} ) is given twice (first at {priors[z.text].head[0].where})")
-                continue
-            priors[z.text] = self.quoted(value, (z,))
+        utilities = self.entries(fields.get("utilities", empty), "U( {} , {} )")
+        priors = {k[0]: v for k, v in self.entries(fields.get("priors", empty), "P( {} )").items()}
         delta = fields.get("delta")
         return Task(
             name=label,
@@ -239,14 +235,7 @@ class _Builder:
         label = str(tree.children[0])[1:-1]
         fields = self._fields(tree, "mmodel", label, ("reports", "world_states", "probs"))
         empty = Tree("none", [])
-        probs: dict[tuple[str, str], Expression] = {}
-        for entry in fields.get("probs", empty).children:
-            x, z, value = self.name(entry.children[0]), self.name(entry.children[1]), entry.children[2]
-            key = (x.text, z.text)
-            if key in probs:
-                self.problem(x.where, f"P( {x.text} | {z.text} ) is given twice (first at {probs[key].head[0].where})")
-                continue
-            probs[key] = self.quoted(value, (x, z))
+        probs = self.entries(fields.get("probs", empty), "P( {} | {} )")
         return ModuleModel(
             name=label,
             reports=self.names(fields.get("reports", empty), "report"),

@@ -61,6 +61,14 @@ def _undeclared(names: Iterable[Name], declared: set[str], what: str, directive:
     ]
 
 
+def _foreign(name: Name, allowed: Sequence[str], entry: str, what: str, owner: str) -> list[Problem]:
+    """A problem if the name in an entry's head is not one of its owner's."""
+    if name.text in allowed:
+        return []
+    return [Problem(name.where, f"{entry}: '{name.text}' is not {what} of {owner} "
+                                f"(expected one of: {', '.join(allowed)})")]
+
+
 def _constant_cost(name: str, cost: Expression) -> list[Problem]:
     if cost.names - {"stime"}:
         return []
@@ -86,22 +94,16 @@ def _in_unit_interval(expr: Expression, what: str) -> list[Problem]:
 def _task(t: Task, actions: set[str], states: set[str]) -> list[Problem]:
     out = _undeclared(t.actuator_actions, actions, "actuator action", "%aa")
     out += _undeclared(t.world_states, states, "world state", "%ws")
-    own_actions, own_states = set(t.action_names()), set(t.state_names())
     for (a, z), expr in t.utilities.items():
-        head_a, head_z = expr.head
-        if a not in own_actions:
-            out.append(Problem(head_a.where, f"U( {a} , {z} ): '{a}' is not an actuator action of task '{t.name}' "
-                                             f"(expected one of: {', '.join(t.action_names())})"))
-        if z not in own_states:
-            out.append(Problem(head_z.where, f"U( {a} , {z} ): '{z}' is not a world state of task '{t.name}' "
-                                             f"(expected one of: {', '.join(t.state_names())})"))
+        entry, owner = f"U( {a} , {z} )", f"task '{t.name}'"
+        out += _foreign(expr.head[0], t.action_names(), entry, "an actuator action", owner)
+        out += _foreign(expr.head[1], t.state_names(), entry, "a world state", owner)
     missing = [f"U( {a} , {z} )" for a in t.action_names() for z in t.state_names() if (a, z) not in t.utilities]
     if missing:
         out.append(Problem(t.where, f"task '{t.name}': the utility table is incomplete; missing "
                                     f"{', '.join(missing)}"))
     for z, expr in t.priors.items():
-        if z not in own_states:
-            out.append(Problem(expr.head[0].where, f"P( {z} ): '{z}' is not a world state of task '{t.name}'"))
+        out += _foreign(expr.head[0], t.state_names(), f"P( {z} )", "a world state", f"task '{t.name}'")
         out += _in_unit_interval(expr, f"P( {z} )")
     if t.delta.constant and t.delta.evaluate({}) <= 0:
         out.append(Problem(t.delta.where, f"task '{t.name}': delta = {t.delta.evaluate({}):g}; "
@@ -113,15 +115,10 @@ def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[P
     out = _undeclared(m.reports, reports, "report", "%r")
     if states is not None:
         out += _undeclared(m.world_states, states, "world state", "%ws")
-    own_reports, own_states = set(m.report_names()), set(m.state_names())
     for (x, z), expr in m.probs.items():
-        head_x, head_z = expr.head
-        if x not in own_reports:
-            out.append(Problem(head_x.where, f"P( {x} | {z} ): '{x}' is not a report of mmodel '{m.name}' "
-                                             f"(expected one of: {', '.join(m.report_names())})"))
-        if z not in own_states:
-            out.append(Problem(head_z.where, f"P( {x} | {z} ): '{z}' is not a world state of mmodel '{m.name}' "
-                                             f"(expected one of: {', '.join(m.state_names())})"))
+        entry, owner = f"P( {x} | {z} )", f"mmodel '{m.name}'"
+        out += _foreign(expr.head[0], m.report_names(), entry, "a report", owner)
+        out += _foreign(expr.head[1], m.state_names(), entry, "a world state", owner)
         out += _in_unit_interval(expr, f"P( {x} | {z} )")
     missing = [f"P( {x} | {z} )" for z in m.state_names() for x in m.report_names() if (x, z) not in m.probs]
     if missing:
@@ -129,13 +126,20 @@ def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[P
                                     f"{', '.join(missing)}"))
         return out
     for z in m.state_names():
-        column = [m.probs[(x, z)] for x in m.report_names()]
-        if all(e.constant for e in column):
-            total = sum(e.evaluate({}) for e in column)
-            if abs(total - 1.0) > SUM_TOLERANCE:
-                out.append(Problem(column[0].where, f"mmodel '{m.name}': P( . | {z} ) sums to {total:g} over the "
-                                                    f"reports {', '.join(m.report_names())}; expected 1"))
+        out += _constant_sum([m.probs[(x, z)] for x in m.report_names()],
+                             f"mmodel '{m.name}': P( . | {z} ) sums to {{total:g}} over the reports "
+                             f"{', '.join(m.report_names())}; expected 1")
     return out
+
+
+def _constant_sum(exprs: Sequence[Expression], message: str) -> list[Problem]:
+    """A problem at the first expression if constant probabilities do not sum to 1."""
+    if not all(e.constant for e in exprs):
+        return []
+    total = sum(e.evaluate({}) for e in exprs)
+    if abs(total - 1.0) <= SUM_TOLERANCE:
+        return []
+    return [Problem(exprs[0].where, message.format(total=total))]
 
 
 def _task_models(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
@@ -168,10 +172,6 @@ def _priors_complete(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
             out.append(Problem(t.priors[given[0]].where, f"task '{t.name}': priors of variable '{variable.name}' "
                                                          f"are incomplete; missing P( {' ), P( '.join(missing)} )"))
             continue
-        exprs = [t.priors[z] for z in variable.states]
-        if all(e.constant for e in exprs):
-            total = sum(e.evaluate({}) for e in exprs)
-            if abs(total - 1.0) > SUM_TOLERANCE:
-                out.append(Problem(exprs[0].where, f"task '{t.name}': priors of variable '{variable.name}' sum to "
-                                                   f"{total:g}; expected 1"))
+        out += _constant_sum([t.priors[z] for z in variable.states],
+                             f"task '{t.name}': priors of variable '{variable.name}' sum to {{total:g}}; expected 1")
     return out

@@ -96,6 +96,10 @@ GOLDEN = {
     ("priors.desc",): [
         "priors.desc:11:12: P( door_shut ) is given twice (first at priors.desc:10:40)",
     ],
+    ("priors_unknown.desc",): [
+        "priors_unknown.desc:10:17: P( door_ajar ): 'door_ajar' is not a world state of task 't' "
+        "(expected one of: door_open, door_shut)",
+    ],
     ("priors_range.desc",): [
         "priors_range.desc:10:32: P( door_open ) = 1.5 is not a probability; expected a value in [0, 1]",
     ],
