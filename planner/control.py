@@ -1,0 +1,270 @@
+"""Control of a planning-level task (fig. 4.3) with the timing of chapter 5.
+
+Task start -> the modules are told they are wanted -> wait (bus driver) -> grant
+sensor (token passing; granted, unexpired requests re-evaluated at their remaining
+time and preempted when they lose, sec. 5.4) -> granted modules work and report ->
+beliefs and state update -> wait again ... until acting (A_0) beats every request:
+then the best actuator action is performed, every token re-possessed and the
+modules told to stop.  Every step goes to the event log.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from sensorplan.descriptions.compile import Compiled, State, compile_task
+from sensorplan.descriptions.loader import Descriptions
+from sensorplan.descriptions.model import Request
+from sensorplan.influence import SensoryAction, action_values, assess_all, values
+from sensorplan.influence import sensing
+
+from .beliefs import bayes_update, depends_on
+from .bus import BusDriver
+from .clock import Clock
+from .grants import Candidate, decide
+from .log import EventLog
+from .modules import Grant, Link, PurposiveModule, Reported, Requested
+from .progress import ProgressWatch
+
+
+class World(Protocol):
+    def variables(self) -> Mapping[str, float]:
+        """The state variables the world supplies now (e.g. ``uncertainty``)."""
+
+    def apply(self, changes: Mapping[str, float]) -> None:
+        """State variables changed by a module's work, delivered with its report."""
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    semantics: sensing.Semantics = "paper"
+    bus: BusDriver = BusDriver()
+    grant_limit: int | None = 1
+    time_limit: float = 3600.0
+    #: Granted requests with less than this many seconds left are not re-evaluated (sec. 5.4).
+    epsilon: float = 0.5
+    #: Sec. 4.4.5: cost a sensor set by its most expensive sensor instead of the sum.
+    idle_sensor_cost: bool = False
+
+
+@dataclass
+class Cycle:
+    """One pass through the grant-sensor state."""
+
+    index: int
+    t: float
+    delta: float
+    beliefs: dict[str, float]
+    state: dict[str, float]
+    evaluations: list[dict[str, Any]] = field(default_factory=list)
+    granted: list[str] = field(default_factory=list)
+    preempted: list[str] = field(default_factory=list)
+    reports: list[dict[str, Any]] = field(default_factory=list)
+
+
+@dataclass
+class TaskResult:
+    task: str
+    actuator_action: str
+    action_values: dict[str, float]
+    cycles: list[Cycle]
+    actions: list[str]
+    sensing_time: float
+    end: str
+
+
+class TaskControl:
+    """One run of one planning-level task."""
+
+    def __init__(self, descriptions: Descriptions, task: str, modules: Sequence[PurposiveModule], world: World,
+                 clock: Clock, log: EventLog | None = None, config: PlannerConfig = PlannerConfig()) -> None:
+        self.d = descriptions
+        self.task = descriptions.task(task)
+        self.modules = {m.name: m for m in modules}
+        self.world = world
+        self.clock = clock
+        self.log = log or EventLog()
+        self.config = config
+        self.watch = ProgressWatch(config.grant_limit, config.time_limit)
+        self.links = {name: Link(clock, name) for name in self.modules}
+        self.beliefs: dict[str, float] = {}      # tracked beliefs, by world state
+        self.pending: dict[str, Request] = {}    # latest request of each module
+        self.running: dict[int, tuple[Grant, SensoryAction]] = {}
+        self.cycles: list[Cycle] = []
+        self.order: list[str] = []
+        self._prior_names = self._prior_dependencies()
+
+    # -- state -------------------------------------------------------------------------
+    def _prior_dependencies(self) -> dict[str, frozenset[str]]:
+        out = {}
+        for variable in self.d.variables(self.task).variables:
+            names = frozenset().union(*(self.task.priors[z].names for z in variable.states if z in self.task.priors))
+            for z in variable.states:
+                out[z] = names
+        return out
+
+    def state(self) -> State:
+        return State(dict(self.world.variables()), dict(self.beliefs))
+
+    def compile(self, requests: Sequence[Request] = ()) -> Compiled:
+        return compile_task(self.d, self.task.name, self.state(), requests)
+
+    # -- events ------------------------------------------------------------------------
+    def _on_request(self, event: Requested) -> None:
+        self.pending[event.module] = event.request
+        self.log.write(self.clock.now(), "request", module=event.module, model=event.request.model,
+                       sensors=dict(event.request.times))
+
+    def _on_report(self, event: Reported) -> None:
+        now = self.clock.now()
+        if event.grant not in self.running:
+            self.log.write(now, "late_report", module=event.module, report=event.report)
+            return
+        grant, action = self.running.pop(event.grant)
+        self.world.apply(event.changes)
+        self.log.write(now, "report", module=event.module, model=grant.request.model, report=event.report,
+                       changes=dict(event.changes))
+        compiled = self.compile()
+        variable = compiled.grouping.variable_of(self.d.models[grant.request.model].state_names()[0])
+        if any(depends_on(self._prior_names[z], event.changes) for z in variable.states):
+            for z in variable.states:
+                self.beliefs.pop(z, None)
+            how = "re-derived from the state"
+        else:
+            prior = np.array([compiled.priors[z] for z in variable.states])
+            posterior = bayes_update(prior, action, event.report)
+            self.beliefs.update({z: float(p) for z, p in zip(variable.states, posterior)})
+            how = "Bayes rule"
+        after = self.compile().priors
+        self.log.write(self.clock.now(), "belief_update", variable=variable.name, how=how,
+                       beliefs={z: after[z] for z in variable.states})
+        if self.cycles:
+            self.cycles[-1].reports.append({"module": event.module, "report": event.report,
+                                            "variable": variable.name,
+                                            "beliefs": {z: after[z] for z in variable.states},
+                                            "changes": dict(event.changes)})
+        for name, module in self.modules.items():
+            module.updated(self.links[name])
+
+    async def _handle(self, event: Any) -> None:
+        if isinstance(event, Reported):
+            self._on_report(event)
+
+    # -- the grant-sensor state --------------------------------------------------------
+    def _ratio(self, evsi: float, costs: tuple[float, ...]) -> float:
+        cost = max(costs) if self.config.idle_sensor_cost else sum(costs)
+        return values.investment_ratio(evsi, cost)
+
+    def _plan(self) -> Cycle:
+        now = self.clock.now()
+        module_of = {}
+        requests: list[Request] = []
+        for name, request in list(self.pending.items()):
+            if not self.watch.may_grant(name):
+                del self.pending[name]
+                self.modules[name].rejected(request, "grant limit", self.links[name])
+                self.log.write(now, "reject", module=name, model=request.model, reason="grant limit")
+                continue
+            requests.append(request)
+            module_of[request.label()] = (name, None)
+        held: dict[str, int] = {}
+        for gid, (grant, _) in self.running.items():
+            left = grant.remaining(now)
+            if left < self.config.epsilon:
+                for s in grant.request.sensors:
+                    held[s] = held.get(s, 0) + 1
+                continue
+            rest = Request(grant.request.model, {s: max(t - (now - grant.start), self.config.epsilon)
+                                                 for s, t in grant.request.times.items()})
+            if rest.label() in module_of:
+                continue
+            requests.append(rest)
+            module_of[rest.label()] = (grant.module, gid)
+        compiled = self.compile(requests)
+        cycle = Cycle(len(self.cycles) + 1, now, compiled.problem.delta, dict(compiled.priors),
+                      dict(self.world.variables()))
+        assessments = assess_all(compiled.problem, self.config.semantics)
+        candidates = [Candidate(a.name, self._ratio(a.evsi, compiled.problem.sensory_action(a.name).costs),
+                                compiled.requests[a.name].sensors) for a in assessments]
+        tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
+        decisions = decide(candidates, tokens, compiled.problem.delta)
+        for a, c, dec in zip(assessments, candidates, decisions):
+            name, gid = module_of[a.name]
+            request = compiled.requests[a.name]
+            entry = {"module": name, "model": request.model, "sensors": dict(request.times),
+                     "cost": float(sum(compiled.problem.sensory_action(a.name).costs)), "evsi": a.evsi,
+                     "ratio": c.ratio, "granted": dec.granted, "reason": dec.reason, "running": gid is not None}
+            cycle.evaluations.append(entry)
+            if gid is not None:
+                if not dec.granted:
+                    grant, _ = self.running.pop(gid)
+                    self.modules[name].preempted(grant, self.links[name])
+                    cycle.preempted.append(name)
+                    self.log.write(now, "preempt", module=name, model=request.model, ratio=c.ratio,
+                                   reason=dec.reason)
+                continue
+            del self.pending[name]
+            if dec.granted:
+                grant = Grant(name, request, now)
+                self.running[grant.id] = (grant, compiled.problem.sensory_action(a.name))
+                self.watch.granted(name)
+                self.order.append(name)
+                cycle.granted.append(name)
+                self.log.write(now, "grant", module=name, model=request.model, sensors=dict(request.times),
+                               ratio=c.ratio)
+                self.modules[name].granted(grant, self.links[name])
+            else:
+                self.modules[name].rejected(request, dec.reason, self.links[name])
+                self.log.write(now, "reject", module=name, model=request.model, reason=dec.reason)
+        self.log.write(now, "evaluation", cycle=cycle.index, delta=cycle.delta, beliefs=cycle.beliefs,
+                       state=cycle.state, requests=cycle.evaluations)
+        self.cycles.append(cycle)
+        return cycle
+
+    # -- the task ----------------------------------------------------------------------
+    async def run(self) -> TaskResult:
+        start = self.clock.now()
+        self.log.write(start, "task_start", task=self.task.name, modules=list(self.modules),
+                       state=dict(self.world.variables()))
+        for name, module in self.modules.items():
+            module.start(self.links[name])
+        end = "A0"
+        while True:
+            limit = start + self.config.time_limit
+            requests = await self.config.bus.collect(
+                self.clock, lambda e: isinstance(e, Requested), self._handle,
+                wait_forever=bool(self.running), limit=limit)
+            for event in requests:
+                self._on_request(event)
+            if self.watch.out_of_time(self.clock.now() - start):
+                end = "time limit"
+                break
+            if not self.pending and self.running:
+                continue  # nothing to decide: wait for the working modules
+            cycle = self._plan()
+            if self.watch.cycling(tuple(cycle.granted), cycle.beliefs, cycle.state):
+                end = "cycle"
+                break
+            if not self.running:
+                break
+        return self._finish(start, end)
+
+    def _finish(self, start: float, end: str) -> TaskResult:
+        now = self.clock.now()
+        for gid, (grant, _) in list(self.running.items()):
+            self.modules[grant.module].preempted(grant, self.links[grant.module])
+            self.log.write(now, "repossess", module=grant.module, model=grant.request.model)
+        self.running.clear()
+        compiled = self.compile()
+        eu = dict(zip(compiled.problem.actions, map(float, action_values(compiled.problem))))
+        action, _ = sensing.uninformed(compiled.problem)
+        self.log.write(now, "actuator_action", action=action, eu=eu, reason=end, beliefs=dict(compiled.priors))
+        for name, module in self.modules.items():
+            module.stop(self.links[name])
+            self.links[name].open = False
+        self.log.write(now, "task_end", task=self.task.name, sensing_time=now - start)
+        return TaskResult(self.task.name, action, eu, self.cycles, self.order, now - start, end)

@@ -1,0 +1,45 @@
+"""The event log: one JSON object per line, flushed as it is written.
+
+Every planner event (task start, request, evaluation with every ratio, grant,
+rejection, preemption, report, belief update, actuator action, task end) becomes one
+record ``{"t": seconds, "event": kind, ...}``.  Each line is written and flushed
+whole, so a run cut off mid-way leaves a log whose every line is valid JSON.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TextIO
+
+
+class EventLog:
+    """Collects events in memory and, when given a stream or path, writes them as JSON lines."""
+
+    def __init__(self, sink: TextIO | str | Path | None = None) -> None:
+        self.records: list[dict[str, Any]] = []
+        self._own = isinstance(sink, (str, Path))
+        self._stream: TextIO | None = open(sink, "w", encoding="utf-8") if self._own else sink  # noqa: SIM115
+        self._listeners: list[Callable[[dict[str, Any]], None]] = []
+
+    def listen(self, listener: Callable[[dict[str, Any]], None]) -> None:
+        self._listeners.append(listener)
+
+    def write(self, t: float, event: str, **fields: Any) -> dict[str, Any]:
+        record = {"t": round(float(t), 9), "event": event, **fields}
+        self.records.append(record)
+        if self._stream is not None:
+            self._stream.write(json.dumps(record, allow_nan=False) + "\n")
+            self._stream.flush()
+        for listener in self._listeners:
+            listener(record)
+        return record
+
+    def of(self, event: str) -> list[dict[str, Any]]:
+        return [r for r in self.records if r["event"] == event]
+
+    def close(self) -> None:
+        if self._own and self._stream is not None:
+            self._stream.close()
+            self._stream = None

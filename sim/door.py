@@ -1,0 +1,182 @@
+"""Door scenarios: the experiment of chapter 7 from the command line.
+
+The robot drives from room A to the door (odometry grows its positional
+uncertainty), then the sensor planner runs the ``door_traverser`` task with the
+three purposive modules until it goes through the door or aborts.  Uncertainty
+levels ``small``, ``medium`` and ``large`` are the positional uncertainty on arrival
+at the door, in metres (:data:`UNCERTAINTY`):
+
+* small, 5 cm: the pinger's beam clears the dilated door posts and the beta
+  estimator sees the door; the door finder has nothing to add.
+* medium, 18 cm: too uncertain for the pinger, still within the beta estimator's
+  20 cm (table C.1); the finder's range.
+* large, 40 cm: only the finder can help (its range is 50 cm, B.5).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from sensorplan.descriptions.code import library_root
+from sensorplan.descriptions.loader import Descriptions, load
+from sensorplan.planner.clock import Clock, SimulatedClock
+from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
+from sensorplan.planner.log import EventLog
+from sensorplan.planner.tec import drive_from_room_a_to_room_b
+
+from . import model_world
+
+TASK = "door_traverser"
+UNCERTAINTY = {"small": 0.05, "medium": 0.18, "large": 0.40}
+#: Odometry: the position's standard deviation grows by this fraction of the distance driven.
+ODOMETRY_GROWTH = 0.01
+APPROACH_DISTANCE = 3.0  # metres from room A to the door
+APPROACH_SPEED = 0.3     # metres per second
+
+#: Table 7.2 as printed: type, beta, uncertainty, actions, actuator action.
+TABLE_72 = (
+    (1, 5, "small", ("pinger",), "abort"),
+    (2, 45, "small", ("pinger", "beta_est"), "abort"),
+    (3, 90, "small", ("pinger", "beta_est"), "go"),
+    (4, 5, "medium", ("beta_est",), "abort"),
+    (5, 45, "medium", ("beta_est",), "abort"),
+    (6, 90, "medium", ("beta_est", "finder", "pinger"), "go"),
+    (7, 5, "large", ("finder", "pinger"), "abort"),
+    (8, 45, "large", ("finder", "pinger", "beta_est"), "abort"),
+    (9, 90, "large", ("finder", "pinger", "beta_est"), "go"),
+)
+WORLDS = ("model",)
+
+
+def parse_uncertainty(text: str) -> float:
+    """``small``, ``medium``, ``large`` or a number of metres >= 0."""
+    if text in UNCERTAINTY:
+        return UNCERTAINTY[text]
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"uncertainty {text!r}: expected small, medium, large or metres") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise ValueError(f"uncertainty {text!r}: metres must be a finite number >= 0")
+    return value
+
+
+def door_descriptions() -> Descriptions:
+    return load(sorted((library_root() / "door").glob("*.desc")))
+
+
+@dataclass
+class Episode:
+    beta: float
+    uncertainty: float
+    world: str
+    result: TaskResult
+    tec_path: list[tuple[str, str]]
+    exit: str
+    log: EventLog = field(repr=False)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "beta": self.beta,
+            "uncertainty": self.uncertainty,
+            "world": self.world,
+            "cycles": [
+                {"cycle": c.index, "t": c.t, "delta": c.delta, "beliefs": c.beliefs, "state": c.state,
+                 "requests": c.evaluations, "granted": c.granted, "preempted": c.preempted, "reports": c.reports}
+                for c in self.result.cycles
+            ],
+            "actions": list(self.result.actions),
+            "actuator_action": self.result.actuator_action,
+            "action_values": self.result.action_values,
+            "sensing_time": self.result.sensing_time,
+            "end": self.result.end,
+            "tec": [{"state": s, "event": e} for s, e in self.tec_path] + [{"state": self.exit}],
+        }
+
+
+async def door_episode(
+    beta: float,
+    uncertainty: float,
+    world: str = "model",
+    seed: int = 0,
+    log: EventLog | None = None,
+    clock: Clock | None = None,
+    descriptions: Descriptions | None = None,
+    config: PlannerConfig = PlannerConfig(),
+) -> Episode:
+    """One drive from room A to room B through a door at ``beta`` degrees."""
+    if world not in WORLDS:
+        raise ValueError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
+    clock = clock or SimulatedClock()
+    log = log or EventLog()
+    descriptions = descriptions or door_descriptions()
+    growth = ODOMETRY_GROWTH * APPROACH_DISTANCE
+    start = math.sqrt(max(uncertainty ** 2 - growth ** 2, 0.0))
+    truth = model_world.ModelWorld(beta=beta, uncertainty=start, seed=seed)
+    outcome: dict[str, TaskResult] = {}
+
+    async def go_to_door() -> str:
+        await clock.sleep(APPROACH_DISTANCE / APPROACH_SPEED)
+        truth.uncertainty = math.sqrt(truth.uncertainty ** 2 + growth ** 2) if uncertainty > 0 else 0.0
+        truth.true_error = truth.uncertainty
+        log.write(clock.now(), "motion", task="go-to-door", distance=APPROACH_DISTANCE,
+                  uncertainty=truth.uncertainty)
+        return "at-door"
+
+    async def traverse_door() -> str:
+        control = TaskControl(descriptions, TASK, model_world.modules(truth), truth, clock, log, config)
+        outcome["result"] = await control.run()
+        return outcome["result"].actuator_action
+
+    machine = drive_from_room_a_to_room_b(go_to_door, traverse_door)
+    exit_state = await machine.run(clock, log)
+    return Episode(beta, uncertainty, world, outcome["result"], machine.path, exit_state, log)
+
+
+def run_door(beta: float, uncertainty: float, world: str = "model", seed: int = 0,
+             log: EventLog | None = None) -> Episode:
+    """:func:`door_episode` on the simulated clock."""
+    return asyncio.run(door_episode(beta, uncertainty, world, seed, log))
+
+
+@dataclass
+class Row:
+    type: int
+    beta: float
+    uncertainty: str
+    paper_actions: tuple[str, ...]
+    paper_action: str
+    sequences: Counter
+    actuator_actions: Counter
+
+    @property
+    def most_frequent(self) -> tuple[tuple[str, ...], str]:
+        (sequence, _), = self.sequences.most_common(1)
+        (action, _), = self.actuator_actions.most_common(1)
+        return sequence, action
+
+    @property
+    def match(self) -> bool:
+        sequence, action = self.most_frequent
+        return sequence == self.paper_actions and action == self.paper_action
+
+
+def table72(world: str = "model", runs: int = 1, seed: int = 0,
+            rows: Sequence[tuple] = TABLE_72) -> list[Row]:
+    """Every row of Table 7.2 run ``runs`` times (seeds ``seed``, ``seed+1``, ...)."""
+    descriptions = door_descriptions()
+    out = []
+    for kind, beta, level, actions, action in rows:
+        sequences: Counter = Counter()
+        actuator: Counter = Counter()
+        for k in range(runs):
+            e = asyncio.run(door_episode(beta, UNCERTAINTY[level], world, seed + k, descriptions=descriptions))
+            sequences[tuple(e.result.actions)] += 1
+            actuator[e.result.actuator_action] += 1
+        out.append(Row(kind, beta, level, tuple(actions), action, sequences, actuator))
+    return out
