@@ -15,7 +15,16 @@ from importlib.metadata import PackageNotFoundError, version
 
 from sensorplan.descriptions.errors import DescriptionError
 
-from . import check_command, examples_command, export_command, tree_command, voi_command
+from . import (
+    check_command,
+    door_command,
+    examples_command,
+    export_command,
+    sweep_command,
+    table72_command,
+    tree_command,
+    voi_command,
+)
 from .errors import BadInput
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
@@ -37,6 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    door_command.register(commands)
+    table72_command.register(commands)
+    sweep_command.register(commands)
     check_command.register(commands)
     voi_command.register(commands)
     tree_command.register(commands)

@@ -163,9 +163,11 @@ class TaskControl:
         now = self.clock.now()
         module_of = {}
         requests: list[Request] = []
+        limited: list[tuple[str, Request]] = []
         for name, request in list(self.pending.items()):
             if not self.watch.may_grant(name):
                 del self.pending[name]
+                limited.append((name, request))
                 self.modules[name].rejected(request, "grant limit", self.links[name])
                 self.log.write(now, "reject", module=name, model=request.model, reason="grant limit")
                 continue
@@ -187,6 +189,10 @@ class TaskControl:
         compiled = self.compile(requests)
         cycle = Cycle(len(self.cycles) + 1, now, compiled.problem.delta, dict(compiled.priors),
                       dict(self.world.variables()))
+        for name, request in limited:
+            cycle.evaluations.append({"module": name, "model": request.model, "sensors": dict(request.times),
+                                      "cost": None, "evsi": None, "ratio": None, "granted": False,
+                                      "reason": "grant limit", "running": False})
         assessments = assess_all(compiled.problem, self.config.semantics)
         candidates = [Candidate(a.name, self._ratio(a.evsi, compiled.problem.sensory_action(a.name).costs),
                                 compiled.requests[a.name].sensors) for a in assessments]

@@ -24,6 +24,7 @@ from typing import Any
 
 from sensorplan.descriptions.code import library_root
 from sensorplan.descriptions.loader import Descriptions, load
+from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import Clock, SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
 from sensorplan.planner.log import EventLog
@@ -180,3 +181,9 @@ def table72(world: str = "model", runs: int = 1, seed: int = 0,
             actuator[e.result.actuator_action] += 1
         out.append(Row(kind, beta, level, tuple(actions), action, sequences, actuator))
     return out
+
+
+def module_requests(uncertainty: float) -> list:
+    """The requests the three modules of the model world make at ``uncertainty`` metres."""
+    world = model_world.ModelWorld(beta=90.0, uncertainty=uncertainty)
+    return [Request(m.model, m.times) for m in model_world.modules(world) if m.wants_sensors()]

@@ -83,7 +83,8 @@ class ModelWorld:
 
 
 class _RuleModule:
-    """A module that asks once per change of state until it has had its grant."""
+    """A module that asks for its sensors when the task starts and after every report,
+    until the planner says it has had its grants for this task (sec. 5.3)."""
 
     name = ""
     model = ""
@@ -93,6 +94,7 @@ class _RuleModule:
         self.world = world
         self.done = False
         self.working = False
+        self.busy_until = 0.0
 
     def wants_sensors(self) -> bool:
         return True
@@ -105,6 +107,8 @@ class _RuleModule:
         self._ask(link)
 
     def updated(self, link: Link) -> None:
+        if self.working and link.clock.now() >= self.busy_until:
+            self.working = False  # this module's own report has been taken in
         self._ask(link)
 
     def rejected(self, request: Request, reason: str, link: Link) -> None:
@@ -119,6 +123,7 @@ class _RuleModule:
 
     def granted(self, grant: Grant, link: Link) -> None:
         self.working = True
+        self.busy_until = link.clock.now() + grant.duration
         report, changes = self.work()
         link.report(grant, report, grant.duration, changes)
 

@@ -160,7 +160,7 @@ def test_exported_networks_are_read_by_pgmpy(capsys, tmp_path, fmt):
     model = reader(path=str(path)).get_model()
     assert set(model.nodes()) == {"pos", "door", "finder_sonars", "beta_est_linestriper", "pinger_sonars"}
     pos = model.get_cpds("pos")
-    assert np.allclose(pos.values, [1 - np.exp(-0.5), np.exp(-0.5)])
+    assert np.allclose(pos.values, [0.8, 0.2])  # the piecewise prior at 10 cm
     pinger = model.get_cpds("pinger_sonars")
     assert np.allclose(pinger.values, [[0.0, 0.4], [1.0, 0.6]])
 

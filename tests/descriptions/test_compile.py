@@ -60,14 +60,15 @@ def test_state_dependent_models_follow_the_uncertainty(door):
     assert far.problem.sensing[1].likelihood[0, 0] == pytest.approx(0.95)
     # The prior of a correct position falls with the uncertainty.
     assert near.priors["pos_cor"] > far.priors["pos_cor"]
-    assert near.priors["pos_cor"] == pytest.approx(1 - np.exp(-0.5))
+    assert near.priors["pos_cor"] == pytest.approx(0.8)  # piecewise: 0.8 at 10 cm
+    assert far.priors["pos_cor"] == pytest.approx(0.8 - 0.4 * 0.2 / 0.4)
 
 
 def test_beliefs_in_the_state_override_the_priors_block_and_feed_prob(door):
     c = compile_task(door, "door_traverser", State({"uncertainty": 0.1}, {"door_open": 0.9}))
     assert c.priors["door_open"] == 0.9 and c.priors["door_closed"] == pytest.approx(0.1)
-    # U(go, pos_cor) = 80 * prob(door_open) (A.2)
-    assert c.problem.utilities["pos"][0, 0] == pytest.approx(72.0)
+    # U(go, pos_cor) = 100 * prob(door_open), after A.2's 80 * Prob_Door_Open
+    assert c.problem.utilities["pos"][0, 0] == pytest.approx(90.0)
 
 
 def test_split_state_separates_beliefs_from_variables(door):

@@ -1,0 +1,85 @@
+"""``sensorplan door``: one door scenario, cycle by cycle."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import sys
+
+from sensorplan.planner.log import EventLog
+from sensorplan.sim.door import UNCERTAINTY, door_episode, parse_uncertainty
+
+from .errors import BadInput
+from .output import format_table, print_json
+
+WORLDS = ("model", "sim")
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "door", help="drive through a door: the sensor planner's cycles, grants, reports and the action",
+        description="Drive from room A to the door, then run the door_traverser task with the finder, the beta "
+                    "estimator and the pinger until the robot goes through or aborts. Uncertainty levels: "
+                    + ", ".join(f"{k} = {v:g} m" for k, v in UNCERTAINTY.items()) + ", or a number of metres.")
+    parser.add_argument("--beta", required=True, type=float, metavar="DEGREES", help="the door's angle")
+    parser.add_argument("--uncertainty", required=True, metavar="small|medium|large|METRES",
+                        help="positional uncertainty on arrival at the door")
+    parser.add_argument("--world", choices=WORLDS, default="model", help="rule-based model world (default)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the world's noise")
+    parser.add_argument("--log", metavar="FILE", help="write every event as a JSON line to FILE")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.set_defaults(run=run)
+
+
+def check_world(world: str) -> None:
+    if world == "sim":
+        raise BadInput("--world sim: the pybullet world is not part of this version; use --world model")
+
+
+def run(args: argparse.Namespace) -> int:
+    check_world(args.world)
+    if not 0.0 <= args.beta <= 180.0:
+        raise BadInput(f"--beta {args.beta:g}: a door angle is between 0 and 180 degrees")
+    try:
+        uncertainty = parse_uncertainty(args.uncertainty)
+    except ValueError as exc:
+        raise BadInput(f"--{exc}") from None
+    log = EventLog(args.log) if args.log else EventLog()
+    try:
+        episode = asyncio.run(door_episode(args.beta, uncertainty, args.world, args.seed, log))
+    finally:
+        log.close()
+    if args.json:
+        print_json(episode.to_json())
+        return 0
+    out = sys.stdout
+    out.write(f"door at beta = {episode.beta:g} deg, positional uncertainty {episode.uncertainty:g} m, "
+              f"{episode.world} world\n")
+    motion = log.of("motion")
+    if motion:
+        out.write(f"go-to-door: {motion[0]['distance']:g} m driven, uncertainty now {motion[0]['uncertainty']:.3g} m\n")
+    for c in episode.result.cycles:
+        beliefs = ", ".join(f"P({z})={p:.3g}" for z, p in c.beliefs.items())
+        out.write(f"\ncycle {c.index}  t = {c.t:.2f} s  Delta = {c.delta:g}  uncertainty = "
+                  f"{c.state.get('uncertainty', float('nan')):.3g} m\n  beliefs: {beliefs}\n")
+        rows = [(e["module"], e["model"], "+".join(f"{s}={t:g}" for s, t in e["sensors"].items()),
+                 *((f"{e['cost']:g}", f"{e['evsi']:.4g}", f"{e['ratio']:.4g}", ">" if e["ratio"] > c.delta else "<=")
+                   if e["ratio"] is not None else ("", "", "", "")),
+                 ("yes" if e["granted"] else f"no ({e['reason']})") + (" (running)" if e["running"] else ""))
+                for e in c.evaluations]
+        if rows:
+            table = format_table(("module", "model", "sensors", "cost", "EVSI", "ratio", "", "granted"), rows,
+                                 right=(3, 4, 5))
+            out.write("".join(f"  {line}\n" for line in table.splitlines()))
+        else:
+            out.write("  no requests\n")
+        for r in c.reports:
+            after = ", ".join(f"P({z})={p:.3g}" for z, p in r["beliefs"].items())
+            change = f"; state {r['changes']}" if r["changes"] else ""
+            out.write(f"  -> {r['module']} reports {r['report']}{change}: {after}\n")
+    r = episode.result
+    eu = ", ".join(f"EU({a})={v:.4g}" for a, v in r.action_values.items())
+    out.write(f"\nacting now beats every request ({r.end}): {r.actuator_action} ({eu})\n")
+    out.write(f"actions: {', '.join(r.actions) or 'none'}; sensing time {r.sensing_time:.2f} s; "
+              f"ended in {episode.exit}\n")
+    return 0

@@ -1,0 +1,82 @@
+"""``sensorplan sweep``: each module's ratio across a range of a state variable (fig. 4.6)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from sensorplan.descriptions.compile import split_state
+from sensorplan.planner.sweep import frange, plot, sweep
+from sensorplan.sim.door import TASK as DOOR_TASK
+from sensorplan.sim.door import module_requests
+
+from .common import add_files, load_files, parse_request, parse_state
+from .errors import BadInput
+from .output import format_table, print_json
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "sweep", help="each module's ratio EVSI/cost across a range of one state variable (fig. 4.6)",
+        description="Compile the task at every value of a state variable and show each purposive module's "
+                    "ratio (eq. 4.4) against Delta. For door_traverser on the uncertainty, the requests are "
+                    "the model world's modules' at each value; otherwise give --request.")
+    add_files(parser)
+    parser.add_argument("--task", required=True, metavar="NAME")
+    parser.add_argument("--var", required=True, metavar="NAME", help="the state variable to sweep")
+    parser.add_argument("--range", required=True, metavar="START:STOP:STEP")
+    parser.add_argument("--state", action="append", default=[], metavar="KEY=VALUE",
+                        help="other state variables and beliefs, fixed across the sweep")
+    parser.add_argument("--request", action="append", default=[], metavar="MODEL:SENSOR=SECONDS[+...]",
+                        help="requests to evaluate at every value (default for door_traverser: the modules')")
+    parser.add_argument("--plot", metavar="FILE.png", help="draw the ratios and the Delta line to a PNG")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.set_defaults(run=run)
+
+
+def _range(text: str) -> list[float]:
+    parts = text.split(":")
+    try:
+        start, stop, step = (float(p) for p in parts)
+    except ValueError:
+        raise BadInput(f"--range {text!r}: expected START:STOP:STEP, e.g. 0:0.8:0.01") from None
+    try:
+        points = frange(start, stop, step)
+    except ValueError as exc:
+        raise BadInput(f"--range {text!r}: {exc}") from None
+    if len(points) > 100_000:
+        raise BadInput(f"--range {text!r}: {len(points)} points; at most 100000")
+    return points
+
+
+def run(args: argparse.Namespace) -> int:
+    points = _range(args.range)
+    if args.plot and Path(args.plot).suffix.lower() != ".png":
+        raise BadInput(f"--plot {args.plot}: the plot is a PNG; give a file name ending in .png")
+    descriptions = load_files(args)
+    task = descriptions.task(args.task)
+    base = split_state(parse_state(args.state), descriptions, task)
+    requests = [parse_request(r) for r in args.request]
+    if requests:
+        requests_at = lambda value: requests  # noqa: E731
+    elif args.task == DOOR_TASK and args.var == "uncertainty":
+        requests_at = module_requests
+    else:
+        raise BadInput("give the requests to evaluate with --request MODEL:SENSOR=SECONDS")
+    result = sweep(descriptions, args.task, args.var, points, requests_at, base)
+    if args.plot:
+        path = Path(args.plot)
+        if not path.parent.exists():
+            raise BadInput(f"--plot {path}: folder {path.parent} does not exist")
+        plot(result, args.var, args.task, str(path), {"uncertainty": "m", "beta": "deg"})
+    if args.json:
+        print_json({"task": args.task, "var": args.var, "delta": result[0].delta if result else None,
+                    "points": [{"value": p.value, "delta": p.delta, "ratios": p.ratios} for p in result]})
+        return 0
+    modules = sorted({m for p in result for m in p.ratios})
+    rows = [(f"{p.value:g}", *(f"{p.ratios[m]:.4g}{'*' if p.ratios[m] > p.delta else ''}" if m in p.ratios else "-"
+                              for m in modules)) for p in result]
+    sys.stdout.write(format_table((args.var, *modules), rows, right=tuple(range(len(modules) + 1))))
+    sys.stdout.write(f"* above Delta = {result[0].delta:g}" + (f"; plot in {args.plot}" if args.plot else "") + "\n")
+    return 0

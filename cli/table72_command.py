@@ -1,0 +1,56 @@
+"""``sensorplan table72``: the nine experiment types of Table 7.2 beside the paper's rows."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sensorplan.sim.door import table72
+
+from .door_command import WORLDS, check_world
+from .errors import BadInput
+from .output import format_table, print_json
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "table72", help="reproduce Table 7.2: the nine door experiments beside the paper's rows",
+        description="Run the nine experiment types of Table 7.2 (beta 5, 45, 90 degrees; small, medium, large "
+                    "uncertainty) and show the modules granted and the actuator action beside the paper's.")
+    parser.add_argument("--world", choices=WORLDS, default="model")
+    parser.add_argument("--runs", type=int, default=1, metavar="N", help="runs per row (seeds SEED, SEED+1, ...)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    check_world(args.world)
+    if args.runs < 1:
+        raise BadInput(f"--runs {args.runs}: give at least 1")
+    rows = table72(args.world, args.runs, args.seed)
+    if args.json:
+        doc = {"world": args.world, "runs": args.runs, "seed": args.seed, "rows": []}
+        for r in rows:
+            sequence, action = r.most_frequent
+            doc["rows"].append({
+                "type": r.type, "beta": r.beta, "uncertainty": r.uncertainty,
+                "paper": {"actions": list(r.paper_actions), "actuator_action": r.paper_action},
+                "actions": list(sequence), "actuator_action": action,
+                "sequences": {",".join(s): n for s, n in r.sequences.items()},
+                "actuator_actions": dict(r.actuator_actions),
+                "match": r.match,
+            })
+        doc["matches"] = sum(r.match for r in rows)
+        print_json(doc)
+        return 0
+    table = []
+    for r in rows:
+        sequence, action = r.most_frequent
+        counts = "" if args.runs == 1 else f"  ({r.sequences[sequence]}/{args.runs})"
+        table.append((r.type, f"{r.beta:g}", r.uncertainty, ", ".join(r.paper_actions), r.paper_action,
+                      ", ".join(sequence) + counts, action, "yes" if r.match else "NO"))
+    sys.stdout.write(format_table(("type", "beta", "uncertainty", "paper: actions", "action", "ours: actions",
+                                   "action", "match"), table, right=(0, 1)))
+    sys.stdout.write(f"{sum(r.match for r in rows)} of {len(rows)} rows match ({args.world} world)\n")
+    return 0

@@ -1,0 +1,84 @@
+"""Ratios of eq. 4.4 across a range of one state variable (fig. 4.6).
+
+For each value of the variable the task is compiled in that state with the
+requests the purposive modules would make there, and each module's ratio
+EVSI / cost is recorded beside Delta.  This is how a support module's utilities
+are engineered (sec. 4.5): its ratio must be below Delta where the productive
+modules can work, above it where only it can help, and below again beyond its range.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sensorplan.descriptions.compile import State, compile_task
+from sensorplan.descriptions.loader import Descriptions
+from sensorplan.descriptions.model import Request
+from sensorplan.influence import assess_all, sensing, values
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    value: float
+    delta: float
+    ratios: dict[str, float]
+
+
+def frange(start: float, stop: float, step: float) -> list[float]:
+    """start, start+step, ... up to stop inclusive (to rounding)."""
+    if not step > 0 or stop < start:
+        raise ValueError("a range needs START <= STOP and STEP > 0")
+    count = int(np.floor((stop - start) / step + 1e-9)) + 1
+    return [round(start + i * step, 12) for i in range(count)]
+
+
+def sweep(
+    descriptions: Descriptions,
+    task_name: str,
+    var: str,
+    points: Sequence[float],
+    requests_at: Callable[[float], Sequence[Request]],
+    base: State = State(),
+    semantics: sensing.Semantics = "paper",
+) -> list[SweepPoint]:
+    """One :class:`SweepPoint` per value; ratios keyed by purposive module."""
+    task = descriptions.task(task_name)
+    out = []
+    for value in points:
+        state = State({**base.variables, var: value}, base.beliefs)
+        requests = list(requests_at(value))
+        compiled = compile_task(descriptions, task_name, state, requests)
+        ratios: dict[str, float] = {}
+        for a in assess_all(compiled.problem, semantics):
+            request = compiled.requests[a.name]
+            module = descriptions.models[request.model].module(task.module_names()) or request.model
+            ratio = values.investment_ratio(a.evsi, compiled.problem.sensory_action(a.name).cost)
+            ratios[module] = max(ratio, ratios.get(module, -np.inf))
+        out.append(SweepPoint(value, compiled.problem.delta, ratios))
+    return out
+
+
+def plot(points: Sequence[SweepPoint], var: str, task: str, path: str, units: Mapping[str, str] | None = None) -> None:
+    """A PNG of each module's ratio against the variable, with the Delta line."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.add_subplot()
+    modules = sorted({m for p in points for m in p.ratios})
+    xs = [p.value for p in points]
+    for m in modules:
+        ax.plot(xs, [p.ratios.get(m, np.nan) for p in points], label=m, linewidth=1.8)
+    ax.plot(xs, [p.delta for p in points], "k--", linewidth=1.0, label="Delta = EU(A0)")
+    unit = (units or {}).get(var, "")
+    ax.set_xlabel(f"{var}{f' [{unit}]' if unit else ''}")
+    ax.set_ylabel("EU(A_i) = EVSI / cost (eq. 4.4)")
+    ax.set_title(f"{task}: ratio of each module's request against {var}")
+    finite = [r for p in points for r in p.ratios.values() if np.isfinite(r)] + [points[0].delta]
+    ax.set_ylim(0, max(finite) * 1.1 if finite else 1)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
