@@ -123,7 +123,9 @@ async def door_episode(
 
     async def go_to_door() -> str:
         await clock.sleep(APPROACH_DISTANCE / APPROACH_SPEED)
-        truth.uncertainty = math.sqrt(truth.uncertainty ** 2 + growth ** 2) if uncertainty > 0 else 0.0
+        # Odometry grows the start's uncertainty to sqrt(start^2 + growth^2), and the start was
+        # chosen so that this is the level asked for (levels under the growth start from 0).
+        truth.uncertainty = uncertainty
         truth.true_error = truth.uncertainty
         log.write(clock.now(), "motion", task="go-to-door", distance=APPROACH_DISTANCE,
                   uncertainty=truth.uncertainty)
