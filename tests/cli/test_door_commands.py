@@ -1,0 +1,102 @@
+"""door, table72 and sweep from the command line."""
+
+import json
+
+import pytest
+
+from sensorplan.cli.main import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_door_json_has_the_documented_fields(capsys):
+    code, out, _ = run(capsys, "door", "--beta", "90", "--uncertainty", "medium", "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert {"beta", "uncertainty", "world", "cycles", "actions", "actuator_action", "sensing_time"} <= set(doc)
+    assert doc["actions"] == ["beta_est", "finder", "pinger"] and doc["actuator_action"] == "go"
+    assert doc["uncertainty"] == 0.18 and doc["world"] == "model"
+    first = doc["cycles"][0]
+    assert {r["module"] for r in first["requests"]} == {"finder", "beta_est"}
+    assert all("ratio" in r and "granted" in r for r in first["requests"])
+
+
+def test_door_account_shows_requests_ratios_grants_reports_and_beliefs(capsys):
+    code, out, _ = run(capsys, "door", "--beta", "5", "--uncertainty", "small")
+    assert code == 0
+    assert "cycle 1" in out and "pinger_sonars" in out and "-> pinger reports shut" in out
+    assert "P(door_open)=0" in out
+    assert out.rstrip().endswith("ended in aborted")
+
+
+def test_door_log_is_json_lines(capsys, tmp_path):
+    log = tmp_path / "run.jsonl"
+    assert run(capsys, "door", "--beta", "45", "--uncertainty", "large", "--log", str(log))[0] == 0
+    events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
+    assert events[0] == "tec_task" and "actuator_action" in events and events[-1] == "tec_done"
+
+
+def test_door_accepts_metres(capsys):
+    code, out, _ = run(capsys, "door", "--beta", "90", "--uncertainty", "0.3", "--json")
+    assert code == 0 and json.loads(out)["actions"][0] == "finder"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["door", "--beta", "90", "--uncertainty", "huge"], "expected small, medium, large or metres"),
+    (["door", "--beta", "400", "--uncertainty", "small"], "between 0 and 180"),
+    (["door", "--beta", "90", "--uncertainty", "small", "--world", "sim"], "--world sim"),
+    (["door", "--uncertainty", "small"], "required: --beta"),
+    (["table72", "--runs", "0"], "at least 1"),
+    (["sweep", "--task", "door_traverser", "--var", "uncertainty", "--range", "0:1"], "START:STOP:STEP"),
+    (["sweep", "--task", "door_traverser", "--var", "uncertainty", "--range", "1:0:0.1"], "STEP > 0"),
+    (["sweep", "--task", "door_traverser", "--var", "uncertainty", "--range", "0:1:0.5", "--plot", "x.svg"],
+     "ending in .png"),
+    (["sweep", "--task", "door_traverser", "--var", "beta", "--range", "0:1:0.5"], "give the requests"),
+])
+def test_bad_door_command_lines_exit_2(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_table72_json_matches_every_row(capsys):
+    code, out, _ = run(capsys, "table72", "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["world"] == "model" and len(doc["rows"]) == 9 and doc["matches"] == 9
+    row6 = doc["rows"][5]
+    assert row6["paper"] == {"actions": ["beta_est", "finder", "pinger"], "actuator_action": "go"}
+    assert row6["sequences"] == {"beta_est,finder,pinger": 1} and row6["actuator_actions"] == {"go": 1}
+
+
+def test_table72_with_runs_counts_sequences(capsys):
+    code, out, _ = run(capsys, "table72", "--runs", "3", "--seed", "11")
+    assert code == 0 and "(3/3)" in out and "9 of 9 rows match" in out
+
+
+def test_sweep_json_and_plot(capsys, tmp_path):
+    png = tmp_path / "f.png"
+    code, out, _ = run(capsys, "sweep", "--task", "door_traverser", "--var", "uncertainty", "--range", "0:0.8:0.01",
+                       "--plot", str(png), "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["task"] == "door_traverser" and doc["var"] == "uncertainty" and doc["delta"] == 0.05
+    assert len(doc["points"]) == 81
+    at = {round(p["value"], 2): p["ratios"] for p in doc["points"]}
+    assert "pinger" in at[0.05] and "pinger" not in at[0.3]  # the pinger asks only when its beam clears
+    assert at[0.05]["finder"] < 0.05 < at[0.3]["finder"] and at[0.6]["finder"] < 0.05
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_sweep_with_requests_on_another_task(capsys):
+    from sensorplan.descriptions.code import library_root
+
+    lottery = [str(p) for p in sorted((library_root() / "lottery").glob("*.desc"))]
+    code, out, _ = run(capsys, "sweep", *lottery, "--task", "lottery", "--var", "stime", "--range", "1:3:1",
+                       "--request", "loose:phone=2", "--json")
+    assert code == 0
+    ratios = [p["ratios"]["loose"] for p in json.loads(out)["points"]]
+    assert ratios == pytest.approx([27.16 / 2] * 3)
