@@ -92,7 +92,9 @@ class TaskControl:
         self.watch = ProgressWatch(config.grant_limit, config.time_limit)
         self.links = {name: Link(clock, name) for name in self.modules}
         self.beliefs: dict[str, float] = {}      # tracked beliefs, by world state
-        self.pending: dict[str, Request] = {}    # latest request of each module
+        # The latest request of each module for each of its models (one model per sensor
+        # alternative, sec. 4.4.3).
+        self.pending: dict[tuple[str, str], Request] = {}
         self.running: dict[int, tuple[Grant, SensoryAction]] = {}
         self.cycles: list[Cycle] = []
         self.order: list[str] = []
@@ -115,7 +117,7 @@ class TaskControl:
 
     # -- events ------------------------------------------------------------------------
     def _on_request(self, event: Requested) -> None:
-        self.pending[event.module] = event.request
+        self.pending[(event.module, event.request.model)] = event.request
         self.log.write(self.clock.now(), "request", module=event.module, model=event.request.model,
                        sensors=dict(event.request.times))
 
@@ -164,9 +166,9 @@ class TaskControl:
         module_of = {}
         requests: list[Request] = []
         limited: list[tuple[str, Request]] = []
-        for name, request in list(self.pending.items()):
+        for (name, model), request in list(self.pending.items()):
             if not self.watch.may_grant(name):
-                del self.pending[name]
+                del self.pending[(name, model)]
                 limited.append((name, request))
                 self.modules[name].rejected(request, "grant limit", self.links[name])
                 self.log.write(now, "reject", module=name, model=request.model, reason="grant limit")
@@ -195,7 +197,7 @@ class TaskControl:
                                       "reason": "grant limit", "running": False})
         assessments = assess_all(compiled.problem, self.config.semantics)
         candidates = [Candidate(a.name, self._ratio(a.evsi, compiled.problem.sensory_action(a.name).costs),
-                                compiled.requests[a.name].sensors) for a in assessments]
+                                compiled.requests[a.name].sensors, module_of[a.name][0]) for a in assessments]
         tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
         decisions = decide(candidates, tokens, compiled.problem.delta)
         for a, c, dec in zip(assessments, candidates, decisions):
@@ -213,7 +215,7 @@ class TaskControl:
                     self.log.write(now, "preempt", module=name, model=request.model, ratio=c.ratio,
                                    reason=dec.reason)
                 continue
-            del self.pending[name]
+            del self.pending[(name, request.model)]
             if dec.granted:
                 grant = Grant(name, request, now)
                 self.running[grant.id] = (grant, compiled.problem.sensory_action(a.name))

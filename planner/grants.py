@@ -19,11 +19,17 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Candidate:
-    """A request as the grant rule sees it: its name, ratio (eq. 4.4) and sensor set."""
+    """A request as the grant rule sees it: its name, ratio (eq. 4.4) and sensor set.
+
+    ``group`` names the purposive module: of one module's requests for different
+    sensor alternatives (sec. 4.4.3) at most the best-ranked is granted, so that no
+    token is held by an alternative the module would hand back at once.
+    """
 
     name: str
     ratio: float
     sensors: tuple[str, ...]
+    group: str | None = None
 
 
 @dataclass(frozen=True)
@@ -44,10 +50,14 @@ def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: fl
     free = dict(tokens)
     ranked = sorted(range(len(candidates)), key=lambda i: -candidates[i].ratio)
     decisions: dict[int, Decision] = {}
+    served: set[str] = set()
     for i in ranked:
         c = candidates[i]
         if not c.ratio > delta:
             decisions[i] = Decision(c.name, False, "below delta")
+            continue
+        if c.group is not None and c.group in served:
+            decisions[i] = Decision(c.name, False, "alternative granted")
             continue
         taken = [s for s in c.sensors if free[s] < 1]
         if taken:
@@ -55,5 +65,7 @@ def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: fl
             continue
         for s in c.sensors:
             free[s] -= 1
+        if c.group is not None:
+            served.add(c.group)
         decisions[i] = Decision(c.name, True, "granted")
     return [decisions[i] for i in range(len(candidates))]

@@ -209,3 +209,26 @@ def test_the_real_clock_runs_the_same_door_episode_as_the_simulated_one(beta, le
     assert concurrent.result.actions == simulated.result.actions
     assert concurrent.result.actuator_action == simulated.result.actuator_action
     assert concurrent.result.sensing_time == pytest.approx(simulated.result.sensing_time, rel=0.1)
+
+
+def test_a_module_with_two_sensor_alternatives_gets_its_better_model(tmp_path):
+    files = dict(PROBE)
+    files["sensors.desc"] = '%% sensor "arm" { 1 "stime" } sensor "eye" { 1 "stime" }\n'
+    files["models.desc"] = PROBE["models.desc"] + '''
+mmodel "slow_eye" { reports { yes no } world_states { on off }
+    probs { P( yes | on ) = "0.95" P( no | on ) = "0.05" P( yes | off ) = "0.05" P( no | off ) = "0.95" } }
+'''
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    d = load(sorted(tmp_path.glob("*.desc")))
+
+    class TwoWays(Scripted):
+        def start(self, link):
+            link.request(Request("slow", {"arm": 10.0}), 0.0)
+            link.request(Request("slow_eye", {"eye": 10.0}), 0.01)
+
+    result, control = run(d, [TwoWays("slow", 10.0)])
+    first = control.cycles[0]
+    assert {e["model"]: e["granted"] for e in first.evaluations} == {"slow": False, "slow_eye": True}
+    assert next(e for e in first.evaluations if e["model"] == "slow")["reason"] == "alternative granted"
+    assert result.actions == ["slow"]

@@ -53,3 +53,12 @@ def test_granted_requests_never_use_more_tokens_than_exist_and_all_beat_delta(it
     for x, cand in zip(d, c):
         if not x.granted and cand.ratio > delta:
             assert x.reason.endswith("taken")
+
+
+def test_of_one_modules_sensor_alternatives_only_the_best_is_granted():
+    c = [Candidate("beta_est:linestriper", 0.6, ("linestriper",), "beta_est"),
+         Candidate("beta_est:stereo", 0.8, ("stereo",), "beta_est"),
+         Candidate("pinger", 0.3, ("sonars",), "pinger")]
+    d = decide(c, {"linestriper": 1, "stereo": 1, "sonars": 1}, 0.05)
+    assert granted(d) == ["beta_est:stereo", "pinger"]
+    assert d[0].reason == "alternative granted"
