@@ -11,7 +11,7 @@ from sensorplan.planner.sweep import frange, plot, sweep
 from sensorplan.sim.door import TASK as DOOR_TASK
 from sensorplan.sim.door import module_requests
 
-from .common import add_files, load_files, parse_request, parse_state
+from .common import add_files, add_task, load_files, parse_request, parse_state
 from .errors import BadInput
 from .output import format_table, print_json
 
@@ -23,13 +23,9 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "ratio (eq. 4.4) against Delta. For door_traverser on the uncertainty, the requests are "
                     "the model world's modules' at each value; otherwise give --request.")
     add_files(parser)
-    parser.add_argument("--task", required=True, metavar="NAME")
+    add_task(parser)
     parser.add_argument("--var", required=True, metavar="NAME", help="the state variable to sweep")
     parser.add_argument("--range", required=True, metavar="START:STOP:STEP")
-    parser.add_argument("--state", action="append", default=[], metavar="KEY=VALUE",
-                        help="other state variables and beliefs, fixed across the sweep")
-    parser.add_argument("--request", action="append", default=[], metavar="MODEL:SENSOR=SECONDS[+...]",
-                        help="requests to evaluate at every value (default for door_traverser: the modules')")
     parser.add_argument("--plot", metavar="FILE.png", help="draw the ratios and the Delta line to a PNG")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
@@ -64,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
         requests_at = module_requests
     else:
         raise BadInput("give the requests to evaluate with --request MODEL:SENSOR=SECONDS")
-    result = sweep(descriptions, args.task, args.var, points, requests_at, base)
+    result = sweep(descriptions, args.task, args.var, points, requests_at, base, args.semantics)
     if args.plot:
         path = Path(args.plot)
         if not path.parent.exists():
