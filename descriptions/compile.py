@@ -94,12 +94,12 @@ def _priors(task: Task, grouping: Grouping, state: State) -> dict[str, float]:
     return out
 
 
-def _likelihood(model: ModuleModel, states: Sequence[str], state: State, prob) -> np.ndarray:
+def _likelihood(model: ModuleModel, states: Sequence[str], state: State, env: Mapping[str, object]) -> np.ndarray:
     table = np.empty((len(model.reports), len(states)))
     for j, x in enumerate(model.report_names()):
         for l, z in enumerate(states):
             expr = model.probs[(x, z)]
-            value = expr.evaluate(state.variables, prob)
+            value = expr.evaluate_in(env)
             if not -SUM_TOLERANCE <= value <= 1.0 + SUM_TOLERANCE:
                 raise DescriptionError.at(expr.where, f"P( {x} | {z} ) = {value:g}{_at(expr, state)} is not a "
                                                       "probability; expected a value in [0, 1]")
@@ -126,7 +126,7 @@ def check_request(descriptions: Descriptions, task: Task, request: Request) -> M
         raise DescriptionError.at("--request", f"{request.label()}: no mmodel named '{request.model}' "
                                                f"(models of task '{task.name}': {known})")
     model = descriptions.models[request.model]
-    if model.module(task.module_names()) is None:
+    if model.module(task.module_set()) is None:
         raise DescriptionError.at("--request", f"{request.label()}: mmodel '{model.name}' is not a model of "
                                                f"any module of task '{task.name}' ({', '.join(task.module_names())})")
     if not request.times:
@@ -146,12 +146,96 @@ def request_cost(descriptions: Descriptions, request: Request, state: State) -> 
     costs = []
     for sensor_name, seconds in request.times.items():
         sensor = descriptions.sensors[sensor_name]
-        cost = sensor.cost.evaluate(state.with_variables(stime=seconds).variables)
+        cost = sensor.cost.evaluate_in({**state.variables, "stime": seconds})
         if cost < 0:
             raise DescriptionError.at(sensor.cost.where, f"sensor '{sensor_name}': cost {cost:g} at "
                                                          f"stime={seconds:g}; costs must be >= 0")
         costs.append(cost)
     return tuple(costs)
+
+
+class TaskCompiler:
+    """:func:`compile_task` for one task, with what does not change between cycles done once.
+
+    The grouping of states into variables, each model's table of expressions in its
+    variable's order, and the utilities' are prepared here; each cycle only
+    evaluates.  A model's P(x | z) is evaluated again only when a state variable it
+    reads (or, through ``prob``, a prior) has changed: the planning cycle
+    re-evaluates what the state change touches and reuses the rest.
+    """
+
+    CACHE_LIMIT = 8192
+
+    def __init__(self, descriptions: Descriptions, task_name: str) -> None:
+        self.d = descriptions
+        self.task = descriptions.task(task_name)
+        self.grouping = descriptions.variables(self.task)
+        if self.grouping.problems:
+            raise DescriptionError(self.grouping.problems)
+        self.actions = self.task.action_names()
+        self.utility_exprs = {v.name: [[self.task.utilities[(a, z)] for z in v.states] for a in self.actions]
+                              for v in self.grouping.variables}
+        self._models: dict[str, tuple] = {}
+        self._tables: dict[tuple, np.ndarray] = {}
+        self._checked: set[str] = set()
+
+    def _model(self, name: str) -> tuple:
+        if name not in self._models:
+            model = self.d.models[name]
+            var = self.grouping.variable_of(model.state_names()[0])
+            names = frozenset().union(*(e.names for e in model.probs.values()))
+            self._models[name] = (model, var, tuple(sorted(names - {"prob"})), "prob" in names)
+        return self._models[name]
+
+    def likelihood(self, name: str, state: State, env: Mapping[str, object], priors_key: tuple) -> np.ndarray:
+        model, var, reads, uses_prob = self._model(name)
+        key = (name, tuple(env.get(n) for n in reads), priors_key if uses_prob else None)
+        table = self._tables.get(key)
+        if table is None:
+            if len(self._tables) > self.CACHE_LIMIT:
+                self._tables.clear()
+            table = _likelihood(model, var.states, state, env)
+            table.flags.writeable = False
+            self._tables[key] = table
+        return table
+
+    def compile(self, state: State, requests: Sequence[Request]) -> Compiled:
+        task, grouping = self.task, self.grouping
+        priors = _priors(task, grouping, state)
+
+        def prob(z: str) -> float:
+            if z not in priors:
+                raise ValueError(f"prob({z!r}): '{z}' is not a world state of task '{task.name}'")
+            return priors[z]
+
+        env = {**state.variables, "prob": prob}
+        variables = tuple(StateVariable(v.name, v.states, np.array([priors[z] for z in v.states]))
+                          for v in grouping.variables)
+        utilities = {name: np.array([[e.evaluate_in(env) for e in row] for row in rows])
+                     for name, rows in self.utility_exprs.items()}
+        delta = task.delta.evaluate_in(env)
+        if delta <= 0:
+            raise DescriptionError.at(task.delta.where,
+                                      f"task '{task.name}': delta = {delta:g}; Delta must be > 0 (eq. 4.3)")
+        priors_key = tuple(priors.values())
+        sensing, by_label = [], {}
+        for request in requests:
+            label = request.label()
+            if label in by_label:
+                raise DescriptionError.at("--request", f"{label} is requested twice")
+            if label not in self._checked:
+                check_request(self.d, task, request)
+                self._checked.add(label)
+            model, var, _, _ = self._model(request.model)
+            costs = request_cost(self.d, request, state)
+            if not sum(costs) > 0:
+                raise DescriptionError.at("--request", f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
+                                                       "positive cost")
+            table = self.likelihood(request.model, state, env, priors_key)
+            sensing.append(SensoryAction.trusted(label, var.name, model.report_names(), table, costs))
+            by_label[label] = request
+        problem = SensingProblem.trusted(variables, self.actions, utilities, sensing, delta)
+        return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))
 
 
 def compile_task(
@@ -161,43 +245,10 @@ def compile_task(
     requests: Sequence[Request] = (),
 ) -> Compiled:
     """The sensing problem of ``task_name`` in ``state`` with ``requests`` as its sensory actions."""
-    task = descriptions.task(task_name)
-    grouping = descriptions.variables(task)
-    if grouping.problems:
-        raise DescriptionError(grouping.problems)
-    priors = _priors(task, grouping, state)
-
-    def prob(z: str) -> float:
-        if z not in priors:
-            raise ValueError(f"prob({z!r}): '{z}' is not a world state of task '{task.name}'")
-        return priors[z]
-
-    variables = tuple(StateVariable(v.name, v.states, np.array([priors[z] for z in v.states]))
-                      for v in grouping.variables)
-    utilities = {
-        v.name: np.array([[task.utilities[(a, z)].evaluate(state.variables, prob) for z in v.states]
-                          for a in task.action_names()])
-        for v in grouping.variables
-    }
-    delta = task.delta.evaluate(state.variables, prob)
-    if delta <= 0:
-        raise DescriptionError.at(task.delta.where, f"task '{task.name}': delta = {delta:g}; Delta must be > 0 (eq. 4.3)")
-    sensing, by_label = [], {}
-    for request in requests:
-        model = check_request(descriptions, task, request)
-        label = request.label()
-        if label in by_label:
-            raise DescriptionError.at("--request", f"{label} is requested twice")
-        var = grouping.variable_of(model.state_names()[0])
-        costs = request_cost(descriptions, request, state)
-        if not sum(costs) > 0:
-            raise DescriptionError.at("--request", f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
-                                                   "positive cost")
-        sensing.append(SensoryAction(label, var.name, model.report_names(),
-                                     _likelihood(model, var.states, state, prob), costs))
-        by_label[label] = request
-    problem = SensingProblem(variables, task.action_names(), utilities, tuple(sensing), delta)
-    return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))
+    compilers = descriptions.compilers
+    if task_name not in compilers:
+        compilers[task_name] = TaskCompiler(descriptions, task_name)
+    return compilers[task_name].compile(state, requests)
 
 
 def model_action(descriptions: Descriptions, compiled: Compiled, model_name: str,
@@ -209,5 +260,6 @@ def model_action(descriptions: Descriptions, compiled: Compiled, model_name: str
     def prob(z: str) -> float:
         return compiled.priors[z]
 
-    return SensoryAction(model.name, var.name, model.report_names(), _likelihood(model, var.states, state, prob))
+    env = {**state.variables, "prob": prob}
+    return SensoryAction(model.name, var.name, model.report_names(), _likelihood(model, var.states, state, env))
 

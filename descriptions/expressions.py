@@ -133,8 +133,10 @@ def compile_expression(
 
     ``symbols`` are declared names that stand for themselves; ``functions`` are a
     trusted file's own functions.  ``evaluate(variables, prob=None)`` returns a
-    float; ``names`` are the state variables it needs (plus ``prob`` when it asks
-    for beliefs, and any file function it calls, which may read anything).
+    float, and ``evaluate_in(env)`` the same from one prepared mapping (the hot
+    path: variables plus ``prob``).  ``names`` are the state variables it needs (plus
+    ``prob`` when it asks for beliefs, and any file function it calls, which may read
+    anything); an expression with none is evaluated once, here.
     """
     functions = dict(functions or {})
     source = expr.source.strip()
@@ -152,33 +154,44 @@ def compile_expression(
     variables = frozenset(free - set(symbols))
     tree = ast.fix_missing_locations(_Floats().visit(tree))
     code = compile(tree, f"<{expr.where}>", "eval")
-    fixed: dict[str, object] = {**CONSTANTS, **FUNCTIONS, **functions, **{s: s for s in symbols}}
+    namespace: dict[str, object] = {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **functions,
+                                    **{s: s for s in symbols}}
     depends = variables | ({"prob"} & called) | (called & set(functions))
 
-    def evaluate(values: Mapping[str, float], prob: Callable[[str], float] | None = None) -> float:
-        missing = sorted(n for n in variables if n not in values)
-        if missing:
-            raise DescriptionError.at(
-                expr.where,
-                f"{expr.source!r} needs the state variable{'s' if len(missing) > 1 else ''} "
-                f"{', '.join(missing)}; give {' '.join(f'--state {m}=VALUE' for m in missing)}",
-            )
-        namespace = {**fixed, **{n: values[n] for n in variables}}
-        if prob is not None:
-            namespace["prob"] = prob
-        elif "prob" in called:
-            raise DescriptionError.at(expr.where, f"prob() cannot be used here: {expr.source!r}")
+    def fail(message: str) -> DescriptionError:
+        return DescriptionError.at(expr.where, message)
+
+    def evaluate_in(env: Mapping[str, object]) -> float:
+        """The value in ``env``: the state variables, and ``prob`` where beliefs may be read."""
         try:
-            result = eval(code, {"__builtins__": {}}, namespace)  # noqa: S307 - checked AST, no builtins
+            result = eval(code, namespace, env)  # noqa: S307 - checked AST, no builtins
+        except NameError as exc:
+            missing = sorted(n for n in variables if n not in env)
+            if missing:
+                raise fail(f"{expr.source!r} needs the state variable{'s' if len(missing) > 1 else ''} "
+                           f"{', '.join(missing)}; give {' '.join(f'--state {m}=VALUE' for m in missing)}") from None
+            if "prob" in called and "prob" not in env:
+                raise fail(f"prob() cannot be used here: {expr.source!r}") from None
+            raise fail(f"evaluating {expr.source!r} failed: NameError: {exc}") from None
         except DescriptionError:
             raise
         except Exception as exc:  # noqa: BLE001 - any failure is the file's, reported at its place
-            raise DescriptionError.at(expr.where,
-                                      f"evaluating {expr.source!r} failed: {type(exc).__name__}: {exc}") from None
+            raise fail(f"evaluating {expr.source!r} failed: {type(exc).__name__}: {exc}") from None
+        if type(result) is float and result - result == 0.0:  # the common case: a finite float
+            return result
         if isinstance(result, bool):
-            result = float(result)
+            return float(result)
         if not isinstance(result, (int, float, np.floating, np.integer)) or not math.isfinite(float(result)):
-            raise DescriptionError.at(expr.where, f"{expr.source!r} gives {result!r}; expected a finite number")
+            raise fail(f"{expr.source!r} gives {result!r}; expected a finite number")
         return float(result)
 
-    return replace(expr, evaluate=evaluate, names=frozenset(depends))
+    if not depends:
+        constant = evaluate_in({})
+
+        def evaluate_in(env: Mapping[str, object], _value: float = constant) -> float:  # noqa: F811
+            return _value
+
+    def evaluate(values: Mapping[str, float], prob: Callable[[str], float] | None = None) -> float:
+        return evaluate_in(values if prob is None else {**values, "prob": prob})
+
+    return replace(expr, evaluate=evaluate, evaluate_in=evaluate_in, names=frozenset(depends))

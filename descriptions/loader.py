@@ -8,7 +8,7 @@ has been checked, and everything wrong with the files is raised as one
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .code import is_library_file, refuse_untrusted, run_code
@@ -28,6 +28,8 @@ class Descriptions:
     sensors: dict[str, Sensor]
     tasks: dict[str, Task]
     models: dict[str, ModuleModel]
+    #: One compiler per task, made on first use (sensorplan.descriptions.compile).
+    compilers: dict = field(default_factory=dict, compare=False, repr=False)
 
     def task(self, name: str) -> Task:
         if name not in self.tasks:
@@ -37,7 +39,8 @@ class Descriptions:
 
     def models_for(self, task: Task) -> list[ModuleModel]:
         """The models of the task's purposive modules, in file order."""
-        return [m for m in self.models.values() if m.module(task.module_names()) is not None]
+        modules = task.module_set()
+        return [m for m in self.models.values() if m.module(modules) is not None]
 
     def variables(self, task: Task) -> Grouping:
         """The task's world states grouped into variables by its module models."""

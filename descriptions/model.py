@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any, Mapping
+from collections.abc import Collection, Mapping
+from typing import Any
 
 
 @dataclass(frozen=True, order=True)
@@ -47,6 +48,7 @@ class Expression:
     source: str
     where: Location
     evaluate: Any = field(default=None, compare=False, repr=False)
+    evaluate_in: Any = field(default=None, compare=False, repr=False)
     names: frozenset[str] = field(default=frozenset(), compare=False)
     #: The names in the head of the entry this expression belongs to, as written:
     #: (a, z) of U( a , z ), (x, z) of P( x | z ), (z,) of P( z ).
@@ -93,6 +95,9 @@ class Task:
     def module_names(self) -> tuple[str, ...]:
         return tuple(m.text for m in self.modules)
 
+    def module_set(self) -> frozenset[str]:
+        return frozenset(m.text for m in self.modules)
+
 
 @dataclass(frozen=True)
 class ModuleModel:
@@ -110,15 +115,20 @@ class ModuleModel:
     def state_names(self) -> tuple[str, ...]:
         return tuple(z.text for z in self.world_states)
 
-    def module(self, modules: tuple[str, ...]) -> str | None:
+    def module(self, modules: Collection[str]) -> str | None:
         """The purposive module this model describes, among ``modules``.
 
         A model belongs to module ``m`` when it is named ``m`` or ``m_SUFFIX``
         (one model per sensor alternative, sec. 4.4.3: ``beta_est_linestriper``);
         the longest such module name wins.
         """
-        owners = [m for m in modules if self.name == m or self.name.startswith(m + "_")]
-        return max(owners, key=len) if owners else None
+        names = modules if isinstance(modules, (set, frozenset)) else set(modules)
+        parts = self.name.split("_")
+        for k in range(len(parts), 0, -1):
+            candidate = "_".join(parts[:k])
+            if candidate in names:
+                return candidate
+        return None
 
 
 @dataclass(frozen=True)

@@ -144,9 +144,11 @@ def _constant_sum(exprs: Sequence[Expression], message: str) -> list[Problem]:
 
 def _task_models(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
     out = []
-    mine = [m for m in models if m.module(t.module_names()) is not None]
+    modules = t.module_set()
+    mine = [m for m in models if m.module(modules) is not None]
+    served = {m.module(modules) for m in mine}
     for module in t.modules:
-        if not any(m.module(t.module_names()) == module.text for m in mine):
+        if module.text not in served:
             out.append(Problem(module.where, f"task '{t.name}': module '{module.text}' has no model; expected an "
                                              f"mmodel named '{module.text}' or '{module.text}_<sensors>'"))
     own = set(t.state_names())

@@ -51,6 +51,14 @@ SEMANTICS: tuple[str, ...] = ("paper", "joint")
 ACTUATOR = "actuator_action"
 
 
+def _unchecked(cls, **fields):
+    """An instance of the frozen dataclass ``cls`` with ``fields``, skipping ``__post_init__``."""
+    obj = object.__new__(cls)
+    for k, v in fields.items():
+        object.__setattr__(obj, k, v)
+    return obj
+
+
 @dataclass(frozen=True)
 class StateVariable:
     """A world-state variable: its states and their prior P(z)."""
@@ -102,6 +110,12 @@ class SensoryAction:
         """C(A_i) = sum_h C_h(A_i) (eq. 4.4)."""
         return float(sum(self.costs))
 
+    @classmethod
+    def trusted(cls, name: str, variable: str, reports: tuple[str, ...], likelihood: np.ndarray,
+                costs: tuple[float, ...]) -> "SensoryAction":
+        """Build without checking, for a caller that has validated every field (the compiler)."""
+        return _unchecked(cls, name=name, variable=variable, reports=reports, likelihood=likelihood, costs=costs)
+
 
 @dataclass(frozen=True)
 class SensingProblem:
@@ -145,6 +159,12 @@ class SensingProblem:
                 raise ValueError(f"sensory action {s.name!r} reports on unknown variable {s.variable!r}")
             if s.likelihood.shape[1] != len(self.variable(s.variable).states):
                 raise ValueError(f"sensory action {s.name!r}: one likelihood column per state of {s.variable!r}")
+
+    @classmethod
+    def trusted(cls, variables, actions, utilities, sensing, delta) -> "SensingProblem":
+        """Build without checking, for a caller that has validated every field (the compiler)."""
+        return _unchecked(cls, variables=tuple(variables), actions=tuple(actions), utilities=dict(utilities),
+                          sensing=tuple(sensing), delta=float(delta))
 
     def variable(self, name: str) -> StateVariable:
         for v in self.variables:
@@ -226,25 +246,58 @@ def assess(
     return Assessment(s.name, semantics, baseline + gain, baseline, gain, s.cost)
 
 
-def assess_all(problem: SensingProblem, semantics: Semantics = "paper") -> list[Assessment]:
-    """Every sensory action of ``problem``, vectorised per variable (the hot path)."""
+@dataclass(frozen=True)
+class Valuation:
+    """Every sensory action of a problem valued at once: arrays in ``problem.sensing`` order."""
+
+    names: tuple[str, ...]
+    evsi: np.ndarray
+    eu_informed: np.ndarray
+    eu_baseline: np.ndarray
+    cost: np.ndarray
+
+    @property
+    def ratio(self) -> np.ndarray:
+        """EVSI / C(A_i) (eq. 4.2, 4.4); costs must be > 0."""
+        if np.any(self.cost <= 0):
+            raise ValueError("a sensory action's cost must be positive")
+        return self.evsi / self.cost
+
+
+def valuation(problem: SensingProblem, semantics: Semantics = "paper") -> Valuation:
+    """EVSI of every sensory action, vectorised per variable (the planner's hot path)."""
     check_semantics(semantics)
-    results: dict[str, Assessment] = {}
-    for var in problem.variables:
-        group = [s for s in problem.sensing if s.variable == var.name]
-        if not group:
-            continue
-        utility = problem.utilities[var.name]
-        other = _other(problem, var.name) if semantics == "joint" else np.zeros(len(problem.actions))
-        n = max(len(s.reports) for s in group)
-        stacked = np.zeros((len(group), n, len(var.states)))
-        for i, s in enumerate(group):
-            stacked[i, : len(s.reports)] = s.likelihood
+    m = len(problem.sensing)
+    evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
+    by_variable: dict[str, list[int]] = {}
+    for i, s in enumerate(problem.sensing):
+        by_variable.setdefault(s.variable, []).append(i)
+    for name, index in by_variable.items():
+        var = problem.variable(name)
+        utility = problem.utilities[name]
+        other = _other(problem, name) if semantics == "joint" else None
+        tables = [problem.sensing[i].likelihood for i in index]
+        if all(t.shape == tables[0].shape for t in tables):
+            stacked = np.stack(tables)
+        else:
+            stacked = np.zeros((len(tables), max(t.shape[0] for t in tables), len(var.states)))
+            for k, t in enumerate(tables):
+                stacked[k, : t.shape[0]] = t
         gains = values.evsi_batch(var.prior, stacked, utility, other)
-        baseline = float(np.max(values.expected_utilities(var.prior, utility) + other))
-        for s, g in zip(group, gains):
-            results[s.name] = Assessment(s.name, semantics, baseline + float(g), baseline, float(g), s.cost)
-    return [results[s.name] for s in problem.sensing]
+        base = values.expected_utilities(var.prior, utility)
+        best = float(np.max(base if other is None else base + other))
+        evsi[index] = gains
+        baseline[index] = best
+        informed[index] = best + gains
+    cost = np.array([s.cost for s in problem.sensing])
+    return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost)
+
+
+def assess_all(problem: SensingProblem, semantics: Semantics = "paper") -> list[Assessment]:
+    """Every sensory action of ``problem`` as an :class:`Assessment`."""
+    v = valuation(problem, semantics)
+    return [Assessment(n, semantics, float(i), float(b), float(g), float(c))
+            for n, i, b, g, c in zip(v.names, v.eu_informed, v.eu_baseline, v.evsi, v.cost)]
 
 
 def evpi(

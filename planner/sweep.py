@@ -54,7 +54,7 @@ def sweep(
         ratios: dict[str, float] = {}
         for a in assess_all(compiled.problem, semantics):
             request = compiled.requests[a.name]
-            module = descriptions.models[request.model].module(task.module_names()) or request.model
+            module = descriptions.models[request.model].module(task.module_set()) or request.model
             ratio = values.investment_ratio(a.evsi, compiled.problem.sensory_action(a.name).cost)
             ratios[module] = max(ratio, ratios.get(module, -np.inf))
         out.append(SweepPoint(value, compiled.problem.delta, ratios))

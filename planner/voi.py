@@ -96,7 +96,7 @@ def value_of_information(
     for m in descriptions.models_for(task):
         a = assess(problem, model_action(descriptions, compiled, m.name, state), semantics)
         variable = compiled.grouping.variable_of(m.state_names()[0]).name
-        models.append(ModelValue(m.name, m.module(task.module_names()) or "", variable,
+        models.append(ModelValue(m.name, m.module(task.module_set()) or "", variable,
                                  a.evsi, a.eu_informed, a.eu_baseline))
     assessments = assess_all(problem, semantics)
     decisions = decide(
