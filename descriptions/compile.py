@@ -11,7 +11,7 @@ evaluation, and any problem is reported at the expression's place.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
@@ -20,7 +20,7 @@ import numpy as np
 from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
 
 from .errors import DescriptionError
-from .expressions import RESERVED
+from .expressions import RESERVED, evaluate_group
 from .loader import Descriptions
 from .model import ModuleModel, Request, Task
 from .validate import SUM_TOLERANCE
@@ -94,23 +94,32 @@ def _priors(task: Task, grouping: Grouping, state: State) -> dict[str, float]:
     return out
 
 
-def _likelihood(model: ModuleModel, states: Sequence[str], state: State, env: Mapping[str, object]) -> np.ndarray:
-    table = np.empty((len(model.reports), len(states)))
-    for j, x in enumerate(model.report_names()):
-        for l, z in enumerate(states):
-            expr = model.probs[(x, z)]
-            value = expr.evaluate_in(env)
-            if not -SUM_TOLERANCE <= value <= 1.0 + SUM_TOLERANCE:
-                raise DescriptionError.at(expr.where, f"P( {x} | {z} ) = {value:g}{_at(expr, state)} is not a "
-                                                      "probability; expected a value in [0, 1]")
-            table[j, l] = min(max(value, 0.0), 1.0)
-    for l, z in enumerate(states):
-        total = table[:, l].sum()
-        if abs(total - 1.0) > SUM_TOLERANCE:
-            expr = model.probs[(model.report_names()[0], z)]
-            raise DescriptionError.at(expr.where, f"mmodel '{model.name}': P( . | {z} ) sums to {total:g}"
-                                                  f"{_at(expr, state)}; expected 1")
-        table[:, l] /= total
+def _likelihood(model: ModuleModel, states: Sequence[str], state: State, env: Mapping[str, object],
+                evaluate: Callable[[Mapping[str, object]], list[float]] | None = None) -> np.ndarray:
+    """P(x | z) of ``model`` evaluated in ``env``, rows its reports, columns ``states``; checked.
+
+    Plain Python until the one array at the end: the tables are small and many.
+    ``evaluate`` is the model's grouped evaluator, when the caller has one.
+    """
+    reports = model.report_names()
+    q = len(states)
+    flat = evaluate(env) if evaluate is not None else [model.probs[(x, z)].evaluate_in(env)
+                                                       for x in reports for z in states]
+    if min(flat) < -SUM_TOLERANCE or max(flat) > 1.0 + SUM_TOLERANCE:
+        k = next(k for k, v in enumerate(flat) if not -SUM_TOLERANCE <= v <= 1.0 + SUM_TOLERANCE)
+        expr = model.probs[(reports[k // q], states[k % q])]
+        raise DescriptionError.at(expr.where, f"P( {reports[k // q]} | {states[k % q]} ) = {flat[k]:g}"
+                                              f"{_at(expr, state)} is not a probability; expected a value in [0, 1]")
+    table = np.array(flat).reshape(len(reports), q)
+    totals = table.sum(axis=0) if q > 4 else [sum(flat[l::q]) for l in range(q)]
+    for l in range(q):
+        if abs(totals[l] - 1.0) > SUM_TOLERANCE:
+            expr = model.probs[(reports[0], states[l])]
+            raise DescriptionError.at(expr.where, f"mmodel '{model.name}': P( . | {states[l]} ) sums to "
+                                                  f"{totals[l]:g}{_at(expr, state)}; expected 1")
+    if any(totals[l] != 1.0 for l in range(q)):
+        table = np.clip(table, 0.0, 1.0)
+        table /= table.sum(axis=0)
     return table
 
 
@@ -178,26 +187,44 @@ class TaskCompiler:
         self._models: dict[str, tuple] = {}
         self._tables: dict[tuple, np.ndarray] = {}
         self._checked: set[str] = set()
+        self._costs: dict[tuple, tuple[float, ...]] = {}
+        self._cost_reads: dict[str, tuple[str, ...]] = {}
 
     def _model(self, name: str) -> tuple:
         if name not in self._models:
             model = self.d.models[name]
             var = self.grouping.variable_of(model.state_names()[0])
             names = frozenset().union(*(e.names for e in model.probs.values()))
-            self._models[name] = (model, var, tuple(sorted(names - {"prob"})), "prob" in names)
+            group = evaluate_group([model.probs[(x, z)] for x in model.report_names() for z in var.states])
+            self._models[name] = (model, var, tuple(sorted(names - {"prob"})), "prob" in names,
+                                  model.report_names(), group)
         return self._models[name]
 
     def likelihood(self, name: str, state: State, env: Mapping[str, object], priors_key: tuple) -> np.ndarray:
-        model, var, reads, uses_prob = self._model(name)
+        model, var, reads, uses_prob, _, group = self._model(name)
         key = (name, tuple(env.get(n) for n in reads), priors_key if uses_prob else None)
         table = self._tables.get(key)
         if table is None:
             if len(self._tables) > self.CACHE_LIMIT:
                 self._tables.clear()
-            table = _likelihood(model, var.states, state, env)
+            table = _likelihood(model, var.states, state, env, group)
             table.flags.writeable = False
             self._tables[key] = table
         return table
+
+    def costs(self, request: Request, state: State) -> tuple[float, ...]:
+        """C_h(t_h) of a request, evaluated again only when a variable a cost reads has changed."""
+        reads = self._cost_reads.get(request.label())
+        if reads is None:
+            names = frozenset().union(*(self.d.sensors[s].cost.names for s in request.times))
+            reads = self._cost_reads[request.label()] = tuple(sorted(names - {"stime"}))
+        key = (request.label(), tuple(state.variables.get(n) for n in reads))
+        costs = self._costs.get(key)
+        if costs is None:
+            if len(self._costs) > self.CACHE_LIMIT:
+                self._costs.clear()
+            costs = self._costs[key] = request_cost(self.d, request, state)
+        return costs
 
     def compile(self, state: State, requests: Sequence[Request]) -> Compiled:
         task, grouping = self.task, self.grouping
@@ -226,13 +253,13 @@ class TaskCompiler:
             if label not in self._checked:
                 check_request(self.d, task, request)
                 self._checked.add(label)
-            model, var, _, _ = self._model(request.model)
-            costs = request_cost(self.d, request, state)
+            model, var, _, _, reports, _ = self._model(request.model)
+            costs = self.costs(request, state)
             if not sum(costs) > 0:
                 raise DescriptionError.at("--request", f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
                                                        "positive cost")
             table = self.likelihood(request.model, state, env, priors_key)
-            sensing.append(SensoryAction.trusted(label, var.name, model.report_names(), table, costs))
+            sensing.append(SensoryAction.trusted(label, var.name, reports, table, costs))
             by_label[label] = request
         problem = SensingProblem.trusted(variables, self.actions, utilities, sensing, delta)
         return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))

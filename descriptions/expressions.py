@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import ast
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -194,4 +194,31 @@ def compile_expression(
     def evaluate(values: Mapping[str, float], prob: Callable[[str], float] | None = None) -> float:
         return evaluate_in(values if prob is None else {**values, "prob": prob})
 
-    return replace(expr, evaluate=evaluate, evaluate_in=evaluate_in, names=frozenset(depends))
+    return replace(expr, evaluate=evaluate, evaluate_in=evaluate_in, names=frozenset(depends),
+                   compiled=(tree.body, namespace))
+
+
+def evaluate_group(exprs: Sequence[Expression]) -> Callable[[Mapping[str, object]], list[float]]:
+    """One evaluator for several checked expressions of one file (a model's table).
+
+    The expressions are evaluated as one tuple, one ``eval`` for all; if that fails
+    or gives anything but finite floats, each is evaluated alone so that the error
+    names its own place.
+    """
+    namespaces = {id(e.compiled[1]) for e in exprs}
+    if len(namespaces) != 1:
+        return lambda env: [e.evaluate_in(env) for e in exprs]
+    namespace = exprs[0].compiled[1]
+    code = compile(ast.fix_missing_locations(ast.Expression(ast.Tuple([e.compiled[0] for e in exprs], ast.Load()))),
+                   "<table>", "eval")
+
+    def evaluate(env: Mapping[str, object]) -> list[float]:
+        try:
+            values = eval(code, namespace, env)  # noqa: S307 - checked ASTs, no builtins
+        except Exception:  # noqa: BLE001 - let each expression report its own place
+            return [e.evaluate_in(env) for e in exprs]
+        if all(type(v) is float and v - v == 0.0 for v in values):
+            return list(values)
+        return [e.evaluate_in(env) for e in exprs]
+
+    return evaluate

@@ -49,6 +49,8 @@ class Expression:
     where: Location
     evaluate: Any = field(default=None, compare=False, repr=False)
     evaluate_in: Any = field(default=None, compare=False, repr=False)
+    #: The checked expression's syntax tree and the names it is evaluated among.
+    compiled: Any = field(default=None, compare=False, repr=False)
     names: frozenset[str] = field(default=frozenset(), compare=False)
     #: The names in the head of the entry this expression belongs to, as written:
     #: (a, z) of U( a , z ), (x, z) of P( x | z ), (z,) of P( z ).
@@ -146,8 +148,12 @@ class Request:
         return tuple(self.times)
 
     def label(self) -> str:
-        """``MODEL:SENSOR=SECONDS+SENSOR=SECONDS``, the command-line spelling."""
-        return self.model + ":" + "+".join(f"{s}={t:g}" for s, t in self.times.items())
+        """``MODEL:SENSOR=SECONDS+SENSOR=SECONDS``, the command-line spelling (made once)."""
+        text = self.__dict__.get("_label")
+        if text is None:
+            text = self.model + ":" + "+".join(f"{s}={t:g}" for s, t in self.times.items())
+            object.__setattr__(self, "_label", text)
+        return text
 
 
 @dataclass(frozen=True)

@@ -54,8 +54,7 @@ ACTUATOR = "actuator_action"
 def _unchecked(cls, **fields):
     """An instance of the frozen dataclass ``cls`` with ``fields``, skipping ``__post_init__``."""
     obj = object.__new__(cls)
-    for k, v in fields.items():
-        object.__setattr__(obj, k, v)
+    obj.__dict__.update(fields)
     return obj
 
 

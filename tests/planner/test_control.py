@@ -190,7 +190,10 @@ def test_a_run_cut_off_mid_way_leaves_a_valid_log(tmp_path):
 
     log.listen(crash)
     with pytest.raises(Crash):
-        asyncio.run(door_episode(90, UNCERTAINTY["large"], log=log))
+        try:
+            asyncio.run(door_episode(90, UNCERTAINTY["large"], log=log))
+        finally:
+            log.close()
     lines = path.read_text().splitlines()
     records = [json.loads(line) for line in lines]  # every line written is whole
     assert path.read_text().endswith("\n")
