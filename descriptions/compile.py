@@ -18,6 +18,7 @@ from types import MappingProxyType
 import numpy as np
 
 from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+from sensorplan.influence.sensing import attach_batches
 
 from .errors import DescriptionError
 from .expressions import RESERVED, evaluate_group
@@ -185,7 +186,7 @@ class TaskCompiler:
         self.utility_exprs = {v.name: [[self.task.utilities[(a, z)] for z in v.states] for a in self.actions]
                               for v in self.grouping.variables}
         self._models: dict[str, tuple] = {}
-        self._tables: dict[tuple, np.ndarray] = {}
+        self._tables: dict[tuple, tuple[np.ndarray, list[float]]] = {}
         self._checked: set[str] = set()
         self._costs: dict[tuple, tuple[float, ...]] = {}
         self._cost_reads: dict[str, tuple[str, ...]] = {}
@@ -200,7 +201,9 @@ class TaskCompiler:
                                   model.report_names(), group)
         return self._models[name]
 
-    def likelihood(self, name: str, state: State, env: Mapping[str, object], priors_key: tuple) -> np.ndarray:
+    def likelihood(self, name: str, state: State, env: Mapping[str, object],
+                   priors_key: tuple) -> tuple[np.ndarray, list[float]]:
+        """The model's table in this state, and the same as a flat list (for batching)."""
         model, var, reads, uses_prob, _, group = self._model(name)
         key = (name, tuple(env.get(n) for n in reads), priors_key if uses_prob else None)
         table = self._tables.get(key)
@@ -209,7 +212,7 @@ class TaskCompiler:
                 self._tables.clear()
             table = _likelihood(model, var.states, state, env, group)
             table.flags.writeable = False
-            self._tables[key] = table
+            table = self._tables[key] = (table, table.ravel().tolist())
         return table
 
     def costs(self, request: Request, state: State) -> tuple[float, ...]:
@@ -246,6 +249,7 @@ class TaskCompiler:
                                       f"task '{task.name}': delta = {delta:g}; Delta must be > 0 (eq. 4.3)")
         priors_key = tuple(priors.values())
         sensing, by_label = [], {}
+        batches: dict[str, tuple[list[int], list[float], list[float], tuple[int, int]]] = {}
         for request in requests:
             label = request.label()
             if label in by_label:
@@ -258,10 +262,18 @@ class TaskCompiler:
             if not sum(costs) > 0:
                 raise DescriptionError.at("--request", f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
                                                        "positive cost")
-            table = self.likelihood(request.model, state, env, priors_key)
+            table, flat = self.likelihood(request.model, state, env, priors_key)
+            batch = batches.setdefault(var.name, ([], [], [], table.shape))
+            if batch[3] == table.shape:
+                batch[0].append(len(sensing))
+                batch[1].extend(flat)
+                batch[2].append(sum(costs))
             sensing.append(SensoryAction.trusted(label, var.name, reports, table, costs))
             by_label[label] = request
         problem = SensingProblem.trusted(variables, self.actions, utilities, sensing, delta)
+        if all(len(b[0]) == sum(1 for s in sensing if s.variable == v) for v, b in batches.items()):
+            attach_batches(problem, {v: (np.array(index), np.array(flat).reshape(len(index), *shape),
+                                         np.array(cost)) for v, (index, flat, cost, shape) in batches.items()})
         return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))
 
 

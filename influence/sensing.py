@@ -263,32 +263,52 @@ class Valuation:
         return self.evsi / self.cost
 
 
-def valuation(problem: SensingProblem, semantics: Semantics = "paper") -> Valuation:
-    """EVSI of every sensory action, vectorised per variable (the planner's hot path)."""
-    check_semantics(semantics)
-    m = len(problem.sensing)
-    evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
+def attach_batches(problem: SensingProblem, batches: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
+    """Give ``problem`` its sensory actions already stacked per variable.
+
+    ``batches[v] = (indices into problem.sensing, likelihoods (k, n, q), costs (k,))``
+    for every variable with sensory actions; a compiler that builds the tables
+    anyway saves :func:`valuation` from stacking them again.
+    """
+    problem.__dict__["_batches"] = dict(batches)
+
+
+def _batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    attached = problem.__dict__.get("_batches")
+    if attached is not None:
+        return attached
     by_variable: dict[str, list[int]] = {}
     for i, s in enumerate(problem.sensing):
         by_variable.setdefault(s.variable, []).append(i)
+    out = {}
     for name, index in by_variable.items():
-        var = problem.variable(name)
-        utility = problem.utilities[name]
-        other = _other(problem, name) if semantics == "joint" else None
         tables = [problem.sensing[i].likelihood for i in index]
         if all(t.shape == tables[0].shape for t in tables):
             stacked = np.stack(tables)
         else:
-            stacked = np.zeros((len(tables), max(t.shape[0] for t in tables), len(var.states)))
+            stacked = np.zeros((len(tables), max(t.shape[0] for t in tables), tables[0].shape[1]))
             for k, t in enumerate(tables):
                 stacked[k, : t.shape[0]] = t
+        out[name] = (np.array(index), stacked, np.array([problem.sensing[i].cost for i in index]))
+    return out
+
+
+def valuation(problem: SensingProblem, semantics: Semantics = "paper") -> Valuation:
+    """EVSI of every sensory action, vectorised per variable (the planner's hot path)."""
+    check_semantics(semantics)
+    m = len(problem.sensing)
+    evsi, informed, baseline, cost = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
+    for name, (index, stacked, costs) in _batches(problem).items():
+        var = problem.variable(name)
+        utility = problem.utilities[name]
+        other = _other(problem, name) if semantics == "joint" else None
+        cost[index] = costs
         gains = values.evsi_batch(var.prior, stacked, utility, other)
         base = values.expected_utilities(var.prior, utility)
         best = float(np.max(base if other is None else base + other))
         evsi[index] = gains
         baseline[index] = best
         informed[index] = best + gains
-    cost = np.array([s.cost for s in problem.sensing])
     return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost)
 
 

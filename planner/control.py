@@ -19,8 +19,9 @@ import numpy as np
 from sensorplan.descriptions.compile import Compiled, State, compile_task
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import SensoryAction, action_values, assess_all, values
+from sensorplan.influence import SensoryAction, action_values
 from sensorplan.influence import sensing
+from sensorplan.influence.sensing import valuation
 
 from .beliefs import bayes_update, depends_on
 from .bus import BusDriver
@@ -157,9 +158,11 @@ class TaskControl:
             self._on_report(event)
 
     # -- the grant-sensor state --------------------------------------------------------
-    def _ratio(self, evsi: float, costs: tuple[float, ...]) -> float:
-        cost = max(costs) if self.config.idle_sensor_cost else sum(costs)
-        return values.investment_ratio(evsi, cost)
+    def _ratios(self, problem, valued) -> np.ndarray:
+        """Eq. 4.4 for every request, or with the idle-sensor rule the dearest sensor's cost (4.4.5)."""
+        if not self.config.idle_sensor_cost:
+            return valued.ratio
+        return valued.evsi / np.array([max(problem.sensory_action(n).costs) for n in valued.names])
 
     def _plan(self) -> Cycle:
         now = self.clock.now()
@@ -195,17 +198,20 @@ class TaskControl:
             cycle.evaluations.append({"module": name, "model": request.model, "sensors": dict(request.times),
                                       "cost": None, "evsi": None, "ratio": None, "granted": False,
                                       "reason": "grant limit", "running": False})
-        assessments = assess_all(compiled.problem, self.config.semantics)
-        candidates = [Candidate(a.name, self._ratio(a.evsi, compiled.problem.sensory_action(a.name).costs),
-                                compiled.requests[a.name].sensors, module_of[a.name][0]) for a in assessments]
+        problem = compiled.problem
+        valued = valuation(problem, self.config.semantics)
+        ratios = self._ratios(problem, valued)
+        candidates = [Candidate(label, ratio, compiled.requests[label].sensors, module_of[label][0])
+                      for label, ratio in zip(valued.names, ratios.tolist())]
         tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
-        decisions = decide(candidates, tokens, compiled.problem.delta)
-        for a, c, dec in zip(assessments, candidates, decisions):
-            name, gid = module_of[a.name]
-            request = compiled.requests[a.name]
+        decisions = decide(candidates, tokens, problem.delta)
+        for label, evsi, cost, c, dec in zip(valued.names, valued.evsi.tolist(), valued.cost.tolist(),
+                                             candidates, decisions):
+            name, gid = module_of[label]
+            request = compiled.requests[label]
             entry = {"module": name, "model": request.model, "sensors": dict(request.times),
-                     "cost": float(sum(compiled.problem.sensory_action(a.name).costs)), "evsi": a.evsi,
-                     "ratio": c.ratio, "granted": dec.granted, "reason": dec.reason, "running": gid is not None}
+                     "cost": cost, "evsi": evsi, "ratio": c.ratio, "granted": dec.granted, "reason": dec.reason,
+                     "running": gid is not None}
             cycle.evaluations.append(entry)
             if gid is not None:
                 if not dec.granted:
@@ -218,7 +224,7 @@ class TaskControl:
             del self.pending[(name, request.model)]
             if dec.granted:
                 grant = Grant(name, request, now)
-                self.running[grant.id] = (grant, compiled.problem.sensory_action(a.name))
+                self.running[grant.id] = (grant, problem.sensory_action(label))
                 self.watch.granted(name)
                 self.order.append(name)
                 cycle.granted.append(name)

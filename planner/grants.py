@@ -16,6 +16,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Candidate:
@@ -48,14 +50,16 @@ def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: fl
     sensor with no token count.
     """
     free = dict(tokens)
-    ranked = sorted(range(len(candidates)), key=lambda i: -candidates[i].ratio)
-    decisions: dict[int, Decision] = {}
+    ratios = np.fromiter((c.ratio for c in candidates), float, len(candidates))
+    ranked = np.argsort(-ratios, kind="stable").tolist()
+    decisions: list[Decision | None] = [None] * len(candidates)
     served: set[str] = set()
-    for i in ranked:
+    for position, i in enumerate(ranked):
         c = candidates[i]
         if not c.ratio > delta:
-            decisions[i] = Decision(c.name, False, "below delta")
-            continue
+            for j in ranked[position:]:  # the rest rank lower still
+                decisions[j] = Decision(candidates[j].name, False, "below delta")
+            break
         if c.group is not None and c.group in served:
             decisions[i] = Decision(c.name, False, "alternative granted")
             continue
@@ -68,4 +72,4 @@ def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: fl
         if c.group is not None:
             served.add(c.group)
         decisions[i] = Decision(c.name, True, "granted")
-    return [decisions[i] for i in range(len(candidates))]
+    return decisions  # type: ignore[return-value]
