@@ -1,97 +1,213 @@
-"""EVSI of m candidate requests: the vectorised path beside pgmpy and pyAgrum.
+"""sensorplan's speed beside baselines measured in the same run.
 
-For m binary reports about one binary state with two actuator actions, the time to
-value every request (a) by sensorplan's vectorised path (``assess_all``), (b) by
-per-candidate pgmpy queries (P(x) and P(z | x) by variable elimination), and (c) by
-pyAgrum solving the influence diagram once per observation arc.  Every baseline is
-measured in the same run; the table prints medians and ratios.
+    python benchmarks/run.py [--quick] [--repeat N]
 
-    python benchmarks/run.py [--repeat N]
+Three tables, medians of repeated runs:
+
+1. planning cycle: m requests with n reports about one variable of q states, two
+   actions.  "cycle" is the whole cycle from a state change to decided grants
+   (re-evaluating every state-dependent table and utility from the descriptions,
+   EVSI of every request, ranking, token-constrained grants); "EVSI+rank" is the
+   valuation and grant step alone.  Baselines: the direct numpy formula on the
+   same arrays (EVSI of all m and an argsort), pyAgrum solving the influence
+   diagram once without and once with each observation arc, and per-candidate
+   pgmpy queries of P(x) and P(z | x).  pyAgrum comes with the test extra; without
+   it its column is left out.
+2. descriptions: parse, validate and compile a generated set of 1000 module models,
+   beside reading the same files and parsing every quoted expression with
+   Python's own ``ast``.
+3. door episode: wall time of a model-world door episode against the simulated time
+   it covers.
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
+import os
 import platform
 import statistics
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-from sensorplan.influence import SensingProblem, SensoryAction, StateVariable, assess_all, to_influence_diagram
-from sensorplan.influence import values
-from sensorplan.influence.network import ChanceNetwork, ChanceVariable
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "tests"))
+
+from generate import generate  # noqa: E402
+
+from sensorplan.descriptions.compile import State, compile_task  # noqa: E402
+from sensorplan.descriptions.loader import load  # noqa: E402
+from sensorplan.descriptions.model import Request  # noqa: E402
+from sensorplan.influence import to_influence_diagram, values  # noqa: E402
+from sensorplan.influence.network import ChanceNetwork, ChanceVariable  # noqa: E402
+from sensorplan.influence.sensing import valuation  # noqa: E402
+from sensorplan.planner.grants import allocate  # noqa: E402
+
+TOKENS = {"s0": 3, "s1": 2}
 
 
-def problem(m: int, seed: int = 0) -> SensingProblem:
-    rng = np.random.default_rng(seed)
-    z = StateVariable("z", ("open", "closed"), np.array([0.6, 0.4]))
-    sensing = []
-    for i in range(m):
-        hit = rng.uniform(0.5, 0.99, size=2)
-        likelihood = np.array([[hit[0], 1 - hit[1]], [1 - hit[0], hit[1]]])
-        sensing.append(SensoryAction(f"m{i}", "z", ("yes", "no"), likelihood, (float(rng.uniform(1, 10)),)))
-    return SensingProblem((z,), ("go", "abort"), {"z": np.array([[15.0, -30.0], [-15.0, 15.0]])},
-                          tuple(sensing), 0.05)
-
-
-def by_pgmpy(p: SensingProblem) -> list[float]:
-    z = p.variables[0]
-    u = p.utilities["z"]
-    out = []
-    for s in p.sensing:
-        net = ChanceNetwork([ChanceVariable("z", z.states, (), z.prior),
-                             ChanceVariable("x", s.reports, ("z",), s.likelihood)])
-        p_x = net.query(["x"])
-        informed = sum(p_x[j] * values.report_values(net.query(["z"], {"x": x})[None], u)[0]
-                       for j, x in enumerate(s.reports))
-        out.append(informed - values.eu_uninformed(z.prior, u))
-    return out
-
-
-def by_pyagrum(p: SensingProblem) -> list[float]:
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from support.pyagrum_bridge import pyagrum_meu
-
-    base = pyagrum_meu(to_influence_diagram(p))
-    return [pyagrum_meu(to_influence_diagram(p, [s.name])) - base for s in p.sensing]
-
-
-def median_time(fn, repeat: int) -> float:
+def median_time(fn, repeat: int, inner: int = 1) -> float:
+    """Median seconds of ``fn()`` over ``repeat`` timings of ``inner`` calls each."""
     times = []
     for _ in range(repeat):
         start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
+        for _ in range(inner):
+            fn()
+        times.append((time.perf_counter() - start) / inner)
     return statistics.median(times)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5)
-    args = parser.parse_args()
-    print(f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}, "
-          f"numpy {np.__version__}")
+def machine() -> str:
+    cpus = os.cpu_count()
+    return (f"{platform.machine()} {platform.processor() or ''} {cpus} cpus, Python {platform.python_version()}, "
+            f"numpy {np.__version__}").replace("  ", " ")
+
+
+def _grant(problem, sensors):
+    v = valuation(problem)
+    return allocate(v.ratio, sensors, TOKENS, problem.delta)
+
+
+def pgmpy_evsi(problem) -> list[float]:
+    """EVSI of each request from pgmpy queries of P(x) and P(z | x)."""
+    var = problem.variables[0]
+    u = problem.utilities[var.name]
+    out = []
+    for s in problem.sensing:
+        net = ChanceNetwork([ChanceVariable("z", var.states, (), var.prior),
+                             ChanceVariable("x", s.reports, ("z",), s.likelihood)])
+        p_x = net.query(["x"])
+        informed = 0.0
+        for j, x in enumerate(s.reports):
+            if p_x[j] > 0:
+                informed += p_x[j] * values.report_values(net.query(["z"], {"x": x})[None], u)[0]
+        out.append(informed - values.eu_uninformed(var.prior, u))
+    return out
+
+
+def pyagrum_evsi(problem) -> list[float]:
+    from support.pyagrum_bridge import pyagrum_meu
+
+    base = pyagrum_meu(to_influence_diagram(problem))
+    return [pyagrum_meu(to_influence_diagram(problem, [s.name])) - base for s in problem.sensing]
+
+
+def planning_cycle(repeat: int, quick: bool) -> None:
     try:
         import pyagrum  # noqa: F401
         have_pyagrum = True
     except ImportError:
         have_pyagrum = False
-    header = f"{'m':>5} {'sensorplan':>12} {'pgmpy':>12} {'pyAgrum':>12} {'pgmpy/ours':>11} {'pyAgrum/ours':>13}"
+    print("\n1. planning cycle (median per cycle; ratios are baseline / ours)")
+    header = (f"{'m':>5} {'n':>2} {'q':>2} {'cycle':>10} {'EVSI+rank':>10} {'numpy':>10} {'rank/numpy':>10} "
+              f"{'pgmpy':>10} {'pgmpy/cyc':>10} {'pyAgrum':>10} {'pyAgrum/cyc':>11}")
     print(header)
     print("-" * len(header))
-    for m in (1, 10, 100):
-        p = problem(m)
-        ours = [a.evsi for a in assess_all(p)]
-        assert np.allclose(ours, by_pgmpy(p), atol=1e-12)
-        t_ours = median_time(lambda: assess_all(p), max(args.repeat, 20))
-        t_pgmpy = median_time(lambda: by_pgmpy(p), args.repeat if m < 100 else 1)
-        t_agrum = median_time(lambda: by_pyagrum(p), args.repeat if m < 100 else 1) if have_pyagrum else float("nan")
-        print(f"{m:>5} {t_ours * 1e6:>10.0f}us {t_pgmpy * 1e3:>10.1f}ms {t_agrum * 1e3:>10.1f}ms "
-              f"{t_pgmpy / t_ours:>10.0f}x {t_agrum / t_ours:>12.0f}x")
+    sizes = [1, 10, 100] if quick else [1, 10, 100, 1000]
+    for q in (2, 8):
+        for n in (2, 4):
+            for m in sizes:
+                with tempfile.TemporaryDirectory() as folder:
+                    d = load(generate(Path(folder), m, n, q))
+                requests = [Request(f"m{i}", {"s0": 1.0 + i % 5}) for i in range(m)]
+                level = iter(np.linspace(0.0, 0.9, 10_000_000))
+
+                sensors = [r.sensors for r in requests]
+
+                def cycle():
+                    c = compile_task(d, "t", State({"level": float(next(level))}), requests)
+                    _grant(c.problem, sensors)
+
+                compiled = compile_task(d, "t", State({"level": 0.3}), requests)
+                problem = compiled.problem
+                inner = max(1, 2000 // m)
+                t_cycle = median_time(cycle, repeat, inner)
+                t_rank = median_time(lambda: _grant(problem, sensors), repeat, inner)
+                prior = problem.variables[0].prior
+                stacked = np.stack([s.likelihood for s in problem.sensing])
+                utility = problem.utilities[problem.variables[0].name]
+                costs = np.array([s.cost for s in problem.sensing])
+
+                def direct():
+                    np.argsort(-(values.evsi_batch(prior, stacked, utility) / costs))
+
+                t_direct = median_time(direct, repeat, inner)
+                ours = valuation(problem).evsi
+                line = (f"{m:>5} {n:>2} {q:>2} {t_cycle * 1e6:>8.0f}us {t_rank * 1e6:>8.0f}us "
+                        f"{t_direct * 1e6:>8.0f}us {t_rank / t_direct:>9.1f}x")
+                if m <= 100:
+                    assert np.allclose(ours, pgmpy_evsi(problem), atol=1e-9)
+                    t_pgmpy = median_time(lambda: pgmpy_evsi(problem), 1 if m == 100 else repeat)
+                    line += f" {t_pgmpy * 1e3:>8.1f}ms {t_pgmpy / t_cycle:>9.0f}x"
+                else:
+                    line += f" {'-':>10} {'-':>10}"
+                if have_pyagrum and m <= 100 and n == 2 and q == 2:
+                    assert np.allclose(ours, pyagrum_evsi(problem), atol=1e-9)
+                    t_agrum = median_time(lambda: pyagrum_evsi(problem), 1 if m == 100 else repeat)
+                    line += f" {t_agrum * 1e3:>8.1f}ms {t_agrum / t_cycle:>10.0f}x"
+                print(line, flush=True)
+    if not have_pyagrum:
+        print("(pyAgrum is not installed: pip install -e '.[test]' adds its column)")
+
+
+def descriptions(repeat: int) -> None:
+    import ast
+
+    print("\n2. descriptions: parse + validate + compile of 1000 module models")
+    with tempfile.TemporaryDirectory() as folder:
+        paths = generate(Path(folder), 1000)
+        requests = [Request(f"m{i}", {"s0": 1.0}) for i in range(1000)]
+
+        def ours():
+            d = load(paths)
+            compile_task(d, "t", State({"level": 0.3}), requests)
+
+        def baseline():
+            for p in paths:
+                for piece in p.read_text().split('"')[1::2]:
+                    try:
+                        ast.parse(piece, mode="eval")
+                    except SyntaxError:
+                        pass
+
+        t_ours = median_time(ours, max(1, repeat // 2))
+        t_base = median_time(baseline, repeat)
+    print(f"   sensorplan: {t_ours * 1e3:.0f} ms (target < 1000 ms); reading the files and ast-parsing every "
+          f"quoted string: {t_base * 1e3:.0f} ms; ratio {t_ours / t_base:.1f}x")
+
+
+def door_episode(repeat: int) -> None:
+    from sensorplan.sim.door import UNCERTAINTY, door_descriptions
+    from sensorplan.sim.door import door_episode as episode
+
+    print("\n3. door episode (model world): simulated seconds per wall-clock second")
+    d = door_descriptions()
+    for beta, level in ((90, "medium"), (45, "large"), (5, "small")):
+        result = {}
+
+        def run():
+            result["e"] = asyncio.run(episode(beta, UNCERTAINTY[level], descriptions=d))
+
+        wall = median_time(run, repeat)
+        simulated = result["e"].result.sensing_time + 10.0  # + the 10 s drive to the door
+        print(f"   beta {beta:>2}, {level:<6}: {simulated:7.1f} s simulated in {wall * 1e3:6.1f} ms wall: "
+              f"{simulated / wall:,.0f}x faster than real time")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=7, help="timings per median")
+    parser.add_argument("--quick", action="store_true", help="m up to 100 only")
+    args = parser.parse_args()
+    print(f"machine: {machine()}")
+    planning_cycle(args.repeat, args.quick)
+    descriptions(args.repeat)
+    door_episode(args.repeat)
 
 
 if __name__ == "__main__":

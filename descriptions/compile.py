@@ -95,12 +95,12 @@ def _priors(task: Task, grouping: Grouping, state: State) -> dict[str, float]:
     return out
 
 
-def _likelihood(model: ModuleModel, states: Sequence[str], state: State, env: Mapping[str, object],
-                evaluate: Callable[[Mapping[str, object]], list[float]] | None = None) -> np.ndarray:
-    """P(x | z) of ``model`` evaluated in ``env``, rows its reports, columns ``states``; checked.
+def _likelihood_flat(model: ModuleModel, states: Sequence[str], state: State, env: Mapping[str, object],
+                     evaluate: Callable[[Mapping[str, object]], list[float]] | None = None) -> list[float]:
+    """P(x | z) of ``model`` in ``env``, row by row (reports) over ``states``; checked and normalised.
 
-    Plain Python until the one array at the end: the tables are small and many.
-    ``evaluate`` is the model's grouped evaluator, when the caller has one.
+    Plain Python: the tables are small and many.  ``evaluate`` is the model's grouped
+    evaluator, when the caller has one.
     """
     reports = model.report_names()
     q = len(states)
@@ -111,17 +111,22 @@ def _likelihood(model: ModuleModel, states: Sequence[str], state: State, env: Ma
         expr = model.probs[(reports[k // q], states[k % q])]
         raise DescriptionError.at(expr.where, f"P( {reports[k // q]} | {states[k % q]} ) = {flat[k]:g}"
                                               f"{_at(expr, state)} is not a probability; expected a value in [0, 1]")
-    table = np.array(flat).reshape(len(reports), q)
-    totals = table.sum(axis=0) if q > 4 else [sum(flat[l::q]) for l in range(q)]
+    totals = [sum(flat[l::q]) for l in range(q)]
     for l in range(q):
         if abs(totals[l] - 1.0) > SUM_TOLERANCE:
             expr = model.probs[(reports[0], states[l])]
             raise DescriptionError.at(expr.where, f"mmodel '{model.name}': P( . | {states[l]} ) sums to "
                                                   f"{totals[l]:g}{_at(expr, state)}; expected 1")
-    if any(totals[l] != 1.0 for l in range(q)):
-        table = np.clip(table, 0.0, 1.0)
-        table /= table.sum(axis=0)
-    return table
+    if any(t != 1.0 for t in totals) or min(flat) < 0.0 or max(flat) > 1.0:
+        flat = [min(max(v, 0.0), 1.0) for v in flat]
+        totals = [sum(flat[l::q]) for l in range(q)]
+        flat = [v / totals[k % q] for k, v in enumerate(flat)]
+    return flat
+
+
+def _likelihood(model: ModuleModel, states: Sequence[str], state: State, env: Mapping[str, object]) -> np.ndarray:
+    """:func:`_likelihood_flat` as an array: rows the reports, columns ``states``."""
+    return np.array(_likelihood_flat(model, states, state, env)).reshape(len(model.reports), len(states))
 
 
 def _at(expr, state: State) -> str:
@@ -186,7 +191,9 @@ class TaskCompiler:
         self.utility_exprs = {v.name: [[self.task.utilities[(a, z)] for z in v.states] for a in self.actions]
                               for v in self.grouping.variables}
         self._models: dict[str, tuple] = {}
-        self._tables: dict[tuple, tuple[np.ndarray, list[float]]] = {}
+        self._tables: dict[tuple, list[float]] = {}
+        self._groups: dict[str, Callable[[Mapping[str, object]], list[float]]] = {}
+        self._evaluated: set[str] = set()
         self._checked: set[str] = set()
         self._costs: dict[tuple, tuple[float, ...]] = {}
         self._cost_reads: dict[str, tuple[str, ...]] = {}
@@ -196,24 +203,26 @@ class TaskCompiler:
             model = self.d.models[name]
             var = self.grouping.variable_of(model.state_names()[0])
             names = frozenset().union(*(e.names for e in model.probs.values()))
-            group = evaluate_group([model.probs[(x, z)] for x in model.report_names() for z in var.states])
             self._models[name] = (model, var, tuple(sorted(names - {"prob"})), "prob" in names,
-                                  model.report_names(), group)
+                                  model.report_names())
         return self._models[name]
 
-    def likelihood(self, name: str, state: State, env: Mapping[str, object],
-                   priors_key: tuple) -> tuple[np.ndarray, list[float]]:
-        """The model's table in this state, and the same as a flat list (for batching)."""
-        model, var, reads, uses_prob, _, group = self._model(name)
+    def likelihood(self, name: str, state: State, env: Mapping[str, object], priors_key: tuple) -> list[float]:
+        """The model's table in this state as a flat list, rows its reports."""
+        model, var, reads, uses_prob, _ = self._model(name)
         key = (name, tuple(env.get(n) for n in reads), priors_key if uses_prob else None)
-        table = self._tables.get(key)
-        if table is None:
+        flat = self._tables.get(key)
+        if flat is None:
             if len(self._tables) > self.CACHE_LIMIT:
                 self._tables.clear()
-            table = _likelihood(model, var.states, state, env, group)
-            table.flags.writeable = False
-            table = self._tables[key] = (table, table.ravel().tolist())
-        return table
+            group = self._groups.get(name)
+            if group is None and name in self._evaluated:
+                # Evaluated again: worth one eval for the whole table from now on.
+                group = self._groups[name] = evaluate_group(
+                    [model.probs[(x, z)] for x in model.report_names() for z in var.states])
+            self._evaluated.add(name)
+            flat = self._tables[key] = _likelihood_flat(model, var.states, state, env, group)
+        return flat
 
     def costs(self, request: Request, state: State) -> tuple[float, ...]:
         """C_h(t_h) of a request, evaluated again only when a variable a cost reads has changed."""
@@ -248,8 +257,8 @@ class TaskCompiler:
             raise DescriptionError.at(task.delta.where,
                                       f"task '{task.name}': delta = {delta:g}; Delta must be > 0 (eq. 4.3)")
         priors_key = tuple(priors.values())
-        sensing, by_label = [], {}
-        batches: dict[str, tuple[list[int], list[float], list[float], tuple[int, int]]] = {}
+        rows: list[tuple] = []
+        by_label: dict[str, Request] = {}
         for request in requests:
             label = request.label()
             if label in by_label:
@@ -257,24 +266,49 @@ class TaskCompiler:
             if label not in self._checked:
                 check_request(self.d, task, request)
                 self._checked.add(label)
-            model, var, _, _, reports, _ = self._model(request.model)
+            model, var, _, _, reports = self._model(request.model)
             costs = self.costs(request, state)
             if not sum(costs) > 0:
                 raise DescriptionError.at("--request", f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
                                                        "positive cost")
-            table, flat = self.likelihood(request.model, state, env, priors_key)
-            batch = batches.setdefault(var.name, ([], [], [], table.shape))
-            if batch[3] == table.shape:
-                batch[0].append(len(sensing))
-                batch[1].extend(flat)
-                batch[2].append(sum(costs))
-            sensing.append(SensoryAction.trusted(label, var.name, reports, table, costs))
+            rows.append((label, var, reports, self.likelihood(request.model, state, env, priors_key), costs))
             by_label[label] = request
+        sensing, batches = _stack(rows)
         problem = SensingProblem.trusted(variables, self.actions, utilities, sensing, delta)
-        if all(len(b[0]) == sum(1 for s in sensing if s.variable == v) for v, b in batches.items()):
-            attach_batches(problem, {v: (np.array(index), np.array(flat).reshape(len(index), *shape),
-                                         np.array(cost)) for v, (index, flat, cost, shape) in batches.items()})
+        if batches:
+            attach_batches(problem, batches)
         return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))
+
+
+def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict]:
+    """Sensory actions from (label, variable, reports, flat table, costs) rows.
+
+    The tables of each variable are built as one array, and each action's table is
+    a view of it; the stacks are returned for :func:`attach_batches` when every
+    variable's tables have one shape.
+    """
+    by_variable: dict[str, list[int]] = {}
+    for i, row in enumerate(rows):
+        by_variable.setdefault(row[1].name, []).append(i)
+    tables: list[np.ndarray | None] = [None] * len(rows)
+    batches = {}
+    uniform = True
+    for name, index in by_variable.items():
+        n = len(rows[index[0]][2])
+        q = len(rows[index[0]][1].states)
+        if all(len(rows[i][2]) == n for i in index):
+            stacked = np.array([v for i in index for v in rows[i][3]]).reshape(len(index), n, q)
+            stacked.flags.writeable = False
+            for k, i in enumerate(index):
+                tables[i] = stacked[k]
+            batches[name] = (np.array(index), stacked, np.array([sum(rows[i][4]) for i in index]))
+        else:
+            uniform = False
+            for i in index:
+                tables[i] = np.array(rows[i][3]).reshape(len(rows[i][2]), q)
+    sensing = [SensoryAction.trusted(label, var.name, reports, table, costs)
+               for (label, var, reports, _, costs), table in zip(rows, tables)]
+    return sensing, (batches if uniform else {})
 
 
 def compile_task(

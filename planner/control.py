@@ -26,7 +26,7 @@ from sensorplan.influence.sensing import valuation
 from .beliefs import bayes_update, depends_on
 from .bus import BusDriver
 from .clock import Clock
-from .grants import Candidate, decide
+from .grants import allocate
 from .log import EventLog
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
 from .progress import ProgressWatch
@@ -201,39 +201,38 @@ class TaskControl:
         problem = compiled.problem
         valued = valuation(problem, self.config.semantics)
         ratios = self._ratios(problem, valued)
-        candidates = [Candidate(label, ratio, compiled.requests[label].sensors, module_of[label][0])
-                      for label, ratio in zip(valued.names, ratios.tolist())]
         tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
-        decisions = decide(candidates, tokens, problem.delta)
-        for label, evsi, cost, c, dec in zip(valued.names, valued.evsi.tolist(), valued.cost.tolist(),
-                                             candidates, decisions):
+        granted, reasons = allocate(ratios, [compiled.requests[n].sensors for n in valued.names], tokens,
+                                    problem.delta, [module_of[n][0] for n in valued.names])
+        for label, evsi, cost, ratio, is_granted, reason in zip(
+                valued.names, valued.evsi.tolist(), valued.cost.tolist(), ratios.tolist(), granted.tolist(), reasons):
             name, gid = module_of[label]
             request = compiled.requests[label]
             entry = {"module": name, "model": request.model, "sensors": dict(request.times),
-                     "cost": cost, "evsi": evsi, "ratio": c.ratio, "granted": dec.granted, "reason": dec.reason,
+                     "cost": cost, "evsi": evsi, "ratio": ratio, "granted": is_granted, "reason": reason,
                      "running": gid is not None}
             cycle.evaluations.append(entry)
             if gid is not None:
-                if not dec.granted:
+                if not is_granted:
                     grant, _ = self.running.pop(gid)
                     self.modules[name].preempted(grant, self.links[name])
                     cycle.preempted.append(name)
-                    self.log.write(now, "preempt", module=name, model=request.model, ratio=c.ratio,
-                                   reason=dec.reason)
+                    self.log.write(now, "preempt", module=name, model=request.model, ratio=ratio,
+                                   reason=reason)
                 continue
             del self.pending[(name, request.model)]
-            if dec.granted:
+            if is_granted:
                 grant = Grant(name, request, now)
                 self.running[grant.id] = (grant, problem.sensory_action(label))
                 self.watch.granted(name)
                 self.order.append(name)
                 cycle.granted.append(name)
                 self.log.write(now, "grant", module=name, model=request.model, sensors=dict(request.times),
-                               ratio=c.ratio)
+                               ratio=ratio)
                 self.modules[name].granted(grant, self.links[name])
             else:
-                self.modules[name].rejected(request, dec.reason, self.links[name])
-                self.log.write(now, "reject", module=name, model=request.model, reason=dec.reason)
+                self.modules[name].rejected(request, reason, self.links[name])
+                self.log.write(now, "reject", module=name, model=request.model, reason=reason)
         self.log.write(now, "evaluation", cycle=cycle.index, delta=cycle.delta, beliefs=cycle.beliefs,
                        state=cycle.state, requests=cycle.evaluations)
         self.cycles.append(cycle)

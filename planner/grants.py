@@ -43,33 +43,52 @@ class Decision:
     reason: str
 
 
+def allocate(
+    ratios: np.ndarray,
+    sensors: Sequence[tuple[str, ...]],
+    tokens: Mapping[str, int],
+    delta: float,
+    groups: Sequence[str | None] | None = None,
+) -> tuple[np.ndarray, list[str]]:
+    """The grant rule on arrays: ``(granted, reasons)`` in the order given.
+
+    ``ratios[i]`` is request i's ratio, ``sensors[i]`` its sensor set and
+    ``groups[i]`` its module.  Going down the ranking (ties to the first listed), a
+    request is granted while its ratio beats Delta, every sensor of its set has a
+    free token, and no other alternative of its module was granted this round.
+    """
+    ratios = np.asarray(ratios, dtype=float)
+    order = np.argsort(-ratios, kind="stable")
+    granted = np.zeros(len(ratios), dtype=bool)
+    reasons = ["below delta"] * len(ratios)
+    above = int(np.count_nonzero(ratios > delta))
+    free = dict(tokens)
+    served: set[str] = set()
+    for i in order[:above].tolist():
+        wanted = sensors[i]
+        group = groups[i] if groups is not None else None
+        if group is not None and group in served:
+            reasons[i] = "alternative granted"
+            continue
+        taken = [s for s in wanted if free[s] < 1]
+        if taken:
+            reasons[i] = f"{', '.join(taken)} taken"
+            continue
+        for s in wanted:
+            free[s] -= 1
+        if group is not None:
+            served.add(group)
+        granted[i] = True
+        reasons[i] = "granted"
+    return granted, reasons
+
+
 def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: float) -> list[Decision]:
     """The grant decision for every candidate, in the order given.
 
     Ties in ratio go to the candidate listed first.  Raises ``KeyError`` for a
     sensor with no token count.
     """
-    free = dict(tokens)
-    ratios = np.fromiter((c.ratio for c in candidates), float, len(candidates))
-    ranked = np.argsort(-ratios, kind="stable").tolist()
-    decisions: list[Decision | None] = [None] * len(candidates)
-    served: set[str] = set()
-    for position, i in enumerate(ranked):
-        c = candidates[i]
-        if not c.ratio > delta:
-            for j in ranked[position:]:  # the rest rank lower still
-                decisions[j] = Decision(candidates[j].name, False, "below delta")
-            break
-        if c.group is not None and c.group in served:
-            decisions[i] = Decision(c.name, False, "alternative granted")
-            continue
-        taken = [s for s in c.sensors if free[s] < 1]
-        if taken:
-            decisions[i] = Decision(c.name, False, f"{', '.join(taken)} taken")
-            continue
-        for s in c.sensors:
-            free[s] -= 1
-        if c.group is not None:
-            served.add(c.group)
-        decisions[i] = Decision(c.name, True, "granted")
-    return decisions  # type: ignore[return-value]
+    granted, reasons = allocate(np.fromiter((c.ratio for c in candidates), float, len(candidates)),
+                                [c.sensors for c in candidates], tokens, delta, [c.group for c in candidates])
+    return [Decision(c.name, bool(g), r) for c, g, r in zip(candidates, granted.tolist(), reasons)]
