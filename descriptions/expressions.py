@@ -78,13 +78,6 @@ _NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.I
           ast.Name, ast.Constant, ast.Load) + _OPERATORS
 
 
-class _Floats(ast.NodeTransformer):
-    def visit_Constant(self, node: ast.Constant) -> ast.Constant:
-        if isinstance(node.value, int) and not isinstance(node.value, bool):
-            return ast.copy_location(ast.Constant(float(node.value)), node)
-        return node
-
-
 def _place(where: Location, node: ast.AST | None) -> Location:
     offset = getattr(node, "col_offset", 0) if node is not None else 0
     return Location(where.file, where.line, where.column + offset)
@@ -100,9 +93,12 @@ def _check(tree: ast.AST, expr: Expression, callables: set[str]) -> tuple[set[st
                     ast.Lambda: "lambda", ast.NamedExpr: "assignment (':=')"}.get(type(node), type(node).__name__)
             raise DescriptionError.at(_place(expr.where, node),
                                       f"{what} is not allowed in an expression: {expr.source!r}")
-        if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float)):
-            raise DescriptionError.at(_place(expr.where, node),
-                                      f"only numbers are allowed as constants in an expression, got {node.value!r}")
+        if isinstance(node, ast.Constant):
+            if not isinstance(node.value, (int, float)):
+                raise DescriptionError.at(_place(expr.where, node),
+                                          f"only numbers are allowed as constants in an expression, got {node.value!r}")
+            if type(node.value) is int:
+                node.value = float(node.value)  # integers are read as floats
         if isinstance(node, ast.Compare) and any(isinstance(o, (ast.Is, ast.IsNot, ast.In, ast.NotIn))
                                                  for o in node.ops):
             raise DescriptionError.at(_place(expr.where, node), "'is' and 'in' are not allowed in an expression")
@@ -152,8 +148,7 @@ def compile_expression(
     free, called = _check(tree, expr, callables)
     free -= set(CONSTANTS)
     variables = frozenset(free - set(symbols))
-    tree = ast.fix_missing_locations(_Floats().visit(tree))
-    code = compile(tree, f"<{expr.where}>", "eval")
+    compiled_code: list = []  # compiled on first use: checking is what loading needs
     namespace: dict[str, object] = {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **functions,
                                     **{s: s for s in symbols}}
     depends = variables | ({"prob"} & called) | (called & set(functions))
@@ -163,8 +158,10 @@ def compile_expression(
 
     def evaluate_in(env: Mapping[str, object]) -> float:
         """The value in ``env``: the state variables, and ``prob`` where beliefs may be read."""
+        if not compiled_code:
+            compiled_code.append(compile(tree, f"<{expr.where}>", "eval"))
         try:
-            result = eval(code, namespace, env)  # noqa: S307 - checked AST, no builtins
+            result = eval(compiled_code[0], namespace, env)  # noqa: S307 - checked AST, no builtins
         except NameError as exc:
             missing = sorted(n for n in variables if n not in env)
             if missing:

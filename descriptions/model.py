@@ -98,7 +98,12 @@ class Task:
         return tuple(m.text for m in self.modules)
 
     def module_set(self) -> frozenset[str]:
-        return frozenset(m.text for m in self.modules)
+        """The module names as a set (made once)."""
+        names = self.__dict__.get("_module_set")
+        if names is None:
+            names = frozenset(m.text for m in self.modules)
+            object.__setattr__(self, "_module_set", names)
+        return names
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,7 @@ _TERMINAL_NAMES = {
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
     grammar = files("sensorplan.descriptions").joinpath("grammar.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", lexer="contextual", propagate_positions=True, maybe_placeholders=False)
+    return Lark(grammar, parser="lalr", lexer="contextual", maybe_placeholders=False)
 
 
 def parse_text(text: str, path: str) -> DescriptionFile:
@@ -104,10 +104,14 @@ class _Builder:
         self.path = path
         self.problems: list[Problem] = []
 
-    def at(self, item: Token | Tree) -> Location:
-        if isinstance(item, Token):
-            return Location(self.path, item.line, item.column)
-        return Location(self.path, item.meta.line, item.meta.column)
+    def at(self, item: Token | Tree, fallback: Token | None = None) -> Location:
+        """Where a token, or the first token of a subtree (or ``fallback``'s place), stands."""
+        if isinstance(item, Tree):
+            token = next(item.scan_values(lambda v: isinstance(v, Token)), fallback)
+            if token is None:
+                return Location(self.path, 1, 1)
+            item = token
+        return Location(self.path, item.line, item.column)
 
     def problem(self, where: Location, message: str) -> None:
         self.problems.append(Problem(where, message))
@@ -202,8 +206,9 @@ class _Builder:
         fields: dict[str, Tree] = {}
         for child in tree.children[1:]:
             if child.data in fields:
-                self.problem(self.at(child), f"{kind} '{label}': a second '{child.data}' block "
-                                             f"(the first is at {self.at(fields[child.data])})")
+                name = tree.children[0]
+                self.problem(self.at(child, name), f"{kind} '{label}': a second '{child.data}' block "
+                                                   f"(the first is at {self.at(fields[child.data], name)})")
                 continue
             fields[child.data] = child
         for needed in required:
@@ -225,7 +230,7 @@ class _Builder:
             modules=self.names(fields.get("modules", empty), "module"),
             actuator_actions=self.names(fields.get("actuator_actions", empty), "actuator action"),
             world_states=self.names(fields.get("world_states", empty), "world state"),
-            delta=self.quoted(delta.children[0]) if delta is not None else Expression("0", self.at(tree)),
+            delta=self.quoted(delta.children[0]) if delta is not None else Expression("0", self.at(tree.children[0])),
             utilities=utilities,
             priors=priors,
             where=self.at(tree.children[0]),
