@@ -120,6 +120,22 @@ def _check(tree: ast.AST, expr: Expression, callables: set[str]) -> tuple[set[st
     return names - called, called
 
 
+_NAMESPACES: dict[tuple[int, frozenset[str]], tuple[dict, dict]] = {}
+
+
+def _namespace(symbols: frozenset[str], functions: dict[str, Callable[..., object]]) -> dict[str, object]:
+    """The names an expression is evaluated among, shared by all of one file's expressions."""
+    key = (id(functions), symbols)
+    cached = _NAMESPACES.get(key)
+    if cached is not None and cached[0] is functions:
+        return cached[1]
+    if len(_NAMESPACES) > 64:
+        _NAMESPACES.clear()
+    namespace = {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **functions, **{s: s for s in symbols}}
+    _NAMESPACES[key] = (functions, namespace)
+    return namespace
+
+
 def compile_expression(
     expr: Expression,
     symbols: frozenset[str] | set[str] = frozenset(),
@@ -134,7 +150,7 @@ def compile_expression(
     ``prob`` when it asks for beliefs, and any file function it calls, which may read
     anything); an expression with none is evaluated once, here.
     """
-    functions = dict(functions or {})
+    functions = functions if isinstance(functions, dict) else dict(functions or {})
     source = expr.source.strip()
     if not source:
         raise DescriptionError.at(expr.where, 'empty expression ""; expected a number or a formula')
@@ -149,8 +165,7 @@ def compile_expression(
     free -= set(CONSTANTS)
     variables = frozenset(free - set(symbols))
     compiled_code: list = []  # compiled on first use: checking is what loading needs
-    namespace: dict[str, object] = {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **functions,
-                                    **{s: s for s in symbols}}
+    namespace = _namespace(frozenset(symbols), functions)
     depends = variables | ({"prob"} & called) | (called & set(functions))
 
     def fail(message: str) -> DescriptionError:
