@@ -153,3 +153,31 @@ def test_probabilities_from_functions_are_checked_at_evaluation(tmp_path):
         compile_task(d, "t", State({"level": 1.4}, {"a": 0.5}), [Request("m", {"s": 1})])
     with pytest.raises(DescriptionError, match="no prior for variable 'a_or_b'"):
         compile_task(d, "t", State({"level": 0.8}), [Request("m", {"s": 1})])
+
+
+def test_tables_are_reevaluated_only_when_a_variable_they_read_changes(door):
+    state = State({"uncertainty": 0.1})
+    a = compile_task(door, "door_traverser", state, DOOR_REQUESTS).problem
+    b = compile_task(door, "door_traverser", State({"uncertainty": 0.1}), DOOR_REQUESTS).problem
+    c = compile_task(door, "door_traverser", State({"uncertainty": 0.3}), DOOR_REQUESTS).problem
+    # The pinger's table reads nothing; the beta estimator's reads the uncertainty.
+    assert np.array_equal(a.sensing[2].likelihood, c.sensing[2].likelihood)
+    assert np.array_equal(a.sensing[1].likelihood, b.sensing[1].likelihood)
+    assert not np.array_equal(a.sensing[1].likelihood, c.sensing[1].likelihood)
+    assert not a.sensing[1].likelihood.flags.writeable
+    compiler = door.compilers["door_traverser"]
+    assert sum(1 for key in compiler._tables if key[0] == "pinger_sonars") == 1  # evaluated once
+
+
+def test_stacked_tables_value_as_the_unstacked_problem_does(door):
+    from sensorplan.influence import SensingProblem, SensoryAction
+    from sensorplan.influence.sensing import valuation
+
+    c = compile_task(door, "door_traverser", State({"uncertainty": 0.15}, {"door_open": 0.7}), DOOR_REQUESTS)
+    p = c.problem
+    fresh = SensingProblem(p.variables, p.actions, p.utilities,
+                           tuple(SensoryAction(s.name, s.variable, s.reports, np.array(s.likelihood), s.costs)
+                                 for s in p.sensing), p.delta)
+    for semantics in ("paper", "joint"):
+        a, b = valuation(p, semantics), valuation(fresh, semantics)
+        assert np.allclose(a.evsi, b.evsi, atol=1e-15) and np.allclose(a.cost, b.cost)

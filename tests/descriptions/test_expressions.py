@@ -109,3 +109,18 @@ def test_arbitrary_text_is_either_a_number_or_a_description_error(source):
         assert str(exc).startswith("f.desc:")
     else:
         assert math.isfinite(value)
+
+
+def test_a_group_of_one_files_expressions_evaluates_as_each_alone():
+    from sensorplan.descriptions.expressions import evaluate_group
+
+    functions = {"f": lambda u: 0.5 * u}
+    sources = ["0.2 + level", "f(level)", "1 - f(level)", "0.3"]
+    exprs = [compile_expression(Expression(src, Location("m.desc", 5, 3 + 10 * i)), frozenset(), functions)
+             for i, src in enumerate(sources)]
+    group = evaluate_group(exprs)
+    env = {"level": 0.4}
+    assert group(env) == [e.evaluate_in(env) for e in exprs] == pytest.approx([0.6, 0.2, 0.8, 0.3])
+    with pytest.raises(DescriptionError) as info:  # a failure still names its own expression's place
+        group({})
+    assert str(info.value).startswith("m.desc:5:3: '0.2 + level' needs the state variable level")
