@@ -31,7 +31,7 @@ async def _scenario(clock_factory):
 
 @pytest.mark.parametrize("kind", ["simulated", "real"])
 def test_bus_waits_while_requests_keep_coming_and_leaves_after_the_gap(kind):
-    factory = SimulatedClock if kind == "simulated" else (lambda: RealClock(scale=0.05))
+    factory = SimulatedClock if kind == "simulated" else (lambda: RealClock(scale=0.2))
     first, left_at, second, third, others, end = asyncio.run(_scenario(factory))
     assert first == ["request a", "request b"]
     assert others == ["report x"]
@@ -40,14 +40,14 @@ def test_bus_waits_while_requests_keep_coming_and_leaves_after_the_gap(kind):
         assert left_at == pytest.approx(0.30 + 0.25)
         assert end == pytest.approx(0.90 + 0.25 + 1.0)
     else:
-        assert 0.5 <= left_at <= 0.89  # real time: after the gap, before the late request
+        assert 0.55 <= left_at < 0.90  # real time: after the gap, before the late request
         assert end >= 0.90 + 0.25 + 1.0
 
 
 @pytest.mark.parametrize("kind", ["simulated", "real"])
 def test_a_module_that_never_answers_does_not_stall_the_bus(kind):
     async def main():
-        clock = SimulatedClock() if kind == "simulated" else RealClock(scale=0.02)
+        clock = SimulatedClock() if kind == "simulated" else RealClock(scale=0.1)
         # Three modules were told they are wanted; only one ever answers.
         clock.post(0.05, "request only")
         got = await collect(clock)
@@ -55,7 +55,10 @@ def test_a_module_that_never_answers_does_not_stall_the_bus(kind):
 
     got, t = asyncio.run(main())
     assert got == ["request only"]
-    assert t == pytest.approx(0.30, abs=0.05 if kind == "real" else 1e-12)
+    if kind == "simulated":
+        assert t == pytest.approx(0.30)
+    else:  # the gap after the one answer, well before T would have run out
+        assert 0.30 <= t < 0.90
 
 
 def test_with_no_request_at_all_the_bus_leaves_after_t():

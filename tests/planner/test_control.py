@@ -206,7 +206,7 @@ def test_the_real_clock_runs_the_same_door_episode_as_the_simulated_one(beta, le
     simulated = asyncio.run(door_episode(beta, UNCERTAINTY[level]))
 
     async def real():
-        return await door_episode(beta, UNCERTAINTY[level], clock=RealClock(scale=0.002))
+        return await door_episode(beta, UNCERTAINTY[level], clock=RealClock(scale=0.01))
 
     concurrent = asyncio.run(real())
     assert concurrent.result.actions == simulated.result.actions
