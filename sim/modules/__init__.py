@@ -1,0 +1,1 @@
+"""The purposive modules of appendices B-D, working from simulated sensor data."""

@@ -1,0 +1,62 @@
+"""Sonars and the line striper from ray casts; beta from line-striper pixels (C.2-C.4)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sensorplan.sim.modules.beta_estimator import estimate_beta
+from sensorplan.sim.sensors import RAY_BATCH_LIMIT, LineStriper, SonarRing, cast
+from sensorplan.sim.world import World
+
+#: The beta estimator's set-point of fig. C.3: in front of and to the right of the door,
+#: turned so that the stripe falls on the door whatever its angle.
+SET_POINT = (0.4, -1.2, math.atan2(0.4 + 1.2, -0.1 - 0.4))
+
+
+def test_sixteen_sonars_cover_200_degrees_at_the_front():
+    angles = np.degrees(SonarRing().angles())
+    assert len(angles) == 16 and angles[0] == pytest.approx(-100) and angles[-1] == pytest.approx(100)
+
+
+def test_a_sonar_facing_the_wall_reads_its_distance():
+    with World(beta=0, start=(2.0, -1.2, math.pi / 2), seed=1) as w:
+        ranges = SonarRing().scan(w)
+        ahead = ranges[7:9].min()  # the two sonars nearest the heading
+        # wall face at y = -0.05; sonar on the robot's rim, 0.38 m ahead of its centre
+        assert ahead == pytest.approx(1.2 - 0.05 - 0.38, abs=0.05)
+        assert ranges.max() <= SonarRing().max_range
+
+
+def test_ray_batches_beyond_pybullets_limit_are_cut_into_pieces():
+    with World(beta=0) as w:
+        n = RAY_BATCH_LIMIT + 500
+        starts = np.tile([2.0, -1.0, 1.0], (n, 1))
+        ends = np.tile([2.0, 1.0, 1.0], (n, 1))
+        hit, fraction, _ = cast(w, starts, ends)
+        assert len(hit) == n and hit.all() and np.allclose(fraction, fraction[0])
+
+
+def test_triangulation_recovers_the_lit_points_from_pixels_alone():
+    striper = LineStriper()
+    gamma = math.radians(12.0)
+    z = np.linspace(0.8, 3.0, 9)
+    y = np.linspace(-0.4, 0.4, 9)
+    x = striper.baseline + z * math.tan(gamma)          # on the light plane (C.2)
+    pixels = striper.focal * np.column_stack([x / z, y / z])
+    assert np.allclose(striper.triangulate(pixels, 12.0), np.column_stack([x, y, z]), atol=1e-12)
+
+
+@pytest.mark.parametrize("beta", [0, 15, 30, 45, 60, 75, 90])
+def test_beta_is_read_within_2_degrees_from_a_good_position(beta):
+    """C.4: from the set-point, beta within +-2 degrees (several noise seeds)."""
+    for seed in range(3):
+        with World(beta=beta, start=SET_POINT, seed=seed) as w:
+            striper = LineStriper()
+            estimate = estimate_beta(striper.image(w), striper, w.belief.mean)
+            assert estimate == pytest.approx(beta, abs=2.0)
+
+
+def test_nothing_lit_means_no_estimate():
+    striper = LineStriper()
+    assert estimate_beta([np.zeros((0, 2))] * 3, striper, np.zeros(3)) is None
