@@ -29,17 +29,19 @@ from .world import World
 RAY_BATCH_LIMIT = 16384
 
 
-def cast(world: World, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(hit?, hit fraction, hit position) for each ray, in batches under pybullet's limit."""
-    hit, fraction, position = [], [], []
+def cast(world: World, starts: np.ndarray, ends: np.ndarray, normals: bool = False):
+    """(hit?, hit fraction, hit position[, surface normal]) per ray, in batches under pybullet's limit."""
+    hit, fraction, position, normal = [], [], [], []
     for i in range(0, len(starts), RAY_BATCH_LIMIT - 1):
         out = pb.rayTestBatch(starts[i:i + RAY_BATCH_LIMIT - 1].tolist(), ends[i:i + RAY_BATCH_LIMIT - 1].tolist(),
                               physicsClientId=world.client)
-        for body, _, frac, pos, _ in out:
+        for body, _, frac, pos, nrm in out:
             hit.append(body >= 0 and body != world.body)
             fraction.append(frac)
             position.append(pos)
-    return np.array(hit, dtype=bool), np.array(fraction), np.array(position).reshape(-1, 3)
+            normal.append(nrm)
+    result = (np.array(hit, dtype=bool), np.array(fraction), np.array(position).reshape(-1, 3))
+    return (*result, np.array(normal).reshape(-1, 3)) if normals else result
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,10 @@ class SonarRing:
     height: float = 0.30
     max_range: float = 5.0
     noise: float = 0.01           # metres
+    #: Sound reflects back from a flat surface only near normal incidence (degrees), and
+    #: from any direction off a corner (B.3: the door frame is a corner reflector).
+    specular_deg: float = 2.5
+    corner_radius: float = 0.03
 
     def angles(self) -> np.ndarray:
         """Each sonar's direction relative to the robot's heading (radians)."""
@@ -80,7 +86,16 @@ class SonarRing:
     def scan(self, world: World) -> np.ndarray:
         """The range of each sonar (metres), ``max_range`` where nothing answers."""
         starts, ends, owner = self.rays(world.pose, world.robot.length / 2)
-        hit, fraction, _ = cast(world, starts, ends)
+        hit, fraction, points, normals = cast(world, starts, ends, normals=True)
+        direction = (ends - starts) / np.linalg.norm(ends - starts, axis=1, keepdims=True)
+        facing = -np.einsum("ij,ij->i", direction, normals)
+        specular = facing >= math.cos(math.radians(self.specular_deg))
+        corners = world.corners()
+        near_corner = np.zeros(len(points), dtype=bool)
+        if len(corners):
+            gaps = np.linalg.norm(points[:, None, :2] - corners[None, :, :], axis=2)
+            near_corner = gaps.min(axis=1) <= self.corner_radius
+        hit &= specular | near_corner
         distance = np.where(hit, fraction * self.max_range, np.inf)
         ranges = np.full(self.count, np.inf)
         np.minimum.at(ranges, owner, distance)

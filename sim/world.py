@@ -139,6 +139,17 @@ class World:
         self.body = self._box([r.length / 2, r.width / 2, r.height / 2], [0, 0, r.height / 2 + 0.01])
         self.obstacles = [*self.walls, *self.posts, self.door]
 
+    def corners(self) -> np.ndarray:
+        """The vertical edges of the door posts (x, y): where sound comes back from any side."""
+        d = self.doorway
+        out = []
+        for s in (-1, 1):
+            cx = s * (d.width / 2 + d.post_width / 2)
+            for ex in (-d.post_width / 2, d.post_width / 2):
+                for ey in (-d.post_depth / 2, d.post_depth / 2):
+                    out.append((cx + ex, ey))
+        return np.array(out)
+
     def set_door(self, beta: float) -> None:
         """Swing the door to ``beta`` degrees (0: closed in the doorway's plane; 90: wide open)."""
         self.beta = float(beta)

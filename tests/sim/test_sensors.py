@@ -60,3 +60,37 @@ def test_beta_is_read_within_2_degrees_from_a_good_position(beta):
 def test_nothing_lit_means_no_estimate():
     striper = LineStriper()
     assert estimate_beta([np.zeros((0, 2))] * 3, striper, np.zeros(3)) is None
+
+
+PING_POSE = (0.0, -0.7, math.pi / 2)
+SMALL = np.diag([0.05 ** 2, 0.05 ** 2, 0.0003])
+
+
+def test_pinger_asks_only_when_the_expanded_beam_clears_the_dilated_posts():
+    from sensorplan.sim.modules.pinger import clear_sonars
+
+    ring = SonarRing()
+    for sigma, clear in ((0.0, True), (0.05, True), (0.08, False), (0.18, False)):
+        with World(beta=0, start=PING_POSE, start_cov=np.diag([sigma ** 2, sigma ** 2, 0.0003])) as w:
+            assert bool(clear_sonars(w.belief, ring, w.doorway, w.robot.length / 2)) is clear
+
+
+@pytest.mark.parametrize("beta", [0, 5, 10, 15])
+def test_pinger_detects_a_closed_door_up_to_15_degrees_from_a_known_pose(beta):
+    from sensorplan.sim.modules.pinger import ping
+
+    with World(beta=beta, start=PING_POSE) as w:
+        assert ping(w) == "shut"
+
+
+@pytest.mark.parametrize("beta", [25, 30, 45, 60, 75, 90])
+def test_pinger_never_takes_an_open_door_or_a_post_for_a_closed_door(beta):
+    """D.3, for every true pose within the dilation (two sigma) of the belief."""
+    from sensorplan.sim.modules.pinger import ping
+
+    for dx in np.linspace(-0.1, 0.1, 5):
+        for dy in (-0.05, 0.0, 0.05):
+            with World(beta=beta, start=PING_POSE, start_cov=SMALL) as w:
+                w.pose = np.array([dx, PING_POSE[1] + dy, PING_POSE[2]])
+                w._place_robot()
+                assert ping(w) == "up"
