@@ -79,7 +79,9 @@ def run(args: argparse.Namespace) -> int:
             out.write(f"  -> {r['module']} reports {r['report']}{change}: {after}\n")
     r = episode.result
     eu = ", ".join(f"EU({a})={v:.4g}" for a, v in r.action_values.items())
-    out.write(f"\nacting now beats every request ({r.end}): {r.actuator_action} ({eu})\n")
+    why = {"A0": "acting now beats every request", "time limit": "the task's time limit is up",
+           "cycle": "the same grants came round again (cycle)"}.get(r.end, r.end)
+    out.write(f"\n{why}: {r.actuator_action} ({eu})\n")
     out.write(f"actions: {', '.join(r.actions) or 'none'}; sensing time {r.sensing_time:.2f} s; "
               f"ended in {episode.exit}\n")
     return 0

@@ -99,7 +99,7 @@ class RealClock:
     async def next_event(self, timeout: float | None = None) -> Any | None:
         try:
             return await asyncio.wait_for(self._queue.get(), None if timeout is None else timeout * self.scale)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             return None
 
     async def sleep(self, seconds: float) -> None:

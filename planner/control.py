@@ -268,7 +268,7 @@ class TaskControl:
 
     def _finish(self, start: float, end: str) -> TaskResult:
         now = self.clock.now()
-        for gid, (grant, _) in list(self.running.items()):
+        for grant, _ in list(self.running.values()):
             self.modules[grant.module].preempted(grant, self.links[grant.module])
             self.log.write(now, "repossess", module=grant.module, model=grant.request.model)
         self.running.clear()
