@@ -39,9 +39,6 @@ class State:
         object.__setattr__(self, "variables", MappingProxyType(dict(self.variables)))
         object.__setattr__(self, "beliefs", MappingProxyType(dict(self.beliefs)))
 
-    def with_variables(self, **values: float) -> "State":
-        return State({**self.variables, **values}, self.beliefs)
-
 
 def split_state(values: Mapping[str, float], descriptions: Descriptions, task: Task) -> State:
     """``KEY=VALUE`` pairs as a :class:`State`: world-state names are beliefs, the rest variables."""

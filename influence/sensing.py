@@ -198,11 +198,6 @@ class Assessment:
     def ratio(self) -> float:
         return values.investment_ratio(self.evsi, self.cost)
 
-    @property
-    def eu_with_cost(self) -> float:
-        """EU(A_i) in the classic sense of eq. 3.3: informed value minus cost."""
-        return self.eu_informed - self.cost
-
 
 def action_values(problem: SensingProblem) -> np.ndarray:
     """EU(a) = sum_v sum_z P(z) U_v(a, z) for every actuator action (eq. 2.3)."""
@@ -368,15 +363,3 @@ def to_influence_diagram(problem: SensingProblem, observe: Sequence[str] = ()) -
         for v in problem.variables
     ]
     return InfluenceDiagram(chance, [decision], utilities)
-
-
-def restricted(problem: SensingProblem, variable: str) -> SensingProblem:
-    """The sub-problem over one variable: what the ``paper`` semantics evaluates."""
-    return SensingProblem(
-        (problem.variable(variable),),
-        problem.actions,
-        {variable: problem.utilities[variable]},
-        tuple(s for s in problem.sensing if s.variable == variable),
-        problem.delta,
-    )
-

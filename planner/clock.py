@@ -66,10 +66,6 @@ class SimulatedClock:
     async def sleep(self, seconds: float) -> None:
         self._now += max(0.0, float(seconds))
 
-    @property
-    def pending(self) -> int:
-        return len(self._queue)
-
 
 class RealClock:
     """asyncio time: ``scale`` real seconds per planner second (1.0: real time).
