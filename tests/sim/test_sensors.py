@@ -94,3 +94,36 @@ def test_pinger_never_takes_an_open_door_or_a_post_for_a_closed_door(beta):
                 w.pose = np.array([dx, PING_POSE[1] + dy, PING_POSE[2]])
                 w._place_robot()
                 assert ping(w) == "up"
+
+
+@pytest.mark.parametrize("beta", [0, 45, 90])
+def test_finder_fixes_the_position_to_under_10_cm_for_start_errors_under_50_cm(beta):
+    """B.5, over start errors drawn in every direction within 45 cm."""
+    from sensorplan.sim.modules.finder import find_door, fix_position
+
+    rng = np.random.default_rng(beta)
+    for _ in range(6):
+        angle, size = rng.uniform(0, 2 * math.pi), rng.uniform(0.0, 0.45)
+        error = size * np.array([math.cos(angle), math.sin(angle)])
+        with World(beta=beta, start=(0.0, -1.2, math.pi / 2), seed=int(rng.integers(1000))) as w:
+            w.pose = np.array([error[0], -1.2 + error[1], math.pi / 2])
+            w._place_robot()
+            report, shift = find_door(w)
+            assert report == "pos_ok"
+            fix_position(w, shift)
+            assert np.linalg.norm(w.pose[:2] - w.belief.mean[:2]) < 0.10
+            assert w.belief.uncertainty < 0.10
+
+
+def test_finder_gives_no_useful_fix_beyond_its_range():
+    """B.5: beyond 50 cm it fails, or is fooled by other reflectors; it never fixes the position."""
+    from sensorplan.sim.modules.finder import find_door, fix_position
+
+    for error in ((0.6, 0.0), (0.0, 0.6), (0.7, 0.1), (-0.65, 0.2)):
+        with World(beta=90, start=(0.0, -1.2, math.pi / 2), seed=1) as w:
+            w.pose = np.array([error[0], -1.2 + error[1], math.pi / 2])
+            w._place_robot()
+            report, shift = find_door(w)
+            if report == "pos_ok":
+                fix_position(w, shift)
+            assert np.linalg.norm(w.pose[:2] - w.belief.mean[:2]) > 0.09

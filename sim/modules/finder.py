@@ -1,0 +1,121 @@
+"""The door finder (appendix B.3-B.4), from sonar scans along a pre-planned path.
+
+The robot drives a pre-planned path in front of the door (B.4, fig. B.3: across
+the doorway and back, facing it), scanning its sonars at every step.  Each reading
+is an arc of possible reflecting points at its range across the sonar's cone,
+placed by the robot's believed pose.  The door-post map is a histogram of 2 cm
+cells in which a cell's count goes up only when an arc crosses it from a direction
+more than 5 degrees away from those already recorded there (B.3): a corner returns
+sound from many directions, a flat surface from one, so the door posts' corners
+stand out.
+
+The match is model driven (B.3): the posts' front corners, where the model of the
+doorway puts them, are slid over the map, and the shift that gathers the most
+counts at all of them at once is the error of the believed position.  A match must
+be strong enough and inside the search window (the finder's range, 50 cm, B.5);
+otherwise the finder reports ``pos_bad`` and leaves the belief alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..sensors import SonarRing
+from ..world import World
+
+CELL = 0.02                  # metres
+DIRECTIONS_APART = math.radians(5.0)
+WINDOW = 0.50                # metres: the shifts searched (B.5's range)
+MIN_SCORE = 120              # counts gathered at the corners by a true match (found by experiment)
+SWEEP = 0.50                 # metres either side of the start, across the doorway
+STEP = 0.04                  # metres between scans
+FIXED_SIGMA = 0.04           # the uncertainty left after a fix (B.5: under 10 cm)
+ARC_POINTS = 61
+
+
+def front_corners(world: World) -> np.ndarray:
+    """The door posts' corners facing room A, where the model of the doorway has them."""
+    d = world.doorway
+    y = -d.post_depth / 2
+    xs = (d.width / 2, d.width / 2 + d.post_width)
+    return np.array([[s * x, y] for s in (-1, 1) for x in xs])
+
+
+class DoorPostMap:
+    """The histogram of B.3 (fig. B.2) over the area around the doorway."""
+
+    def __init__(self, low: np.ndarray, high: np.ndarray) -> None:
+        self.low = low
+        self.shape = tuple((np.ceil((high - low) / CELL)).astype(int) + 1)
+        self.counts = np.zeros(self.shape)
+        self._seen: dict[tuple[int, int], list[float]] = {}
+
+    def add(self, points: np.ndarray, directions: np.ndarray) -> None:
+        index = np.round((points - self.low) / CELL).astype(int)
+        inside = np.all((index >= 0) & (index < np.array(self.shape)), axis=1)
+        for (i, j), direction in zip(map(tuple, index[inside]), directions[inside]):
+            angles = self._seen.setdefault((i, j), [])
+            if all(abs(direction - a) > DIRECTIONS_APART for a in angles):
+                angles.append(float(direction))
+                self.counts[i, j] += 1
+
+    def gathered(self, points: np.ndarray) -> float:
+        """Counts within one cell of each point."""
+        total = 0.0
+        for i, j in np.round((points - self.low) / CELL).astype(int):
+            total += self.counts[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2].sum()
+        return total
+
+
+def scan_into(world: World, ring: SonarRing, door_map: DoorPostMap) -> None:
+    """One sonar scan, every reading an arc in the map, placed by the believed pose."""
+    ranges = ring.scan(world)
+    bx, by, bth = world.belief.mean
+    radius = world.robot.length / 2
+    half = math.radians(ring.opening_deg) / 2
+    spread = np.linspace(-half, half, ARC_POINTS)
+    for k, a in enumerate(ring.angles()):
+        if ranges[k] >= ring.max_range:
+            continue
+        axis = bth + a
+        origin = np.array([bx + radius * math.cos(axis), by + radius * math.sin(axis)])
+        directions = axis + spread
+        door_map.add(origin + ranges[k] * np.column_stack([np.cos(directions), np.sin(directions)]), directions)
+
+
+def find_door(world: World, ring: SonarRing = SonarRing()) -> tuple[str, np.ndarray | None]:
+    """Drive the path, build the map, match the model: ``("pos_ok", shift)`` or ``("pos_bad", None)``."""
+    corners = front_corners(world)
+    margin = WINDOW + 1.0
+    door_map = DoorPostMap(corners.min(axis=0) - margin, corners.max(axis=0) + margin)
+    x0, _, _ = world.belief.mean
+    # B.4 / fig. B.3: along the wall to one side and to the other and back, then face the
+    # doorway; driving parallel to the wall, the side sonars of the 200-degree ring face it.
+    for target in (x0 - SWEEP, x0 + SWEEP, x0):
+        bx = world.belief.mean[0]
+        if abs(target - bx) < 1e-9:
+            continue
+        world.turn_to(0.0 if target > bx else math.pi)
+        while abs(target - world.belief.mean[0]) > 1e-9:
+            scan_into(world, ring, door_map)
+            step = min(STEP, abs(target - world.belief.mean[0]))
+            if world.drive(step) < step - 1e-9:
+                break  # the path check stopped the robot: sense from where it is
+    world.turn_to(math.pi / 2)
+    scan_into(world, ring, door_map)
+    shifts = np.arange(-WINDOW, WINDOW + 1e-9, CELL)
+    score, best = max(((door_map.gathered(corners - np.array([tx, ty])), (tx, ty))
+                       for tx in shifts for ty in shifts), key=lambda s: s[0])
+    at_edge = max(abs(best[0]), abs(best[1])) >= WINDOW - 1e-9
+    if score < MIN_SCORE or at_edge:
+        return "pos_bad", None
+    return "pos_ok", np.array(best)
+
+
+def fix_position(world: World, shift: np.ndarray) -> None:
+    """The believed position moves by the error found, with the small uncertainty of a fix (B.5)."""
+    mean = world.belief.mean.copy()
+    mean[:2] += shift
+    world.fix(mean, np.diag([FIXED_SIGMA ** 2, FIXED_SIGMA ** 2, world.belief.cov[2, 2]]))
