@@ -24,20 +24,15 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--beta", required=True, type=float, metavar="DEGREES", help="the door's angle")
     parser.add_argument("--uncertainty", required=True, metavar="small|medium|large|METRES",
                         help="positional uncertainty on arrival at the door")
-    parser.add_argument("--world", choices=WORLDS, default="model", help="rule-based model world (default)")
+    parser.add_argument("--world", choices=WORLDS, default="model",
+                        help="the rule-based model world (default) or the pybullet world")
     parser.add_argument("--seed", type=int, default=0, help="seed of the world's noise")
     parser.add_argument("--log", metavar="FILE", help="write every event as a JSON line to FILE")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
 
-def check_world(world: str) -> None:
-    if world == "sim":
-        raise BadInput("--world sim: the pybullet world is not part of this version; use --world model")
-
-
 def run(args: argparse.Namespace) -> int:
-    check_world(args.world)
     if not 0.0 <= args.beta <= 180.0:
         raise BadInput(f"--beta {args.beta:g}: a door angle is between 0 and 180 degrees")
     try:

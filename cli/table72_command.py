@@ -7,7 +7,7 @@ import sys
 
 from sensorplan.sim.door import table72
 
-from .door_command import WORLDS, check_world
+from .door_command import WORLDS
 from .errors import BadInput
 from .output import format_table, print_json
 
@@ -25,7 +25,6 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    check_world(args.world)
     if args.runs < 1:
         raise BadInput(f"--runs {args.runs}: give at least 1")
     rows = table72(args.world, args.runs, args.seed)

@@ -22,6 +22,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from sensorplan.descriptions.code import library_root
 from sensorplan.descriptions.loader import Descriptions, load
 from sensorplan.descriptions.model import Request
@@ -51,7 +53,11 @@ TABLE_72 = (
     (8, 45, "large", ("finder", "pinger", "beta_est"), "abort"),
     (9, 90, "large", ("finder", "pinger", "beta_est"), "go"),
 )
-WORLDS = ("model",)
+WORLDS = ("model", "sim")
+#: In the pybullet world the robot arrives here, facing the door (the pinger's place, D.2).
+ARRIVAL = (0.0, -0.7, math.pi / 2)
+#: Its heading uncertainty on arrival (radians, one standard deviation).
+HEADING_SIGMA = math.radians(1.0)
 
 
 def parse_uncertainty(text: str) -> float:
@@ -116,28 +122,46 @@ async def door_episode(
     clock = clock or SimulatedClock()
     log = log or EventLog()
     descriptions = descriptions or door_descriptions()
-    growth = ODOMETRY_GROWTH * APPROACH_DISTANCE
-    start = math.sqrt(max(uncertainty ** 2 - growth ** 2, 0.0))
-    truth = model_world.ModelWorld(beta=beta, uncertainty=start, seed=seed)
     outcome: dict[str, TaskResult] = {}
+    if world == "model":
+        growth = ODOMETRY_GROWTH * APPROACH_DISTANCE
+        truth = model_world.ModelWorld(beta=beta, uncertainty=math.sqrt(max(uncertainty ** 2 - growth ** 2, 0.0)),
+                                       seed=seed)
+        modules = model_world.modules(truth)
+        close = lambda: None  # noqa: E731
+    else:
+        from . import world as pybullet_world
+        from .modules import purposive
+
+        # The level is the RMS of the position error, shared between the two axes.
+        axis = uncertainty / math.sqrt(2.0)
+        truth = pybullet_world.World(beta=beta, start=ARRIVAL, seed=seed,
+                                     start_cov=np.diag([axis ** 2, axis ** 2, HEADING_SIGMA ** 2]))
+        modules = purposive.modules(truth)
+        close = truth.close
 
     async def go_to_door() -> str:
         await clock.sleep(APPROACH_DISTANCE / APPROACH_SPEED)
-        # Odometry grows the start's uncertainty to sqrt(start^2 + growth^2), and the start was
-        # chosen so that this is the level asked for (levels under the growth start from 0).
-        truth.uncertainty = uncertainty
-        truth.true_error = truth.uncertainty
+        if world == "model":
+            # Odometry grows the start's uncertainty to sqrt(start^2 + growth^2), and the start
+            # was chosen so that this is the level asked for (levels under the growth start from 0).
+            truth.uncertainty = uncertainty
+            truth.true_error = truth.uncertainty
+        # In the pybullet world the robot arrives with the start covariance, its true pose drawn from it.
         log.write(clock.now(), "motion", task="go-to-door", distance=APPROACH_DISTANCE,
-                  uncertainty=truth.uncertainty)
+                  uncertainty=truth.variables()["uncertainty"])
         return "at-door"
 
     async def traverse_door() -> str:
-        control = TaskControl(descriptions, TASK, model_world.modules(truth), truth, clock, log, config)
+        control = TaskControl(descriptions, TASK, modules, truth, clock, log, config)
         outcome["result"] = await control.run()
         return outcome["result"].actuator_action
 
     machine = drive_from_room_a_to_room_b(go_to_door, traverse_door)
-    exit_state = await machine.run(clock, log)
+    try:
+        exit_state = await machine.run(clock, log)
+    finally:
+        close()
     return Episode(beta, uncertainty, world, outcome["result"], machine.path, exit_state, log)
 
 

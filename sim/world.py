@@ -92,6 +92,7 @@ class World:
     gui: bool = False
     step: float = 0.05                           # metres per motion step
     client: int = field(init=False)
+    pending_fix: tuple | None = field(init=False, default=None)
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
@@ -226,6 +227,17 @@ class World:
     def fix(self, mean: np.ndarray, cov: np.ndarray) -> None:
         """A module's position fix replaces the belief (B.3's "update vehicle position")."""
         self.belief = PoseBelief(np.asarray(mean, dtype=float), np.asarray(cov, dtype=float))
+
+    # -- what the planner sees (sensorplan.planner.control.World) ----------------------
+    def variables(self) -> dict[str, float]:
+        """The state variables: the positional uncertainty of the belief, in metres."""
+        return {"uncertainty": self.belief.uncertainty}
+
+    def apply(self, changes) -> None:
+        """A report's changes arrive: a pending position fix takes effect with its report."""
+        if "uncertainty" in changes and self.pending_fix is not None:
+            self.fix(*self.pending_fix)
+            self.pending_fix = None
 
     def close(self) -> None:
         if self.client is not None and pb.isConnected(self.client):

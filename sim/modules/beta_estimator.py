@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sensors import LineStriper
+from ..world import DoorwaySpec
 
 COLUMN_BIN = 3.0       # pixels: columns grouped for the three-maxima test
 JUMP = 6.0             # pixels: a larger step in rows between neighbouring columns ends a region
@@ -75,10 +76,30 @@ def segment_beta(region: np.ndarray, striper: LineStriper, pose: np.ndarray) -> 
     return Segment(float(ends_y[1] - ends_y[0]), beta, (tuple(p1), tuple(p2)))
 
 
-def estimate_beta(image: list[np.ndarray], striper: LineStriper, believed_pose: np.ndarray) -> float | None:
-    """Beta (degrees) from the longest centre-stripe region, or None when nothing is seen."""
+def in_door_sweep(segment: Segment, doorway: DoorwaySpec) -> bool:
+    """Whether a region lies where the door can be, by the model and the believed pose.
+
+    The door sweeps a quarter disc from its hinge into room B; a region on the wall
+    beside the doorway lies outside it -- unless the believed pose is so far off
+    that the wall appears there, which is how the estimator comes to read the wall.
+    """
+    hinge = np.array([-doorway.width / 2, doorway.post_depth / 2 - doorway.door_thickness / 2])
+    middle = (np.array(segment.ends_world[0]) + np.array(segment.ends_world[1])) / 2
+    return bool(np.linalg.norm(middle - hinge) <= doorway.width + 0.1 and middle[1] >= hinge[1] - 0.15
+                and middle[0] >= hinge[0] - 0.1)
+
+
+def estimate_beta(image: list[np.ndarray], striper: LineStriper, believed_pose: np.ndarray,
+                  doorway: DoorwaySpec | None = None) -> float | None:
+    """Beta (degrees) from the longest centre-stripe region, or None when nothing is seen.
+
+    With the ``doorway``'s model, only regions where the door can be are considered
+    (the module's a priori model knowledge, C.3).
+    """
     pixels = np.vstack([p for p in image if len(p)]) if any(len(p) for p in image) else np.zeros((0, 2))
     found = [segment_beta(r, striper, believed_pose) for r in regions(centre_stripe(pixels))]
+    if doorway is not None:
+        found = [s for s in found if in_door_sweep(s, doorway)]
     if not found:
         return None
     return max(found, key=lambda s: s.columns).beta

@@ -48,7 +48,7 @@ def test_door_accepts_metres(capsys):
 @pytest.mark.parametrize("argv, message", [
     (["door", "--beta", "90", "--uncertainty", "huge"], "expected small, medium, large or metres"),
     (["door", "--beta", "400", "--uncertainty", "small"], "between 0 and 180"),
-    (["door", "--beta", "90", "--uncertainty", "small", "--world", "sim"], "--world sim"),
+    (["door", "--beta", "90", "--uncertainty", "small", "--world", "mars"], "invalid choice"),
     (["door", "--uncertainty", "small"], "required: --beta"),
     (["table72", "--runs", "0"], "at least 1"),
     (["sweep", "--task", "door_traverser", "--var", "uncertainty", "--range", "0:1"], "START:STOP:STEP"),
@@ -100,3 +100,16 @@ def test_sweep_with_requests_on_another_task(capsys):
     assert code == 0
     ratios = [p["ratios"]["loose"] for p in json.loads(out)["points"]]
     assert ratios == pytest.approx([27.16 / 2] * 3)
+
+
+def test_door_and_table72_run_in_the_pybullet_world(capsys):
+    code, out, _ = run(capsys, "door", "--beta", "5", "--uncertainty", "small", "--world", "sim", "--seed", "11",
+                       "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["world"] == "sim" and doc["actions"] == ["pinger"] and doc["actuator_action"] == "abort"
+    code, out, _ = run(capsys, "table72", "--world", "sim", "--runs", "2", "--seed", "11", "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["world"] == "sim" and len(doc["rows"]) == 9
+    assert all(sum(r["sequences"].values()) == 2 and sum(r["actuator_actions"].values()) == 2 for r in doc["rows"])
