@@ -16,8 +16,8 @@ Three tables, medians of repeated runs:
 2. descriptions: parse, validate and compile a generated set of 1000 module models,
    beside reading the same files and parsing every quoted expression with
    Python's own ``ast``.
-3. door episode: wall time of a model-world door episode against the simulated time
-   it covers.
+3. door episodes: wall time of a door episode, in the model world and in the
+   pybullet world, against the simulated time it covers.
 """
 
 from __future__ import annotations
@@ -185,18 +185,19 @@ def door_episode(repeat: int) -> None:
     from sensorplan.sim.door import UNCERTAINTY, door_descriptions
     from sensorplan.sim.door import door_episode as episode
 
-    print("\n3. door episode (model world): simulated seconds per wall-clock second")
+    print("\n3. door episodes: simulated seconds per wall-clock second (target for the pybullet world: 200x)")
     d = door_descriptions()
-    for beta, level in ((90, "medium"), (45, "large"), (5, "small")):
-        result = {}
+    for world in ("model", "sim"):
+        for beta, level in ((90, "medium"), (45, "large"), (5, "small")):
+            result = {}
 
-        def run():
-            result["e"] = asyncio.run(episode(beta, UNCERTAINTY[level], descriptions=d))
+            def run():
+                result["e"] = asyncio.run(episode(beta, UNCERTAINTY[level], world, descriptions=d))
 
-        wall = median_time(run, repeat)
-        simulated = result["e"].result.sensing_time + 10.0  # + the 10 s drive to the door
-        print(f"   beta {beta:>2}, {level:<6}: {simulated:7.1f} s simulated in {wall * 1e3:6.1f} ms wall: "
-              f"{simulated / wall:,.0f}x faster than real time")
+            wall = median_time(run, repeat if world == "model" else max(1, repeat // 2))
+            simulated = result["e"].result.sensing_time + 10.0  # + the 10 s drive to the door
+            print(f"   {world:<5} beta {beta:>2}, {level:<6}: {simulated:7.1f} s simulated in {wall * 1e3:7.1f} ms "
+                  f"wall: {simulated / wall:,.0f}x faster than real time")
 
 
 def main() -> None:
