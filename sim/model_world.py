@@ -28,13 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sensorplan.descriptions.model import Request
-from sensorplan.planner.modules import Grant, Link
+from .asking import AskingModule
 
 #: A door is closed for the robot below this angle (Table 7.2).
 CLOSED_BELOW_DEG = 60.0
-#: Latency of a module's answer to a message from the planner (seconds).
-LATENCY = 0.05
 
 
 @dataclass(frozen=True)
@@ -82,53 +79,12 @@ class ModelWorld:
         return self.beta < CLOSED_BELOW_DEG
 
 
-class _RuleModule:
-    """A module that asks for its sensors when the task starts and after every report,
-    until the planner says it has had its grants for this task (sec. 5.3)."""
-
-    name = ""
-    model = ""
-    times: dict[str, float] = {}
+class _RuleModule(AskingModule):
+    """A module of the model world: its work follows the appendices' rules."""
 
     def __init__(self, world: ModelWorld) -> None:
+        super().__init__()
         self.world = world
-        self.done = False
-        self.working = False
-        self.busy_until = 0.0
-
-    def wants_sensors(self) -> bool:
-        return True
-
-    def _ask(self, link: Link) -> None:
-        if not self.done and not self.working and self.wants_sensors():
-            link.request(Request(self.model, self.times), LATENCY)
-
-    def start(self, link: Link) -> None:
-        self._ask(link)
-
-    def updated(self, link: Link) -> None:
-        if self.working and link.clock.now() >= self.busy_until:
-            self.working = False  # this module's own report has been taken in
-        self._ask(link)
-
-    def rejected(self, request: Request, reason: str, link: Link) -> None:
-        if reason == "grant limit":
-            self.done = True
-
-    def preempted(self, grant: Grant, link: Link) -> None:
-        self.working = False
-
-    def stop(self, link: Link) -> None:
-        self.done = True
-
-    def granted(self, grant: Grant, link: Link) -> None:
-        self.working = True
-        self.busy_until = link.clock.now() + grant.duration
-        report, changes = self.work()
-        link.report(grant, report, grant.duration, changes)
-
-    def work(self) -> tuple[str, dict[str, float]]:
-        raise TypeError("a rule module defines work()")
 
 
 class ModelFinder(_RuleModule):

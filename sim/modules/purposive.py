@@ -1,8 +1,7 @@
 """The three modules as purposive modules of the planner, working in the pybullet world.
 
-Each asks for its sensors when the task starts and after every report, until the
-planner says it has had its grants (as the model world's modules do), and does
-its work when granted: the finder drives its path and fixes the position (the fix
+They deal with the planner as the model world's modules do
+(:mod:`sensorplan.sim.asking`); their work when granted: the finder drives its path and fixes the position (the fix
 takes effect with its report), the beta estimator drives to its set-point, reads
 beta and drives back, the pinger pings once.  Their requests are those of the
 shipped descriptions (table 7.1's times).
@@ -14,14 +13,11 @@ import math
 
 import numpy as np
 
-from sensorplan.descriptions.model import Request
-from sensorplan.planner.modules import Grant, Link
-
+from ..asking import AskingModule
 from ..sensors import LineStriper, SonarRing
 from ..world import SetPoint, World
 from . import beta_estimator, finder, pinger
 
-LATENCY = 0.05
 CLOSED_BELOW_DEG = 60.0
 #: The beta estimator's set-point (fig. C.3), relative to the doorway's centre, and the
 #: point inside the doorway it turns to face.
@@ -29,50 +25,12 @@ BETA_SET_POINT = (0.4, -1.2)
 BETA_AIM = (-0.1, 0.4)
 
 
-class _SimModule:
-    name = ""
-    model = ""
-    times: dict[str, float] = {}
+class _SimModule(AskingModule):
+    """A module of the pybullet world: its work drives and senses there."""
 
     def __init__(self, world: World) -> None:
+        super().__init__()
         self.world = world
-        self.done = False
-        self.working = False
-        self.busy_until = 0.0
-
-    def wants_sensors(self) -> bool:
-        return True
-
-    def _ask(self, link: Link) -> None:
-        if not self.done and not self.working and self.wants_sensors():
-            link.request(Request(self.model, self.times), LATENCY)
-
-    def start(self, link: Link) -> None:
-        self._ask(link)
-
-    def updated(self, link: Link) -> None:
-        if self.working and link.clock.now() >= self.busy_until:
-            self.working = False
-        self._ask(link)
-
-    def rejected(self, request: Request, reason: str, link: Link) -> None:
-        if reason == "grant limit":
-            self.done = True
-
-    def preempted(self, grant: Grant, link: Link) -> None:
-        self.working = False
-
-    def stop(self, link: Link) -> None:
-        self.done = True
-
-    def granted(self, grant: Grant, link: Link) -> None:
-        self.working = True
-        self.busy_until = link.clock.now() + grant.duration
-        report, changes = self.work()
-        link.report(grant, report, grant.duration, changes)
-
-    def work(self) -> tuple[str, dict[str, float]]:
-        raise TypeError("a module defines work()")
 
 
 class SimFinder(_SimModule):
