@@ -133,8 +133,8 @@ async def door_episode(
         from . import world as pybullet_world
         from .modules import purposive
 
-        # The level is the RMS of the position error, shared between the two axes.
-        axis = uncertainty / math.sqrt(2.0)
+        # The level bounds the error (C.5): it is UNCERTAINTY_SIGMAS standard deviations.
+        axis = uncertainty / pybullet_world.UNCERTAINTY_SIGMAS
         truth = pybullet_world.World(beta=beta, start=ARRIVAL, seed=seed,
                                      start_cov=np.diag([axis ** 2, axis ** 2, HEADING_SIGMA ** 2]))
         modules = purposive.modules(truth)

@@ -23,6 +23,10 @@ import numpy as np
 import pybullet as pb
 
 
+#: The uncertainty the planner sees is this many standard deviations of the pose belief.
+UNCERTAINTY_SIGMAS = 2.0
+
+
 @dataclass(frozen=True)
 class DoorwaySpec:
     width: float = 0.90           # between the door posts (B.2: known "exactly")
@@ -230,8 +234,12 @@ class World:
 
     # -- what the planner sees (sensorplan.planner.control.World) ----------------------
     def variables(self) -> dict[str, float]:
-        """The state variables: the positional uncertainty of the belief, in metres."""
-        return {"uncertainty": self.belief.uncertainty}
+        """The state variables: the positional uncertainty, in metres.
+
+        As in C.5 the uncertainty bounds the position error: it is reported as
+        ``UNCERTAINTY_SIGMAS`` standard deviations of the belief along its worst axis.
+        """
+        return {"uncertainty": UNCERTAINTY_SIGMAS * self.belief.uncertainty}
 
     def apply(self, changes) -> None:
         """A report's changes arrive: a pending position fix takes effect with its report."""

@@ -32,3 +32,14 @@ def test_the_same_seed_gives_the_same_sim_run(seed):
     a = run_door(45, UNCERTAINTY["small"], world="sim", seed=seed).to_json()
     b = run_door(45, UNCERTAINTY["small"], world="sim", seed=seed).to_json()
     assert a == b
+
+
+def test_table_7_2_in_the_pybullet_world_follows_the_paper():
+    """The acceptance run: most frequent sequences as the paper's in at least 7 rows,
+    the right actuator action in at least 90% of the runs."""
+    from sensorplan.sim.door import table72
+
+    rows = table72("sim", runs=10, seed=11)
+    assert sum(r.match for r in rows) >= 7
+    right = sum(r.actuator_actions[r.paper_action] for r in rows)
+    assert right >= 81
