@@ -16,6 +16,7 @@ from importlib.metadata import PackageNotFoundError, version
 from sensorplan.descriptions.errors import DescriptionError
 
 from . import (
+    calibrate_command,
     check_command,
     door_command,
     examples_command,
@@ -49,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     door_command.register(commands)
     table72_command.register(commands)
     sweep_command.register(commands)
+    calibrate_command.register(commands)
     check_command.register(commands)
     voi_command.register(commands)
     tree_command.register(commands)

@@ -1,0 +1,51 @@
+"""``sensorplan calibrate``: estimate a module's model in the pybullet world (sec. 9.1-9.2)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from sensorplan.sim.calibrate import SPECS, calibrate, description
+
+from .errors import BadInput
+from .output import format_table, print_json
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "calibrate", help="estimate a module's P(report | world state, uncertainty) in the pybullet world",
+        description="Run a module many times in the pybullet world over door angles and start errors, estimate "
+                    "P(report | world state, uncertainty bin) with pgmpy's maximum-likelihood estimator, show it "
+                    "beside the paper's table (B.1, C.1, D.1), and optionally write it as a module description.")
+    parser.add_argument("module", choices=sorted(SPECS))
+    parser.add_argument("--runs", type=int, default=100, metavar="N", help="runs per uncertainty bin")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("-o", "--output", metavar="FILE.desc", help="write the calibrated module description")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.runs < 1:
+        raise BadInput(f"--runs {args.runs}: give at least 1")
+    if args.output and not Path(args.output).parent.exists():
+        raise BadInput(f"-o {args.output}: folder {Path(args.output).parent} does not exist")
+    cal = calibrate(args.module, args.runs, args.seed)
+    first = cal.spec.reports[0]
+    edges = [f"<= {b:g} m" for b in cal.spec.bins]
+    if args.output:
+        Path(args.output).write_text(description(cal), encoding="utf-8")
+    if args.json:
+        print_json({"module": args.module, "model": cal.spec.model, "report": first, "runs": args.runs,
+                    "rows": [{"bin": edges[b], "state": z, "samples": n, "p": p, "paper": q}
+                             for b, z, n, p, q in cal.rows()]})
+        return 0
+    rows = [(edges[b], z, n, "-" if p is None else f"{p:.3f}", "-" if q is None else f"{q:g}",
+             "" if p is None or q is None else f"{p - q:+.3f}") for b, z, n, p, q in cal.rows()]
+    sys.stdout.write(f"{cal.spec.model}: P({first} | world state, uncertainty) from {len(cal.samples)} runs\n")
+    sys.stdout.write(format_table(("uncertainty", "world state", "runs", "sim", "paper", "sim - paper"), rows,
+                                  right=(2, 3, 4, 5)))
+    if args.output:
+        sys.stdout.write(f"written to {args.output}\n")
+    return 0
