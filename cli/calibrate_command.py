@@ -6,9 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from sensorplan.sim.calibrate import SPECS, calibrate, description
-
 from .errors import BadInput
+
+#: The modules that can be calibrated (sensorplan.sim.calibrate.SPECS); pybullet is
+#: imported only when one is.
+MODULES = ("beta_est", "finder", "pinger")
 from .output import format_table, print_json
 
 
@@ -18,7 +20,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         description="Run a module many times in the pybullet world over door angles and start errors, estimate "
                     "P(report | world state, uncertainty bin) with pgmpy's maximum-likelihood estimator, show it "
                     "beside the paper's table (B.1, C.1, D.1), and optionally write it as a module description.")
-    parser.add_argument("module", choices=sorted(SPECS))
+    parser.add_argument("module", choices=MODULES)
     parser.add_argument("--runs", type=int, default=100, metavar="N", help="runs per uncertainty bin")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("-o", "--output", metavar="FILE.desc", help="write the calibrated module description")
@@ -31,6 +33,8 @@ def run(args: argparse.Namespace) -> int:
         raise BadInput(f"--runs {args.runs}: give at least 1")
     if args.output and not Path(args.output).parent.exists():
         raise BadInput(f"-o {args.output}: folder {Path(args.output).parent} does not exist")
+    from sensorplan.sim.calibrate import calibrate, description
+
     cal = calibrate(args.module, args.runs, args.seed)
     first = cal.spec.reports[0]
     edges = [f"<= {b:g} m" for b in cal.spec.bins]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import sys
+from pathlib import Path
 
 from sensorplan.planner.log import EventLog
 from sensorplan.sim.door import UNCERTAINTY, door_episode, parse_uncertainty
@@ -28,6 +29,10 @@ def register(commands: argparse._SubParsersAction) -> None:
                         help="the rule-based model world (default) or the pybullet world")
     parser.add_argument("--seed", type=int, default=0, help="seed of the world's noise")
     parser.add_argument("--log", metavar="FILE", help="write every event as a JSON line to FILE")
+    parser.add_argument("--snapshot", metavar="FILE.png",
+                        help="with --world sim: draw the scene from above at the end of the task")
+    parser.add_argument("--camera", metavar="FILE.png",
+                        help="with --world sim: save the robot's camera view at the end of the task")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -39,9 +44,26 @@ def run(args: argparse.Namespace) -> int:
         uncertainty = parse_uncertainty(args.uncertainty)
     except ValueError as exc:
         raise BadInput(f"--{exc}") from None
+    for option, value in (("--snapshot", args.snapshot), ("--camera", args.camera)):
+        if value is None:
+            continue
+        if args.world != "sim":
+            raise BadInput(f"{option}: pictures are of the pybullet world; add --world sim")
+        if Path(value).suffix.lower() != ".png" or not Path(value).parent.exists():
+            raise BadInput(f"{option} {value}: give a .png file in an existing folder")
+
+    def pictures(world) -> None:
+        from sensorplan.sim.pictures import camera_image, snapshot
+
+        if args.snapshot:
+            snapshot(world, args.snapshot)
+        if args.camera:
+            camera_image(world, args.camera)
+
     log = EventLog(args.log) if args.log else EventLog()
     try:
-        episode = asyncio.run(door_episode(args.beta, uncertainty, args.world, args.seed, log))
+        episode = asyncio.run(door_episode(args.beta, uncertainty, args.world, args.seed, log,
+                                           at_end=pictures if (args.snapshot or args.camera) else None))
     finally:
         log.close()
     if args.json:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import asyncio
 import math
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -115,8 +115,13 @@ async def door_episode(
     clock: Clock | None = None,
     descriptions: Descriptions | None = None,
     config: PlannerConfig = PlannerConfig(),
+    at_end: Callable[[Any], None] | None = None,
 ) -> Episode:
-    """One drive from room A to room B through a door at ``beta`` degrees."""
+    """One drive from room A to room B through a door at ``beta`` degrees.
+
+    ``at_end`` is called with the world when the task is over, before it is closed
+    (for pictures of the pybullet scene).
+    """
     if world not in WORLDS:
         raise ValueError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
     clock = clock or SimulatedClock()
@@ -160,6 +165,8 @@ async def door_episode(
     machine = drive_from_room_a_to_room_b(go_to_door, traverse_door)
     try:
         exit_state = await machine.run(clock, log)
+        if at_end is not None:
+            at_end(truth)
     finally:
         close()
     return Episode(beta, uncertainty, world, outcome["result"], machine.path, exit_state, log)

@@ -131,8 +131,19 @@ class LineStriper:
         origin = np.array([x, y, self.height]) + self.forward * ahead
         return origin, np.vstack([x_axis, left, z_axis])
 
+    def lit_points(self, world: World) -> list[np.ndarray]:
+        """The world points each light plane lights that the camera can see (for pictures)."""
+        return [points for points, _ in self._seen(world)]
+
     def image(self, world: World) -> list[np.ndarray]:
-        """What the camera sees of each stripe: an (k, 2) array of (d_x, d_y) pixels per plane."""
+        """What the camera sees of each stripe: an (k, 2) array of (d_x, d_y) pixels per plane.
+
+        The beta estimator gets these pooled, without knowing which plane lit which pixel.
+        """
+        return [pixels for _, pixels in self._seen(world)]
+
+    def _seen(self, world: World) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per light plane: the lit points the camera sees, and their noisy pixels."""
         origin, axes = self.camera_frame(world.pose)
         source = origin + self.baseline * axes[0]
         half = math.atan(self.columns / 2 / self.focal)
@@ -147,14 +158,15 @@ class LineStriper:
             if len(points):
                 # The camera sees a lit point only if nothing stands between them.
                 toward = points - origin
-                clear, fraction, _ = cast(world, np.repeat(origin[None], len(points), 0), origin + toward * 0.999)
+                clear, _, _ = cast(world, np.repeat(origin[None], len(points), 0), origin + toward * 0.999)
                 points = points[~clear]
             local = (points - origin) @ axes.T               # camera coordinates (x, y, z)
-            local = local[local[:, 2] > 0.05]
+            ahead = local[:, 2] > 0.05
+            points, local = points[ahead], local[ahead]
             pixels = self.focal * local[:, :2] / local[:, 2:3]
             pixels = pixels + world.rng.normal(0, self.pixel_noise, pixels.shape)
             inside = (np.abs(pixels[:, 0]) <= self.rows / 2) & (np.abs(pixels[:, 1]) <= self.columns / 2)
-            seen.append(pixels[inside])
+            seen.append((points[inside], pixels[inside]))
         return seen
 
     # -- triangulation (C.3-C.6) --------------------------------------------------------

@@ -113,3 +113,14 @@ def test_door_and_table72_run_in_the_pybullet_world(capsys):
     doc = json.loads(out)
     assert doc["world"] == "sim" and len(doc["rows"]) == 9
     assert all(sum(r["sequences"].values()) == 2 and sum(r["actuator_actions"].values()) == 2 for r in doc["rows"])
+
+
+def test_door_draws_the_pybullet_scene_and_the_camera_view(capsys, tmp_path):
+    snap, cam = tmp_path / "scene.png", tmp_path / "camera.png"
+    code, _, _ = run(capsys, "door", "--beta", "45", "--uncertainty", "small", "--world", "sim",
+                     "--snapshot", str(snap), "--camera", str(cam))
+    assert code == 0
+    for path in (snap, cam):
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    code, _, err = run(capsys, "door", "--beta", "45", "--uncertainty", "small", "--snapshot", str(snap))
+    assert code == 2 and "add --world sim" in err

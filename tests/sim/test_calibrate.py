@@ -40,3 +40,10 @@ mmodel "pinger_sonars" { reports { shut up } world_states { door_closed door_ope
                      [Request("beta_est_linestriper", {"vehicle": 8, "sonars": 8, "linestriper": 8})])
     # P(shut | door_closed), rounded to 4 decimals in the file
     assert abs(c.problem.sensing[0].likelihood[0, 1] - near["door_closed"]) < 1e-4
+
+
+def test_the_command_line_lists_every_calibratable_module():
+    from sensorplan.cli.calibrate_command import MODULES
+    from sensorplan.sim.calibrate import SPECS
+
+    assert set(MODULES) == set(SPECS)
