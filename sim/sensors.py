@@ -116,8 +116,22 @@ class LineStriper:
     height: float = 0.90                  # camera height on the mast
     forward: float = 0.30                 # camera ahead of the robot's centre
     pixel_noise: float = 0.3
-    rays_per_stripe: int = 241
+    rays_per_stripe: int = 71
+    fan_deg: float | None = 22.0          # the light planes' width (None: the camera's whole view)
     max_range: float = 6.0
+
+    def _spread(self) -> np.ndarray:
+        """Slopes across the light planes; ray k images in column f * spread[k] at every depth."""
+        half = math.atan(self.columns / 2 / self.focal)
+        if self.fan_deg is not None:
+            half = min(half, math.radians(self.fan_deg) / 2)
+        return np.tan(np.linspace(-half, half, self.rays_per_stripe))
+
+    @property
+    def column_spacing(self) -> float:
+        """Pixels between the image columns of neighbouring light rays."""
+        spread = self._spread()
+        return float(self.focal * (spread[1] - spread[0]))
 
     # -- frames -----------------------------------------------------------------------
     def camera_frame(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -146,8 +160,7 @@ class LineStriper:
         """Per light plane: the lit points the camera sees, and their noisy pixels."""
         origin, axes = self.camera_frame(world.pose)
         source = origin + self.baseline * axes[0]
-        half = math.atan(self.columns / 2 / self.focal)
-        spread = np.tan(np.linspace(-half, half, self.rays_per_stripe))
+        spread = self._spread()
         seen = []
         for gamma in np.radians(self.gammas_deg):
             directions = (np.tan(gamma) * axes[0][None, :] + spread[:, None] * axes[1][None, :] + axes[2][None, :])

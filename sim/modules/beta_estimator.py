@@ -34,11 +34,11 @@ class Segment:
     ends_world: tuple[tuple[float, float], tuple[float, float]]
 
 
-def centre_stripe(pixels: np.ndarray) -> np.ndarray:
+def centre_stripe(pixels: np.ndarray, column: float = COLUMN_BIN) -> np.ndarray:
     """The centre stripe's pixels: the middle row where a column has exactly three."""
     if not len(pixels):
         return np.zeros((0, 2))
-    bins = np.round(pixels[:, 1] / COLUMN_BIN).astype(int)
+    bins = np.round(pixels[:, 1] / column).astype(int)
     seeds = []
     for b in np.unique(bins):
         column = pixels[bins == b]
@@ -97,7 +97,8 @@ def estimate_beta(image: list[np.ndarray], striper: LineStriper, believed_pose: 
     (the module's a priori model knowledge, C.3).
     """
     pixels = np.vstack([p for p in image if len(p)]) if any(len(p) for p in image) else np.zeros((0, 2))
-    found = [segment_beta(r, striper, believed_pose) for r in regions(centre_stripe(pixels))]
+    column = striper.column_spacing if striper.fan_deg is not None else COLUMN_BIN
+    found = [segment_beta(r, striper, believed_pose) for r in regions(centre_stripe(pixels, column))]
     if doorway is not None:
         found = [s for s in found if in_door_sweep(s, doorway)]
     if not found:

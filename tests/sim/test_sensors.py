@@ -127,3 +127,21 @@ def test_finder_gives_no_useful_fix_beyond_its_range():
             if report == "pos_ok":
                 fix_position(w, shift)
             assert np.linalg.norm(w.pose[:2] - w.belief.mean[:2]) > 0.09
+
+
+@pytest.mark.parametrize("beta", [75, 90])
+def test_beta_reading_collapses_towards_zero_once_displaced_30_cm_or_more(beta):
+    """Fig. C.8: within 10 cm the reading holds; far enough off, the stripe falls on the wall."""
+    striper = LineStriper()
+    for seed in range(3):
+        readings = {}
+        for d in (0.0, 0.1, 0.3, 0.4):
+            with World(beta=beta, start=SET_POINT, seed=seed) as w:
+                w.pose = np.array([SET_POINT[0] + d, SET_POINT[1], w.pose[2]])  # along the door's tangent
+                w._place_robot()
+                readings[d] = estimate_beta(striper.image(w), striper, w.belief.mean)
+        assert readings[0.0] == pytest.approx(beta, abs=2.0)
+        assert readings[0.1] == pytest.approx(beta, abs=3.0)
+        assert abs(readings[0.4]) < 10.0
+        if beta == 90:
+            assert abs(readings[0.3]) < 10.0

@@ -42,4 +42,4 @@ def test_table_7_2_in_the_pybullet_world_follows_the_paper():
     rows = table72("sim", runs=10, seed=11)
     assert sum(r.match for r in rows) >= 7
     right = sum(r.actuator_actions[r.paper_action] for r in rows)
-    assert right >= 81
+    assert right >= 85
