@@ -9,7 +9,10 @@ more than 5 degrees away from those already recorded there (B.3): a corner retur
 sound from many directions, a flat surface from one, so the door posts' corners
 stand out.
 
-The match is model driven (B.3): the posts' front corners, where the model of the
+Readings square to the wall beside the doorway give the wall's line segment; the
+model has the wall along x, so the segment's slope is the believed heading's
+error, which is corrected (B.3: matching line segments to the model walls fixes
+the orientation).  The match of the door posts is model driven too (B.3): the posts' front corners, where the model of the
 doorway puts them, are slid over the map, and the shift that gathers the most
 counts at all of them at once is the error of the believed position.  A match must
 be strong enough and inside the search window (the finder's range, 50 cm, B.5);
@@ -29,9 +32,10 @@ CELL = 0.02                  # metres
 DIRECTIONS_APART = math.radians(5.0)
 WINDOW = 0.50                # metres: the shifts searched (B.5's range)
 MIN_SCORE = 120              # counts gathered at the corners by a true match (found by experiment)
-SWEEP = 0.50                 # metres either side of the start, across the doorway
+SWEEP = 0.90                 # metres either side of the start: across the doorway and along the wall
 STEP = 0.04                  # metres between scans
 FIXED_SIGMA = 0.04           # the uncertainty left after a fix (B.5: under 10 cm)
+HEADING_SIGMA = math.radians(1.5)  # the heading's uncertainty after squaring up to the wall
 ARC_POINTS = 61
 
 
@@ -69,8 +73,9 @@ class DoorPostMap:
         return total
 
 
-def scan_into(world: World, ring: SonarRing, door_map: DoorPostMap) -> None:
-    """One sonar scan, every reading an arc in the map, placed by the believed pose."""
+def scan_into(world: World, ring: SonarRing, door_map: DoorPostMap, wall: list[tuple[float, float]]) -> None:
+    """One sonar scan: every reading an arc in the map, placed by the believed pose, and
+    the readings square to the wall as points of it (for the wall's line segment, B.3)."""
     ranges = ring.scan(world)
     bx, by, bth = world.belief.mean
     radius = world.robot.length / 2
@@ -83,6 +88,29 @@ def scan_into(world: World, ring: SonarRing, door_map: DoorPostMap) -> None:
         origin = np.array([bx + radius * math.cos(axis), by + radius * math.sin(axis)])
         directions = axis + spread
         door_map.add(origin + ranges[k] * np.column_stack([np.cos(directions), np.sin(directions)]), directions)
+        if abs(math.remainder(axis - math.pi / 2, 2 * math.pi)) < half:
+            # The wall answers only square to it: its point lies straight towards the
+            # wall from the sonar, whatever the sonar's own axis within the cone.
+            wall.append((float(origin[0]), float(origin[1] + ranges[k])))
+
+
+def wall_heading_error(world: World, wall: list[tuple[float, float]]) -> float | None:
+    """The believed heading's error from the wall's line segment beside the doorway (B.3).
+
+    Driving along a wall that the belief takes to run along x, a heading error tilts
+    the measured wall; the fitted slope is the error.  Points in front of the doorway
+    (posts, door) are left out, and the worst fifth dropped before the final fit.
+    """
+    d = world.doorway
+    points = np.array([p for p in wall if abs(p[0]) > d.width / 2 + d.post_width + 0.15]).reshape(-1, 2)
+    if len(points) < 6 or np.ptp(points[:, 0]) < 0.4:
+        return None
+    slope, intercept = np.polyfit(points[:, 0], points[:, 1], 1)
+    residual = np.abs(points[:, 1] - (slope * points[:, 0] + intercept))
+    points = points[residual <= np.quantile(residual, 0.8) + 1e-12]
+    slope, _ = np.polyfit(points[:, 0], points[:, 1], 1)
+    error = math.atan(slope)
+    return error if abs(error) < math.radians(10) else None
 
 
 def find_door(world: World, ring: SonarRing = SonarRing()) -> tuple[str, np.ndarray | None]:
@@ -90,6 +118,7 @@ def find_door(world: World, ring: SonarRing = SonarRing()) -> tuple[str, np.ndar
     corners = front_corners(world)
     margin = WINDOW + 1.0
     door_map = DoorPostMap(corners.min(axis=0) - margin, corners.max(axis=0) + margin)
+    wall: list[tuple[float, float]] = []
     x0, _, _ = world.belief.mean
     # B.4 / fig. B.3: along the wall to one side and to the other and back, then face the
     # doorway; driving parallel to the wall, the side sonars of the 200-degree ring face it.
@@ -99,12 +128,16 @@ def find_door(world: World, ring: SonarRing = SonarRing()) -> tuple[str, np.ndar
             continue
         world.turn_to(0.0 if target > bx else math.pi)
         while abs(target - world.belief.mean[0]) > 1e-9:
-            scan_into(world, ring, door_map)
+            scan_into(world, ring, door_map, wall)
             step = min(STEP, abs(target - world.belief.mean[0]))
             if world.drive(step) < step - 1e-9:
                 break  # the path check stopped the robot: sense from where it is
     world.turn_to(math.pi / 2)
-    scan_into(world, ring, door_map)
+    scan_into(world, ring, door_map, wall)
+    tilt = wall_heading_error(world, wall)
+    if tilt is not None:
+        world.belief.mean[2] -= tilt
+        world.belief.cov[2, 2] = min(world.belief.cov[2, 2], HEADING_SIGMA ** 2)
     shifts = np.arange(-WINDOW, WINDOW + 1e-9, CELL)
     score, best = max(((door_map.gathered(corners - np.array([tx, ty])), (tx, ty))
                        for tx in shifts for ty in shifts), key=lambda s: s[0])

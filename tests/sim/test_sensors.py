@@ -145,3 +145,18 @@ def test_beta_reading_collapses_towards_zero_once_displaced_30_cm_or_more(beta):
         assert abs(readings[0.4]) < 10.0
         if beta == 90:
             assert abs(readings[0.3]) < 10.0
+
+
+@pytest.mark.parametrize("heading_error", [-4.0, 3.0, 5.0])
+def test_finder_squares_the_heading_up_to_the_wall(heading_error):
+    """B.3: the wall's line segment fixes the orientation."""
+    from sensorplan.sim.modules.finder import find_door, fix_position
+
+    with World(beta=45, start=(0.0, -0.7, math.pi / 2), seed=3) as w:
+        w.pose = np.array([0.1, -0.65, math.pi / 2 + math.radians(heading_error)])
+        w._place_robot()
+        report, shift = find_door(w)
+        assert report == "pos_ok"
+        fix_position(w, shift)
+        assert abs(math.degrees(w.pose[2] - w.belief.mean[2])) < 2.5
+        assert np.linalg.norm(w.pose[:2] - w.belief.mean[:2]) < 0.10
