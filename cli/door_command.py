@@ -8,12 +8,11 @@ import sys
 from pathlib import Path
 
 from sensorplan.planner.log import EventLog
-from sensorplan.sim.door import UNCERTAINTY, door_episode, parse_uncertainty
+from sensorplan.sim.door import UNCERTAINTY, WORLDS, door_episode, parse_uncertainty
 
 from .errors import BadInput
 from .output import format_table, print_json
 
-WORLDS = ("model", "sim")
 
 
 def register(commands: argparse._SubParsersAction) -> None:

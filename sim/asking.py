@@ -19,11 +19,14 @@ LATENCY = 0.05
 
 
 class AskingModule:
+    """A module in ``world`` (whichever world it senses and acts in)."""
+
     name = ""
     model = ""
     times: dict[str, float] = {}
 
-    def __init__(self) -> None:
+    def __init__(self, world: object) -> None:
+        self.world = world
         self.done = False
         self.working = False
         self.busy_until = 0.0

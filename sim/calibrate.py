@@ -18,12 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .modules import beta_estimator, finder, pinger
-from .modules.purposive import BETA_AIM, BETA_SET_POINT, CLOSED_BELOW_DEG
+from .model_world import CLOSED_BELOW_DEG
+from .modules.purposive import BETA_AIM, BETA_SET_POINT
 from .sensors import LineStriper, SonarRing
-from .world import UNCERTAINTY_SIGMAS, SetPoint, World
-
-ARRIVAL = (0.0, -0.7, math.pi / 2)
-HEADING_SIGMA = math.radians(1.0)
+from .world import SetPoint, World
 
 
 @dataclass(frozen=True)
@@ -38,15 +36,9 @@ class Spec:
     run: Callable[[np.random.Generator, float, int], tuple[str, str] | None]
 
 
-def _world(rng: np.random.Generator, uncertainty: float, beta: float, seed: int) -> World:
-    sigma = uncertainty / UNCERTAINTY_SIGMAS
-    return World(beta=beta, start=ARRIVAL, seed=seed,
-                 start_cov=np.diag([sigma ** 2, sigma ** 2, HEADING_SIGMA ** 2]))
-
-
 def _run_pinger(rng, uncertainty, seed):
     beta = float(rng.uniform(0, 90))
-    with _world(rng, uncertainty, beta, seed) as w:
+    with World.at_door(beta, uncertainty, seed) as w:
         report = pinger.ping(w, SonarRing())
     if report is None:
         return None  # the pinger does not ask for the sonars where it cannot see
@@ -56,7 +48,7 @@ def _run_pinger(rng, uncertainty, seed):
 def _run_beta(rng, uncertainty, seed):
     beta = float(rng.uniform(0, 90))
     striper = LineStriper()
-    with _world(rng, uncertainty, beta, seed) as w:
+    with World.at_door(beta, uncertainty, seed) as w:
         x, y = BETA_SET_POINT
         w.follow([SetPoint(x, y, math.atan2(BETA_AIM[1] - y, BETA_AIM[0] - x))])
         reading = beta_estimator.estimate_beta(striper.image(w), striper, w.belief.mean, w.doorway)
@@ -65,7 +57,7 @@ def _run_beta(rng, uncertainty, seed):
 
 
 def _run_finder(rng, uncertainty, seed):
-    with _world(rng, uncertainty, float(rng.uniform(0, 90)), seed) as w:
+    with World.at_door(float(rng.uniform(0, 90)), uncertainty, seed) as w:
         report, shift = finder.find_door(w)
         if shift is not None:
             finder.fix_position(w, shift)

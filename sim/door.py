@@ -22,7 +22,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 
 from sensorplan.descriptions.code import library_root
 from sensorplan.descriptions.loader import Descriptions, load
@@ -54,10 +53,6 @@ TABLE_72 = (
     (9, 90, "large", ("finder", "pinger", "beta_est"), "go"),
 )
 WORLDS = ("model", "sim")
-#: In the pybullet world the robot arrives here, facing the door (the pinger's place, D.2).
-ARRIVAL = (0.0, -0.7, math.pi / 2)
-#: Its heading uncertainty on arrival (radians, one standard deviation).
-HEADING_SIGMA = math.radians(1.0)
 
 
 def parse_uncertainty(text: str) -> float:
@@ -138,10 +133,7 @@ async def door_episode(
         from . import world as pybullet_world
         from .modules import purposive
 
-        # The level bounds the error (C.5): it is UNCERTAINTY_SIGMAS standard deviations.
-        axis = uncertainty / pybullet_world.UNCERTAINTY_SIGMAS
-        truth = pybullet_world.World(beta=beta, start=ARRIVAL, seed=seed,
-                                     start_cov=np.diag([axis ** 2, axis ** 2, HEADING_SIGMA ** 2]))
+        truth = pybullet_world.World.at_door(beta, uncertainty, seed)
         modules = purposive.modules(truth)
         close = truth.close
 

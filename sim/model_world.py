@@ -79,15 +79,7 @@ class ModelWorld:
         return self.beta < CLOSED_BELOW_DEG
 
 
-class _RuleModule(AskingModule):
-    """A module of the model world: its work follows the appendices' rules."""
-
-    def __init__(self, world: ModelWorld) -> None:
-        super().__init__()
-        self.world = world
-
-
-class ModelFinder(_RuleModule):
+class ModelFinder(AskingModule):
     """The door finder (appendix B): a pose fix within its range."""
 
     name, model = "finder", "finder_sonars"
@@ -101,7 +93,7 @@ class ModelFinder(_RuleModule):
         return "pos_bad", {}
 
 
-class ModelBetaEstimator(_RuleModule):
+class ModelBetaEstimator(AskingModule):
     """The beta estimator (appendix C): the longest stripe's angle, or the wall's."""
 
     name, model = "beta_est", "beta_est_linestriper"
@@ -115,7 +107,7 @@ class ModelBetaEstimator(_RuleModule):
         return ("shut" if reading < CLOSED_BELOW_DEG else "up"), {}
 
 
-class ModelPinger(_RuleModule):
+class ModelPinger(AskingModule):
     """The door pinger (appendix D): a daemon with one ping per door."""
 
     name, model = "pinger", "pinger_sonars"
@@ -131,6 +123,6 @@ class ModelPinger(_RuleModule):
         return ("shut" if self.world.beta <= self.DETECTS_UP_TO else "up"), {}
 
 
-def modules(world: ModelWorld) -> list[_RuleModule]:
+def modules(world: ModelWorld) -> list[AskingModule]:
     """The three purposive modules of chapter 7 in the model world."""
     return [ModelFinder(world), ModelBetaEstimator(world), ModelPinger(world)]

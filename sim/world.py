@@ -25,6 +25,10 @@ import pybullet as pb
 
 #: The uncertainty the planner sees is this many standard deviations of the pose belief.
 UNCERTAINTY_SIGMAS = 2.0
+#: Where the robot arrives at the door, facing it (the pinger's place, D.2), and the
+#: heading uncertainty it arrives with (one standard deviation).
+ARRIVAL = (0.0, -0.7, math.pi / 2)
+HEADING_SIGMA = math.radians(1.0)
 
 
 @dataclass(frozen=True)
@@ -246,6 +250,17 @@ class World:
         if "uncertainty" in changes and self.pending_fix is not None:
             self.fix(*self.pending_fix)
             self.pending_fix = None
+
+    @classmethod
+    def at_door(cls, beta: float, uncertainty: float, seed: int = 0) -> "World":
+        """The robot arrived at the door with ``uncertainty`` metres, its true pose drawn from it.
+
+        As in C.5 the uncertainty bounds the error: it is ``UNCERTAINTY_SIGMAS``
+        standard deviations per axis.
+        """
+        axis = uncertainty / UNCERTAINTY_SIGMAS
+        return cls(beta=beta, start=ARRIVAL, seed=seed,
+                   start_cov=np.diag([axis ** 2, axis ** 2, HEADING_SIGMA ** 2]))
 
     def close(self) -> None:
         if self.client is not None and pb.isConnected(self.client):

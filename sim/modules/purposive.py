@@ -14,26 +14,18 @@ import math
 import numpy as np
 
 from ..asking import AskingModule
+from ..model_world import CLOSED_BELOW_DEG
 from ..sensors import LineStriper, SonarRing
 from ..world import SetPoint, World
 from . import beta_estimator, finder, pinger
 
-CLOSED_BELOW_DEG = 60.0
 #: The beta estimator's set-point (fig. C.3), relative to the doorway's centre, and the
 #: point inside the doorway it turns to face.
 BETA_SET_POINT = (0.4, -1.2)
 BETA_AIM = (-0.1, 0.4)
 
 
-class _SimModule(AskingModule):
-    """A module of the pybullet world: its work drives and senses there."""
-
-    def __init__(self, world: World) -> None:
-        super().__init__()
-        self.world = world
-
-
-class SimFinder(_SimModule):
+class SimFinder(AskingModule):
     name, model = "finder", "finder_sonars"
     times = {"vehicle": 100.0, "sonars": 100.0}
 
@@ -48,7 +40,7 @@ class SimFinder(_SimModule):
         return report, {}
 
 
-class SimBetaEstimator(_SimModule):
+class SimBetaEstimator(AskingModule):
     name, model = "beta_est", "beta_est_linestriper"
     times = {"vehicle": 8.0, "sonars": 8.0, "linestriper": 8.0}
 
@@ -67,7 +59,7 @@ class SimBetaEstimator(_SimModule):
         return ("shut" if shut else "up"), {}
 
 
-class SimPinger(_SimModule):
+class SimPinger(AskingModule):
     name, model = "pinger", "pinger_sonars"
     times = {"sonars": 1.0}
 
@@ -85,5 +77,5 @@ class SimPinger(_SimModule):
         return pinger.ping(self.world, self.ring) or "up", {}
 
 
-def modules(world: World) -> list[_SimModule]:
+def modules(world: World) -> list[AskingModule]:
     return [SimFinder(world), SimBetaEstimator(world), SimPinger(world)]
