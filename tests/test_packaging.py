@@ -2,6 +2,7 @@
 
 import os
 import re
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -16,8 +17,13 @@ SUBPACKAGES = ("influence", "descriptions", "planner", "sim", "cli")
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("wheel")
+    # Build from a clean copy: an editable install's egg-info would list files the
+    # packaging itself forgets.
+    source = tmp_path_factory.mktemp("source") / "sensorplan"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
+        ".git", ".venv*", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".hypothesis"))
     done = subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(out), str(ROOT)],
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(out), str(source)],
         capture_output=True, text=True, timeout=600,
     )
     if done.returncode != 0:
@@ -31,6 +37,10 @@ def test_wheel_installs_only_the_sensorplan_package(wheel):
     assert {t for t in tops if not t.endswith(".dist-info")} == {"sensorplan"}
     for sub in SUBPACKAGES:
         assert f"sensorplan/{sub}/__init__.py" in names
+    # every Python module of the source tree is in the wheel
+    for sub in SUBPACKAGES:
+        for source in (ROOT / sub).rglob("*.py"):
+            assert f"sensorplan/{source.relative_to(ROOT).as_posix()}" in names, source
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
     assert "sensorplan = sensorplan.cli.main:run" in zipfile.ZipFile(wheel).read(entry_points).decode()
 
