@@ -16,6 +16,7 @@ from pathlib import Path
 
 from .errors import DescriptionError, Problem
 from .model import CodeSection, DescriptionFile, Location
+from .source import Source
 
 
 def library_root() -> Path:
@@ -24,13 +25,26 @@ def library_root() -> Path:
         return Path(path).resolve()
 
 
-def is_library_file(path: str | Path) -> bool:
-    """True for files inside the shipped library, which are trusted."""
-    try:
-        Path(path).resolve().relative_to(library_root())
-    except ValueError:
-        return False
-    return True
+def library_identities() -> frozenset[tuple[int, int]]:
+    """(device, inode) of every file of the shipped library."""
+    out = set()
+    for path in library_root().glob("*/*.desc"):
+        try:
+            info = path.stat()
+        except OSError:
+            continue
+        out.add((info.st_dev, info.st_ino))
+    return frozenset(out)
+
+
+def is_library_source(source: Source) -> bool:
+    """True when the file that was opened and read is one of the shipped library's.
+
+    Decided on what was opened (its device and inode, from ``fstat``), never by
+    looking the user's path up again: a symlink swapped after the read cannot make
+    another file trusted.
+    """
+    return source.identity in library_identities()
 
 
 def refuse_untrusted(file: DescriptionFile) -> None:

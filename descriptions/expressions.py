@@ -11,8 +11,12 @@ for their own names, as in A.3's ``Pbetaest(door_closed)``), and constants
 
 There is no attribute access, subscripting, string, lambda, comprehension, import
 or builtin beyond the list, so an expression cannot reach the rest of Python.
-Integers are read as floats, so ``9**9**9`` overflows at once instead of running
-for ever.  Each expression is parsed and compiled once.
+Every value is a float: numbers are read as floats, comparisons and ``not`` give
+1.0 or 0.0, and every function returns a float, so ``9**9**9`` overflows at once
+instead of running for ever.  An expression is at most
+:data:`~sensorplan.descriptions.limits.MAX_EXPRESSION_CHARS` characters and
+:data:`~sensorplan.descriptions.limits.MAX_EXPRESSION_DEPTH` levels deep.  Each
+is parsed and compiled once.
 
 >>> from sensorplan.descriptions.model import Expression, Location
 >>> e = compile_expression(Expression("0.02 if uncertainty <= 0.2 else 0.95", Location("m.desc", 3, 9)))
@@ -23,13 +27,15 @@ for ever.  Each expression is parsed and compiled once.
 from __future__ import annotations
 
 import ast
+import difflib
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
 
-from .errors import DescriptionError
+from .errors import DescriptionError, clip, listing, shown
+from .limits import MAX_EXPRESSION_CHARS, MAX_EXPRESSION_DEPTH
 from .model import Expression, Location
 
 
@@ -56,18 +62,51 @@ def _step(x: float, threshold: float) -> float:
     return 1.0 if x >= threshold else 0.0
 
 
+def _round(x: float, digits: float = 0.0) -> float:
+    """x rounded to ``digits`` decimals (a whole number of them), as a float."""
+    if digits != int(digits) or abs(digits) > 400:
+        raise ValueError("round(x, digits): digits must be a whole number between -400 and 400")
+    return float(round(x, int(digits)))
+
+
+def _floor(x: float) -> float:
+    """The largest whole number <= x, as a float (inf stays inf)."""
+    return float(np.floor(x))
+
+
+def _ceil(x: float) -> float:
+    """The smallest whole number >= x, as a float (inf stays inf)."""
+    return float(np.ceil(x))
+
+
+def _floats(f: Callable[..., object]) -> Callable[..., float]:
+    """``f`` with its result as a float: no int (which can grow without bound) enters an expression."""
+
+    def wrapped(*args: object) -> float:
+        result = f(*args)
+        if not isinstance(result, (int, float, np.floating, np.integer)):
+            raise TypeError(f"{wrapped.__name__}() returned {shown(result)}; expected a finite number")
+        return float(result)
+
+    wrapped.__name__ = getattr(f, "__name__", "function")
+    wrapped.__doc__ = f.__doc__
+    return wrapped
+
+
 #: The maths an expression may call, besides prob() and a trusted file's functions.
+#: Each returns a float.
 FUNCTIONS: dict[str, Callable[..., float]] = {
-    "abs": abs, "min": min, "max": max, "round": round,
+    "abs": _floats(abs), "min": _floats(min), "max": _floats(max), "round": _round,
     "sqrt": math.sqrt, "exp": math.exp, "log": math.log, "log10": math.log10,
     "sin": math.sin, "cos": math.cos, "tan": math.tan, "asin": math.asin, "acos": math.acos,
-    "atan": math.atan, "atan2": math.atan2, "hypot": math.hypot, "floor": math.floor, "ceil": math.ceil,
+    "atan": math.atan, "atan2": math.atan2, "hypot": math.hypot, "floor": _floor, "ceil": _ceil,
     "radians": math.radians, "degrees": math.degrees, "erf": math.erf,
     "clip": _clip, "piecewise": _piecewise, "step": _step,
 }
 CONSTANTS: dict[str, float] = {"pi": math.pi, "e": math.e, "inf": math.inf}
 #: Names the evaluator binds itself; a state variable of one of these names is refused.
 RESERVED = frozenset(FUNCTIONS) | frozenset(CONSTANTS) | {"prob"}
+_CALLABLES = frozenset(FUNCTIONS) | {"prob"}
 
 _OPERATORS = (
     ast.Add, ast.Sub, ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow,
@@ -83,41 +122,130 @@ def _place(where: Location, node: ast.AST | None) -> Location:
     return Location(where.file, where.line, where.column + offset)
 
 
-def _check(tree: ast.AST, expr: Expression, callables: set[str]) -> tuple[set[str], set[str]]:
-    """Refuse what the language does not allow; return (free names, functions called)."""
+def _refuse(node: ast.AST, expr: Expression, callables: frozenset[str] | set[str]) -> None:
+    """Raise if ``node`` is something the language does not allow."""
+    op = getattr(node, "op", None)
+    if op is not None and not isinstance(op, _OPERATORS):
+        raise DescriptionError.at(_place(expr.where, node), f"the operator {type(op).__name__} is not allowed "
+                                                            f"in an expression: {shown(expr.source)}")
+    if not isinstance(node, _NODES):
+        what = {ast.Attribute: "attribute access ('.')", ast.Subscript: "indexing ('[ ]')",
+                ast.Lambda: "lambda", ast.NamedExpr: "assignment (':=')"}.get(type(node), type(node).__name__)
+        raise DescriptionError.at(_place(expr.where, node),
+                                  f"{what} is not allowed in an expression: {shown(expr.source)}")
+    if isinstance(node, ast.Constant):
+        raise DescriptionError.at(_place(expr.where, node), "only numbers are allowed as constants in "
+                                                            f"an expression, got {shown(node.value)}")
+    if isinstance(node, ast.Compare):
+        raise DescriptionError.at(_place(expr.where, node), "'is' and 'in' are not allowed in an expression")
+    if isinstance(node, ast.Call):
+        if not isinstance(node.func, ast.Name):
+            raise DescriptionError.at(_place(expr.where, node), "only named functions can be called")
+        if node.keywords or any(isinstance(a, ast.Starred) for a in node.args):
+            raise DescriptionError.at(_place(expr.where, node), f"call {node.func.id}() with plain arguments only")
+        raise DescriptionError.at(_place(expr.where, node.func),
+                                  f"unknown function {shown(node.func.id)}{_suggest(node.func.id, callables)}"
+                                  f"; expected one of: {listing(sorted(callables), 40)}")
+    assert isinstance(node, ast.Name)
+    raise DescriptionError.at(_place(expr.where, node), f"names starting with '_' are not allowed: {shown(node.id)}")
+
+
+_ALLOWED_COMPARISONS = (ast.Eq, ast.NotEq, ast.Lt, ast.LtE, ast.Gt, ast.GtE)
+_BINARY = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow)
+_UNARY = (ast.UAdd, ast.USub, ast.Not)
+
+
+def _as_float(node: ast.expr, true: float, false: float) -> ast.IfExp:
+    """``true if node else false``, placed where ``node`` is."""
+    place = {"lineno": node.lineno, "col_offset": node.col_offset,
+             "end_lineno": node.end_lineno, "end_col_offset": node.end_col_offset}
+    return ast.IfExp(node, ast.Constant(true, **place), ast.Constant(false, **place), **place)
+
+
+def _prepare(tree: ast.Expression, expr: Expression,
+             callables: frozenset[str] | set[str]) -> tuple[set[str], set[str]]:
+    """Check ``tree`` and make every value it computes a float, in one pass without recursion.
+
+    Refuses what the language does not allow and nesting deeper than
+    :data:`~sensorplan.descriptions.limits.MAX_EXPRESSION_DEPTH`.  Numbers and
+    ``True``/``False`` become float constants; a comparison or ``not`` becomes
+    ``1.0 if ... else 0.0``.  With every function returning a float too, no Python
+    int (unbounded, so ``2**2**2**2**2**2`` would never end) can arise.  Returns
+    (free names, functions called).
+    """
     names: set[str] = set()
     called: set[str] = set()
-    for node in ast.walk(tree):
-        if not isinstance(node, _NODES):
-            what = {ast.Attribute: "attribute access ('.')", ast.Subscript: "indexing ('[ ]')",
-                    ast.Lambda: "lambda", ast.NamedExpr: "assignment (':=')"}.get(type(node), type(node).__name__)
-            raise DescriptionError.at(_place(expr.where, node),
-                                      f"{what} is not allowed in an expression: {expr.source!r}")
-        if isinstance(node, ast.Constant):
-            if not isinstance(node.value, (int, float)):
-                raise DescriptionError.at(_place(expr.where, node),
-                                          f"only numbers are allowed as constants in an expression, got {node.value!r}")
-            if type(node.value) is int:
-                node.value = float(node.value)  # integers are read as floats
-        if isinstance(node, ast.Compare) and any(isinstance(o, (ast.Is, ast.IsNot, ast.In, ast.NotIn))
-                                                 for o in node.ops):
-            raise DescriptionError.at(_place(expr.where, node), "'is' and 'in' are not allowed in an expression")
-        if isinstance(node, ast.Call):
-            if not isinstance(node.func, ast.Name):
-                raise DescriptionError.at(_place(expr.where, node), "only named functions can be called")
-            if node.keywords or any(isinstance(a, ast.Starred) for a in node.args):
-                raise DescriptionError.at(_place(expr.where, node),
-                                          f"call {node.func.id}() with plain arguments only")
-            if node.func.id not in callables:
-                known = ", ".join(sorted(callables))
-                raise DescriptionError.at(_place(expr.where, node.func),
-                                          f"unknown function '{node.func.id}'; expected one of: {known}")
-            called.add(node.func.id)
-        if isinstance(node, ast.Name):
+    stack: list[tuple[ast.AST, int]] = [(tree.body, 2)]
+    tree.body = _floated(tree.body)
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_EXPRESSION_DEPTH:
+            raise DescriptionError.at(_place(expr.where, node), "the expression is nested more than "
+                                                                f"{MAX_EXPRESSION_DEPTH} levels deep")
+        kind = type(node)
+        if kind is ast.Constant:
+            value = node.value
+            if type(value) not in (int, float, bool):
+                _refuse(node, expr, callables)
+            node.value = float(value)
+            continue
+        if kind is ast.Name:
             if node.id.startswith("_"):
-                raise DescriptionError.at(_place(expr.where, node), f"names starting with '_' are not allowed: {node.id!r}")
+                _refuse(node, expr, callables)
             names.add(node.id)
+            continue
+        if kind is ast.BinOp:
+            if type(node.op) not in _BINARY:
+                _refuse(node, expr, callables)
+            node.left, node.right = _floated(node.left), _floated(node.right)
+            stack += ((node.left, depth + 1), (node.right, depth + 1))
+        elif kind is ast.UnaryOp:
+            if type(node.op) not in _UNARY:
+                _refuse(node, expr, callables)
+            node.operand = _floated(node.operand)
+            stack.append((node.operand, depth + 1))
+        elif kind is ast.BoolOp:
+            node.values = [_floated(v) for v in node.values]
+            stack += ((v, depth + 1) for v in node.values)
+        elif kind is ast.Compare:
+            if not all(type(op) in _ALLOWED_COMPARISONS for op in node.ops):
+                _refuse(node, expr, callables)
+            node.left = _floated(node.left)
+            node.comparators = [_floated(c) for c in node.comparators]
+            stack.append((node.left, depth + 1))
+            stack += ((c, depth + 1) for c in node.comparators)
+        elif kind is ast.IfExp:
+            node.body, node.orelse = _floated(node.body), _floated(node.orelse)  # the test only needs truth
+            stack += ((node.test, depth + 1), (node.body, depth + 1), (node.orelse, depth + 1))
+        elif kind is ast.Call:
+            func = node.func
+            if (type(func) is not ast.Name or node.keywords or func.id not in callables
+                    or any(type(a) is ast.Starred for a in node.args)):
+                _refuse(node, expr, callables)
+            called.add(func.id)
+            node.args = [_floated(a) for a in node.args]
+            stack += ((a, depth + 1) for a in node.args)
+        else:
+            _refuse(node, expr, callables)
     return names - called, called
+
+
+def _floated(node: ast.expr) -> ast.expr:
+    """``node``, or ``1.0 if node else 0.0`` where it would make a bool (a comparison, ``not``).
+
+    The wrapper is one level deeper; the node itself is still checked by the caller.
+    """
+    kind = type(node)
+    if kind is ast.Compare:
+        return _as_float(node, 1.0, 0.0)
+    if kind is ast.UnaryOp and type(node.op) is ast.Not:
+        return _as_float(node.operand, 0.0, 1.0)
+    return node
+
+
+def _suggest(name: str, known: frozenset[str] | set[str]) -> str:
+    close = difflib.get_close_matches(name, sorted(known), n=1)
+    return f" (did you mean {close[0]}?)" if close else ""
 
 
 _NAMESPACES: dict[tuple[int, frozenset[str]], tuple[dict, dict]] = {}
@@ -131,7 +259,8 @@ def _namespace(symbols: frozenset[str], functions: dict[str, Callable[..., objec
         return cached[1]
     if len(_NAMESPACES) > 64:
         _NAMESPACES.clear()
-    namespace = {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **functions, **{s: s for s in symbols}}
+    own = {name: _floats(f) for name, f in functions.items()}
+    namespace = {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **own, **{s: s for s in symbols}}
     _NAMESPACES[key] = (functions, namespace)
     return namespace
 
@@ -154,19 +283,25 @@ def compile_expression(
     source = expr.source.strip()
     if not source:
         raise DescriptionError.at(expr.where, 'empty expression ""; expected a number or a formula')
+    if len(source) > MAX_EXPRESSION_CHARS:
+        raise DescriptionError.at(expr.where, f"the expression is {len(source)} characters long; at most "
+                                              f"{MAX_EXPRESSION_CHARS} are allowed")
     try:
         tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
         col = expr.where.column + max((exc.offset or 1) - 1, 0) + (len(expr.source) - len(expr.source.lstrip()))
         raise DescriptionError.at(Location(expr.where.file, expr.where.line, col),
-                                  f"invalid expression {expr.source!r}: {exc.msg}") from None
-    callables = set(FUNCTIONS) | set(functions) | {"prob"}
-    free, called = _check(tree, expr, callables)
-    free -= set(CONSTANTS)
-    variables = frozenset(free - set(symbols))
+                                  f"invalid expression {shown(expr.source)}: {exc.msg}") from None
+    except (RecursionError, MemoryError):
+        raise DescriptionError.at(expr.where, "the expression is nested too deeply; at most "
+                                              f"{MAX_EXPRESSION_DEPTH} levels are allowed") from None
+    symbols = symbols if isinstance(symbols, frozenset) else frozenset(symbols)
+    callables = _CALLABLES | functions.keys() if functions else _CALLABLES
+    free, called = _prepare(tree, expr, callables)
+    variables = frozenset(n for n in free if n not in CONSTANTS and n not in symbols)
     compiled_code: list = []  # compiled on first use: checking is what loading needs
-    namespace = _namespace(frozenset(symbols), functions)
-    depends = variables | ({"prob"} & called) | (called & set(functions))
+    namespace = _namespace(symbols, functions)
+    depends = variables | ({"prob"} & called) | {n for n in called if n in functions}
 
     def fail(message: str) -> DescriptionError:
         return DescriptionError.at(expr.where, message)
@@ -180,21 +315,25 @@ def compile_expression(
         except NameError as exc:
             missing = sorted(n for n in variables if n not in env)
             if missing:
-                raise fail(f"{expr.source!r} needs the state variable{'s' if len(missing) > 1 else ''} "
-                           f"{', '.join(missing)}; give {' '.join(f'--state {m}=VALUE' for m in missing)}") from None
+                raise fail(f"{shown(expr.source)} needs the state variable{'s' if len(missing) > 1 else ''} "
+                           f"{listing(missing)}; give {' '.join(f'--state {m}=VALUE' for m in missing[:5])}") from None
             if "prob" in called and "prob" not in env:
-                raise fail(f"prob() cannot be used here: {expr.source!r}") from None
-            raise fail(f"evaluating {expr.source!r} failed: NameError: {exc}") from None
+                raise fail(f"prob() cannot be used here: {shown(expr.source)}") from None
+            raise fail(f"evaluating {shown(expr.source)} failed: NameError: {clip(str(exc))}") from None
         except DescriptionError:
             raise
+        except OverflowError:
+            raise fail(f"evaluating {shown(expr.source)} failed: OverflowError: a value is too large for a float") from None
+        except (RecursionError, MemoryError):
+            raise fail(f"evaluating {shown(expr.source)} failed: too deep or too large") from None
         except Exception as exc:  # noqa: BLE001 - any failure is the file's, reported at its place
-            raise fail(f"evaluating {expr.source!r} failed: {type(exc).__name__}: {exc}") from None
+            raise fail(f"evaluating {shown(expr.source)} failed: {type(exc).__name__}: {clip(str(exc))}") from None
         if type(result) is float and result - result == 0.0:  # the common case: a finite float
             return result
         if isinstance(result, bool):
             return float(result)
         if not isinstance(result, (int, float, np.floating, np.integer)) or not math.isfinite(float(result)):
-            raise fail(f"{expr.source!r} gives {result!r}; expected a finite number")
+            raise fail(f"{shown(expr.source)} gives {shown(result)}; expected a finite number")
         return float(result)
 
     if not depends:

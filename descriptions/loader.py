@@ -7,15 +7,17 @@ has been checked, and everything wrong with the files is raised as one
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .code import is_library_file, refuse_untrusted, run_code
+from .code import is_library_source, refuse_untrusted, run_code
 from .errors import DescriptionError, Problem
 from .expressions import compile_expression
-from .model import DescriptionFile, Expression, Location, ModuleModel, Sensor, Task
+from .model import DescriptionFile, Expression, ModuleModel, Sensor, Task
 from .parser import parse_text
+from .source import read_source
 from .validate import validate
 from .variables import Grouping, group_states
 
@@ -47,25 +49,6 @@ class Descriptions:
         return group_states(task, self.models_for(task))
 
 
-def read_text(path: Path) -> str:
-    """A file's text as UTF-8, or a DescriptionError saying why it cannot be had."""
-    try:
-        data = path.read_bytes()
-    except IsADirectoryError:
-        raise DescriptionError.at(str(path), "is a directory; expected a description file") from None
-    except OSError as exc:
-        raise DescriptionError.at(str(path), f"cannot be read: {exc.strerror or exc}") from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        before = data[: exc.start]
-        line = before.count(b"\n") + 1
-        column = exc.start - (before.rfind(b"\n") + 1) + 1
-        raise DescriptionError.at(Location(str(path), line, column),
-                                  f"the file is not UTF-8 text (byte 0x{data[exc.start]:02x}); "
-                                  "save it as UTF-8") from None
-
-
 def _compile_file(file: DescriptionFile, symbols: frozenset[str],
                   functions: dict[str, Callable[..., object]]) -> tuple[DescriptionFile, list[Problem]]:
     problems: list[Problem] = []
@@ -92,27 +75,43 @@ def load(paths: Iterable[str | Path], trust: bool = False) -> Descriptions:
     """Read, parse and validate description files.
 
     Files in the shipped library are trusted; others only with ``trust=True``.
-    Code in an untrusted file is refused before any of it runs.
+    Code in an untrusted file is refused before any of it runs.  The work is
+    linear in the size of the files.
     """
+    # Parsing makes millions of small objects and no reference cycles worth
+    # collecting; the cyclic collector would rescan them all again and again.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _load(paths, trust)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
     problems: list[Problem] = []
     parsed: list[tuple[DescriptionFile, bool]] = []
-    # A file named twice (overlapping shell globs) is read once.
-    paths = list({Path(p).resolve(): Path(p) for p in paths}.values())
+    paths = list(paths)
+    seen: set[tuple[int, int]] = set()
     if not paths:
         raise DescriptionError.at("arguments", "no description files given")
     for path in paths:
         try:
-            file = parse_text(read_text(path), str(path))
-            trusted = trust or is_library_file(path)
+            source = read_source(path)
+            if source.identity in seen:
+                continue  # a file named twice (overlapping shell globs) is loaded once
+            seen.add(source.identity)
+            file = parse_text(source.text, source.path)
+            trusted = trust or is_library_source(source)
             if not trusted:
                 refuse_untrusted(file)
             parsed.append((file, trusted))
         except DescriptionError as exc:
             problems.extend(exc.problems)
-    symbols = frozenset(
-        n.text for f, _ in parsed
-        for n in (*f.declarations.actions, *f.declarations.world_states, *f.declarations.reports)
-    )
+    declared = {n.text: n for f, _ in parsed
+                for n in (*f.declarations.actions, *f.declarations.world_states, *f.declarations.reports)}
+    symbols = frozenset(declared)
     files: list[DescriptionFile] = []
     for file, trusted in parsed:
         try:
@@ -120,6 +119,9 @@ def load(paths: Iterable[str | Path], trust: bool = False) -> Descriptions:
         except DescriptionError as exc:
             problems.extend(exc.problems)
             continue
+        problems += [Problem(declared[name].where, f"'{name}' is declared here and is also a function of "
+                                                   f"{file.path}; rename one of them")
+                     for name in sorted(symbols & set(functions))]
         compiled, found = _compile_file(file, symbols, functions)
         problems += found
         files.append(compiled)

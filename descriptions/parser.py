@@ -13,13 +13,15 @@ given once; duplicate entries; numbers of tokens.  Everything keeps its place.
 
 from __future__ import annotations
 
+import keyword
 from functools import lru_cache
 from importlib.resources import files
 
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from .errors import DescriptionError, Problem
+from .errors import DescriptionError, Problem, shown
+from .expressions import RESERVED
 from .model import (
     CodeSection,
     Declarations,
@@ -154,6 +156,9 @@ class _Builder:
             else:
                 kind = str(part.children[0])
                 declared[kind] += [self.name(c) for c in part.children[1:]]
+        for kind, names in declared.items():
+            for n in names:
+                self._declarable(n, kind)
         declarations = Declarations(
             actions=self._unique(declared["%aa"], "%aa declares"),
             world_states=self._unique(declared["%ws"], "%ws declares"),
@@ -179,6 +184,16 @@ class _Builder:
             raise DescriptionError(self.problems)
         return DescriptionFile(self.path, declarations, tuple(sensors), tuple(tasks), tuple(models),
                                preamble, functions)
+
+    def _declarable(self, n: Name, directive: str) -> None:
+        """A problem at ``n`` if it would shadow a name the expression language binds itself."""
+        if n.text in RESERVED:
+            self.problem(n.where, f"{directive} declares '{n.text}', a function or constant of the expression "
+                                  "language; choose another name")
+        elif keyword.iskeyword(n.text):
+            self.problem(n.where, f"{directive} declares '{n.text}', a Python keyword; choose another name")
+        elif n.text.startswith("_"):
+            self.problem(n.where, f"{directive} declares '{n.text}'; names starting with '_' are not allowed")
 
     def _unique(self, names: list[Name], what: str, verb: str = "twice") -> tuple[Name, ...]:
         """The names without repeats; each repeat is a problem at its place."""

@@ -9,11 +9,12 @@ probabilities, priors and costs in range.  Every problem is reported at its plac
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import difflib
+from collections.abc import Collection, Iterable, Sequence
 
-from .errors import Problem
+from .errors import Problem, listing
 from .model import DescriptionFile, Expression, ModuleModel, Name, Task
-from .variables import group_states
+from .variables import Grouping, group_states
 
 #: Tolerance for constant probabilities to count as summing to 1.
 SUM_TOLERANCE = 1e-6
@@ -61,12 +62,14 @@ def _undeclared(names: Iterable[Name], declared: set[str], what: str, directive:
     ]
 
 
-def _foreign(name: Name, allowed: Sequence[str], entry: str, what: str, owner: str) -> list[Problem]:
-    """A problem if the name in an entry's head is not one of its owner's."""
+def _foreign(name: Name, allowed: Collection[str], entry: str, what: str, owner: str) -> list[Problem]:
+    """A problem if the name in an entry's head is not one of its owner's (``allowed``, a set or dict)."""
     if name.text in allowed:
         return []
-    return [Problem(name.where, f"{entry}: '{name.text}' is not {what} of {owner} "
-                                f"(expected one of: {', '.join(allowed)})")]
+    close = difflib.get_close_matches(name.text, list(allowed), n=1) if len(allowed) <= 1000 else []
+    hint = f"; did you mean {close[0]}?" if close else ""
+    return [Problem(name.where, f"{entry}: '{name.text}' is not {what} of {owner}{hint} "
+                                f"(expected one of: {listing(allowed)})")]
 
 
 def _constant_cost(name: str, cost: Expression) -> list[Problem]:
@@ -94,16 +97,18 @@ def _in_unit_interval(expr: Expression, what: str) -> list[Problem]:
 def _task(t: Task, actions: set[str], states: set[str]) -> list[Problem]:
     out = _undeclared(t.actuator_actions, actions, "actuator action", "%aa")
     out += _undeclared(t.world_states, states, "world state", "%ws")
+    own_actions = dict.fromkeys(t.action_names())
+    own_states = dict.fromkeys(t.state_names())
     for (a, z), expr in t.utilities.items():
         entry, owner = f"U( {a} , {z} )", f"task '{t.name}'"
-        out += _foreign(expr.head[0], t.action_names(), entry, "an actuator action", owner)
-        out += _foreign(expr.head[1], t.state_names(), entry, "a world state", owner)
-    missing = [f"U( {a} , {z} )" for a in t.action_names() for z in t.state_names() if (a, z) not in t.utilities]
+        out += _foreign(expr.head[0], own_actions, entry, "an actuator action", owner)
+        out += _foreign(expr.head[1], own_states, entry, "a world state", owner)
+    missing = [f"U( {a} , {z} )" for a in own_actions for z in own_states if (a, z) not in t.utilities]
     if missing:
         out.append(Problem(t.where, f"task '{t.name}': the utility table is incomplete; missing "
-                                    f"{', '.join(missing)}"))
+                                    f"{listing(missing, 40)}"))
     for z, expr in t.priors.items():
-        out += _foreign(expr.head[0], t.state_names(), f"P( {z} )", "a world state", f"task '{t.name}'")
+        out += _foreign(expr.head[0], own_states, f"P( {z} )", "a world state", f"task '{t.name}'")
         out += _in_unit_interval(expr, f"P( {z} )")
     if t.delta.constant and t.delta.evaluate({}) <= 0:
         out.append(Problem(t.delta.where, f"task '{t.name}': delta = {t.delta.evaluate({}):g}; "
@@ -115,20 +120,22 @@ def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[P
     out = _undeclared(m.reports, reports, "report", "%r")
     if states is not None:
         out += _undeclared(m.world_states, states, "world state", "%ws")
+    own_reports = dict.fromkeys(m.report_names())
+    own_states = dict.fromkeys(m.state_names())
     for (x, z), expr in m.probs.items():
         entry, owner = f"P( {x} | {z} )", f"mmodel '{m.name}'"
-        out += _foreign(expr.head[0], m.report_names(), entry, "a report", owner)
-        out += _foreign(expr.head[1], m.state_names(), entry, "a world state", owner)
+        out += _foreign(expr.head[0], own_reports, entry, "a report", owner)
+        out += _foreign(expr.head[1], own_states, entry, "a world state", owner)
         out += _in_unit_interval(expr, f"P( {x} | {z} )")
-    missing = [f"P( {x} | {z} )" for z in m.state_names() for x in m.report_names() if (x, z) not in m.probs]
+    missing = [f"P( {x} | {z} )" for z in own_states for x in own_reports if (x, z) not in m.probs]
     if missing:
         out.append(Problem(m.where, f"mmodel '{m.name}': the probability table is incomplete; missing "
-                                    f"{', '.join(missing)}"))
+                                    f"{listing(missing, 40)}"))
         return out
-    for z in m.state_names():
-        out += _constant_sum([m.probs[(x, z)] for x in m.report_names()],
+    for z in own_states:
+        out += _constant_sum([m.probs[(x, z)] for x in own_reports],
                              f"mmodel '{m.name}': P( . | {z} ) sums to {{total:g}} over the reports "
-                             f"{', '.join(m.report_names())}; expected 1")
+                             f"{listing(own_reports)}; expected 1")
     return out
 
 
@@ -151,7 +158,7 @@ def _task_models(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
         if module.text not in served:
             out.append(Problem(module.where, f"task '{t.name}': module '{module.text}' has no model; expected an "
                                              f"mmodel named '{module.text}' or '{module.text}_<sensors>'"))
-    own = set(t.state_names())
+    own = frozenset(t.state_names())
     outside = [
         Problem(z.where, f"mmodel '{m.name}' speaks of world state '{z.text}', which task '{t.name}' does not "
                          "have; a module's world states must be a subset of its task's (sec. 6.3)")
@@ -160,19 +167,20 @@ def _task_models(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
     if outside:
         return out + outside
     grouping = group_states(t, mine)
-    return out + grouping.problems + ([] if grouping.problems else _priors_complete(t, mine))
+    return out + grouping.problems + ([] if grouping.problems else _priors_complete(t, grouping))
 
 
-def _priors_complete(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
+def _priors_complete(t: Task, grouping: Grouping) -> list[Problem]:
     out = []
-    for variable in group_states(t, models).variables:
+    for variable in grouping.variables:
         given = [z for z in variable.states if z in t.priors]
         if not given:
             continue
         if len(given) != len(variable.states):
             missing = [z for z in variable.states if z not in t.priors]
             out.append(Problem(t.priors[given[0]].where, f"task '{t.name}': priors of variable '{variable.name}' "
-                                                         f"are incomplete; missing P( {' ), P( '.join(missing)} )"))
+                                                         f"are incomplete; missing P( {' ), P( '.join(missing[:12])} )"
+                                                         + (f" and {len(missing) - 12} more" if len(missing) > 12 else "")))
             continue
         out += _constant_sum([t.priors[z] for z in variable.states],
                              f"task '{t.name}': priors of variable '{variable.name}' sum to {{total:g}}; expected 1")

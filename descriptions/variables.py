@@ -14,7 +14,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from .errors import Problem
+from .errors import Problem, listing
 from .model import ModuleModel, Task
 
 
@@ -28,14 +28,18 @@ class Variable:
 
 @dataclass(frozen=True)
 class Grouping:
+    """A task's variables, and the problems found while grouping its states."""
+
     variables: tuple[Variable, ...]
     problems: list[Problem] = field(default_factory=list)
+    #: World state -> its variable, made at construction.
+    by_state: dict[str, Variable] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "by_state", {z: v for v in self.variables for z in v.states})
 
     def variable_of(self, state: str) -> Variable:
-        for v in self.variables:
-            if state in v.states:
-                return v
-        raise KeyError(state)
+        return self.by_state[state]
 
 
 def variable_name(states: Sequence[str]) -> str:
@@ -51,24 +55,26 @@ def group_states(task: Task, models: Sequence[ModuleModel]) -> Grouping:
     """The variables of ``task`` given the module models that serve it."""
     order = {z: i for i, z in enumerate(task.state_names())}
     sets: list[tuple[frozenset[str], ModuleModel]] = []
+    known: set[frozenset[str]] = set()
+    owner: dict[str, int] = {}  # world state -> index in sets of the group it is in
     problems: list[Problem] = []
     for m in models:
-        s = frozenset(m.state_names()) & set(order)
-        if not s:
+        s = frozenset(z for z in m.state_names() if z in order)
+        if not s or s in known:
             continue
-        clash = next(((other, om) for other, om in sets if other != s and other & s), None)
+        clash = min((owner[z] for z in s if z in owner), default=None)
         if clash is not None:
-            other, om = clash
+            other, om = sets[clash]
             problems.append(Problem(m.world_states[0].where, (
-                f"mmodel '{m.name}' groups world states {{{', '.join(sorted(s, key=order.get))}}} but mmodel "
-                f"'{om.name}' groups {{{', '.join(sorted(other, key=order.get))}}}; each model's world_states "
+                f"mmodel '{m.name}' groups world states {{{listing(sorted(s, key=order.get))}}} but mmodel "
+                f"'{om.name}' groups {{{listing(sorted(other, key=order.get))}}}; each model's world_states "
                 "must be all the values of one variable, so these must be equal or disjoint")))
             continue
-        if all(other != s for other, _ in sets):
-            sets.append((s, m))
+        known.add(s)
+        owner.update((z, len(sets)) for z in s)
+        sets.append((s, m))
     groups = [tuple(sorted(s, key=order.get)) for s, _ in sets]
-    covered = set().union(*map(set, groups)) if groups else set()
-    rest = tuple(z for z in task.state_names() if z not in covered)
+    rest = tuple(z for z in task.state_names() if z not in owner)
     if rest:
         groups.append(rest)
     groups.sort(key=lambda g: order[g[0]])

@@ -1,0 +1,17 @@
+"""The documented limits of the description language (README, "Limits and bad input").
+
+Each keeps a careless or hostile file from hanging the checker or eating the
+machine; going over one is a :class:`~sensorplan.descriptions.errors.DescriptionError`
+at the place concerned, never a crash.
+"""
+
+#: A description file larger than this is refused before it is read.
+MAX_FILE_BYTES = 16 * 2**20
+#: Characters in one quoted expression.
+MAX_EXPRESSION_CHARS = 4096
+#: Nesting of one expression's syntax tree (operators, calls, parentheses).
+MAX_EXPRESSION_DEPTH = 64
+#: A value quoted in a message is cut to this many characters.
+MESSAGE_VALUE_CHARS = 80
+#: An error lists at most this many problems, then says how many more there are.
+MAX_PROBLEMS_SHOWN = 100

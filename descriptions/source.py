@@ -1,0 +1,97 @@
+"""Reading a description file's bytes once, safely (the first step of loading).
+
+A file is opened once and everything later is decided on what was opened: its
+text, and its identity (device and inode) for the trust check of
+:mod:`sensorplan.descriptions.code`.  Nothing is looked up again by name, so a
+path swapped between reading and trusting cannot smuggle code in.  Only regular
+files are read (a FIFO would hang and a device never ends), and never more than
+:data:`~sensorplan.descriptions.limits.MAX_FILE_BYTES`.
+
+>>> import tempfile, os
+>>> with tempfile.TemporaryDirectory() as folder:
+...     path = os.path.join(folder, "s.desc")
+...     _ = open(path, "w").write('%% sensor "s" { 1 "stime" }')
+...     read_source(path).text
+'%% sensor "s" { 1 "stime" }'
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import stat
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import DescriptionError
+from .limits import MAX_FILE_BYTES
+from .model import Location
+
+
+@dataclass(frozen=True)
+class Source:
+    """A description file as read: its name, its text and the (device, inode) that was opened."""
+
+    path: str
+    text: str
+    identity: tuple[int, int]
+
+
+def _kind(mode: int) -> str:
+    if stat.S_ISDIR(mode):
+        return "is a directory; expected a description file"
+    if stat.S_ISFIFO(mode):
+        return "is a FIFO (named pipe); expected a regular description file"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "is a device; expected a regular description file"
+    if stat.S_ISSOCK(mode):
+        return "is a socket; expected a regular description file"
+    return "is not a regular file; expected a description file"
+
+
+def read_source(path: str | Path) -> Source:
+    """Open ``path`` once and read it as UTF-8 text, or raise a DescriptionError saying why not."""
+    name = str(path)
+    try:
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below.
+        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except IsADirectoryError:
+        raise DescriptionError.at(name, _kind(stat.S_IFDIR)) from None
+    except OSError as exc:
+        raise DescriptionError.at(name, f"cannot be read: {exc.strerror or exc}") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise DescriptionError.at(name, _kind(info.st_mode))
+        if info.st_size > MAX_FILE_BYTES:
+            raise DescriptionError.at(name, f"is {info.st_size} bytes; description files are limited to "
+                                            f"{MAX_FILE_BYTES} bytes ({MAX_FILE_BYTES // 2**20} MiB)")
+        os.set_blocking(fd, True)
+        chunks: list[bytes] = []
+        size = 0
+        while size <= MAX_FILE_BYTES:  # a file may grow, or lie about its size (/proc)
+            chunk = os.read(fd, min(1 << 20, MAX_FILE_BYTES + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        if exc.errno == errno.EISDIR:
+            raise DescriptionError.at(name, _kind(stat.S_IFDIR)) from None
+        raise DescriptionError.at(name, f"cannot be read: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if size > MAX_FILE_BYTES:
+        raise DescriptionError.at(name, f"is over {MAX_FILE_BYTES} bytes; description files are limited to "
+                                        f"{MAX_FILE_BYTES} bytes ({MAX_FILE_BYTES // 2**20} MiB)")
+    data = b"".join(chunks)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        before = data[: exc.start]
+        line = before.count(b"\n") + 1
+        column = exc.start - (before.rfind(b"\n") + 1) + 1
+        raise DescriptionError.at(Location(name, line, column),
+                                  f"the file is not UTF-8 text (byte 0x{data[exc.start]:02x}); "
+                                  "save it as UTF-8") from None
+    return Source(name, text, (info.st_dev, info.st_ino))
