@@ -8,7 +8,7 @@ from pathlib import Path
 
 from sensorplan.descriptions.compile import model_action
 from sensorplan.influence import SensingProblem, to_influence_diagram
-from sensorplan.influence.diagram_io import FORMATS, diagram_text
+from sensorplan.influence.diagram_io import FORMATS, diagram_text  # pgmpy only when writing
 
 from .common import add_files, add_task, compile_from_args
 from .errors import BadInput

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 
 from sensorplan.descriptions.errors import DescriptionError
+from sensorplan.influence.limits import TooLarge
 
 from . import (
     calibrate_command,
@@ -73,6 +74,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except DescriptionError as exc:
         print(str(exc), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except TooLarge as exc:
+        print(f"sensorplan {args.command}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         # The reader went away (e.g. '| head'); what was written stays valid.

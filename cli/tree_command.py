@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from sensorplan.influence import myopic_tree
-
 from .common import add_files, add_task, compile_from_args
 from .tree_output import TREE_FORMATS, write_tree
 
@@ -23,6 +21,8 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.influence import myopic_tree
+
     _, compiled, _, _ = compile_from_args(args)
     tree = myopic_tree(compiled.problem, args.semantics)
     tree.graph["name"] = f"myopic decision tree of {args.task}"

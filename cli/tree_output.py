@@ -5,17 +5,20 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import networkx as nx
-
-from sensorplan.influence import render, treeio
+from typing import TYPE_CHECKING
 
 from .errors import BadInput
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 TREE_FORMATS = ("text", "dot", "svg", "png", "json", "graphml")
 
 
 def write_tree(tree: nx.DiGraph, fmt: str, output: str | None) -> None:
     """Print ``tree`` or write it to ``output``; pictures need an output file."""
+    from sensorplan.influence import render, treeio
+
     if fmt in render.IMAGE_FORMATS:
         if not output:
             raise BadInput(f"--format {fmt} draws a picture: give a file with -o FILE.{fmt}")

@@ -42,7 +42,8 @@ def run(args: argparse.Namespace) -> int:
     out.write(format_table(("actuator action", "EU(a)", ""),
                            [(a, _g(v), "<- acting now, EU(A_0) (eq. 3.4)" if a == report.action_uninformed else "")
                             for a, v in report.actions.items()], right=(1,)))
-    out.write(f"EVPI of all variables: {_g(report.evpi)}\n\n")
+    how = "knowing them all before acting" if report.semantics == "joint" else "the sum of each one's on its own"
+    out.write(f"EVPI of all variables ({how}): {_g(report.evpi)}\n\n")
     if report.models:
         out.write(format_table(("model", "module", "variable", "EVSI", "EU informed", "EU baseline"),
                                [(m.model, m.module, m.variable, _g(m.evsi), _g(m.eu_informed), _g(m.eu_baseline))

@@ -11,6 +11,10 @@ MAX_FILE_BYTES = 16 * 2**20
 MAX_EXPRESSION_CHARS = 4096
 #: Nesting of one expression's syntax tree (operators, calls, parentheses).
 MAX_EXPRESSION_DEPTH = 64
+#: Characters in a name (a declared name, or a sensor's, task's or model's).
+MAX_NAME_CHARS = 100
+#: Tokens of one sensor.
+MAX_TOKENS = 1_000_000
 #: A value quoted in a message is cut to this many characters.
 MESSAGE_VALUE_CHARS = 80
 #: An error lists at most this many problems, then says how many more there are.

@@ -20,8 +20,9 @@ from importlib.resources import files
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from .errors import DescriptionError, Problem, shown
+from .errors import DescriptionError, Problem, clip, shown
 from .expressions import RESERVED
+from .limits import MAX_NAME_CHARS, MAX_TOKENS, MESSAGE_VALUE_CHARS
 from .model import (
     CodeSection,
     Declarations,
@@ -96,7 +97,8 @@ def _syntax_problem(exc: UnexpectedInput, path: str, text: str) -> Problem:
         expected = _describe_expected(set(exc.allowed or ()))
         return Problem(where, f"unexpected character {char!r}{hint}; expected {expected}")
     assert isinstance(exc, UnexpectedToken)
-    return Problem(where, f"unexpected {exc.token.value!r}; expected {_describe_expected(set(exc.expected))}")
+    return Problem(where, f"unexpected {shown(str(exc.token.value))}; "
+                          f"expected {_describe_expected(set(exc.expected))}")
 
 
 class _Builder:
@@ -121,7 +123,17 @@ class _Builder:
     # -- leaves ----------------------------------------------------------------------
     def name(self, tree: Tree) -> Name:
         token = tree.children[0]
-        return Name(str(token), self.at(token))
+        text = str(token)
+        if len(text) > MAX_NAME_CHARS:
+            self.problem(self.at(token), f"the name {shown(text)} is too long; at most {MAX_NAME_CHARS} characters")
+        return Name(text, self.at(token))
+
+    def label(self, token: Token) -> str:
+        """A sensor's, task's or model's quoted name, without its quotes."""
+        text = str(token)[1:-1]
+        if len(text) > MAX_NAME_CHARS:
+            self.problem(self.at(token), f"the name {shown(text)} is too long; at most {MAX_NAME_CHARS} characters")
+        return text
 
     def quoted(self, token: Token, head: tuple[Name, ...] = ()) -> Expression:
         # The expression starts one column after the opening quote.
@@ -210,12 +222,14 @@ class _Builder:
         where = self.at(name)
         count = 0
         text = str(tokens)
-        if not text.lstrip("+").isdigit() or int(text) < 1:
-            self.problem(self.at(tokens),
-                         f"sensor '{str(name)[1:-1]}': the number of tokens must be a positive integer, got {text}")
+        digits = text.lstrip("+")
+        if not digits.isdigit() or len(digits) > 7 or not 1 <= int(digits) <= MAX_TOKENS:
+            self.problem(self.at(tokens), f"sensor '{str(name)[1:-1][:MAX_NAME_CHARS]}': the number of tokens must "
+                                          f"be a positive integer, got {clip(text, MESSAGE_VALUE_CHARS)}"
+                                          + (f" (at most {MAX_TOKENS})" if digits.isdigit() and int(digits[:8]) else ""))
         else:
-            count = int(text)
-        return Sensor(str(name)[1:-1], count, self.quoted(cost), where)
+            count = int(digits)
+        return Sensor(self.label(name), count, self.quoted(cost), where)
 
     def _fields(self, tree: Tree, kind: str, label: str, required: tuple[str, ...]) -> dict[str, Tree]:
         fields: dict[str, Tree] = {}
@@ -233,7 +247,7 @@ class _Builder:
         return fields
 
     def task(self, tree: Tree) -> Task:
-        label = str(tree.children[0])[1:-1]
+        label = self.label(tree.children[0])
         fields = self._fields(tree, "task", label,
                               ("modules", "actuator_actions", "world_states", "delta", "utilities"))
         empty = Tree("none", [])
@@ -252,7 +266,7 @@ class _Builder:
         )
 
     def mmodel(self, tree: Tree) -> ModuleModel:
-        label = str(tree.children[0])[1:-1]
+        label = self.label(tree.children[0])
         fields = self._fields(tree, "mmodel", label, ("reports", "world_states", "probs"))
         empty = Tree("none", [])
         probs = self.entries(fields.get("probs", empty), "P( {} | {} )")

@@ -7,39 +7,55 @@ graphs with folding back, export and drawing.  Knows nothing of files, robots or
 time.
 """
 
-from .diagram import Decision, InfluenceDiagram, UtilityTable
-from .information import evpi, evsi, value_of_observing
-from .network import ChanceNetwork, ChanceVariable
-from .sensing import (
-    SEMANTICS,
-    Assessment,
-    SensingProblem,
-    SensoryAction,
-    StateVariable,
-    action_values,
-    assess,
-    assess_all,
-    to_influence_diagram,
-    uninformed,
-)
-from .solve import Solution, meu, solve
-from .trees import (
-    add_chance,
-    add_decision,
-    add_terminal,
-    decision_tree,
-    fold_back,
-    myopic_tree,
-    new_tree,
-    optimal_path,
-    propagate_costs,
-)
+from __future__ import annotations
 
-__all__ = [
-    "Assessment", "ChanceNetwork", "ChanceVariable", "Decision", "InfluenceDiagram",
-    "SEMANTICS", "SensingProblem", "SensoryAction", "Solution", "StateVariable",
-    "UtilityTable", "action_values", "add_chance", "add_decision", "add_terminal",
-    "assess", "assess_all", "decision_tree", "evpi", "evsi", "fold_back", "meu",
-    "myopic_tree", "new_tree", "optimal_path", "propagate_costs", "solve",
-    "to_influence_diagram", "uninformed", "value_of_observing",
-]
+import importlib
+from typing import TYPE_CHECKING, Any
+
+#: Where each public name lives.  Submodules are imported on first use, so that
+#: what needs only the numpy maths (the planner's hot path, ``sensorplan --help``)
+#: never pays for pgmpy and networkx.
+_WHERE = {
+    "Decision": "diagram", "InfluenceDiagram": "diagram", "UtilityTable": "diagram",
+    "evpi": "information", "evsi": "information", "value_of_observing": "information",
+    "ChanceNetwork": "network", "ChanceVariable": "network",
+    "SEMANTICS": "sensing", "Assessment": "sensing", "SensingProblem": "sensing", "SensoryAction": "sensing",
+    "StateVariable": "sensing", "action_values": "sensing", "assess": "sensing", "assess_all": "sensing",
+    "to_influence_diagram": "sensing", "uninformed": "sensing",
+    "Solution": "solve", "meu": "solve", "solve": "solve",
+    "add_chance": "trees", "add_decision": "trees", "add_terminal": "trees", "decision_tree": "trees",
+    "fold_back": "trees", "myopic_tree": "trees", "new_tree": "trees", "optimal_path": "trees",
+    "propagate_costs": "trees",
+    "TooLarge": "limits",
+}
+
+__all__ = sorted(_WHERE)
+
+
+# ``solve`` is both a submodule and its function: bound here, the function wins.
+from .solve import Solution, meu, solve  # noqa: E402  (numpy only)
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'sensorplan.influence' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))
+
+
+if TYPE_CHECKING:
+    from .diagram import Decision, InfluenceDiagram, UtilityTable
+    from .information import evpi, evsi, value_of_observing
+    from .limits import TooLarge
+    from .network import ChanceNetwork, ChanceVariable
+    from .sensing import (SEMANTICS, Assessment, SensingProblem, SensoryAction, StateVariable, action_values,
+                          assess, assess_all, to_influence_diagram, uninformed)
+    from .solve import Solution, meu, solve
+    from .trees import (add_chance, add_decision, add_terminal, decision_tree, fold_back, myopic_tree, new_tree,
+                        optimal_path, propagate_costs)

@@ -18,8 +18,11 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from .diagram import InfluenceDiagram
-from .network import ChanceNetwork
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pgmpy is imported only when a diagram is written
+    from .diagram import InfluenceDiagram
+    from .network import ChanceNetwork
 
 BN_FORMATS = ("xmlbif", "bif", "xdsl", "net")
 ID_FORMATS = ("id-bifxml", "id-net")

@@ -10,13 +10,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import networkx as nx
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .diagram import Decision, InfluenceDiagram, UtilityTable
-from .network import ChanceVariable
 from .sensing import SensingProblem, SensoryAction, StateVariable
 from .trees import add_chance, add_decision, add_terminal, new_tree
+
+if TYPE_CHECKING:  # pgmpy is imported only when a diagram is built
+    import networkx as nx
+
+    from .diagram import InfluenceDiagram
+    from .network import ChanceVariable
 
 #: Fig. 2.2: (probability, prize) of the state lottery L1 and the family lottery L2.
 L1 = ((0.5, 100.0), (0.5, 20.0))
@@ -56,6 +61,9 @@ def two_lotteries_tree() -> nx.DiGraph:
 
 def two_lotteries() -> InfluenceDiagram:
     """Fig. 2.2 as an influence diagram: the outcome z depends on the lottery chosen."""
+    from .diagram import Decision, InfluenceDiagram, UtilityTable
+    from .network import ChanceVariable
+
     cpt = np.array([[L1[0][0], L2[0][0]], [L1[1][0], L2[1][0]]])
     prizes = np.array([[L1[0][1], L1[1][1]], [L2[0][1], L2[1][1]]])
     return InfluenceDiagram(
@@ -104,6 +112,9 @@ def godfather() -> InfluenceDiagram:
 
     In a bad mood the family lottery's upper prize has probability 0.
     """
+    from .diagram import Decision, InfluenceDiagram, UtilityTable
+    from .network import ChanceVariable
+
     mood = ChanceVariable("mood", MOODS, (), np.array([1 - P_BAD_MOOD, P_BAD_MOOD]))
     # P(z | mood, lottery): axes (z, mood, lottery)
     cpt = np.empty((2, 2, 2))
@@ -120,11 +131,15 @@ def godfather() -> InfluenceDiagram:
 
 def mr_perfect() -> ChanceVariable:
     """Mr Perfect's report: always the true mood (sec. 2.6)."""
+    from .network import ChanceVariable
+
     return ChanceVariable("perfect", MOODS, ("mood",), np.eye(2))
 
 
 def mr_loose() -> ChanceVariable:
     """Mr Loose's report, happy or angry, by table 2.1."""
+    from .network import ChanceVariable
+
     return ChanceVariable("loose", ("happy", "angry"), ("mood",), LOOSE)
 
 

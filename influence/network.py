@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .values import PROBABILITY_TOLERANCE
+
 with warnings.catch_warnings():
     # pgmpy announces future renames of modules we do not use when it is imported.
     warnings.simplefilter("ignore", FutureWarning)
@@ -41,8 +43,6 @@ with warnings.catch_warnings():
 
 _pgmpy_config.set_show_progress(False)
 
-#: Tolerance for a conditional probability table column to count as normalised.
-PROBABILITY_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)

@@ -36,13 +36,18 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
+
+import math
 
 import numpy as np
 
 from . import values
-from .diagram import Decision, InfluenceDiagram, UtilityTable
-from .network import PROBABILITY_TOLERANCE, ChanceVariable
+from .limits import check_size
+from .values import PROBABILITY_TOLERANCE
+
+if TYPE_CHECKING:  # the diagram and pgmpy are imported only when a diagram is built
+    from .diagram import InfluenceDiagram
 
 Semantics = Literal["paper", "joint"]
 SEMANTICS: tuple[str, ...] = ("paper", "joint")
@@ -330,6 +335,8 @@ def evpi(
     if semantics == "paper":
         return float(sum(values.evpi(v.prior, problem.utilities[v.name]) for v in chosen))
     names = {v.name for v in chosen}
+    check_size("the joint EVPI", [v.name for v in chosen],
+               len(problem.actions) * math.prod(len(v.states) for v in chosen))
     base = sum(
         (values.expected_utilities(v.prior, problem.utilities[v.name])
          for v in problem.variables if v.name not in names),
@@ -355,6 +362,9 @@ def to_influence_diagram(problem: SensingProblem, observe: Sequence[str] = ()) -
     decision, :data:`ACTUATOR`, observing the reports of the sensory actions named
     in ``observe``.  One utility table per state variable.
     """
+    from .diagram import Decision, InfluenceDiagram, UtilityTable
+    from .network import ChanceVariable
+
     chance = [ChanceVariable(v.name, v.states, (), v.prior) for v in problem.variables]
     chance += [ChanceVariable(s.name, s.reports, (s.variable,), s.likelihood) for s in problem.sensing]
     decision = Decision(ACTUATOR, problem.actions, tuple(observe))

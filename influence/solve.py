@@ -16,11 +16,16 @@ The tree itself, node by node, is :func:`sensorplan.influence.trees.decision_tre
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .diagram import InfluenceDiagram
+from .limits import check_size
+
+if TYPE_CHECKING:
+    from .diagram import InfluenceDiagram
 
 
 @dataclass(frozen=True)
@@ -52,6 +57,8 @@ def solve(diagram: InfluenceDiagram) -> Solution:
     """
     decisions = [d.name for d in diagram.decisions]
     axes_names = decisions + list(diagram.chance_variables)
+    check_size("solving the influence diagram", axes_names,
+               math.prod(diagram.network.card(n) for n in axes_names))
     values = diagram.joint_array() * diagram.utility_array()
 
     order = [name for _, name in diagram.temporal_order()]

@@ -30,14 +30,19 @@ Example, fig. 2.2:
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Iterator
+from typing import TYPE_CHECKING
 
 import networkx as nx
 import numpy as np
 
 from . import sensing, values
-from .diagram import InfluenceDiagram
-from .network import PROBABILITY_TOLERANCE
+from .limits import MAX_TREE_NODES, check_size
+from .values import PROBABILITY_TOLERANCE
+
+if TYPE_CHECKING:
+    from .diagram import InfluenceDiagram
 
 DECISION, CHANCE, TERMINAL = "decision", "chance", "terminal"
 KINDS = (DECISION, CHANCE, TERMINAL)
@@ -218,6 +223,8 @@ def decision_tree(diagram: InfluenceDiagram) -> nx.DiGraph:
     """
     decisions = [d.name for d in diagram.decisions]
     chance = list(diagram.chance_variables)
+    leaves = math.prod(diagram.network.card(n) for n in decisions + chance)
+    check_size("the decision tree", decisions + chance, 2 * leaves, MAX_TREE_NODES, "nodes")
     joint = diagram.joint_array()
     utility = diagram.utility_array()
     order = diagram.temporal_order()
@@ -282,6 +289,7 @@ def myopic_tree(
     sensing.check_semantics(semantics)
     if criterion not in ("ratio", "cost"):
         raise ValueError(f"criterion must be 'ratio' or 'cost', got {criterion!r}")
+    _check_myopic_size(problem, semantics)
     tree = new_tree("myopic decision tree")
     root = add_decision(tree, SENSORY_ACTION)
     if criterion == "ratio":
@@ -306,6 +314,17 @@ def myopic_tree(
             _actuator_branches(tree, act, problem, names, beliefs)
     fold_back(tree)
     return tree
+
+
+def _check_myopic_size(problem: sensing.SensingProblem, semantics: str) -> None:
+    """Refuse a tree of more than :data:`~sensorplan.influence.limits.MAX_TREE_NODES` nodes, before building it."""
+    p = len(problem.actions)
+    combinations = math.prod(len(v.states) for v in problem.variables)
+    nodes = 2 + p * (1 + combinations)  # the root, and acting now over every combination
+    for s in problem.sensing:
+        states = len(problem.variable(s.variable).states) if semantics == "paper" else combinations
+        nodes += 1 + len(s.reports) * (1 + p * (1 + states))
+    check_size("the myopic decision tree", [v.name for v in problem.variables], nodes, MAX_TREE_NODES, "nodes")
 
 
 def _actuator_branches(tree, node, problem, names, beliefs) -> None:

@@ -10,6 +10,9 @@ for the planner's hot loop; :func:`evsi_batch` evaluates many reports at once.
 Example, Mr Loose of sec. 2.6 (table 2.1) on the Godfather's mood:
 
 >>> import numpy as np
+
+#: Tolerance for a probability table column (or a prior) to count as normalised.
+PROBABILITY_TOLERANCE = 1e-9
 >>> prior = np.array([0.7, 0.3])                       # good, bad
 >>> loose = np.array([[0.8, 0.1], [0.2, 0.9]])          # happy, angry
 >>> utility = np.array([[50.0, 50.0], [106.0, -90.0]])  # state lottery, family lottery
@@ -24,6 +27,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+
+#: Tolerance for a probability table column (or a prior) to count as normalised.
+PROBABILITY_TOLERANCE = 1e-9
 
 
 def expected_utilities(probabilities: np.ndarray, utility: np.ndarray) -> np.ndarray:

@@ -118,7 +118,7 @@ def value_of_information(
         actions=dict(zip(problem.actions, map(float, action_values(problem)))),
         action_uninformed=action,
         eu_uninformed=eu0,
-        evpi=sensing.evpi(problem),
+        evpi=sensing.evpi(problem, semantics=semantics),
         evpi_by_variable={v.name: sensing.evpi(problem, [v.name], semantics="paper") for v in problem.variables},
         models=models,
         requests=request_values,

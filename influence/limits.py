@@ -1,0 +1,39 @@
+"""The size limits of exact computations (README, "Limits and bad input").
+
+Exact evaluation over several variables at once (the joint EVPI, an influence
+diagram solved whole, a decision tree over state combinations) grows with the
+product of their state counts.  Each is sized before anything is built and
+refused with :class:`TooLarge` over its limit, so that no request can exhaust
+the machine's memory.
+
+>>> check_size("the joint EVPI", ["a", "b"], 2 * 2 * 2, limit=10)
+>>> check_size("the joint EVPI", [f"v{i}" for i in range(30)], 2**31)
+Traceback (most recent call last):
+...
+sensorplan.influence.limits.TooLarge: the joint EVPI over v0, v1, v2, v3, v4, v5, v6, v7, ... (30 variables) needs 2147483648 table entries; the limit is 4194304
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+#: Entries of one joint table (utility or probability over the variables' states and the actions).
+MAX_TABLE_ENTRIES = 2**22
+#: Nodes of one decision tree.
+MAX_TREE_NODES = 50_000
+
+
+class TooLarge(ValueError):
+    """A computation refused because it would need more than its documented size."""
+
+    def __init__(self, what: str, names: Sequence[str], size: int, limit: int, unit: str) -> None:
+        shown = ", ".join(names[:8]) + (f", ... ({len(names)} variables)" if len(names) > 8 else "")
+        super().__init__(f"{what} over {shown} needs {size} {unit}; the limit is {limit}")
+        self.what, self.names, self.size, self.limit = what, tuple(names), size, limit
+
+
+def check_size(what: str, names: Sequence[str], entries: int, limit: int = MAX_TABLE_ENTRIES,
+               unit: str = "table entries") -> None:
+    """Raise :class:`TooLarge` when ``entries`` exceeds ``limit``."""
+    if entries > limit:
+        raise TooLarge(what, list(names), entries, limit, unit)

@@ -1,0 +1,65 @@
+"""Exact computations are sized before they start: only what was asked is computed, and too much is refused."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from sensorplan.cli.main import main
+from sensorplan.influence import SensingProblem, StateVariable, TooLarge, myopic_tree, solve
+from sensorplan.influence.limits import MAX_TABLE_ENTRIES, MAX_TREE_NODES
+from sensorplan.influence.sensing import evpi
+from support.large_sets import many_models
+
+
+def _binary_problem(k: int) -> SensingProblem:
+    variables = tuple(StateVariable(f"v{i}", ("a", "b"), np.array([0.5, 0.5])) for i in range(k))
+    return SensingProblem(variables, ("go", "abort"), {v.name: np.array([[1.0, -1.0], [0.0, 0.0]]) for v in variables})
+
+
+def test_voi_in_paper_semantics_never_builds_the_joint_table(tmp_path, capsys):
+    files = [str(p) for p in many_models(tmp_path, 30)]
+    assert main(["voi", *files, "--task", "t", "--state", "level=0.5", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["semantics"] == "paper"
+    assert doc["evpi"] == pytest.approx(sum(doc["evpi_by_variable"].values()))
+
+
+def test_the_joint_evpi_of_thirty_binary_variables_is_refused_naming_them_and_the_size(tmp_path, capsys):
+    files = [str(p) for p in many_models(tmp_path, 30)]
+    assert main(["voi", *files, "--task", "t", "--state", "level=0.5", "--semantics", "joint"]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"sensorplan voi: the joint EVPI over v0, v1, v2, v3, v4, v5, v6, v7, ... (30 variables) needs "
+                   f"{2 * 2**30} table entries; the limit is {MAX_TABLE_ENTRIES}\n")
+
+
+def test_a_joint_tree_of_sixteen_variables_is_refused_before_it_is_built(tmp_path, capsys):
+    files = [str(p) for p in many_models(tmp_path, 16)]
+    assert main(["tree", *files, "--task", "t", "--state", "level=0.5", "--semantics", "joint",
+                 "--request", "m0:s0=1"]) == 2
+    err = capsys.readouterr().err
+    assert "the myopic decision tree over v0" in err and f"the limit is {MAX_TREE_NODES}" in err
+
+
+def test_the_joint_evpi_below_the_limit_is_exact():
+    problem = _binary_problem(10)
+    # Brute force: knowing every v_i, go pays sum(+-1) and abort 0; acting now pays 0.
+    informed = sum(max(sum(1 if (c >> i) & 1 else -1 for i in range(10)), 0) for c in range(2**10)) / 2**10
+    assert evpi(problem, semantics="joint") == pytest.approx(informed)
+
+
+def test_the_api_refuses_oversized_computations_too():
+    problem = _binary_problem(24)
+    with pytest.raises(TooLarge, match="the joint EVPI over v0"):
+        evpi(problem, semantics="joint")
+    with pytest.raises(TooLarge, match="the myopic decision tree"):
+        myopic_tree(problem)
+    assert math.prod([2] * 24) * 2 > MAX_TABLE_ENTRIES
+
+
+def test_solving_a_diagram_too_large_is_refused():
+    from sensorplan.influence import to_influence_diagram
+
+    with pytest.raises(TooLarge, match="solving the influence diagram"):
+        solve(to_influence_diagram(_binary_problem(23)))
