@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .common import runs, seed
 from .errors import BadInput
 
 #: The modules that can be calibrated (sensorplan.sim.calibrate.SPECS); pybullet is
@@ -21,8 +22,8 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "P(report | world state, uncertainty bin) with pgmpy's maximum-likelihood estimator, show it "
                     "beside the paper's table (B.1, C.1, D.1), and optionally write it as a module description.")
     parser.add_argument("module", choices=MODULES)
-    parser.add_argument("--runs", type=int, default=100, metavar="N", help="runs per uncertainty bin")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--runs", type=runs, default=100, metavar="N", help="runs per uncertainty bin")
+    parser.add_argument("--seed", type=seed, default=0)
     parser.add_argument("-o", "--output", metavar="FILE.desc", help="write the calibrated module description")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)

@@ -15,6 +15,32 @@ from sensorplan.influence import SEMANTICS
 from .errors import BadInput
 
 
+MAX_SEED = 2**32 - 1
+MAX_RUNS = 1_000_000
+
+
+def seed(text: str) -> int:
+    """An argparse type: a seed of the worlds' noise, a whole number from 0 to 2**32 - 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number; give a seed from 0 to {MAX_SEED}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"{value} is out of range; give a seed from 0 to {MAX_SEED}")
+    return value
+
+
+def runs(text: str) -> int:
+    """An argparse type: a number of runs, from 1 to :data:`MAX_RUNS`."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number; give 1 to {MAX_RUNS}") from None
+    if not 1 <= value <= MAX_RUNS:
+        raise argparse.ArgumentTypeError(f"{value}: give at least 1 and at most {MAX_RUNS}")
+    return value
+
+
 def add_files(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="*", metavar="FILE",
                         help="description files (default: the shipped door library)")

@@ -10,6 +10,7 @@ from pathlib import Path
 from sensorplan.planner.log import EventLog
 from sensorplan.sim.door import UNCERTAINTY, WORLDS, door_episode, parse_uncertainty
 
+from .common import seed
 from .errors import BadInput
 from .output import format_table, print_json
 
@@ -26,7 +27,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                         help="positional uncertainty on arrival at the door")
     parser.add_argument("--world", choices=WORLDS, default="model",
                         help="the rule-based model world (default) or the pybullet world")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the world's noise")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the world's noise")
     parser.add_argument("--log", metavar="FILE", help="write every event as a JSON line to FILE")
     parser.add_argument("--snapshot", metavar="FILE.png",
                         help="with --world sim: draw the scene from above at the end of the task")

@@ -7,6 +7,7 @@ Nothing here computes; every subcommand calls the packages and prints.
 from __future__ import annotations
 
 import argparse
+import difflib
 import os
 import sys
 import traceback
@@ -60,11 +61,38 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _refuse_unknown(parser: argparse.ArgumentParser, argv: Sequence[str]) -> None:
+    """A usage error (exit 2) for an option the command does not have, naming the nearest it has.
+
+    Checked before parsing, so that ``--taks`` is reported as itself and not as a
+    missing ``--task``.
+    """
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    command = next((word for word in argv if not word.startswith("-")), None)
+    if command not in sub.choices:
+        return
+    command_parser = sub.choices[command]
+    options = sorted({o for a in command_parser._actions for o in a.option_strings})
+    for word in argv[list(argv).index(command) + 1:]:
+        if word == "--":
+            return
+        if not word.startswith("--"):
+            continue
+        flag = word.split("=", 1)[0]
+        if any(o.startswith(flag) for o in options):
+            continue
+        close = difflib.get_close_matches(flag, options, n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]}?" if close else f"'{command}' takes {', '.join(options)}"
+        command_parser.error(f"unrecognized argument {flag[:80]!r}; {hint}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     parser = build_parser()
+    words = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = parser.parse_args(argv)
+        _refuse_unknown(parser, words)
+        args = parser.parse_args(words)
     except SystemExit as exc:  # argparse: 0 for --help/--version, 2 for usage errors
         return int(exc.code or 0)
     try:

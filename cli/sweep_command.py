@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import difflib
 import sys
 from pathlib import Path
 
-from sensorplan.descriptions.compile import split_state
+from sensorplan.descriptions.compile import check_state_value, split_state
 from sensorplan.planner.sweep import frange, plot, sweep
 from sensorplan.sim.door import TASK as DOOR_TASK
 from sensorplan.sim.door import module_requests
@@ -38,12 +39,28 @@ def _range(text: str) -> list[float]:
     except ValueError:
         raise BadInput(f"--range {text!r}: expected START:STOP:STEP, e.g. 0:0.8:0.01") from None
     try:
-        points = frange(start, stop, step)
+        return frange(start, stop, step)
     except ValueError as exc:
         raise BadInput(f"--range {text!r}: {exc}") from None
-    if len(points) > 100_000:
-        raise BadInput(f"--range {text!r}: {len(points)} points; at most 100000")
-    return points
+
+
+def _check_var(var: str, points: list[float], variables: frozenset[str], states: tuple[str, ...]) -> None:
+    """``--var`` must be a state variable the task reads, or one of its world states (a belief)."""
+    if var in variables:
+        for value in (points[0], points[-1]):
+            try:
+                check_state_value(var, value)
+            except ValueError as exc:
+                raise BadInput(f"--range: {exc}") from None
+        return
+    if var in states:
+        if not 0.0 <= points[0] <= points[-1] <= 1.0:
+            raise BadInput(f"--range: {var} is a world state; its belief sweeps within [0, 1]")
+        return
+    close = difflib.get_close_matches(var, sorted(variables) + list(states), n=1)
+    raise BadInput(f"--var {var[:80]!r}: the task reads no such state variable and has no such world state"
+                   + (f"; did you mean {close[0]}?" if close else "")
+                   + f" (state variables: {', '.join(sorted(variables)) or 'none'}; world states: {', '.join(states)})")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -60,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
         requests_at = module_requests
     else:
         raise BadInput("give the requests to evaluate with --request MODEL:SENSOR=SECONDS")
+    _check_var(args.var, points, descriptions.state_variables(task), task.state_names())
     result = sweep(descriptions, args.task, args.var, points, requests_at, base, args.semantics)
     if args.plot:
         path = Path(args.plot)

@@ -8,6 +8,7 @@ import sys
 from sensorplan.sim.door import table72
 
 from .door_command import WORLDS
+from .common import runs, seed
 from .errors import BadInput
 from .output import format_table, print_json
 
@@ -18,8 +19,8 @@ def register(commands: argparse._SubParsersAction) -> None:
         description="Run the nine experiment types of Table 7.2 (beta 5, 45, 90 degrees; small, medium, large "
                     "uncertainty) and show the modules granted and the actuator action beside the paper's.")
     parser.add_argument("--world", choices=WORLDS, default="model")
-    parser.add_argument("--runs", type=int, default=1, metavar="N", help="runs per row (seeds SEED, SEED+1, ...)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--runs", type=runs, default=1, metavar="N", help="runs per row (seeds SEED, SEED+1, ...)")
+    parser.add_argument("--seed", type=seed, default=0)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 

@@ -11,6 +11,8 @@ evaluation, and any problem is reported at the expression's place.
 
 from __future__ import annotations
 
+import difflib
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -20,7 +22,7 @@ import numpy as np
 from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
 from sensorplan.influence.sensing import attach_batches
 
-from .errors import DescriptionError
+from .errors import DescriptionError, listing, shown
 from .expressions import RESERVED, evaluate_group
 from .loader import Descriptions
 from .model import ModuleModel, Request, Task
@@ -40,13 +42,61 @@ class State:
         object.__setattr__(self, "beliefs", MappingProxyType(dict(self.beliefs)))
 
 
+#: The physical range of the state variables the paper defines (sec. 7: the robot's
+#: positional uncertainty, in metres).  Every other state variable must be finite.
+STATE_RANGES: Mapping[str, tuple[float, float, str]] = MappingProxyType({
+    "uncertainty": (0.0, 100.0, "metres"),
+})
+
+
+def check_state_value(name: str, value: float) -> float:
+    """``value`` if it is a finite number in ``name``'s range (:data:`STATE_RANGES`), else ValueError.
+
+    The one check of a state variable's value, for every command and both worlds.
+
+    >>> check_state_value("uncertainty", 0.18)
+    0.18
+    >>> check_state_value("uncertainty", -1)
+    Traceback (most recent call last):
+    ...
+    ValueError: uncertainty = -1 is out of range; expected 0 to 100 metres
+    """
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        raise ValueError(f"{name} = {value!r} is not a finite number")
+    low, high, unit = STATE_RANGES.get(name, (-math.inf, math.inf, ""))
+    if not low <= value <= high:
+        raise ValueError(f"{name} = {value:g} is out of range; expected {low:g} to {high:g} {unit}".rstrip())
+    return float(value)
+
+
 def split_state(values: Mapping[str, float], descriptions: Descriptions, task: Task) -> State:
-    """``KEY=VALUE`` pairs as a :class:`State`: world-state names are beliefs, the rest variables."""
+    """``KEY=VALUE`` pairs as a :class:`State`: world-state names are beliefs, state variables the rest.
+
+    A key must be a world state of the task or a state variable its expressions
+    read; anything else is refused with the nearest known name.
+    """
     states = set(task.state_names())
-    for key in values:
+    variables = descriptions.state_variables(task)
+    for key, value in values.items():
         if key in RESERVED:
             raise DescriptionError.at("--state", f"'{key}' is a function or constant of the expression "
                                                  "language and cannot be a state variable")
+        if key in states:
+            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+                raise DescriptionError.at("--state", f"{key}={value:g} is not a probability; expected a value "
+                                                     "in [0, 1]")
+        elif key in variables:
+            try:
+                check_state_value(key, value)
+            except ValueError as exc:
+                raise DescriptionError.at("--state", str(exc)) from None
+        else:
+            known = sorted(variables) + sorted(states)
+            close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
+            hint = f"; did you mean {close[0]}?" if close else ""
+            raise DescriptionError.at("--state", f"unknown state {shown(key)}{hint} (task '{task.name}' reads the "
+                                                 f"state variables {listing(sorted(variables)) or 'none'} and has "
+                                                 f"the world states {listing(sorted(states))})")
     return State({k: v for k, v in values.items() if k not in states},
                  {k: v for k, v in values.items() if k in states})
 

@@ -30,6 +30,8 @@ class Descriptions:
     sensors: dict[str, Sensor]
     tasks: dict[str, Task]
     models: dict[str, ModuleModel]
+    #: The names of the functions the trusted files define.
+    functions: frozenset[str] = frozenset()
     #: One compiler per task, made on first use (sensorplan.descriptions.compile).
     compilers: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -43,6 +45,17 @@ class Descriptions:
         """The models of the task's purposive modules, in file order."""
         modules = task.module_set()
         return [m for m in self.models.values() if m.module(modules) is not None]
+
+    def state_variables(self, task: Task) -> frozenset[str]:
+        """The state variables the task's expressions read: its own, its models' and the sensors' costs.
+
+        ``stime`` is not among them: a cost is given it by each request.
+        """
+        exprs = [task.delta, *task.utilities.values(), *task.priors.values(),
+                 *(e for m in self.models_for(task) for e in m.probs.values()),
+                 *(s.cost for s in self.sensors.values())]
+        names = frozenset().union(*(e.names for e in exprs))
+        return frozenset(n for n in names if n not in self.functions and n not in ("prob", "stime"))
 
     def variables(self, task: Task) -> Grouping:
         """The task's world states grouped into variables by its module models."""
@@ -113,6 +126,7 @@ def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
                 for n in (*f.declarations.actions, *f.declarations.world_states, *f.declarations.reports)}
     symbols = frozenset(declared)
     files: list[DescriptionFile] = []
+    defined: set[str] = set()
     for file, trusted in parsed:
         try:
             functions = run_code(file) if trusted else {}
@@ -122,6 +136,7 @@ def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
         problems += [Problem(declared[name].where, f"'{name}' is declared here and is also a function of "
                                                    f"{file.path}; rename one of them")
                      for name in sorted(symbols & set(functions))]
+        defined |= set(functions)
         compiled, found = _compile_file(file, symbols, functions)
         problems += found
         files.append(compiled)
@@ -138,6 +153,7 @@ def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
         sensors={s.name: s for f in files for s in f.sensors},
         tasks={t.name: t for f in files for t in f.tasks},
         models={m.name: m for f in files for m in f.models},
+        functions=frozenset(defined),
     )
 
 

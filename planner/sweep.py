@@ -10,6 +10,7 @@ modules can work, above it where only it can help, and below again beyond its ra
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,8 @@ from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
 from sensorplan.influence import assess_all, sensing, values
 
+from .voi import finite_ratios
+
 
 @dataclass(frozen=True)
 class SweepPoint:
@@ -27,11 +30,26 @@ class SweepPoint:
     ratios: dict[str, float]
 
 
-def frange(start: float, stop: float, step: float) -> list[float]:
-    """start, start+step, ... up to stop inclusive (to rounding)."""
+#: The most points one sweep evaluates.
+MAX_SWEEP_POINTS = 100_000
+
+
+def frange(start: float, stop: float, step: float, limit: int = MAX_SWEEP_POINTS) -> list[float]:
+    """start, start+step, ... up to stop inclusive (to rounding); at most ``limit`` points.
+
+    The count is checked before any point is made.
+
+    >>> frange(0, 0.2, 0.1)
+    [0.0, 0.1, 0.2]
+    """
+    if not all(math.isfinite(x) for x in (start, stop, step)):
+        raise ValueError("START, STOP and STEP must be finite numbers")
     if not step > 0 or stop < start:
         raise ValueError("a range needs START <= STOP and STEP > 0")
-    count = int(np.floor((stop - start) / step + 1e-9)) + 1
+    span = (stop - start) / step
+    if not span < limit:
+        raise ValueError(f"{span + 1:.0f} points; at most {limit}")
+    count = int(np.floor(span + 1e-9)) + 1
     return [round(start + i * step, 12) for i in range(count)]
 
 
@@ -48,11 +66,14 @@ def sweep(
     task = descriptions.task(task_name)
     out = []
     for value in points:
-        state = State({**base.variables, var: value}, base.beliefs)
+        if var in task.state_names():
+            state = State(base.variables, {**base.beliefs, var: value})
+        else:
+            state = State({**base.variables, var: value}, base.beliefs)
         requests = list(requests_at(value))
         compiled = compile_task(descriptions, task_name, state, requests)
         ratios: dict[str, float] = {}
-        for a in assess_all(compiled.problem, semantics):
+        for a in finite_ratios(assess_all(compiled.problem, semantics)):
             request = compiled.requests[a.name]
             module = descriptions.models[request.model].module(task.module_set()) or request.model
             ratio = values.investment_ratio(a.evsi, compiled.problem.sensory_action(a.name).cost)

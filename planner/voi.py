@@ -7,13 +7,16 @@ cost, ratio (eq. 4.4) and grant decision against Delta with the sensors' tokens.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.compile import Compiled, State, compile_task, model_action
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
 from sensorplan.influence import action_values, assess, assess_all, uninformed
+from sensorplan.influence.sensing import Assessment
 from sensorplan.influence import sensing
 
 from .grants import Candidate, decide
@@ -79,6 +82,18 @@ class VoiReport:
         }
 
 
+def finite_ratios(assessments: Sequence[Assessment]) -> Sequence[Assessment]:
+    """``assessments``, after checking that every ratio (eq. 4.4) is a finite number.
+
+    A cost so near zero that EVSI / cost overflows names its request.
+    """
+    for a in assessments:
+        if not math.isfinite(a.ratio):
+            raise DescriptionError.at("--request", f"{a.name}: the ratio EVSI / cost (eq. 4.4) = {a.evsi:g} / "
+                                                   f"{a.cost:g} is not a finite number; the cost is too small")
+    return assessments
+
+
 def value_of_information(
     descriptions: Descriptions,
     task_name: str,
@@ -98,7 +113,7 @@ def value_of_information(
         variable = compiled.grouping.variable_of(m.state_names()[0]).name
         models.append(ModelValue(m.name, m.module(task.module_set()) or "", variable,
                                  a.evsi, a.eu_informed, a.eu_baseline))
-    assessments = assess_all(problem, semantics)
+    assessments = finite_ratios(assess_all(problem, semantics))
     decisions = decide(
         [Candidate(a.name, a.ratio, compiled.requests[a.name].sensors) for a in assessments],
         {name: s.tokens for name, s in descriptions.sensors.items()},

@@ -24,6 +24,7 @@ from typing import Any
 
 
 from sensorplan.descriptions.code import library_root
+from sensorplan.descriptions.compile import check_state_value
 from sensorplan.descriptions.loader import Descriptions, load
 from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import Clock, SimulatedClock
@@ -63,9 +64,10 @@ def parse_uncertainty(text: str) -> float:
         value = float(text)
     except ValueError:
         raise ValueError(f"uncertainty {text!r}: expected small, medium, large or metres") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise ValueError(f"uncertainty {text!r}: metres must be a finite number >= 0")
-    return value
+    try:
+        return check_state_value("uncertainty", value)
+    except ValueError as exc:
+        raise ValueError(f"uncertainty {text!r}: {exc}") from None
 
 
 def door_descriptions() -> Descriptions:

@@ -95,11 +95,24 @@ def test_sweep_with_requests_on_another_task(capsys):
     from sensorplan.descriptions.code import library_root
 
     lottery = [str(p) for p in sorted((library_root() / "lottery").glob("*.desc"))]
-    code, out, _ = run(capsys, "sweep", *lottery, "--task", "lottery", "--var", "stime", "--range", "1:3:1",
+    code, out, _ = run(capsys, "sweep", *lottery, "--task", "lottery", "--var", "mood_good", "--range", "0.5:0.7:0.1",
                        "--request", "loose:phone=2", "--json")
     assert code == 0
     ratios = [p["ratios"]["loose"] for p in json.loads(out)["points"]]
-    assert ratios == pytest.approx([27.16 / 2] * 3)
+
+    def loose_evsi(good: float) -> float:  # table 2.1 by hand: happy/angry given good/bad
+        joint = {("happy", "good"): 0.8 * good, ("happy", "bad"): 0.1 * (1 - good),
+                 ("angry", "good"): 0.2 * good, ("angry", "bad"): 0.9 * (1 - good)}
+        informed = sum(max(50.0 * (joint[x, "good"] + joint[x, "bad"]), 106.0 * joint[x, "good"] - 90.0 * joint[x, "bad"])
+                       for x in ("happy", "angry"))
+        return informed - max(50.0, 106.0 * good - 90.0 * (1 - good))
+
+    assert ratios == pytest.approx([loose_evsi(g) / 2 for g in (0.5, 0.6, 0.7)])
+    assert ratios[-1] == pytest.approx(27.16 / 2)
+    # stime is given by each request: sweeping it would draw a flat, meaningless line.
+    code, _, err = run(capsys, "sweep", *lottery, "--task", "lottery", "--var", "stime", "--range", "1:3:1",
+                       "--request", "loose:phone=2")
+    assert code == 2 and "--var 'stime': the task reads no such state variable" in err
 
 
 def test_door_and_table72_run_in_the_pybullet_world(capsys):
