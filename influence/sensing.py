@@ -77,6 +77,8 @@ class StateVariable:
         object.__setattr__(self, "prior", prior)
         if prior.shape != (len(self.states),):
             raise ValueError(f"variable {self.name!r}: prior needs one entry per state")
+        if not np.all(np.isfinite(prior)):
+            raise ValueError(f"variable {self.name!r}: the prior has a NaN or infinite entry")
         if np.any(prior < 0) or abs(prior.sum() - 1.0) > PROBABILITY_TOLERANCE:
             raise ValueError(f"variable {self.name!r}: prior must be >= 0 and sum to 1")
 
@@ -102,6 +104,10 @@ class SensoryAction:
         object.__setattr__(self, "likelihood", likelihood)
         if likelihood.ndim != 2 or likelihood.shape[0] != len(self.reports):
             raise ValueError(f"sensory action {self.name!r}: likelihood needs one row per report")
+        if not np.all(np.isfinite(likelihood)):
+            raise ValueError(f"sensory action {self.name!r}: the likelihood has a NaN or infinite entry")
+        if not all(math.isfinite(c) for c in self.costs):
+            raise ValueError(f"sensory action {self.name!r}: the costs must be finite numbers")
         if np.any(likelihood < 0) or not np.allclose(
             likelihood.sum(axis=0), 1.0, atol=PROBABILITY_TOLERANCE, rtol=0
         ):
@@ -146,6 +152,11 @@ class SensingProblem:
             raise ValueError("state variable names must be unique and there must be at least one")
         if len(set(self.actions)) != len(self.actions) or not self.actions:
             raise ValueError("actuator actions must be distinct and non-empty")
+        if not math.isfinite(float(self.delta)):
+            raise ValueError(f"delta must be a finite number, got {self.delta!r}")
+        for name, table in tables.items():
+            if not np.all(np.isfinite(table)):
+                raise ValueError(f"variable {name!r}: the utilities have a NaN or infinite entry")
         for v in self.variables:
             table = tables.get(v.name)
             if table is None or table.shape != (len(self.actions), len(v.states)):

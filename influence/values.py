@@ -13,6 +13,8 @@ Example, Mr Loose of sec. 2.6 (table 2.1) on the Godfather's mood:
 
 #: Tolerance for a probability table column (or a prior) to count as normalised.
 PROBABILITY_TOLERANCE = 1e-9
+#: An EVSI within this fraction of the utilities' largest magnitude is round-off, and is 0.
+EVSI_TOLERANCE = 1e-12
 >>> prior = np.array([0.7, 0.3])                       # good, bad
 >>> loose = np.array([[0.8, 0.1], [0.2, 0.9]])          # happy, angry
 >>> utility = np.array([[50.0, 50.0], [106.0, -90.0]])  # state lottery, family lottery
@@ -30,6 +32,8 @@ import numpy as np
 
 #: Tolerance for a probability table column (or a prior) to count as normalised.
 PROBABILITY_TOLERANCE = 1e-9
+#: An EVSI within this fraction of the utilities' largest magnitude is round-off, and is 0.
+EVSI_TOLERANCE = 1e-12
 
 
 def expected_utilities(probabilities: np.ndarray, utility: np.ndarray) -> np.ndarray:
@@ -161,6 +165,7 @@ def evsi_batch(
         base = base + other
     best = base.max()
     gain = informed.max(axis=2).sum(axis=1) - best
-    # Rounding leaves -1e-16 where a report is worthless; only that is set to 0.
-    rounding = (gain < 0) & (gain > -1e-9 * (1.0 + abs(best)))
-    return np.where(rounding, 0.0, gain)
+    # A worthless report leaves round-off of the order of the utilities' scale times
+    # the machine epsilon, of either sign; below EVSI_TOLERANCE of that scale it is 0.
+    scale = float(np.max(np.abs(utility), initial=0.0)) + (float(np.max(np.abs(other))) if other is not None else 0.0)
+    return np.where(np.abs(gain) <= EVSI_TOLERANCE * max(scale, 1e-300), 0.0, gain)

@@ -1,0 +1,60 @@
+"""The Python API refuses nonsense at construction, and a useless sensor is worth exactly 0."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sensorplan.influence import SensingProblem, SensoryAction, StateVariable, assess
+from sensorplan.influence.values import evsi, evsi_batch
+
+BAD = [math.nan, math.inf, -math.inf]
+
+
+@pytest.mark.parametrize("bad", BAD)
+def test_a_prior_with_nan_or_inf_is_refused(bad):
+    with pytest.raises(ValueError, match="variable 'mood': the prior has a NaN or infinite entry"):
+        StateVariable("mood", ("good", "bad"), np.array([bad, 0.3]))
+
+
+@pytest.mark.parametrize("bad", BAD)
+def test_utilities_costs_likelihoods_and_delta_with_nan_or_inf_are_refused(bad):
+    mood = StateVariable("mood", ("good", "bad"), np.array([0.7, 0.3]))
+    good = np.array([[50.0, 50.0], [106.0, -90.0]])
+    with pytest.raises(ValueError, match="variable 'mood': the utilities have a NaN or infinite entry"):
+        SensingProblem((mood,), ("L1", "L2"), {"mood": np.array([[bad, 50.0], [106.0, -90.0]])})
+    with pytest.raises(ValueError, match="delta must be a finite number"):
+        SensingProblem((mood,), ("L1", "L2"), {"mood": good}, delta=bad)
+    with pytest.raises(ValueError, match="sensory action 'loose': the costs must be finite numbers"):
+        SensoryAction("loose", "mood", ("happy", "angry"), np.array([[0.8, 0.1], [0.2, 0.9]]), (bad,))
+    with pytest.raises(ValueError, match="sensory action 'loose': the likelihood has a NaN or infinite entry"):
+        SensoryAction("loose", "mood", ("happy", "angry"), np.array([[bad, 0.1], [0.2, 0.9]]))
+
+
+def test_a_useless_sensor_is_worth_exactly_zero_at_any_utility_scale():
+    prior = np.array([0.3, 0.7])
+    useless = np.array([[0.4, 0.4], [0.6, 0.6]])
+    utility = np.array([[1.3e12, -7.1e11], [-2.2e12, 9.9e11]])
+    assert evsi(prior, useless, utility) == 0.0
+    mood = StateVariable("mood", ("good", "bad"), prior)
+    problem = SensingProblem((mood,), ("a", "b"), {"mood": utility},
+                             (SensoryAction("useless", "mood", ("x", "y"), useless),))
+    assert assess(problem, "useless").evsi == 0.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(p=st.floats(0.01, 0.99), column=st.floats(0.0, 1.0), scale=st.sampled_from([1e-6, 1.0, 1e6, 1e12, 1e15]),
+       u=st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4))
+def test_a_report_independent_of_the_state_is_worth_exactly_zero(p, column, scale, u):
+    likelihood = np.array([[column, column], [1 - column, 1 - column]])
+    utility = scale * np.array(u).reshape(2, 2)
+    assert evsi_batch(np.array([p, 1 - p]), likelihood[None], utility)[0] == 0.0
+
+
+def test_an_informative_sensor_keeps_its_value():
+    prior = np.array([0.7, 0.3])
+    loose = np.array([[0.8, 0.1], [0.2, 0.9]])
+    utility = 1e12 * np.array([[50.0, 50.0], [106.0, -90.0]])
+    assert evsi(prior, loose, utility) == pytest.approx(27.16e12)
