@@ -10,6 +10,7 @@ modules told to stop.  Every step goes to the event log.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -18,6 +19,8 @@ import numpy as np
 
 from sensorplan.descriptions.compile import Compiled, State, compile_task
 from sensorplan.descriptions.loader import Descriptions
+from sensorplan.descriptions.errors import DescriptionError, clip, shown
+from sensorplan.descriptions.limits import MESSAGE_VALUE_CHARS
 from sensorplan.descriptions.model import Request
 from sensorplan.influence import SensoryAction, action_values
 from sensorplan.influence import sensing
@@ -30,6 +33,7 @@ from .grants import allocate
 from .log import EventLog
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
 from .progress import ProgressWatch
+from .protocol import Fault, Violation, report_violation, request_violation
 
 
 class World(Protocol):
@@ -50,6 +54,10 @@ class PlannerConfig:
     epsilon: float = 0.5
     #: Sec. 4.4.5: cost a sensor set by its most expensive sensor instead of the sum.
     idle_sensor_cost: bool = False
+    #: A grant's deadline: its start plus this many times the time asked for, plus
+    #: ``deadline_slack`` seconds.  A module silent past it loses its tokens.
+    deadline_factor: float = 3.0
+    deadline_slack: float = 10.0
 
 
 @dataclass
@@ -99,6 +107,10 @@ class TaskControl:
         self.running: dict[int, tuple[Grant, SensoryAction]] = {}
         self.cycles: list[Cycle] = []
         self.order: list[str] = []
+        #: Modules that broke the protocol: their tokens are taken back and they get no more grants.
+        self.faulty: set[str] = set()
+        self.issued: dict[int, Grant] = {}   # every grant of this task, by id
+        self.reported: set[int] = set()      # grants whose report has been taken in
         self._prior_names = self._prior_dependencies()
 
     # -- state -------------------------------------------------------------------------
@@ -116,14 +128,78 @@ class TaskControl:
     def compile(self, requests: Sequence[Request] = ()) -> Compiled:
         return compile_task(self.d, self.task.name, self.state(), requests)
 
+    # -- the protocol ------------------------------------------------------------------
+    def _fault(self, module: object, violation: Violation) -> None:
+        """Log a protocol error; a module of the task loses its tokens and gets no more grants."""
+        name = module if isinstance(module, str) and module in self.modules else None
+        shown_name = name or (clip(module, MESSAGE_VALUE_CHARS) if isinstance(module, str) else "unknown")
+        self.log.write(self.clock.now(), "protocol_error", module=shown_name,
+                       fault=violation.fault.name.lower(), message=str(violation))
+        if name is None or name in self.faulty:
+            return
+        self.faulty.add(name)
+        for key in [k for k in self.pending if k[0] == name]:
+            del self.pending[key]
+        for gid, (grant, _) in list(self.running.items()):
+            if grant.module == name:
+                del self.running[gid]
+                self.log.write(self.clock.now(), "repossess", module=name, model=grant.request.model)
+
+    def _tell(self, name: str, method: str, *args: Any) -> None:
+        """Call one of module ``name``'s protocol methods; an exception is the module's fault."""
+        try:
+            getattr(self.modules[name], method)(*args, self.links[name])
+        except Exception as exc:  # noqa: BLE001 - any failure of a module is a protocol error
+            self._fault(name, Violation(Fault.RAISED, f"{method}() raised {type(exc).__name__}: "
+                                                      f"{clip(str(exc))}"))
+
+    def _deadline(self, grant: Grant) -> float:
+        return grant.start + self.config.deadline_factor * grant.duration + self.config.deadline_slack
+
+    def _expire(self) -> None:
+        """Take the tokens back from every module silent past its grant's deadline."""
+        now = self.clock.now()
+        for grant, _ in list(self.running.values()):
+            if now >= self._deadline(grant):
+                self._fault(grant.module, Violation(Fault.NO_REPORT, f"granted {grant.request.label()} at "
+                                                                     f"{grant.start:g} s, silent at {now:g} s"))
+
     # -- events ------------------------------------------------------------------------
     def _on_request(self, event: Requested) -> None:
+        if event.module not in self.modules:
+            self._fault(event.module, Violation(Fault.UNKNOWN_MODULE, f"a request from {shown(event.module)}"))
+            return
+        if event.module in self.faulty:
+            return
+        violation = request_violation(self.d, self.task, event.module, event.request)
+        if violation is not None:
+            self._fault(event.module, violation)
+            return
         self.pending[(event.module, event.request.model)] = event.request
         self.log.write(self.clock.now(), "request", module=event.module, model=event.request.model,
                        sensors=dict(event.request.times))
 
+    def _report_violation(self, event: Reported) -> Violation | None:
+        issued = self.issued.get(event.grant) if isinstance(event.grant, int) else None
+        if issued is None or issued.module != event.module:
+            return Violation(Fault.NOT_GRANTED, f"{event.module} reported on grant {shown(event.grant)}")
+        if event.grant in self.reported:
+            return Violation(Fault.SECOND_REPORT, f"grant {event.grant} ({issued.request.label()})")
+        reports = self.d.models[issued.request.model].report_names()
+        return report_violation(event.report, reports, event.changes, self.world.variables())
+
     def _on_report(self, event: Reported) -> None:
         now = self.clock.now()
+        if event.module not in self.modules:
+            self._fault(event.module, Violation(Fault.UNKNOWN_MODULE, f"a report from {shown(event.module)}"))
+            return
+        if event.module in self.faulty:
+            return
+        violation = self._report_violation(event)
+        if violation is not None:
+            self._fault(event.module, violation)
+            return
+        self.reported.add(event.grant)
         if event.grant not in self.running:
             self.log.write(now, "late_report", module=event.module, report=event.report)
             return
@@ -150,12 +226,15 @@ class TaskControl:
                                             "variable": variable.name,
                                             "beliefs": {z: after[z] for z in variable.states},
                                             "changes": dict(event.changes)})
-        for name, module in self.modules.items():
-            module.updated(self.links[name])
+        for name in self.modules:
+            if name not in self.faulty:
+                self._tell(name, "updated")
 
     async def _handle(self, event: Any) -> None:
         if isinstance(event, Reported):
             self._on_report(event)
+        else:
+            self._fault(getattr(event, "module", None), Violation(Fault.UNKNOWN_MESSAGE, shown(event)))
 
     # -- the grant-sensor state --------------------------------------------------------
     def _ratios(self, problem, valued) -> np.ndarray:
@@ -173,7 +252,7 @@ class TaskControl:
             if not self.watch.may_grant(name):
                 del self.pending[(name, model)]
                 limited.append((name, request))
-                self.modules[name].rejected(request, "grant limit", self.links[name])
+                self._tell(name, "rejected", request, "grant limit")
                 self.log.write(now, "reject", module=name, model=request.model, reason="grant limit")
                 continue
             requests.append(request)
@@ -201,6 +280,10 @@ class TaskControl:
         problem = compiled.problem
         valued = valuation(problem, self.config.semantics)
         ratios = self._ratios(problem, valued)
+        for label, ratio in zip(valued.names, ratios.tolist()):
+            if not math.isfinite(ratio):
+                raise DescriptionError.at(self.task.where, f"task '{self.task.name}': the ratio (eq. 4.4) of "
+                                                           f"{label} is {ratio}; its sensors' costs are too small")
         tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
         granted, reasons = allocate(ratios, [compiled.requests[n].sensors for n in valued.names], tokens,
                                     problem.delta, [module_of[n][0] for n in valued.names])
@@ -213,25 +296,28 @@ class TaskControl:
                      "running": gid is not None}
             cycle.evaluations.append(entry)
             if gid is not None:
-                if not is_granted:
+                if not is_granted and gid in self.running:
                     grant, _ = self.running.pop(gid)
-                    self.modules[name].preempted(grant, self.links[name])
+                    self._tell(name, "preempted", grant)
                     cycle.preempted.append(name)
                     self.log.write(now, "preempt", module=name, model=request.model, ratio=ratio,
                                    reason=reason)
                 continue
-            del self.pending[(name, request.model)]
+            self.pending.pop((name, request.model), None)
+            if name in self.faulty:
+                continue
             if is_granted:
                 grant = Grant(name, request, now)
                 self.running[grant.id] = (grant, problem.sensory_action(label))
+                self.issued[grant.id] = grant
                 self.watch.granted(name)
                 self.order.append(name)
                 cycle.granted.append(name)
                 self.log.write(now, "grant", module=name, model=request.model, sensors=dict(request.times),
                                ratio=ratio)
-                self.modules[name].granted(grant, self.links[name])
+                self._tell(name, "granted", grant)
             else:
-                self.modules[name].rejected(request, reason, self.links[name])
+                self._tell(name, "rejected", request, reason)
                 self.log.write(now, "reject", module=name, model=request.model, reason=reason)
         self.log.write(now, "evaluation", cycle=cycle.index, delta=cycle.delta, beliefs=cycle.beliefs,
                        state=cycle.state, requests=cycle.evaluations)
@@ -243,16 +329,17 @@ class TaskControl:
         start = self.clock.now()
         self.log.write(start, "task_start", task=self.task.name, modules=list(self.modules),
                        state=dict(self.world.variables()))
-        for name, module in self.modules.items():
-            module.start(self.links[name])
+        for name in self.modules:
+            self._tell(name, "start")
         end = "A0"
         while True:
-            limit = start + self.config.time_limit
+            limit = min([start + self.config.time_limit, *(self._deadline(g) for g, _ in self.running.values())])
             requests = await self.config.bus.collect(
                 self.clock, lambda e: isinstance(e, Requested), self._handle,
                 wait_forever=bool(self.running), limit=limit)
             for event in requests:
                 self._on_request(event)
+            self._expire()
             if self.watch.out_of_time(self.clock.now() - start):
                 end = "time limit"
                 break
@@ -269,15 +356,15 @@ class TaskControl:
     def _finish(self, start: float, end: str) -> TaskResult:
         now = self.clock.now()
         for grant, _ in list(self.running.values()):
-            self.modules[grant.module].preempted(grant, self.links[grant.module])
+            self._tell(grant.module, "preempted", grant)
             self.log.write(now, "repossess", module=grant.module, model=grant.request.model)
         self.running.clear()
         compiled = self.compile()
         eu = dict(zip(compiled.problem.actions, map(float, action_values(compiled.problem))))
         action, _ = sensing.uninformed(compiled.problem)
         self.log.write(now, "actuator_action", action=action, eu=eu, reason=end, beliefs=dict(compiled.priors))
-        for name, module in self.modules.items():
-            module.stop(self.links[name])
+        for name in self.modules:
+            self._tell(name, "stop")
             self.links[name].open = False
         self.log.write(now, "task_end", task=self.task.name, sensing_time=now - start)
         return TaskResult(self.task.name, action, eu, self.cycles, self.order, now - start, end)
