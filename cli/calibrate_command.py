@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
-from pathlib import Path
 
 from .common import runs, seed
-from .errors import BadInput
+from .outputs import open_output
 
 #: The modules that can be calibrated (sensorplan.sim.calibrate.SPECS); pybullet is
 #: imported only when one is.
@@ -30,17 +30,16 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.runs < 1:
-        raise BadInput(f"--runs {args.runs}: give at least 1")
-    if args.output and not Path(args.output).parent.exists():
-        raise BadInput(f"-o {args.output}: folder {Path(args.output).parent} does not exist")
-    from sensorplan.sim.calibrate import calibrate, description
+    with contextlib.ExitStack() as stack:
+        # The output is checked, and its temporary file made, before the long calibration.
+        temporary = stack.enter_context(open_output("-o", args.output)) if args.output else None
+        from sensorplan.sim.calibrate import calibrate, description
 
-    cal = calibrate(args.module, args.runs, args.seed)
+        cal = calibrate(args.module, args.runs, args.seed)
+        if temporary is not None:
+            temporary.write_text(description(cal), encoding="utf-8")
     first = cal.spec.reports[0]
     edges = [f"<= {b:g} m" for b in cal.spec.bins]
-    if args.output:
-        Path(args.output).write_text(description(cal), encoding="utf-8")
     if args.json:
         print_json({"module": args.module, "model": cal.spec.model, "report": first, "runs": args.runs,
                     "rows": [{"bin": edges[b], "state": z, "samples": n, "p": p, "paper": q}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import asyncio
 import sys
 from pathlib import Path
@@ -13,6 +14,7 @@ from sensorplan.sim.door import UNCERTAINTY, WORLDS, door_episode, parse_uncerta
 from .common import seed
 from .errors import BadInput
 from .output import format_table, print_json
+from .outputs import open_output
 
 
 
@@ -52,20 +54,26 @@ def run(args: argparse.Namespace) -> int:
         if Path(value).suffix.lower() != ".png" or not Path(value).parent.exists():
             raise BadInput(f"{option} {value}: give a .png file in an existing folder")
 
-    def pictures(world) -> None:
-        from sensorplan.sim.pictures import camera_image, snapshot
+    with contextlib.ExitStack() as stack:
+        # Every output is checked, and its temporary file made, before the episode runs.
+        files = {flag: stack.enter_context(open_output(flag, value))
+                 for flag, value in (("--log", args.log), ("--snapshot", args.snapshot), ("--camera", args.camera))
+                 if value}
 
-        if args.snapshot:
-            snapshot(world, args.snapshot)
-        if args.camera:
-            camera_image(world, args.camera)
+        def pictures(world) -> None:
+            from sensorplan.sim.pictures import camera_image, snapshot
 
-    log = EventLog(args.log) if args.log else EventLog()
-    try:
-        episode = asyncio.run(door_episode(args.beta, uncertainty, args.world, args.seed, log,
-                                           at_end=pictures if (args.snapshot or args.camera) else None))
-    finally:
-        log.close()
+            if "--snapshot" in files:
+                snapshot(world, files["--snapshot"])
+            if "--camera" in files:
+                camera_image(world, files["--camera"])
+
+        log = EventLog(files["--log"]) if "--log" in files else EventLog()
+        try:
+            episode = asyncio.run(door_episode(args.beta, uncertainty, args.world, args.seed, log,
+                                               at_end=pictures if (args.snapshot or args.camera) else None))
+        finally:
+            log.close()
     if args.json:
         print_json(episode.to_json())
         return 0

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from sensorplan.descriptions.compile import model_action
 from sensorplan.influence import SensingProblem, to_influence_diagram
 from sensorplan.influence.diagram_io import FORMATS, diagram_text  # pgmpy only when writing
 
 from .common import add_files, add_task, compile_from_args
-from .errors import BadInput
+from .outputs import check_output, open_output
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -29,6 +28,8 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.output:
+        check_output("-o", args.output)
     descriptions, compiled, state, requests = compile_from_args(args)
     task = descriptions.task(args.task)
     reports = tuple(model_action(descriptions, compiled, m.name, state) for m in descriptions.models_for(task))
@@ -37,10 +38,8 @@ def run(args: argparse.Namespace) -> int:
     observed = list(dict.fromkeys(r.model for r in requests))
     text = diagram_text(to_influence_diagram(problem, observed), args.format, name=args.task)
     if args.output:
-        path = Path(args.output)
-        if path.is_dir() or not path.parent.exists():
-            raise BadInput(f"-o {path}: cannot write there (a directory, or its folder does not exist)")
-        path.write_text(text, encoding="utf-8")
+        with open_output("-o", args.output) as temporary:
+            temporary.write_text(text, encoding="utf-8")
     else:
         sys.stdout.write(text)
     return 0

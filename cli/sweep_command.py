@@ -15,6 +15,7 @@ from sensorplan.sim.door import module_requests
 from .common import add_files, add_task, load_files, parse_request, parse_state
 from .errors import BadInput
 from .output import format_table, print_json
+from .outputs import check_output, open_output
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -67,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
     points = _range(args.range)
     if args.plot and Path(args.plot).suffix.lower() != ".png":
         raise BadInput(f"--plot {args.plot}: the plot is a PNG; give a file name ending in .png")
+    if args.plot:
+        check_output("--plot", args.plot)
     descriptions = load_files(args)
     task = descriptions.task(args.task)
     base = split_state(parse_state(args.state), descriptions, task)
@@ -80,10 +83,8 @@ def run(args: argparse.Namespace) -> int:
     _check_var(args.var, points, descriptions.state_variables(task), task.state_names())
     result = sweep(descriptions, args.task, args.var, points, requests_at, base, args.semantics)
     if args.plot:
-        path = Path(args.plot)
-        if not path.parent.exists():
-            raise BadInput(f"--plot {path}: folder {path.parent} does not exist")
-        plot(result, args.var, args.task, str(path), {"uncertainty": "m", "beta": "deg"})
+        with open_output("--plot", args.plot) as temporary:
+            plot(result, args.var, args.task, str(temporary), {"uncertainty": "m", "beta": "deg"})
     if args.json:
         print_json({"task": args.task, "var": args.var, "delta": result[0].delta if result else None,
                     "points": [{"value": p.value, "delta": p.delta, "ratios": p.ratios} for p in result]})

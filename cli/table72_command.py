@@ -9,7 +9,6 @@ from sensorplan.sim.door import table72
 
 from .door_command import WORLDS
 from .common import runs, seed
-from .errors import BadInput
 from .output import format_table, print_json
 
 
@@ -26,8 +25,6 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.runs < 1:
-        raise BadInput(f"--runs {args.runs}: give at least 1")
     rows = table72(args.world, args.runs, args.seed)
     if args.json:
         doc = {"world": args.world, "runs": args.runs, "seed": args.seed, "rows": []}

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .errors import BadInput
+from .outputs import open_output
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -25,20 +26,13 @@ def write_tree(tree: nx.DiGraph, fmt: str, output: str | None) -> None:
         path = Path(output)
         if path.suffix.lower() != f".{fmt}":
             raise BadInput(f"-o {output}: a {fmt} picture needs a file name ending in .{fmt}")
-        _check_writable(path)
-        render.draw(tree, path)
+        with open_output("-o", path) as temporary:
+            render.draw(tree, temporary)
         return
-    text = render.outline(tree) if fmt == "text" else treeio.serialise(tree, fmt)
     if output:
-        path = Path(output)
-        _check_writable(path)
-        path.write_text(text, encoding="utf-8")
+        with open_output("-o", output) as temporary:
+            text = render.outline(tree) if fmt == "text" else treeio.serialise(tree, fmt)
+            temporary.write_text(text, encoding="utf-8")
     else:
-        sys.stdout.write(text)
+        sys.stdout.write(render.outline(tree) if fmt == "text" else treeio.serialise(tree, fmt))
 
-
-def _check_writable(path: Path) -> None:
-    if path.is_dir():
-        raise BadInput(f"-o {path}: is a directory, expected a file name")
-    if not path.parent.exists():
-        raise BadInput(f"-o {path}: folder {path.parent} does not exist")

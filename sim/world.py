@@ -17,6 +17,8 @@ collide.
 from __future__ import annotations
 
 import math
+import signal
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,6 +31,12 @@ UNCERTAINTY_SIGMAS = 2.0
 #: heading uncertainty it arrives with (one standard deviation).
 ARRIVAL = (0.0, -0.7, math.pi / 2)
 HEADING_SIGMA = math.radians(1.0)
+
+
+def _keep_interrupts() -> None:
+    """Give SIGINT back to Python: connecting pybullet installs a C handler that swallows Ctrl-C."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.getsignal(signal.SIGINT))
 
 
 @dataclass(frozen=True)
@@ -105,6 +113,7 @@ class World:
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
         self.client = pb.connect(pb.GUI if self.gui else pb.DIRECT)
+        _keep_interrupts()
         self._build()
         cov = np.zeros((3, 3)) if self.start_cov is None else np.asarray(self.start_cov, dtype=float)
         believed = np.array(self.start, dtype=float)

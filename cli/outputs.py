@@ -1,0 +1,74 @@
+"""Files the commands write: checked before the work starts, installed only when complete.
+
+:func:`open_output` refuses a path that cannot be written (a directory, a device,
+a missing folder, the shipped library) as bad input naming the flag, and makes a
+temporary file beside it at once, so that a long command fails before it starts.
+The temporary file replaces the target by a rename only when the output is
+complete; on any failure or Ctrl-C it is removed and an existing file is left as
+it was.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import stat
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+from sensorplan.descriptions.code import library_root
+
+from .errors import BadInput
+
+
+def _refuse(flag: str, path: Path, why: str) -> BadInput:
+    return BadInput(f"{flag} {str(path)[:200]}: {why}")
+
+
+def check_output(flag: str, path: str | Path) -> Path:
+    """``path`` as a place a file can be written, or :class:`BadInput` naming ``flag``."""
+    target = Path(path)
+    if target.is_dir():
+        raise _refuse(flag, target, "is a directory; give a file name")
+    if target.exists() and not stat.S_ISREG(target.stat().st_mode):
+        raise _refuse(flag, target, "is not a regular file (a device or pipe); give a file name")
+    folder = target.parent
+    if not folder.is_dir():
+        raise _refuse(flag, target, f"folder {str(folder)[:200]} does not exist")
+    library = library_root()
+    resolved = folder.resolve()
+    if resolved == library or library in resolved.parents:
+        raise _refuse(flag, target, "is inside the shipped description library; write somewhere else")
+    return target
+
+
+@contextlib.contextmanager
+def open_output(flag: str, path: str | Path) -> Iterator[Path]:
+    """A temporary file beside ``path``, renamed to it when the block ends without error.
+
+    Yields the temporary file's path (with ``path``'s suffix, for writers that go
+    by it).
+    """
+    target = check_output(flag, path)
+    try:
+        fd, name = tempfile.mkstemp(prefix=f".{target.name[:100]}.", suffix=target.suffix, dir=target.parent)
+    except OSError as exc:
+        raise _refuse(flag, target, f"cannot be written: {exc.strerror or exc}") from None
+    os.close(fd)
+    temporary = Path(name)
+    try:
+        yield temporary
+        try:
+            if target.exists():
+                os.chmod(temporary, stat.S_IMODE(target.stat().st_mode))
+            else:
+                mask = os.umask(0)
+                os.umask(mask)
+                os.chmod(temporary, 0o666 & ~mask)
+            os.replace(temporary, target)
+        except OSError as exc:
+            raise _refuse(flag, target, f"cannot be written: {exc.strerror or exc}") from None
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            temporary.unlink()
