@@ -200,6 +200,44 @@ def door_episode(repeat: int) -> None:
                   f"wall: {simulated / wall:,.0f}x faster than real time")
 
 
+def start_up(repeat: int) -> None:
+    """Whole processes, beside ``python -c pass`` measured in the same run."""
+    import subprocess
+
+    library = HERE.parent / "descriptions" / "library"
+    door = [str(p) for p in sorted((library / "door").glob("*.desc"))]
+    lottery = [str(p) for p in sorted((library / "lottery").glob("*.desc"))]
+    cli = [sys.executable, "-m", "sensorplan.cli"]
+    commands = {
+        "python -c pass": ([sys.executable, "-c", "pass"], None),
+        "sensorplan --help": ([*cli, "--help"], 0.5),
+        "sensorplan check (door library)": ([*cli, "check", *door], 1.0),
+        "sensorplan voi (lottery)": ([*cli, "voi", *lottery, "--task", "lottery"], 1.0),
+        "sensorplan door --beta 90 --uncertainty medium": ([*cli, "door", "--beta", "90", "--uncertainty", "medium"],
+                                                           1.5),
+    }
+    print("\n4. start-up: whole processes (limits for a quiet 2-core machine)")
+    base = None
+    for name, (argv, limit) in commands.items():
+        wall = median_time(lambda: subprocess.run(argv, capture_output=True, check=True), repeat)
+        base = base or wall
+        target = f" (limit {limit:g} s)" if limit else ""
+        print(f"   {name:<48} {wall:6.3f} s{target}; {wall / base:5.1f}x python -c pass")
+
+
+def hostile(repeat: int) -> None:
+    """Checking large sets, which once took minutes: linear in the files' size."""
+    from support.large_sets import many_models, many_states
+
+    print("\n5. hostile sizes: check of large description sets (target < 5 s each)")
+    for name, make, n in (("10,000 world states", many_states, 10_000), ("3,000 models", many_models, 3_000)):
+        with tempfile.TemporaryDirectory() as folder:
+            paths = make(Path(folder), n)
+            size = sum(p.stat().st_size for p in paths)
+            wall = median_time(lambda: load(paths), max(1, repeat // 3))
+            print(f"   {name:<22} {size / 2**20:5.1f} MiB: {wall:6.2f} s, {size / wall / 2**20:5.2f} MiB/s")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings per median")
@@ -209,6 +247,8 @@ def main() -> None:
     planning_cycle(args.repeat, args.quick)
     descriptions(args.repeat)
     door_episode(args.repeat)
+    start_up(args.repeat)
+    hostile(args.repeat)
 
 
 if __name__ == "__main__":
