@@ -19,26 +19,24 @@ MAX_SEED = 2**32 - 1
 MAX_RUNS = 1_000_000
 
 
-def seed(text: str) -> int:
-    """An argparse type: a seed of the worlds' noise, a whole number from 0 to 2**32 - 1."""
+def _whole_number(text: str, low: int, high: int, what: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number; give a seed from 0 to {MAX_SEED}") from None
-    if not 0 <= value <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f"{value} is out of range; give a seed from 0 to {MAX_SEED}")
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number; give {what}") from None
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"{value} is out of range; give {what}")
     return value
+
+
+def seed(text: str) -> int:
+    """An argparse type: a seed of the worlds' noise, a whole number from 0 to 2**32 - 1."""
+    return _whole_number(text, 0, MAX_SEED, f"a seed from 0 to {MAX_SEED}")
 
 
 def runs(text: str) -> int:
     """An argparse type: a number of runs, from 1 to :data:`MAX_RUNS`."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number; give 1 to {MAX_RUNS}") from None
-    if not 1 <= value <= MAX_RUNS:
-        raise argparse.ArgumentTypeError(f"{value}: give at least 1 and at most {MAX_RUNS}")
-    return value
+    return _whole_number(text, 1, MAX_RUNS, f"at least 1 and at most {MAX_RUNS} runs")
 
 
 def add_files(parser: argparse.ArgumentParser) -> None:

@@ -60,7 +60,7 @@ def test_a_misspelled_option_suggests_the_nearest(capsys, argv, message):
     (["door", "--beta", "90", "--uncertainty", "small", "--world", "sim", "--seed", "-1"],
      "argument --seed: -1 is out of range; give a seed from 0 to 4294967295"),
     (["table72", "--seed", "x"], "argument --seed: 'x' is not a whole number"),
-    (["calibrate", "pinger", "--runs", "-5"], "argument --runs: -5: give at least 1"),
+    (["calibrate", "pinger", "--runs", "-5"], "argument --runs: -5 is out of range; give at least 1"),
     (["door", "--beta", "90", "--uncertainty", "1e300"], "--uncertainty '1e300': uncertainty = 1e+300 is out of range"),
     (["door", "--beta", "nan", "--uncertainty", "small"], "between 0 and 180"),
     (["sweep", *DOOR, "--var", "uncertainty", "--range", "0:inf:1"], "must be finite numbers"),
