@@ -56,10 +56,11 @@ def check_state_value(name: str, value: float) -> float:
 
     >>> check_state_value("uncertainty", 0.18)
     0.18
-    >>> check_state_value("uncertainty", -1)
-    Traceback (most recent call last):
-    ...
-    ValueError: uncertainty = -1 is out of range; expected 0 to 100 metres
+    >>> try:
+    ...     check_state_value("uncertainty", -1)
+    ... except ValueError as exc:
+    ...     print(exc)
+    uncertainty = -1 is out of range; expected 0 to 100 metres
     """
     if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
         raise ValueError(f"{name} = {value!r} is not a finite number")

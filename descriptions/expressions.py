@@ -108,11 +108,10 @@ CONSTANTS: dict[str, float] = {"pi": math.pi, "e": math.e, "inf": math.inf}
 RESERVED = frozenset(FUNCTIONS) | frozenset(CONSTANTS) | {"prob"}
 _CALLABLES = frozenset(FUNCTIONS) | {"prob"}
 
-_OPERATORS = (
-    ast.Add, ast.Sub, ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow,
-    ast.UAdd, ast.USub, ast.Not, ast.And, ast.Or,
-    ast.Eq, ast.NotEq, ast.Lt, ast.LtE, ast.Gt, ast.GtE,
-)
+_ALLOWED_COMPARISONS = (ast.Eq, ast.NotEq, ast.Lt, ast.LtE, ast.Gt, ast.GtE)
+_BINARY = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow)
+_UNARY = (ast.UAdd, ast.USub, ast.Not)
+_OPERATORS = _BINARY + _UNARY + (ast.And, ast.Or) + _ALLOWED_COMPARISONS
 _NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.BoolOp, ast.Compare, ast.IfExp, ast.Call,
           ast.Name, ast.Constant, ast.Load) + _OPERATORS
 
@@ -150,9 +149,6 @@ def _refuse(node: ast.AST, expr: Expression, callables: frozenset[str] | set[str
     raise DescriptionError.at(_place(expr.where, node), f"names starting with '_' are not allowed: {shown(node.id)}")
 
 
-_ALLOWED_COMPARISONS = (ast.Eq, ast.NotEq, ast.Lt, ast.LtE, ast.Gt, ast.GtE)
-_BINARY = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow)
-_UNARY = (ast.UAdd, ast.USub, ast.Not)
 
 
 def _as_float(node: ast.expr, true: float, false: float) -> ast.IfExp:

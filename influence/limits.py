@@ -7,10 +7,11 @@ refused with :class:`TooLarge` over its limit, so that no request can exhaust
 the machine's memory.
 
 >>> check_size("the joint EVPI", ["a", "b"], 2 * 2 * 2, limit=10)
->>> check_size("the joint EVPI", [f"v{i}" for i in range(30)], 2**31)
-Traceback (most recent call last):
-...
-sensorplan.influence.limits.TooLarge: the joint EVPI over v0, v1, v2, v3, v4, v5, v6, v7, ... (30 variables) needs 2147483648 table entries; the limit is 4194304
+>>> try:
+...     check_size("the joint EVPI", [f"v{i}" for i in range(30)], 2**31)
+... except TooLarge as exc:
+...     print(exc.size, exc.limit, exc.names[-1])
+2147483648 4194304 v29
 """
 
 from __future__ import annotations
