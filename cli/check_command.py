@@ -8,6 +8,7 @@ import sys
 from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.loader import load
 
+from .errors import FLAGS
 from .output import print_json
 
 
@@ -28,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
     except DescriptionError as exc:
         if args.json:
             print_json({"ok": False, "problems": [
-                {"where": str(p.where), "message": p.message} for p in exc.problems]})
+                {"where": where, "message": message}
+                for where, message in (p.parts(FLAGS) for p in exc.problems)]})
             return 2
         raise
     notes = []

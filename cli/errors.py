@@ -1,4 +1,9 @@
-"""The one error type the command line turns into exit status 2."""
+"""The command line's error type, and how it names what the user gave on it."""
+
+from sensorplan.descriptions.errors import DescriptionError, Given
+
+#: The flag through which each input of the core (:class:`Given`) arrives.
+FLAGS = {Given.TASK: "--task", Given.STATE: "--state", Given.REQUEST: "--request"}
 
 
 class BadInput(Exception):
@@ -7,3 +12,8 @@ class BadInput(Exception):
     The message is shown as it is, so it must say what is wrong and what was
     expected.
     """
+
+
+def described(error: DescriptionError) -> str:
+    """The error's message, with the inputs named by their flags (``--state: ...``)."""
+    return error.render(FLAGS)

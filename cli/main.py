@@ -30,7 +30,7 @@ from . import (
     tree_command,
     voi_command,
 )
-from .errors import BadInput
+from .errors import BadInput, described
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -119,7 +119,7 @@ def _main(argv: Sequence[str] | None) -> int:
         print(f"sensorplan {args.command}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except DescriptionError as exc:
-        print(str(exc), file=sys.stderr)
+        print(described(exc), file=sys.stderr)
         return EXIT_BAD_INPUT
     except TooLarge as exc:
         print(f"sensorplan {args.command}: {exc}", file=sys.stderr)

@@ -22,7 +22,7 @@ import numpy as np
 from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
 from sensorplan.influence.sensing import attach_batches
 
-from .errors import DescriptionError, listing, shown
+from .errors import DescriptionError, Given, listing, shown
 from .expressions import RESERVED, evaluate_group
 from .loader import Descriptions
 from .model import ModuleModel, Request, Task
@@ -80,22 +80,22 @@ def split_state(values: Mapping[str, float], descriptions: Descriptions, task: T
     variables = descriptions.state_variables(task)
     for key, value in values.items():
         if key in RESERVED:
-            raise DescriptionError.at("--state", f"'{key}' is a function or constant of the expression "
+            raise DescriptionError.at(Given.STATE, f"'{key}' is a function or constant of the expression "
                                                  "language and cannot be a state variable")
         if key in states:
             if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-                raise DescriptionError.at("--state", f"{key}={value:g} is not a probability; expected a value "
+                raise DescriptionError.at(Given.STATE, f"{key}={value:g} is not a probability; expected a value "
                                                      "in [0, 1]")
         elif key in variables:
             try:
                 check_state_value(key, value)
             except ValueError as exc:
-                raise DescriptionError.at("--state", str(exc)) from None
+                raise DescriptionError.at(Given.STATE, str(exc)) from None
         else:
             known = sorted(variables) + sorted(states)
             close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
             hint = f"; did you mean {close[0]}?" if close else ""
-            raise DescriptionError.at("--state", f"unknown state {shown(key)}{hint} (task '{task.name}' reads the "
+            raise DescriptionError.at(Given.STATE, f"unknown state {shown(key)}{hint} (task '{task.name}' reads the "
                                                  f"state variables {listing(sorted(variables)) or 'none'} and has "
                                                  f"the world states {listing(sorted(states))})")
     return State({k: v for k, v in values.items() if k not in states},
@@ -118,23 +118,23 @@ def _priors(task: Task, grouping: Grouping, state: State) -> dict[str, float]:
         given = {z: state.beliefs[z] for z in var.states if z in state.beliefs}
         for z, p in given.items():
             if not 0.0 <= p <= 1.0:
-                raise DescriptionError.at("--state", f"{z}={p:g} is not a probability; expected a value in [0, 1]")
+                raise DescriptionError.at(Given.STATE, f"{z}={p:g} is not a probability; expected a value in [0, 1]")
         if len(given) == len(var.states) - 1 and len(var.states) > 1:
             rest = next(z for z in var.states if z not in given)
             given[rest] = 1.0 - sum(given.values())
         if given and len(given) < len(var.states):
             missing = [z for z in var.states if z not in given]
-            raise DescriptionError.at("--state", f"beliefs for variable '{var.name}' are incomplete; "
+            raise DescriptionError.at(Given.STATE, f"beliefs for variable '{var.name}' are incomplete; "
                                                  f"also give {', '.join(f'{z}=P' for z in missing)}")
         if not given:
             if not all(z in task.priors for z in var.states):
                 raise DescriptionError.at(task.where, (
                     f"task '{task.name}': no prior for variable '{var.name}' ({', '.join(var.states)}); "
-                    f"add a priors block or give --state {var.states[0]}=P"))
+                    f"add a priors block or give {{state}} {var.states[0]}=P"))
             given = {z: task.priors[z].evaluate(state.variables) for z in var.states}
             where = task.priors[var.states[0]].where
         else:
-            where = "--state"
+            where = Given.STATE
         total = sum(given.values())
         if any(p < -SUM_TOLERANCE for p in given.values()) or abs(total - 1.0) > SUM_TOLERANCE:
             raise DescriptionError.at(where, f"priors of variable '{var.name}' sum to {total:g} "
@@ -186,20 +186,20 @@ def check_request(descriptions: Descriptions, task: Task, request: Request) -> M
     """The model of a request, after checking that the task may use it and the sensors exist."""
     if request.model not in descriptions.models:
         known = ", ".join(m.name for m in descriptions.models_for(task)) or "none"
-        raise DescriptionError.at("--request", f"{request.label()}: no mmodel named '{request.model}' "
+        raise DescriptionError.at(Given.REQUEST, f"{request.label()}: no mmodel named '{request.model}' "
                                                f"(models of task '{task.name}': {known})")
     model = descriptions.models[request.model]
     if model.module(task.module_set()) is None:
-        raise DescriptionError.at("--request", f"{request.label()}: mmodel '{model.name}' is not a model of "
+        raise DescriptionError.at(Given.REQUEST, f"{request.label()}: mmodel '{model.name}' is not a model of "
                                                f"any module of task '{task.name}' ({', '.join(task.module_names())})")
     if not request.times:
-        raise DescriptionError.at("--request", f"{request.label()}: name at least one sensor")
+        raise DescriptionError.at(Given.REQUEST, f"{request.label()}: name at least one sensor")
     for sensor, seconds in request.times.items():
         if sensor not in descriptions.sensors:
-            raise DescriptionError.at("--request", f"{request.label()}: no sensor named '{sensor}' "
+            raise DescriptionError.at(Given.REQUEST, f"{request.label()}: no sensor named '{sensor}' "
                                                    f"(sensors: {', '.join(descriptions.sensors) or 'none given'})")
         if not seconds > 0:
-            raise DescriptionError.at("--request", f"{request.label()}: {sensor}={seconds:g}; "
+            raise DescriptionError.at(Given.REQUEST, f"{request.label()}: {sensor}={seconds:g}; "
                                                    "the time asked for must be > 0 seconds")
     return model
 
@@ -310,14 +310,14 @@ class TaskCompiler:
         for request in requests:
             label = request.label()
             if label in by_label:
-                raise DescriptionError.at("--request", f"{label} is requested twice")
+                raise DescriptionError.at(Given.REQUEST, f"{label} is requested twice")
             if label not in self._checked:
                 check_request(self.d, task, request)
                 self._checked.add(label)
             model, var, _, _, reports = self._model(request.model)
             costs = self.costs(request, state)
             if not sum(costs) > 0:
-                raise DescriptionError.at("--request", f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
+                raise DescriptionError.at(Given.REQUEST, f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
                                                        "positive cost")
             rows.append((label, var, reports, self.likelihood(request.model, state, env, priors_key), costs))
             by_label[label] = request

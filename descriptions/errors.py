@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from enum import Enum
 
 from .limits import MAX_PROBLEMS_SHOWN, MESSAGE_VALUE_CHARS
 from .model import Location
@@ -55,15 +56,45 @@ def listing(names: Iterable[str], limit: int = 12) -> str:
     return ", ".join(items[:limit]) + f", ... ({len(items)} in all)"
 
 
+class Given(Enum):
+    """What a caller gives besides the description files: a task, a state, a request.
+
+    A mistake in one of them is placed on it instead of on a file.  The core names
+    them in the domain's words (``state: ...``); a front end names them its own way
+    (the command line says ``--state: ...``) through :meth:`DescriptionError.render`.
+    """
+
+    TASK = "task"
+    STATE = "state"
+    REQUEST = "request"
+
+
 @dataclass(frozen=True)
 class Problem:
-    """One thing wrong, where it is, and (in the message) what was expected."""
+    """One thing wrong, where it is, and (in the message) what was expected.
 
-    where: Location | str
+    ``message`` may contain ``{state}``, ``{request}`` or ``{task}``: the way to give
+    that input, filled in by whoever shows the problem.
+    """
+
+    where: Location | Given | str
     message: str
 
+    def parts(self, names: Mapping[Given, str] | None = None) -> tuple[str, str]:
+        """``(where, message)``, with the inputs named by ``names`` (default: their domain words)."""
+        names = names or {}
+        message = self.message
+        for g in Given:
+            message = message.replace("{" + g.value + "}", names.get(g, f"the {g.value}"))
+        where = names.get(self.where, self.where.value) if isinstance(self.where, Given) else str(self.where)
+        return where, message
+
+    def render(self, names: Mapping[Given, str] | None = None) -> str:
+        """``WHERE: message``, with the inputs named by ``names``."""
+        return ": ".join(self.parts(names))
+
     def __str__(self) -> str:
-        return f"{self.where}: {self.message}"
+        return self.render()
 
 
 class DescriptionError(Exception):
@@ -76,17 +107,24 @@ class DescriptionError(Exception):
 
     def __init__(self, problems: Iterable[Problem]) -> None:
         self.problems = sorted(problems, key=_order)
-        lines = [str(p) for p in self.problems[:MAX_PROBLEMS_SHOWN]]
+        super().__init__(self.render())
+
+    def render(self, names: Mapping[Given, str] | None = None) -> str:
+        """The message, with the caller's inputs named by ``names`` (see :class:`Given`)."""
+        lines = [p.render(names) for p in self.problems[:MAX_PROBLEMS_SHOWN]]
         if len(self.problems) > MAX_PROBLEMS_SHOWN:
             lines.append(f"... and {len(self.problems) - MAX_PROBLEMS_SHOWN} more problems")
-        super().__init__("\n".join(lines))
+        return "\n".join(lines)
 
     @classmethod
-    def at(cls, where: Location | str, message: str) -> "DescriptionError":
+    def at(cls, where: Location | Given | str, message: str) -> "DescriptionError":
+        """An error with one problem; a ``str`` place is used as it is (e.g. a file name)."""
         return cls([Problem(where, message)])
 
 
 def _order(p: Problem) -> tuple:
     w = p.where
-    return (w.file, w.line, w.column) if isinstance(w, Location) else (str(w), 0, 0)
+    if isinstance(w, Location):
+        return (w.file, w.line, w.column)
+    return (w.value if isinstance(w, Given) else str(w), 0, 0)
 

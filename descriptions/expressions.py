@@ -312,7 +312,7 @@ def compile_expression(
             missing = sorted(n for n in variables if n not in env)
             if missing:
                 raise fail(f"{shown(expr.source)} needs the state variable{'s' if len(missing) > 1 else ''} "
-                           f"{listing(missing)}; give {' '.join(f'--state {m}=VALUE' for m in missing[:5])}") from None
+                           f"{listing(missing)}; give {' '.join(f'{{state}} {m}=VALUE' for m in missing[:5])}") from None
             if "prob" in called and "prob" not in env:
                 raise fail(f"prob() cannot be used here: {shown(expr.source)}") from None
             raise fail(f"evaluating {shown(expr.source)} failed: NameError: {clip(str(exc))}") from None

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .code import is_library_source, refuse_untrusted, run_code
-from .errors import DescriptionError, Problem
+from .errors import DescriptionError, Given, Problem
 from .expressions import compile_expression
 from .model import DescriptionFile, Expression, ModuleModel, Sensor, Task
 from .parser import parse_text
@@ -38,7 +38,7 @@ class Descriptions:
     def task(self, name: str) -> Task:
         if name not in self.tasks:
             known = ", ".join(sorted(self.tasks)) or "none in these files"
-            raise DescriptionError.at("--task", f"no task named '{name}' (tasks: {known})")
+            raise DescriptionError.at(Given.TASK, f"no task named '{name}' (tasks: {known})")
         return self.tasks[name]
 
     def models_for(self, task: Task) -> list[ModuleModel]:

@@ -11,7 +11,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from sensorplan.descriptions.errors import DescriptionError
+from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.compile import Compiled, State, compile_task, model_action
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
@@ -89,7 +89,7 @@ def finite_ratios(assessments: Sequence[Assessment]) -> Sequence[Assessment]:
     """
     for a in assessments:
         if not math.isfinite(a.ratio):
-            raise DescriptionError.at("--request", f"{a.name}: the ratio EVSI / cost (eq. 4.4) = {a.evsi:g} / "
+            raise DescriptionError.at(Given.REQUEST, f"{a.name}: the ratio EVSI / cost (eq. 4.4) = {a.evsi:g} / "
                                                    f"{a.cost:g} is not a finite number; the cost is too small")
     return assessments
 

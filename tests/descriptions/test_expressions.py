@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sensorplan.descriptions.errors import DescriptionError
+from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.expressions import compile_expression
 from sensorplan.descriptions.model import Expression, Location
 
@@ -49,11 +49,13 @@ def test_names_reports_the_state_variables_an_expression_needs():
     assert not compile_expression(Expression("0.5 * 2", HERE)).names
 
 
-def test_a_missing_state_variable_says_how_to_give_it():
+def test_a_missing_state_variable_says_how_to_give_it_in_the_callers_words():
     with pytest.raises(DescriptionError) as info:
         ev("uncertainty * 2")
     assert str(info.value) == ("f.desc:4:10: 'uncertainty * 2' needs the state variable uncertainty; "
-                               "give --state uncertainty=VALUE")
+                               "give the state uncertainty=VALUE")
+    assert info.value.render({Given.STATE: "--state"}) == (
+        "f.desc:4:10: 'uncertainty * 2' needs the state variable uncertainty; give --state uncertainty=VALUE")
 
 
 @pytest.mark.parametrize("source, message", [
