@@ -182,11 +182,12 @@ def descriptions(repeat: int) -> None:
 
 
 def door_episode(repeat: int) -> None:
-    from sensorplan.sim.door import UNCERTAINTY, door_descriptions
+    from sensorplan.descriptions.loader import load_library
+    from sensorplan.sim.door import UNCERTAINTY
     from sensorplan.sim.door import door_episode as episode
 
     print("\n3. door episodes: simulated seconds per wall-clock second (target for the pybullet world: 200x)")
-    d = door_descriptions()
+    d = load_library("door")
     for world in ("model", "sim"):
         for beta, level in ((90, "medium"), (45, "large"), (5, "small")):
             result = {}

@@ -6,11 +6,10 @@ import argparse
 import math
 from collections.abc import Sequence
 
-from sensorplan.descriptions.code import library_root
 from sensorplan.descriptions.compile import Compiled, State, compile_task, split_state
-from sensorplan.descriptions.loader import Descriptions, load
+from sensorplan.descriptions.loader import Descriptions, load, load_library
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import SEMANTICS
+from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SEMANTICS
 
 from .errors import BadInput
 
@@ -56,14 +55,14 @@ def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: 
                             help="a sensor request: the module model and the seconds asked for each sensor, "
                                  "e.g. beta_est_linestriper:vehicle=8+linestriper=8; repeat for more")
     if semantics:
-        parser.add_argument("--semantics", choices=SEMANTICS, default="paper",
+        parser.add_argument("--semantics", choices=SEMANTICS, default=DEFAULT_SEMANTICS,
                             help="evaluate a module over its own variable (paper, fig. 4.4) or the exact "
                                  "diagram over all variables (joint)")
 
 
 def load_files(args: argparse.Namespace) -> Descriptions:
-    files: Sequence[str] = args.files or sorted(str(p) for p in (library_root() / "door").glob("*.desc"))
-    return load(files, trust=args.trust)
+    """The files given, or the shipped door library when none are."""
+    return load(args.files, trust=args.trust) if args.files else load_library("door")
 
 
 def _number(text: str, what: str) -> float:

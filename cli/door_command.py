@@ -8,6 +8,7 @@ import asyncio
 import sys
 from pathlib import Path
 
+from sensorplan.planner.control import TaskEnd
 from sensorplan.planner.log import EventLog
 from sensorplan.sim.door import UNCERTAINTY, WORLDS, door_episode, parse_uncertainty
 
@@ -87,10 +88,10 @@ def run(args: argparse.Namespace) -> int:
         beliefs = ", ".join(f"P({z})={p:.3g}" for z, p in c.beliefs.items())
         out.write(f"\ncycle {c.index}  t = {c.t:.2f} s  Delta = {c.delta:g}  uncertainty = "
                   f"{c.state.get('uncertainty', float('nan')):.3g} m\n  beliefs: {beliefs}\n")
-        rows = [(e["module"], e["model"], "+".join(f"{s}={t:g}" for s, t in e["sensors"].items()),
-                 *((f"{e['cost']:g}", f"{e['evsi']:.4g}", f"{e['ratio']:.4g}", ">" if e["ratio"] > c.delta else "<=")
-                   if e["ratio"] is not None else ("", "", "", "")),
-                 ("yes" if e["granted"] else f"no ({e['reason']})") + (" (running)" if e["running"] else ""))
+        rows = [(e.module or "", e.request.model, "+".join(f"{s}={t:g}" for s, t in e.request.times.items()),
+                 *((f"{e.cost:g}", f"{e.evsi:.4g}", f"{e.ratio:.4g}", ">" if e.ratio > c.delta else "<=")
+                   if e.ratio is not None and e.cost is not None and e.evsi is not None else ("", "", "", "")),
+                 ("yes" if e.granted else f"no ({e.reason})") + (" (running)" if e.running else ""))
                 for e in c.evaluations]
         if rows:
             table = format_table(("module", "model", "sensors", "cost", "EVSI", "ratio", "", "granted"), rows,
@@ -99,13 +100,13 @@ def run(args: argparse.Namespace) -> int:
         else:
             out.write("  no requests\n")
         for r in c.reports:
-            after = ", ".join(f"P({z})={p:.3g}" for z, p in r["beliefs"].items())
-            change = f"; state {r['changes']}" if r["changes"] else ""
-            out.write(f"  -> {r['module']} reports {r['report']}{change}: {after}\n")
+            after = ", ".join(f"P({z})={p:.3g}" for z, p in r.beliefs.items())
+            change = f"; state {r.changes}" if r.changes else ""
+            out.write(f"  -> {r.module} reports {r.report}{change}: {after}\n")
     r = episode.result
     eu = ", ".join(f"EU({a})={v:.4g}" for a, v in r.action_values.items())
-    why = {"A0": "acting now beats every request", "time limit": "the task's time limit is up",
-           "cycle": "the same grants came round again (cycle)"}.get(r.end, r.end)
+    why = {TaskEnd.A0: "acting now beats every request", TaskEnd.TIME_LIMIT: "the task's time limit is up",
+           TaskEnd.CYCLE: "the same grants came round again (cycle)"}[r.end]
     out.write(f"\n{why}: {r.actuator_action} ({eu})\n")
     out.write(f"actions: {', '.join(r.actions) or 'none'}; sensing time {r.sensing_time:.2f} s; "
               f"ended in {episode.exit}\n")

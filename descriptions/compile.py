@@ -20,7 +20,6 @@ from types import MappingProxyType
 import numpy as np
 
 from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
-from sensorplan.influence.sensing import attach_batches
 
 from .errors import DescriptionError, Given, listing, shown
 from .expressions import RESERVED, evaluate_group
@@ -110,6 +109,9 @@ class Compiled:
     requests: Mapping[str, Request]
     grouping: Grouping
     priors: Mapping[str, float]
+    #: The sensory actions' tables as the compiler stacked them, per variable, for
+    #: :func:`sensorplan.influence.sensing.valuation` (None: let it stack them).
+    batches: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None
 
 
 def _priors(task: Task, grouping: Grouping, state: State) -> dict[str, float]:
@@ -323,17 +325,16 @@ class TaskCompiler:
             by_label[label] = request
         sensing, batches = _stack(rows)
         problem = SensingProblem.trusted(variables, self.actions, utilities, sensing, delta)
-        if batches:
-            attach_batches(problem, batches)
-        return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))
+        return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors),
+                        MappingProxyType(batches) if batches is not None else None)
 
 
-def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict]:
+def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict | None]:
     """Sensory actions from (label, variable, reports, flat table, costs) rows.
 
     The tables of each variable are built as one array, and each action's table is
-    a view of it; the stacks are returned for :func:`attach_batches` when every
-    variable's tables have one shape.
+    a view of it; the stacks are returned (for :attr:`Compiled.batches`) when every
+    variable's tables have one shape, else None.
     """
     by_variable: dict[str, list[int]] = {}
     for i, row in enumerate(rows):
@@ -349,14 +350,14 @@ def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict]:
             stacked.flags.writeable = False
             for k, i in enumerate(index):
                 tables[i] = stacked[k]
-            batches[name] = (np.array(index), stacked, np.array([sum(rows[i][4]) for i in index]))
+            batches[name] = (np.array(index), stacked)
         else:
             uniform = False
             for i in index:
                 tables[i] = np.array(rows[i][3]).reshape(len(rows[i][2]), q)
     sensing = [SensoryAction.trusted(label, var.name, reports, table, costs)
                for (label, var, reports, _, costs), table in zip(rows, tables)]
-    return sensing, (batches if uniform else {})
+    return sensing, (batches if uniform else None)
 
 
 def compile_task(
@@ -365,11 +366,20 @@ def compile_task(
     state: State = State(),
     requests: Sequence[Request] = (),
 ) -> Compiled:
-    """The sensing problem of ``task_name`` in ``state`` with ``requests`` as its sensory actions."""
-    compilers = descriptions.compilers
-    if task_name not in compilers:
-        compilers[task_name] = TaskCompiler(descriptions, task_name)
-    return compilers[task_name].compile(state, requests)
+    """The sensing problem of ``task_name`` in ``state`` with ``requests`` as its sensory actions.
+
+    Compiles from scratch; a caller that compiles the same task again and again
+    (the planner, a sweep) keeps a :class:`TaskCompiler` instead.
+
+    Examples
+    --------
+    >>> from sensorplan.descriptions.loader import load_library
+    >>> d = load_library("lottery")
+    >>> c = compile_task(d, "lottery", requests=[Request("loose", {"phone": 1.0})])
+    >>> [v.name for v in c.problem.variables], c.problem.actions
+    (['mood'], ('state', 'family'))
+    """
+    return TaskCompiler(descriptions, task_name).compile(state, requests)
 
 
 def model_action(descriptions: Descriptions, compiled: Compiled, model_name: str,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import gc
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from .code import is_library_source, refuse_untrusted, run_code
@@ -32,8 +32,6 @@ class Descriptions:
     models: dict[str, ModuleModel]
     #: The names of the functions the trusted files define.
     functions: frozenset[str] = frozenset()
-    #: One compiler per task, made on first use (sensorplan.descriptions.compile).
-    compilers: dict = field(default_factory=dict, compare=False, repr=False)
 
     def task(self, name: str) -> Task:
         if name not in self.tasks:
@@ -157,10 +155,27 @@ def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
     )
 
 
-def load_library(kind: str) -> Descriptions:
-    """The shipped description set ``kind`` (``door`` or ``lottery``)."""
+#: The description sets shipped with the package.
+LIBRARY_SETS = ("door", "lottery")
+
+
+def library_files(kind: str) -> list[Path]:
+    """The files of the shipped description set ``kind``, in load order."""
     from .code import library_root
 
-    folder = library_root() / kind
-    return load(sorted(folder.glob("*.desc")))
+    if kind not in LIBRARY_SETS:
+        raise ValueError(f"no shipped description set {kind!r}; expected one of {', '.join(LIBRARY_SETS)}")
+    return sorted((library_root() / kind).glob("*.desc"))
+
+
+def load_library(kind: str) -> Descriptions:
+    """The shipped description set ``kind`` (``door`` or ``lottery``): the one way to load it.
+
+    Examples
+    --------
+    >>> d = load_library("door")
+    >>> sorted(d.tasks), sorted(d.sensors)
+    (['door_traverser'], ['linestriper', 'sonars', 'vehicle'])
+    """
+    return load(library_files(kind))
 

@@ -44,13 +44,15 @@ import numpy as np
 
 from . import values
 from .limits import check_size
-from .values import PROBABILITY_TOLERANCE
+from .values import PROBABILITY_TOLERANCE, CostRule
 
 if TYPE_CHECKING:  # the diagram and pgmpy are imported only when a diagram is built
     from .diagram import InfluenceDiagram
 
 Semantics = Literal["paper", "joint"]
 SEMANTICS: tuple[str, ...] = ("paper", "joint")
+#: The semantics of every function here, of the planner and of ``voi`` unless told otherwise.
+DEFAULT_SEMANTICS: Semantics = "paper"
 
 #: Name of the actuator decision in diagrams built from a sensing problem.
 ACTUATOR = "actuator_action"
@@ -200,7 +202,8 @@ class Assessment:
 
     ``eu_informed`` is sum_j P(x_j) max_a sum_z P(z | x_j) U(a, z) and ``eu_baseline``
     the matching EU(A_0), both over the variables the semantics asks for;
-    ``evsi`` is their difference and ``ratio`` = EVSI / C(A_i).
+    ``evsi`` is their difference, ``cost`` is C(A_i) by the cost rule asked for
+    and ``ratio`` = EVSI / C(A_i).
     """
 
     name: str
@@ -243,9 +246,10 @@ def _other(problem: SensingProblem, variable: str) -> np.ndarray:
 
 
 def assess(
-    problem: SensingProblem, action: str | SensoryAction, semantics: Semantics = "paper"
+    problem: SensingProblem, action: str | SensoryAction, semantics: Semantics = DEFAULT_SEMANTICS,
+    cost_rule: CostRule = CostRule.SUM,
 ) -> Assessment:
-    """The value of one sensory action under ``semantics``."""
+    """The value of one sensory action under ``semantics``, its cost combined by ``cost_rule``."""
     check_semantics(semantics)
     s = action if isinstance(action, SensoryAction) else problem.sensory_action(action)
     var = problem.variable(s.variable)
@@ -253,7 +257,7 @@ def assess(
     other = _other(problem, var.name) if semantics == "joint" else np.zeros(len(problem.actions))
     baseline = float(np.max(values.expected_utilities(var.prior, utility) + other))
     gain = values.evsi(var.prior, s.likelihood, utility, other)
-    return Assessment(s.name, semantics, baseline + gain, baseline, gain, s.cost)
+    return Assessment(s.name, semantics, baseline + gain, baseline, gain, values.combined_cost(s.costs, cost_rule))
 
 
 @dataclass(frozen=True)
@@ -269,25 +273,20 @@ class Valuation:
     @property
     def ratio(self) -> np.ndarray:
         """EVSI / C(A_i) (eq. 4.2, 4.4); costs must be > 0."""
-        if np.any(self.cost <= 0):
-            raise ValueError("a sensory action's cost must be positive")
-        return self.evsi / self.cost
+        return values.investment_ratio(self.evsi, self.cost)
 
 
-def attach_batches(problem: SensingProblem, batches: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
-    """Give ``problem`` its sensory actions already stacked per variable.
+#: A problem's sensory actions stacked per variable: ``batches[v] = (indices into
+#: problem.sensing, likelihoods of shape (k, n, q))``.
+Batches = Mapping[str, tuple[np.ndarray, np.ndarray]]
 
-    ``batches[v] = (indices into problem.sensing, likelihoods (k, n, q), costs (k,))``
-    for every variable with sensory actions; a compiler that builds the tables
-    anyway saves :func:`valuation` from stacking them again.
+
+def stack_batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The sensory actions of ``problem`` stacked per variable, for :func:`valuation`.
+
+    Tables with fewer reports are padded with rows of zeros.  A compiler that
+    builds the tables stacked anyway hands its own stacks to :func:`valuation`.
     """
-    problem.__dict__["_batches"] = dict(batches)
-
-
-def _batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    attached = problem.__dict__.get("_batches")
-    if attached is not None:
-        return attached
     by_variable: dict[str, list[int]] = {}
     for i, s in enumerate(problem.sensing):
         by_variable.setdefault(s.variable, []).append(i)
@@ -300,20 +299,24 @@ def _batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.ndarray,
             stacked = np.zeros((len(tables), max(t.shape[0] for t in tables), tables[0].shape[1]))
             for k, t in enumerate(tables):
                 stacked[k, : t.shape[0]] = t
-        out[name] = (np.array(index), stacked, np.array([problem.sensing[i].cost for i in index]))
+        out[name] = (np.array(index), stacked)
     return out
 
 
-def valuation(problem: SensingProblem, semantics: Semantics = "paper") -> Valuation:
-    """EVSI of every sensory action, vectorised per variable (the planner's hot path)."""
+def valuation(problem: SensingProblem, semantics: Semantics = DEFAULT_SEMANTICS,
+              cost_rule: CostRule = CostRule.SUM, batches: Batches | None = None) -> Valuation:
+    """EVSI of every sensory action, vectorised per variable (the planner's hot path).
+
+    ``batches`` are the problem's tables already stacked (:func:`stack_batches`).
+    """
     check_semantics(semantics)
     m = len(problem.sensing)
-    evsi, informed, baseline, cost = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
-    for name, (index, stacked, costs) in _batches(problem).items():
+    evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
+    cost = np.array([values.combined_cost(s.costs, cost_rule) for s in problem.sensing])
+    for name, (index, stacked) in (stack_batches(problem) if batches is None else batches).items():
         var = problem.variable(name)
         utility = problem.utilities[name]
         other = _other(problem, name) if semantics == "joint" else None
-        cost[index] = costs
         gains = values.evsi_batch(var.prior, stacked, utility, other)
         base = values.expected_utilities(var.prior, utility)
         best = float(np.max(base if other is None else base + other))
@@ -323,22 +326,24 @@ def valuation(problem: SensingProblem, semantics: Semantics = "paper") -> Valuat
     return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost)
 
 
-def assess_all(problem: SensingProblem, semantics: Semantics = "paper") -> list[Assessment]:
+def assess_all(problem: SensingProblem, semantics: Semantics = DEFAULT_SEMANTICS,
+               cost_rule: CostRule = CostRule.SUM) -> list[Assessment]:
     """Every sensory action of ``problem`` as an :class:`Assessment`."""
-    v = valuation(problem, semantics)
+    v = valuation(problem, semantics, cost_rule)
     return [Assessment(n, semantics, float(i), float(b), float(g), float(c))
             for n, i, b, g, c in zip(v.names, v.eu_informed, v.eu_baseline, v.evsi, v.cost)]
 
 
 def evpi(
-    problem: SensingProblem, variables: Sequence[str] | None = None, semantics: Semantics = "joint"
+    problem: SensingProblem, variables: Sequence[str] | None = None, semantics: Semantics = DEFAULT_SEMANTICS
 ) -> float:
     """The expected value of perfect information on ``variables`` (default: all).
 
     ``joint``: the exact value, knowing all of them before acting.  ``paper``: the
     sum over the variables of each one's value in its own sub-problem (its own
     utilities only), the bound that the ``paper`` EVSI of any single report on it
-    stays under.
+    stays under.  The two agree for one variable.  (For a general influence
+    diagram, see :func:`sensorplan.influence.information.diagram_evpi`.)
     """
     check_semantics(semantics)
     chosen = [problem.variable(n) for n in (variables if variables is not None else

@@ -273,7 +273,7 @@ UNINFORMED = "A0"
 
 def myopic_tree(
     problem: sensing.SensingProblem,
-    semantics: sensing.Semantics = "paper",
+    semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
     criterion: str = "ratio",
 ) -> nx.DiGraph:
     """The myopic decision tree: sensory action -> report -> actuator action -> state.

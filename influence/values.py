@@ -10,11 +10,6 @@ for the planner's hot loop; :func:`evsi_batch` evaluates many reports at once.
 Example, Mr Loose of sec. 2.6 (table 2.1) on the Godfather's mood:
 
 >>> import numpy as np
-
-#: Tolerance for a probability table column (or a prior) to count as normalised.
-PROBABILITY_TOLERANCE = 1e-9
-#: An EVSI within this fraction of the utilities' largest magnitude is round-off, and is 0.
-EVSI_TOLERANCE = 1e-12
 >>> prior = np.array([0.7, 0.3])                       # good, bad
 >>> loose = np.array([[0.8, 0.1], [0.2, 0.9]])          # happy, angry
 >>> utility = np.array([[50.0, 50.0], [106.0, -90.0]])  # state lottery, family lottery
@@ -27,6 +22,7 @@ EVSI_TOLERANCE = 1e-12
 from __future__ import annotations
 
 from collections.abc import Sequence
+from enum import Enum
 
 import numpy as np
 
@@ -125,19 +121,42 @@ def evpi(prior: np.ndarray, utility: np.ndarray) -> float:
     return float(prior @ utility.max(axis=0) - eu_uninformed(prior, utility))
 
 
-def investment_ratio(evsi_value: float, cost: float) -> float:
-    """EU(A_i) = EVSI / C(A_i), expected utility gained per unit of cost (eq. 4.2).
+class CostRule(Enum):
+    """How the costs C_h(A_i) of a request's sensors combine into C(A_i).
 
-    The planner compares it with EU(A_0) = Delta (eq. 4.3).  Costs must be > 0.
+    ``SUM`` is eq. 4.4.  ``MAX`` is sec. 4.4.5's rule for sensors that would
+    otherwise stand idle: a request costs what its dearest sensor costs.
     """
-    if not cost > 0:
+
+    SUM = "sum"
+    MAX = "max"
+
+
+def combined_cost(costs: Sequence[float], rule: CostRule = CostRule.SUM) -> float:
+    """C(A_i) from the costs of its sensors, by ``rule`` (eq. 4.4 or sec. 4.4.5).
+
+    >>> combined_cost([8.0, 1.0, 1.0]), combined_cost([8.0, 1.0, 1.0], CostRule.MAX)
+    (10.0, 8.0)
+    """
+    return float(sum(costs)) if rule is CostRule.SUM else float(max(costs))
+
+
+def investment_ratio(evsi_value, cost):
+    """EU(A_i) = EVSI / C(A_i), expected utility gained per unit of cost (eq. 4.2, 4.4).
+
+    The one ratio of the project: the planner, ``voi`` and ``sweep`` all compare it
+    with EU(A_0) = Delta (eq. 4.3).  Scalars give a float, arrays an array.  Costs
+    must be > 0.
+
+    >>> investment_ratio(39.2, 8.0)
+    4.9
+    """
+    costs = np.asarray(cost, dtype=float)
+    if not np.all(costs > 0):
         raise ValueError(f"a sensory action's cost must be positive, got {cost}")
-    return float(evsi_value) / float(cost)
-
-
-def multi_sensor_ratio(evsi_value: float, costs: Sequence[float]) -> float:
-    """EU(A_i) = EVSI / sum_{h in Omega} C_h(A_i) for a set of sensors (eq. 4.4)."""
-    return investment_ratio(evsi_value, float(sum(costs)))
+    with np.errstate(over="ignore"):  # an overflow is inf, refused by the callers that need a number
+        ratio = np.asarray(evsi_value, dtype=float) / costs
+    return float(ratio) if ratio.ndim == 0 else ratio
 
 
 def evsi_batch(

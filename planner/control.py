@@ -10,26 +10,26 @@ modules told to stop.  Every step goes to the event log.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any, Protocol
 
 import numpy as np
 
-from sensorplan.descriptions.compile import Compiled, State, compile_task
+from sensorplan.descriptions.compile import Compiled, State, TaskCompiler
 from sensorplan.descriptions.loader import Descriptions
-from sensorplan.descriptions.errors import DescriptionError, clip, shown
+from sensorplan.descriptions.errors import clip, shown
 from sensorplan.descriptions.limits import MESSAGE_VALUE_CHARS
 from sensorplan.descriptions.model import Request
 from sensorplan.influence import SensoryAction, action_values
 from sensorplan.influence import sensing
-from sensorplan.influence.sensing import valuation
+from sensorplan.influence.values import CostRule
 
 from .beliefs import bayes_update, depends_on
 from .bus import BusDriver
 from .clock import Clock
-from .grants import allocate
+from .grants import Decision, Evaluation, GrantReason, grant_round
 from .log import EventLog
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
 from .progress import ProgressWatch
@@ -37,6 +37,8 @@ from .protocol import Fault, Violation, report_violation, request_violation
 
 
 class World(Protocol):
+    """What the planner needs of the world: its state variables, and changes reported to it."""
+
     def variables(self) -> Mapping[str, float]:
         """The state variables the world supplies now (e.g. ``uncertainty``)."""
 
@@ -46,44 +48,94 @@ class World(Protocol):
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    semantics: sensing.Semantics = "paper"
+    """How the planner grants and when it gives up (chapters 4-5).
+
+    Attributes
+    ----------
+    semantics
+        How a request is valued: ``paper`` (its own variable, fig. 4.4) or ``joint``.
+    bus
+        The bus driver: how long to wait for requests before granting (sec. 5.2).
+    grant_limit
+        Grants per module per task, the progress watch's limit (sec. 5.3); None: no limit.
+    time_limit
+        Seconds of sensing after which the task acts with what it has.
+    epsilon
+        Granted requests with less than this many seconds left are not re-evaluated (sec. 5.4).
+    cost_rule
+        How a request's sensor costs combine: their sum (eq. 4.4) or the dearest (sec. 4.4.5).
+    deadline_factor, deadline_slack
+        A grant's deadline is its start plus ``deadline_factor`` times the time asked
+        for plus ``deadline_slack`` seconds; a module silent past it loses its tokens.
+    """
+
+    semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS
     bus: BusDriver = BusDriver()
     grant_limit: int | None = 1
     time_limit: float = 3600.0
-    #: Granted requests with less than this many seconds left are not re-evaluated (sec. 5.4).
     epsilon: float = 0.5
-    #: Sec. 4.4.5: cost a sensor set by its most expensive sensor instead of the sum.
-    idle_sensor_cost: bool = False
-    #: A grant's deadline: its start plus this many times the time asked for, plus
-    #: ``deadline_slack`` seconds.  A module silent past it loses its tokens.
+    cost_rule: CostRule = CostRule.SUM
     deadline_factor: float = 3.0
     deadline_slack: float = 10.0
 
 
+class TaskEnd(StrEnum):
+    """Why a task stopped sensing and acted."""
+
+    #: Acting now, EU(A_0) = Delta, beat every request (eq. 4.3).
+    A0 = "A0"
+    #: The task's time limit was reached (sec. 5.3).
+    TIME_LIMIT = "time limit"
+    #: The same grants came round in the same state again (sec. 5.3).
+    CYCLE = "cycle"
+
+
+@dataclass(frozen=True)
+class BeliefReport:
+    """A report taken in during a cycle, and the beliefs about its variable after it."""
+
+    module: str
+    report: str
+    variable: str
+    beliefs: dict[str, float]
+    changes: dict[str, float]
+
+    def to_json(self) -> dict[str, Any]:
+        return {"module": self.module, "report": self.report, "variable": self.variable,
+                "beliefs": dict(self.beliefs), "changes": dict(self.changes)}
+
+
 @dataclass
 class Cycle:
-    """One pass through the grant-sensor state."""
+    """One pass through the grant-sensor state: the state it saw, every request's row, what came of it."""
 
     index: int
     t: float
     delta: float
     beliefs: dict[str, float]
     state: dict[str, float]
-    evaluations: list[dict[str, Any]] = field(default_factory=list)
+    evaluations: list[Evaluation] = field(default_factory=list)
     granted: list[str] = field(default_factory=list)
     preempted: list[str] = field(default_factory=list)
-    reports: list[dict[str, Any]] = field(default_factory=list)
+    reports: list[BeliefReport] = field(default_factory=list)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"cycle": self.index, "t": self.t, "delta": self.delta, "beliefs": self.beliefs, "state": self.state,
+                "requests": [e.to_json() for e in self.evaluations], "granted": self.granted,
+                "preempted": self.preempted, "reports": [r.to_json() for r in self.reports]}
 
 
 @dataclass
 class TaskResult:
+    """How a task ended: the actuator action and its EU, every cycle, the modules granted in order."""
+
     task: str
     actuator_action: str
     action_values: dict[str, float]
     cycles: list[Cycle]
     actions: list[str]
     sensing_time: float
-    end: str
+    end: TaskEnd
 
 
 class TaskControl:
@@ -112,6 +164,7 @@ class TaskControl:
         self.issued: dict[int, Grant] = {}   # every grant of this task, by id
         self.reported: set[int] = set()      # grants whose report has been taken in
         self._prior_names = self._prior_dependencies()
+        self.compiler = TaskCompiler(descriptions, task)
 
     # -- state -------------------------------------------------------------------------
     def _prior_dependencies(self) -> dict[str, frozenset[str]]:
@@ -126,7 +179,7 @@ class TaskControl:
         return State(dict(self.world.variables()), dict(self.beliefs))
 
     def compile(self, requests: Sequence[Request] = ()) -> Compiled:
-        return compile_task(self.d, self.task.name, self.state(), requests)
+        return self.compiler.compile(self.state(), requests)
 
     # -- the protocol ------------------------------------------------------------------
     def _fault(self, module: object, violation: Violation) -> None:
@@ -222,10 +275,9 @@ class TaskControl:
         self.log.write(self.clock.now(), "belief_update", variable=variable.name, how=how,
                        beliefs={z: after[z] for z in variable.states})
         if self.cycles:
-            self.cycles[-1].reports.append({"module": event.module, "report": event.report,
-                                            "variable": variable.name,
-                                            "beliefs": {z: after[z] for z in variable.states},
-                                            "changes": dict(event.changes)})
+            self.cycles[-1].reports.append(BeliefReport(event.module, event.report, variable.name,
+                                                        {z: after[z] for z in variable.states},
+                                                        dict(event.changes)))
         for name in self.modules:
             if name not in self.faulty:
                 self._tell(name, "updated")
@@ -237,90 +289,90 @@ class TaskControl:
             self._fault(getattr(event, "module", None), Violation(Fault.UNKNOWN_MESSAGE, shown(event)))
 
     # -- the grant-sensor state --------------------------------------------------------
-    def _ratios(self, problem, valued) -> np.ndarray:
-        """Eq. 4.4 for every request, or with the idle-sensor rule the dearest sensor's cost (4.4.5)."""
-        if not self.config.idle_sensor_cost:
-            return valued.ratio
-        return valued.evsi / np.array([max(problem.sensory_action(n).costs) for n in valued.names])
+    def _candidates(self, now: float) -> tuple[list[Request], dict[str, tuple[str, int | None]], dict[str, int],
+                                                 list[Evaluation]]:
+        """The requests of this round: the pending ones, and the running grants at their remaining time.
 
-    def _plan(self) -> Cycle:
-        now = self.clock.now()
-        module_of = {}
+        Returns the requests, each one's module and grant id (None: not running) by
+        label, the tokens held by grants too near their end to be re-evaluated, and
+        the requests refused at once by the grant limit.
+        """
+        owner: dict[str, tuple[str, int | None]] = {}
         requests: list[Request] = []
-        limited: list[tuple[str, Request]] = []
+        limited: list[Evaluation] = []
         for (name, model), request in list(self.pending.items()):
             if not self.watch.may_grant(name):
                 del self.pending[(name, model)]
-                limited.append((name, request))
-                self._tell(name, "rejected", request, "grant limit")
-                self.log.write(now, "reject", module=name, model=request.model, reason="grant limit")
+                limited.append(Evaluation(name, request, Decision(request.label(), False, GrantReason.GRANT_LIMIT)))
                 continue
             requests.append(request)
-            module_of[request.label()] = (name, None)
+            owner[request.label()] = (name, None)
         held: dict[str, int] = {}
         for gid, (grant, _) in self.running.items():
-            left = grant.remaining(now)
-            if left < self.config.epsilon:
+            if grant.remaining(now) < self.config.epsilon:
                 for s in grant.request.sensors:
                     held[s] = held.get(s, 0) + 1
                 continue
             rest = Request(grant.request.model, {s: max(t - (now - grant.start), self.config.epsilon)
                                                  for s, t in grant.request.times.items()})
-            if rest.label() in module_of:
+            if rest.label() in owner:
                 continue
             requests.append(rest)
-            module_of[rest.label()] = (grant.module, gid)
-        compiled = self.compile(requests)
-        cycle = Cycle(len(self.cycles) + 1, now, compiled.problem.delta, dict(compiled.priors),
-                      dict(self.world.variables()))
-        for name, request in limited:
-            cycle.evaluations.append({"module": name, "model": request.model, "sensors": dict(request.times),
-                                      "cost": None, "evsi": None, "ratio": None, "granted": False,
-                                      "reason": "grant limit", "running": False})
-        problem = compiled.problem
-        valued = valuation(problem, self.config.semantics)
-        ratios = self._ratios(problem, valued)
-        for label, ratio in zip(valued.names, ratios.tolist()):
-            if not math.isfinite(ratio):
-                raise DescriptionError.at(self.task.where, f"task '{self.task.name}': the ratio (eq. 4.4) of "
-                                                           f"{label} is {ratio}; its sensors' costs are too small")
-        tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
-        granted, reasons = allocate(ratios, [compiled.requests[n].sensors for n in valued.names], tokens,
-                                    problem.delta, [module_of[n][0] for n in valued.names])
-        for label, evsi, cost, ratio, is_granted, reason in zip(
-                valued.names, valued.evsi.tolist(), valued.cost.tolist(), ratios.tolist(), granted.tolist(), reasons):
-            name, gid = module_of[label]
-            request = compiled.requests[label]
-            entry = {"module": name, "model": request.model, "sensors": dict(request.times),
-                     "cost": cost, "evsi": evsi, "ratio": ratio, "granted": is_granted, "reason": reason,
-                     "running": gid is not None}
-            cycle.evaluations.append(entry)
+            owner[rest.label()] = (grant.module, gid)
+        return requests, owner, held, limited
+
+    def _apply(self, now: float, cycle: Cycle, compiled: Compiled, owner: Mapping[str, tuple[str, int | None]],
+               evaluations: Sequence[Evaluation]) -> None:
+        """Carry out a round's decisions: grants, rejections and preemptions of running grants."""
+        for e in evaluations:
+            label = e.decision.name
+            name, gid = owner[label]
             if gid is not None:
-                if not is_granted and gid in self.running:
+                if not e.granted and gid in self.running:
                     grant, _ = self.running.pop(gid)
                     self._tell(name, "preempted", grant)
                     cycle.preempted.append(name)
-                    self.log.write(now, "preempt", module=name, model=request.model, ratio=ratio,
-                                   reason=reason)
+                    self.log.write(now, "preempt", module=name, model=e.request.model, ratio=e.ratio,
+                                   reason=e.reason)
                 continue
-            self.pending.pop((name, request.model), None)
+            self.pending.pop((name, e.request.model), None)
             if name in self.faulty:
                 continue
-            if is_granted:
-                grant = Grant(name, request, now)
-                self.running[grant.id] = (grant, problem.sensory_action(label))
+            if e.granted:
+                grant = Grant(name, e.request, now)
+                self.running[grant.id] = (grant, compiled.problem.sensory_action(label))
                 self.issued[grant.id] = grant
                 self.watch.granted(name)
                 self.order.append(name)
                 cycle.granted.append(name)
-                self.log.write(now, "grant", module=name, model=request.model, sensors=dict(request.times),
-                               ratio=ratio)
+                self.log.write(now, "grant", module=name, model=e.request.model, sensors=dict(e.request.times),
+                               ratio=e.ratio)
                 self._tell(name, "granted", grant)
             else:
-                self._tell(name, "rejected", request, reason)
-                self.log.write(now, "reject", module=name, model=request.model, reason=reason)
+                self._reject(now, name, e)
+
+    def _reject(self, now: float, name: str, e: Evaluation) -> None:
+        self._tell(name, "rejected", e.request, e.decision)
+        self.log.write(now, "reject", module=name, model=e.request.model, reason=e.reason)
+
+    def _plan(self) -> Cycle:
+        """One pass through the grant-sensor state: collect, value and decide, apply (fig. 4.3)."""
+        now = self.clock.now()
+        requests, owner, held, limited = self._candidates(now)
+        for e in limited:
+            self._reject(now, e.module or "", e)
+        compiled = self.compile(requests)
+        cycle = Cycle(len(self.cycles) + 1, now, compiled.problem.delta, dict(compiled.priors),
+                      dict(self.world.variables()))
+        tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
+        evaluations = grant_round(compiled, tokens, {label: m for label, (m, _) in owner.items()},
+                                  self.config.semantics, self.config.cost_rule,
+                                  running={label for label, (_, gid) in owner.items() if gid is not None})
+        cycle.evaluations.extend(limited)
+        cycle.evaluations.extend(evaluations)
+        self._apply(now, cycle, compiled, owner, evaluations)
         self.log.write(now, "evaluation", cycle=cycle.index, delta=cycle.delta, beliefs=cycle.beliefs,
-                       state=cycle.state, requests=cycle.evaluations)
+                       state=cycle.state, requests=[e.to_json() for e in cycle.evaluations])
         self.cycles.append(cycle)
         return cycle
 
@@ -331,7 +383,7 @@ class TaskControl:
                        state=dict(self.world.variables()))
         for name in self.modules:
             self._tell(name, "start")
-        end = "A0"
+        end = TaskEnd.A0
         while True:
             limit = min([start + self.config.time_limit, *(self._deadline(g) for g, _ in self.running.values())])
             requests = await self.config.bus.collect(
@@ -341,19 +393,19 @@ class TaskControl:
                 self._on_request(event)
             self._expire()
             if self.watch.out_of_time(self.clock.now() - start):
-                end = "time limit"
+                end = TaskEnd.TIME_LIMIT
                 break
             if not self.pending and self.running:
                 continue  # nothing to decide: wait for the working modules
             cycle = self._plan()
             if self.watch.cycling(tuple(cycle.granted), cycle.beliefs, cycle.state):
-                end = "cycle"
+                end = TaskEnd.CYCLE
                 break
             if not self.running:
                 break
         return self._finish(start, end)
 
-    def _finish(self, start: float, end: str) -> TaskResult:
+    def _finish(self, start: float, end: TaskEnd) -> TaskResult:
         now = self.clock.now()
         for grant, _ in list(self.running.values()):
             self._tell(grant.module, "preempted", grant)

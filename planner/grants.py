@@ -1,22 +1,49 @@
 """Granting sensors to requests: tokens, whole sensor sets and Delta (sec. 4.2-4.4).
 
-Requests are ranked by their investment ratio, EU(A_i) = EVSI / sum of costs
-(eq. 4.4).  Going down the ranking, a request is granted when its ratio beats
-EU(A_0) = Delta (eq. 4.3) and every sensor of its set still has a free token; a
-set is granted whole or not at all (4.4.2).  With N tokens for a sensor, the N
-best requests for it are granted (4.2).
+Requests are ranked by their investment ratio, EU(A_i) = EVSI / C(A_i) (eq. 4.4).
+Going down the ranking, a request is granted when its ratio beats EU(A_0) = Delta
+(eq. 4.3) and every sensor of its set still has a free token; a set is granted
+whole or not at all (4.4.2).  With N tokens for a sensor, the N best requests for
+it are granted (4.2).  Of one module's requests for different sensor alternatives
+(4.4.3) at most the best-ranked is granted.
+
+:func:`grant_round` is the one grant rule of the project: the planner's grant-sensor
+state and ``sensorplan voi`` both call it.
 
 >>> decide([Candidate("pinger", 1.5, ("sonars",)), Candidate("beta", 0.6, ("sonars", "linestriper"))],
-...        {"sonars": 1, "linestriper": 1}, delta=0.05)
-[Decision(name='pinger', granted=True, reason='granted'), Decision(name='beta', granted=False, reason='sonars taken')]
+...        {"sonars": 1, "linestriper": 1}, delta=0.05)  # doctest: +NORMALIZE_WHITESPACE
+[Decision(name='pinger', granted=True, cause=<GrantReason.GRANTED: 'granted'>, taken=()),
+ Decision(name='beta', granted=False, cause=<GrantReason.SENSORS_TAKEN: 'sensors taken'>, taken=('sonars',))]
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import math
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
+
+from sensorplan.descriptions.compile import Compiled
+from sensorplan.descriptions.errors import DescriptionError, Given
+from sensorplan.descriptions.model import Request
+from sensorplan.influence.sensing import DEFAULT_SEMANTICS, Semantics, Valuation, valuation
+from sensorplan.influence.values import CostRule
+
+
+class GrantReason(StrEnum):
+    """Why a request was or was not granted in a round (the values are what users read)."""
+
+    GRANTED = "granted"
+    #: Its ratio does not beat EU(A_0) = Delta (eq. 4.3).
+    BELOW_DELTA = "below delta"
+    #: A better-ranked sensor alternative of the same module was granted (4.4.3).
+    ALTERNATIVE_GRANTED = "alternative granted"
+    #: A sensor of its set has no free token (4.4.2).
+    SENSORS_TAKEN = "sensors taken"
+    #: The progress watch allows the module no more grants in this task (sec. 5.3).
+    GRANT_LIMIT = "grant limit"
 
 
 @dataclass(frozen=True)
@@ -36,11 +63,51 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Decision:
-    """Whether a request was granted, and why (``granted``, ``below delta`` or ``S taken``)."""
+    """Whether a request was granted, why, and (when sensors were taken) which."""
 
     name: str
     granted: bool
-    reason: str
+    cause: GrantReason
+    taken: tuple[str, ...] = ()
+
+    @property
+    def reason(self) -> str:
+        """The reason as users read it: ``granted``, ``below delta``, ``sonars taken``, ..."""
+        return f"{', '.join(self.taken)} taken" if self.cause is GrantReason.SENSORS_TAKEN else self.cause.value
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One request in one grant round: what it is worth, what it costs, and the decision.
+
+    ``evsi``, ``costs``, ``cost`` and ``ratio`` are None for a request that was not
+    valued (refused by the grant limit).  ``cost`` is C(A_i) by the cost rule of the
+    round; ``running`` marks a granted request re-evaluated at its remaining time
+    (sec. 5.4).
+    """
+
+    module: str | None
+    request: Request
+    decision: Decision
+    evsi: float | None = None
+    costs: tuple[float, ...] | None = None
+    cost: float | None = None
+    ratio: float | None = None
+    running: bool = False
+
+    @property
+    def granted(self) -> bool:
+        return self.decision.granted
+
+    @property
+    def reason(self) -> str:
+        return self.decision.reason
+
+    def to_json(self) -> dict:
+        """The request's row as ``door --json`` gives it."""
+        return {"module": self.module, "model": self.request.model, "sensors": dict(self.request.times),
+                "cost": self.cost, "evsi": self.evsi, "ratio": self.ratio, "granted": self.granted,
+                "reason": self.reason, "running": self.running}
 
 
 def allocate(
@@ -49,18 +116,19 @@ def allocate(
     tokens: Mapping[str, int],
     delta: float,
     groups: Sequence[str | None] | None = None,
-) -> tuple[np.ndarray, list[str]]:
+) -> tuple[np.ndarray, list[tuple[GrantReason, tuple[str, ...]]]]:
     """The grant rule on arrays: ``(granted, reasons)`` in the order given.
 
     ``ratios[i]`` is request i's ratio, ``sensors[i]`` its sensor set and
     ``groups[i]`` its module.  Going down the ranking (ties to the first listed), a
     request is granted while its ratio beats Delta, every sensor of its set has a
     free token, and no other alternative of its module was granted this round.
+    ``reasons[i]`` is the reason and the sensors found taken.
     """
     ratios = np.asarray(ratios, dtype=float)
     order = np.argsort(-ratios, kind="stable")
     granted = np.zeros(len(ratios), dtype=bool)
-    reasons = ["below delta"] * len(ratios)
+    reasons: list[tuple[GrantReason, tuple[str, ...]]] = [(GrantReason.BELOW_DELTA, ())] * len(ratios)
     above = int(np.count_nonzero(ratios > delta))
     free = dict(tokens)
     served: set[str] = set()
@@ -68,18 +136,18 @@ def allocate(
         wanted = sensors[i]
         group = groups[i] if groups is not None else None
         if group is not None and group in served:
-            reasons[i] = "alternative granted"
+            reasons[i] = (GrantReason.ALTERNATIVE_GRANTED, ())
             continue
-        taken = [s for s in wanted if free[s] < 1]
+        taken = tuple(s for s in wanted if free[s] < 1)
         if taken:
-            reasons[i] = f"{', '.join(taken)} taken"
+            reasons[i] = (GrantReason.SENSORS_TAKEN, taken)
             continue
         for s in wanted:
             free[s] -= 1
         if group is not None:
             served.add(group)
         granted[i] = True
-        reasons[i] = "granted"
+        reasons[i] = (GrantReason.GRANTED, ())
     return granted, reasons
 
 
@@ -91,4 +159,59 @@ def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: fl
     """
     granted, reasons = allocate(np.fromiter((c.ratio for c in candidates), float, len(candidates)),
                                 [c.sensors for c in candidates], tokens, delta, [c.group for c in candidates])
-    return [Decision(c.name, bool(g), r) for c, g, r in zip(candidates, granted.tolist(), reasons)]
+    return [Decision(c.name, bool(g), cause, taken)
+            for c, g, (cause, taken) in zip(candidates, granted.tolist(), reasons)]
+
+
+def value_requests(compiled: Compiled, semantics: Semantics = DEFAULT_SEMANTICS,
+                   cost_rule: CostRule = CostRule.SUM) -> tuple[Valuation, np.ndarray]:
+    """Every request of ``compiled`` valued, and its ratio (eq. 4.4), checked to be finite.
+
+    A cost so near zero that EVSI / cost overflows is refused, naming its request.
+    """
+    valued = valuation(compiled.problem, semantics, cost_rule, compiled.batches)
+    ratios = valued.ratio
+    for name, evsi, cost, ratio in zip(valued.names, valued.evsi.tolist(), valued.cost.tolist(), ratios.tolist()):
+        if not math.isfinite(ratio):
+            raise DescriptionError.at(Given.REQUEST, f"{name}: the ratio EVSI / cost (eq. 4.4) = {evsi:g} / "
+                                                     f"{cost:g} is not a finite number; the cost is too small")
+    return valued, ratios
+
+
+def grant_round(
+    compiled: Compiled,
+    tokens: Mapping[str, int],
+    modules: Mapping[str, str | None],
+    semantics: Semantics = DEFAULT_SEMANTICS,
+    cost_rule: CostRule = CostRule.SUM,
+    running: Collection[str] = (),
+) -> list[Evaluation]:
+    """Value every request of ``compiled`` and decide its grant (sec. 4.2-4.4).
+
+    ``tokens`` are the free tokens of each sensor; ``modules`` gives each request
+    (by label) its purposive module, so that a module gets at most one of its
+    sensor alternatives; ``running`` are the labels of granted requests being
+    re-evaluated.  One :class:`Evaluation` per request, in the order compiled.
+
+    Examples
+    --------
+    >>> from sensorplan.descriptions.compile import compile_task
+    >>> from sensorplan.descriptions.loader import load_library
+    >>> from sensorplan.descriptions.model import Request
+    >>> d = load_library("lottery")
+    >>> c = compile_task(d, "lottery", requests=[Request("perfect", {"phone": 1.0}),
+    ...                                          Request("loose", {"phone": 1.0})])
+    >>> [(e.request.model, round(e.ratio, 3), e.reason)
+    ...  for e in grant_round(c, {"phone": 1}, {"perfect:phone=1": "perfect", "loose:phone=1": "loose"})]
+    [('perfect', 39.2, 'granted'), ('loose', 27.16, 'phone taken')]
+    """
+    valued, ratios = value_requests(compiled, semantics, cost_rule)
+    problem = compiled.problem
+    names = valued.names
+    granted, reasons = allocate(ratios, [compiled.requests[n].sensors for n in names], tokens, problem.delta,
+                                [modules.get(n) for n in names])
+    return [Evaluation(modules.get(name), compiled.requests[name], Decision(name, g, cause, taken), evsi,
+                       action.costs, cost, ratio, name in running)
+            for name, action, evsi, cost, ratio, g, (cause, taken) in zip(
+                names, problem.sensing, valued.evsi.tolist(), valued.cost.tolist(), ratios.tolist(),
+                granted.tolist(), reasons)]

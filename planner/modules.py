@@ -17,6 +17,7 @@ from typing import Protocol
 from sensorplan.descriptions.model import Request
 
 from .clock import Clock
+from .grants import Decision
 
 _ids = itertools.count(1)
 
@@ -82,8 +83,8 @@ class PurposiveModule(Protocol):
     def granted(self, grant: Grant, link: Link) -> None:
         """The tokens are the module's: work, then report through ``link``."""
 
-    def rejected(self, request: Request, reason: str, link: Link) -> None:
-        """The request was not granted this time."""
+    def rejected(self, request: Request, decision: Decision, link: Link) -> None:
+        """The request was not granted this time; ``decision.cause`` says why."""
 
     def preempted(self, grant: Grant, link: Link) -> None:
         """The tokens are taken back before the work is done; no report is expected."""

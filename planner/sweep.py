@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sensorplan.descriptions.compile import State, compile_task
+from sensorplan.descriptions.compile import State, TaskCompiler
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import assess_all, sensing, values
+from sensorplan.influence import sensing
 
-from .voi import finite_ratios
+from .grants import value_requests
 
 
 @dataclass(frozen=True)
@@ -60,10 +60,11 @@ def sweep(
     points: Sequence[float],
     requests_at: Callable[[float], Sequence[Request]],
     base: State = State(),
-    semantics: sensing.Semantics = "paper",
+    semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
 ) -> list[SweepPoint]:
     """One :class:`SweepPoint` per value; ratios keyed by purposive module."""
     task = descriptions.task(task_name)
+    compiler = TaskCompiler(descriptions, task_name)
     out = []
     for value in points:
         if var in task.state_names():
@@ -71,12 +72,12 @@ def sweep(
         else:
             state = State({**base.variables, var: value}, base.beliefs)
         requests = list(requests_at(value))
-        compiled = compile_task(descriptions, task_name, state, requests)
+        compiled = compiler.compile(state, requests)
         ratios: dict[str, float] = {}
-        for a in finite_ratios(assess_all(compiled.problem, semantics)):
-            request = compiled.requests[a.name]
+        valued, request_ratios = value_requests(compiled, semantics)
+        for name, ratio in zip(valued.names, request_ratios.tolist()):
+            request = compiled.requests[name]
             module = descriptions.models[request.model].module(task.module_set()) or request.model
-            ratio = values.investment_ratio(a.evsi, compiled.problem.sensory_action(a.name).cost)
             ratios[module] = max(ratio, ratios.get(module, -np.inf))
         out.append(SweepPoint(value, compiled.problem.delta, ratios))
     return out

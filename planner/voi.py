@@ -7,19 +7,16 @@ cost, ratio (eq. 4.4) and grant decision against Delta with the sensors' tokens.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.compile import Compiled, State, compile_task, model_action
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import action_values, assess, assess_all, uninformed
-from sensorplan.influence.sensing import Assessment
+from sensorplan.influence import action_values, assess, uninformed
 from sensorplan.influence import sensing
 
-from .grants import Candidate, decide
+from .grants import Evaluation, grant_round
 
 
 @dataclass(frozen=True)
@@ -30,20 +27,6 @@ class ModelValue:
     evsi: float
     eu_informed: float
     eu_baseline: float
-
-
-@dataclass(frozen=True)
-class RequestValue:
-    request: Request
-    costs: tuple[float, ...]
-    evsi: float
-    ratio: float
-    granted: bool
-    reason: str
-
-    @property
-    def cost(self) -> float:
-        return float(sum(self.costs))
 
 
 @dataclass(frozen=True)
@@ -59,7 +42,7 @@ class VoiReport:
     evpi: float
     evpi_by_variable: dict[str, float]
     models: list[ModelValue]
-    requests: list[RequestValue]
+    requests: list[Evaluation]
 
     def to_json(self) -> dict:
         """The ``voi --json`` document (DESIGN.md's fields and a few more)."""
@@ -76,22 +59,10 @@ class VoiReport:
                           for v, s in self.variables.items()],
             "models": [{"model": m.model, "module": m.module, "variable": m.variable, "evsi": m.evsi,
                         "eu_informed": m.eu_informed, "eu_baseline": m.eu_baseline} for m in self.models],
-            "requests": [{"model": r.request.model, "sensors": dict(r.request.times), "costs": list(r.costs),
+            "requests": [{"model": r.request.model, "sensors": dict(r.request.times), "costs": list(r.costs or ()),
                           "cost": r.cost, "evsi": r.evsi, "ratio": r.ratio, "granted": r.granted,
                           "reason": r.reason} for r in self.requests],
         }
-
-
-def finite_ratios(assessments: Sequence[Assessment]) -> Sequence[Assessment]:
-    """``assessments``, after checking that every ratio (eq. 4.4) is a finite number.
-
-    A cost so near zero that EVSI / cost overflows names its request.
-    """
-    for a in assessments:
-        if not math.isfinite(a.ratio):
-            raise DescriptionError.at(Given.REQUEST, f"{a.name}: the ratio EVSI / cost (eq. 4.4) = {a.evsi:g} / "
-                                                   f"{a.cost:g} is not a finite number; the cost is too small")
-    return assessments
 
 
 def value_of_information(
@@ -99,7 +70,7 @@ def value_of_information(
     task_name: str,
     state: State = State(),
     requests: Sequence[Request] = (),
-    semantics: sensing.Semantics = "paper",
+    semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
 ) -> VoiReport:
     """Everything ``voi`` reports, computed through the influence engine."""
     sensing.check_semantics(semantics)
@@ -113,17 +84,10 @@ def value_of_information(
         variable = compiled.grouping.variable_of(m.state_names()[0]).name
         models.append(ModelValue(m.name, m.module(task.module_set()) or "", variable,
                                  a.evsi, a.eu_informed, a.eu_baseline))
-    assessments = finite_ratios(assess_all(problem, semantics))
-    decisions = decide(
-        [Candidate(a.name, a.ratio, compiled.requests[a.name].sensors) for a in assessments],
-        {name: s.tokens for name, s in descriptions.sensors.items()},
-        problem.delta,
-    )
-    request_values = [
-        RequestValue(compiled.requests[a.name], problem.sensory_action(a.name).costs, a.evsi, a.ratio,
-                     d.granted, d.reason)
-        for a, d in zip(assessments, decisions)
-    ]
+    request_values = grant_round(
+        compiled, {name: s.tokens for name, s in descriptions.sensors.items()},
+        {label: descriptions.models[r.model].module(task.module_set()) for label, r in compiled.requests.items()},
+        semantics)
     return VoiReport(
         task=task_name,
         semantics=semantics,

@@ -1,7 +1,7 @@
 """How the door modules deal with the planner, in either world (sec. 4.1, 5.2-5.3).
 
 A module asks for its sensors when the task starts and after every report, until
-the planner says it has had its grants for this task ("grant limit"); a module at
+the planner says it has had its grants for this task (``GrantReason.GRANT_LIMIT``); a module at
 work does not ask again until its own report has been taken in.  When granted it
 does its work at once and reports when the time it asked for has passed (the
 modules are contract algorithms, sec. 5.4).  Subclasses say what they ask for
@@ -12,6 +12,7 @@ reports.
 from __future__ import annotations
 
 from sensorplan.descriptions.model import Request
+from sensorplan.planner.grants import Decision, GrantReason
 from sensorplan.planner.modules import Grant, Link
 
 #: Latency of a module's answer to a message from the planner (seconds).
@@ -50,8 +51,8 @@ class AskingModule:
             self.working = False  # this module's own report has been taken in
         self._ask(link)
 
-    def rejected(self, request: Request, reason: str, link: Link) -> None:
-        if reason == "grant limit":
+    def rejected(self, request: Request, decision: Decision, link: Link) -> None:
+        if decision.cause is GrantReason.GRANT_LIMIT:
             self.done = True
 
     def preempted(self, grant: Grant, link: Link) -> None:

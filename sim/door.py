@@ -23,9 +23,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
-from sensorplan.descriptions.code import library_root
 from sensorplan.descriptions.compile import check_state_value
-from sensorplan.descriptions.loader import Descriptions, load
+from sensorplan.descriptions.loader import Descriptions, load_library
 from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import Clock, SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
@@ -70,10 +69,6 @@ def parse_uncertainty(text: str) -> float:
         raise ValueError(f"uncertainty {text!r}: {exc}") from None
 
 
-def door_descriptions() -> Descriptions:
-    return load(sorted((library_root() / "door").glob("*.desc")))
-
-
 @dataclass
 class Episode:
     beta: float
@@ -89,11 +84,7 @@ class Episode:
             "beta": self.beta,
             "uncertainty": self.uncertainty,
             "world": self.world,
-            "cycles": [
-                {"cycle": c.index, "t": c.t, "delta": c.delta, "beliefs": c.beliefs, "state": c.state,
-                 "requests": c.evaluations, "granted": c.granted, "preempted": c.preempted, "reports": c.reports}
-                for c in self.result.cycles
-            ],
+            "cycles": [c.to_json() for c in self.result.cycles],
             "actions": list(self.result.actions),
             "actuator_action": self.result.actuator_action,
             "action_values": self.result.action_values,
@@ -123,7 +114,7 @@ async def door_episode(
         raise ValueError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
     clock = clock or SimulatedClock()
     log = log or EventLog()
-    descriptions = descriptions or door_descriptions()
+    descriptions = descriptions or load_library("door")
     outcome: dict[str, TaskResult] = {}
     if world == "model":
         growth = ODOMETRY_GROWTH * APPROACH_DISTANCE
@@ -197,7 +188,7 @@ class Row:
 def table72(world: str = "model", runs: int = 1, seed: int = 0,
             rows: Sequence[tuple] = TABLE_72) -> list[Row]:
     """Every row of Table 7.2 run ``runs`` times (seeds ``seed``, ``seed+1``, ...)."""
-    descriptions = door_descriptions()
+    descriptions = load_library("door")
     out = []
     for kind, beta, level, actions, action in rows:
         sequences: Counter = Counter()

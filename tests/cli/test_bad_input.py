@@ -1,14 +1,13 @@
 """Every mistake on the command line is named, with a suggestion, and exits 2."""
 
 import json
-from pathlib import Path
 
 import pytest
 
 from sensorplan.cli.main import main
-from sensorplan.descriptions.code import library_root
+from sensorplan.descriptions.loader import library_files
 
-LOTTERY = [str(p) for p in sorted((library_root() / "lottery").glob("*.desc"))]
+LOTTERY = [str(p) for p in library_files("lottery")]
 DOOR = ["--task", "door_traverser"]
 
 

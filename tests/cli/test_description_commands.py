@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from sensorplan.cli.main import main
-from sensorplan.descriptions.code import library_root
+from sensorplan.descriptions.loader import library_files
 from sensorplan.descriptions.compile import State, compile_task, model_action
 from sensorplan.descriptions.loader import load_library
 from sensorplan.influence import SensingProblem, meu, to_influence_diagram
 
-LOTTERY = [str(p) for p in sorted((library_root() / "lottery").glob("*.desc"))]
+LOTTERY = [str(p) for p in library_files("lottery")]
 DOOR_STATE = ["--task", "door_traverser", "--state", "uncertainty=0.1"]
 
 
@@ -89,7 +89,7 @@ def test_bad_command_lines_exit_2_with_a_message(capsys, argv, message):
 
 
 def test_check_reports_what_the_library_describes(capsys):
-    door = [str(p) for p in sorted((library_root() / "door").glob("*.desc"))]
+    door = [str(p) for p in library_files("door")]
     code, out, _ = run(capsys, "check", *door)
     assert code == 0
     assert "task door_traverser: variables pos = {pos_cor, pos_wrong}; door = {door_open, door_closed}" in out

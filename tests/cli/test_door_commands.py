@@ -92,9 +92,9 @@ def test_sweep_json_and_plot(capsys, tmp_path):
 
 
 def test_sweep_with_requests_on_another_task(capsys):
-    from sensorplan.descriptions.code import library_root
+    from sensorplan.descriptions.loader import library_files
 
-    lottery = [str(p) for p in sorted((library_root() / "lottery").glob("*.desc"))]
+    lottery = [str(p) for p in library_files("lottery")]
     code, out, _ = run(capsys, "sweep", *lottery, "--task", "lottery", "--var", "mood_good", "--range", "0.5:0.7:0.1",
                        "--request", "loose:phone=2", "--json")
     assert code == 0

@@ -13,6 +13,7 @@ from sensorplan.cli.errors import BadInput
 from sensorplan.cli.main import main
 from sensorplan.cli.outputs import open_output
 from sensorplan.descriptions.code import library_root
+from sensorplan.descriptions.loader import library_files
 
 DOOR = ["--task", "door_traverser", "--state", "uncertainty=0.1"]
 
@@ -60,7 +61,7 @@ def test_the_shipped_library_cannot_be_written_into(capsys):
     code, _, err = run(capsys, "door", "--beta", "90", "--uncertainty", "small", "--log", str(target))
     assert code == 2 and "inside the shipped description library" in err
     assert not target.exists()
-    assert run(capsys, "check", *map(str, sorted((library_root() / "door").glob("*.desc"))))[0] == 0
+    assert run(capsys, "check", *map(str, library_files("door")))[0] == 0
 
 
 def test_a_failed_command_leaves_an_existing_log_as_it_was(tmp_path, capsys):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sensorplan.descriptions.compile import State, compile_task, split_state
+from sensorplan.descriptions.compile import State, TaskCompiler, compile_task, split_state
 from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.loader import load, load_library
 from sensorplan.descriptions.model import Request
@@ -157,15 +157,15 @@ def test_probabilities_from_functions_are_checked_at_evaluation(tmp_path):
 
 def test_tables_are_reevaluated_only_when_a_variable_they_read_changes(door):
     state = State({"uncertainty": 0.1})
-    a = compile_task(door, "door_traverser", state, DOOR_REQUESTS).problem
-    b = compile_task(door, "door_traverser", State({"uncertainty": 0.1}), DOOR_REQUESTS).problem
-    c = compile_task(door, "door_traverser", State({"uncertainty": 0.3}), DOOR_REQUESTS).problem
+    compiler = TaskCompiler(door, "door_traverser")
+    a = compiler.compile(state, DOOR_REQUESTS).problem
+    b = compiler.compile(State({"uncertainty": 0.1}), DOOR_REQUESTS).problem
+    c = compiler.compile(State({"uncertainty": 0.3}), DOOR_REQUESTS).problem
     # The pinger's table reads nothing; the beta estimator's reads the uncertainty.
     assert np.array_equal(a.sensing[2].likelihood, c.sensing[2].likelihood)
     assert np.array_equal(a.sensing[1].likelihood, b.sensing[1].likelihood)
     assert not np.array_equal(a.sensing[1].likelihood, c.sensing[1].likelihood)
     assert not a.sensing[1].likelihood.flags.writeable
-    compiler = door.compilers["door_traverser"]
     assert sum(1 for key in compiler._tables if key[0] == "pinger_sonars") == 1  # evaluated once
 
 

@@ -7,12 +7,12 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sensorplan.descriptions.code import library_root
+from sensorplan.descriptions.loader import library_files
 from sensorplan.descriptions.compile import State, compile_task
 from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.loader import load
 
-SETS = {kind: sorted((library_root() / kind).glob("*.desc")) for kind in ("lottery", "door")}
+SETS = {kind: library_files(kind) for kind in ("lottery", "door")}
 TOKEN = re.compile(r'"[^"\n]*"|%\{|%\}|%%|%[a-z]+|[A-Za-z_][A-Za-z0-9_]*|\d+\.?\d*|\S|\s+')
 
 

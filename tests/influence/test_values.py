@@ -50,9 +50,9 @@ def test_evsi_is_the_numerator_of_eq_4_2():
     assert values.evpi(PRIOR, UTILITY) == pytest.approx(39.2)
 
 
-def test_investment_ratio_eq_4_2_and_multi_sensor_ratio_eq_4_4():
+def test_investment_ratio_eq_4_2_and_over_summed_sensor_costs_eq_4_4():
     assert values.investment_ratio(39.2, 8.0) == pytest.approx(4.9)
-    assert values.multi_sensor_ratio(39.2, [8.0, 1.0, 1.0]) == pytest.approx(3.92)
+    assert values.investment_ratio(39.2, values.combined_cost([8.0, 1.0, 1.0])) == pytest.approx(3.92)
     with pytest.raises(ValueError, match="positive"):
         values.investment_ratio(1.0, 0.0)
 

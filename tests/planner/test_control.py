@@ -10,6 +10,7 @@ from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import RealClock, SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl
 from sensorplan.planner.log import EventLog
+from sensorplan.influence.values import CostRule
 from sensorplan.sim.door import UNCERTAINTY, door_episode
 
 PROBE = {
@@ -74,8 +75,8 @@ class Scripted:
             report = self.reports[0] if len(self.reports) == 1 else self.reports.pop(0)
             link.report(grant, report, grant.duration)
 
-    def rejected(self, request, reason, link):
-        self.events.append(("rejected", reason))
+    def rejected(self, request, decision, link):
+        self.events.append(("rejected", decision.reason))
 
     def preempted(self, grant, link):
         self.events.append(("preempted", link.clock.now()))
@@ -100,9 +101,9 @@ def test_a_running_request_is_preempted_by_a_better_one_and_gives_its_tokens_bac
     assert [e[0] for e in slow.events] == ["granted", "preempted", "stop"]
     assert result.actions == ["slow", "fast"] and result.actuator_action == "act"
     second = control.cycles[1]
-    running = next(e for e in second.evaluations if e["running"])
+    running = next(e for e in second.evaluations if e.running)
     # Granted at 0.25 s, re-evaluated at 10.25 s at its remaining time (sec. 5.4): 4 / (100 - 10).
-    assert running["module"] == "slow" and running["ratio"] == pytest.approx(4.0 / 90.0)
+    assert running.module == "slow" and running.ratio == pytest.approx(4.0 / 90.0)
     assert second.preempted == ["slow"] and second.granted == ["fast"]
     preempt = control.log.of("preempt")[0]
     assert preempt["module"] == "slow" and preempt["t"] == pytest.approx(10.25)
@@ -160,9 +161,9 @@ def test_idle_sensor_rule_costs_a_set_by_its_dearest_sensor(tmp_path):
             link.request(Request("slow", {"arm": 300.0, "eye": 300.0}), 0.0)
 
     _, summed = run(d, [Both("slow", 300.0)])
-    _, idle = run(d, [Both("slow", 300.0)], PlannerConfig(idle_sensor_cost=True))
-    assert summed.cycles[0].evaluations[0]["ratio"] == pytest.approx(4.0 / 600)
-    assert idle.cycles[0].evaluations[0]["ratio"] == pytest.approx(4.0 / 300)
+    _, idle = run(d, [Both("slow", 300.0)], PlannerConfig(cost_rule=CostRule.MAX))
+    assert summed.cycles[0].evaluations[0].ratio == pytest.approx(4.0 / 600)
+    assert idle.cycles[0].evaluations[0].ratio == pytest.approx(4.0 / 300)
     assert not summed.cycles[0].granted and idle.cycles[0].granted == ["slow"]
 
 
@@ -232,6 +233,6 @@ mmodel "slow_eye" { reports { yes no } world_states { on off }
 
     result, control = run(d, [TwoWays("slow", 10.0)])
     first = control.cycles[0]
-    assert {e["model"]: e["granted"] for e in first.evaluations} == {"slow": False, "slow_eye": True}
-    assert next(e for e in first.evaluations if e["model"] == "slow")["reason"] == "alternative granted"
+    assert {e.request.model: e.granted for e in first.evaluations} == {"slow": False, "slow_eye": True}
+    assert next(e for e in first.evaluations if e.request.model == "slow").reason == "alternative granted"
     assert result.actions == ["slow"]

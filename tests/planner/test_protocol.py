@@ -70,8 +70,8 @@ class Module:
         self.events.append("granted")
         link.report(grant, "yes", grant.duration)
 
-    def rejected(self, request, reason, link):
-        self.events.append(f"rejected {reason}")
+    def rejected(self, request, decision, link):
+        self.events.append(f"rejected {decision.reason}")
 
     def preempted(self, grant, link):
         self.events.append("preempted")

@@ -9,12 +9,13 @@ import pytest
 from sensorplan.cli.main import main
 from sensorplan.descriptions import code
 from sensorplan.descriptions.code import library_root
+from sensorplan.descriptions.loader import library_files
 from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.loader import load
 from sensorplan.descriptions.source import read_source
 
 LIBRARY_SENSORS = library_root() / "door" / "sensors.desc"
-DOOR = sorted(str(p) for p in (library_root() / "door").glob("*.desc"))
+DOOR = [str(p) for p in library_files("door")]
 
 
 def _evil(tmp_path: Path) -> tuple[Path, Path]:

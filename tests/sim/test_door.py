@@ -4,7 +4,7 @@ import pytest
 
 from sensorplan.sim.door import TABLE_72, UNCERTAINTY, module_requests, parse_uncertainty, run_door, table72
 from sensorplan.planner.sweep import frange, sweep
-from sensorplan.sim.door import door_descriptions
+from sensorplan.descriptions.loader import load_library
 
 
 def test_all_nine_rows_of_table_7_2_are_reproduced_in_the_model_world():
@@ -34,12 +34,12 @@ def test_row_6_ends_with_the_cheap_pinger_after_the_finder():
     assert e.result.actions == ["beta_est", "finder", "pinger"]
     # The finder changed the state it reports on: the uncertainty fell to 5 cm.
     finder_cycle = next(c for c in e.result.cycles if "finder" in c.granted)
-    assert finder_cycle.reports[0]["changes"] == {"uncertainty": 0.05}
+    assert finder_cycle.reports[0].changes == {"uncertainty": 0.05}
     assert e.result.sensing_time == pytest.approx(8 + 100 + 1 + 3 * 0.3 + 1.0, abs=0.5)
 
 
 def test_finder_ratio_has_the_shape_of_fig_4_6():
-    points = sweep(door_descriptions(), "door_traverser", "uncertainty", frange(0, 0.8, 0.01), module_requests)
+    points = sweep(load_library("door"), "door_traverser", "uncertainty", frange(0, 0.8, 0.01), module_requests)
     delta = points[0].delta
     finder = {round(p.value, 2): p.ratios["finder"] for p in points}
     assert all(r < delta for u, r in finder.items() if u <= 0.08)          # under e_max: below Delta

@@ -21,10 +21,10 @@ def test_at_large_uncertainty_the_finder_runs_first_and_its_fix_lowers_the_uncer
     assert e.result.actions[0] == "finder"
     finder_cycle = next(c for c in e.result.cycles if "finder" in c.granted)
     report = finder_cycle.reports[0]
-    if report["report"] == "pos_ok":
-        assert report["changes"]["uncertainty"] < 0.1
-        later = e.result.cycles[e.result.cycles.index(finder_cycle) + 1]
-        assert later.state["uncertainty"] < 0.1
+    assert report.report == "pos_ok"
+    assert report.changes["uncertainty"] < 0.1
+    later = e.result.cycles[e.result.cycles.index(finder_cycle) + 1]
+    assert later.state["uncertainty"] < 0.1
 
 
 @pytest.mark.parametrize("seed", [3, 4])
