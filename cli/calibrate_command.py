@@ -6,13 +6,15 @@ import argparse
 import contextlib
 import sys
 
+from sensorplan.sim.facts import MODULES as DOOR_MODULES
+
 from .common import runs, seed
+from .output import format_table, print_json
 from .outputs import open_output
 
 #: The modules that can be calibrated (sensorplan.sim.calibrate.SPECS); pybullet is
 #: imported only when one is.
-MODULES = ("beta_est", "finder", "pinger")
-from .output import format_table, print_json
+MODULES = tuple(sorted(m.name for m in DOOR_MODULES))
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -20,7 +22,8 @@ def register(commands: argparse._SubParsersAction) -> None:
         "calibrate", help="estimate a module's P(report | world state, uncertainty) in the pybullet world",
         description="Run a module many times in the pybullet world over door angles and start errors, estimate "
                     "P(report | world state, uncertainty bin) with pgmpy's maximum-likelihood estimator, show it "
-                    "beside the paper's table (B.1, C.1, D.1), and optionally write it as a module description.")
+                    "beside the shipped model (modules.desc: tables B.1, C.1, D.1, read at each bin's middle), and "
+                    "optionally write it as a module description.")
     parser.add_argument("module", choices=MODULES)
     parser.add_argument("--runs", type=runs, default=100, metavar="N", help="runs per uncertainty bin")
     parser.add_argument("--seed", type=seed, default=0)
@@ -48,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     rows = [(edges[b], z, n, "-" if p is None else f"{p:.3f}", "-" if q is None else f"{q:g}",
              "" if p is None or q is None else f"{p - q:+.3f}") for b, z, n, p, q in cal.rows()]
     sys.stdout.write(f"{cal.spec.model}: P({first} | world state, uncertainty) from {len(cal.samples)} runs\n")
-    sys.stdout.write(format_table(("uncertainty", "world state", "runs", "sim", "paper", "sim - paper"), rows,
+    sys.stdout.write(format_table(("uncertainty", "world state", "runs", "sim", "shipped", "sim - shipped"), rows,
                                   right=(2, 3, 4, 5)))
     if args.output:
         sys.stdout.write(f"written to {args.output}\n")

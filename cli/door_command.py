@@ -10,7 +10,8 @@ from pathlib import Path
 
 from sensorplan.planner.control import TaskEnd
 from sensorplan.planner.log import EventLog
-from sensorplan.sim.door import UNCERTAINTY, WORLDS, door_episode, parse_uncertainty
+from sensorplan.sim.door import UNCERTAINTY, door_episode, parse_uncertainty
+from sensorplan.sim.worlds import WORLDS
 
 from .common import seed
 from .errors import BadInput

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from sensorplan.descriptions.compile import check_state_value, split_state
 from sensorplan.planner.sweep import frange, plot, sweep
-from sensorplan.sim.door import TASK as DOOR_TASK
+from sensorplan.sim.facts import TASK as DOOR_TASK
 from sensorplan.sim.door import module_requests
 
 from .common import add_files, add_task, load_files, parse_request, parse_state

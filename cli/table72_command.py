@@ -6,8 +6,8 @@ import argparse
 import sys
 
 from sensorplan.sim.door import table72
+from sensorplan.sim.worlds import WORLDS
 
-from .door_command import WORLDS
 from .common import runs, seed
 from .output import format_table, print_json
 

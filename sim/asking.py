@@ -15,19 +15,22 @@ from sensorplan.descriptions.model import Request
 from sensorplan.planner.grants import Decision, GrantReason
 from sensorplan.planner.modules import Grant, Link
 
+from .facts import ModuleFacts
+
 #: Latency of a module's answer to a message from the planner (seconds).
 LATENCY = 0.05
 
 
 class AskingModule:
-    """A module in ``world`` (whichever world it senses and acts in)."""
+    """A door module with a view of the robot in its world (what the robot has, not the truth).
 
-    name = ""
-    model = ""
-    times: dict[str, float] = {}
+    ``facts`` (Table 7.1) give its name, its model and the seconds it asks for.
+    """
 
-    def __init__(self, world: object) -> None:
-        self.world = world
+    facts: ModuleFacts
+
+    def __init__(self, robot: object) -> None:
+        self.robot = robot
         self.done = False
         self.working = False
         self.busy_until = 0.0
@@ -38,6 +41,18 @@ class AskingModule:
     def work(self) -> tuple[str, dict[str, float]]:
         """Do the module's sensing; return its report and the state variables it changed."""
         raise TypeError(f"{type(self).__name__} does not say what its work reports")
+
+    @property
+    def name(self) -> str:
+        return self.facts.name
+
+    @property
+    def model(self) -> str:
+        return self.facts.model
+
+    @property
+    def times(self) -> dict[str, float]:
+        return dict(self.facts.times)
 
     def _ask(self, link: Link) -> None:
         if not self.done and not self.working and self.wants_sensors():

@@ -4,92 +4,116 @@ A module is run many times over door angles and start errors; each run gives its
 report, the world state it reported on (the truth: the door closed when beta < 60
 degrees; the position correct after the finder when its error is under 10 cm) and
 the uncertainty bin it ran in.  P(report | world state, bin) is then estimated by
-pgmpy's maximum-likelihood parameter estimator, printed beside the paper's table
-(B.1, C.1, D.1), and can be written as a module description file.
+pgmpy's maximum-likelihood parameter estimator, printed beside the shipped model
+(``modules.desc``: tables B.1, C.1, D.1, read at each bin's middle), and can be
+written as a module description file.
 """
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from .modules import beta_estimator, finder, pinger
-from .model_world import CLOSED_BELOW_DEG
-from .modules.purposive import BETA_AIM, BETA_SET_POINT
+from sensorplan.descriptions.compile import State, compile_task
+from sensorplan.descriptions.loader import load_library
+from sensorplan.descriptions.model import Request
+
+from .facts import BETA_EST, FINDER, PINGER, TASK, ModuleFacts, door_closed
+from .modules import finder, pinger
+from .modules.purposive import read_beta
+from .robot import Robot
 from .sensors import LineStriper, SonarRing
-from .world import SetPoint, World
+from .world import World
 
 
 @dataclass(frozen=True)
 class Spec:
-    """What is calibrated for one module, and the paper's table to compare with."""
+    """What is calibrated for one module: its model, reports, world states and uncertainty bins."""
 
-    model: str
+    facts: ModuleFacts
     reports: tuple[str, str]
     states: tuple[str, str]
     bins: tuple[float, ...]                  # upper edges of the uncertainty bins (metres)
-    paper: dict[tuple[str, str, int], float]  # P(first report | state, bin) as printed
     run: Callable[[np.random.Generator, float, int], tuple[str, str] | None]
+
+    @property
+    def model(self) -> str:
+        return self.facts.model
+
+    def middles(self) -> list[float]:
+        """The middle of each uncertainty bin, where the shipped model is read."""
+        return [(low + high) / 2 for low, high in _bin_edges(self)]
+
+
+def shipped_table(spec: Spec) -> dict[tuple[str, int], float]:
+    """P(first report | state) of the shipped model (``modules.desc``) at each bin's middle."""
+    descriptions = load_library("door")
+    request = Request(spec.model, spec.facts.times)
+    first = spec.reports[0]
+    table = {}
+    for b, middle in enumerate(spec.middles()):
+        action = compile_task(descriptions, TASK, State({"uncertainty": middle}), [request]).problem.sensing[0]
+        states = descriptions.models[spec.model].state_names()
+        row = action.reports.index(first)
+        for z in spec.states:
+            table[(z, b)] = float(action.likelihood[row, states.index(z)])
+    return table
 
 
 def _run_pinger(rng, uncertainty, seed):
     beta = float(rng.uniform(0, 90))
     with World.at_door(beta, uncertainty, seed) as w:
-        report = pinger.ping(w, SonarRing())
+        report = pinger.ping(Robot(w), SonarRing())
     if report is None:
         return None  # the pinger does not ask for the sonars where it cannot see
-    return report, ("door_closed" if beta < CLOSED_BELOW_DEG else "door_open")
+    return report, ("door_closed" if door_closed(beta) else "door_open")
 
 
 def _run_beta(rng, uncertainty, seed):
     beta = float(rng.uniform(0, 90))
-    striper = LineStriper()
     with World.at_door(beta, uncertainty, seed) as w:
-        x, y = BETA_SET_POINT
-        w.follow([SetPoint(x, y, math.atan2(BETA_AIM[1] - y, BETA_AIM[0] - x))])
-        reading = beta_estimator.estimate_beta(striper.image(w), striper, w.belief.mean, w.doorway)
-    report = "shut" if reading is None or reading < CLOSED_BELOW_DEG else "up"
-    return report, ("door_closed" if beta < CLOSED_BELOW_DEG else "door_open")
+        reading = read_beta(Robot(w), LineStriper())
+    report = "shut" if reading is None or door_closed(reading) else "up"
+    return report, ("door_closed" if door_closed(beta) else "door_open")
 
 
 def _run_finder(rng, uncertainty, seed):
     with World.at_door(float(rng.uniform(0, 90)), uncertainty, seed) as w:
-        report, shift = finder.find_door(w)
+        robot = Robot(w)
+        report, shift = finder.find_door(robot)
         if shift is not None:
-            finder.fix_position(w, shift)
+            finder.fix_position(robot, shift)
         error = float(np.linalg.norm(w.pose[:2] - w.belief.mean[:2]))
     return report, ("pos_cor" if error < 0.10 else "pos_wrong")
 
 
 SPECS = {
-    "pinger": Spec("pinger_sonars", ("shut", "up"), ("door_closed", "door_open"), (0.2,),
-                   {("shut", "door_closed", 0): 0.4, ("shut", "door_open", 0): 0.0}, _run_pinger),
-    "beta_est": Spec("beta_est_linestriper", ("shut", "up"), ("door_closed", "door_open"), (0.2, 0.6),
-                     {("shut", "door_closed", 0): 0.95, ("shut", "door_open", 0): 0.02,
-                      ("shut", "door_closed", 1): 0.95, ("shut", "door_open", 1): 0.95}, _run_beta),
-    "finder": Spec("finder_sonars", ("pos_ok", "pos_bad"), ("pos_cor", "pos_wrong"), (0.5, 1.0),
-                   {("pos_ok", "pos_cor", 0): 0.85, ("pos_ok", "pos_cor", 1): 0.85}, _run_finder),
+    PINGER.name: Spec(PINGER, ("shut", "up"), ("door_closed", "door_open"), (0.2,), _run_pinger),
+    BETA_EST.name: Spec(BETA_EST, ("shut", "up"), ("door_closed", "door_open"), (0.2, 0.6), _run_beta),
+    FINDER.name: Spec(FINDER, ("pos_ok", "pos_bad"), ("pos_cor", "pos_wrong"), (0.5, 1.0), _run_finder),
 }
 
 
 @dataclass
 class Calibration:
+    """A module's calibration: the runs, the estimated table, and the shipped model's beside it."""
+
     module: str
     spec: Spec
     samples: list[tuple[str, str, int]]
     table: dict[tuple[str, int], float]       # P(first report | state, bin)
     counts: dict[tuple[str, int], int]
+    shipped: dict[tuple[str, int], float]     # the shipped model's P(first report | state) per bin
 
     def rows(self) -> list[tuple[int, str, int, float | None, float | None]]:
+        """``(bin, state, runs, estimated, shipped)`` for every bin and state."""
         out = []
         for b in range(len(self.spec.bins)):
             for z in self.spec.states:
-                out.append((b, z, self.counts.get((z, b), 0), self.table.get((z, b)),
-                            self.spec.paper.get((self.spec.reports[0], z, b))))
+                out.append((b, z, self.counts.get((z, b), 0), self.table.get((z, b)), self.shipped.get((z, b))))
         return out
 
 
@@ -114,7 +138,7 @@ def calibrate(module: str, runs: int, seed: int = 0, progress: Callable[[int], N
                 samples.append((outcome[0], outcome[1], b))
             if progress:
                 progress(len(samples))
-    return Calibration(module, spec, samples, *_estimate(spec, samples))
+    return Calibration(module, spec, samples, *_estimate(spec, samples), shipped_table(spec))
 
 
 def _estimate(spec: Spec, samples: Sequence[tuple[str, str, int]]):

@@ -16,7 +16,6 @@ at the door, in metres (:data:`UNCERTAINTY`):
 from __future__ import annotations
 
 import asyncio
-import math
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -31,14 +30,11 @@ from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.tec import drive_from_room_a_to_room_b
 
-from . import model_world
+from .facts import APPROACH_DISTANCE, APPROACH_SPEED, TASK
+from .model_world import ModelWorld
+from .worlds import open_world
 
-TASK = "door_traverser"
 UNCERTAINTY = {"small": 0.05, "medium": 0.18, "large": 0.40}
-#: Odometry: the position's standard deviation grows by this fraction of the distance driven.
-ODOMETRY_GROWTH = 0.01
-APPROACH_DISTANCE = 3.0  # metres from room A to the door
-APPROACH_SPEED = 0.3     # metres per second
 
 #: Table 7.2 as printed: type, beta, uncertainty, actions, actuator action.
 TABLE_72 = (
@@ -52,7 +48,6 @@ TABLE_72 = (
     (8, 45, "large", ("finder", "pinger", "beta_est"), "abort"),
     (9, 90, "large", ("finder", "pinger", "beta_est"), "go"),
 )
-WORLDS = ("model", "sim")
 
 
 def parse_uncertainty(text: str) -> float:
@@ -110,40 +105,21 @@ async def door_episode(
     ``at_end`` is called with the world when the task is over, before it is closed
     (for pictures of the pybullet scene).
     """
-    if world not in WORLDS:
-        raise ValueError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
     clock = clock or SimulatedClock()
     log = log or EventLog()
     descriptions = descriptions or load_library("door")
     outcome: dict[str, TaskResult] = {}
-    if world == "model":
-        growth = ODOMETRY_GROWTH * APPROACH_DISTANCE
-        truth = model_world.ModelWorld(beta=beta, uncertainty=math.sqrt(max(uncertainty ** 2 - growth ** 2, 0.0)),
-                                       seed=seed)
-        modules = model_world.modules(truth)
-        close = lambda: None  # noqa: E731
-    else:
-        from . import world as pybullet_world
-        from .modules import purposive
-
-        truth = pybullet_world.World.at_door(beta, uncertainty, seed)
-        modules = purposive.modules(truth)
-        close = truth.close
+    truth = open_world(world, beta, uncertainty, seed)
 
     async def go_to_door() -> str:
         await clock.sleep(APPROACH_DISTANCE / APPROACH_SPEED)
-        if world == "model":
-            # Odometry grows the start's uncertainty to sqrt(start^2 + growth^2), and the start
-            # was chosen so that this is the level asked for (levels under the growth start from 0).
-            truth.uncertainty = uncertainty
-            truth.true_error = truth.uncertainty
-        # In the pybullet world the robot arrives with the start covariance, its true pose drawn from it.
+        truth.arrive(uncertainty)
         log.write(clock.now(), "motion", task="go-to-door", distance=APPROACH_DISTANCE,
                   uncertainty=truth.variables()["uncertainty"])
         return "at-door"
 
     async def traverse_door() -> str:
-        control = TaskControl(descriptions, TASK, modules, truth, clock, log, config)
+        control = TaskControl(descriptions, TASK, truth.modules(), truth, clock, log, config)
         outcome["result"] = await control.run()
         return outcome["result"].actuator_action
 
@@ -153,7 +129,7 @@ async def door_episode(
         if at_end is not None:
             at_end(truth)
     finally:
-        close()
+        truth.close()
     return Episode(beta, uncertainty, world, outcome["result"], machine.path, exit_state, log)
 
 
@@ -203,5 +179,5 @@ def table72(world: str = "model", runs: int = 1, seed: int = 0,
 
 def module_requests(uncertainty: float) -> list:
     """The requests the three modules of the model world make at ``uncertainty`` metres."""
-    world = model_world.ModelWorld(beta=90.0, uncertainty=uncertainty)
-    return [Request(m.model, m.times) for m in model_world.modules(world) if m.wants_sensors()]
+    world = ModelWorld(beta=90.0, uncertainty=uncertainty)
+    return [Request(m.model, m.times) for m in world.modules() if m.wants_sensors()]

@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as pb
 
+from .facts import DOOR_WIDTH
+
 
 #: The uncertainty the planner sees is this many standard deviations of the pose belief.
 UNCERTAINTY_SIGMAS = 2.0
@@ -41,7 +43,9 @@ def _keep_interrupts() -> None:
 
 @dataclass(frozen=True)
 class DoorwaySpec:
-    width: float = 0.90           # between the door posts (B.2: known "exactly")
+    """The doorway's dimensions in metres: the robot's a-priori map of it."""
+
+    width: float = DOOR_WIDTH     # between the door posts (B.2: known "exactly")
     wall_thickness: float = 0.10
     wall_length: float = 8.0
     wall_height: float = 2.0
@@ -97,7 +101,11 @@ def _quaternion(theta: float) -> list[float]:
 
 @dataclass
 class World:
-    """The pybullet scene, the robot's true pose and its belief."""
+    """The pybullet scene, the robot's true pose and its belief.
+
+    Implements :class:`~sensorplan.sim.worlds.DoorWorld`; its modules see it
+    through a :class:`~sensorplan.sim.robot.Robot`.
+    """
 
     beta: float                                  # degrees
     start: tuple[float, float, float] = (0.0, -1.5, math.pi / 2)
@@ -270,6 +278,16 @@ class World:
         axis = uncertainty / UNCERTAINTY_SIGMAS
         return cls(beta=beta, start=ARRIVAL, seed=seed,
                    start_cov=np.diag([axis ** 2, axis ** 2, HEADING_SIGMA ** 2]))
+
+    def arrive(self, uncertainty: float) -> None:
+        """The robot is at the door: it arrived with the start covariance, its true pose drawn from it."""
+
+    def modules(self) -> list:
+        """The three purposive modules of chapter 7, each with a view of the robot only."""
+        from .modules.purposive import modules
+        from .robot import Robot
+
+        return modules(Robot(self))
 
     def close(self) -> None:
         if self.client is not None and pb.isConnected(self.client):

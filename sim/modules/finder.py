@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from ..sensors import SonarRing
-from ..world import World
+from ..robot import Robot
 
 CELL = 0.02                  # metres
 DIRECTIONS_APART = math.radians(5.0)
@@ -39,9 +39,9 @@ HEADING_SIGMA = math.radians(1.5)  # the heading's uncertainty after squaring up
 ARC_POINTS = 61
 
 
-def front_corners(world: World) -> np.ndarray:
+def front_corners(robot: Robot) -> np.ndarray:
     """The door posts' corners facing room A, where the model of the doorway has them."""
-    d = world.doorway
+    d = robot.doorway
     y = -d.post_depth / 2
     xs = (d.width / 2, d.width / 2 + d.post_width)
     return np.array([[s * x, y] for s in (-1, 1) for x in xs])
@@ -73,12 +73,12 @@ class DoorPostMap:
         return total
 
 
-def scan_into(world: World, ring: SonarRing, door_map: DoorPostMap, wall: list[tuple[float, float]]) -> None:
+def scan_into(robot: Robot, ring: SonarRing, door_map: DoorPostMap, wall: list[tuple[float, float]]) -> None:
     """One sonar scan: every reading an arc in the map, placed by the believed pose, and
     the readings square to the wall as points of it (for the wall's line segment, B.3)."""
-    ranges = ring.scan(world)
-    bx, by, bth = world.belief.mean
-    radius = world.robot.length / 2
+    ranges = robot.sonar_ranges(ring)
+    bx, by, bth = robot.belief.mean
+    radius = robot.build.length / 2
     half = math.radians(ring.opening_deg) / 2
     spread = np.linspace(-half, half, ARC_POINTS)
     for k, a in enumerate(ring.angles()):
@@ -94,14 +94,14 @@ def scan_into(world: World, ring: SonarRing, door_map: DoorPostMap, wall: list[t
             wall.append((float(origin[0]), float(origin[1] + ranges[k])))
 
 
-def wall_heading_error(world: World, wall: list[tuple[float, float]]) -> float | None:
+def wall_heading_error(robot: Robot, wall: list[tuple[float, float]]) -> float | None:
     """The believed heading's error from the wall's line segment beside the doorway (B.3).
 
     Driving along a wall that the belief takes to run along x, a heading error tilts
     the measured wall; the fitted slope is the error.  Points in front of the doorway
     (posts, door) are left out, and the worst fifth dropped before the final fit.
     """
-    d = world.doorway
+    d = robot.doorway
     points = np.array([p for p in wall if abs(p[0]) > d.width / 2 + d.post_width + 0.15]).reshape(-1, 2)
     if len(points) < 6 or np.ptp(points[:, 0]) < 0.4:
         return None
@@ -113,31 +113,31 @@ def wall_heading_error(world: World, wall: list[tuple[float, float]]) -> float |
     return error if abs(error) < math.radians(10) else None
 
 
-def find_door(world: World, ring: SonarRing = SonarRing()) -> tuple[str, np.ndarray | None]:
+def find_door(robot: Robot, ring: SonarRing = SonarRing()) -> tuple[str, np.ndarray | None]:
     """Drive the path, build the map, match the model: ``("pos_ok", shift)`` or ``("pos_bad", None)``."""
-    corners = front_corners(world)
+    corners = front_corners(robot)
     margin = WINDOW + 1.0
     door_map = DoorPostMap(corners.min(axis=0) - margin, corners.max(axis=0) + margin)
     wall: list[tuple[float, float]] = []
-    x0, _, _ = world.belief.mean
+    x0, _, _ = robot.belief.mean
     # B.4 / fig. B.3: along the wall to one side and to the other and back, then face the
     # doorway; driving parallel to the wall, the side sonars of the 200-degree ring face it.
     for target in (x0 - SWEEP, x0 + SWEEP, x0):
-        bx = world.belief.mean[0]
+        bx = robot.belief.mean[0]
         if abs(target - bx) < 1e-9:
             continue
-        world.turn_to(0.0 if target > bx else math.pi)
-        while abs(target - world.belief.mean[0]) > 1e-9:
-            scan_into(world, ring, door_map, wall)
-            step = min(STEP, abs(target - world.belief.mean[0]))
-            if world.drive(step) < step - 1e-9:
+        robot.turn_to(0.0 if target > bx else math.pi)
+        while abs(target - robot.belief.mean[0]) > 1e-9:
+            scan_into(robot, ring, door_map, wall)
+            step = min(STEP, abs(target - robot.belief.mean[0]))
+            if robot.drive(step) < step - 1e-9:
                 break  # the path check stopped the robot: sense from where it is
-    world.turn_to(math.pi / 2)
-    scan_into(world, ring, door_map, wall)
-    tilt = wall_heading_error(world, wall)
+    robot.turn_to(math.pi / 2)
+    scan_into(robot, ring, door_map, wall)
+    tilt = wall_heading_error(robot, wall)
     if tilt is not None:
-        world.belief.mean[2] -= tilt
-        world.belief.cov[2, 2] = min(world.belief.cov[2, 2], HEADING_SIGMA ** 2)
+        robot.belief.mean[2] -= tilt
+        robot.belief.cov[2, 2] = min(robot.belief.cov[2, 2], HEADING_SIGMA ** 2)
     shifts = np.arange(-WINDOW, WINDOW + 1e-9, CELL)
     score, best = max(((door_map.gathered(corners - np.array([tx, ty])), (tx, ty))
                        for tx in shifts for ty in shifts), key=lambda s: s[0])
@@ -147,8 +147,8 @@ def find_door(world: World, ring: SonarRing = SonarRing()) -> tuple[str, np.ndar
     return "pos_ok", np.array(best)
 
 
-def fix_position(world: World, shift: np.ndarray) -> None:
+def fix_position(robot: Robot, shift: np.ndarray) -> None:
     """The believed position moves by the error found, with the small uncertainty of a fix (B.5)."""
-    mean = world.belief.mean.copy()
+    mean = robot.belief.mean.copy()
     mean[:2] += shift
-    world.fix(mean, np.diag([FIXED_SIGMA ** 2, FIXED_SIGMA ** 2, world.belief.cov[2, 2]]))
+    robot.fix(mean, np.diag([FIXED_SIGMA ** 2, FIXED_SIGMA ** 2, robot.belief.cov[2, 2]]))

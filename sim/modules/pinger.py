@@ -19,7 +19,8 @@ import math
 import numpy as np
 
 from ..sensors import SonarRing
-from ..world import DoorwaySpec, PoseBelief, World
+from ..robot import Robot
+from ..world import DoorwaySpec, PoseBelief
 
 DILATION_SIGMAS = 2.0
 RETURN_BEYOND = 0.15   # metres beyond the doorway's plane still counted as the door
@@ -67,15 +68,15 @@ def doorway_distance(belief: PoseBelief, ring: SonarRing, radius: float, k: int)
     return (0.0 - origin[1]) / max(math.sin(axis), 1e-9)
 
 
-def ping(world: World, ring: SonarRing = SonarRing()) -> str | None:
+def ping(robot: Robot, ring: SonarRing = SonarRing()) -> str | None:
     """Fire the sonars and judge the door; None when no sonar can see through the doorway."""
-    radius = world.robot.length / 2
-    sonars = clear_sonars(world.belief, ring, world.doorway, radius)
+    radius = robot.build.length / 2
+    sonars = clear_sonars(robot.belief, ring, robot.doorway, radius)
     if not sonars:
         return None
-    ranges = ring.scan(world)
+    ranges = robot.sonar_ranges(ring)
     for k in sonars:
-        expected = doorway_distance(world.belief, ring, radius, k)
+        expected = doorway_distance(robot.belief, ring, radius, k)
         if expected - RETURN_BEFORE <= ranges[k] <= expected + RETURN_BEYOND:
             return "shut"
     return "up"

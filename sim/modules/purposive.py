@@ -14,9 +14,10 @@ import math
 import numpy as np
 
 from ..asking import AskingModule
-from ..model_world import CLOSED_BELOW_DEG
+from ..facts import BETA_EST, FINDER, PINGER, door_closed
+from ..robot import Robot
 from ..sensors import LineStriper, SonarRing
-from ..world import SetPoint, World
+from ..world import SetPoint
 from . import beta_estimator, finder, pinger
 
 #: The beta estimator's set-point (fig. C.3), relative to the doorway's centre, and the
@@ -26,56 +27,61 @@ BETA_AIM = (-0.1, 0.4)
 
 
 class SimFinder(AskingModule):
-    name, model = "finder", "finder_sonars"
-    times = {"vehicle": 100.0, "sonars": 100.0}
+    facts = FINDER
+    robot: Robot
 
     def work(self) -> tuple[str, dict[str, float]]:
-        report, shift = finder.find_door(self.world)
-        if report == "pos_ok":
-            mean = self.world.belief.mean.copy()
+        report, shift = finder.find_door(self.robot)
+        if report == "pos_ok" and shift is not None:
+            mean = self.robot.belief.mean.copy()
             mean[:2] += shift
-            cov = np.diag([finder.FIXED_SIGMA ** 2, finder.FIXED_SIGMA ** 2, self.world.belief.cov[2, 2]])
-            self.world.pending_fix = (mean, cov)
+            cov = np.diag([finder.FIXED_SIGMA ** 2, finder.FIXED_SIGMA ** 2, self.robot.belief.cov[2, 2]])
+            self.robot.fix_with_report(mean, cov)
             return report, {"uncertainty": finder.FIXED_SIGMA}
         return report, {}
 
 
-class SimBetaEstimator(AskingModule):
-    name, model = "beta_est", "beta_est_linestriper"
-    times = {"vehicle": 8.0, "sonars": 8.0, "linestriper": 8.0}
+def read_beta(robot: Robot, striper: LineStriper) -> float | None:
+    """Drive to the beta estimator's set-point, read beta (None: nothing seen) and drive back (C.3-C.4)."""
+    home = robot.belief.mean.copy()
+    x, y = BETA_SET_POINT
+    robot.follow([SetPoint(x, y, math.atan2(BETA_AIM[1] - y, BETA_AIM[0] - x))])
+    beta = beta_estimator.estimate_beta(robot.stripe_image(striper), striper, robot.belief.mean, robot.doorway)
+    robot.follow([SetPoint(float(home[0]), float(home[1]), float(home[2]))])
+    return beta
 
-    def __init__(self, world: World) -> None:
-        super().__init__(world)
+
+class SimBetaEstimator(AskingModule):
+    facts = BETA_EST
+    robot: Robot
+
+    def __init__(self, robot: Robot) -> None:
+        super().__init__(robot)
         self.striper = LineStriper()
 
     def work(self) -> tuple[str, dict[str, float]]:
-        w = self.world
-        home = w.belief.mean.copy()
-        x, y = BETA_SET_POINT
-        w.follow([SetPoint(x, y, math.atan2(BETA_AIM[1] - y, BETA_AIM[0] - x))])
-        beta = beta_estimator.estimate_beta(self.striper.image(w), self.striper, w.belief.mean, w.doorway)
-        w.follow([SetPoint(float(home[0]), float(home[1]), float(home[2]))])
-        shut = beta is None or beta < CLOSED_BELOW_DEG
-        return ("shut" if shut else "up"), {}
+        beta = read_beta(self.robot, self.striper)
+        return ("shut" if beta is None or door_closed(beta) else "up"), {}
 
 
 class SimPinger(AskingModule):
-    name, model = "pinger", "pinger_sonars"
-    times = {"sonars": 1.0}
+    facts = PINGER
+    robot: Robot
 
-    def __init__(self, world: World) -> None:
-        super().__init__(world)
+    def __init__(self, robot: Robot) -> None:
+        super().__init__(robot)
         self.ring = SonarRing()
         self.pinged = False
 
     def wants_sensors(self) -> bool:
-        w = self.world
-        return not self.pinged and bool(pinger.clear_sonars(w.belief, self.ring, w.doorway, w.robot.length / 2))
+        r = self.robot
+        return not self.pinged and bool(pinger.clear_sonars(r.belief, self.ring, r.doorway, r.build.length / 2))
 
     def work(self) -> tuple[str, dict[str, float]]:
         self.pinged = self.done = True
-        return pinger.ping(self.world, self.ring) or "up", {}
+        return pinger.ping(self.robot, self.ring) or "up", {}
 
 
-def modules(world: World) -> list[AskingModule]:
-    return [SimFinder(world), SimBetaEstimator(world), SimPinger(world)]
+def modules(robot: Robot) -> list[AskingModule]:
+    """The three purposive modules of chapter 7, each with a view of the robot only."""
+    return [SimFinder(robot), SimBetaEstimator(robot), SimPinger(robot)]

@@ -73,7 +73,7 @@ def planner_grants(cycle):
 def test_voi_grants_what_the_planner_grants_first_in_the_door_library(beta, uncertainty):
     d = load_library("door")
     world = model_world.ModelWorld(beta=beta, uncertainty=uncertainty)
-    cycle = first_cycle(d, "door_traverser", model_world.modules(world), world)
+    cycle = first_cycle(d, "door_traverser", world.modules(), world)
     assert cycle.evaluations, "the modules asked for nothing"
     assert voi_grants(d, "door_traverser", cycle) == planner_grants(cycle)
 

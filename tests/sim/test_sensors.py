@@ -8,6 +8,7 @@ import pytest
 from sensorplan.sim.modules.beta_estimator import estimate_beta
 from sensorplan.sim.sensors import RAY_BATCH_LIMIT, LineStriper, SonarRing, cast
 from sensorplan.sim.world import World
+from sensorplan.sim.robot import Robot
 
 #: The beta estimator's set-point of fig. C.3: in front of and to the right of the door,
 #: turned so that the stripe falls on the door whatever its angle.
@@ -80,7 +81,7 @@ def test_pinger_detects_a_closed_door_up_to_15_degrees_from_a_known_pose(beta):
     from sensorplan.sim.modules.pinger import ping
 
     with World(beta=beta, start=PING_POSE) as w:
-        assert ping(w) == "shut"
+        assert ping(Robot(w)) == "shut"
 
 
 @pytest.mark.parametrize("beta", [25, 30, 45, 60, 75, 90])
@@ -93,7 +94,7 @@ def test_pinger_never_takes_an_open_door_or_a_post_for_a_closed_door(beta):
             with World(beta=beta, start=PING_POSE, start_cov=SMALL) as w:
                 w.pose = np.array([dx, PING_POSE[1] + dy, PING_POSE[2]])
                 w._place_robot()
-                assert ping(w) == "up"
+                assert ping(Robot(w)) == "up"
 
 
 @pytest.mark.parametrize("beta", [0, 45, 90])
@@ -108,9 +109,9 @@ def test_finder_fixes_the_position_to_under_10_cm_for_start_errors_under_50_cm(b
         with World(beta=beta, start=(0.0, -1.2, math.pi / 2), seed=int(rng.integers(1000))) as w:
             w.pose = np.array([error[0], -1.2 + error[1], math.pi / 2])
             w._place_robot()
-            report, shift = find_door(w)
+            report, shift = find_door(Robot(w))
             assert report == "pos_ok"
-            fix_position(w, shift)
+            fix_position(Robot(w), shift)
             assert np.linalg.norm(w.pose[:2] - w.belief.mean[:2]) < 0.10
             assert w.belief.uncertainty < 0.10
 
@@ -123,9 +124,9 @@ def test_finder_gives_no_useful_fix_beyond_its_range():
         with World(beta=90, start=(0.0, -1.2, math.pi / 2), seed=1) as w:
             w.pose = np.array([error[0], -1.2 + error[1], math.pi / 2])
             w._place_robot()
-            report, shift = find_door(w)
+            report, shift = find_door(Robot(w))
             if report == "pos_ok":
-                fix_position(w, shift)
+                fix_position(Robot(w), shift)
             assert np.linalg.norm(w.pose[:2] - w.belief.mean[:2]) > 0.09
 
 
@@ -155,8 +156,8 @@ def test_finder_squares_the_heading_up_to_the_wall(heading_error):
     with World(beta=45, start=(0.0, -0.7, math.pi / 2), seed=3) as w:
         w.pose = np.array([0.1, -0.65, math.pi / 2 + math.radians(heading_error)])
         w._place_robot()
-        report, shift = find_door(w)
+        report, shift = find_door(Robot(w))
         assert report == "pos_ok"
-        fix_position(w, shift)
+        fix_position(Robot(w), shift)
         assert abs(math.degrees(w.pose[2] - w.belief.mean[2])) < 2.5
         assert np.linalg.norm(w.pose[:2] - w.belief.mean[:2]) < 0.10

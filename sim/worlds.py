@@ -1,0 +1,48 @@
+"""The door worlds: what a door scenario needs of a world, and how to open one by name.
+
+Two worlds implement :class:`DoorWorld`: the rule-based model world
+(:mod:`sensorplan.sim.model_world`) and the pybullet world
+(:mod:`sensorplan.sim.world`, imported only when it is opened).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Protocol
+
+from sensorplan.planner.modules import PurposiveModule
+
+#: The worlds by name, as ``--world`` takes them.
+WORLDS = ("model", "sim")
+
+
+class DoorWorld(Protocol):
+    """A world with a door at angle beta and a robot before it, as the planner and the scenario use it."""
+
+    def variables(self) -> Mapping[str, float]:
+        """The state variables the planner sees (``uncertainty``, metres)."""
+
+    def apply(self, changes: Mapping[str, float]) -> None:
+        """State changes delivered with a module's report."""
+
+    def arrive(self, uncertainty: float) -> None:
+        """The drive from room A is over and the robot is at the door."""
+
+    def modules(self) -> Sequence[PurposiveModule]:
+        """The purposive modules, each with a view of the robot (never the world's truth)."""
+
+    def close(self) -> None:
+        """Release what the world holds (a pybullet connection)."""
+
+
+def open_world(world: str, beta: float, uncertainty: float, seed: int = 0) -> DoorWorld:
+    """The world named ``world`` with a door at ``beta`` degrees, for a robot arriving with ``uncertainty`` m."""
+    if world == "model":
+        from .model_world import ModelWorld
+
+        return ModelWorld.at_door(beta, uncertainty, seed)
+    if world == "sim":
+        from .world import World
+
+        return World.at_door(beta, uncertainty, seed)
+    raise ValueError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
