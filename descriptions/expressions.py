@@ -244,32 +244,27 @@ def _suggest(name: str, known: frozenset[str] | set[str]) -> str:
     return f" (did you mean {close[0]}?)" if close else ""
 
 
-_NAMESPACES: dict[tuple[int, frozenset[str]], tuple[dict, dict]] = {}
+def namespace(symbols: frozenset[str] | set[str] = frozenset(),
+              functions: Mapping[str, Callable[..., object]] | None = None) -> dict[str, object]:
+    """The names expressions are evaluated among: constants, functions, a file's own, its symbols.
 
-
-def _namespace(symbols: frozenset[str], functions: dict[str, Callable[..., object]]) -> dict[str, object]:
-    """The names an expression is evaluated among, shared by all of one file's expressions."""
-    key = (id(functions), symbols)
-    cached = _NAMESPACES.get(key)
-    if cached is not None and cached[0] is functions:
-        return cached[1]
-    if len(_NAMESPACES) > 64:
-        _NAMESPACES.clear()
-    own = {name: _floats(f) for name, f in functions.items()}
-    namespace = {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **own, **{s: s for s in symbols}}
-    _NAMESPACES[key] = (functions, namespace)
-    return namespace
+    Made once per file by the loader and shared by all of that file's expressions.
+    """
+    own = {name: _floats(f) for name, f in (functions or {}).items()}
+    return {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **own, **{s: s for s in symbols}}
 
 
 def compile_expression(
     expr: Expression,
     symbols: frozenset[str] | set[str] = frozenset(),
     functions: Mapping[str, Callable[..., object]] | None = None,
+    names_in: Mapping[str, object] | None = None,
 ) -> Expression:
     """Check and compile ``expr``; return it with ``evaluate`` and ``names`` set.
 
     ``symbols`` are declared names that stand for themselves; ``functions`` are a
-    trusted file's own functions.  ``evaluate(variables, prob=None)`` returns a
+    trusted file's own functions; ``names_in`` is the :func:`namespace` of the file,
+    made once for all its expressions (default: made here).  ``evaluate(variables, prob=None)`` returns a
     float, and ``evaluate_in(env)`` the same from one prepared mapping (the hot
     path: variables plus ``prob``).  ``names`` are the state variables it needs (plus
     ``prob`` when it asks for beliefs, and any file function it calls, which may read
@@ -296,7 +291,7 @@ def compile_expression(
     free, called = _prepare(tree, expr, callables)
     variables = frozenset(n for n in free if n not in CONSTANTS and n not in symbols)
     compiled_code: list = []  # compiled on first use: checking is what loading needs
-    namespace = _namespace(symbols, functions)
+    scope = namespace(symbols, functions) if names_in is None else names_in
     depends = variables | ({"prob"} & called) | {n for n in called if n in functions}
 
     def fail(message: str) -> DescriptionError:
@@ -307,7 +302,7 @@ def compile_expression(
         if not compiled_code:
             compiled_code.append(compile(tree, f"<{expr.where}>", "eval"))
         try:
-            result = eval(compiled_code[0], namespace, env)  # noqa: S307 - checked AST, no builtins
+            result = eval(compiled_code[0], scope, env)  # noqa: S307 - checked AST, no builtins
         except NameError as exc:
             missing = sorted(n for n in variables if n not in env)
             if missing:
@@ -342,7 +337,7 @@ def compile_expression(
         return evaluate_in(values if prob is None else {**values, "prob": prob})
 
     return replace(expr, evaluate=evaluate, evaluate_in=evaluate_in, names=frozenset(depends),
-                   compiled=(tree.body, namespace))
+                   compiled=(tree.body, scope))
 
 
 def evaluate_group(exprs: Sequence[Expression]) -> Callable[[Mapping[str, object]], list[float]]:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from .code import is_library_source, refuse_untrusted, run_code
 from .errors import DescriptionError, Given, Problem
-from .expressions import compile_expression
+from .expressions import compile_expression, namespace
 from .model import DescriptionFile, Expression, ModuleModel, Sensor, Task
 from .parser import parse_text
 from .source import read_source
@@ -63,10 +63,11 @@ class Descriptions:
 def _compile_file(file: DescriptionFile, symbols: frozenset[str],
                   functions: dict[str, Callable[..., object]]) -> tuple[DescriptionFile, list[Problem]]:
     problems: list[Problem] = []
+    scope = namespace(symbols, functions)
 
     def compiled(expr: Expression) -> Expression:
         try:
-            return compile_expression(expr, symbols, functions)
+            return compile_expression(expr, symbols, functions, scope)
         except DescriptionError as exc:
             problems.extend(exc.problems)
             return compile_expression(Expression("0", expr.where, head=expr.head))

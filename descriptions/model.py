@@ -87,6 +87,11 @@ class Task:
     utilities: Mapping[tuple[str, str], Expression]
     priors: Mapping[str, Expression]
     where: Location
+    #: The module names as a set, made at construction.
+    modules_set: frozenset[str] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "modules_set", frozenset(m.text for m in self.modules))
 
     def action_names(self) -> tuple[str, ...]:
         return tuple(a.text for a in self.actuator_actions)
@@ -98,12 +103,8 @@ class Task:
         return tuple(m.text for m in self.modules)
 
     def module_set(self) -> frozenset[str]:
-        """The module names as a set (made once)."""
-        names = self.__dict__.get("_module_set")
-        if names is None:
-            names = frozenset(m.text for m in self.modules)
-            object.__setattr__(self, "_module_set", names)
-        return names
+        """The module names as a set."""
+        return self.modules_set
 
 
 @dataclass(frozen=True)
@@ -138,27 +139,31 @@ class ModuleModel:
         return None
 
 
+def _seconds(t: object) -> str:
+    """A time asked for as the label spells it; a module's malformed time is shown, not raised on."""
+    return format(t, "g") if isinstance(t, (int, float)) else repr(t)[:40]
+
+
 @dataclass(frozen=True)
 class Request:
     """R = {Omega, t, M} (6.3): the sensors with the seconds asked for each, and the model."""
 
     model: str
     times: Mapping[str, float]
+    #: The command-line spelling, made at construction (see :meth:`label`).
+    text: str = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "times", MappingProxyType(dict(self.times)))
+        object.__setattr__(self, "text", f"{self.model}:" + "+".join(f"{s}={_seconds(t)}" for s, t in self.times.items()))
 
     @property
     def sensors(self) -> tuple[str, ...]:
         return tuple(self.times)
 
     def label(self) -> str:
-        """``MODEL:SENSOR=SECONDS+SENSOR=SECONDS``, the command-line spelling (made once)."""
-        text = self.__dict__.get("_label")
-        if text is None:
-            text = self.model + ":" + "+".join(f"{s}={t:g}" for s, t in self.times.items())
-            object.__setattr__(self, "_label", text)
-        return text
+        """``MODEL:SENSOR=SECONDS+SENSOR=SECONDS``, the command-line spelling."""
+        return self.text
 
 
 @dataclass(frozen=True)
