@@ -104,11 +104,11 @@ def run(args: argparse.Namespace) -> int:
             after = ", ".join(f"P({z})={p:.3g}" for z, p in r.beliefs.items())
             change = f"; state {r.changes}" if r.changes else ""
             out.write(f"  -> {r.module} reports {r.report}{change}: {after}\n")
-    r = episode.result
-    eu = ", ".join(f"EU({a})={v:.4g}" for a, v in r.action_values.items())
+    result = episode.result
+    eu = ", ".join(f"EU({a})={v:.4g}" for a, v in result.action_values.items())
     why = {TaskEnd.A0: "acting now beats every request", TaskEnd.TIME_LIMIT: "the task's time limit is up",
-           TaskEnd.CYCLE: "the same grants came round again (cycle)"}[r.end]
-    out.write(f"\n{why}: {r.actuator_action} ({eu})\n")
-    out.write(f"actions: {', '.join(r.actions) or 'none'}; sensing time {r.sensing_time:.2f} s; "
+           TaskEnd.CYCLE: "the same grants came round again (cycle)"}[result.end]
+    out.write(f"\n{why}: {result.actuator_action} ({eu})\n")
+    out.write(f"actions: {', '.join(result.actions) or 'none'}; sensing time {result.sensing_time:.2f} s; "
               f"ended in {episode.exit}\n")
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from sensorplan.planner.grants import Evaluation
 from sensorplan.planner.voi import value_of_information
 
 from .common import add_files, add_task, load_files, task_inputs
@@ -25,6 +26,13 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 def _g(x: float) -> str:
     return f"{x + 0.0:.6g}"
+
+
+def _valued(e: Evaluation) -> tuple[float, float, float]:
+    """EVSI, cost and ratio of a request ``voi`` valued (every one of its requests is)."""
+    if e.evsi is None or e.cost is None or e.ratio is None:
+        raise ValueError(f"{e.request.label()} was not valued")
+    return e.evsi, e.cost, e.ratio
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,9 +58,9 @@ def run(args: argparse.Namespace) -> int:
                                 for m in report.models], right=(3, 4, 5)))
         out.write("\n")
     if report.requests:
-        rows = [(r.request.label(), _g(r.cost), _g(r.evsi), _g(r.ratio),
-                 ">" if r.ratio > report.delta else "<=", _g(report.delta),
-                 "yes" if r.granted else f"no ({r.reason})") for r in report.requests]
+        rows = [(r.request.label(), _g(cost), _g(evsi), _g(ratio), ">" if ratio > report.delta else "<=",
+                 _g(report.delta), "yes" if r.granted else f"no ({r.reason})")
+                for r, (evsi, cost, ratio) in zip(report.requests, map(_valued, report.requests))]
         out.write(format_table(("request", "cost", "EVSI", "ratio (4.4)", "", "Delta", "granted"), rows,
                                right=(1, 2, 3)))
     else:

@@ -24,7 +24,7 @@ from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
 from .errors import DescriptionError, Given, listing, shown
 from .expressions import RESERVED, evaluate_group
 from .loader import Descriptions
-from .model import ModuleModel, Request, Task
+from .model import Location, ModuleModel, Request, Task
 from .validate import SUM_TOLERANCE
 from .variables import Grouping
 
@@ -134,7 +134,7 @@ def _priors(task: Task, grouping: Grouping, state: State) -> dict[str, float]:
                     f"task '{task.name}': no prior for variable '{var.name}' ({', '.join(var.states)}); "
                     f"add a priors block or give {{state}} {var.states[0]}=P"))
             given = {z: task.priors[z].evaluate(state.variables) for z in var.states}
-            where = task.priors[var.states[0]].where
+            where: Location | Given = task.priors[var.states[0]].where
         else:
             where = Given.STATE
         total = sum(given.values())
@@ -356,7 +356,7 @@ def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict | None]:
             for i in index:
                 tables[i] = np.array(rows[i][3]).reshape(len(rows[i][2]), q)
     sensing = [SensoryAction.trusted(label, var.name, reports, table, costs)
-               for (label, var, reports, _, costs), table in zip(rows, tables)]
+               for (label, var, reports, _, costs), table in zip(rows, tables) if table is not None]
     return sensing, (batches if uniform else None)
 
 
@@ -377,7 +377,7 @@ def compile_task(
     >>> d = load_library("lottery")
     >>> c = compile_task(d, "lottery", requests=[Request("loose", {"phone": 1.0})])
     >>> [v.name for v in c.problem.variables], c.problem.actions
-    (['mood'], ('state', 'family'))
+    (['mood'], ('L1', 'L2'))
     """
     return TaskCompiler(descriptions, task_name).compile(state, requests)
 

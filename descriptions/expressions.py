@@ -30,6 +30,7 @@ import ast
 import difflib
 import math
 from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 from dataclasses import replace
 
 import numpy as np
@@ -153,7 +154,7 @@ def _refuse(node: ast.AST, expr: Expression, callables: frozenset[str] | set[str
 
 def _as_float(node: ast.expr, true: float, false: float) -> ast.IfExp:
     """``true if node else false``, placed where ``node`` is."""
-    place = {"lineno": node.lineno, "col_offset": node.col_offset,
+    place: dict[str, Any] = {"lineno": node.lineno, "col_offset": node.col_offset,
              "end_lineno": node.end_lineno, "end_col_offset": node.end_col_offset}
     return ast.IfExp(node, ast.Constant(true, **place), ast.Constant(false, **place), **place)
 
@@ -171,7 +172,7 @@ def _prepare(tree: ast.Expression, expr: Expression,
     """
     names: set[str] = set()
     called: set[str] = set()
-    stack: list[tuple[ast.AST, int]] = [(tree.body, 2)]
+    stack: list[tuple[Any, int]] = [(tree.body, 2)]  # any node: dispatched on its type below
     tree.body = _floated(tree.body)
     while stack:
         node, depth = stack.pop()
@@ -234,7 +235,7 @@ def _floated(node: ast.expr) -> ast.expr:
     kind = type(node)
     if kind is ast.Compare:
         return _as_float(node, 1.0, 0.0)
-    if kind is ast.UnaryOp and type(node.op) is ast.Not:
+    if isinstance(node, ast.UnaryOp) and type(node.op) is ast.Not:
         return _as_float(node.operand, 0.0, 1.0)
     return node
 
@@ -242,6 +243,15 @@ def _floated(node: ast.expr) -> ast.expr:
 def _suggest(name: str, known: frozenset[str] | set[str]) -> str:
     close = difflib.get_close_matches(name, sorted(known), n=1)
     return f" (did you mean {close[0]}?)" if close else ""
+
+
+def _constant(value: float) -> Callable[[Mapping[str, object]], float]:
+    """The evaluator of an expression that depends on nothing: its value, worked out once."""
+
+    def evaluate_in(env: Mapping[str, object]) -> float:
+        return value
+
+    return evaluate_in
 
 
 def namespace(symbols: frozenset[str] | set[str] = frozenset(),
@@ -258,7 +268,7 @@ def compile_expression(
     expr: Expression,
     symbols: frozenset[str] | set[str] = frozenset(),
     functions: Mapping[str, Callable[..., object]] | None = None,
-    names_in: Mapping[str, object] | None = None,
+    names_in: dict[str, object] | None = None,
 ) -> Expression:
     """Check and compile ``expr``; return it with ``evaluate`` and ``names`` set.
 
@@ -327,16 +337,14 @@ def compile_expression(
             raise fail(f"{shown(expr.source)} gives {shown(result)}; expected a finite number")
         return float(result)
 
+    evaluator: Callable[[Mapping[str, object]], float] = evaluate_in
     if not depends:
-        constant = evaluate_in({})
-
-        def evaluate_in(env: Mapping[str, object], _value: float = constant) -> float:  # noqa: F811
-            return _value
+        evaluator = _constant(evaluate_in({}))
 
     def evaluate(values: Mapping[str, float], prob: Callable[[str], float] | None = None) -> float:
-        return evaluate_in(values if prob is None else {**values, "prob": prob})
+        return evaluator(values if prob is None else {**values, "prob": prob})
 
-    return replace(expr, evaluate=evaluate, evaluate_in=evaluate_in, names=frozenset(depends),
+    return replace(expr, evaluate=evaluate, evaluate_in=evaluator, names=frozenset(depends),
                    compiled=(tree.body, scope))
 
 

@@ -8,12 +8,13 @@ given once; duplicate entries; numbers of tokens.  Everything keeps its place.
 
 >>> f = parse_text('%% sensor "vehicle" { 1 "stime" }', "sensors.desc")
 >>> f.sensors[0].name, f.sensors[0].tokens, str(f.sensors[0].where)
-('vehicle', 1, 'sensors.desc:1:4')
+('vehicle', 1, 'sensors.desc:1:11')
 """
 
 from __future__ import annotations
 
 import keyword
+from typing import Any, cast
 from functools import lru_cache
 from importlib.resources import files
 
@@ -88,7 +89,8 @@ def _syntax_problem(exc: UnexpectedInput, path: str, text: str) -> Problem:
         return Problem(where, f"the file ends too early; expected {_describe_expected(set(exc.expected))}")
     where = Location(path, exc.line, exc.column)
     if isinstance(exc, UnexpectedCharacters):
-        char = text[exc.pos_in_stream] if exc.pos_in_stream < len(text) else ""
+        pos = exc.pos_in_stream if exc.pos_in_stream is not None else len(text)
+        char = text[pos] if pos < len(text) else ""
         hint = ""
         if char == '"':
             hint = " (a quoted string must end on the line it starts)"
@@ -102,20 +104,24 @@ def _syntax_problem(exc: UnexpectedInput, path: str, text: str) -> Problem:
 
 
 class _Builder:
-    """Parse tree -> typed model, collecting every problem before raising."""
+    """Parse tree -> typed model, collecting every problem before raising.
+
+    lark's trees are untyped (a child is a token or a subtree); the grammar fixes
+    which each child is, so the leaves take ``Any`` and trust it.
+    """
 
     def __init__(self, path: str) -> None:
         self.path = path
         self.problems: list[Problem] = []
 
-    def at(self, item: Token | Tree, fallback: Token | None = None) -> Location:
+    def at(self, item: Any, fallback: Any = None) -> Location:
         """Where a token, or the first token of a subtree (or ``fallback``'s place), stands."""
         if isinstance(item, Tree):
             token = next(item.scan_values(lambda v: isinstance(v, Token)), fallback)
             if token is None:
                 return Location(self.path, 1, 1)
             item = token
-        return Location(self.path, item.line, item.column)
+        return Location(self.path, item.line or 1, item.column or 1)
 
     def problem(self, where: Location, message: str) -> None:
         self.problems.append(Problem(where, message))
@@ -128,16 +134,16 @@ class _Builder:
             self.problem(self.at(token), f"the name {shown(text)} is too long; at most {MAX_NAME_CHARS} characters")
         return Name(text, self.at(token))
 
-    def label(self, token: Token) -> str:
+    def label(self, token: Any) -> str:
         """A sensor's, task's or model's quoted name, without its quotes."""
         text = str(token)[1:-1]
         if len(text) > MAX_NAME_CHARS:
             self.problem(self.at(token), f"the name {shown(text)} is too long; at most {MAX_NAME_CHARS} characters")
         return text
 
-    def quoted(self, token: Token, head: tuple[Name, ...] = ()) -> Expression:
+    def quoted(self, token: Any, head: tuple[Name, ...] = ()) -> Expression:
         # The expression starts one column after the opening quote.
-        return Expression(str(token)[1:-1], Location(self.path, token.line, token.column + 1), head=head)
+        return Expression(str(token)[1:-1], Location(self.path, token.line or 1, (token.column or 0) + 1), head=head)
 
     def entries(self, block: Tree, spelling: str) -> dict[tuple[str, ...], Expression]:
         """``U( a , z ) = "..."``-like entries by their head names; a repeat is a problem."""
@@ -250,8 +256,8 @@ class _Builder:
         label = self.label(tree.children[0])
         fields = self._fields(tree, "task", label,
                               ("modules", "actuator_actions", "world_states", "delta", "utilities"))
-        empty = Tree("none", [])
-        utilities = self.entries(fields.get("utilities", empty), "U( {} , {} )")
+        empty: Tree[Any] = Tree("none", [])
+        utilities = cast(dict[tuple[str, str], Expression], self.entries(fields.get("utilities", empty), "U( {} , {} )"))
         priors = {k[0]: v for k, v in self.entries(fields.get("priors", empty), "P( {} )").items()}
         delta = fields.get("delta")
         return Task(
@@ -268,8 +274,8 @@ class _Builder:
     def mmodel(self, tree: Tree) -> ModuleModel:
         label = self.label(tree.children[0])
         fields = self._fields(tree, "mmodel", label, ("reports", "world_states", "probs"))
-        empty = Tree("none", [])
-        probs = self.entries(fields.get("probs", empty), "P( {} | {} )")
+        empty: Tree[Any] = Tree("none", [])
+        probs = cast(dict[tuple[str, str], Expression], self.entries(fields.get("probs", empty), "P( {} | {} )"))
         return ModuleModel(
             name=label,
             reports=self.names(fields.get("reports", empty), "report"),

@@ -13,7 +13,7 @@ import difflib
 from collections.abc import Collection, Iterable, Sequence
 
 from .errors import Problem, listing
-from .model import DescriptionFile, Expression, ModuleModel, Name, Task
+from .model import DescriptionFile, Expression, ModuleModel, Name, Sensor, Task
 from .variables import Grouping, group_states
 
 #: Tolerance for constant probabilities to count as summing to 1.
@@ -46,7 +46,7 @@ def _unique_names(files: Sequence[DescriptionFile]) -> list[Problem]:
     for kind, items in (("sensor", [s for f in files for s in f.sensors]),
                         ("task", [t for f in files for t in f.tasks]),
                         ("mmodel", [m for f in files for m in f.models])):
-        first: dict[str, object] = {}
+        first: dict[str, Sensor | Task | ModuleModel] = {}
         for item in items:
             if item.name in first:
                 out.append(Problem(item.where, f"{kind} '{item.name}' is described twice "

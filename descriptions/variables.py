@@ -66,14 +66,14 @@ def group_states(task: Task, models: Sequence[ModuleModel]) -> Grouping:
         if clash is not None:
             other, om = sets[clash]
             problems.append(Problem(m.world_states[0].where, (
-                f"mmodel '{m.name}' groups world states {{{listing(sorted(s, key=order.get))}}} but mmodel "
-                f"'{om.name}' groups {{{listing(sorted(other, key=order.get))}}}; each model's world_states "
+                f"mmodel '{m.name}' groups world states {{{listing(sorted(s, key=order.__getitem__))}}} but mmodel "
+                f"'{om.name}' groups {{{listing(sorted(other, key=order.__getitem__))}}}; each model's world_states "
                 "must be all the values of one variable, so these must be equal or disjoint")))
             continue
         known.add(s)
         owner.update((z, len(sets)) for z in s)
         sets.append((s, m))
-    groups = [tuple(sorted(s, key=order.get)) for s, _ in sets]
+    groups = [tuple(sorted(s, key=order.__getitem__)) for s, _ in sets]
     rest = tuple(z for z in task.state_names() if z not in owner)
     if rest:
         groups.append(rest)

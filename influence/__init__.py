@@ -17,7 +17,8 @@ from typing import TYPE_CHECKING, Any
 #: never pays for pgmpy and networkx.
 _WHERE = {
     "Decision": "diagram", "InfluenceDiagram": "diagram", "UtilityTable": "diagram",
-    "evpi": "information", "evsi": "information", "value_of_observing": "information",
+    "diagram_evpi": "information", "diagram_evsi": "information", "value_of_observing": "information",
+    "evpi": "sensing", "DEFAULT_SEMANTICS": "sensing", "valuation": "sensing",
     "ChanceNetwork": "network", "ChanceVariable": "network",
     "SEMANTICS": "sensing", "Assessment": "sensing", "SensingProblem": "sensing", "SensoryAction": "sensing",
     "StateVariable": "sensing", "action_values": "sensing", "assess": "sensing", "assess_all": "sensing",
@@ -29,7 +30,13 @@ _WHERE = {
     "TooLarge": "limits",
 }
 
-__all__ = sorted(_WHERE)
+__all__ = [
+    "Assessment", "ChanceNetwork", "ChanceVariable", "DEFAULT_SEMANTICS", "Decision", "InfluenceDiagram",
+    "SEMANTICS", "SensingProblem", "SensoryAction", "Solution", "StateVariable", "TooLarge", "UtilityTable",
+    "action_values", "add_chance", "add_decision", "add_terminal", "assess", "assess_all", "decision_tree",
+    "diagram_evpi", "diagram_evsi", "evpi", "fold_back", "meu", "myopic_tree", "new_tree", "optimal_path",
+    "propagate_costs", "solve", "to_influence_diagram", "uninformed", "valuation", "value_of_observing",
+]
 
 
 # ``solve`` is both a submodule and its function: bound here, the function wins.
@@ -51,10 +58,10 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:
     from .diagram import Decision, InfluenceDiagram, UtilityTable
-    from .information import evpi, evsi, value_of_observing
+    from .information import diagram_evpi, diagram_evsi, value_of_observing
     from .limits import TooLarge
     from .network import ChanceNetwork, ChanceVariable
-    from .sensing import (SEMANTICS, Assessment, SensingProblem, SensoryAction, StateVariable, action_values,
+    from .sensing import (DEFAULT_SEMANTICS, SEMANTICS, Assessment, evpi, valuation, SensingProblem, SensoryAction, StateVariable, action_values,
                           assess, assess_all, to_influence_diagram, uninformed)
     from .solve import Solution, meu, solve
     from .trees import (add_chance, add_decision, add_terminal, decision_tree, fold_back, myopic_tree, new_tree,

@@ -94,8 +94,8 @@ def to_bifxml(diagram: InfluenceDiagram, name: str = "sensorplan") -> str:
     for v in diagram.chance_variables:
         cv = net.variable(v)
         definition(v, cv.parents, np.moveaxis(cv.cpt, 0, -1))
-    for d, parents in _decision_parents(diagram).items():
-        definition(d, parents, None)
+    for decision, parents in _decision_parents(diagram).items():
+        definition(decision, parents, None)
     for u in diagram.utilities:
         definition(u.name, u.parents, u.table)
     lines += ["</NETWORK>", "</BIF>"]
@@ -129,8 +129,8 @@ def to_hugin_net(diagram: InfluenceDiagram) -> str:
         cv = net.variable(v)
         head = f"potential ({v} | {' '.join(cv.parents)})" if cv.parents else f"potential ({v})"
         lines += [head, "{", f"    data = {_nested(np.moveaxis(cv.cpt, 0, -1), '           ')};", "}", ""]
-    for d, parents in _decision_parents(diagram).items():
-        head = f"potential ({d} | {' '.join(parents)})" if parents else f"potential ({d})"
+    for decision, parents in _decision_parents(diagram).items():
+        head = f"potential ({decision} | {' '.join(parents)})" if parents else f"potential ({decision})"
         lines += [head, "{", "}", ""]
     for u in diagram.utilities:
         lines += [f"potential ({u.name} | {' '.join(u.parents)})", "{",

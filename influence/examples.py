@@ -217,7 +217,7 @@ class Result:
 def chapter2_results() -> list[Result]:
     """Every figure of chapter 2 recomputed through the engine, beside the paper's value."""
     from . import values
-    from .information import evpi, evsi
+    from .information import diagram_evpi, diagram_evsi
     from .solve import meu
     from .trees import fold_back, propagate_costs
 
@@ -249,14 +249,14 @@ def chapter2_results() -> list[Result]:
     p_upper = d.network.query(["z"], {"lottery": "family"})[0]
     out += [Result("2.6", "P(z1) of the family lottery, mood unknown", 0.28, float(p_upper)),
             Result("2.6", "EU(a_not): play without information", 50.0, meu(d)),
-            Result("2.6", "EU(a_buy): buy Mr Perfect's information", 89.2, meu(d) + evpi(d, ["mood"])),
-            Result("2.6", "worth of perfect information", 39.2, evpi(d, ["mood"]))]
+            Result("2.6", "EU(a_buy): buy Mr Perfect's information", 89.2, meu(d) + diagram_evpi(d, ["mood"])),
+            Result("2.6", "worth of perfect information", 39.2, diagram_evpi(d, ["mood"]))]
 
     p_report, posterior = values.bayes_rule(d.network.query(["mood"]), LOOSE)
     problem = godfather_problem()
     utility = problem.utilities["mood"]
     rounded = float(p_report @ values.report_values(LOOSE_POSTERIOR_ROUNDED.T, utility))
-    loose = evsi(d, mr_loose())
+    loose = diagram_evsi(d, mr_loose())
     out += [Result("2.7", "P(happy)", 0.59, float(p_report[0])),
             Result("2.7", "P(angry)", 0.41, float(p_report[1])),
             Result("2.7", "P(good | happy), table 2.2", 0.95, float(posterior[0, 0])),

@@ -1,5 +1,9 @@
 """The value of information on a general influence diagram (sec. 2.5-2.6).
 
+For the myopic sensing problem of chapter 4, :func:`sensorplan.influence.evpi`
+and :func:`sensorplan.influence.assess` give the same numbers in either semantics;
+here they are computed on any diagram, exactly.
+
 EVPI of a set of chance variables: how much the maximum expected utility grows
 when a decision (by default the first) is taken knowing them.  EVSI of an
 observation: the same for a variable that is only evidence about the state, such
@@ -10,9 +14,9 @@ Example, fig. 2.6-2.7 (the Godfather, Mr Perfect and Mr Loose):
 
 >>> from sensorplan.influence import examples
 >>> d = examples.godfather()
->>> round(evpi(d, ["mood"]), 6)
+>>> round(diagram_evpi(d, ["mood"]), 6)
 39.2
->>> round(evsi(d, examples.mr_loose()), 6)
+>>> round(diagram_evsi(d, examples.mr_loose()), 6)
 27.16
 """
 
@@ -37,7 +41,7 @@ def value_of_observing(
     return meu(informed) - meu(uninformed)
 
 
-def evpi(diagram: InfluenceDiagram, variables: Sequence[str] | None = None, before: str | None = None) -> float:
+def diagram_evpi(diagram: InfluenceDiagram, variables: Sequence[str] | None = None, before: str | None = None) -> float:
     """The expected value of perfect information on ``variables`` (default: all chance).
 
     The variables must not be influenced by decision ``before`` or a later one
@@ -47,7 +51,7 @@ def evpi(diagram: InfluenceDiagram, variables: Sequence[str] | None = None, befo
     return value_of_observing(diagram, chosen, before)
 
 
-def evsi(diagram: InfluenceDiagram, observation: str | ChanceVariable, before: str | None = None) -> float:
+def diagram_evsi(diagram: InfluenceDiagram, observation: str | ChanceVariable, before: str | None = None) -> float:
     """The expected value of sample information of one observation.
 
     ``observation`` is the name of a chance variable of the diagram, or a new

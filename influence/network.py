@@ -28,6 +28,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -268,6 +269,7 @@ class ChanceNetwork:
         if not observed:
             return False
         settings = {n: s for n, s in evidence.items() if n in self._interventions}
+        assert self._inference is not None, "the pgmpy inference is made when the network is"
         factor = self._inference.query(observed, evidence=settings or None, joint=True, show_progress=False)
         index = tuple(list(factor.state_names[n]).index(evidence[n]) for n in factor.variables)
         return not factor.values[index] > 0
@@ -285,7 +287,7 @@ class ChanceNetwork:
         shape = tuple(self.card(n) for n in names)
         if not self._order:
             return np.ones(shape)
-        operands: list[object] = []
+        operands: list[Any] = []  # einsum's interleaved form: table, axes, table, axes, ...
         used: set[int] = set()
         for name in self._order:
             v = self._variables[name]

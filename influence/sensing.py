@@ -160,8 +160,8 @@ class SensingProblem:
             if not np.all(np.isfinite(table)):
                 raise ValueError(f"variable {name!r}: the utilities have a NaN or infinite entry")
         for v in self.variables:
-            table = tables.get(v.name)
-            if table is None or table.shape != (len(self.actions), len(v.states)):
+            given = tables.get(v.name)
+            if given is None or given.shape != (len(self.actions), len(v.states)):
                 raise ValueError(
                     f"variable {v.name!r}: utilities need shape ({len(self.actions)}, {len(v.states)})"
                 )
@@ -221,7 +221,8 @@ class Assessment:
 def action_values(problem: SensingProblem) -> np.ndarray:
     """EU(a) = sum_v sum_z P(z) U_v(a, z) for every actuator action (eq. 2.3)."""
     return sum(
-        values.expected_utilities(v.prior, problem.utilities[v.name]) for v in problem.variables
+        (values.expected_utilities(v.prior, problem.utilities[v.name]) for v in problem.variables),
+        start=np.zeros(len(problem.actions)),
     )
 
 

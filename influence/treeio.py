@@ -26,9 +26,16 @@ def to_node_link(tree: nx.DiGraph) -> dict[str, Any]:
     return nx.node_link_data(tree, edges="edges")
 
 
+def _directed(graph: nx.Graph) -> nx.DiGraph:
+    """``graph``, checked to be directed as every decision tree is."""
+    if not isinstance(graph, nx.DiGraph):
+        raise ValueError("a decision tree is a directed graph; this one is undirected")
+    return graph
+
+
 def from_node_link(data: dict[str, Any]) -> nx.DiGraph:
     """The inverse of :func:`to_node_link`."""
-    return nx.node_link_graph(data, directed=True, multigraph=False, edges="edges")
+    return _directed(nx.node_link_graph(data, directed=True, multigraph=False, edges="edges"))
 
 
 def to_json(tree: nx.DiGraph) -> str:
@@ -41,7 +48,7 @@ def to_graphml(tree: nx.DiGraph) -> str:
 
 def read_graphml(path: str | Path) -> nx.DiGraph:
     """A tree written by :func:`to_graphml`, with integer node ids."""
-    tree = nx.read_graphml(path, node_type=int)
+    tree = _directed(nx.read_graphml(path, node_type=int))
     tree.graph["root"] = int(tree.graph["root"])
     return tree
 
@@ -75,7 +82,7 @@ def to_dot(tree: nx.DiGraph) -> str:
     lines.append('  node [fontname="Helvetica"];')
     lines.append('  edge [fontname="Helvetica", fontsize="10"];')
     for node, data in tree.nodes(data=True):
-        hints: dict[str, object] = {"shape": _SHAPES.get(data.get("kind"), "ellipse")}
+        hints: dict[str, object] = {"shape": _SHAPES.get(str(data.get("kind")), "ellipse")}
         if "value" in data:
             hints["xlabel"] = f"{data['value']:.6g}"
         lines.append(f"  {node} [{_dot_attributes({**data, **hints})}];")

@@ -51,7 +51,7 @@ KINDS = (DECISION, CHANCE, TERMINAL)
 # -- building by hand ---------------------------------------------------------------
 def new_tree(name: str = "") -> nx.DiGraph:
     """An empty decision tree."""
-    tree = nx.DiGraph(name=name)
+    tree: nx.DiGraph = nx.DiGraph(name=name)
     tree.graph["root"] = -1
     return tree
 
@@ -156,8 +156,8 @@ def fold_back(tree: nx.DiGraph) -> float:
             scores = [tree.nodes[v]["value"] - tree.edges[u, v]["cost"] for u, v in out]
             best = int(np.argmax(scores))
             data["value"] = float(scores[best])
-        for i, e in enumerate(out):
-            tree.edges[e]["optimal"] = i == best
+        for i, edge in enumerate(out):
+            tree.edges[edge]["optimal"] = i == best
     return float(tree.nodes[tree.graph["root"]]["value"])
 
 
@@ -203,7 +203,7 @@ def optimal_path(tree: nx.DiGraph) -> list[str]:
     labels = []
     node = tree.graph["root"]
     while tree.nodes[node]["kind"] == DECISION:
-        chosen = [v for _, v, o in tree.out_edges(node, data="optimal") if o]
+        chosen = [v for v in tree.successors(node) if tree.edges[node, v].get("optimal")]
         if not chosen:
             break
         labels.append(tree.edges[node, chosen[0]]["label"])

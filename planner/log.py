@@ -20,7 +20,8 @@ class EventLog:
     def __init__(self, sink: TextIO | str | Path | None = None) -> None:
         self.records: list[dict[str, Any]] = []
         self._own = isinstance(sink, (str, Path))
-        self._stream: TextIO | None = open(sink, "w", encoding="utf-8") if self._own else sink  # noqa: SIM115
+        self._stream: TextIO | None = (open(sink, "w", encoding="utf-8")  # noqa: SIM115 - closed by close()
+                                       if isinstance(sink, (str, Path)) else sink)
         self._listeners: list[Callable[[dict[str, Any]], None]] = []
 
     def listen(self, listener: Callable[[dict[str, Any]], None]) -> None:

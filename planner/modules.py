@@ -75,7 +75,14 @@ class Link:
 
 
 class PurposiveModule(Protocol):
-    name: str
+    """What the planner needs of a module: its name and the protocol's six methods.
+
+    :func:`sensorplan.planner.conformance.check_module` checks that a module keeps it.
+    """
+
+    @property
+    def name(self) -> str:
+        """The module's name, as the task lists it."""
 
     def start(self, link: Link) -> None:
         """The task wants this module's services; it may request sensors from now on."""

@@ -138,7 +138,8 @@ def calibrate(module: str, runs: int, seed: int = 0, progress: Callable[[int], N
                 samples.append((outcome[0], outcome[1], b))
             if progress:
                 progress(len(samples))
-    return Calibration(module, spec, samples, *_estimate(spec, samples), shipped_table(spec))
+    table, counts = _estimate(spec, samples)
+    return Calibration(module, spec, samples, table, counts, shipped_table(spec))
 
 
 def _estimate(spec: Spec, samples: Sequence[tuple[str, str, int]]):

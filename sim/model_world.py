@@ -120,31 +120,31 @@ class ModelRobot:
     and reach a module only through a sensor reading.
     """
 
-    __slots__ = ("_ModelRobot__world",)
+    __slots__ = ("_world",)
 
     def __init__(self, world: ModelWorld) -> None:
-        self.__world = world
+        self._world = world
 
     @property
     def uncertainty(self) -> float:
         """The robot's positional uncertainty in metres (its belief)."""
-        return self.__world.uncertainty
+        return self._world.uncertainty
 
     @property
     def geometry(self) -> DoorGeometry:
         """The a-priori map of the doorway."""
-        return self.__world.geometry
+        return self._world.geometry
 
     def stripe_reading(self) -> float:
         """The angle in degrees of the longest stripe segment (C.4): the door's, or the wall's beside it."""
-        w = self.__world
+        w = self._world
         noise = float(w.rng.uniform(-READING_ERROR_DEG, READING_ERROR_DEG))
         seen = w.beta if w.true_error < SEES_DOOR_BELOW else 0.0
         return max(0.0, seen + noise)
 
     def ping(self) -> bool:
         """Fire the sonars at the door: True when a closed door echoes (D.3)."""
-        w = self.__world
+        w = self._world
         w.pinged = True
         return w.beta <= PINGER_HEARS_UP_TO_DEG
 
@@ -153,6 +153,7 @@ class ModelFinder(AskingModule):
     """The door finder (appendix B): a pose fix within its range."""
 
     facts = FINDER
+    robot: ModelRobot
     RANGE = 0.50   # metres (B.5)
     FIXED = 0.05   # metres: the uncertainty after a fix, under B.5's 10 cm
 
@@ -166,6 +167,7 @@ class ModelBetaEstimator(AskingModule):
     """The beta estimator (appendix C): the longest stripe's angle, or the wall's."""
 
     facts = BETA_EST
+    robot: ModelRobot
 
     def work(self) -> tuple[str, dict[str, float]]:
         return ("shut" if door_closed(self.robot.stripe_reading()) else "up"), {}
@@ -175,6 +177,7 @@ class ModelPinger(AskingModule):
     """The door pinger (appendix D): a daemon with one ping per door."""
 
     facts = PINGER
+    robot: ModelRobot
 
     def __init__(self, robot: ModelRobot) -> None:
         super().__init__(robot)

@@ -89,7 +89,7 @@ def camera_image(world: World, path: str | Path, striper: LineStriper = LineStri
                                          physicsClientId=world.client)
     image = np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))
     fig = Figure(figsize=(width / 100, height / 100), dpi=100)
-    ax = fig.add_axes([0, 0, 1, 1])
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
     ax.imshow(image)
     ax.set_axis_off()
     fig.savefig(path, dpi=100)

@@ -18,51 +18,51 @@ from .world import DoorwaySpec, PoseBelief, RobotSpec, SetPoint, World
 class Robot:
     """A module's view of the robot in a pybullet :class:`World`."""
 
-    __slots__ = ("_Robot__world",)
+    __slots__ = ("_world",)
 
     def __init__(self, world: World) -> None:
-        self.__world = world
+        self._world = world
 
     # -- the a-priori map and the robot's own build ---------------------------------------
     @property
     def doorway(self) -> DoorwaySpec:
         """The model of the doorway (B.2: known "exactly")."""
-        return self.__world.doorway
+        return self._world.doorway
 
     @property
     def build(self) -> RobotSpec:
         """The robot's dimensions and odometry noise figures."""
-        return self.__world.robot
+        return self._world.robot
 
     # -- the belief -----------------------------------------------------------------------
     @property
     def belief(self) -> PoseBelief:
         """The pose estimate and its covariance (the module may correct them, as the finder does)."""
-        return self.__world.belief
+        return self._world.belief
 
     def fix(self, mean: np.ndarray, cov: np.ndarray) -> None:
         """Replace the belief at once (B.3's "update vehicle position")."""
-        self.__world.fix(mean, cov)
+        self._world.fix(mean, cov)
 
     def fix_with_report(self, mean: np.ndarray, cov: np.ndarray) -> None:
         """Replace the belief when the module's report is taken in (the change it reports)."""
-        self.__world.pending_fix = (np.asarray(mean, dtype=float), np.asarray(cov, dtype=float))
+        self._world.pending_fix = (np.asarray(mean, dtype=float), np.asarray(cov, dtype=float))
 
     # -- odometry ------------------------------------------------------------------------
     def turn_to(self, heading: float) -> None:
-        self.__world.turn_to(heading)
+        self._world.turn_to(heading)
 
     def drive(self, distance: float) -> float:
-        return self.__world.drive(distance)
+        return self._world.drive(distance)
 
     def follow(self, setpoints: list[SetPoint]) -> int:
-        return self.__world.follow(setpoints)
+        return self._world.follow(setpoints)
 
     # -- sensors ------------------------------------------------------------------------
     def sonar_ranges(self, ring: SonarRing) -> np.ndarray:
         """One range per sonar of ``ring``, in metres, with noise (B.2)."""
-        return ring.scan(self.__world)
+        return ring.scan(self._world)
 
     def stripe_image(self, striper: LineStriper) -> list[np.ndarray]:
         """The pixels the line striper's planes light, per plane (C.2)."""
-        return striper.image(self.__world)
+        return striper.image(self._world)

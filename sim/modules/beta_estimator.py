@@ -41,9 +41,9 @@ def centre_stripe(pixels: np.ndarray, column: float = COLUMN_BIN) -> np.ndarray:
     bins = np.round(pixels[:, 1] / column).astype(int)
     seeds = []
     for b in np.unique(bins):
-        column = pixels[bins == b]
-        if len(column) == 3:
-            seeds.append(column[np.argsort(column[:, 0])[1]])
+        cells = pixels[bins == b]
+        if len(cells) == 3:
+            seeds.append(cells[np.argsort(cells[:, 0])[1]])
     return np.array(seeds).reshape(-1, 2)
 
 

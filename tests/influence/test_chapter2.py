@@ -6,8 +6,8 @@ import pytest
 from sensorplan.influence import (
     assess,
     decision_tree,
-    evpi,
-    evsi,
+    diagram_evpi,
+    diagram_evsi,
     fold_back,
     meu,
     myopic_tree,
@@ -65,8 +65,8 @@ def test_fig_2_6_perfect_information_is_worth_39_2():
     assert d.network.query(["z"], {"lottery": "family"}) == pytest.approx([0.28, 0.72])
     assert meu(d) == pytest.approx(50.0)
     assert solve(d).action(d, "lottery") == "state"
-    assert evpi(d, ["mood"]) == pytest.approx(39.2)
-    assert evsi(d, examples.mr_perfect()) == pytest.approx(39.2)
+    assert diagram_evpi(d, ["mood"]) == pytest.approx(39.2)
+    assert diagram_evsi(d, examples.mr_perfect()) == pytest.approx(39.2)
     tree = examples.information_tree(examples.mr_perfect())
     assert _branch_values(tree, tree.graph["root"]) == pytest.approx({"a_not": 50.0, "a_buy": 89.2})
     assert optimal_path(tree)[0] == "a_buy"
@@ -74,10 +74,10 @@ def test_fig_2_6_perfect_information_is_worth_39_2():
 
 def test_fig_2_7_mr_loose_exact_value_and_the_papers_rounded_77_26():
     d = examples.godfather()
-    exact = meu(d) + evsi(d, examples.mr_loose())
+    exact = meu(d) + diagram_evsi(d, examples.mr_loose())
     # Exact from table 2.1: 0.7*0.8*400 - 0.59*... = 77.16, so Mr Loose is worth 27.16.
     assert exact == pytest.approx(77.16, abs=1e-12)
-    assert evsi(d, examples.mr_loose()) == pytest.approx(27.16, abs=1e-12)
+    assert diagram_evsi(d, examples.mr_loose()) == pytest.approx(27.16, abs=1e-12)
     # The paper's 77.26 comes from table 2.2 rounded to two decimals.
     p_report, posterior = values.bayes_rule(np.array([0.7, 0.3]), examples.LOOSE)
     assert np.round(posterior.T, 2) == pytest.approx(examples.LOOSE_POSTERIOR_ROUNDED)

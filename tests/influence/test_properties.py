@@ -11,7 +11,7 @@ from sensorplan.influence import (
     action_values,
     assess,
     assess_all,
-    evsi,
+    diagram_evsi,
     meu,
     to_influence_diagram,
 )
@@ -125,8 +125,8 @@ def test_evsi_never_negative_on_raw_tables(q, n, data):
 @given(st.integers(0, 10_000))
 def test_general_evsi_is_bounded_by_evpi_of_the_reported_variable(seed):
     from support.random_diagrams import random_case
-    from sensorplan.influence import evpi
+    from sensorplan.influence import diagram_evpi
 
     case = random_case(seed)
-    gain = evsi(case.diagram, case.report)
-    assert -TOL <= gain <= evpi(case.diagram, [case.report.parents[0]]) + TOL
+    gain = diagram_evsi(case.diagram, case.report)
+    assert -TOL <= gain <= diagram_evpi(case.diagram, [case.report.parents[0]]) + TOL

@@ -2,7 +2,7 @@
 
 import pytest
 
-from sensorplan.influence import evsi, meu, solve, to_influence_diagram
+from sensorplan.influence import diagram_evsi, meu, solve, to_influence_diagram
 from sensorplan.influence import examples
 from support.pyagrum_bridge import pyagrum_meu
 from support.random_diagrams import random_case
@@ -18,7 +18,7 @@ def test_meu_and_evsi_agree_with_pyagrum_on_random_diagrams(seed):
     informed = d.with_observation([case.report.name], extra=[case.report])
     uninformed = d.with_observation([], extra=[case.report])
     theirs = pyagrum_meu(informed) - pyagrum_meu(uninformed)
-    assert evsi(d, case.report) == pytest.approx(theirs, abs=1e-9)
+    assert diagram_evsi(d, case.report) == pytest.approx(theirs, abs=1e-9)
 
 
 def test_random_diagrams_cover_several_decisions_and_action_counts():
