@@ -88,7 +88,15 @@ def load(paths: Iterable[str | Path], trust: bool = False) -> Descriptions:
 
     Files in the shipped library are trusted; others only with ``trust=True``.
     Code in an untrusted file is refused before any of it runs.  The work is
-    linear in the size of the files.
+    linear in the size of the files.  Every problem found is raised at once, as
+    one :class:`~sensorplan.descriptions.errors.DescriptionError` with a
+    ``FILE:LINE:COL`` line each.
+
+    Examples
+    --------
+    >>> d = load(library_files("lottery"))
+    >>> sorted(d.tasks), sorted(d.models)
+    (['lottery'], ['loose', 'perfect'])
     """
     # Parsing makes millions of small objects and no reference cycles worth
     # collecting; the cyclic collector would rescan them all again and again.

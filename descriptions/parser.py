@@ -55,7 +55,23 @@ def _parser() -> Lark:
 
 
 def parse_text(text: str, path: str) -> DescriptionFile:
-    """Parse one description file's text; raise :class:`DescriptionError` if it is broken."""
+    """Parse one description file's text; raise :class:`DescriptionError` if it is broken.
+
+    Only what one file can show is checked here; :func:`~sensorplan.descriptions.loader.load`
+    checks files against each other.
+
+    Examples
+    --------
+    >>> f = parse_text('%% sensor "arm" { 2 "stime * 3" }', "arm.desc")
+    >>> s = f.sensors[0]
+    >>> s.name, s.tokens, s.cost.source, str(s.cost.where)
+    ('arm', 2, 'stime * 3', 'arm.desc:1:22')
+    >>> try:
+    ...     parse_text('%% sensor "arm" { two "stime" }', "arm.desc")
+    ... except DescriptionError as error:
+    ...     print(error)
+    arm.desc:1:19: unexpected 'two'; expected a number
+    """
     if not text.strip():
         raise DescriptionError.at(Location(path, 1, 1), "the file is empty; expected a sensor, task or module description")
     try:

@@ -250,7 +250,17 @@ def assess(
     problem: SensingProblem, action: str | SensoryAction, semantics: Semantics = DEFAULT_SEMANTICS,
     cost_rule: CostRule = CostRule.SUM,
 ) -> Assessment:
-    """The value of one sensory action under ``semantics``, its cost combined by ``cost_rule``."""
+    """The value of one sensory action under ``semantics``, its cost combined by ``cost_rule``.
+
+    Examples
+    --------
+    Mr Loose on the Godfather's mood (sec. 2.6, table 2.1), at a cost of 1:
+
+    >>> from sensorplan.influence import examples
+    >>> a = assess(examples.godfather_problem(), "loose")
+    >>> round(a.evsi, 6), round(a.eu_informed, 6), round(a.ratio, 6)
+    (27.16, 77.16, 27.16)
+    """
     check_semantics(semantics)
     s = action if isinstance(action, SensoryAction) else problem.sensory_action(action)
     var = problem.variable(s.variable)
@@ -309,6 +319,13 @@ def valuation(problem: SensingProblem, semantics: Semantics = DEFAULT_SEMANTICS,
     """EVSI of every sensory action, vectorised per variable (the planner's hot path).
 
     ``batches`` are the problem's tables already stacked (:func:`stack_batches`).
+
+    Examples
+    --------
+    >>> from sensorplan.influence import examples
+    >>> v = valuation(examples.godfather_problem(cost_perfect=2.0))
+    >>> v.names, v.evsi.round(6).tolist(), v.ratio.round(6).tolist()
+    (('perfect', 'loose'), [39.2, 27.16], [19.6, 27.16])
     """
     check_semantics(semantics)
     m = len(problem.sensing)
@@ -345,6 +362,14 @@ def evpi(
     utilities only), the bound that the ``paper`` EVSI of any single report on it
     stays under.  The two agree for one variable.  (For a general influence
     diagram, see :func:`sensorplan.influence.information.diagram_evpi`.)
+
+    Examples
+    --------
+    Knowing the Godfather's mood is worth 39.2 (sec. 2.6):
+
+    >>> from sensorplan.influence import examples
+    >>> round(evpi(examples.godfather_problem()), 6)
+    39.2
     """
     check_semantics(semantics)
     chosen = [problem.variable(n) for n in (variables if variables is not None else

@@ -51,9 +51,15 @@ class Solution:
 def solve(diagram: InfluenceDiagram) -> Solution:
     """Maximum expected utility and optimal policies of ``diagram`` (exact).
 
+    Examples
+    --------
+    NN's two lotteries (fig. 2.2) and the Godfather's mood (fig. 2.6):
+
     >>> from sensorplan.influence import examples
     >>> round(solve(examples.two_lotteries()).meu, 6)
     206.0
+    >>> round(solve(examples.godfather()).meu, 6)
+    50.0
     """
     decisions = [d.name for d in diagram.decisions]
     axes_names = decisions + list(diagram.chance_variables)

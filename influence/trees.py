@@ -119,6 +119,17 @@ def fold_back(tree: nx.DiGraph) -> float:
     scores the branch marked ``uninformed`` by the node's ``delta`` (eq. 4.3);
     its value is the chosen child's value, costs not subtracted (sec. 4.3: the
     ratio needs no common currency of utility and cost).
+
+    Examples
+    --------
+    >>> tree = new_tree()
+    >>> root = add_decision(tree, "buy?")
+    >>> chance = add_chance(tree, "lottery", root, branch="buy", cost=10.0)
+    >>> _ = add_terminal(tree, 100.0, chance, branch="win", probability=0.5)
+    >>> _ = add_terminal(tree, 20.0, chance, branch="lose", probability=0.5)
+    >>> _ = add_terminal(tree, 0.0, root, branch="keep the money")
+    >>> fold_back(tree), optimal_path(tree)
+    (50.0, ['buy'])
     """
     for node in _post_order(tree):
         data = tree.nodes[node]
@@ -220,6 +231,13 @@ def decision_tree(diagram: InfluenceDiagram) -> nx.DiGraph:
     zero the conditionals are undefined and are drawn uniform (they carry no
     weight).  The size is the product of all the variables' state counts: meant
     for small diagrams.
+
+    Examples
+    --------
+    >>> from sensorplan.influence import examples
+    >>> tree = decision_tree(examples.two_lotteries())
+    >>> tree.number_of_nodes(), round(tree.nodes[tree.graph["root"]]["value"], 6), optimal_path(tree)
+    (7, 206.0, ['a2'])
     """
     decisions = [d.name for d in diagram.decisions]
     chance = list(diagram.chance_variables)
@@ -285,6 +303,13 @@ def myopic_tree(
     carries only its own variable's states and utilities (fig. 4.4); under
     ``joint`` every branch carries all variables.  With several variables a state
     node branches over their combinations.  Returned folded back.
+
+    Examples
+    --------
+    >>> from sensorplan.influence import examples
+    >>> tree = myopic_tree(examples.godfather_problem())
+    >>> optimal_path(tree), round(tree.nodes[tree.graph["root"]]["value"], 6)
+    (['perfect'], 89.2)
     """
     sensing.check_semantics(semantics)
     if criterion not in ("ratio", "cost"):

@@ -17,6 +17,8 @@ from .clock import Clock
 
 @dataclass(frozen=True)
 class BusDriver:
+    """When to stop collecting requests and plan (fig. 5.1): T for the first, Delta t between the rest."""
+
     first_timeout: float = 1.0  # T
     gap: float = 0.25           # Delta t
 

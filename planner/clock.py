@@ -25,6 +25,8 @@ from typing import Any, Protocol
 
 
 class Clock(Protocol):
+    """What the planner and modules need of time: now, delayed posts, waiting for the next event."""
+
     def now(self) -> float:
         """Seconds since the clock started."""
 

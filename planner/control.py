@@ -139,7 +139,24 @@ class TaskResult:
 
 
 class TaskControl:
-    """One run of one planning-level task."""
+    """One run of one planning-level task (fig. 4.3) with its modules, in a world, on a clock.
+
+    Examples
+    --------
+    The door task in the model world, at a small uncertainty:
+
+    >>> import asyncio
+    >>> from sensorplan.descriptions import load_library
+    >>> from sensorplan.planner.clock import SimulatedClock
+    >>> from sensorplan.sim.model_world import ModelWorld
+    >>> world = ModelWorld(beta=90.0, uncertainty=0.05)
+    >>> control = TaskControl(load_library("door"), "door_traverser", world.modules(), world, SimulatedClock())
+    >>> result = asyncio.run(control.run())
+    >>> result.actions, result.actuator_action, len(result.cycles)
+    (['pinger', 'beta_est'], 'go', 3)
+    >>> [(e.request.model, e.reason) for e in result.cycles[0].evaluations]
+    [('finder_sonars', 'below delta'), ('beta_est_linestriper', 'sonars taken'), ('pinger_sonars', 'granted')]
+    """
 
     def __init__(self, descriptions: Descriptions, task: str, modules: Sequence[PurposiveModule], world: World,
                  clock: Clock, log: EventLog | None = None, config: PlannerConfig = PlannerConfig()) -> None:

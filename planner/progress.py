@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 @dataclass
 class ProgressWatch:
+    """The three safety devices of sec. 5.3 for one task: grants per module, cycles, and time."""
+
     grant_limit: int | None = 1
     time_limit: float = 3600.0
     repeats: int = 3

@@ -25,6 +25,8 @@ from .grants import value_requests
 
 @dataclass(frozen=True)
 class SweepPoint:
+    """One value of the swept variable: Delta there, and each module's best ratio (eq. 4.4)."""
+
     value: float
     delta: float
     ratios: dict[str, float]
@@ -62,7 +64,21 @@ def sweep(
     base: State = State(),
     semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
 ) -> list[SweepPoint]:
-    """One :class:`SweepPoint` per value; ratios keyed by purposive module."""
+    """One :class:`SweepPoint` per value; ratios keyed by purposive module.
+
+    ``var`` is a state variable or a world state (a belief); ``requests_at(value)``
+    gives the requests the modules would make there.
+
+    Examples
+    --------
+    Mr Loose is worth most where the mood is least certain for NN's choice:
+
+    >>> from sensorplan.descriptions import load_library
+    >>> points = sweep(load_library("lottery"), "lottery", "mood_good", [0.5, 0.7, 0.9],
+    ...                lambda value: [Request("loose", {"phone": 1.0})])
+    >>> [(p.value, round(p.ratios["loose"], 4)) for p in points]
+    [(0.5, 15.4), (0.7, 27.16), (0.9, 2.52)]
+    """
     task = descriptions.task(task_name)
     compiler = TaskCompiler(descriptions, task_name)
     out = []

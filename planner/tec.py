@@ -20,6 +20,8 @@ Task = Callable[[], Awaitable[str]]
 
 @dataclass
 class TaskStateMachine:
+    """A task state machine (fig. 4.1): tasks as states, their ending events as transitions."""
+
     name: str
     states: Mapping[str, Task]
     transitions: Mapping[tuple[str, str], str]

@@ -21,6 +21,13 @@ from .grants import Evaluation, grant_round
 
 @dataclass(frozen=True)
 class ModelValue:
+    """A module model's value (eq. 4.2) without its cost: its EVSI, and the EUs it is the difference of.
+
+    ``eu_baseline`` is EU(A_0) over the variables the semantics asks for: in
+    ``paper`` semantics the model's own variable only, so it may be far below the
+    task's EU(A_0) over all variables.
+    """
+
     model: str
     module: str
     variable: str
@@ -31,6 +38,13 @@ class ModelValue:
 
 @dataclass(frozen=True)
 class VoiReport:
+    """Everything ``sensorplan voi`` shows for a task in a state (sec. 3.3, 4.2-4.4).
+
+    The beliefs, EU(a) of every actuator action and the action taken now, the EVPI
+    of all variables (and of each), each model's EVSI, and each request's cost,
+    ratio and grant decision.  :meth:`to_json` is the ``--json`` document.
+    """
+
     task: str
     semantics: str
     delta: float
@@ -72,7 +86,21 @@ def value_of_information(
     requests: Sequence[Request] = (),
     semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
 ) -> VoiReport:
-    """Everything ``voi`` reports, computed through the influence engine."""
+    """Everything ``voi`` reports, computed through the influence engine.
+
+    The requests are granted by the planner's own rule (:func:`~sensorplan.planner.grants.grant_round`),
+    with every sensor's tokens free: what the planner would grant in its first cycle.
+
+    Examples
+    --------
+    >>> from sensorplan.descriptions import load_library
+    >>> requests = [Request("perfect", {"phone": 1.0}), Request("loose", {"phone": 1.0})]
+    >>> r = value_of_information(load_library("lottery"), "lottery", requests=requests)
+    >>> r.action_uninformed, r.eu_uninformed, round(r.evpi, 6)
+    ('L1', 50.0, 39.2)
+    >>> [(e.request.model, round(e.ratio, 4), e.reason) for e in r.requests]
+    [('perfect', 39.2, 'granted'), ('loose', 27.16, 'phone taken')]
+    """
     sensing.check_semantics(semantics)
     compiled: Compiled = compile_task(descriptions, task_name, state, requests)
     problem = compiled.problem

@@ -66,6 +66,8 @@ def parse_uncertainty(text: str) -> float:
 
 @dataclass
 class Episode:
+    """One door scenario: the door, the uncertainty, the world, the planner's task and where it ended."""
+
     beta: float
     uncertainty: float
     world: str
@@ -102,8 +104,17 @@ async def door_episode(
 ) -> Episode:
     """One drive from room A to room B through a door at ``beta`` degrees.
 
+    ``world`` is ``model`` or ``sim`` (:data:`~sensorplan.sim.worlds.WORLDS`);
+    ``uncertainty`` is the robot's positional uncertainty on arrival, in metres.
     ``at_end`` is called with the world when the task is over, before it is closed
     (for pictures of the pybullet scene).
+
+    Examples
+    --------
+    >>> import asyncio
+    >>> e = asyncio.run(door_episode(90.0, UNCERTAINTY["small"]))
+    >>> e.result.actions, e.result.actuator_action, e.exit
+    (['pinger', 'beta_est'], 'go', 'room-B')
     """
     clock = clock or SimulatedClock()
     log = log or EventLog()
@@ -135,12 +146,23 @@ async def door_episode(
 
 def run_door(beta: float, uncertainty: float, world: str = "model", seed: int = 0,
              log: EventLog | None = None) -> Episode:
-    """:func:`door_episode` on the simulated clock."""
+    """:func:`door_episode` on the simulated clock.
+
+    Examples
+    --------
+    Table 7.2's row 7: a closed door, and too uncertain a position for the pinger:
+
+    >>> e = run_door(5.0, UNCERTAINTY["large"])
+    >>> e.result.actions, e.result.actuator_action, e.result.end
+    (['finder', 'pinger'], 'abort', <TaskEnd.A0: 'A0'>)
+    """
     return asyncio.run(door_episode(beta, uncertainty, world, seed, log))
 
 
 @dataclass
 class Row:
+    """One row of Table 7.2 as run: the paper's sequence and action beside what the runs gave."""
+
     type: int
     beta: float
     uncertainty: str
@@ -163,7 +185,16 @@ class Row:
 
 def table72(world: str = "model", runs: int = 1, seed: int = 0,
             rows: Sequence[tuple] = TABLE_72) -> list[Row]:
-    """Every row of Table 7.2 run ``runs`` times (seeds ``seed``, ``seed+1``, ...)."""
+    """Every row of Table 7.2 run ``runs`` times (seeds ``seed``, ``seed+1``, ...).
+
+    Examples
+    --------
+    >>> rows = table72()
+    >>> sum(row.match for row in rows), len(rows)
+    (9, 9)
+    >>> rows[5].most_frequent
+    (('beta_est', 'finder', 'pinger'), 'go')
+    """
     descriptions = load_library("door")
     out = []
     for kind, beta, level, actions, action in rows:

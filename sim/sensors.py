@@ -46,6 +46,8 @@ def cast(world: World, starts: np.ndarray, ends: np.ndarray, normals: bool = Fal
 
 @dataclass(frozen=True)
 class SonarRing:
+    """The Labmate's sonar ring (B.2, D.2): its layout, cones, range and noise, cast as rays."""
+
     count: int = 16
     spread_deg: float = 200.0
     opening_deg: float = 30.0

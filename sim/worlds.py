@@ -36,7 +36,16 @@ class DoorWorld(Protocol):
 
 
 def open_world(world: str, beta: float, uncertainty: float, seed: int = 0) -> DoorWorld:
-    """The world named ``world`` with a door at ``beta`` degrees, for a robot arriving with ``uncertainty`` m."""
+    """The world named ``world`` with a door at ``beta`` degrees, for a robot arriving with ``uncertainty`` m.
+
+    Examples
+    --------
+    >>> world = open_world("model", 45.0, 0.18)
+    >>> world.arrive(0.18)
+    >>> world.variables(), [m.name for m in world.modules()]
+    ({'uncertainty': 0.18}, ['finder', 'beta_est', 'pinger'])
+    >>> world.close()
+    """
     if world == "model":
         from .model_world import ModelWorld
 

@@ -27,6 +27,8 @@ BETA_AIM = (-0.1, 0.4)
 
 
 class SimFinder(AskingModule):
+    """The door finder in the pybullet world (appendix B): drives, scans, fixes the position."""
+
     facts = FINDER
     robot: Robot
 
@@ -52,6 +54,8 @@ def read_beta(robot: Robot, striper: LineStriper) -> float | None:
 
 
 class SimBetaEstimator(AskingModule):
+    """The beta estimator in the pybullet world (appendix C): drives to its set-point, reads the stripe."""
+
     facts = BETA_EST
     robot: Robot
 
@@ -65,6 +69,8 @@ class SimBetaEstimator(AskingModule):
 
 
 class SimPinger(AskingModule):
+    """The door pinger in the pybullet world (appendix D): pings once, when its beam clears the posts."""
+
     facts = PINGER
     robot: Robot
 
