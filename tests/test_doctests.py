@@ -23,10 +23,22 @@ def modules():
 MODULES = modules()
 
 
-def test_the_public_entry_points_have_examples():
-    with_examples = [name for name in MODULES
-                     if any(t.examples for t in doctest.DocTestFinder().find(importlib.import_module(name)))]
-    assert len(with_examples) >= 20, with_examples
+ENTRY_POINTS = [
+    "descriptions.loader.load", "descriptions.loader.load_library", "descriptions.parser.parse_text",
+    "descriptions.compile.compile_task", "influence.sensing.assess", "influence.sensing.valuation",
+    "influence.sensing.evpi", "influence.solve.solve", "influence.trees.fold_back", "influence.trees.decision_tree",
+    "influence.trees.myopic_tree", "planner.grants.grant_round", "planner.voi.value_of_information",
+    "planner.sweep.sweep", "planner.control.TaskControl", "planner.conformance.check_module",
+    "sim.door.door_episode", "sim.door.run_door", "sim.door.table72", "sim.worlds.open_world",
+]
+
+
+@pytest.mark.parametrize("path", ENTRY_POINTS)
+def test_each_public_entry_point_has_a_numpydoc_examples_section(path):
+    module, name = f"sensorplan.{path}".rsplit(".", 1)
+    doc = getattr(importlib.import_module(module), name).__doc__ or ""
+    assert "\n    Examples\n    --------\n" in doc
+    assert ">>> " in doc.split("Examples", 1)[1]
 
 
 @pytest.mark.parametrize("name", MODULES)
