@@ -243,13 +243,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings per median")
     parser.add_argument("--quick", action="store_true", help="m up to 100 only")
+    sections = {"cycle": lambda r: planning_cycle(r, args.quick), "descriptions": descriptions,
+                "door": door_episode, "start-up": start_up, "hostile": hostile}
+    parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
     args = parser.parse_args()
     print(f"machine: {machine()}")
-    planning_cycle(args.repeat, args.quick)
-    descriptions(args.repeat)
-    door_episode(args.repeat)
-    start_up(args.repeat)
-    hostile(args.repeat)
+    for name in args.section or sections:
+        sections[name](args.repeat)
 
 
 if __name__ == "__main__":

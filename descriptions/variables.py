@@ -1,4 +1,4 @@
-"""Grouping a task's flat world states into variables (DESIGN.md, sec. 6.3).
+"""Grouping a task's flat world states into variables (docs/architecture.md, "Semantics"; sec. 6.3).
 
 The paper lists a task's world states flat (``pos_cor pos_wrong door_open
 door_closed``).  Each module model's ``world_states`` set names one variable's

@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .sensing import SensingProblem, SensoryAction, StateVariable
-from .trees import add_chance, add_decision, add_terminal, new_tree
 
 if TYPE_CHECKING:  # pgmpy is imported only when a diagram is built
     import networkx as nx
@@ -44,6 +43,8 @@ OUTCOMES = ("upper", "lower")    # z1 and z2 of each lottery
 
 
 def _lottery(tree: nx.DiGraph, parent: int, label: str, branch: str, outcomes, cost: float = 0.0) -> int:
+    from .trees import add_chance, add_terminal  # networkx on first use
+
     node = add_chance(tree, label, parent, branch=branch, cost=cost)
     for p, prize in outcomes:
         add_terminal(tree, prize, node, branch=f"${prize:g}", probability=p)
@@ -52,6 +53,8 @@ def _lottery(tree: nx.DiGraph, parent: int, label: str, branch: str, outcomes, c
 
 def two_lotteries_tree() -> nx.DiGraph:
     """Fig. 2.2 as a tree: a1 buys L1, a2 buys L2."""
+    from .trees import add_decision, new_tree  # networkx on first use
+
     tree = new_tree("fig. 2.2")
     root = add_decision(tree, "NN")
     _lottery(tree, root, "L1", "a1", L1)
@@ -79,6 +82,8 @@ def nested_lotteries_tree() -> nx.DiGraph:
     The figure replaces the $100 prize of L1 by that choice; its lower outcome
     stays $20.
     """
+    from .trees import add_chance, add_decision, add_terminal, new_tree  # networkx on first use
+
     tree = new_tree("fig. 2.3")
     root = add_decision(tree, "NN")
     l1 = add_chance(tree, "L1", root, branch="a1")
@@ -92,6 +97,8 @@ def nested_lotteries_tree() -> nx.DiGraph:
 
 def ticket_costs_tree() -> nx.DiGraph:
     """Fig. 2.4: fig. 2.2 with tickets of $10 for L1 and $100 for L2 on the branches."""
+    from .trees import add_decision, new_tree  # networkx on first use
+
     tree = new_tree("fig. 2.4")
     root = add_decision(tree, "NN")
     _lottery(tree, root, "L1", "a1", L1, cost=TICKET["a1"])

@@ -6,7 +6,7 @@ Each sensory action A_i is a module model M_i reporting x about one variable, wi
 P_i(x | z) and a cost C(A_i) summed over the sensors it holds (eq. 4.4).  The
 sensory-action root of fig. 3.1 / 4.4 chooses between the A_i and acting now (A_0).
 
-Two evaluation semantics (DESIGN.md):
+Two evaluation semantics (docs/architecture.md, "Semantics"):
 
 ``paper`` (default)
     As in fig. 4.4: A_i's branch is evaluated over its own variable only, with the

@@ -59,7 +59,7 @@ class VoiReport:
     requests: list[Evaluation]
 
     def to_json(self) -> dict:
-        """The ``voi --json`` document (DESIGN.md's fields and a few more)."""
+        """The ``voi --json`` document (README: "The value of information")."""
         return {
             "task": self.task,
             "semantics": self.semantics,

@@ -25,7 +25,7 @@ def test_the_lazy_influence_package_has_a_home_for_every_public_name():
 
 
 @pytest.mark.parametrize("name", ["sensorplan.influence", "sensorplan.descriptions", "sensorplan.planner",
-                                  "sensorplan.sim", "sensorplan.cli"])
+                                  "sensorplan.sim", "sensorplan.cli", "sensorplan.cli.main"])
 def test_importing_a_package_pulls_in_no_heavy_library(name):
     code = (f"import sys, {name}; "
             "print(' '.join(m for m in ('pgmpy', 'matplotlib', 'pybullet', 'networkx', 'pandas') if m in sys.modules))")
