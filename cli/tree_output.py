@@ -29,10 +29,10 @@ def write_tree(tree: nx.DiGraph, fmt: str, output: str | None) -> None:
         with open_output("-o", path) as temporary:
             render.draw(tree, temporary)
         return
+    text = render.outline(tree) + "\n" + render.legend(tree) if fmt == "text" else treeio.serialise(tree, fmt)
     if output:
         with open_output("-o", output) as temporary:
-            text = render.outline(tree) if fmt == "text" else treeio.serialise(tree, fmt)
             temporary.write_text(text, encoding="utf-8")
     else:
-        sys.stdout.write(render.outline(tree) if fmt == "text" else treeio.serialise(tree, fmt))
+        sys.stdout.write(text)
 

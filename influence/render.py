@@ -35,6 +35,36 @@ def _edge_caption(edge: dict, digits: int) -> str:
     return text
 
 
+def legend(tree: nx.DiGraph) -> str:
+    """What the marks and numbers of :func:`outline` mean, for this tree.
+
+    >>> from sensorplan.influence import examples, fold_back
+    >>> t = examples.two_lotteries_tree(); _ = fold_back(t)
+    >>> print(legend(t).splitlines()[1])
+      []  a decision: the branch marked * is taken (the Bayes decision rule, eq. 2.4-2.5)
+    """
+    lines = [
+        "legend:",
+        "  []  a decision: the branch marked * is taken (the Bayes decision rule, eq. 2.4-2.5)",
+        "  ()  a chance node: its EU is the mean of its branches weighted by their p (eq. 2.3)",
+        "  ->  a leaf: U is its utility, p*U what it adds to the EU above it",
+    ]
+    root = tree.nodes[tree.graph["root"]]
+    if root.get("rule") == "ratio":
+        lines += [
+            "  at the sensory-action root each request scores its ratio EVSI / cost (eq. 4.4) and A0, acting",
+            "  now, scores Delta (eq. 4.3); the best score is taken, so a request is chosen when its ratio",
+            "  beats Delta, and the root's EU is the chosen branch's",
+        ]
+        if tree.graph.get("semantics") == "paper":
+            lines += [
+                "  paper semantics: a request's branch is valued over its own variable only (fig. 4.4), so its",
+                "  EU is not on the scale of A0's EU over all variables; compare ratios (--semantics joint",
+                "  values every branch over all variables)",
+            ]
+    return "\n".join(lines) + "\n"
+
+
 def outline(tree: nx.DiGraph) -> str:
     """An indented text outline of a folded-back tree.
 
@@ -117,13 +147,41 @@ def _layout(tree: nx.DiGraph) -> dict[int, tuple[float, float]]:
     return position
 
 
-def _draw_matplotlib(tree: nx.DiGraph, path: Path) -> None:
+#: Characters per line of a branch's caption in a picture: it must end before the child's node.
+CAPTION_WIDTH = 26
+
+
+def _wrapped(text: str, width: int = CAPTION_WIDTH) -> list[str]:
+    """``text`` in lines of about ``width`` characters, broken after ``+``, ``,`` or a space."""
+    lines, line = [], ""
+    for piece in text.replace("+", "+\0").replace(", ", ",\0").replace(" ", " \0").split("\0"):
+        if line and len(line) + len(piece) > width:
+            lines.append(line.rstrip())
+            line = ""
+        line += piece
+    return [*lines, line.rstrip()] if line else lines
+
+
+def _picture_caption(edge: dict) -> str:
+    """A branch's label, wrapped, over its probability, cost and ratio."""
+    numbers = _edge_caption({**edge, "label": ""}, 3).strip()
+    return "\n".join([*_wrapped(str(edge["label"])), *([numbers] if numbers else [])])
+
+
+def figure(tree: nx.DiGraph):
+    """The tree as a matplotlib ``Figure``.
+
+    A node's label and EU stand above the end of the branch into it, a branch's
+    caption below that branch: on either side of the line, so they cannot meet,
+    and nodes of one depth are at least one row apart.  Every text is tagged
+    (``gid`` ``branch`` or ``node``), so that a test can check that none overlap.
+    """
     from matplotlib.figure import Figure
 
     pos = _layout(tree)
     depth = max(x for x, _ in pos.values()) + 1
     leaves = sum(1 for n in tree if tree.out_degree(n) == 0)
-    fig = Figure(figsize=(2.4 * depth + 1.5, max(2.5, 0.42 * leaves + 1.0)))
+    fig = Figure(figsize=(2.6 * depth + 1.5, max(2.5, 0.62 * leaves + 1.0)))
     ax = fig.add_subplot()
     ax.set_axis_off()
     for u, v, e in tree.edges(data=True):
@@ -131,19 +189,26 @@ def _draw_matplotlib(tree: nx.DiGraph, path: Path) -> None:
         optimal = e.get("optimal")
         ax.plot([x0, x0 + 0.25, x1], [y0, y1, y1], color="black" if optimal is not False else "0.65",
                 linewidth=2.2 if optimal else 0.9, zorder=1)
-        ax.text(x0 + 0.3, y1 + 0.08, _edge_caption(e, 3), fontsize=7, va="bottom", ha="left")
+        ax.text(x0 + 0.3, y1 - 0.06, _picture_caption(e), fontsize=7, va="top", ha="left", gid="branch")
     markers = {DECISION: ("s", "#cfe0f5"), CHANCE: ("o", "#f5e3c8"), TERMINAL: ("<", "#ffffff")}
     for node, data in tree.nodes(data=True):
         x, y = pos[node]
         marker, face = markers.get(data["kind"], ("o", "white"))
         ax.scatter([x], [y], marker=marker, s=160, c=face, edgecolors="black", zorder=2)
         if data["kind"] == TERMINAL:
-            ax.text(x + 0.08, y, f"{data['utility']:.4g}", fontsize=7, va="center", ha="left")
+            ax.text(x + 0.08, y, f"{data['utility']:.4g}", fontsize=7, va="center", ha="left", gid="node")
         else:
-            caption = data["label"]
-            if "value" in data:
-                caption += f"\n{data['value']:.4g}"
-            ax.text(x, y + 0.18, caption, fontsize=7, va="bottom", ha="center")
-    ax.set_xlim(-0.4, depth - 0.2)
+            caption = data["label"] + (f"  EU={data['value']:.4g}" if "value" in data else "")
+            ax.text(x - 0.1, y + 0.06, caption, fontsize=7, va="bottom", ha="right", gid="node")
+    ax.set_xlim(-0.8, depth - 0.2)
     fig.tight_layout()
-    fig.savefig(path, format=path.suffix.lstrip(".").lower(), dpi=120)
+    return fig
+
+
+def _draw_matplotlib(tree: nx.DiGraph, path: Path) -> None:
+    import matplotlib
+
+    fmt = path.suffix.lstrip(".").lower()
+    # SVG text stays text (searchable, selectable), not glyph outlines.
+    with matplotlib.rc_context({"svg.fonttype": "none"}):
+        figure(tree).savefig(path, format=fmt, dpi=120)

@@ -316,6 +316,7 @@ def myopic_tree(
         raise ValueError(f"criterion must be 'ratio' or 'cost', got {criterion!r}")
     _check_myopic_size(problem, semantics)
     tree = new_tree("myopic decision tree")
+    tree.graph["semantics"] = semantics
     root = add_decision(tree, SENSORY_ACTION)
     if criterion == "ratio":
         tree.nodes[root].update(rule="ratio", delta=float(problem.delta))

@@ -52,3 +52,37 @@ def test_dot_engine_without_graphviz_and_unknown_suffix_are_refused(tmp_path):
             render.draw(figure_tree("2.2"), tmp_path / "t.png", engine="dot")
     with pytest.raises(ValueError, match="png or .svg"):
         render.draw(figure_tree("2.2"), tmp_path / "t.gif")
+
+
+def _door_tree():
+    from sensorplan.descriptions import Request, State, compile_task, load_library
+    from sensorplan.influence import myopic_tree
+
+    requests = [Request("pinger_sonars", {"sonars": 1}), Request("finder_sonars", {"vehicle": 100, "sonars": 100}),
+                Request("beta_est_linestriper", {"vehicle": 8, "sonars": 8, "linestriper": 8})]
+    return myopic_tree(compile_task(load_library("door"), "door_traverser", State({"uncertainty": 0.18}),
+                                    requests).problem)
+
+
+@pytest.mark.parametrize("which", ["2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "door"])
+def test_no_text_of_a_tree_picture_overlaps_another(which):
+    import itertools
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    tree = _door_tree() if which == "door" else figure_tree(which)
+    fig = render.figure(tree)
+    FigureCanvasAgg(fig).draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = [(t.get_text(), t.get_window_extent(renderer)) for t in fig.axes[0].texts]
+    assert len(boxes) == 2 * tree.number_of_nodes() - 1  # a label per node, a caption per branch
+    clashes = [(a, b) for (a, box_a), (b, box_b) in itertools.combinations(boxes, 2) if box_a.overlaps(box_b)]
+    assert clashes == []
+
+
+def test_an_svg_picture_keeps_its_text_as_text(tmp_path):
+    path = tmp_path / "door.svg"
+    render.draw(_door_tree(), path, engine="matplotlib")
+    texts = "".join("".join(e.itertext()) for e in ET.parse(path).iter() if e.tag.endswith("text"))
+    for label in ("sensory action", "pinger_sonars:sonars=1", "actuator action", "EU=1.5"):
+        assert label in texts
