@@ -111,4 +111,14 @@ def run(args: argparse.Namespace) -> int:
     out.write(f"\n{why}: {result.actuator_action} ({eu})\n")
     out.write(f"actions: {', '.join(result.actions) or 'none'}; sensing time {result.sensing_time:.2f} s; "
               f"ended in {episode.exit}\n")
+    out.write(f"\n{LEGEND}")
     return 0
+
+
+#: What the cycle tables' columns mean, printed under them.
+LEGEND = """\
+legend: cost is C(A_i), the seconds asked for through each sensor's cost function (eq. 4.4); EVSI is
+the request's value in the semantics asked for (eq. 4.2); ratio = EVSI / cost, and > or <= compares it
+with Delta = EU(A_0) (eq. 4.3). A request is granted when its ratio beats Delta and its sensors have free
+tokens, best ratio first; "running" marks a granted request re-valued at its remaining time (sec. 5.4).
+"""

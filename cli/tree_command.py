@@ -12,7 +12,11 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
         "tree", help="the myopic decision tree: sensory action -> report -> actuator action -> state",
         description="Build and fold back the myopic decision tree of a task in a state with the given "
-                    "requests, and show it (text outline by default) or write it in another format.")
+                    "requests, and show it (text outline by default) or write it in another format.",
+        epilog="In the text outline, [] is a decision (the branch marked * is taken), () a chance node, and -> a "
+               "leaf with its utility U and p*U. At the root each request scores its ratio EVSI / cost (eq. 4.4) "
+               "and A0, acting now, scores Delta (eq. 4.3). In paper semantics a request's branch is valued over "
+               "its own variable only (fig. 4.4), so compare ratios, not EUs. The outline ends with this legend.")
     add_files(parser)
     add_task(parser)
     parser.add_argument("--format", choices=TREE_FORMATS, default="text", help="output format (default: text)")

@@ -56,6 +56,13 @@ def run(args: argparse.Namespace) -> int:
         out.write(format_table(("model", "module", "variable", "EVSI", "EU informed", "EU baseline"),
                                [(m.model, m.module, m.variable, _g(m.evsi), _g(m.eu_informed), _g(m.eu_baseline))
                                 for m in report.models], right=(3, 4, 5)))
+        if report.semantics == "paper":
+            out.write("EU informed and EU baseline are over the model's own variable only (paper semantics, "
+                      "fig. 4.4):\nthe baseline is EU(A_0) of that variable's utilities, not the EU(A_0) above; "
+                      "EVSI = informed - baseline (eq. 4.2)\n")
+        else:
+            out.write("EU informed and EU baseline are over all the variables (joint semantics); "
+                      "EVSI = informed - baseline (eq. 4.2)\n")
         out.write("\n")
     if report.requests:
         rows = [(r.request.label(), _g(cost), _g(evsi), _g(ratio), ">" if ratio > report.delta else "<=",
@@ -63,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
                 for r, (evsi, cost, ratio) in zip(report.requests, map(_valued, report.requests))]
         out.write(format_table(("request", "cost", "EVSI", "ratio (4.4)", "", "Delta", "granted"), rows,
                                right=(1, 2, 3)))
+        out.write("cost: C(A_i) of the sensors asked for (eq. 4.4); ratio = EVSI / cost; a request is granted when "
+                  "its ratio\nbeats Delta = EU(A_0) (eq. 4.3) and its sensors have free tokens, best ratio first\n")
     else:
         out.write("no requests: give --request MODEL:SENSOR=SECONDS to cost and rank them\n")
     return 0
