@@ -104,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
             after = ", ".join(f"P({z})={p:.3g}" for z, p in r.beliefs.items())
             change = f"; state {r.changes}" if r.changes else ""
             out.write(f"  -> {r.module} reports {r.report}{change}: {after}\n")
+    out.write(f"\n{LEGEND}")
     result = episode.result
     eu = ", ".join(f"EU({a})={v:.4g}" for a, v in result.action_values.items())
     why = {TaskEnd.A0: "acting now beats every request", TaskEnd.TIME_LIMIT: "the task's time limit is up",
@@ -111,7 +112,6 @@ def run(args: argparse.Namespace) -> int:
     out.write(f"\n{why}: {result.actuator_action} ({eu})\n")
     out.write(f"actions: {', '.join(result.actions) or 'none'}; sensing time {result.sensing_time:.2f} s; "
               f"ended in {episode.exit}\n")
-    out.write(f"\n{LEGEND}")
     return 0
 
 
