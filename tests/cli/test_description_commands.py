@@ -186,3 +186,17 @@ def test_export_writes_to_stdout_without_o(capsys):
     code, out, _ = run(capsys, "export", *DOOR_STATE, "--format", "id-bifxml")
     assert code == 0 and out.startswith('<?xml version="1.0" encoding="UTF-8"?>')
     assert Path(LOTTERY[0]).exists()
+
+
+def test_a_sensor_with_a_constant_price_costs_it_however_long_it_is_held(tmp_path, capsys):
+    # The README's example of costs that are money.
+    courier = tmp_path / "courier.desc"
+    courier.write_text('# A courier charges $5 a trip.\n%%\nsensor "courier" { 1 "5" }\n')
+    code, out, _ = run(capsys, "voi", *LOTTERY, str(courier), "--task", "lottery", "--request", "loose:courier=30",
+                       "--request", "perfect:phone=45", "--json")
+    assert code == 0
+    requests = {r["model"]: r for r in json.loads(out)["requests"]}
+    assert requests["loose"]["cost"] == 5.0 and requests["loose"]["ratio"] == pytest.approx(27.16 / 5)
+    assert requests["loose"]["granted"]
+    assert requests["perfect"]["cost"] == 45.0 and requests["perfect"]["ratio"] == pytest.approx(39.2 / 45)
+    assert not requests["perfect"]["granted"] and requests["perfect"]["reason"] == "below delta"
