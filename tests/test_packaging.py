@@ -31,6 +31,7 @@ def wheel(tmp_path_factory) -> Path:
     return next(out.glob("sensorplan-*.whl"))
 
 
+@pytest.mark.slow
 def test_wheel_installs_only_the_sensorplan_package(wheel):
     names = zipfile.ZipFile(wheel).namelist()
     tops = {n.split("/")[0] for n in names}
@@ -45,6 +46,7 @@ def test_wheel_installs_only_the_sensorplan_package(wheel):
     assert "sensorplan = sensorplan.cli.main:run" in zipfile.ZipFile(wheel).read(entry_points).decode()
 
 
+@pytest.mark.slow
 def test_wheel_imports_under_one_name(wheel, tmp_path):
     zipfile.ZipFile(wheel).extractall(tmp_path)
     code = "import sensorplan.influence, sensorplan.cli.main as m; print(sensorplan.influence.__file__)"

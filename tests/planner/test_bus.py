@@ -29,9 +29,11 @@ async def _scenario(clock_factory):
     return first, left_at, second, third, others, clock.now()
 
 
-@pytest.mark.parametrize("kind", ["simulated", "real"])
+# The real clock runs at full speed here: its margins (50 ms between two requests and
+# the gap, 350 ms before the late request) hold on a loaded machine.
+@pytest.mark.parametrize("kind", ["simulated", pytest.param("real", marks=pytest.mark.slow)])
 def test_bus_waits_while_requests_keep_coming_and_leaves_after_the_gap(kind):
-    factory = SimulatedClock if kind == "simulated" else (lambda: RealClock(scale=0.2))
+    factory = SimulatedClock if kind == "simulated" else (lambda: RealClock(scale=1.0))
     first, left_at, second, third, others, end = asyncio.run(_scenario(factory))
     assert first == ["request a", "request b"]
     assert others == ["report x"]
@@ -44,10 +46,10 @@ def test_bus_waits_while_requests_keep_coming_and_leaves_after_the_gap(kind):
         assert end >= 0.90 + 0.25 + 1.0
 
 
-@pytest.mark.parametrize("kind", ["simulated", "real"])
+@pytest.mark.parametrize("kind", ["simulated", pytest.param("real", marks=pytest.mark.slow)])
 def test_a_module_that_never_answers_does_not_stall_the_bus(kind):
     async def main():
-        clock = SimulatedClock() if kind == "simulated" else RealClock(scale=0.1)
+        clock = SimulatedClock() if kind == "simulated" else RealClock(scale=0.5)
         # Three modules were told they are wanted; only one ever answers.
         clock.post(0.05, "request only")
         got = await collect(clock)

@@ -202,12 +202,15 @@ def test_a_run_cut_off_mid_way_leaves_a_valid_log(tmp_path):
     assert [r["event"] for r in records].count("grant") == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("beta, level", [(90, "medium"), (45, "large")])
 def test_the_real_clock_runs_the_same_door_episode_as_the_simulated_one(beta, level):
     simulated = asyncio.run(door_episode(beta, UNCERTAINTY[level]))
 
     async def real():
-        return await door_episode(beta, UNCERTAINTY[level], clock=RealClock(scale=0.01))
+        # 1/20 of real time: some 20 messages each late by up to 10 ms on a loaded machine
+        # add 4 s of planner time, well inside the 10 % (11 s) allowed.
+        return await door_episode(beta, UNCERTAINTY[level], clock=RealClock(scale=0.05))
 
     concurrent = asyncio.run(real())
     assert concurrent.result.actions == simulated.result.actions

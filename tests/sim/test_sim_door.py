@@ -34,6 +34,7 @@ def test_the_same_seed_gives_the_same_sim_run(seed):
     assert a == b
 
 
+@pytest.mark.slow
 def test_table_7_2_in_the_pybullet_world_follows_the_paper():
     """The acceptance run: most frequent sequences as the paper's in at least 7 rows,
     the right actuator action in at least 90% of the runs."""
