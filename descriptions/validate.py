@@ -10,10 +10,10 @@ probabilities, priors and costs in range.  Every problem is reported at its plac
 from __future__ import annotations
 
 import difflib
-from collections.abc import Collection, Iterable, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 
 from .errors import Problem, listing
-from .model import DescriptionFile, Expression, ModuleModel, Name, Sensor, Task
+from .model import DescriptionFile, Expression, Location, ModuleModel, Name, Sensor, Task
 from .variables import Grouping, group_states
 
 #: Tolerance for constant probabilities to count as summing to 1.
@@ -94,19 +94,35 @@ def _in_unit_interval(expr: Expression, what: str) -> list[Problem]:
     return []
 
 
+def _table(entries: Mapping[tuple[str, str], Expression], spelling: str, rows: tuple[Mapping[str, None], str],
+           columns: tuple[Mapping[str, None], str], cells: Sequence[tuple[str, str]], owner: str, kind: str,
+           where: Location) -> tuple[list[Problem], bool]:
+    """A table's entries checked against its own row and column names, and for gaps.
+
+    ``spelling`` formats an entry from its two heads (``U( {} , {} )``); ``rows`` and
+    ``columns`` are the owner's names with what they are (``a report``); ``cells``
+    are all the entries the table needs, in the order to name missing ones.
+    Returns the problems and whether the table is complete.
+    """
+    out: list[Problem] = []
+    (own_rows, row_kind), (own_columns, column_kind) = rows, columns
+    for (r, c), expr in entries.items():
+        entry = spelling.format(r, c)
+        out += _foreign(expr.head[0], own_rows, entry, row_kind, owner)
+        out += _foreign(expr.head[1], own_columns, entry, column_kind, owner)
+    missing = [spelling.format(r, c) for r, c in cells if (r, c) not in entries]
+    if missing:
+        out.append(Problem(where, f"{owner}: the {kind} table is incomplete; missing {listing(missing, 40)}"))
+    return out, not missing
+
+
 def _task(t: Task, actions: set[str], states: set[str]) -> list[Problem]:
     out = _undeclared(t.actuator_actions, actions, "actuator action", "%aa")
     out += _undeclared(t.world_states, states, "world state", "%ws")
     own_actions = dict.fromkeys(t.action_names())
     own_states = dict.fromkeys(t.state_names())
-    for (a, z), expr in t.utilities.items():
-        entry, owner = f"U( {a} , {z} )", f"task '{t.name}'"
-        out += _foreign(expr.head[0], own_actions, entry, "an actuator action", owner)
-        out += _foreign(expr.head[1], own_states, entry, "a world state", owner)
-    missing = [f"U( {a} , {z} )" for a in own_actions for z in own_states if (a, z) not in t.utilities]
-    if missing:
-        out.append(Problem(t.where, f"task '{t.name}': the utility table is incomplete; missing "
-                                    f"{listing(missing, 40)}"))
+    out += _table(t.utilities, "U( {} , {} )", (own_actions, "an actuator action"), (own_states, "a world state"),
+                  [(a, z) for a in own_actions for z in own_states], f"task '{t.name}'", "utility", t.where)[0]
     for z, expr in t.priors.items():
         out += _foreign(expr.head[0], own_states, f"P( {z} )", "a world state", f"task '{t.name}'")
         out += _in_unit_interval(expr, f"P( {z} )")
@@ -123,14 +139,12 @@ def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[P
     own_reports = dict.fromkeys(m.report_names())
     own_states = dict.fromkeys(m.state_names())
     for (x, z), expr in m.probs.items():
-        entry, owner = f"P( {x} | {z} )", f"mmodel '{m.name}'"
-        out += _foreign(expr.head[0], own_reports, entry, "a report", owner)
-        out += _foreign(expr.head[1], own_states, entry, "a world state", owner)
         out += _in_unit_interval(expr, f"P( {x} | {z} )")
-    missing = [f"P( {x} | {z} )" for z in own_states for x in own_reports if (x, z) not in m.probs]
-    if missing:
-        out.append(Problem(m.where, f"mmodel '{m.name}': the probability table is incomplete; missing "
-                                    f"{listing(missing, 40)}"))
+    problems, complete = _table(m.probs, "P( {} | {} )", (own_reports, "a report"), (own_states, "a world state"),
+                                [(x, z) for z in own_states for x in own_reports], f"mmodel '{m.name}'",
+                                "probability", m.where)
+    out += problems
+    if not complete:
         return out
     for z in own_states:
         out += _constant_sum([m.probs[(x, z)] for x in own_reports],

@@ -11,7 +11,7 @@ modules told to stop.  Every step goes to the event log.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from enum import StrEnum
 from typing import Any, Protocol
 
@@ -101,8 +101,7 @@ class BeliefReport:
     changes: dict[str, float]
 
     def to_json(self) -> dict[str, Any]:
-        return {"module": self.module, "report": self.report, "variable": self.variable,
-                "beliefs": dict(self.beliefs), "changes": dict(self.changes)}
+        return asdict(self)
 
 
 @dataclass

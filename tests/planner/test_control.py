@@ -12,32 +12,13 @@ from sensorplan.planner.control import PlannerConfig, TaskControl
 from sensorplan.planner.log import EventLog
 from sensorplan.influence.values import CostRule
 from sensorplan.sim.door import UNCERTAINTY, door_episode
+from support.probe import probe_files, write_set
 
-PROBE = {
-    "sensors.desc": '%% sensor "arm" { 1 "stime" }\n',
-    "task.desc": '''%aa act skip
-%ws on off
-%%
-task "probe" {
-    modules { slow fast dither }
-    actuator_actions { act skip }
-    world_states { on off }
-    delta = "0.01"
-    utilities { U( act , on ) = "10" U( act , off ) = "-10" U( skip , on ) = "0" U( skip , off ) = "0" }
-    priors { P( on ) = "0.5" P( off ) = "0.5" }
-}
-''',
-    "models.desc": '''%r yes no maybe
-%%
-mmodel "slow" { reports { yes no } world_states { on off }
-    probs { P( yes | on ) = "0.9" P( no | on ) = "0.1" P( yes | off ) = "0.1" P( no | off ) = "0.9" } }
-mmodel "fast" { reports { yes no } world_states { on off }
-    probs { P( yes | on ) = "1" P( no | on ) = "0" P( yes | off ) = "0" P( no | off ) = "1" } }
-mmodel "dither" { reports { yes no maybe } world_states { on off }
+DITHER = '''mmodel "dither" { reports { yes no maybe } world_states { on off }
     probs { P( yes | on ) = "0.6" P( no | on ) = "0.1" P( maybe | on ) = "0.3"
             P( yes | off ) = "0.1" P( no | off ) = "0.6" P( maybe | off ) = "0.3" } }
-''',
-}
+'''
+PROBE = probe_files({"slow": 0.9, "fast": 1.0}, modules=["slow", "fast", "dither"], extra_models=DITHER)
 
 
 @pytest.fixture
@@ -219,15 +200,9 @@ def test_the_real_clock_runs_the_same_door_episode_as_the_simulated_one(beta, le
 
 
 def test_a_module_with_two_sensor_alternatives_gets_its_better_model(tmp_path):
-    files = dict(PROBE)
-    files["sensors.desc"] = '%% sensor "arm" { 1 "stime" } sensor "eye" { 1 "stime" }\n'
-    files["models.desc"] = PROBE["models.desc"] + '''
-mmodel "slow_eye" { reports { yes no } world_states { on off }
-    probs { P( yes | on ) = "0.95" P( no | on ) = "0.05" P( yes | off ) = "0.05" P( no | off ) = "0.95" } }
-'''
-    for name, text in files.items():
-        (tmp_path / name).write_text(text)
-    d = load(sorted(tmp_path.glob("*.desc")))
+    d = write_set(tmp_path, probe_files({"slow": 0.9, "fast": 1.0, "slow_eye": 0.95},
+                                        modules=["slow", "fast", "dither"], sensors=("arm", "eye"),
+                                        extra_models=DITHER))
 
     class TwoWays(Scripted):
         def start(self, link):

@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from sensorplan.descriptions.compile import State
-from sensorplan.descriptions.loader import load, load_library
+from sensorplan.descriptions.loader import load_library
 from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import SimulatedClock
 from sensorplan.planner.control import TaskControl
 from sensorplan.planner.grants import GrantReason
 from sensorplan.planner.voi import value_of_information
 from sensorplan.sim import model_world
+from support.probe import probe_files, write_set
 
 
 class Asking:
@@ -78,38 +79,11 @@ def test_voi_grants_what_the_planner_grants_first_in_the_door_library(beta, unce
     assert voi_grants(d, "door_traverser", cycle) == planner_grants(cycle)
 
 
-ALTERNATIVES = {
-    "sensors.desc": '%% sensor "arm" { 1 "stime" } sensor "eye" { 1 "stime" }\n',
-    "task.desc": '''%aa act skip
-%ws on off
-%%
-task "probe" {
-    modules { slow }
-    actuator_actions { act skip }
-    world_states { on off }
-    delta = "0.01"
-    utilities { U( act , on ) = "10" U( act , off ) = "-10" U( skip , on ) = "0" U( skip , off ) = "0" }
-    priors { P( on ) = "0.5" P( off ) = "0.5" }
-}
-''',
-    "models.desc": '''%r yes no
-%%
-mmodel "slow" { reports { yes no } world_states { on off }
-    probs { P( yes | on ) = "0.9" P( no | on ) = "0.1" P( yes | off ) = "0.1" P( no | off ) = "0.9" } }
-mmodel "slow_eye" { reports { yes no } world_states { on off }
-    probs { P( yes | on ) = "0.95" P( no | on ) = "0.05" P( yes | off ) = "0.05" P( no | off ) = "0.95" } }
-''',
-}
-
-
-def write(folder, files):
-    for name, text in files.items():
-        (folder / name).write_text(text)
-    return load(sorted(folder.glob("*.desc")))
+ALTERNATIVES = probe_files({"slow": 0.9, "slow_eye": 0.95}, sensors=("arm", "eye"))
 
 
 def test_voi_grants_one_of_a_modules_sensor_alternatives_as_the_planner_does(tmp_path):
-    d = write(tmp_path, ALTERNATIVES)
+    d = write_set(tmp_path, ALTERNATIVES)
     requests = [Request("slow", {"arm": 10.0}), Request("slow_eye", {"eye": 10.0})]
     report = value_of_information(d, "probe", State(), requests)
     assert [(e.request.model, e.granted, e.reason) for e in report.requests] == [
@@ -151,7 +125,7 @@ def random_cycle(folder, seed):
     """A random task, its modules asking for random sensor sets, and the planner's first cycle."""
     rng = np.random.default_rng(seed)
     files, sensors = random_task(rng)
-    d = write(folder, files)
+    d = write_set(folder, files)
     by_module: dict[str, list[Request]] = {}
     for model in d.models.values():
         chosen = rng.choice(sensors, size=int(rng.integers(1, len(sensors) + 1)), replace=False)

@@ -12,29 +12,9 @@ from sensorplan.planner.clock import RealClock, SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.modules import Reported, Requested
+from support.probe import probe_files
 
-FILES = {
-    "sensors.desc": '%% sensor "arm" { 1 "stime" } sensor "eye" { 1 "stime" }\n',
-    "task.desc": '''%aa act skip
-%ws on off
-%%
-task "probe" {
-    modules { good bad }
-    actuator_actions { act skip }
-    world_states { on off }
-    delta = "0.01"
-    utilities { U( act , on ) = "10" U( act , off ) = "-10" U( skip , on ) = "0" U( skip , off ) = "0" }
-    priors { P( on ) = "0.5" P( off ) = "0.5" }
-}
-''',
-    "models.desc": '''%r yes no
-%%
-mmodel "good" { reports { yes no } world_states { on off }
-    probs { P( yes | on ) = "0.9" P( no | on ) = "0.1" P( yes | off ) = "0.1" P( no | off ) = "0.9" } }
-mmodel "bad" { reports { yes no } world_states { on off }
-    probs { P( yes | on ) = "0.8" P( no | on ) = "0.2" P( yes | off ) = "0.2" P( no | off ) = "0.8" } }
-''',
-}
+FILES = probe_files({"good": 0.9, "bad": 0.8}, sensors=("arm", "eye"))
 
 
 @pytest.fixture
