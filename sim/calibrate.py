@@ -55,8 +55,9 @@ def shipped_table(spec: Spec) -> dict[tuple[str, int], float]:
     first = spec.reports[0]
     table = {}
     for b, middle in enumerate(spec.middles()):
-        action = compile_task(descriptions, TASK, State({"uncertainty": middle}), [request]).problem.sensing[0]
-        states = descriptions.models[spec.model].state_names()
+        compiled = compile_task(descriptions, TASK, State({"uncertainty": middle}), [request])
+        action = compiled.problem.sensing[0]
+        states = compiled.grouping.variable_of(spec.states[0]).states  # the likelihood's columns
         row = action.reports.index(first)
         for z in spec.states:
             table[(z, b)] = float(action.likelihood[row, states.index(z)])

@@ -47,3 +47,14 @@ def test_the_command_line_lists_every_calibratable_module():
     from sensorplan.sim.calibrate import SPECS
 
     assert set(MODULES) == set(SPECS)
+
+
+def test_the_shipped_tables_beside_a_calibration_are_the_papers():
+    from sensorplan.sim.calibrate import SPECS, shipped_table
+
+    assert shipped_table(SPECS["pinger"]) == {("door_closed", 0): 0.4, ("door_open", 0): 0.0}          # D.1
+    assert shipped_table(SPECS["beta_est"]) == {("door_closed", 0): 0.95, ("door_open", 0): 0.02,      # C.1
+                                                ("door_closed", 1): 0.95, ("door_open", 1): 0.95}
+    finder = shipped_table(SPECS["finder"])
+    assert finder[("pos_cor", 0)] == finder[("pos_cor", 1)] == 0.85                                      # B.1
+    assert finder[("pos_wrong", 0)] < 0.05 < 0.9 < finder[("pos_wrong", 1)]                               # fig. B.4's shape
