@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
                     "rows": [{"bin": edges[b], "state": z, "samples": n, "p": p, "paper": q}
                              for b, z, n, p, q in cal.rows()]})
         return 0
-    rows = [(edges[b], z, n, "-" if p is None else f"{p:.3f}", "-" if q is None else f"{q:g}",
+    rows = [(edges[b], z, n, "-" if p is None else f"{p:.3f}", "-" if q is None else f"{q:.3g}",
              "" if p is None or q is None else f"{p - q:+.3f}") for b, z, n, p, q in cal.rows()]
     sys.stdout.write(f"{cal.spec.model}: P({first} | world state, uncertainty) from {len(cal.samples)} runs\n")
     sys.stdout.write(format_table(("uncertainty", "world state", "runs", "sim", "shipped", "sim - shipped"), rows,
