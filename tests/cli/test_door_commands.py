@@ -137,3 +137,20 @@ def test_door_draws_the_pybullet_scene_and_the_camera_view(capsys, tmp_path):
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     code, _, err = run(capsys, "door", "--beta", "45", "--uncertainty", "small", "--snapshot", str(snap))
     assert code == 2 and "add --world sim" in err
+
+
+@pytest.mark.parametrize("files, task, var, span, requests", [
+    ([], "door_traverser", "uncertainty", "0:0.8:0.01", []),
+    (None, "lottery", "mood_good", "0:1:0.01", ["--request", "loose:phone=1"]),
+])
+def test_sweep_prints_round_off_as_zero(capsys, files, task, var, span, requests):
+    from sensorplan.descriptions.loader import library_files
+
+    files = [str(p) for p in library_files("lottery")] if files is None else files
+    code, out, _ = run(capsys, "sweep", *files, "--task", task, "--var", var, "--range", span, *requests, "--json")
+    assert code == 0
+    ratios = [r for point in json.loads(out)["points"] for r in point["ratios"].values()]
+    assert ratios and all(r == 0.0 or abs(r) > 1e-9 for r in ratios)
+    assert 0.0 in ratios  # the worthless points are there, and exactly 0
+    _, text, _ = run(capsys, "sweep", *files, "--task", task, "--var", var, "--range", span, *requests)
+    assert "e-" not in text
