@@ -39,6 +39,7 @@ def runs(text: str) -> int:
 
 
 def add_files(parser: argparse.ArgumentParser) -> None:
+    """The description files argument (default: the shipped door library) and ``--trust``."""
     parser.add_argument("files", nargs="*", metavar="FILE",
                         help="description files (default: the shipped door library)")
     parser.add_argument("--trust", action="store_true",
@@ -46,6 +47,7 @@ def add_files(parser: argparse.ArgumentParser) -> None:
 
 
 def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: bool = True) -> None:
+    """``--task``, ``--state`` and, as asked, ``--request`` and ``--semantics``."""
     parser.add_argument("--task", required=True, metavar="NAME", help="the task to evaluate")
     parser.add_argument("--state", action="append", default=[], metavar="KEY=VALUE",
                         help="a state variable (e.g. uncertainty=0.3) or a belief in a world state "

@@ -45,6 +45,7 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``sensorplan`` parser with every command registered."""
     parser = argparse.ArgumentParser(
         prog="sensorplan",
         description="Sensor planning with Bayesian decision analysis: which module, granted "

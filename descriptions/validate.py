@@ -21,6 +21,7 @@ SUM_TOLERANCE = 1e-6
 
 
 def validate(files: Sequence[DescriptionFile]) -> list[Problem]:
+    """Every problem the parsed files show together: names, tables, sums and variables."""
     problems: list[Problem] = []
     problems += _unique_names(files)
     actions = {n.text for f in files for n in f.declarations.actions}

@@ -233,6 +233,7 @@ def uninformed(problem: SensingProblem) -> tuple[str, float]:
 
 
 def check_semantics(semantics: str) -> None:
+    """A ``ValueError`` naming the choices unless ``semantics`` is ``paper`` or ``joint``."""
     if semantics not in SEMANTICS:
         raise ValueError(f"semantics must be one of {SEMANTICS}, got {semantics!r}")
 

@@ -39,10 +39,12 @@ def from_node_link(data: dict[str, Any]) -> nx.DiGraph:
 
 
 def to_json(tree: nx.DiGraph) -> str:
+    """The tree as node-link JSON text (:func:`to_node_link`), NaN refused."""
     return json.dumps(to_node_link(tree), indent=2, allow_nan=False)
 
 
 def to_graphml(tree: nx.DiGraph) -> str:
+    """The tree as GraphML text, every node and edge attribute kept."""
     return "\n".join(nx.generate_graphml(tree)) + "\n"
 
 
