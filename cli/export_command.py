@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     task = descriptions.task(args.task)
     reports = tuple(model_action(descriptions, compiled, m.name, state) for m in descriptions.models_for(task))
     p = compiled.problem
-    problem = SensingProblem(p.variables, p.actions, p.utilities, reports, p.delta)
+    problem = SensingProblem(p.variables, p.actions, p.utilities, reports, p.delta, p.cost_rule)
     observed = list(dict.fromkeys(r.model for r in requests))
     text = diagram_text(to_influence_diagram(problem, observed), args.format, name=args.task)
     if args.output:

@@ -43,7 +43,8 @@ def run(args: argparse.Namespace) -> int:
         print_json(report.to_json())
         return 0
     out = sys.stdout
-    out.write(f"task {report.task}   semantics {report.semantics}   Delta = {_g(report.delta)}\n")
+    out.write(f"task {report.task}   semantics {report.semantics}   cost rule {report.cost_rule}   "
+              f"Delta = {_g(report.delta)}\n")
     beliefs = "; ".join(f"{v}: " + ", ".join(f"P({z})={_g(report.priors[z])}" for z in s)
                         for v, s in report.variables.items())
     out.write(f"beliefs  {beliefs}\n\n")
@@ -70,8 +71,10 @@ def run(args: argparse.Namespace) -> int:
                 for r, (evsi, cost, ratio) in zip(report.requests, map(_valued, report.requests))]
         out.write(format_table(("request", "cost", "EVSI", "ratio (4.4)", "", "Delta", "granted"), rows,
                                right=(1, 2, 3)))
-        out.write("cost: C(A_i) of the sensors asked for (eq. 4.4); ratio = EVSI / cost; a request is granted when "
-                  "its ratio\nbeats Delta = EU(A_0) (eq. 4.3) and its sensors have free tokens, best ratio first\n")
+        combined = "summed (eq. 4.4)" if report.cost_rule == "sum" else "the dearest one's (sec. 4.4.5)"
+        out.write(f"cost: C(A_i), the costs of the sensors asked for, {combined}; ratio = EVSI / cost; a request is "
+                  "granted\nwhen its ratio beats Delta = EU(A_0) (eq. 4.3) and its sensors have free tokens, best "
+                  "ratio first\n")
     else:
         out.write("no requests: give --request MODEL:SENSOR=SECONDS to cost and rank them\n")
     return 0

@@ -324,7 +324,7 @@ class TaskCompiler:
             rows.append((label, var, reports, self.likelihood(request.model, state, env, priors_key), costs))
             by_label[label] = request
         sensing, batches = _stack(rows)
-        problem = SensingProblem.trusted(variables, self.actions, utilities, sensing, delta)
+        problem = SensingProblem.trusted(variables, self.actions, utilities, sensing, delta, task.cost_rule)
         return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors),
                         MappingProxyType(batches) if batches is not None else None)
 

@@ -8,10 +8,12 @@ can point there.
 
 from __future__ import annotations
 
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from collections.abc import Collection, Mapping
 from typing import Any
+
+from sensorplan.influence.values import CostRule
 
 
 @dataclass(frozen=True, order=True)
@@ -74,9 +76,10 @@ class Sensor:
 
 @dataclass(frozen=True)
 class Task:
-    """T = {lambda, Pi, A, Z, Delta, U} (6.2) and the optional priors block.
+    """T = {lambda, Pi, A, Z, Delta, U} (6.2), the optional priors block and cost rule.
 
-    ``utilities[(a, z)]`` is U(a, z); ``priors[z]`` is P(z).
+    ``utilities[(a, z)]`` is U(a, z); ``priors[z]`` is P(z); ``cost_rule`` says how a
+    request's sensor costs combine (eq. 4.4's sum, or sec. 4.4.5's dearest).
     """
 
     name: str
@@ -87,6 +90,7 @@ class Task:
     utilities: Mapping[tuple[str, str], Expression]
     priors: Mapping[str, Expression]
     where: Location
+    cost_rule: CostRule = CostRule.SUM
     #: The module names as a set, made at construction.
     modules_set: frozenset[str] = field(init=False, repr=False, compare=False)
 

@@ -13,6 +13,7 @@ given once; duplicate entries; numbers of tokens.  Everything keeps its place.
 
 from __future__ import annotations
 
+import difflib
 import keyword
 from typing import Any, cast
 from functools import lru_cache
@@ -20,6 +21,8 @@ from importlib.resources import files
 
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from sensorplan.influence.values import CostRule
 
 from .errors import DescriptionError, Problem, clip, shown
 from .expressions import RESERVED
@@ -285,7 +288,23 @@ class _Builder:
             utilities=utilities,
             priors=priors,
             where=self.at(tree.children[0]),
+            cost_rule=self.cost_rule(fields.get("cost_rule"), label),
         )
+
+    def cost_rule(self, field: Any, task: str) -> CostRule:
+        """A task's ``cost_rule = "sum"`` (eq. 4.4, the default) or ``"max"`` (sec. 4.4.5)."""
+        if field is None:
+            return CostRule.SUM
+        token = field.children[0]
+        text = str(token)[1:-1].strip()
+        rules = [r.value for r in CostRule]
+        if text not in rules:
+            close = difflib.get_close_matches(text, rules, n=1, cutoff=0.5)
+            self.problem(self.at(token), f"task '{task}': cost_rule {shown(text)} is not a rule; expected "
+                                         f"{' or '.join(repr(r) for r in rules)}"
+                                         + (f" (did you mean {close[0]!r}?)" if close else ""))
+            return CostRule.SUM
+        return CostRule(text)
 
     def mmodel(self, tree: Tree) -> ModuleModel:
         label = self.label(tree.children[0])

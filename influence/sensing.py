@@ -135,6 +135,8 @@ class SensingProblem:
 
     ``utilities[v][k, l] = U(a_k, z_l)`` for the states z_l of variable v.
     ``delta`` is the minimum accepted interest rate, EU(A_0) = Delta (eq. 4.3).
+    ``cost_rule`` combines a sensory action's sensor costs into C(A_i): their sum
+    (eq. 4.4) or the dearest (sec. 4.4.5).
     """
 
     variables: tuple[StateVariable, ...]
@@ -142,6 +144,7 @@ class SensingProblem:
     utilities: Mapping[str, np.ndarray]
     sensing: tuple[SensoryAction, ...] = ()
     delta: float = 0.0
+    cost_rule: CostRule = CostRule.SUM
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "variables", tuple(self.variables))
@@ -154,6 +157,8 @@ class SensingProblem:
             raise ValueError("state variable names must be unique and there must be at least one")
         if len(set(self.actions)) != len(self.actions) or not self.actions:
             raise ValueError("actuator actions must be distinct and non-empty")
+        if not isinstance(self.cost_rule, CostRule):
+            raise ValueError(f"cost_rule must be a CostRule, got {self.cost_rule!r}")
         if not math.isfinite(float(self.delta)):
             raise ValueError(f"delta must be a finite number, got {self.delta!r}")
         for name, table in tables.items():
@@ -178,10 +183,16 @@ class SensingProblem:
                 raise ValueError(f"sensory action {s.name!r}: one likelihood column per state of {s.variable!r}")
 
     @classmethod
-    def trusted(cls, variables, actions, utilities, sensing, delta) -> "SensingProblem":
+    def trusted(cls, variables, actions, utilities, sensing, delta,
+                cost_rule: CostRule = CostRule.SUM) -> "SensingProblem":
         """Build without checking, for a caller that has validated every field (the compiler)."""
         return _unchecked(cls, variables=tuple(variables), actions=tuple(actions), utilities=dict(utilities),
-                          sensing=tuple(sensing), delta=float(delta))
+                          sensing=tuple(sensing), delta=float(delta), cost_rule=cost_rule)
+
+    def action_cost(self, action: "str | SensoryAction") -> float:
+        """C(A_i) of a sensory action: its sensors' costs combined by :attr:`cost_rule`."""
+        s = action if isinstance(action, SensoryAction) else self.sensory_action(action)
+        return values.combined_cost(s.costs, self.cost_rule)
 
     def variable(self, name: str) -> StateVariable:
         for v in self.variables:
@@ -249,9 +260,8 @@ def _other(problem: SensingProblem, variable: str) -> np.ndarray:
 
 def assess(
     problem: SensingProblem, action: str | SensoryAction, semantics: Semantics = DEFAULT_SEMANTICS,
-    cost_rule: CostRule = CostRule.SUM,
 ) -> Assessment:
-    """The value of one sensory action under ``semantics``, its cost combined by ``cost_rule``.
+    """The value of one sensory action under ``semantics``, its cost by the problem's cost rule.
 
     Examples
     --------
@@ -269,7 +279,7 @@ def assess(
     other = _other(problem, var.name) if semantics == "joint" else np.zeros(len(problem.actions))
     baseline = float(np.max(values.expected_utilities(var.prior, utility) + other))
     gain = values.evsi(var.prior, s.likelihood, utility, other)
-    return Assessment(s.name, semantics, baseline + gain, baseline, gain, values.combined_cost(s.costs, cost_rule))
+    return Assessment(s.name, semantics, baseline + gain, baseline, gain, problem.action_cost(s))
 
 
 @dataclass(frozen=True)
@@ -316,7 +326,7 @@ def stack_batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.nda
 
 
 def valuation(problem: SensingProblem, semantics: Semantics = DEFAULT_SEMANTICS,
-              cost_rule: CostRule = CostRule.SUM, batches: Batches | None = None) -> Valuation:
+              batches: Batches | None = None) -> Valuation:
     """EVSI of every sensory action, vectorised per variable (the planner's hot path).
 
     ``batches`` are the problem's tables already stacked (:func:`stack_batches`).
@@ -331,7 +341,7 @@ def valuation(problem: SensingProblem, semantics: Semantics = DEFAULT_SEMANTICS,
     check_semantics(semantics)
     m = len(problem.sensing)
     evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
-    cost = np.array([values.combined_cost(s.costs, cost_rule) for s in problem.sensing])
+    cost = np.array([problem.action_cost(s) for s in problem.sensing])
     for name, (index, stacked) in (stack_batches(problem) if batches is None else batches).items():
         var = problem.variable(name)
         utility = problem.utilities[name]
@@ -345,10 +355,9 @@ def valuation(problem: SensingProblem, semantics: Semantics = DEFAULT_SEMANTICS,
     return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost)
 
 
-def assess_all(problem: SensingProblem, semantics: Semantics = DEFAULT_SEMANTICS,
-               cost_rule: CostRule = CostRule.SUM) -> list[Assessment]:
+def assess_all(problem: SensingProblem, semantics: Semantics = DEFAULT_SEMANTICS) -> list[Assessment]:
     """Every sensory action of ``problem`` as an :class:`Assessment`."""
-    v = valuation(problem, semantics, cost_rule)
+    v = valuation(problem, semantics)
     return [Assessment(n, semantics, float(i), float(b), float(g), float(c))
             for n, i, b, g, c in zip(v.names, v.eu_informed, v.eu_baseline, v.evsi, v.cost)]
 

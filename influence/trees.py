@@ -331,7 +331,7 @@ def myopic_tree(
     for s in problem.sensing:
         var = problem.variable(s.variable)
         names = [var.name] if semantics == "paper" else everything
-        report = add_chance(tree, REPORT, root, branch=s.name, cost=s.cost)
+        report = add_chance(tree, REPORT, root, branch=s.name, cost=problem.action_cost(s))
         tree.edges[root, report]["baseline"] = assessments[s.name].eu_baseline
         p_report, posterior = values.bayes_rule(var.prior, s.likelihood)
         for j, x in enumerate(s.reports):

@@ -24,7 +24,6 @@ from sensorplan.descriptions.limits import MESSAGE_VALUE_CHARS
 from sensorplan.descriptions.model import Request
 from sensorplan.influence import SensoryAction, action_values
 from sensorplan.influence import sensing
-from sensorplan.influence.values import CostRule
 
 from .beliefs import bayes_update, depends_on
 from .bus import BusDriver
@@ -62,8 +61,6 @@ class PlannerConfig:
         Seconds of sensing after which the task acts with what it has.
     epsilon
         Granted requests with less than this many seconds left are not re-evaluated (sec. 5.4).
-    cost_rule
-        How a request's sensor costs combine: their sum (eq. 4.4) or the dearest (sec. 4.4.5).
     deadline_factor, deadline_slack
         A grant's deadline is its start plus ``deadline_factor`` times the time asked
         for plus ``deadline_slack`` seconds; a module silent past it loses its tokens.
@@ -74,7 +71,6 @@ class PlannerConfig:
     grant_limit: int | None = 1
     time_limit: float = 3600.0
     epsilon: float = 0.5
-    cost_rule: CostRule = CostRule.SUM
     deadline_factor: float = 3.0
     deadline_slack: float = 10.0
 
@@ -382,7 +378,7 @@ class TaskControl:
                       dict(self.world.variables()))
         tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
         evaluations = grant_round(compiled, tokens, {label: m for label, (m, _) in owner.items()},
-                                  self.config.semantics, self.config.cost_rule,
+                                  self.config.semantics,
                                   running={label for label, (_, gid) in owner.items() if gid is not None})
         cycle.evaluations.extend(limited)
         cycle.evaluations.extend(evaluations)

@@ -29,7 +29,6 @@ from sensorplan.descriptions.compile import Compiled
 from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.model import Request
 from sensorplan.influence.sensing import DEFAULT_SEMANTICS, Semantics, Valuation, valuation
-from sensorplan.influence.values import CostRule
 
 
 class GrantReason(StrEnum):
@@ -163,13 +162,12 @@ def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: fl
             for c, g, (cause, taken) in zip(candidates, granted.tolist(), reasons)]
 
 
-def value_requests(compiled: Compiled, semantics: Semantics = DEFAULT_SEMANTICS,
-                   cost_rule: CostRule = CostRule.SUM) -> tuple[Valuation, np.ndarray]:
+def value_requests(compiled: Compiled, semantics: Semantics = DEFAULT_SEMANTICS) -> tuple[Valuation, np.ndarray]:
     """Every request of ``compiled`` valued, and its ratio (eq. 4.4), checked to be finite.
 
     A cost so near zero that EVSI / cost overflows is refused, naming its request.
     """
-    valued = valuation(compiled.problem, semantics, cost_rule, compiled.batches)
+    valued = valuation(compiled.problem, semantics, compiled.batches)
     ratios = valued.ratio
     for name, evsi, cost, ratio in zip(valued.names, valued.evsi.tolist(), valued.cost.tolist(), ratios.tolist()):
         if not math.isfinite(ratio):
@@ -183,7 +181,6 @@ def grant_round(
     tokens: Mapping[str, int],
     modules: Mapping[str, str | None],
     semantics: Semantics = DEFAULT_SEMANTICS,
-    cost_rule: CostRule = CostRule.SUM,
     running: Collection[str] = (),
 ) -> list[Evaluation]:
     """Value every request of ``compiled`` and decide its grant (sec. 4.2-4.4).
@@ -205,7 +202,7 @@ def grant_round(
     ...  for e in grant_round(c, {"phone": 1}, {"perfect:phone=1": "perfect", "loose:phone=1": "loose"})]
     [('perfect', 39.2, 'granted'), ('loose', 27.16, 'phone taken')]
     """
-    valued, ratios = value_requests(compiled, semantics, cost_rule)
+    valued, ratios = value_requests(compiled, semantics)
     problem = compiled.problem
     names = valued.names
     granted, reasons = allocate(ratios, [compiled.requests[n].sensors for n in names], tokens, problem.delta,

@@ -47,6 +47,7 @@ class VoiReport:
 
     task: str
     semantics: str
+    cost_rule: str
     delta: float
     priors: dict[str, float]
     variables: dict[str, tuple[str, ...]]
@@ -63,6 +64,7 @@ class VoiReport:
         return {
             "task": self.task,
             "semantics": self.semantics,
+            "cost_rule": self.cost_rule,
             "delta": self.delta,
             "eu_uninformed": self.eu_uninformed,
             "action_uninformed": self.action_uninformed,
@@ -119,6 +121,7 @@ def value_of_information(
     return VoiReport(
         task=task_name,
         semantics=semantics,
+        cost_rule=problem.cost_rule.value,
         delta=problem.delta,
         priors=dict(compiled.priors),
         variables={v.name: v.states for v in problem.variables},

@@ -10,7 +10,6 @@ from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import RealClock, SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl
 from sensorplan.planner.log import EventLog
-from sensorplan.influence.values import CostRule
 from sensorplan.sim.door import UNCERTAINTY, door_episode
 from support.probe import probe_files, write_set
 
@@ -131,18 +130,18 @@ def test_acting_now_wins_when_no_request_beats_delta(probe):
 
 
 def test_idle_sensor_rule_costs_a_set_by_its_dearest_sensor(tmp_path):
-    files = dict(PROBE)
-    files["sensors.desc"] = '%% sensor "arm" { 1 "stime" } sensor "eye" { 1 "stime" }\n'
-    for name, text in files.items():
-        (tmp_path / name).write_text(text)
-    d = load(sorted(tmp_path.glob("*.desc")))
+    def probe(rule):
+        folder = tmp_path / (rule or "sum")
+        folder.mkdir()
+        return write_set(folder, probe_files({"slow": 0.9, "fast": 1.0}, modules=["slow", "fast", "dither"],
+                                             sensors=("arm", "eye"), extra_models=DITHER, cost_rule=rule))
 
     class Both(Scripted):
         def start(self, link):
             link.request(Request("slow", {"arm": 300.0, "eye": 300.0}), 0.0)
 
-    _, summed = run(d, [Both("slow", 300.0)])
-    _, idle = run(d, [Both("slow", 300.0)], PlannerConfig(cost_rule=CostRule.MAX))
+    _, summed = run(probe(None), [Both("slow", 300.0)])
+    _, idle = run(probe("max"), [Both("slow", 300.0)])
     assert summed.cycles[0].evaluations[0].ratio == pytest.approx(4.0 / 600)
     assert idle.cycles[0].evaluations[0].ratio == pytest.approx(4.0 / 300)
     assert not summed.cycles[0].granted and idle.cycles[0].granted == ["slow"]

@@ -16,7 +16,7 @@ task "probe" {{
     modules {{ {modules} }}
     actuator_actions {{ act skip }}
     world_states {{ on off }}
-    delta = "0.01"
+    delta = "0.01"{cost_rule}
     utilities {{ U( act , on ) = "10" U( act , off ) = "-10" U( skip , on ) = "0" U( skip , off ) = "0" }}
     priors {{ P( on ) = "0.5" P( off ) = "0.5" }}
 }}
@@ -31,12 +31,13 @@ def yes_no_model(name: str, accuracy: float) -> str:
 
 
 def probe_files(models: dict[str, float], modules: list[str] | None = None, sensors: tuple[str, ...] = ("arm",),
-                extra_models: str = "") -> dict[str, str]:
+                extra_models: str = "", cost_rule: str | None = None) -> dict[str, str]:
     """The probe task's files: ``models`` by accuracy, the task's ``modules`` (default: the models' names)."""
     names = modules or [m for m in models if "_" not in m]
+    rule = f'\n    cost_rule = "{cost_rule}"' if cost_rule is not None else ""
     return {
         "sensors.desc": "%% " + " ".join(f'sensor "{s}" {{ 1 "stime" }}' for s in sensors) + "\n",
-        "task.desc": TASK.format(modules=" ".join(names)),
+        "task.desc": TASK.format(modules=" ".join(names), cost_rule=rule),
         "models.desc": "%r yes no maybe\n%%\n" + "".join(yes_no_model(n, a) for n, a in models.items()) + extra_models,
     }
 
