@@ -6,7 +6,7 @@ here: the three purposive modules with their models and the times they ask for
 robot and the angle up to which the pinger hears a closed door.
 
 >>> [(m.name, m.model, m.duration) for m in MODULES]
-[('finder', 'finder_sonars', 100.0), ('beta_est', 'beta_est_linestriper', 8.0), ('pinger', 'pinger_sonars', 1.0)]
+[('finder', 'finder_sonars', 100.0), ('beta_est', 'beta_est_linestriper', 8.0), ('pinger', 'pinger_sonars', 0.5)]
 """
 
 from __future__ import annotations
@@ -37,8 +37,8 @@ class ModuleFacts:
 FINDER = ModuleFacts("finder", "finder_sonars", {"vehicle": 100.0, "sonars": 100.0})
 #: Table 7.1: the beta estimator drives to its set-point and reads the stripe, about 8 s (appendix C).
 BETA_EST = ModuleFacts("beta_est", "beta_est_linestriper", {"vehicle": 8.0, "sonars": 8.0, "linestriper": 8.0})
-#: Table 7.1: the door pinger pings once, under 1 s (appendix D).
-PINGER = ModuleFacts("pinger", "pinger_sonars", {"sonars": 1.0})
+#: Table 7.1: the door pinger pings once, in "<= 1 sec" (appendix D); half a second.
+PINGER = ModuleFacts("pinger", "pinger_sonars", {"sonars": 0.5})
 MODULES = (FINDER, BETA_EST, PINGER)
 
 #: The task the modules serve (appendix A.2).

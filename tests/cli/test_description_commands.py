@@ -51,11 +51,11 @@ def test_voi_ratios_use_the_cost_function_of_each_sensor(capsys):
 
 
 def test_voi_table_lists_every_action_and_request(capsys):
-    code, out, _ = run(capsys, "voi", *DOOR_STATE, "--request", "pinger_sonars:sonars=1",
+    code, out, _ = run(capsys, "voi", *DOOR_STATE, "--request", "pinger_sonars:sonars=0.5",
                        "--request", "beta_est_linestriper:vehicle=8+sonars=8+linestriper=8")
     assert code == 0
     assert "<- acting now, EU(A_0) (eq. 3.4)" in out
-    assert any(line.startswith("pinger_sonars:sonars=1") and line.endswith("yes") for line in out.splitlines())
+    assert any(line.startswith("pinger_sonars:sonars=0.5") and line.endswith("yes") for line in out.splitlines())
     assert any(line.startswith("beta_est_linestriper") and "no (sonars taken)" in line for line in out.splitlines())
 
 
@@ -160,7 +160,7 @@ def test_exported_networks_are_read_by_pgmpy(capsys, tmp_path, fmt):
     model = reader(path=str(path)).get_model()
     assert set(model.nodes()) == {"pos", "door", "finder_sonars", "beta_est_linestriper", "pinger_sonars"}
     pos = model.get_cpds("pos")
-    assert np.allclose(pos.values, [0.8, 0.2])  # the piecewise prior at 10 cm
+    assert np.allclose(pos.values, [0.65, 0.35])  # the piecewise prior at 10 cm
     pinger = model.get_cpds("pinger_sonars")
     assert np.allclose(pinger.values, [[0.0, 0.4], [1.0, 0.6]])
 

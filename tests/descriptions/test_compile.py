@@ -60,15 +60,15 @@ def test_state_dependent_models_follow_the_uncertainty(door):
     assert far.problem.sensing[1].likelihood[0, 0] == pytest.approx(0.95)
     # The prior of a correct position falls with the uncertainty.
     assert near.priors["pos_cor"] > far.priors["pos_cor"]
-    assert near.priors["pos_cor"] == pytest.approx(0.8)  # piecewise: 0.8 at 10 cm
-    assert far.priors["pos_cor"] == pytest.approx(0.8 - 0.4 * 0.2 / 0.4)
+    assert near.priors["pos_cor"] == pytest.approx(0.95 - 0.6 * 0.05 / 0.1)  # piecewise: 0.95 at 5 cm, 0.35 at 15
+    assert far.priors["pos_cor"] == pytest.approx(0.35 - 0.15 * 0.15 / 0.25)  # 0.35 at 15 cm, 0.2 at 40
 
 
 def test_beliefs_in_the_state_override_the_priors_block_and_feed_prob(door):
     c = compile_task(door, "door_traverser", State({"uncertainty": 0.1}, {"door_open": 0.9}))
     assert c.priors["door_open"] == 0.9 and c.priors["door_closed"] == pytest.approx(0.1)
-    # U(go, pos_cor) = 100 * prob(door_open), after A.2's 80 * Prob_Door_Open
-    assert c.problem.utilities["pos"][0, 0] == pytest.approx(90.0)
+    # U(go, pos_cor) = 80 * prob(door_open), A.2's 80 * Prob_Door_Open
+    assert c.problem.utilities["pos"][0, 0] == pytest.approx(72.0)
 
 
 def test_split_state_separates_beliefs_from_variables(door):
@@ -177,7 +177,7 @@ def test_stacked_tables_value_as_the_unstacked_problem_does(door):
     p = c.problem
     fresh = SensingProblem(p.variables, p.actions, p.utilities,
                            tuple(SensoryAction(s.name, s.variable, s.reports, np.array(s.likelihood), s.costs)
-                                 for s in p.sensing), p.delta)
+                                 for s in p.sensing), p.delta, p.cost_rule)
     for semantics in ("paper", "joint"):
         a, b = valuation(p, semantics), valuation(fresh, semantics)
         assert np.allclose(a.evsi, b.evsi, atol=1e-15) and np.allclose(a.cost, b.cost)

@@ -35,16 +35,16 @@ def test_row_6_ends_with_the_cheap_pinger_after_the_finder():
     # The finder changed the state it reports on: the uncertainty fell to 5 cm.
     finder_cycle = next(c for c in e.result.cycles if "finder" in c.granted)
     assert finder_cycle.reports[0].changes == {"uncertainty": 0.05}
-    assert e.result.sensing_time == pytest.approx(8 + 100 + 1 + 3 * 0.3 + 1.0, abs=0.5)
+    assert e.result.sensing_time == pytest.approx(8 + 100 + 0.5 + 3 * 0.3 + 1.0, abs=0.5)
 
 
 def test_finder_ratio_has_the_shape_of_fig_4_6():
     points = sweep(load_library("door"), "door_traverser", "uncertainty", frange(0, 0.8, 0.01), module_requests)
     delta = points[0].delta
     finder = {round(p.value, 2): p.ratios["finder"] for p in points}
-    assert all(r < delta for u, r in finder.items() if u <= 0.08)          # under e_max: below Delta
-    assert all(r > delta for u, r in finder.items() if 0.12 <= u <= 0.46)  # its range: above
-    assert all(r < delta for u, r in finder.items() if u >= 0.5)           # beyond its range: below
+    assert all(r < delta for u, r in finder.items() if u <= 0.06)          # under e_max: below Delta
+    assert all(r > delta for u, r in finder.items() if 0.08 <= u <= 0.44)  # its range: above
+    assert all(r < delta for u, r in finder.items() if u >= 0.46)          # beyond its range: below
 
 
 @pytest.mark.parametrize("text, metres", [("small", 0.05), ("medium", 0.18), ("large", 0.40), ("0.3", 0.3)])
