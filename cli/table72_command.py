@@ -37,8 +37,12 @@ def run(args: argparse.Namespace) -> int:
                 "sequences": {",".join(s): n for s, n in r.sequences.items()},
                 "actuator_actions": dict(r.actuator_actions),
                 "match": r.match,
+                "paper_sequence_fraction": r.paper_sequence_runs / r.runs,
+                "right_action": r.right_action,
+                "right_action_fraction": r.right_action_runs / r.runs,
             })
         doc["matches"] = sum(r.match for r in rows)
+        doc["right_actions"] = sum(r.right_action_runs for r in rows)
         print_json(doc)
         return 0
     table = []
@@ -46,8 +50,13 @@ def run(args: argparse.Namespace) -> int:
         sequence, action = r.most_frequent
         counts = "" if args.runs == 1 else f"  ({r.sequences[sequence]}/{args.runs})"
         table.append((r.type, f"{r.beta:g}", r.uncertainty, ", ".join(r.paper_actions), r.paper_action,
-                      ", ".join(sequence) + counts, action, "yes" if r.match else "NO"))
+                      ", ".join(sequence) + counts, action, "yes" if r.match else "NO",
+                      f"{r.paper_sequence_runs}/{r.runs}", f"{r.right_action_runs}/{r.runs}"))
     sys.stdout.write(format_table(("type", "beta", "uncertainty", "paper: actions", "action", "ours: actions",
-                                   "action", "match"), table, right=(0, 1)))
-    sys.stdout.write(f"{sum(r.match for r in rows)} of {len(rows)} rows match ({args.world} world)\n")
+                                   "action", "match", "paper's sequence", "right action"), table,
+                                  right=(0, 1, 8, 9)))
+    total = sum(r.runs for r in rows)
+    sys.stdout.write(f"{sum(r.match for r in rows)} of {len(rows)} rows match ({args.world} world); the paper's "
+                     f"sequence in {sum(r.paper_sequence_runs for r in rows)} of {total} runs, the right actuator "
+                     f"action (go if and only if beta >= 60) in {sum(r.right_action_runs for r in rows)}\n")
     return 0

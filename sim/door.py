@@ -30,7 +30,7 @@ from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.tec import drive_from_room_a_to_room_b
 
-from .facts import APPROACH_DISTANCE, APPROACH_SPEED, TASK
+from .facts import APPROACH_DISTANCE, APPROACH_SPEED, TASK, door_closed
 from .model_world import ModelWorld
 from .worlds import open_world
 
@@ -181,6 +181,25 @@ class Row:
     def match(self) -> bool:
         sequence, action = self.most_frequent
         return sequence == self.paper_actions and action == self.paper_action
+
+    @property
+    def runs(self) -> int:
+        return sum(self.sequences.values())
+
+    @property
+    def right_action(self) -> str:
+        """The action that is right for the door: go if and only if it is open (beta >= 60, Table 7.2)."""
+        return "abort" if door_closed(self.beta) else "go"
+
+    @property
+    def paper_sequence_runs(self) -> int:
+        """How many runs granted exactly the paper's sequence of modules."""
+        return self.sequences[self.paper_actions]
+
+    @property
+    def right_action_runs(self) -> int:
+        """How many runs took the right actuator action."""
+        return self.actuator_actions[self.right_action]
 
 
 def table72(world: str = "model", runs: int = 1, seed: int = 0,

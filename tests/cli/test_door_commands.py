@@ -72,6 +72,18 @@ def test_table72_json_matches_every_row(capsys):
     assert row6["sequences"] == {"beta_est,finder,pinger": 1} and row6["actuator_actions"] == {"go": 1}
 
 
+def test_table72_gives_the_fractions_of_runs_with_the_papers_sequence_and_the_right_action(capsys):
+    code, out, _ = run(capsys, "table72", "--runs", "3", "--json")
+    rows = json.loads(out)["rows"]
+    assert [r["right_action"] for r in rows] == ["abort", "abort", "go"] * 3   # go iff beta >= 60
+    assert all(r["paper_sequence_fraction"] == 1.0 and r["right_action_fraction"] == 1.0 for r in rows)
+    assert json.loads(out)["right_actions"] == 27
+    code, out, _ = run(capsys, "table72", "--runs", "3")
+    header, *_ = out.splitlines()
+    assert "paper's sequence" in header and "right action" in header
+    assert out.count("3/3") >= 27 and "the right actuator action (go if and only if beta >= 60) in 27" in out
+
+
 def test_table72_with_runs_counts_sequences(capsys):
     code, out, _ = run(capsys, "table72", "--runs", "3", "--seed", "11")
     assert code == 0 and "(3/3)" in out and "9 of 9 rows match" in out

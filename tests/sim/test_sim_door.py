@@ -35,12 +35,13 @@ def test_the_same_seed_gives_the_same_sim_run(seed):
 
 
 @pytest.mark.slow
-def test_table_7_2_in_the_pybullet_world_follows_the_paper():
-    """The acceptance run: most frequent sequences as the paper's in at least 7 rows,
-    the right actuator action in at least 90% of the runs."""
+@pytest.mark.parametrize("seed", [11, 100, 1000, 5000])  # 10 runs per row: the seed sets do not overlap
+def test_table_7_2_in_the_pybullet_world_follows_the_paper(seed):
+    """The acceptance run: the most frequent sequence is the paper's in at least 8 of
+    the 9 rows, and the right actuator action is taken in at least 85 of 90 runs."""
     from sensorplan.sim.door import table72
 
-    rows = table72("sim", runs=10, seed=11)
-    assert sum(r.match for r in rows) >= 7
-    right = sum(r.actuator_actions[r.paper_action] for r in rows)
-    assert right >= 85
+    rows = table72("sim", runs=10, seed=seed)
+    assert sum(r.match for r in rows) >= 8
+    assert sum(r.right_action_runs for r in rows) >= 85
+    assert all(r.runs == 10 for r in rows)
