@@ -46,13 +46,21 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json({"module": args.module, "model": cal.spec.model, "report": first, "runs": args.runs,
                     "rows": [{"bin": edges[b], "state": z, "samples": n, "p": p, "paper": q}
-                             for b, z, n, p, q in cal.rows()]})
+                             for b, z, n, p, q in cal.rows()],
+                    "angles": [{"beta": beta, "samples": n, "p": p} for beta, n, p in cal.angle_rows()]})
         return 0
     rows = [(edges[b], z, n, "-" if p is None else f"{p:.3f}", "-" if q is None else f"{q:.3g}",
              "" if p is None or q is None else f"{p - q:+.3f}") for b, z, n, p, q in cal.rows()]
     sys.stdout.write(f"{cal.spec.model}: P({first} | world state, uncertainty) from {len(cal.samples)} runs\n")
     sys.stdout.write(format_table(("uncertainty", "world state", "runs", "sim", "shipped", "sim - shipped"), rows,
                                   right=(2, 3, 4, 5)))
+    if cal.at_angles:
+        state = cal.spec.states[0]
+        sys.stdout.write(f"\nP({first} | {state}) at the closed doors of Table 7.2, uncertainty {edges[0]}:\n")
+        sys.stdout.write(format_table(("beta (deg)", "runs", "sim", "shipped"),
+                                      [(beta, n, "-" if p is None else f"{p:.3f}",
+                                        f"{cal.shipped[(state, 0)]:.3g}") for beta, n, p in cal.angle_rows()],
+                                      right=(1, 2, 3)))
     if args.output:
         sys.stdout.write(f"written to {args.output}\n")
     return 0

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -21,6 +21,7 @@ from sensorplan.descriptions.compile import State, compile_task
 from sensorplan.descriptions.loader import load_library
 from sensorplan.descriptions.model import Request
 
+from .door import TABLE_72
 from .facts import BETA_EST, FINDER, PINGER, TASK, ModuleFacts, door_closed
 from .modules import finder, pinger
 from .modules.purposive import read_beta
@@ -37,7 +38,9 @@ class Spec:
     reports: tuple[str, str]
     states: tuple[str, str]
     bins: tuple[float, ...]                  # upper edges of the uncertainty bins (metres)
-    run: Callable[[np.random.Generator, float, int], tuple[str, str] | None]
+    run: Callable[..., tuple[str, str] | None]  # (rng, uncertainty, seed, beta=None) -> (report, state)
+    #: Door angles (degrees) also run on their own: the closed doors Table 7.2 tried.
+    angles: tuple[float, ...] = ()
 
     @property
     def model(self) -> str:
@@ -64,8 +67,8 @@ def shipped_table(spec: Spec) -> dict[tuple[str, int], float]:
     return table
 
 
-def _run_pinger(rng, uncertainty, seed):
-    beta = float(rng.uniform(0, 90))
+def _run_pinger(rng, uncertainty, seed, beta=None):
+    beta = float(rng.uniform(0, 90)) if beta is None else beta
     with World.at_door(beta, uncertainty, seed) as w:
         report = pinger.ping(Robot(w), SonarRing())
     if report is None:
@@ -73,16 +76,16 @@ def _run_pinger(rng, uncertainty, seed):
     return report, ("door_closed" if door_closed(beta) else "door_open")
 
 
-def _run_beta(rng, uncertainty, seed):
-    beta = float(rng.uniform(0, 90))
+def _run_beta(rng, uncertainty, seed, beta=None):
+    beta = float(rng.uniform(0, 90)) if beta is None else beta
     with World.at_door(beta, uncertainty, seed) as w:
         reading = read_beta(Robot(w), LineStriper())
     report = "shut" if reading is None or door_closed(reading) else "up"
     return report, ("door_closed" if door_closed(beta) else "door_open")
 
 
-def _run_finder(rng, uncertainty, seed):
-    with World.at_door(float(rng.uniform(0, 90)), uncertainty, seed) as w:
+def _run_finder(rng, uncertainty, seed, beta=None):
+    with World.at_door(float(rng.uniform(0, 90)) if beta is None else beta, uncertainty, seed) as w:
         robot = Robot(w)
         report, shift = finder.find_door(robot)
         if shift is not None:
@@ -92,7 +95,8 @@ def _run_finder(rng, uncertainty, seed):
 
 
 SPECS = {
-    PINGER.name: Spec(PINGER, ("shut", "up"), ("door_closed", "door_open"), (0.2,), _run_pinger),
+    PINGER.name: Spec(PINGER, ("shut", "up"), ("door_closed", "door_open"), (0.2,), _run_pinger,
+                      angles=tuple(dict.fromkeys(float(beta) for _, beta, _, _, action in TABLE_72 if action == "abort"))),
     BETA_EST.name: Spec(BETA_EST, ("shut", "up"), ("door_closed", "door_open"), (0.2, 0.6), _run_beta),
     FINDER.name: Spec(FINDER, ("pos_ok", "pos_bad"), ("pos_cor", "pos_wrong"), (0.5, 1.0), _run_finder),
 }
@@ -108,6 +112,18 @@ class Calibration:
     table: dict[tuple[str, int], float]       # P(first report | state, bin)
     counts: dict[tuple[str, int], int]
     shipped: dict[tuple[str, int], float]     # the shipped model's P(first report | state) per bin
+    #: At each of the spec's door angles: (runs, runs with the first report), in the first bin.
+    at_angles: dict[float, tuple[int, int]] = field(default_factory=dict)
+
+    def angle_rows(self) -> list[tuple[str, int, float | None]]:
+        """``(beta, runs, P(first report))`` at each angle, then over all of them ("tried")."""
+        rows: list[tuple[str, int, float | None]] = [
+            (f"{beta:g}", n, k / n if n else None) for beta, (n, k) in self.at_angles.items()]
+        if self.at_angles:
+            n = sum(n for n, _ in self.at_angles.values())
+            k = sum(k for _, k in self.at_angles.values())
+            rows.append(("tried", n, k / n if n else None))
+        return rows
 
     def rows(self) -> list[tuple[int, str, int, float | None, float | None]]:
         """``(bin, state, runs, estimated, shipped)`` for every bin and state."""
@@ -139,8 +155,18 @@ def calibrate(module: str, runs: int, seed: int = 0, progress: Callable[[int], N
                 samples.append((outcome[0], outcome[1], b))
             if progress:
                 progress(len(samples))
+    at_angles = {}
+    low, high = _bin_edges(spec)[0]
+    for beta in spec.angles:
+        n = k = 0
+        for _ in range(runs):
+            outcome = spec.run(rng, float(rng.uniform(low, high)), int(rng.integers(1 << 30)), beta)
+            if outcome is not None:
+                n += 1
+                k += outcome[0] == spec.reports[0]
+        at_angles[beta] = (n, k)
     table, counts = _estimate(spec, samples)
-    return Calibration(module, spec, samples, table, counts, shipped_table(spec))
+    return Calibration(module, spec, samples, table, counts, shipped_table(spec), at_angles)
 
 
 def _estimate(spec: Spec, samples: Sequence[tuple[str, str, int]]):

@@ -58,3 +58,12 @@ def test_the_shipped_tables_beside_a_calibration_are_the_papers():
     finder = shipped_table(SPECS["finder"])
     assert finder[("pos_cor", 0)] == finder[("pos_cor", 1)] == 0.85                                      # B.1
     assert finder[("pos_wrong", 0)] < 0.05 < 0.9 < finder[("pos_wrong", 1)]                               # fig. B.4's shape
+
+
+def test_the_pinger_is_also_calibrated_at_the_closed_doors_table_7_2_tried(capsys):
+    assert main(["calibrate", "pinger", "--runs", "20", "--seed", "2", "--json"]) == 0
+    angles = {a["beta"]: a for a in json.loads(capsys.readouterr().out)["angles"]}
+    assert set(angles) == {"5", "45", "tried"}
+    assert angles["5"]["p"] > 0.8          # square to the sonars: the door answers (D.3)
+    assert angles["45"]["p"] == 0.0        # beyond 15 degrees a closed door is silent
+    assert angles["tried"]["samples"] == angles["5"]["samples"] + angles["45"]["samples"]
