@@ -62,11 +62,13 @@ def run(args: argparse.Namespace) -> int:
                  for flag, value in (("--log", args.log), ("--snapshot", args.snapshot), ("--camera", args.camera))
                  if value}
 
-        def pictures(world) -> None:
+        def pictures(world, modules) -> None:
+            from sensorplan.sim.modules.purposive import SimFinder
             from sensorplan.sim.pictures import camera_image, snapshot
 
             if "--snapshot" in files:
-                snapshot(world, files["--snapshot"])
+                finder = next(m for m in modules if isinstance(m, SimFinder))
+                snapshot(world, files["--snapshot"], door_map=finder.door_map)
             if "--camera" in files:
                 camera_image(world, files["--camera"])
 

@@ -100,14 +100,14 @@ async def door_episode(
     clock: Clock | None = None,
     descriptions: Descriptions | None = None,
     config: PlannerConfig = PlannerConfig(),
-    at_end: Callable[[Any], None] | None = None,
+    at_end: Callable[[Any, Sequence[Any]], None] | None = None,
 ) -> Episode:
     """One drive from room A to room B through a door at ``beta`` degrees.
 
     ``world`` is ``model`` or ``sim`` (:data:`~sensorplan.sim.worlds.WORLDS`);
     ``uncertainty`` is the robot's positional uncertainty on arrival, in metres.
-    ``at_end`` is called with the world when the task is over, before it is closed
-    (for pictures of the pybullet scene).
+    ``at_end`` is called with the world and its modules when the task is over,
+    before the world is closed (for pictures of the pybullet scene).
 
     Examples
     --------
@@ -121,6 +121,7 @@ async def door_episode(
     descriptions = descriptions or load_library("door")
     outcome: dict[str, TaskResult] = {}
     truth = open_world(world, beta, uncertainty, seed)
+    modules = truth.modules()
 
     async def go_to_door() -> str:
         await clock.sleep(APPROACH_DISTANCE / APPROACH_SPEED)
@@ -130,7 +131,7 @@ async def door_episode(
         return "at-door"
 
     async def traverse_door() -> str:
-        control = TaskControl(descriptions, TASK, truth.modules(), truth, clock, log, config)
+        control = TaskControl(descriptions, TASK, modules, truth, clock, log, config)
         outcome["result"] = await control.run()
         return outcome["result"].actuator_action
 
@@ -138,7 +139,7 @@ async def door_episode(
     try:
         exit_state = await machine.run(clock, log)
         if at_end is not None:
-            at_end(truth)
+            at_end(truth, modules)
     finally:
         truth.close()
     return Episode(beta, uncertainty, world, outcome["result"], machine.path, exit_state, log)

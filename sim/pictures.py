@@ -1,10 +1,12 @@
 """Pictures of the pybullet world: the scene from above, and the robot's camera view.
 
 :func:`snapshot` draws, with matplotlib, the walls, the door posts, the door at its
-angle, the robot where it truly is and where it believes it is with its 2-sigma
-uncertainty ellipse, the sonar cones with their ranges, and the points the line
-striper lights.  :func:`camera_image` renders what the robot's camera sees with
-pybullet's TinyRenderer, which needs no screen.
+angle, the path the robot drove (truly and as it believed), the finder's door-post
+map (B.2) when it surveyed, the robot where it truly is and where it believes it is
+with its 2-sigma uncertainty ellipse, the sonar cones with their ranges, and the
+points the line striper lights.  :func:`camera_image` renders what the line
+striper's camera sees with pybullet's TinyRenderer, which needs no screen: the door,
+its posts and the wall, lit and shaded, with the stripe's hits drawn onto the image.
 """
 
 from __future__ import annotations
@@ -15,13 +17,14 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
+from .modules.finder import CELL, DoorPostMap
 from .sensors import LineStriper, SonarRing
 from .world import World
 
 
 def snapshot(world: World, path: str | Path, ring: SonarRing = SonarRing(),
-             striper: LineStriper = LineStriper()) -> None:
-    """The scene from above as PNG."""
+             striper: LineStriper = LineStriper(), door_map: DoorPostMap | None = None) -> None:
+    """The scene from above as PNG, with ``door_map`` (the finder's, B.2) when given."""
     from matplotlib.figure import Figure
     from matplotlib.patches import Ellipse, Polygon, Rectangle, Wedge
 
@@ -29,6 +32,17 @@ def snapshot(world: World, path: str | Path, ring: SonarRing = SonarRing(),
     fig = Figure(figsize=(7, 6))
     ax = fig.add_subplot()
     ax.set_aspect("equal")
+    if door_map is not None and door_map.counts.any():
+        low = door_map.low - CELL / 2
+        high = low + np.array(door_map.shape) * CELL
+        ax.imshow(door_map.counts.T, origin="lower", extent=(low[0], high[0], low[1], high[1]), cmap="Purples",
+                  alpha=0.8, interpolation="nearest", zorder=0)
+        ax.plot([], [], color="indigo", linewidth=6, alpha=0.5, label="door-post map (finder, B.2)")
+    if world.trail:
+        truth = np.array([p for p, _ in world.trail])
+        believed = np.array([b for _, b in world.trail])
+        ax.plot(truth[:, 0], truth[:, 1], color="tab:orange", linewidth=1.2, label="path (truth)")
+        ax.plot(believed[:, 0], believed[:, 1], color="tab:red", linewidth=0.9, linestyle=":", label="path (belief)")
     side = d.wall_length / 2
     post_x = d.width / 2 + d.post_width
     for s in (-1, 1):
@@ -75,9 +89,23 @@ def snapshot(world: World, path: str | Path, ring: SonarRing = SonarRing(),
     fig.savefig(path, dpi=110)
 
 
+def project(points: np.ndarray, view: list[float], projection: list[float], width: int,
+            height: int) -> np.ndarray:
+    """World points (k, 3) to pixel coordinates (k, 2) of an image rendered with ``view`` and ``projection``.
+
+    pybullet's matrices are column-major OpenGL ones: clip = P V p, then the
+    perspective division, then the viewport (rows counted from the top).
+    """
+    v = np.asarray(view, dtype=float).reshape(4, 4).T
+    p = np.asarray(projection, dtype=float).reshape(4, 4).T
+    clip = (p @ v @ np.hstack([points, np.ones((len(points), 1))]).T).T
+    ndc = clip[:, :3] / clip[:, 3:4]
+    return np.column_stack([(ndc[:, 0] + 1) / 2 * width, (1 - ndc[:, 1]) / 2 * height])
+
+
 def camera_image(world: World, path: str | Path, striper: LineStriper = LineStriper(),
                  width: int = 320, height: int = 240) -> None:
-    """What the robot's camera sees, rendered headless by TinyRenderer, as PNG."""
+    """What the line striper's camera sees, rendered headless by TinyRenderer, with its stripe hits, as PNG."""
     from matplotlib.figure import Figure
 
     origin, axes = striper.camera_frame(world.pose)
@@ -86,10 +114,17 @@ def camera_image(world: World, path: str | Path, striper: LineStriper = LineStri
     fov = math.degrees(2 * math.atan(striper.rows / 2 / striper.focal))
     projection = pb.computeProjectionMatrixFOV(fov, width / height, 0.05, 20.0, physicsClientId=world.client)
     _, _, rgba, _, _ = pb.getCameraImage(width, height, view, projection, renderer=pb.ER_TINY_RENDERER,
-                                         physicsClientId=world.client)
+                                         lightDirection=[1.0, -2.0, 3.0], shadow=1, lightAmbientCoeff=0.5,
+                                         lightDiffuseCoeff=0.6, physicsClientId=world.client)
     image = np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))
     fig = Figure(figsize=(width / 100, height / 100), dpi=100)
     ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
     ax.imshow(image)
+    lit = [p for p in striper.lit_points(world) if len(p)]
+    if lit:
+        pixels = project(np.vstack(lit), view, projection, width, height)
+        ax.scatter(pixels[:, 0], pixels[:, 1], s=3, color="lime", edgecolors="none")
+    ax.set_xlim(0, width)
+    ax.set_ylim(height, 0)
     ax.set_axis_off()
     fig.savefig(path, dpi=100)

@@ -95,6 +95,11 @@ class SetPoint:
     forwards: bool = True
 
 
+#: The scene's colours, as the camera sees them: wall, door posts, door, floor and robot.
+COLOURS = {"wall": [0.78, 0.78, 0.72, 1.0], "post": [0.35, 0.38, 0.45, 1.0], "door": [0.60, 0.38, 0.20, 1.0],
+           "floor": [0.55, 0.60, 0.50, 1.0], "robot": [0.85, 0.55, 0.20, 1.0]}
+
+
 def _quaternion(theta: float) -> list[float]:
     return [0.0, 0.0, math.sin(theta / 2), math.cos(theta / 2)]
 
@@ -117,6 +122,8 @@ class World:
     step: float = 0.05                           # metres per motion step
     client: int = field(init=False)
     pending_fix: tuple | None = field(init=False, default=None)
+    #: Every pose the robot drove through: (true pose, believed pose), for pictures.
+    trail: list[tuple[np.ndarray, np.ndarray]] = field(init=False, default_factory=list)
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
@@ -131,9 +138,10 @@ class World:
         self._place_robot()
 
     # -- the scene -------------------------------------------------------------------
-    def _box(self, half: list[float], position: list[float], theta: float = 0.0, mass: float = 0.0) -> int:
+    def _box(self, half: list[float], position: list[float], colour: str, theta: float = 0.0,
+             mass: float = 0.0) -> int:
         shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
-        visual = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=[0.8, 0.8, 0.75, 1],
+        visual = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=COLOURS[colour],
                                       physicsClientId=self.client)
         return pb.createMultiBody(mass, shape, visual, basePosition=position, baseOrientation=_quaternion(theta),
                                   physicsClientId=self.client)
@@ -141,18 +149,18 @@ class World:
     def _build(self) -> None:
         d = self.doorway
         h = d.wall_height / 2
-        self.floor = self._box([d.wall_length, d.wall_length, 0.01], [0, 0, -0.01])
+        self.floor = self._box([d.wall_length, d.wall_length, 0.01], [0, 0, -0.01], "floor")
         side = (d.wall_length / 2 - d.width / 2 - d.post_width) / 2
         offset = d.width / 2 + d.post_width + side
-        self.walls = [self._box([side, d.wall_thickness / 2, h], [s * offset, 0, h]) for s in (-1, 1)]
+        self.walls = [self._box([side, d.wall_thickness / 2, h], [s * offset, 0, h], "wall") for s in (-1, 1)]
         px = d.width / 2 + d.post_width / 2
-        self.posts = [self._box([d.post_width / 2, d.post_depth / 2, h], [s * px, 0, h]) for s in (-1, 1)]
+        self.posts = [self._box([d.post_width / 2, d.post_depth / 2, h], [s * px, 0, h], "post") for s in (-1, 1)]
         hinge = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.01, 0.01, h], physicsClientId=self.client)
         length = d.width - 0.01
         panel = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[length / 2, d.door_thickness / 2, h * 0.98],
                                         collisionFramePosition=[length / 2, 0, 0], physicsClientId=self.client)
         look = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[length / 2, d.door_thickness / 2, h * 0.98],
-                                    visualFramePosition=[length / 2, 0, 0], rgbaColor=[0.55, 0.35, 0.2, 1],
+                                    visualFramePosition=[length / 2, 0, 0], rgbaColor=COLOURS["door"],
                                     physicsClientId=self.client)
         self.door = pb.createMultiBody(
             0, hinge, basePosition=[-d.width / 2, d.post_depth / 2 - d.door_thickness / 2, h],
@@ -162,7 +170,7 @@ class World:
             linkJointTypes=[pb.JOINT_REVOLUTE], linkJointAxis=[[0, 0, 1]], physicsClientId=self.client)
         self.set_door(self.beta)
         r = self.robot
-        self.body = self._box([r.length / 2, r.width / 2, r.height / 2], [0, 0, r.height / 2 + 0.01])
+        self.body = self._box([r.length / 2, r.width / 2, r.height / 2], [0, 0, r.height / 2 + 0.01], "robot")
         self.obstacles = [*self.walls, *self.posts, self.door]
 
     def corners(self) -> np.ndarray:
@@ -208,6 +216,7 @@ class World:
             return False
         self.pose = candidate
         self._place_robot()
+        self.trail.append((candidate.copy(), self.belief.mean.copy()))
         bx, by, bth = self.belief.mean
         mid = bth + turn / 2
         self.belief.mean = np.array([bx + distance * math.cos(mid), by + distance * math.sin(mid), bth + turn])

@@ -115,6 +115,11 @@ def wall_heading_error(robot: Robot, wall: list[tuple[float, float]]) -> float |
 
 def find_door(robot: Robot, ring: SonarRing = SonarRing()) -> tuple[str, np.ndarray | None]:
     """Drive the path, build the map, match the model: ``("pos_ok", shift)`` or ``("pos_bad", None)``."""
+    return match(robot, *survey(robot, ring))
+
+
+def survey(robot: Robot, ring: SonarRing = SonarRing()) -> tuple[DoorPostMap, list[tuple[float, float]]]:
+    """Drive the pre-planned path (B.4), scanning: the door-post map (B.2-B.3) and the wall's points."""
     corners = front_corners(robot)
     margin = WINDOW + 1.0
     door_map = DoorPostMap(corners.min(axis=0) - margin, corners.max(axis=0) + margin)
@@ -134,6 +139,12 @@ def find_door(robot: Robot, ring: SonarRing = SonarRing()) -> tuple[str, np.ndar
                 break  # the path check stopped the robot: sense from where it is
     robot.turn_to(math.pi / 2)
     scan_into(robot, ring, door_map, wall)
+    return door_map, wall
+
+
+def match(robot: Robot, door_map: DoorPostMap, wall: list[tuple[float, float]]) -> tuple[str, np.ndarray | None]:
+    """Square the heading up to the wall, then match the model's post corners to the map (B.3)."""
+    corners = front_corners(robot)
     tilt = wall_heading_error(robot, wall)
     if tilt is not None:
         robot.belief.mean[2] -= tilt

@@ -27,13 +27,21 @@ BETA_AIM = (-0.1, 0.4)
 
 
 class SimFinder(AskingModule):
-    """The door finder in the pybullet world (appendix B): drives, scans, fixes the position."""
+    """The door finder in the pybullet world (appendix B): drives, scans, fixes the position.
+
+    ``door_map`` is the door-post map of its last survey (B.2), for pictures.
+    """
 
     facts = FINDER
     robot: Robot
 
+    def __init__(self, robot: Robot) -> None:
+        super().__init__(robot)
+        self.door_map: finder.DoorPostMap | None = None
+
     def work(self) -> tuple[str, dict[str, float]]:
-        report, shift = finder.find_door(self.robot)
+        self.door_map, wall = finder.survey(self.robot)
+        report, shift = finder.match(self.robot, self.door_map, wall)
         if report == "pos_ok" and shift is not None:
             mean = self.robot.belief.mean.copy()
             mean[:2] += shift
