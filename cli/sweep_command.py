@@ -7,10 +7,10 @@ import difflib
 import sys
 from pathlib import Path
 
-from sensorplan.descriptions.compile import check_state_value, split_state
+from sensorplan.descriptions.compile import State, check_state_value, split_state
 from sensorplan.planner.sweep import frange, plot, sweep
 from sensorplan.sim.facts import TASK as DOOR_TASK
-from sensorplan.sim.door import module_requests
+from sensorplan.sim.door import model_world_state, module_requests
 
 from .common import add_files, add_task, load_files, parse_request, parse_state
 from .errors import BadInput
@@ -77,7 +77,9 @@ def run(args: argparse.Namespace) -> int:
     if requests:
         requests_at = lambda value: requests  # noqa: E731
     elif args.task == DOOR_TASK and args.var == "uncertainty":
+        # The model world's modules ask, in the model world's state where none is given.
         requests_at = module_requests
+        base = State({**model_world_state(points[0] if points else 0.0), **base.variables}, base.beliefs)
     else:
         raise BadInput("give the requests to evaluate with --request MODEL:SENSOR=SECONDS")
     _check_var(args.var, points, descriptions.state_variables(task), task.state_names())

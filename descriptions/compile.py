@@ -45,6 +45,7 @@ class State:
 #: positional uncertainty, in metres).  Every other state variable must be finite.
 STATE_RANGES: Mapping[str, tuple[float, float, str]] = MappingProxyType({
     "uncertainty": (0.0, 100.0, "metres"),
+    "heading_uncertainty": (0.0, 180.0, "degrees"),
 })
 
 

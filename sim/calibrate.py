@@ -11,6 +11,7 @@ written as a module description file.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -27,7 +28,7 @@ from .modules import finder, pinger
 from .modules.purposive import read_beta
 from .robot import Robot
 from .sensors import LineStriper, SonarRing
-from .world import World
+from .world import HEADING_SIGMA, UNCERTAINTY_SIGMAS, World
 
 
 @dataclass(frozen=True)
@@ -51,14 +52,22 @@ class Spec:
         return [(low + high) / 2 for low, high in _bin_edges(self)]
 
 
+#: The heading uncertainty a robot arrives at the door with, in degrees (two standard deviations).
+ARRIVAL_HEADING = math.degrees(UNCERTAINTY_SIGMAS * HEADING_SIGMA)
+
+
 def shipped_table(spec: Spec) -> dict[tuple[str, int], float]:
-    """P(first report | state) of the shipped model (``modules.desc``) at each bin's middle."""
+    """P(first report | state) of the shipped model (``modules.desc``) at each bin's middle.
+
+    The heading uncertainty is the arrival's, as in every calibration run.
+    """
     descriptions = load_library("door")
     request = Request(spec.model, spec.facts.times)
     first = spec.reports[0]
     table = {}
     for b, middle in enumerate(spec.middles()):
-        compiled = compile_task(descriptions, TASK, State({"uncertainty": middle}), [request])
+        compiled = compile_task(descriptions, TASK, State({"uncertainty": middle, "heading_uncertainty": ARRIVAL_HEADING}),
+                                [request])
         action = compiled.problem.sensing[0]
         states = compiled.grouping.variable_of(spec.states[0]).states  # the likelihood's columns
         row = action.reports.index(first)

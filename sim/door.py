@@ -232,3 +232,8 @@ def module_requests(uncertainty: float) -> list:
     """The requests the three modules of the model world make at ``uncertainty`` metres."""
     world = ModelWorld(beta=90.0, uncertainty=uncertainty)
     return [Request(m.model, m.times) for m in world.modules() if m.wants_sensors()]
+
+
+def model_world_state(uncertainty: float) -> dict[str, float]:
+    """The state variables of the model world at ``uncertainty`` metres (the heading's is its own)."""
+    return dict(ModelWorld(beta=90.0, uncertainty=uncertainty).variables())

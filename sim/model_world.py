@@ -66,6 +66,8 @@ class ModelWorld:
     beta: float
     uncertainty: float
     seed: int = 0
+    #: Degrees, two standard deviations: the pybullet robot's on arrival (HEADING_SIGMA = 1 degree).
+    heading_uncertainty: float = 2.0
     geometry: DoorGeometry = DoorGeometry()
     true_error: float = field(init=False)
     pinged: bool = False
@@ -100,13 +102,15 @@ class ModelWorld:
 
     # -- what the planner sees -----------------------------------------------------------
     def variables(self) -> Mapping[str, float]:
-        return {"uncertainty": self.uncertainty}
+        return {"uncertainty": self.uncertainty, "heading_uncertainty": self.heading_uncertainty}
 
     def apply(self, changes: Mapping[str, float]) -> None:
         """A module's report changes the robot's state (a position fix sets the uncertainty)."""
         if "uncertainty" in changes:
             self.uncertainty = float(changes["uncertainty"])
             self.true_error = min(self.true_error, self.uncertainty)
+        if "heading_uncertainty" in changes:
+            self.heading_uncertainty = float(changes["heading_uncertainty"])
 
     # -- the truth -------------------------------------------------------------------------
     def door_closed(self) -> bool:

@@ -264,12 +264,14 @@ class World:
 
     # -- what the planner sees (sensorplan.planner.control.World) ----------------------
     def variables(self) -> dict[str, float]:
-        """The state variables: the positional uncertainty, in metres.
+        """The state variables: the positional uncertainty in metres, the heading's in degrees.
 
-        As in C.5 the uncertainty bounds the position error: it is reported as
-        ``UNCERTAINTY_SIGMAS`` standard deviations of the belief along its worst axis.
+        As in C.5 the uncertainty bounds the error: each is reported as
+        ``UNCERTAINTY_SIGMAS`` standard deviations of the belief (the position's
+        along its worst axis).
         """
-        return {"uncertainty": UNCERTAINTY_SIGMAS * self.belief.uncertainty}
+        return {"uncertainty": UNCERTAINTY_SIGMAS * self.belief.uncertainty,
+                "heading_uncertainty": math.degrees(UNCERTAINTY_SIGMAS * self.belief.heading_uncertainty)}
 
     def apply(self, changes) -> None:
         """A report's changes arrive: a pending position fix takes effect with its report."""

@@ -43,7 +43,7 @@ def open_world(world: str, beta: float, uncertainty: float, seed: int = 0) -> Do
     >>> world = open_world("model", 45.0, 0.18)
     >>> world.arrive(0.18)
     >>> world.variables(), [m.name for m in world.modules()]
-    ({'uncertainty': 0.18}, ['finder', 'beta_est', 'pinger'])
+    ({'uncertainty': 0.18, 'heading_uncertainty': 2.0}, ['finder', 'beta_est', 'pinger'])
     >>> world.close()
     """
     if world == "model":

@@ -14,7 +14,7 @@ from sensorplan.descriptions.loader import load_library
 from sensorplan.influence import SensingProblem, meu, to_influence_diagram
 
 LOTTERY = [str(p) for p in library_files("lottery")]
-DOOR_STATE = ["--task", "door_traverser", "--state", "uncertainty=0.1"]
+DOOR_STATE = ["--task", "door_traverser", "--state", "uncertainty=0.1", "--state", "heading_uncertainty=2"]
 
 
 def run(capsys, *argv):
@@ -63,8 +63,8 @@ def test_voi_joint_semantics_equals_the_exact_diagram(capsys):
     _, out, _ = run(capsys, "voi", *DOOR_STATE, "--semantics", "joint", "--json")
     doc = json.loads(out)
     d = load_library("door")
-    c = compile_task(d, "door_traverser", State({"uncertainty": 0.1}))
-    reports = tuple(model_action(d, c, m["model"], State({"uncertainty": 0.1})) for m in doc["models"])
+    c = compile_task(d, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}))
+    reports = tuple(model_action(d, c, m["model"], State({"uncertainty": 0.1, "heading_uncertainty": 2.0})) for m in doc["models"])
     p = SensingProblem(c.problem.variables, c.problem.actions, c.problem.utilities, reports, c.problem.delta)
     base = meu(to_influence_diagram(p))
     assert doc["eu_uninformed"] == pytest.approx(base)
@@ -129,8 +129,8 @@ def test_tree_files_are_read_by_other_tools(capsys, tmp_path, fmt):
 
 def _our_meu(observed):
     d = load_library("door")
-    c = compile_task(d, "door_traverser", State({"uncertainty": 0.1}))
-    reports = tuple(model_action(d, c, m.name, State({"uncertainty": 0.1}))
+    c = compile_task(d, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}))
+    reports = tuple(model_action(d, c, m.name, State({"uncertainty": 0.1, "heading_uncertainty": 2.0}))
                     for m in d.models_for(d.task("door_traverser")))
     p = SensingProblem(c.problem.variables, c.problem.actions, c.problem.utilities, reports, c.problem.delta)
     return meu(to_influence_diagram(p, observed))

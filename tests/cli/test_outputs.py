@@ -15,7 +15,7 @@ from sensorplan.cli.outputs import open_output
 from sensorplan.descriptions.code import library_root
 from sensorplan.descriptions.loader import library_files
 
-DOOR = ["--task", "door_traverser", "--state", "uncertainty=0.1"]
+DOOR = ["--task", "door_traverser", "--state", "uncertainty=0.1", "--state", "heading_uncertainty=2"]
 
 
 def run(capsys, *argv):

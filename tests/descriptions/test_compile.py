@@ -42,7 +42,7 @@ def test_lottery_compiles_to_chapter_2s_problem(lottery):
 
 
 def test_door_states_group_into_pos_and_door(door):
-    c = compile_task(door, "door_traverser", State({"uncertainty": 0.1}), DOOR_REQUESTS)
+    c = compile_task(door, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}), DOOR_REQUESTS)
     assert [(v.name, v.states) for v in c.problem.variables] == [
         ("pos", ("pos_cor", "pos_wrong")), ("door", ("door_open", "door_closed"))]
     finder, beta, pinger = c.problem.sensing
@@ -53,8 +53,8 @@ def test_door_states_group_into_pos_and_door(door):
 
 
 def test_state_dependent_models_follow_the_uncertainty(door):
-    near = compile_task(door, "door_traverser", State({"uncertainty": 0.1}), DOOR_REQUESTS)
-    far = compile_task(door, "door_traverser", State({"uncertainty": 0.3}), DOOR_REQUESTS)
+    near = compile_task(door, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}), DOOR_REQUESTS)
+    far = compile_task(door, "door_traverser", State({"uncertainty": 0.3, "heading_uncertainty": 2.0}), DOOR_REQUESTS)
     # Table C.1: P(shut | door_open) is 0.02 within 20 cm and 0.95 beyond.
     assert near.problem.sensing[1].likelihood[0, 0] == pytest.approx(0.02)
     assert far.problem.sensing[1].likelihood[0, 0] == pytest.approx(0.95)
@@ -65,7 +65,7 @@ def test_state_dependent_models_follow_the_uncertainty(door):
 
 
 def test_beliefs_in_the_state_override_the_priors_block_and_feed_prob(door):
-    c = compile_task(door, "door_traverser", State({"uncertainty": 0.1}, {"door_open": 0.9}))
+    c = compile_task(door, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}, {"door_open": 0.9}))
     assert c.priors["door_open"] == 0.9 and c.priors["door_closed"] == pytest.approx(0.1)
     # U(go, pos_cor) = 80 * prob(door_open), A.2's 80 * Prob_Door_Open
     assert c.problem.utilities["pos"][0, 0] == pytest.approx(72.0)
@@ -79,7 +79,7 @@ def test_split_state_separates_beliefs_from_variables(door):
 
 
 def test_joint_semantics_of_a_compiled_task_is_the_exact_diagram(door):
-    c = compile_task(door, "door_traverser", State({"uncertainty": 0.15}), DOOR_REQUESTS)
+    c = compile_task(door, "door_traverser", State({"uncertainty": 0.15, "heading_uncertainty": 2.0}), DOOR_REQUESTS)
     base = meu(to_influence_diagram(c.problem))
     for a in assess_all(c.problem, "joint"):
         assert a.evsi == pytest.approx(meu(to_influence_diagram(c.problem, [a.name])) - base, abs=1e-9)
@@ -93,7 +93,7 @@ def test_joint_semantics_of_a_compiled_task_is_the_exact_diagram(door):
 ])
 def test_bad_requests_are_refused(door, request_, message):
     with pytest.raises(DescriptionError, match=message):
-        compile_task(door, "door_traverser", State({"uncertainty": 0.1}), [request_])
+        compile_task(door, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}), [request_])
 
 
 def test_missing_state_variable_and_unknown_task_are_refused(door):
@@ -105,9 +105,9 @@ def test_missing_state_variable_and_unknown_task_are_refused(door):
 
 def test_bad_beliefs_are_refused(door):
     with pytest.raises(DescriptionError, match="not a probability"):
-        compile_task(door, "door_traverser", State({"uncertainty": 0.1}, {"door_open": 1.5}))
+        compile_task(door, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}, {"door_open": 1.5}))
     with pytest.raises(DescriptionError, match="sum to 1.3"):
-        compile_task(door, "door_traverser", State({"uncertainty": 0.1}, {"door_open": 0.5, "door_closed": 0.8}))
+        compile_task(door, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}, {"door_open": 0.5, "door_closed": 0.8}))
 
 
 TRUSTED_TASK = '''%aa go abort
@@ -156,11 +156,11 @@ def test_probabilities_from_functions_are_checked_at_evaluation(tmp_path):
 
 
 def test_tables_are_reevaluated_only_when_a_variable_they_read_changes(door):
-    state = State({"uncertainty": 0.1})
+    state = State({"uncertainty": 0.1, "heading_uncertainty": 2.0})
     compiler = TaskCompiler(door, "door_traverser")
     a = compiler.compile(state, DOOR_REQUESTS).problem
-    b = compiler.compile(State({"uncertainty": 0.1}), DOOR_REQUESTS).problem
-    c = compiler.compile(State({"uncertainty": 0.3}), DOOR_REQUESTS).problem
+    b = compiler.compile(State({"uncertainty": 0.1, "heading_uncertainty": 2.0}), DOOR_REQUESTS).problem
+    c = compiler.compile(State({"uncertainty": 0.3, "heading_uncertainty": 2.0}), DOOR_REQUESTS).problem
     # The pinger's table reads nothing; the beta estimator's reads the uncertainty.
     assert np.array_equal(a.sensing[2].likelihood, c.sensing[2].likelihood)
     assert np.array_equal(a.sensing[1].likelihood, b.sensing[1].likelihood)
@@ -173,7 +173,7 @@ def test_stacked_tables_value_as_the_unstacked_problem_does(door):
     from sensorplan.influence import SensingProblem, SensoryAction
     from sensorplan.influence.sensing import valuation
 
-    c = compile_task(door, "door_traverser", State({"uncertainty": 0.15}, {"door_open": 0.7}), DOOR_REQUESTS)
+    c = compile_task(door, "door_traverser", State({"uncertainty": 0.15, "heading_uncertainty": 2.0}, {"door_open": 0.7}), DOOR_REQUESTS)
     p = c.problem
     fresh = SensingProblem(p.variables, p.actions, p.utilities,
                            tuple(SensoryAction(s.name, s.variable, s.reports, np.array(s.likelihood), s.costs)
@@ -181,3 +181,16 @@ def test_stacked_tables_value_as_the_unstacked_problem_does(door):
     for semantics in ("paper", "joint"):
         a, b = valuation(p, semantics), valuation(fresh, semantics)
         assert np.allclose(a.evsi, b.evsi, atol=1e-15) and np.allclose(a.cost, b.cost)
+
+
+def test_the_beta_estimators_model_tests_the_position_and_the_heading_as_a3s_good_pos(door):
+    def p_shut_open(heading):
+        c = compile_task(door, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": heading}),
+                         DOOR_REQUESTS)
+        beta = next(s for s in c.problem.sensing if s.name.startswith("beta_est"))
+        return beta.likelihood[beta.reports.index("shut"), c.grouping.variable_of("door_open").states.index("door_open")]
+
+    assert p_shut_open(2.0) == pytest.approx(0.02) and p_shut_open(10.0) == pytest.approx(0.02)
+    assert p_shut_open(10.5) == pytest.approx(0.95)   # MAX_LS_ANG_UNC = 10 degrees
+    with pytest.raises(DescriptionError, match="needs the state variable heading_uncertainty"):
+        compile_task(door, "door_traverser", State({"uncertainty": 0.1}), DOOR_REQUESTS)

@@ -60,7 +60,7 @@ def _door_tree():
 
     requests = [Request("pinger_sonars", {"sonars": 1}), Request("finder_sonars", {"vehicle": 100, "sonars": 100}),
                 Request("beta_est_linestriper", {"vehicle": 8, "sonars": 8, "linestriper": 8})]
-    return myopic_tree(compile_task(load_library("door"), "door_traverser", State({"uncertainty": 0.18}),
+    return myopic_tree(compile_task(load_library("door"), "door_traverser", State({"uncertainty": 0.18, "heading_uncertainty": 2.0}),
                                     requests).problem)
 
 

@@ -95,7 +95,7 @@ def test_a_pybullet_module_reaching_for_the_true_pose_or_door_angle_fails():
     ("twice", "reported twice on grant"),
     ("after_stop", "asked for 'pinger_sonars' after stop"),
     ("bad_report", "a report its model does not have: 'maybe' is not one of shut, up"),
-    ("bad_change", "'door_angle' is not a state variable of the world (uncertainty)"),
+    ("bad_change", "'door_angle' is not a state variable of the world (uncertainty, heading_uncertainty)"),
     ("late", "past its deadline"),
     ("impostor", "sent a message in the name of 'finder'"),
     ("junk", "which is neither a request nor a report"),

@@ -36,7 +36,7 @@ mmodel "pinger_sonars" { reports { shut up } world_states { door_closed door_ope
             P( shut | door_open ) = "0" P( up | door_open ) = "1" } }
 ''')
     d = load([door / "door_traverser.desc", door / "sensors.desc", others, out])
-    c = compile_task(d, "door_traverser", State({"uncertainty": 0.1}),
+    c = compile_task(d, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}),
                      [Request("beta_est_linestriper", {"vehicle": 8, "sonars": 8, "linestriper": 8})])
     # P(shut | door_closed), rounded to 4 decimals in the file
     assert abs(c.problem.sensing[0].likelihood[0, 1] - near["door_closed"]) < 1e-4

@@ -4,6 +4,7 @@ import pytest
 
 from sensorplan.sim.door import TABLE_72, UNCERTAINTY, module_requests, parse_uncertainty, run_door, table72
 from sensorplan.planner.sweep import frange, sweep
+from sensorplan.descriptions.compile import State
 from sensorplan.descriptions.loader import load_library
 
 
@@ -39,7 +40,8 @@ def test_row_6_ends_with_the_cheap_pinger_after_the_finder():
 
 
 def test_finder_ratio_has_the_shape_of_fig_4_6():
-    points = sweep(load_library("door"), "door_traverser", "uncertainty", frange(0, 0.8, 0.01), module_requests)
+    points = sweep(load_library("door"), "door_traverser", "uncertainty", frange(0, 0.8, 0.01), module_requests,
+                   State({"heading_uncertainty": 2.0}))
     delta = points[0].delta
     finder = {round(p.value, 2): p.ratios["finder"] for p in points}
     assert all(r < delta for u, r in finder.items() if u <= 0.06)          # under e_max: below Delta

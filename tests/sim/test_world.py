@@ -55,3 +55,16 @@ def test_the_world_is_headless_and_every_world_has_its_own_client():
     with World(beta=10) as a, World(beta=80) as b:
         assert a.client != b.client
         assert pb.getConnectionInfo(a.client)["connectionMethod"] == pb.DIRECT
+
+
+def test_the_world_reports_its_heading_uncertainty_in_degrees_as_two_standard_deviations():
+    import math as _math
+
+    from sensorplan.sim.world import HEADING_SIGMA, UNCERTAINTY_SIGMAS, World
+
+    with World.at_door(90.0, 0.18, seed=0) as w:
+        state = w.variables()
+        assert state["heading_uncertainty"] == pytest.approx(_math.degrees(UNCERTAINTY_SIGMAS * HEADING_SIGMA))
+        assert state["uncertainty"] == pytest.approx(0.18)
+        w.turn_to(0.0)                       # turning grows the heading's uncertainty
+        assert w.variables()["heading_uncertainty"] > state["heading_uncertainty"]
