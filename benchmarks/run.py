@@ -239,12 +239,43 @@ def hostile(repeat: int) -> None:
             print(f"   {name:<22} {size / 2**20:5.1f} MiB: {wall:6.2f} s, {size / wall / 2**20:5.2f} MiB/s")
 
 
+def general_solver(repeat: int) -> None:
+    """Sparse influence diagrams solved by variable elimination, beside pyAgrum's LIMID solver."""
+    from support.random_diagrams import sparse_case
+
+    from sensorplan.influence import solve
+
+    try:
+        from support.pyagrum_bridge import pyagrum_meu, to_pyagrum
+        import pyagrum as gum
+    except ImportError:  # pyAgrum comes with the test extra
+        gum = None
+    print("\n6. general solver: sparse diagrams, 3 decisions (target < 1 s; ratio pyAgrum / ours)")
+    print(f"   {'chance':>6} {'ours':>10} {'pyAgrum':>10} {'ratio':>7}")
+    for n in (10, 20, 40, 80):
+        diagram = sparse_case(0, n_chance=n)
+        ours = median_time(lambda: solve(diagram), repeat)
+        if gum is None:
+            print(f"   {n:>6} {ours * 1e3:8.1f}ms {'-':>10} {'-':>7}")
+            continue
+        assert abs(solve(diagram).meu - pyagrum_meu(diagram)) < 1e-9
+        model = to_pyagrum(diagram)
+
+        def theirs():
+            inference = gum.ShaferShenoyLIMIDInference(model)
+            inference.addNoForgettingAssumption([d.name for d in diagram.decisions])
+            inference.makeInference()
+
+        other = median_time(theirs, repeat)
+        print(f"   {n:>6} {ours * 1e3:8.1f}ms {other * 1e3:8.1f}ms {other / ours:6.1f}x")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings per median")
     parser.add_argument("--quick", action="store_true", help="m up to 100 only")
     sections = {"cycle": lambda r: planning_cycle(r, args.quick), "descriptions": descriptions,
-                "door": door_episode, "start-up": start_up, "hostile": hostile}
+                "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver}
     parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
     args = parser.parse_args()
     print(f"machine: {machine()}")

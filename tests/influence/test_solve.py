@@ -1,6 +1,7 @@
 """The exact solver against brute-force enumeration of strategies."""
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -84,3 +85,16 @@ def test_utility_over_unknown_variables_or_of_wrong_shape_is_refused():
         InfluenceDiagram([z], [Decision("d", ("a", "b"))], [UtilityTable("U", ("y",), np.zeros(2))])
     with pytest.raises(ValueError, match="shape"):
         InfluenceDiagram([z], [Decision("d", ("a", "b"))], [UtilityTable("U", ("d", "z"), np.zeros((2, 3)))])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_sparse_diagram_of_40_chance_variables_and_3_decisions_is_solved_as_pyagrum_solves_it(seed):
+    from support.pyagrum_bridge import pyagrum_meu
+    from support.random_diagrams import sparse_case
+
+    from sensorplan.influence.limits import MAX_TABLE_ENTRIES
+
+    d = sparse_case(seed)
+    joint = math.prod(d.network.card(n) for n in (*d.chance_variables, *(x.name for x in d.decisions)))
+    assert joint > MAX_TABLE_ENTRIES * 1000  # the joint table could not be built
+    assert solve(d).meu == pytest.approx(pyagrum_meu(d), abs=1e-9)

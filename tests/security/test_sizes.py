@@ -59,7 +59,15 @@ def test_the_api_refuses_oversized_computations_too():
 
 
 def test_solving_a_diagram_too_large_is_refused():
-    from sensorplan.influence import to_influence_diagram
+    from sensorplan.influence import (ChanceVariable, Decision, InfluenceDiagram, UtilityTable, to_influence_diagram,
+                                      uninformed)
 
+    # Independent variables are eliminated one at a time: 23 of them are solved at once.
+    problem = _binary_problem(23)
+    assert solve(to_influence_diagram(problem)).meu == pytest.approx(uninformed(problem)[1])
+    # A decision taken knowing 23 reports has a policy over all of them: 2^24 entries.
+    reports = [ChanceVariable(f"x{i}", ("a", "b"), (), np.array([0.5, 0.5])) for i in range(23)]
+    utilities = [UtilityTable(f"u{i}", ("d", f"x{i}"), np.array([[1.0, 0.0], [0.0, 1.0]])) for i in range(23)]
+    diagram = InfluenceDiagram(reports, [Decision("d", ("go", "stay"), tuple(r.name for r in reports))], utilities)
     with pytest.raises(TooLarge, match="solving the influence diagram"):
-        solve(to_influence_diagram(_binary_problem(23)))
+        solve(diagram)

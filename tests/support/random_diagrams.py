@@ -77,3 +77,36 @@ def random_case(seed: int) -> RandomCase:
         "R", tuple(f"r{j}" for j in range(n_reports)), (parent,), random_cpt(rng, n_reports, [cards[parent]])
     )
     return RandomCase(diagram, report, slot_of)
+
+
+def sparse_case(seed: int, n_chance: int = 40, n_decisions: int = 3) -> InfluenceDiagram:
+    """A sparse random diagram: ``n_chance`` binary or ternary chance variables, each with at
+    most two parents among the few before it, ``n_decisions`` decisions each observing one
+    or two new variables, and small utility tables.  Its joint table would be far too big to
+    build; its largest elimination factor is small."""
+    rng = np.random.default_rng(seed)
+    observed = [int(rng.integers(1, 3)) for _ in range(n_decisions)]
+    slots = [k for k, n in enumerate(observed) for _ in range(n)]
+    slots += [n_decisions] * (n_chance - len(slots))
+    decision_names = [f"D{k}" for k in range(n_decisions)]
+    actions = {d: tuple(f"{d}a{i}" for i in range(int(rng.integers(2, 4)))) for d in decision_names}
+    cards: dict[str, int] = {d: len(a) for d, a in actions.items()}
+    chance: list[ChanceVariable] = []
+    slot_of: dict[str, int] = {}
+    for i, slot in enumerate(slots):
+        name = f"X{i}"
+        card = int(rng.integers(2, 4))
+        nearby = [v.name for v in chance[-4:] if slot_of[v.name] <= slot]
+        parents = [p for p in nearby if rng.random() < 0.5][:2]
+        parents += [d for k, d in enumerate(decision_names) if k < slot and rng.random() < 0.2][:1]
+        chance.append(ChanceVariable(name, tuple(f"s{j}" for j in range(card)), tuple(parents),
+                                     random_cpt(rng, card, [cards[p] for p in parents], zeros=False)))
+        cards[name], slot_of[name] = card, slot
+    decisions = [Decision(d, actions[d], tuple(v.name for v in chance if slot_of[v.name] <= k))
+                 for k, d in enumerate(decision_names)]
+    utilities = []
+    for k, d in enumerate(decision_names):
+        later = [v.name for v in chance if slot_of[v.name] > k]
+        over = (d, *rng.choice(later, size=2, replace=False).tolist())
+        utilities.append(UtilityTable(f"U{k}", over, rng.normal(0, 10, size=tuple(cards[p] for p in over))))
+    return InfluenceDiagram(chance, decisions, utilities)
