@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import difflib
 import sys
 
 from sensorplan.planner.grants import Evaluation
 from sensorplan.planner.voi import value_of_information
 
 from .common import add_files, add_task, load_files, task_inputs
+from .errors import BadInput
 from .output import format_table, print_json
 
 
@@ -20,8 +22,30 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "Delta (eq. 4.3) and the sensors' tokens.")
     add_files(parser)
     add_task(parser)
+    parser.add_argument("--together", action="append", default=[], metavar="MODEL,MODEL[,...]",
+                        help="module models valued as observed together (exact, joint semantics), beside the sum "
+                             "of their own values and the redundancy; repeat for more sets")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
+
+
+def _together(texts: list[str], models: list[str]) -> list[tuple[str, ...]]:
+    """``--together`` sets as model names, each checked: two or more known models, none twice."""
+    out = []
+    for text in texts:
+        names = tuple(n.strip() for n in text.split(","))
+        if len(names) < 2 or not all(names):
+            raise BadInput(f"--together {text!r}: give two or more module models, e.g. --together "
+                           f"{','.join(models[:2]) or 'MODEL,MODEL'}")
+        for name in names:
+            if name not in models:
+                close = difflib.get_close_matches(name, models, n=1)
+                raise BadInput(f"--together {text[:80]!r}: no module model {name[:80]!r} in the task"
+                               + (f"; did you mean {close[0]}?" if close else f" (models: {', '.join(models)})"))
+        if len(set(names)) != len(names):
+            raise BadInput(f"--together {text!r}: a model is named twice")
+        out.append(names)
+    return out
 
 
 def _g(x: float) -> str:
@@ -38,7 +62,8 @@ def _valued(e: Evaluation) -> tuple[float, float, float]:
 def run(args: argparse.Namespace) -> int:
     descriptions = load_files(args)
     state, requests = task_inputs(args, descriptions)
-    report = value_of_information(descriptions, args.task, state, requests, args.semantics)
+    together = _together(args.together, [m.name for m in descriptions.models_for(descriptions.task(args.task))])
+    report = value_of_information(descriptions, args.task, state, requests, args.semantics, together)
     if args.json:
         print_json(report.to_json())
         return 0
@@ -65,6 +90,12 @@ def run(args: argparse.Namespace) -> int:
             out.write("EU informed and EU baseline are over all the variables (joint semantics); "
                       "EVSI = informed - baseline (eq. 4.2)\n")
         out.write("\n")
+    if report.together:
+        out.write(format_table(("models together", "EVSI together", "sum of EVSIs", "redundancy"),
+                               [(", ".join(t.models), _g(t.evsi), _g(t.sum_single), _g(t.redundancy))
+                                for t in report.together], right=(1, 2, 3)))
+        out.write("together: exact, joint semantics, the reports independent given the state (sec. 3.3); "
+                  "redundancy = the sum\nof the models' own EVSIs minus their EVSI together (sec. 4.4.1)\n\n")
     if report.requests:
         rows = [(r.request.label(), _g(cost), _g(evsi), _g(ratio), ">" if ratio > report.delta else "<=",
                  _g(report.delta), "yes" if r.granted else f"no ({r.reason})")

@@ -251,9 +251,14 @@ def check_semantics(semantics: str) -> None:
 
 def _other(problem: SensingProblem, variable: str) -> np.ndarray:
     """EU(a) earned from every variable except ``variable``."""
+    return _others(problem, {variable})
+
+
+def _others(problem: SensingProblem, exclude: set[str]) -> np.ndarray:
+    """EU(a) earned from every variable not in ``exclude``."""
     total = np.zeros(len(problem.actions))
     for v in problem.variables:
-        if v.name != variable:
+        if v.name not in exclude:
             total = total + values.expected_utilities(v.prior, problem.utilities[v.name])
     return total
 
@@ -404,6 +409,62 @@ def evpi(
         weight = weight * v.prior.reshape(shape)
     informed = float(np.sum(weight * value.max(axis=0)))
     return informed - uninformed(problem)[1]
+
+
+def together_evsi(problem: SensingProblem, actions: Sequence[str | SensoryAction]) -> float:
+    """The EVSI of several sensory actions observed together, exact, in ``joint`` semantics.
+
+    The reports are conditionally independent given the world state, as the paper
+    assumes (sec. 3.3): P(x_1, ..., x_k | z) = prod_i P_i(x_i | z).  The action taken
+    after all of them serves every variable:
+
+        EVSI = sum_x max_a sum_z P(z) P(x | z) U(a, z) - EU(A_0)
+
+    over the joint states of the variables the reports speak of (the others enter
+    through their expected utility).  With one action this is :func:`assess`'s
+    ``joint`` EVSI; with several it is at most the sum of theirs when they are
+    redundant, and may exceed it when they are complementary.
+
+    Examples
+    --------
+    Mr Perfect tells all; Mr Loose adds nothing to him (sec. 2.6):
+
+    >>> from sensorplan.influence import examples
+    >>> p = examples.godfather_problem()
+    >>> round(together_evsi(p, ["perfect", "loose"]), 6), round(together_evsi(p, ["loose"]), 6)
+    (39.2, 27.16)
+    """
+    chosen = [a if isinstance(a, SensoryAction) else problem.sensory_action(a) for a in actions]
+    names = [s.name for s in chosen]
+    if len(set(names)) != len(names):
+        raise ValueError(f"a sensory action is listed twice in {names}")
+    if not chosen:
+        return 0.0
+    variables = list(dict.fromkeys(s.variable for s in chosen))
+    q = [len(problem.variable(v).states) for v in variables]
+    n = [len(s.reports) for s in chosen]
+    check_size("the EVSI of requests together", [*variables, *names], math.prod(n) * math.prod(q))
+    check_size("the EVSI of requests together", ["actuator actions", *variables], len(problem.actions) * math.prod(q))
+    z_axes = list(range(len(variables)))
+    x_axes = list(range(len(variables), len(variables) + len(chosen)))
+    operands: list = []
+    for v, axis in zip(variables, z_axes):
+        operands += [problem.variable(v).prior, [axis]]
+    for s, axis in zip(chosen, x_axes):
+        operands += [s.likelihood, [axis, z_axes[variables.index(s.variable)]]]
+    joint = np.einsum(*operands, x_axes + z_axes)  # P(x_1..x_k, z_V)
+    joint = joint.reshape(math.prod(n), math.prod(q))
+    utility = np.zeros((len(problem.actions), *q))
+    for v, axis in zip(variables, z_axes):
+        shape = [len(problem.actions)] + [1] * len(variables)
+        shape[1 + axis] = q[axis]
+        utility = utility + problem.utilities[v].reshape(shape)
+    other = _others(problem, set(variables))
+    scores = joint @ utility.reshape(len(problem.actions), -1).T + joint.sum(axis=1)[:, None] * other[None, :]
+    gain = float(scores.max(axis=1).sum()) - uninformed(problem)[1]
+    scale = sum(float(np.max(np.abs(problem.utilities[v]), initial=0.0)) for v in problem.utilities)
+    # Round-off of the utilities' scale is no value (as in values.evsi_batch).
+    return 0.0 if abs(gain) <= values.EVSI_TOLERANCE * max(scale, 1e-300) else gain
 
 
 def to_influence_diagram(problem: SensingProblem, observe: Sequence[str] = ()) -> InfluenceDiagram:

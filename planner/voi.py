@@ -8,8 +8,9 @@ cost, ratio (eq. 4.4) and grant decision against Delta with the sensors' tokens.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from sensorplan.descriptions.errors import DescriptionError, Given, shown
 from sensorplan.descriptions.compile import Compiled, State, compile_task, model_action
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
@@ -37,6 +38,24 @@ class ModelValue:
 
 
 @dataclass(frozen=True)
+class Together:
+    """Module models observed together (sec. 4.4.1): their joint EVSI beside the sum of their own.
+
+    Both are exact, in ``joint`` semantics.  ``redundancy`` is the sum minus the
+    joint value: what granting them together would pay twice for (negative when
+    they complement each other).
+    """
+
+    models: tuple[str, ...]
+    evsi: float
+    sum_single: float
+
+    @property
+    def redundancy(self) -> float:
+        return self.sum_single - self.evsi
+
+
+@dataclass(frozen=True)
 class VoiReport:
     """Everything ``sensorplan voi`` shows for a task in a state (sec. 3.3, 4.2-4.4).
 
@@ -58,6 +77,7 @@ class VoiReport:
     evpi_by_variable: dict[str, float]
     models: list[ModelValue]
     requests: list[Evaluation]
+    together: list[Together] = field(default_factory=list)
 
     def to_json(self) -> dict:
         """The ``voi --json`` document (README: "The value of information")."""
@@ -78,6 +98,8 @@ class VoiReport:
             "requests": [{"model": r.request.model, "sensors": dict(r.request.times), "costs": list(r.costs or ()),
                           "cost": r.cost, "evsi": r.evsi, "ratio": r.ratio, "granted": r.granted,
                           "reason": r.reason} for r in self.requests],
+            "together": [{"models": list(t.models), "evsi": t.evsi, "sum_single": t.sum_single,
+                          "redundancy": t.redundancy} for t in self.together],
         }
 
 
@@ -87,11 +109,14 @@ def value_of_information(
     state: State = State(),
     requests: Sequence[Request] = (),
     semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
+    together: Sequence[Sequence[str]] = (),
 ) -> VoiReport:
     """Everything ``voi`` reports, computed through the influence engine.
 
     The requests are granted by the planner's own rule (:func:`~sensorplan.planner.grants.grant_round`),
     with every sensor's tokens free: what the planner would grant in its first cycle.
+    Each set in ``together`` names module models valued as observed together
+    (:class:`Together`).
 
     Examples
     --------
@@ -114,6 +139,14 @@ def value_of_information(
         variable = compiled.grouping.variable_of(m.state_names()[0]).name
         models.append(ModelValue(m.name, m.module(task.module_set()) or "", variable,
                                  a.evsi, a.eu_informed, a.eu_baseline))
+    sets = []
+    for names in together:
+        unknown = [n for n in names if n not in {m.name for m in descriptions.models_for(task)}]
+        if unknown:
+            raise DescriptionError.at(Given.TASK, f"task '{task_name}' has no model {shown(unknown[0])}")
+        actions = [model_action(descriptions, compiled, n, state) for n in names]
+        sets.append(Together(tuple(names), sensing.together_evsi(problem, actions),
+                             sum(sensing.together_evsi(problem, [a]) for a in actions)))
     request_values = grant_round(
         compiled, {name: s.tokens for name, s in descriptions.sensors.items()},
         {label: descriptions.models[r.model].module(task.module_set()) for label, r in compiled.requests.items()},
@@ -132,4 +165,5 @@ def value_of_information(
         evpi_by_variable={v.name: sensing.evpi(problem, [v.name], semantics="paper") for v in problem.variables},
         models=models,
         requests=request_values,
+        together=sets,
     )

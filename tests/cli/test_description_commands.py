@@ -200,3 +200,26 @@ def test_a_sensor_with_a_constant_price_costs_it_however_long_it_is_held(tmp_pat
     assert requests["loose"]["granted"]
     assert requests["perfect"]["cost"] == 45.0 and requests["perfect"]["ratio"] == pytest.approx(39.2 / 45)
     assert not requests["perfect"]["granted"] and requests["perfect"]["reason"] == "below delta"
+
+
+def test_voi_values_models_together_beside_the_sum_of_their_own(capsys):
+    code, out, _ = run(capsys, "voi", *LOTTERY, "--task", "lottery", "--together", "perfect,loose", "--json")
+    assert code == 0
+    (together,) = json.loads(out)["together"]
+    assert together["models"] == ["perfect", "loose"]
+    assert together["evsi"] == pytest.approx(39.2)            # Mr Perfect already tells all
+    assert together["sum_single"] == pytest.approx(39.2 + 27.16)
+    assert together["redundancy"] == pytest.approx(27.16)
+    code, text, _ = run(capsys, "voi", *LOTTERY, "--task", "lottery", "--together", "perfect,loose")
+    assert "perfect, loose" in text and "redundancy" in text
+
+
+@pytest.mark.parametrize("value, message", [
+    ("perfect", "give two or more module models"),
+    ("perfect,lose", "no module model 'lose' in the task; did you mean loose?"),
+    ("perfect,perfect", "a model is named twice"),
+    ("perfect,", "give two or more module models"),
+])
+def test_voi_together_refuses_bad_sets_naming_the_flag(capsys, value, message):
+    code, out, err = run(capsys, "voi", *LOTTERY, "--task", "lottery", "--together", value)
+    assert code == 2 and out == "" and err.startswith("sensorplan voi: --together") and message in err
