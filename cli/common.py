@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from sensorplan.descriptions.compile import Compiled, State, compile_task, split_state
 from sensorplan.descriptions.loader import Descriptions, load, load_library
 from sensorplan.descriptions.model import Request
+from sensorplan.planner.grants import GrantRule
 from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SEMANTICS
 
 from .errors import BadInput
@@ -65,6 +66,13 @@ def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: 
 def load_files(args: argparse.Namespace) -> Descriptions:
     """The files given, or the shipped door library when none are."""
     return load(args.files, trust=args.trust) if args.files else load_library("door")
+
+
+def add_grant_rule(parser: argparse.ArgumentParser) -> None:
+    """``--grant-rule``: the paper's myopic rule (the default) or the joint one (sec. 4.4.1)."""
+    parser.add_argument("--grant-rule", choices=[r.value for r in GrantRule], default=GrantRule.MYOPIC.value,
+                        help="grant each request by its own ratio (myopic, the paper's) or greedily by the marginal "
+                             "value of the requests together (joint)")
 
 
 def _number(text: str, what: str) -> float:

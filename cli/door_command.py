@@ -8,12 +8,13 @@ import asyncio
 import sys
 from pathlib import Path
 
-from sensorplan.planner.control import TaskEnd
+from sensorplan.planner.control import PlannerConfig, TaskEnd
+from sensorplan.planner.grants import GrantRule
 from sensorplan.planner.log import EventLog
 from sensorplan.sim.door import UNCERTAINTY, door_episode, parse_uncertainty
 from sensorplan.sim.worlds import WORLDS
 
-from .common import seed
+from .common import add_grant_rule, seed
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import open_output
@@ -37,6 +38,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                         help="with --world sim: draw the scene from above at the end of the task")
     parser.add_argument("--camera", metavar="FILE.png",
                         help="with --world sim: save the robot's camera view at the end of the task")
+    add_grant_rule(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -75,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
         log = EventLog(files["--log"]) if "--log" in files else EventLog()
         try:
             episode = asyncio.run(door_episode(args.beta, uncertainty, args.world, args.seed, log,
+                                               config=PlannerConfig(grant_rule=GrantRule(args.grant_rule)),
                                                at_end=pictures if (args.snapshot or args.camera) else None))
         finally:
             log.close()

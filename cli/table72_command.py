@@ -5,10 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 
+from sensorplan.planner.control import PlannerConfig
+from sensorplan.planner.grants import GrantRule
 from sensorplan.sim.door import table72
 from sensorplan.sim.worlds import WORLDS
 
-from .common import runs, seed
+from .common import add_grant_rule, runs, seed
 from .output import format_table, print_json
 
 
@@ -20,12 +22,13 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--world", choices=WORLDS, default="model")
     parser.add_argument("--runs", type=runs, default=1, metavar="N", help="runs per row (seeds SEED, SEED+1, ...)")
     parser.add_argument("--seed", type=seed, default=0)
+    add_grant_rule(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    rows = table72(args.world, args.runs, args.seed)
+    rows = table72(args.world, args.runs, args.seed, config=PlannerConfig(grant_rule=GrantRule(args.grant_rule)))
     if args.json:
         doc = {"world": args.world, "runs": args.runs, "seed": args.seed, "rows": []}
         for r in rows:

@@ -6,10 +6,10 @@ import argparse
 import difflib
 import sys
 
-from sensorplan.planner.grants import Evaluation
+from sensorplan.planner.grants import Evaluation, GrantRule
 from sensorplan.planner.voi import value_of_information
 
-from .common import add_files, add_task, load_files, task_inputs
+from .common import add_files, add_grant_rule, add_task, load_files, task_inputs
 from .errors import BadInput
 from .output import format_table, print_json
 
@@ -25,6 +25,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--together", action="append", default=[], metavar="MODEL,MODEL[,...]",
                         help="module models valued as observed together (exact, joint semantics), beside the sum "
                              "of their own values and the redundancy; repeat for more sets")
+    add_grant_rule(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -63,7 +64,8 @@ def run(args: argparse.Namespace) -> int:
     descriptions = load_files(args)
     state, requests = task_inputs(args, descriptions)
     together = _together(args.together, [m.name for m in descriptions.models_for(descriptions.task(args.task))])
-    report = value_of_information(descriptions, args.task, state, requests, args.semantics, together)
+    report = value_of_information(descriptions, args.task, state, requests, args.semantics, together,
+                                  GrantRule(args.grant_rule))
     if args.json:
         print_json(report.to_json())
         return 0
@@ -97,11 +99,16 @@ def run(args: argparse.Namespace) -> int:
         out.write("together: exact, joint semantics, the reports independent given the state (sec. 3.3); "
                   "redundancy = the sum\nof the models' own EVSIs minus their EVSI together (sec. 4.4.1)\n\n")
     if report.requests:
+        joint = report.grant_rule == GrantRule.JOINT.value
         rows = [(r.request.label(), _g(cost), _g(evsi), _g(ratio), ">" if ratio > report.delta else "<=",
-                 _g(report.delta), "yes" if r.granted else f"no ({r.reason})")
+                 _g(report.delta), *([_g(r.marginal_ratio) if r.marginal_ratio is not None else "-"] * joint),
+                 "yes" if r.granted else f"no ({r.reason})")
                 for r, (evsi, cost, ratio) in zip(report.requests, map(_valued, report.requests))]
-        out.write(format_table(("request", "cost", "EVSI", "ratio (4.4)", "", "Delta", "granted"), rows,
-                               right=(1, 2, 3)))
+        out.write(format_table(("request", "cost", "EVSI", "ratio (4.4)", "", "Delta",
+                                *(["marginal ratio"] * joint), "granted"), rows, right=(1, 2, 3, 6)))
+        if joint:
+            out.write("joint grant rule: requests are granted best marginal ratio first, the marginal ratio being "
+                      "the joint EVSI\nthey add to those granted, per cost, while it beats Delta (sec. 4.4.1)\n")
         combined = "summed (eq. 4.4)" if report.cost_rule == "sum" else "the dearest one's (sec. 4.4.5)"
         out.write(f"cost: C(A_i), the costs of the sensors asked for, {combined}; ratio = EVSI / cost; a request is "
                   "granted\nwhen its ratio beats Delta = EU(A_0) (eq. 4.3) and its sensors have free tokens, best "

@@ -28,7 +28,7 @@ from sensorplan.influence import sensing
 from .beliefs import bayes_update, depends_on
 from .bus import BusDriver
 from .clock import Clock
-from .grants import Decision, Evaluation, GrantReason, grant_round
+from .grants import Decision, Evaluation, GrantReason, GrantRule, grant_round
 from .log import EventLog
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
 from .progress import ProgressWatch
@@ -61,6 +61,8 @@ class PlannerConfig:
         Seconds of sensing after which the task acts with what it has.
     epsilon
         Granted requests with less than this many seconds left are not re-evaluated (sec. 5.4).
+    grant_rule
+        The paper's myopic rule, or the joint one that values concurrent grants together (sec. 4.4.1).
     deadline_factor, deadline_slack
         A grant's deadline is its start plus ``deadline_factor`` times the time asked
         for plus ``deadline_slack`` seconds; a module silent past it loses its tokens.
@@ -71,6 +73,7 @@ class PlannerConfig:
     grant_limit: int | None = 1
     time_limit: float = 3600.0
     epsilon: float = 0.5
+    grant_rule: GrantRule = GrantRule.MYOPIC
     deadline_factor: float = 3.0
     deadline_slack: float = 10.0
 
@@ -378,7 +381,7 @@ class TaskControl:
                       dict(self.world.variables()))
         tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
         evaluations = grant_round(compiled, tokens, {label: m for label, (m, _) in owner.items()},
-                                  self.config.semantics,
+                                  self.config.semantics, rule=self.config.grant_rule,
                                   running={label for label, (_, gid) in owner.items() if gid is not None})
         cycle.evaluations.extend(limited)
         cycle.evaluations.extend(evaluations)

@@ -28,7 +28,8 @@ import numpy as np
 from sensorplan.descriptions.compile import Compiled
 from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.model import Request
-from sensorplan.influence.sensing import DEFAULT_SEMANTICS, Semantics, Valuation, valuation
+from sensorplan.influence.sensing import (DEFAULT_SEMANTICS, SensingProblem, SensoryAction, Semantics, Valuation,
+                                         together_evsi, valuation)
 
 
 class GrantReason(StrEnum):
@@ -43,6 +44,18 @@ class GrantReason(StrEnum):
     SENSORS_TAKEN = "sensors taken"
     #: The progress watch allows the module no more grants in this task (sec. 5.3).
     GRANT_LIMIT = "grant limit"
+    #: Joint grant rule: worth its cost alone, but not beside the requests granted (sec. 4.4.1).
+    REDUNDANT = "redundant with the granted"
+
+
+class GrantRule(StrEnum):
+    """How a round's requests are granted together."""
+
+    #: The paper's: each request by its own ratio EVSI / cost against Delta (eq. 4.3-4.4).
+    MYOPIC = "myopic"
+    #: Greedy on the value of the requests together: the next grant is the request whose
+    #: marginal joint EVSI per cost is best, while that beats Delta (sec. 4.4.1).
+    JOINT = "joint"
 
 
 @dataclass(frozen=True)
@@ -93,6 +106,8 @@ class Evaluation:
     cost: float | None = None
     ratio: float | None = None
     running: bool = False
+    #: Under the joint rule: the marginal joint EVSI per cost when last considered.
+    marginal_ratio: float | None = None
 
     @property
     def granted(self) -> bool:
@@ -106,7 +121,7 @@ class Evaluation:
         """The request's row as ``door --json`` gives it."""
         return {"module": self.module, "model": self.request.model, "sensors": dict(self.request.times),
                 "cost": self.cost, "evsi": self.evsi, "ratio": self.ratio, "granted": self.granted,
-                "reason": self.reason, "running": self.running}
+                "reason": self.reason, "running": self.running, "marginal_ratio": self.marginal_ratio}
 
 
 def allocate(
@@ -150,6 +165,64 @@ def allocate(
     return granted, reasons
 
 
+def allocate_jointly(
+    problem: SensingProblem,
+    costs: Sequence[float],
+    ratios: Sequence[float],
+    sensors: Sequence[tuple[str, ...]],
+    tokens: Mapping[str, int],
+    groups: Sequence[str | None],
+) -> tuple[list[bool], list[tuple[GrantReason, tuple[str, ...]]], list[float | None]]:
+    """The joint grant rule on one problem: ``(granted, reasons, marginal ratios)`` in ``problem.sensing`` order.
+
+    Greedy, as in the nonmyopic value-of-information literature: of the requests
+    that still fit the free tokens (and whose module has no grant yet this round),
+    take the one whose marginal joint EVSI per cost (:func:`together_evsi`, given
+    those already granted) is best, ties to the first listed, while it beats Delta.
+    """
+    actions = problem.sensing
+    granted = [False] * len(actions)
+    marginal: list[float | None] = [None] * len(actions)
+    free = dict(tokens)
+    served: set[str] = set()
+    chosen: list[SensoryAction] = []
+    value = 0.0
+    while True:
+        open_ = [i for i, a in enumerate(actions) if not granted[i]
+                 and (groups[i] is None or groups[i] not in served) and all(free[s] >= 1 for s in sensors[i])]
+        if not open_:
+            break
+        gains = {i: together_evsi(problem, [*chosen, actions[i]]) - value for i in open_}
+        per_cost = {i: gains[i] / costs[i] for i in open_}
+        for i in open_:
+            marginal[i] = per_cost[i]
+        best = max(open_, key=lambda i: (per_cost[i], -i))
+        if not per_cost[best] > problem.delta:
+            break
+        granted[best] = True
+        chosen.append(actions[best])
+        value += gains[best]
+        for s in sensors[best]:
+            free[s] -= 1
+        group = groups[best]
+        if group is not None:
+            served.add(group)
+    reasons: list[tuple[GrantReason, tuple[str, ...]]] = []
+    for i in range(len(actions)):
+        taken = tuple(s for s in sensors[i] if free[s] < 1)
+        if granted[i]:
+            reasons.append((GrantReason.GRANTED, ()))
+        elif groups[i] is not None and groups[i] in served:
+            reasons.append((GrantReason.ALTERNATIVE_GRANTED, ()))
+        elif taken:
+            reasons.append((GrantReason.SENSORS_TAKEN, taken))
+        elif ratios[i] > problem.delta:
+            reasons.append((GrantReason.REDUNDANT, ()))
+        else:
+            reasons.append((GrantReason.BELOW_DELTA, ()))
+    return granted, reasons, marginal
+
+
 def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: float) -> list[Decision]:
     """The grant decision for every candidate, in the order given.
 
@@ -182,6 +255,7 @@ def grant_round(
     modules: Mapping[str, str | None],
     semantics: Semantics = DEFAULT_SEMANTICS,
     running: Collection[str] = (),
+    rule: GrantRule = GrantRule.MYOPIC,
 ) -> list[Evaluation]:
     """Value every request of ``compiled`` and decide its grant (sec. 4.2-4.4).
 
@@ -189,6 +263,8 @@ def grant_round(
     (by label) its purposive module, so that a module gets at most one of its
     sensor alternatives; ``running`` are the labels of granted requests being
     re-evaluated.  One :class:`Evaluation` per request, in the order compiled.
+    ``rule`` is the paper's myopic rule or the joint one (:class:`GrantRule`); the
+    joint rule values requests together exactly, in ``joint`` semantics.
 
     Examples
     --------
@@ -205,10 +281,17 @@ def grant_round(
     valued, ratios = value_requests(compiled, semantics)
     problem = compiled.problem
     names = valued.names
-    granted, reasons = allocate(ratios, [compiled.requests[n].sensors for n in names], tokens, problem.delta,
-                                [modules.get(n) for n in names])
+    sensors = [compiled.requests[n].sensors for n in names]
+    groups = [modules.get(n) for n in names]
+    marginal: list[float | None] = [None] * len(names)
+    if rule is GrantRule.JOINT:
+        granted, reasons, marginal = allocate_jointly(problem, valued.cost.tolist(), ratios.tolist(), sensors,
+                                                      tokens, groups)
+    else:
+        granted_array, reasons = allocate(ratios, sensors, tokens, problem.delta, groups)
+        granted = granted_array.tolist()
     return [Evaluation(modules.get(name), compiled.requests[name], Decision(name, g, cause, taken), evsi,
-                       action.costs, cost, ratio, name in running)
-            for name, action, evsi, cost, ratio, g, (cause, taken) in zip(
+                       action.costs, cost, ratio, name in running, m)
+            for name, action, evsi, cost, ratio, g, (cause, taken), m in zip(
                 names, problem.sensing, valued.evsi.tolist(), valued.cost.tolist(), ratios.tolist(),
-                granted.tolist(), reasons)]
+                granted, reasons, marginal)]

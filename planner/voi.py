@@ -17,7 +17,7 @@ from sensorplan.descriptions.model import Request
 from sensorplan.influence import action_values, assess, uninformed
 from sensorplan.influence import sensing
 
-from .grants import Evaluation, grant_round
+from .grants import Evaluation, GrantRule, grant_round
 
 
 @dataclass(frozen=True)
@@ -78,6 +78,7 @@ class VoiReport:
     models: list[ModelValue]
     requests: list[Evaluation]
     together: list[Together] = field(default_factory=list)
+    grant_rule: str = GrantRule.MYOPIC.value
 
     def to_json(self) -> dict:
         """The ``voi --json`` document (README: "The value of information")."""
@@ -85,6 +86,7 @@ class VoiReport:
             "task": self.task,
             "semantics": self.semantics,
             "cost_rule": self.cost_rule,
+            "grant_rule": self.grant_rule,
             "delta": self.delta,
             "eu_uninformed": self.eu_uninformed,
             "action_uninformed": self.action_uninformed,
@@ -97,7 +99,7 @@ class VoiReport:
                         "eu_informed": m.eu_informed, "eu_baseline": m.eu_baseline} for m in self.models],
             "requests": [{"model": r.request.model, "sensors": dict(r.request.times), "costs": list(r.costs or ()),
                           "cost": r.cost, "evsi": r.evsi, "ratio": r.ratio, "granted": r.granted,
-                          "reason": r.reason} for r in self.requests],
+                          "reason": r.reason, "marginal_ratio": r.marginal_ratio} for r in self.requests],
             "together": [{"models": list(t.models), "evsi": t.evsi, "sum_single": t.sum_single,
                           "redundancy": t.redundancy} for t in self.together],
         }
@@ -110,6 +112,7 @@ def value_of_information(
     requests: Sequence[Request] = (),
     semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
     together: Sequence[Sequence[str]] = (),
+    grant_rule: GrantRule = GrantRule.MYOPIC,
 ) -> VoiReport:
     """Everything ``voi`` reports, computed through the influence engine.
 
@@ -150,7 +153,7 @@ def value_of_information(
     request_values = grant_round(
         compiled, {name: s.tokens for name, s in descriptions.sensors.items()},
         {label: descriptions.models[r.model].module(task.module_set()) for label, r in compiled.requests.items()},
-        semantics)
+        semantics, rule=grant_rule)
     return VoiReport(
         task=task_name,
         semantics=semantics,
@@ -166,4 +169,5 @@ def value_of_information(
         models=models,
         requests=request_values,
         together=sets,
+        grant_rule=grant_rule.value,
     )

@@ -204,7 +204,7 @@ class Row:
 
 
 def table72(world: str = "model", runs: int = 1, seed: int = 0,
-            rows: Sequence[tuple] = TABLE_72) -> list[Row]:
+            rows: Sequence[tuple] = TABLE_72, config: PlannerConfig = PlannerConfig()) -> list[Row]:
     """Every row of Table 7.2 run ``runs`` times (seeds ``seed``, ``seed+1``, ...).
 
     Examples
@@ -221,7 +221,8 @@ def table72(world: str = "model", runs: int = 1, seed: int = 0,
         sequences: Counter = Counter()
         actuator: Counter = Counter()
         for k in range(runs):
-            e = asyncio.run(door_episode(beta, UNCERTAINTY[level], world, seed + k, descriptions=descriptions))
+            e = asyncio.run(door_episode(beta, UNCERTAINTY[level], world, seed + k, descriptions=descriptions,
+                                         config=config))
             sequences[tuple(e.result.actions)] += 1
             actuator[e.result.actuator_action] += 1
         out.append(Row(kind, beta, level, tuple(actions), action, sequences, actuator))

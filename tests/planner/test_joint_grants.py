@@ -1,0 +1,76 @@
+"""The joint grant rule: concurrent requests granted greedily by the value they add together (sec. 4.4.1)."""
+
+import json
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sensorplan.cli.main import main
+from sensorplan.descriptions import Request, State, compile_task, library_files, load
+from sensorplan.influence.sensing import together_evsi
+from sensorplan.planner.grants import GrantReason, GrantRule, allocate_jointly, grant_round
+from support.strategies import sensing_problems
+
+LOTTERY = [str(p) for p in library_files("lottery")]
+
+
+@pytest.fixture
+def lottery_with_courier(tmp_path):
+    courier = tmp_path / "courier.desc"
+    courier.write_text('%%\nsensor "courier" { 1 "1" }\n')
+    return [*LOTTERY, str(courier)]
+
+
+def test_a_redundant_request_is_granted_by_the_myopic_rule_and_not_by_the_joint_one(lottery_with_courier):
+    d = load(lottery_with_courier)
+    c = compile_task(d, "lottery", State(), [Request("perfect", {"phone": 1.0}), Request("loose", {"courier": 1.0})])
+    tokens = {name: s.tokens for name, s in d.sensors.items()}
+    modules = {label: r.model for label, r in c.requests.items()}
+    myopic = grant_round(c, tokens, modules)
+    joint = grant_round(c, tokens, modules, rule=GrantRule.JOINT)
+    assert [e.granted for e in myopic] == [True, True]
+    assert [e.granted for e in joint] == [True, False]
+    assert joint[1].decision.cause is GrantReason.REDUNDANT and joint[1].marginal_ratio == 0.0
+    assert joint[0].marginal_ratio == pytest.approx(39.2)
+
+
+def test_voi_and_the_planner_take_the_grant_rule_from_the_command_line(lottery_with_courier, capsys):
+    argv = ["voi", *lottery_with_courier, "--task", "lottery", "--request", "perfect:phone=1",
+            "--request", "loose:courier=1", "--json"]
+    assert main(argv) == 0
+    assert [r["granted"] for r in json.loads(capsys.readouterr().out)["requests"]] == [True, True]
+    assert main([*argv, "--grant-rule", "joint"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["grant_rule"] == "joint"
+    assert [(r["granted"], r["reason"]) for r in doc["requests"]] == [(True, "granted"),
+                                                                    (False, "redundant with the granted")]
+    # The joint rule values requests exactly (joint semantics); the door library is the paper's, for its rule.
+    assert main(["door", "--beta", "90", "--uncertainty", "small", "--grant-rule", "joint", "--json"]) == 0
+    episode = json.loads(capsys.readouterr().out)
+    assert all(r["marginal_ratio"] is not None for c in episode["cycles"] for r in c["requests"])
+    assert main(["door", "--beta", "90", "--uncertainty", "small", "--grant-rule", "sometimes"]) == 2
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sensing_problems(max_variables=2, max_sensing=4), st.integers(1, 2))
+def test_the_joint_rule_grants_only_while_the_added_value_per_cost_beats_delta(problem, tokens):
+    sensors = [("s0",) if i % 2 == 0 else ("s1",) for i in range(len(problem.sensing))]
+    costs = [problem.action_cost(s) for s in problem.sensing]
+    ratios = [together_evsi(problem, [s]) / c for s, c in zip(problem.sensing, costs)]
+    granted, reasons, marginal = allocate_jointly(problem, costs, ratios, sensors, {"s0": tokens, "s1": tokens},
+                                                  [None] * len(costs))
+    chosen = [s for s, g in zip(problem.sensing, granted) if g]
+    for s in ("s0", "s1"):  # never more grants than tokens
+        assert sum(1 for g, ss in zip(granted, sensors) if g and s in ss) <= tokens
+    # Each grant added more than Delta per cost when it was made, and the set is worth the sum of those additions.
+    assert all(marginal[i] is not None and marginal[i] > problem.delta for i, g in enumerate(granted) if g)
+    added = sum(marginal[i] * costs[i] for i, g in enumerate(granted) if g)
+    assert added == pytest.approx(together_evsi(problem, chosen), abs=1e-7)
+    assert all(r[0] is GrantReason.GRANTED for r, g in zip(reasons, granted) if g)
+    # Whatever is left beats Delta neither alone (below delta) nor beside the granted (redundant), or has no token.
+    for i, (cause, _) in enumerate(reasons):
+        if cause is GrantReason.BELOW_DELTA:
+            assert not ratios[i] > problem.delta
+        if cause is GrantReason.REDUNDANT:
+            assert ratios[i] > problem.delta and not marginal[i] > problem.delta
