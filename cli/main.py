@@ -27,6 +27,7 @@ from . import (
     door_command,
     examples_command,
     export_command,
+    sensitivity_command,
     sweep_command,
     table72_command,
     tree_command,
@@ -60,6 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     calibrate_command.register(commands)
     check_command.register(commands)
     voi_command.register(commands)
+    sensitivity_command.register(commands)
     tree_command.register(commands)
     export_command.register(commands)
     examples_command.register(commands)

@@ -1,0 +1,337 @@
+"""One-way sensitivity of a planning cycle to every number of its task, with exact thresholds (sec. 9.3).
+
+Every parameter of a compiled task is varied alone: the priors P(z), the utilities
+U(a, z), each model's table entries P(x | z), the sensors' costs and Delta.  A prior
+or a table entry moves with the other entries of its distribution co-varying in
+proportion, so that it still sums to 1.  Two decisions are watched: the best
+actuator action now (eq. 3.4), and the ranking and grants of the requests (eq. 4.3,
+4.4).
+
+Within one parameter every expected utility is linear in it, and an EVSI is a sum
+of maxima of linear functions minus a maximum (eq. 4.2): linear between the points
+where two of those lines cross.  Those points are found by solving, not scanning.
+Between them each EVSI and each cost is linear, so the points where a ratio meets
+Delta or another ratio are roots of polynomials of degree at most two, found exactly
+too.  The decisions are then compared on either side of every candidate point, and
+the points where they differ are the thresholds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from enum import Enum
+
+import numpy as np
+
+from sensorplan.descriptions.compile import Compiled
+from sensorplan.descriptions.loader import Descriptions
+from sensorplan.descriptions.model import Location
+from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SensingProblem, Semantics, SensoryAction, StateVariable
+from sensorplan.influence import sensing, values
+
+from .grants import grant_round
+
+#: Candidate points closer than this are one point.
+POINT_TOLERANCE = 1e-12
+
+
+class Kind(Enum):
+    PRIOR = "prior"
+    UTILITY = "utility"
+    LIKELIHOOD = "likelihood"
+    COST = "cost"
+    DELTA = "delta"
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One number of the compiled task: what it is, its value, its domain and where it was written.
+
+    ``evaluated`` is true when the number comes from a function or a state-dependent
+    expression, varied here as its value at the given state.
+    """
+
+    name: str
+    kind: Kind
+    value: float
+    low: float
+    high: float
+    where: Location | None
+    evaluated: bool
+    #: Which number: (variable, state) for a prior, (variable, action, state) for a
+    #: utility, (model, report, state) for a table entry, (sensor,) for a cost.
+    key: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """Where a decision changes as one parameter moves: at ``at``, from ``before`` to ``after``.
+
+    ``decision`` is ``act_now`` (the best actuator action now), ``grant:MODEL`` (a
+    request granted or not) or ``rank`` (the order of the requests by ratio).
+    """
+
+    at: float
+    decision: str
+    before: str
+    after: str
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """A parameter, its thresholds, and each model's EVSI at the parameter's value -10 % and +10 %."""
+
+    parameter: Parameter
+    thresholds: list[Threshold]
+    evsi: dict[str, tuple[float, float]]
+
+
+def _covary(distribution: np.ndarray, index: int, t: float) -> np.ndarray:
+    """``distribution`` with entry ``index`` set to t and the others scaled to keep the sum."""
+    out = np.array(distribution, dtype=float)
+    rest = out.sum() - out[index]
+    left = 1.0 - t
+    if rest > 0:
+        out = out * (left / rest)
+    else:  # the others were all 0: share what is left evenly
+        out = np.full_like(out, left / max(len(out) - 1, 1))
+    out[index] = t
+    return out
+
+
+def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
+    """Every parameter of ``compiled`` (task ``task_name``), named as the command line and the JSON name them."""
+    problem = compiled.problem
+    task = descriptions.task(task_name)
+    out = []
+    for v in problem.variables:
+        for z, p in zip(v.states, v.prior):
+            expr = task.priors.get(z)
+            out.append(Parameter(f"P({z})", Kind.PRIOR, float(p), 0.0, 1.0, expr.where if expr else None,
+                                 bool(expr and expr.names), (v.name, z)))
+    for v in problem.variables:
+        for k, a in enumerate(problem.actions):
+            for j, z in enumerate(v.states):
+                expr = task.utilities[(a, z)]
+                out.append(Parameter(f"U({a}, {z})", Kind.UTILITY, float(problem.utilities[v.name][k, j]),
+                                     -math.inf, math.inf, expr.where, bool(expr.names), (v.name, a, z)))
+    seen: set[str] = set()
+    for s in problem.sensing:
+        request = compiled.requests[s.name]
+        if request.model in seen:
+            continue
+        seen.add(request.model)
+        model = descriptions.models[request.model]
+        variable = problem.variable(s.variable)
+        for i, x in enumerate(s.reports):
+            for j, z in enumerate(variable.states):
+                expr = model.probs[(x, z)]
+                out.append(Parameter(f"{model.name}: P({x} | {z})", Kind.LIKELIHOOD, float(s.likelihood[i, j]),
+                                     0.0, 1.0, expr.where, bool(expr.names), (model.name, x, z)))
+    costs: dict[str, set[float]] = {}
+    for s in problem.sensing:
+        for sensor, c in zip(compiled.requests[s.name].sensors, s.costs):
+            costs.setdefault(sensor, set()).add(c)
+    for sensor, found in costs.items():
+        expr = descriptions.sensors[sensor].cost
+        value = min(found) if len(found) == 1 else float("nan")
+        out.append(Parameter(f"cost({sensor})", Kind.COST, value, 0.0, math.inf, expr.where, True, (sensor,)))
+    out.append(Parameter("delta", Kind.DELTA, float(problem.delta), 0.0, math.inf, task.delta.where,
+                         bool(task.delta.names)))
+    return [p for p in out if math.isfinite(p.value)]
+
+
+def with_parameter(compiled: Compiled, parameter: Parameter, t: float) -> Compiled:
+    """``compiled`` with ``parameter`` at ``t`` (its distribution co-varying)."""
+    p = compiled.problem
+    variables: Sequence[StateVariable] = p.variables
+    utilities = dict(p.utilities)
+    sensing_actions: Sequence[SensoryAction] = p.sensing
+    delta = p.delta
+    if parameter.kind is Kind.PRIOR:
+        name, z = parameter.key
+        variables = [StateVariable(v.name, v.states, _covary(v.prior, v.states.index(z), t)) if v.name == name
+                     else v for v in variables]
+    elif parameter.kind is Kind.UTILITY:
+        name, a, z = parameter.key
+        table = np.array(utilities[name])
+        table[p.actions.index(a), p.variable(name).states.index(z)] = t
+        utilities[name] = table
+    elif parameter.kind is Kind.LIKELIHOOD:
+        model, x, z = parameter.key
+        changed = []
+        for s in sensing_actions:
+            if compiled.requests[s.name].model == model:
+                table = np.array(s.likelihood)
+                j = p.variable(s.variable).states.index(z)
+                table[:, j] = _covary(table[:, j], s.reports.index(x), t)
+                s = SensoryAction(s.name, s.variable, s.reports, table, s.costs)
+            changed.append(s)
+        sensing_actions = changed
+    elif parameter.kind is Kind.COST:
+        (sensor,) = parameter.key
+        sensing_actions = [SensoryAction(s.name, s.variable, s.reports, s.likelihood,
+                                         tuple(t if n == sensor else c for n, c in
+                                               zip(compiled.requests[s.name].sensors, s.costs)))
+                           for s in sensing_actions]
+    else:
+        delta = t
+    problem = SensingProblem(tuple(variables), p.actions, utilities, tuple(sensing_actions), delta, p.cost_rule)
+    return replace(compiled, problem=problem, batches=None)
+
+
+def _lines(f: Callable[[float], np.ndarray], low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
+    """Intercepts and slopes of ``f``, linear on [low, high], from two points inside."""
+    a, b = _inside(low, high)
+    fa, fb = f(a), f(b)
+    slope = (fb - fa) / (b - a)
+    return fa - slope * a, slope
+
+
+def _inside(low: float, high: float) -> tuple[float, float]:
+    """Two distinct points inside (low, high), which may be unbounded."""
+    if math.isinf(low) and math.isinf(high):
+        return -1.0, 1.0
+    if math.isinf(low):
+        return high - 2.0, high - 1.0
+    if math.isinf(high):
+        return low + 1.0, low + 2.0
+    return low + (high - low) / 3, low + 2 * (high - low) / 3
+
+
+def _crossings(intercepts: np.ndarray, slopes: np.ndarray) -> list[float]:
+    """Where any two of the lines ``intercepts + slopes * t`` meet."""
+    out = []
+    for i in range(len(slopes)):
+        for j in range(i + 1, len(slopes)):
+            if abs(slopes[i] - slopes[j]) > 1e-15:
+                out.append(float((intercepts[j] - intercepts[i]) / (slopes[i] - slopes[j])))
+    return out
+
+
+def _scores(problem: SensingProblem, semantics: Semantics) -> list[np.ndarray]:
+    """Groups of lines, one per action each, whose maxima make EU(A_0) and every EVSI (eq. 4.2)."""
+    out = [sensing.action_values(problem)]
+    for s in problem.sensing:
+        var = problem.variable(s.variable)
+        other = sensing._other(problem, var.name) if semantics == "joint" else np.zeros(len(problem.actions))
+        joint = s.likelihood * var.prior                     # P(x, z)
+        out.extend(joint @ problem.utilities[var.name].T + joint.sum(axis=1)[:, None] * other)
+        out.append(values.expected_utilities(var.prior, problem.utilities[var.name]) + other)
+    return out
+
+
+def _decisions(compiled: Compiled, tokens: Mapping[str, int], modules: Mapping[str, str | None],
+               semantics: Semantics) -> dict[str, str]:
+    problem = compiled.problem
+    out = {"act_now": sensing.uninformed(problem)[0]}
+    if problem.sensing:
+        evaluations = grant_round(compiled, tokens, modules, semantics)
+        order = sorted(range(len(evaluations)), key=lambda i: (-(evaluations[i].ratio or 0.0), i))
+        out["rank"] = " > ".join(compiled.requests[evaluations[i].decision.name].model for i in order)
+        for e in evaluations:
+            out[f"grant:{e.request.model}"] = "granted" if e.granted else "not granted"
+    return out
+
+
+def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter, tokens: Mapping[str, int],
+            modules: Mapping[str, str | None], semantics: Semantics = DEFAULT_SEMANTICS) -> Sensitivity:
+    """The thresholds of ``parameter`` over its domain, and each model's EVSI at -10 % and +10 %.
+
+    ``tokens`` are the sensors' free tokens and ``modules`` each request's module, as
+    for :func:`~sensorplan.planner.grants.grant_round`.
+
+    Examples
+    --------
+    NN switches from the state lottery to the family lottery at P(good) = 140/196
+    (sec. 2.5):
+
+    >>> from sensorplan.descriptions import compile_task, load_library
+    >>> d = load_library("lottery")
+    >>> c = compile_task(d, "lottery")
+    >>> good = next(p for p in parameters(d, "lottery", c) if p.name == "P(mood_good)")
+    >>> [(round(t.at, 7), t.decision, t.before, t.after) for t in one_way(d, c, good, {"phone": 1}, {}).thresholds]
+    [(0.7142857, 'act_now', 'L1', 'L2')]
+    """
+    low, high = parameter.low, parameter.high
+
+    def at(t: float) -> Compiled:
+        return with_parameter(compiled, parameter, t)
+
+    def valued(t: float) -> tuple[np.ndarray, np.ndarray]:
+        v = sensing.valuation(at(t).problem, semantics)
+        return v.evsi, v.cost
+
+    # 1. Where the lines of the maxima cross: the pieces on which every EVSI is linear.
+    points: list[float] = []
+    if parameter.kind in (Kind.PRIOR, Kind.UTILITY, Kind.LIKELIHOOD):
+        def stacked(t: float) -> np.ndarray:
+            return np.concatenate([g.ravel() for g in _scores(at(t).problem, semantics)])
+
+        width = len(compiled.problem.actions)
+        intercepts, slopes = _lines(stacked, low, high)
+        for start in range(0, len(intercepts), width):
+            points += _crossings(intercepts[start:start + width], slopes[start:start + width])
+    if parameter.kind is Kind.COST:
+        points += [c for s in compiled.problem.sensing for c in s.costs]  # kinks of the max rule
+    points = _clean(points, low, high)
+    # 2. On each piece, where a ratio meets Delta or another ratio.
+    delta_of = (lambda t: t) if parameter.kind is Kind.DELTA else (lambda t: compiled.problem.delta)
+    edges = [low, *points, high]
+    candidates = list(points)
+    for lo, hi in zip(edges, edges[1:]):
+        if not hi > lo:
+            continue
+        n0, n1 = _lines(lambda t: valued(t)[0], lo, hi)
+        d0, d1 = _lines(lambda t: valued(t)[1], lo, hi)
+        e0, e1 = _lines(lambda t: np.array([delta_of(t)]), lo, hi)
+        for i in range(len(n0)):
+            candidates += _roots([n0[i] - e0[0] * d0[i], n1[i] - e0[0] * d1[i] - e1[0] * d0[i], -e1[0] * d1[i]])
+            for j in range(i + 1, len(n0)):
+                candidates += _roots([n0[i] * d0[j] - n0[j] * d0[i], n0[i] * d1[j] + n1[i] * d0[j]
+                                      - n0[j] * d1[i] - n1[j] * d0[i], n1[i] * d1[j] - n1[j] * d1[i]])
+    candidates = _clean(candidates, low, high)
+    # 3. The decisions on either side of every candidate: where they differ is a threshold.
+    edges = [low, *candidates, high]
+    middles = [sum(_inside(a, b)) / 2 for a, b in zip(edges, edges[1:]) if b > a]
+    states = [_decisions(at(t), tokens, modules, semantics) for t in middles]
+    thresholds = []
+    for point, before, after in zip(candidates, states, states[1:]):
+        for decision in before:
+            if before[decision] != after.get(decision):
+                thresholds.append(Threshold(point, decision, before[decision], after[decision]))
+    span = [parameter.value * 0.9, parameter.value * 1.1]
+    if parameter.kind in (Kind.PRIOR, Kind.LIKELIHOOD):
+        span = [min(max(x, 0.0), 1.0) for x in span]
+    if parameter.kind in (Kind.COST, Kind.DELTA):
+        span = [max(x, 1e-12) for x in span]
+    evsi_low, evsi_high = valued(min(span))[0], valued(max(span))[0]
+    evsi = {}
+    for i, s in enumerate(compiled.problem.sensing):
+        evsi[compiled.requests[s.name].model] = (float(evsi_low[i]), float(evsi_high[i]))
+    return Sensitivity(parameter, thresholds, evsi)
+
+
+def _roots(coefficients: Sequence[float]) -> list[float]:
+    """The real roots of c0 + c1 t + c2 t^2 (none when it is 0 everywhere)."""
+    c0, c1, c2 = (float(c) for c in coefficients)
+    scale = max(abs(c0), abs(c1), abs(c2), 1e-300)
+    c0, c1, c2 = c0 / scale, c1 / scale, c2 / scale
+    if abs(c2) < 1e-12:
+        return [-c0 / c1] if abs(c1) > 1e-12 else []
+    disc = c1 * c1 - 4 * c2 * c0
+    if disc < 0:
+        return []
+    root = math.sqrt(disc)
+    return [(-c1 - root) / (2 * c2), (-c1 + root) / (2 * c2)]
+
+
+def _clean(points: Sequence[float], low: float, high: float) -> list[float]:
+    """``points`` inside (low, high), sorted, with points closer than the tolerance merged."""
+    out: list[float] = []
+    for p in sorted(p for p in points if math.isfinite(p) and low < p < high):
+        if not out or p - out[-1] > POINT_TOLERANCE * max(1.0, abs(p)):
+            out.append(p)
+    return out
