@@ -41,7 +41,7 @@ sys.path.insert(0, str(HERE.parent / "tests"))
 from generate import generate  # noqa: E402
 
 from sensorplan.descriptions.compile import State, compile_task  # noqa: E402
-from sensorplan.descriptions.loader import load  # noqa: E402
+from sensorplan.descriptions.loader import load, load_library  # noqa: E402
 from sensorplan.descriptions.model import Request  # noqa: E402
 from sensorplan.influence import to_influence_diagram, values  # noqa: E402
 from sensorplan.influence.network import ChanceNetwork, ChanceVariable  # noqa: E402
@@ -270,12 +270,58 @@ def general_solver(repeat: int) -> None:
         print(f"   {n:>6} {ours * 1e3:8.1f}ms {other * 1e3:8.1f}ms {other / ours:6.1f}x")
 
 
+def _random_problem(rng: np.random.Generator, m: int):
+    from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+
+    sizes = [int(rng.integers(2, 4)) for _ in range(int(rng.integers(1, 3)))]
+    variables = [StateVariable(f"v{i}", tuple(f"z{i}{j}" for j in range(q)), rng.dirichlet(np.ones(q)))
+                 for i, q in enumerate(sizes)]
+    actions = tuple(f"a{k}" for k in range(int(rng.integers(2, 4))))
+    utilities = {v.name: rng.normal(0, 10, (len(actions), len(v.states))) for v in variables}
+    sensing = []
+    for i in range(m):
+        v = variables[int(rng.integers(len(variables)))]
+        n = int(rng.integers(2, 4))
+        sensing.append(SensoryAction(f"m{i}", v.name, tuple(f"x{j}" for j in range(n)),
+                                     rng.dirichlet(np.ones(n), size=len(v.states)).T, (float(rng.uniform(0.5, 5)),)))
+    return SensingProblem(tuple(variables), actions, utilities, tuple(sensing), delta=float(rng.uniform(0.01, 0.5)))
+
+
+def lookahead(repeat: int) -> None:
+    """The optimal plan by dynamic programming: its time, and its gap to the myopic plan."""
+    from sensorplan.influence.lookahead import myopic_plan, optimal_plan
+    from sensorplan.sim.door import TABLE_72, UNCERTAINTY, model_world_state, module_requests
+
+    print("\n7. lookahead: exact dynamic programming over beliefs (target: 8 requests to horizon 4 < 1 s)")
+    rng = np.random.default_rng(7)
+    problem = _random_problem(rng, 8)
+    wall = median_time(lambda: optimal_plan(problem, 4), repeat)
+    print(f"   8 requests, horizon 4: {wall * 1e3:.1f} ms")
+    d = load_library("door")
+    print("   door library at Table 7.2's states: optimal and myopic plans (joint semantics)")
+    for kind, beta, level, _, _ in TABLE_72[::3]:
+        u = UNCERTAINTY[level]
+        c = compile_task(d, "door_traverser", State(model_world_state(u)), module_requests(u))
+        best, myopic = optimal_plan(c.problem), myopic_plan(c.problem)
+        print(f"   {level:<6} (rows {kind}-{kind + 2}): optimal {best.value:8.4f} first {best.first or 'act'}; "
+              f"myopic {myopic.value:8.4f} first {myopic.first or 'act'}; gap {best.value - myopic.value:.4g}")
+    gaps = []
+    for _ in range(500):
+        p = _random_problem(rng, int(rng.integers(2, 6)))
+        best, myopic = optimal_plan(p), myopic_plan(p)
+        gaps.append((best.value - myopic.value) / max(abs(best.value), 1e-12))
+    gaps_array = np.array(gaps)
+    print(f"   500 random tasks, gap / |optimal|: {np.mean(gaps_array == 0):.0%} zero; median {np.median(gaps_array):.3g}, "
+          f"90th percentile {np.quantile(gaps_array, 0.9):.3g}, max {gaps_array.max():.3g}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings per median")
     parser.add_argument("--quick", action="store_true", help="m up to 100 only")
     sections = {"cycle": lambda r: planning_cycle(r, args.quick), "descriptions": descriptions,
-                "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver}
+                "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver,
+                "lookahead": lookahead}
     parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
     args = parser.parse_args()
     print(f"machine: {machine()}")

@@ -27,6 +27,7 @@ from . import (
     door_command,
     examples_command,
     export_command,
+    lookahead_command,
     sensitivity_command,
     sweep_command,
     table72_command,
@@ -62,6 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     check_command.register(commands)
     voi_command.register(commands)
     sensitivity_command.register(commands)
+    lookahead_command.register(commands)
     tree_command.register(commands)
     export_command.register(commands)
     examples_command.register(commands)

@@ -1,0 +1,97 @@
+"""``sensorplan lookahead``: the optimal sensing plan, the myopic plan, and the gap between them."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .common import add_files, add_task, compile_from_args
+from .errors import BadInput
+from .outputs import check_output, open_output
+
+FORMATS = ("text", "json", "png")
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    parser = commands.add_parser(
+        "lookahead", help="the optimal sensing plan to a horizon, beside the myopic rule's, and the gap",
+        description="Solve for the plan of requests that maximises E[U(final action)] - Delta * E[total cost] "
+                    "(exact dynamic programming over the beliefs; each request at most once, one at a time), "
+                    "value the myopic rule's plan the same way, and show both.",
+        epilog="The one-step version of the objective is the paper's rule: EVSI - Delta * C > 0 exactly when "
+               "EVSI / C > Delta. Ties go to acting, then to the request listed first.")
+    add_files(parser)
+    add_task(parser, semantics=False)
+    parser.add_argument("--horizon", type=_horizon, default=None, metavar="K",
+                        help="at most K requests in a plan (default: all the requests)")
+    parser.add_argument("--format", choices=FORMATS, default="text", help="output format (default: text)")
+    parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE (a .png needs one)")
+    parser.add_argument("--json", action="store_true", help="print one JSON document (the same as --format json)")
+    parser.set_defaults(run=run)
+
+
+def _horizon(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number") from None
+    if not 0 <= value <= 1000:
+        raise argparse.ArgumentTypeError(f"{value}: the horizon is 0 to 1000 requests")
+    return value
+
+
+def _outline(node, depth: int = 0) -> list[str]:
+    pad = "  " * depth
+    if node.sense is None:
+        return [f"{pad}act: {node.action}  (value {node.value:.6g})"]
+    lines = [f"{pad}sense {node.sense}  (cost {node.cost:g}, value {node.value:.6g})"]
+    for report, p, then in node.reports:
+        lines.append(f"{pad}  if {report} (p={p:.4g}):")
+        lines += _outline(then, depth + 2)
+    return lines
+
+
+def run(args: argparse.Namespace) -> int:
+    from sensorplan.influence.lookahead import myopic_plan, optimal_plan, policy_tree
+
+    fmt = "json" if args.json else args.format
+    if fmt == "png":
+        if not args.output or Path(args.output).suffix.lower() != ".png":
+            raise BadInput("--format png draws the optimal plan: give -o FILE.png")
+    if args.output:
+        check_output("-o", args.output)
+    _, compiled, _, requests = compile_from_args(args)
+    if not requests:
+        raise BadInput("give the requests to plan with --request MODEL:SENSOR=SECONDS (repeat for more)")
+    problem = compiled.problem
+    best, myopic = optimal_plan(problem, args.horizon), myopic_plan(problem, args.horizon)
+    horizon = len(problem.sensing) if args.horizon is None else args.horizon
+    model = {label: r.model for label, r in compiled.requests.items()}
+    document = {"horizon": horizon,
+                "optimal": {"value": best.value, "first": best.first, "tree": best.tree.to_json()},
+                "myopic": {"value": myopic.value, "first": myopic.first},
+                "gap": best.value - myopic.value}
+    if fmt == "png":
+        from sensorplan.influence import render
+
+        with open_output("-o", args.output) as temporary:
+            render.draw(policy_tree(best, f"optimal sensing plan of {args.task}"), temporary)
+        return 0
+    if fmt == "json":
+        text = json.dumps(document, indent=2, allow_nan=False) + "\n"
+    else:
+        lines = [f"optimal plan to horizon {horizon}: value {best.value:.6g}, first "
+                 f"{best.first or 'act now'}", *_outline(best.tree),
+                 f"myopic plan: value {myopic.value:.6g}, first {myopic.first or 'act now'}",
+                 f"gap (optimal - myopic): {best.value - myopic.value:.6g}",
+                 "value: E[U(final action)] - Delta * E[total cost], joint semantics; requests: "
+                 + ", ".join(f"{label} ({m})" for label, m in model.items())]
+        text = "\n".join(lines) + "\n"
+    if args.output:
+        with open_output("-o", args.output) as temporary:
+            temporary.write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return 0

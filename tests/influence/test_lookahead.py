@@ -1,0 +1,135 @@
+"""The optimal sensing plan by dynamic programming, against an enumeration of every plan."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+from sensorplan.influence.lookahead import MAX_BELIEFS, myopic_plan, optimal_plan, policy_tree
+from sensorplan.influence.limits import TooLarge
+from support.strategies import sensing_problems
+
+
+def act_value(problem, belief):
+    return max(sum(float(b @ problem.utilities[v.name][a]) for v, b in zip(problem.variables, belief))
+               for a in range(len(problem.actions)))
+
+
+def brute_force(problem, belief, unused, horizon):
+    """The best objective over every plan: act now, or any unused request then the best plan after each report."""
+    best = act_value(problem, belief)
+    if horizon == 0:
+        return best
+    for r in unused:
+        s = problem.sensing[r]
+        v = [x.name for x in problem.variables].index(s.variable)
+        total = -problem.delta * problem.action_cost(s)
+        for x in range(len(s.reports)):
+            joint = s.likelihood[x] * belief[v]
+            if joint.sum() > 0:
+                after = list(belief)
+                after[v] = joint / joint.sum()
+                total += joint.sum() * brute_force(problem, after, unused - {r}, horizon - 1)
+        best = max(best, total)
+    return best
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sensing_problems(max_variables=2, max_sensing=4), st.integers(0, 4))
+def test_the_optimal_plan_is_the_best_of_every_plan_and_the_myopic_one_no_better(problem, horizon):
+    problem = dataclasses.replace(problem, delta=problem.delta / 50)
+    expected = brute_force(problem, [v.prior for v in problem.variables], frozenset(range(len(problem.sensing))),
+                           horizon)
+    best = optimal_plan(problem, horizon)
+    assert best.value == pytest.approx(expected, abs=1e-9)
+    assert myopic_plan(problem, horizon).value <= best.value + 1e-9
+    assert best.value >= act_value(problem, [v.prior for v in problem.variables]) - 1e-12
+
+
+def two_weak_sensors():
+    """Each sensor alone cannot move the belief past the action's threshold; two that agree can."""
+    z = StateVariable("z", ("on", "off"), np.array([0.5, 0.5]))
+    weak = np.array([[0.7, 0.3], [0.3, 0.7]])
+    return SensingProblem((z,), ("go", "stay"), {"z": np.array([[1.0, -4.0], [0.0, 0.0]])},
+                          (SensoryAction("a", "z", ("yes", "no"), weak, (0.01,)),
+                           SensoryAction("b", "z", ("yes", "no"), weak, (0.01,))), delta=1.0)
+
+
+def test_two_weak_sensors_each_worthless_alone_are_worth_sensing_together():
+    p = two_weak_sensors()
+    myopic, best = myopic_plan(p), optimal_plan(p)
+    assert myopic.first is None and myopic.value == 0.0
+    assert best.first == "a"                                           # ties: the request listed first
+    yes = best.tree.reports[0][2]
+    assert yes.sense == "b" and best.tree.reports[1][2].action == "stay"
+    # a says yes (1/2): b agrees with probability 0.58, then P(on) = 0.49 / 0.58 and go pays 5 P(on) - 4.
+    after_yes = 0.58 * (5 * 0.49 / 0.58 - 4) - 0.01
+    assert best.value == pytest.approx(0.5 * after_yes - 0.01)
+    assert policy_tree(best).number_of_nodes() == 5  # a; b after yes; go and stay after b; stay after no
+
+
+def test_acting_wins_a_tie_with_sensing_and_the_horizon_limits_the_plan():
+    p = dataclasses.replace(two_weak_sensors(), sensing=tuple(
+        SensoryAction(s.name, s.variable, s.reports, s.likelihood, (0.0000001,)) for s in two_weak_sensors().sensing))
+    assert optimal_plan(p, horizon=1).first is None   # one sensor alone: acting ties at best, and wins
+    assert optimal_plan(p, horizon=2).first == "a"
+
+
+def test_a_plan_too_large_is_refused_naming_its_size():
+    z = StateVariable("z", tuple(f"s{i}" for i in range(4)), np.full(4, 0.25))
+    many = tuple(SensoryAction(f"m{i}", "z", tuple(f"x{j}" for j in range(8)), np.full((8, 4), 1 / 8), (1.0,))
+                 for i in range(12))
+    p = SensingProblem((z,), ("a", "b"), {"z": np.zeros((2, 4))}, many, delta=0.1)
+    with pytest.raises(TooLarge, match=f"beliefs; the limit is {MAX_BELIEFS}"):
+        optimal_plan(p)
+    assert optimal_plan(p, horizon=2).first is None and math.isfinite(optimal_plan(p, horizon=2).value)
+
+
+TWO_WEAK = '''# Two cheap, weak sensors: either alone cannot move the belief past go's threshold (P(on) > 0.8).
+%aa go stay
+%ws on off
+%r yes no
+%%
+sensor "left" { 1 "0.01" }
+sensor "right" { 1 "0.01" }
+task "probe" {
+    modules { a b }
+    actuator_actions { go stay }
+    world_states { on off }
+    delta = "1"
+    utilities { U( go , on ) = "1" U( go , off ) = "-4" U( stay , on ) = "0" U( stay , off ) = "0" }
+    priors { P( on ) = "0.5" P( off ) = "0.5" }
+}
+mmodel "a" { reports { yes no } world_states { on off }
+    probs { P( yes | on ) = "0.7" P( no | on ) = "0.3" P( yes | off ) = "0.3" P( no | off ) = "0.7" } }
+mmodel "b" { reports { yes no } world_states { on off }
+    probs { P( yes | on ) = "0.7" P( no | on ) = "0.3" P( yes | off ) = "0.3" P( no | off ) = "0.7" } }
+'''
+
+
+def test_the_lookahead_command_gives_both_plans_and_the_gap(tmp_path, capsys):
+    import json
+
+    from sensorplan.cli.main import main
+
+    desc = tmp_path / "twoweak.desc"
+    desc.write_text(TWO_WEAK)
+    argv = ["lookahead", str(desc), "--task", "probe", "--request", "a:left=1", "--request", "b:right=1"]
+    assert main([*argv, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["horizon"] == 2 and doc["optimal"]["first"] == "a:left=1" and doc["myopic"]["first"] is None
+    assert doc["gap"] == pytest.approx(doc["optimal"]["value"]) and doc["myopic"]["value"] == 0.0
+    assert doc["optimal"]["tree"]["reports"][0]["then"]["sense"] == "b:right=1"
+    assert main([*argv, "--horizon", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["optimal"]["first"] is None
+    png = tmp_path / "plan.png"
+    assert main([*argv, "--format", "png", "-o", str(png)]) == 0 and png.read_bytes()[:4] == b"\x89PNG"
+    assert main([*argv]) == 0 and "gap (optimal - myopic): 0.05" in capsys.readouterr().out
+    for bad, message in ((["--horizon", "-1"], "the horizon is 0 to 1000"), (["--format", "png"], "-o FILE.png")):
+        assert main([*argv, *bad]) == 2 and message in capsys.readouterr().err
+    assert main(["lookahead", str(desc), "--task", "probe"]) == 2
+    assert "--request" in capsys.readouterr().err
