@@ -315,13 +315,42 @@ def lookahead(repeat: int) -> None:
           f"90th percentile {np.quantile(gaps_array, 0.9):.3g}, max {gaps_array.max():.3g}")
 
 
+def pomdp_peer(repeat: int) -> None:
+    """pomdp_py on the same sensing problems: its exact search and POMCP, beside the exact DP."""
+    from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+    from sensorplan.influence.lookahead import myopic_plan, optimal_plan
+
+    try:
+        from pomdp_baseline import exact_value, pomcp_value
+    except ImportError:  # pomdp_py comes with the bench extra: pip install -e '.[bench]'
+        print("\n8. peer baseline: pomdp_py is not installed (pip install -e '.[bench]')")
+        return
+    z = StateVariable("z", ("on", "off"), np.array([0.5, 0.5]))
+    weak = np.array([[0.7, 0.3], [0.3, 0.7]])
+    two_weak = SensingProblem((z,), ("go", "stay"), {"z": np.array([[1.0, -4.0], [0.0, 0.0]])},
+                              tuple(SensoryAction(n, "z", ("yes", "no"), weak, (0.01,)) for n in "ab"), delta=1.0)
+    problems = [("two weak sensors", two_weak, 2), ("random, 2 requests", _random_problem(np.random.default_rng(3), 2), 2)]
+    print("\n8. peer baseline: pomdp_py on the same problems (exact search and POMCP) beside the exact DP")
+    for name, problem, horizon in problems:
+        ours = median_time(lambda: optimal_plan(problem, horizon), repeat)
+        best, myopic = optimal_plan(problem, horizon).value, myopic_plan(problem, horizon).value
+        theirs, seconds = exact_value(problem, horizon)
+        assert abs(theirs - best) < 1e-9
+        print(f"   {name}: optimal {best:.4g} (myopic {myopic:.4g}); exact DP {ours * 1e3:.2f} ms, pomdp_py value() "
+              f"{seconds * 1e3:.0f} ms: {seconds / ours:,.0f}x")
+        for sims, episodes in ((1_000, 30), (10_000, 6)):
+            reached, per_decision = pomcp_value(problem, horizon, sims, episodes)
+            print(f"      POMCP {sims:>6} simulations: value reached {reached:.4g} over {episodes} episodes, "
+                  f"{per_decision:.2f} s per decision")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings per median")
     parser.add_argument("--quick", action="store_true", help="m up to 100 only")
     sections = {"cycle": lambda r: planning_cycle(r, args.quick), "descriptions": descriptions,
                 "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver,
-                "lookahead": lookahead}
+                "lookahead": lookahead, "pomdp": pomdp_peer}
     parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
     args = parser.parse_args()
     print(f"machine: {machine()}")
