@@ -35,6 +35,11 @@ def _g(x: float) -> str:
     return f"{x + 0.0:.6g}"
 
 
+def _bound(x: float) -> float | None:
+    """A range's end for JSON: None where the parameter's domain has none."""
+    return None if x in (float("inf"), float("-inf")) else x
+
+
 def run(args: argparse.Namespace) -> int:
     from sensorplan.planner.sensitivity import one_way, parameters
 
@@ -74,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
             {"name": r.parameter.name, "file": r.parameter.where.file if r.parameter.where else None,
              "line": r.parameter.where.line if r.parameter.where else None, "value": r.parameter.value,
              "evaluated": r.parameter.evaluated,
+             "range": [_bound(x) for x in r.stable()], "act_now_range": [_bound(x) for x in r.stable("act_now")],
              "thresholds": [{"at": t.at, "decision": t.decision, "from": t.before, "to": t.after}
                             for t in r.thresholds],
              "evsi": {m: list(v) for m, v in r.evsi.items()}} for r in results]})
@@ -82,8 +88,10 @@ def run(args: argparse.Namespace) -> int:
     for r in results:
         p = r.parameter
         changes = "; ".join(f"{t.decision} {t.before} -> {t.after} at {_g(t.at)}" for t in r.thresholds) or "none"
-        rows.append((p.name + (" *" if p.evaluated else ""), _g(p.value), changes))
-    sys.stdout.write(format_table(("parameter", "value", "where the decisions change"), rows, right=(1,)))
+        low, high = r.stable()
+        rows.append((p.name + (" *" if p.evaluated else ""), _g(p.value), f"[{_g(low)}, {_g(high)}]", changes))
+    sys.stdout.write(format_table(("parameter", "value", "same decisions over", "where the decisions change"),
+                                  rows, right=(1,)))
     sys.stdout.write("* evaluated at the state: a function or a state-dependent expression, varied as its value\n"
                      "act_now is the best actuator action now (eq. 3.4); grant:MODEL a request granted or not, and "
                      "rank the\norder of the requests by ratio (eq. 4.3-4.4); "

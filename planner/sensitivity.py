@@ -87,6 +87,13 @@ class Sensitivity:
     thresholds: list[Threshold]
     evsi: dict[str, tuple[float, float]]
 
+    def stable(self, decision: str | None = None) -> tuple[float, float]:
+        """The range around the parameter's value over which ``decision`` (default: every one) stays the same."""
+        at = [t.at for t in self.thresholds if decision is None or t.decision == decision]
+        value = self.parameter.value
+        return (max([t for t in at if t <= value], default=self.parameter.low),
+                min([t for t in at if t > value], default=self.parameter.high))
+
 
 def _covary(distribution: np.ndarray, index: int, t: float) -> np.ndarray:
     """``distribution`` with entry ``index`` set to t and the others scaled to keep the sum."""

@@ -70,6 +70,8 @@ def test_the_json_names_every_parameter_where_it_is_written(capsys, tmp_path):
     assert {"P(mood_good)", "U(L2, mood_good)", "loose: P(happy | mood_good)", "cost(phone)", "delta"} <= set(by_name)
     good = by_name["P(mood_good)"]
     assert good["file"].endswith("lottery.desc") and good["value"] == 0.7 and not good["evaluated"]
+    assert good["act_now_range"] == [0.0, pytest.approx(140 / 196)]
+    assert by_name["U(L2, mood_good)"]["act_now_range"] == [None, pytest.approx(110.0)]
     act_now = [t for t in good["thresholds"] if t["decision"] == "act_now"]
     assert act_now == [{"at": pytest.approx(140 / 196), "decision": "act_now", "from": "L1", "to": "L2"}]
     low, high = by_name["loose: P(happy | mood_good)"]["evsi"]["loose"]
