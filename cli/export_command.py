@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from sensorplan.descriptions.compile import model_action
 from sensorplan.influence import SensingProblem, to_influence_diagram
 from sensorplan.influence.diagram_io import FORMATS, diagram_text  # pgmpy only when writing
 
 from .common import add_files, add_task, compile_from_args
-from .outputs import check_output, open_output
+from .outputs import check_output, emit
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -37,9 +36,5 @@ def run(args: argparse.Namespace) -> int:
     problem = SensingProblem(p.variables, p.actions, p.utilities, reports, p.delta, p.cost_rule)
     observed = list(dict.fromkeys(r.model for r in requests))
     text = diagram_text(to_influence_diagram(problem, observed), args.format, name=args.task)
-    if args.output:
-        with open_output("-o", args.output) as temporary:
-            temporary.write_text(text, encoding="utf-8")
-    else:
-        sys.stdout.write(text)
+    emit(text, args.output)
     return 0

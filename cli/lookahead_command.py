@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 from .common import add_files, add_task, compile_from_args
 from .errors import BadInput
-from .outputs import check_output, open_output
+from .outputs import check_output, emit, open_output
 
 FORMATS = ("text", "json", "png")
 
@@ -89,9 +88,5 @@ def run(args: argparse.Namespace) -> int:
                  "value: E[U(final action)] - Delta * E[total cost], joint semantics; requests: "
                  + ", ".join(f"{label} ({m})" for label, m in model.items())]
         text = "\n".join(lines) + "\n"
-    if args.output:
-        with open_output("-o", args.output) as temporary:
-            temporary.write_text(text, encoding="utf-8")
-    else:
-        sys.stdout.write(text)
+    emit(text, args.output)
     return 0

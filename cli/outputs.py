@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import os
 import stat
+import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -72,3 +73,12 @@ def open_output(flag: str, path: str | Path) -> Iterator[Path]:
     finally:
         with contextlib.suppress(FileNotFoundError):
             temporary.unlink()
+
+
+def emit(text: str, output: str | None, flag: str = "-o") -> None:
+    """``text`` to the file ``output`` (written whole, then renamed into place), or to stdout without one."""
+    if output:
+        with open_output(flag, output) as temporary:
+            temporary.write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from typing import TYPE_CHECKING
 
 from .errors import BadInput
-from .outputs import open_output
+from .outputs import emit, open_output
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -30,9 +29,5 @@ def write_tree(tree: nx.DiGraph, fmt: str, output: str | None) -> None:
             render.draw(tree, temporary)
         return
     text = render.outline(tree) + "\n" + render.legend(tree) if fmt == "text" else treeio.serialise(tree, fmt)
-    if output:
-        with open_output("-o", output) as temporary:
-            temporary.write_text(text, encoding="utf-8")
-    else:
-        sys.stdout.write(text)
+    emit(text, output)
 
