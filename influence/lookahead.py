@@ -100,7 +100,7 @@ class _Planner:
         self.costs = [problem.action_cost(s) for s in problem.sensing]
         self.index = {v.name: i for i, v in enumerate(problem.variables)}
         self.scale = sum(float(np.max(np.abs(u), initial=0.0)) for u in problem.utilities.values())
-        self.memo: dict[tuple, PlanNode] = {}
+        self.memo: dict[frozenset, PlanNode] = {}
 
     def act(self, belief: tuple[np.ndarray, ...]) -> PlanNode:
         eu = sum(values.expected_utilities(b, self.p.utilities[v.name]) for v, b in zip(self.p.variables, belief))
