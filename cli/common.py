@@ -17,6 +17,7 @@ from .errors import BadInput
 
 MAX_SEED = 2**32 - 1
 MAX_RUNS = 1_000_000
+MAX_HORIZON = 1000
 
 
 def _whole_number(text: str, low: int, high: int, what: str) -> int:
@@ -37,6 +38,11 @@ def seed(text: str) -> int:
 def runs(text: str) -> int:
     """An argparse type: a number of runs, from 1 to :data:`MAX_RUNS`."""
     return _whole_number(text, 1, MAX_RUNS, f"at least 1 and at most {MAX_RUNS} runs")
+
+
+def horizon(text: str) -> int:
+    """An argparse type: a plan's horizon, from 0 to :data:`MAX_HORIZON` requests."""
+    return _whole_number(text, 0, MAX_HORIZON, f"a horizon from 0 to {MAX_HORIZON} requests")
 
 
 def add_files(parser: argparse.ArgumentParser) -> None:

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import add_files, add_task, compile_from_args
+from .common import add_files, add_task, compile_from_args, horizon
 from .errors import BadInput
 from .outputs import check_output, emit, open_output
 
@@ -23,22 +23,12 @@ def register(commands: argparse._SubParsersAction) -> None:
                "EVSI / C > Delta. Ties go to acting, then to the request listed first.")
     add_files(parser)
     add_task(parser, semantics=False)
-    parser.add_argument("--horizon", type=_horizon, default=None, metavar="K",
+    parser.add_argument("--horizon", type=horizon, default=None, metavar="K",
                         help="at most K requests in a plan (default: all the requests)")
     parser.add_argument("--format", choices=FORMATS, default="text", help="output format (default: text)")
     parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE (a .png needs one)")
     parser.add_argument("--json", action="store_true", help="print one JSON document (the same as --format json)")
     parser.set_defaults(run=run)
-
-
-def _horizon(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number") from None
-    if not 0 <= value <= 1000:
-        raise argparse.ArgumentTypeError(f"{value}: the horizon is 0 to 1000 requests")
-    return value
 
 
 def _outline(node, depth: int = 0) -> list[str]:

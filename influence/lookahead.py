@@ -128,7 +128,7 @@ class _Planner:
 
     def better(self, a: float, b: float) -> bool:
         """``a`` beats ``b`` by more than round-off of the utilities' scale."""
-        return a > b + values.EVSI_TOLERANCE * max(self.scale, 1.0)
+        return a > b and not values.is_round_off(a - b, self.scale)
 
     def optimal(self, belief, used: frozenset, seen: frozenset) -> PlanNode:
         key = seen
@@ -154,7 +154,7 @@ class _Planner:
                 continue
             informed = sum(px * self.act(after).value for _, px, after in self.outcomes(belief, r))
             gain = informed - now.value
-            gain = 0.0 if abs(gain) <= values.EVSI_TOLERANCE * max(self.scale, 1.0) else gain
+            gain = 0.0 if values.is_round_off(gain, self.scale) else gain
             if gain / self.costs[r] > ratio:
                 best, ratio = r, gain / self.costs[r]
         if best is None or not ratio > self.p.delta:

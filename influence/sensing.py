@@ -249,13 +249,8 @@ def check_semantics(semantics: str) -> None:
         raise ValueError(f"semantics must be one of {SEMANTICS}, got {semantics!r}")
 
 
-def _other(problem: SensingProblem, variable: str) -> np.ndarray:
-    """EU(a) earned from every variable except ``variable``."""
-    return _others(problem, {variable})
-
-
-def _others(problem: SensingProblem, exclude: set[str]) -> np.ndarray:
-    """EU(a) earned from every variable not in ``exclude``."""
+def other_values(problem: SensingProblem, exclude: set[str]) -> np.ndarray:
+    """EU(a) earned from every variable not in ``exclude`` (what a report about the others leaves)."""
     total = np.zeros(len(problem.actions))
     for v in problem.variables:
         if v.name not in exclude:
@@ -281,7 +276,7 @@ def assess(
     s = action if isinstance(action, SensoryAction) else problem.sensory_action(action)
     var = problem.variable(s.variable)
     utility = problem.utilities[var.name]
-    other = _other(problem, var.name) if semantics == "joint" else np.zeros(len(problem.actions))
+    other = other_values(problem, {var.name}) if semantics == "joint" else np.zeros(len(problem.actions))
     baseline = float(np.max(values.expected_utilities(var.prior, utility) + other))
     gain = values.evsi(var.prior, s.likelihood, utility, other)
     return Assessment(s.name, semantics, baseline + gain, baseline, gain, problem.action_cost(s))
@@ -350,7 +345,7 @@ def valuation(problem: SensingProblem, semantics: Semantics = DEFAULT_SEMANTICS,
     for name, (index, stacked) in (stack_batches(problem) if batches is None else batches).items():
         var = problem.variable(name)
         utility = problem.utilities[name]
-        other = _other(problem, name) if semantics == "joint" else None
+        other = other_values(problem, {name}) if semantics == "joint" else None
         gains = values.evsi_batch(var.prior, stacked, utility, other)
         base = values.expected_utilities(var.prior, utility)
         best = float(np.max(base if other is None else base + other))
@@ -459,12 +454,12 @@ def together_evsi(problem: SensingProblem, actions: Sequence[str | SensoryAction
         shape = [len(problem.actions)] + [1] * len(variables)
         shape[1 + axis] = q[axis]
         utility = utility + problem.utilities[v].reshape(shape)
-    other = _others(problem, set(variables))
+    other = other_values(problem, set(variables))
     scores = joint @ utility.reshape(len(problem.actions), -1).T + joint.sum(axis=1)[:, None] * other[None, :]
     gain = float(scores.max(axis=1).sum()) - uninformed(problem)[1]
     scale = sum(float(np.max(np.abs(problem.utilities[v]), initial=0.0)) for v in problem.utilities)
     # Round-off of the utilities' scale is no value (as in values.evsi_batch).
-    return 0.0 if abs(gain) <= values.EVSI_TOLERANCE * max(scale, 1e-300) else gain
+    return 0.0 if values.is_round_off(gain, scale) else gain
 
 
 def to_influence_diagram(problem: SensingProblem, observe: Sequence[str] = ()) -> InfluenceDiagram:

@@ -159,6 +159,15 @@ def investment_ratio(evsi_value, cost):
     return float(ratio) if ratio.ndim == 0 else ratio
 
 
+def is_round_off(gain, scale: float):
+    """Whether ``gain`` is round-off of utilities of magnitude ``scale``: within EVSI_TOLERANCE of it.
+
+    >>> bool(is_round_off(3.5e-15, 100.0)), bool(is_round_off(1e-6, 100.0))
+    (True, False)
+    """
+    return np.abs(gain) <= EVSI_TOLERANCE * max(scale, 1e-300)
+
+
 def evsi_batch(
     prior: np.ndarray,
     likelihoods: np.ndarray,
@@ -187,4 +196,4 @@ def evsi_batch(
     # A worthless report leaves round-off of the order of the utilities' scale times
     # the machine epsilon, of either sign; below EVSI_TOLERANCE of that scale it is 0.
     scale = float(np.max(np.abs(utility), initial=0.0)) + (float(np.max(np.abs(other))) if other is not None else 0.0)
-    return np.where(np.abs(gain) <= EVSI_TOLERANCE * max(scale, 1e-300), 0.0, gain)
+    return np.where(is_round_off(gain, scale), 0.0, gain)

@@ -223,7 +223,7 @@ def _scores(problem: SensingProblem, semantics: Semantics) -> list[np.ndarray]:
     out = [sensing.action_values(problem)]
     for s in problem.sensing:
         var = problem.variable(s.variable)
-        other = sensing._other(problem, var.name) if semantics == "joint" else np.zeros(len(problem.actions))
+        other = sensing.other_values(problem, {var.name}) if semantics == "joint" else np.zeros(len(problem.actions))
         joint = s.likelihood * var.prior                     # P(x, z)
         out.extend(joint @ problem.utilities[var.name].T + joint.sum(axis=1)[:, None] * other)
         out.append(values.expected_utilities(var.prior, problem.utilities[var.name]) + other)

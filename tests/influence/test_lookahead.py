@@ -129,7 +129,7 @@ def test_the_lookahead_command_gives_both_plans_and_the_gap(tmp_path, capsys):
     png = tmp_path / "plan.png"
     assert main([*argv, "--format", "png", "-o", str(png)]) == 0 and png.read_bytes()[:4] == b"\x89PNG"
     assert main([*argv]) == 0 and "gap (optimal - myopic): 0.05" in capsys.readouterr().out
-    for bad, message in ((["--horizon", "-1"], "the horizon is 0 to 1000"), (["--format", "png"], "-o FILE.png")):
+    for bad, message in ((["--horizon", "-1"], "a horizon from 0 to 1000"), (["--format", "png"], "-o FILE.png")):
         assert main([*argv, *bad]) == 2 and message in capsys.readouterr().err
     assert main(["lookahead", str(desc), "--task", "probe"]) == 2
     assert "--request" in capsys.readouterr().err
