@@ -58,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
             close = difflib.get_close_matches(name, names, n=1, cutoff=0.5)
             raise BadInput(f"--two-way {name[:80]!r}: no such parameter"
                            + (f"; did you mean {close[0]!r}?" if close else f" (parameters: {', '.join(names[:12])}, ...)"))
+    if args.two_way and args.two_way[0] == args.two_way[1]:
+        raise BadInput(f"--two-way {args.two_way[0]!r} {args.two_way[1]!r}: give two different parameters")
     tokens = {name: s.tokens for name, s in descriptions.sensors.items()}
     modules = {label: descriptions.models[r.model].module(task.module_set()) for label, r in compiled.requests.items()}
     results = [one_way(descriptions, compiled, p, tokens, modules, args.semantics) for p in params]

@@ -6,6 +6,7 @@ import argparse
 import difflib
 import sys
 
+from sensorplan.descriptions.errors import shown
 from sensorplan.planner.grants import Evaluation, GrantRule
 from sensorplan.planner.voi import value_of_information
 
@@ -35,16 +36,17 @@ def _together(texts: list[str], models: list[str]) -> list[tuple[str, ...]]:
     out = []
     for text in texts:
         names = tuple(n.strip() for n in text.split(","))
+        given = shown(text)
         if len(names) < 2 or not all(names):
-            raise BadInput(f"--together {text!r}: give two or more module models, e.g. --together "
+            raise BadInput(f"--together {given}: give two or more module models, e.g. --together "
                            f"{','.join(models[:2]) or 'MODEL,MODEL'}")
         for name in names:
             if name not in models:
                 close = difflib.get_close_matches(name, models, n=1)
-                raise BadInput(f"--together {text[:80]!r}: no module model {name[:80]!r} in the task"
+                raise BadInput(f"--together {given}: no module model {shown(name)} in the task"
                                + (f"; did you mean {close[0]}?" if close else f" (models: {', '.join(models)})"))
         if len(set(names)) != len(names):
-            raise BadInput(f"--together {text!r}: a model is named twice")
+            raise BadInput(f"--together {given}: a model is named twice")
         out.append(names)
     return out
 

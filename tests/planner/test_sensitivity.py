@@ -84,6 +84,7 @@ def test_the_json_names_every_parameter_where_it_is_written(capsys, tmp_path):
     (["--two-way", "P(mood_good)", "U(L2, mood_god)", "--plot", "x.png"], "did you mean 'U(L2, mood_good)'?"),
     (["--two-way", "P(mood_good)", "delta"], "give --plot FILE.png"),
     (["--plot", "x.svg"], "ending in .png"),
+    (["--two-way", "delta", "delta", "--plot", "x.png"], "give two different parameters"),
 ])
 def test_bad_sensitivity_command_lines_exit_2(capsys, tmp_path, argv, message):
     argv = [a if a != "x.png" else str(tmp_path / "x.png") for a in argv]
