@@ -12,6 +12,7 @@ evaluation, and any problem is reported at the expression's place.
 from __future__ import annotations
 
 import difflib
+import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -20,21 +21,28 @@ from types import MappingProxyType
 import numpy as np
 
 from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+from sensorplan.influence.chance import ChanceVariable
+from sensorplan.influence.world_network import Finding, NetworkProblem, Testimony, marginals
 
 from .errors import DescriptionError, Given, listing, shown
 from .expressions import RESERVED, evaluate_group
 from .loader import Descriptions
 from .model import Location, ModuleModel, Request, Task
 from .validate import SUM_TOLERANCE
-from .variables import Grouping
+from .variables import Grouping, Variable
 
 
 @dataclass(frozen=True)
 class State:
-    """What the world tells the planner: state variables and beliefs P(z)."""
+    """What the world tells the planner: state variables, beliefs P(z), and reports taken in.
+
+    ``findings`` are the reports kept as evidence in a task whose variables form
+    a network; the paper's structure keeps its beliefs in ``beliefs`` instead.
+    """
 
     variables: Mapping[str, float] = field(default_factory=dict)
     beliefs: Mapping[str, float] = field(default_factory=dict)
+    findings: tuple[Finding, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "variables", MappingProxyType(dict(self.variables)))
@@ -104,9 +112,15 @@ def split_state(values: Mapping[str, float], descriptions: Descriptions, task: T
 
 @dataclass(frozen=True)
 class Compiled:
-    """A compiled task: the sensing problem and, for each sensory action, its request."""
+    """A compiled task: the sensing problem and, for each sensory action, its request.
 
-    problem: SensingProblem
+    ``problem`` is a :class:`~sensorplan.influence.SensingProblem` when the task has
+    the paper's structure, else a :class:`~sensorplan.influence.world_network.NetworkProblem`;
+    ``priors`` are the current beliefs in each world state (in a network, the
+    posterior marginals given the findings).
+    """
+
+    problem: SensingProblem | NetworkProblem
     requests: Mapping[str, Request]
     grouping: Grouping
     priors: Mapping[str, float]
@@ -115,9 +129,9 @@ class Compiled:
     batches: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None
 
 
-def _priors(task: Task, grouping: Grouping, state: State) -> dict[str, float]:
+def _priors(task: Task, variables: Sequence[Variable], state: State) -> dict[str, float]:
     out: dict[str, float] = {}
-    for var in grouping.variables:
+    for var in variables:
         given = {z: state.beliefs[z] for z in var.states if z in state.beliefs}
         for z, p in given.items():
             if not 0.0 <= p <= 1.0:
@@ -146,28 +160,30 @@ def _priors(task: Task, grouping: Grouping, state: State) -> dict[str, float]:
     return out
 
 
-def _likelihood_flat(model: ModuleModel, states: Sequence[str], state: State, env: Mapping[str, object],
+def _likelihood_flat(model: ModuleModel, columns: Sequence[tuple[str, ...]], state: State,
+                     env: Mapping[str, object],
                      evaluate: Callable[[Mapping[str, object]], list[float]] | None = None) -> list[float]:
-    """P(x | z) of ``model`` in ``env``, row by row (reports) over ``states``; checked and normalised.
+    """P(x | z) of ``model`` in ``env``, row by row (reports) over ``columns``; checked and normalised.
 
-    Plain Python: the tables are small and many.  ``evaluate`` is the model's grouped
-    evaluator, when the caller has one.
+    A column is one state of each variable the model testifies about (``(z,)`` for
+    one variable).  Plain Python: the tables are small and many.  ``evaluate`` is
+    the model's grouped evaluator, when the caller has one.
     """
     reports = model.report_names()
-    q = len(states)
-    flat = evaluate(env) if evaluate is not None else [model.probs[(x, z)].evaluate_in(env)
-                                                       for x in reports for z in states]
+    q = len(columns)
+    flat = evaluate(env) if evaluate is not None else [model.probs[(x, *c)].evaluate_in(env)
+                                                       for x in reports for c in columns]
     if min(flat) < -SUM_TOLERANCE or max(flat) > 1.0 + SUM_TOLERANCE:
         k = next(k for k, v in enumerate(flat) if not -SUM_TOLERANCE <= v <= 1.0 + SUM_TOLERANCE)
-        expr = model.probs[(reports[k // q], states[k % q])]
-        raise DescriptionError.at(expr.where, f"P( {reports[k // q]} | {states[k % q]} ) = {flat[k]:g}"
+        expr = model.probs[(reports[k // q], *columns[k % q])]
+        raise DescriptionError.at(expr.where, f"P( {reports[k // q]} | {' , '.join(columns[k % q])} ) = {flat[k]:g}"
                                               f"{_at(expr, state)} is not a probability; expected a value in [0, 1]")
     totals = [sum(flat[l::q]) for l in range(q)]
     for l in range(q):
         if abs(totals[l] - 1.0) > SUM_TOLERANCE:
-            expr = model.probs[(reports[0], states[l])]
-            raise DescriptionError.at(expr.where, f"mmodel '{model.name}': P( . | {states[l]} ) sums to "
-                                                  f"{totals[l]:g}{_at(expr, state)}; expected 1")
+            expr = model.probs[(reports[0], *columns[l])]
+            raise DescriptionError.at(expr.where, f"mmodel '{model.name}': P( . | {' , '.join(columns[l])} ) sums "
+                                                  f"to {totals[l]:g}{_at(expr, state)}; expected 1")
     if any(t != 1.0 for t in totals) or min(flat) < 0.0 or max(flat) > 1.0:
         flat = [min(max(v, 0.0), 1.0) for v in flat]
         totals = [sum(flat[l::q]) for l in range(q)]
@@ -175,9 +191,40 @@ def _likelihood_flat(model: ModuleModel, states: Sequence[str], state: State, en
     return flat
 
 
-def _likelihood(model: ModuleModel, states: Sequence[str], state: State, env: Mapping[str, object]) -> np.ndarray:
-    """:func:`_likelihood_flat` as an array: rows the reports, columns ``states``."""
-    return np.array(_likelihood_flat(model, states, state, env)).reshape(len(model.reports), len(states))
+def _columns(variables: Sequence[Variable]) -> list[tuple[str, ...]]:
+    """The columns of a table over ``variables``: every combination of their states, the last fastest."""
+    return list(itertools.product(*(v.states for v in variables)))
+
+
+def _likelihood(model: ModuleModel, variables: Sequence[Variable], state: State,
+                env: Mapping[str, object]) -> np.ndarray:
+    """:func:`_likelihood_flat` as an array: axis 0 the reports, then one axis per variable."""
+    flat = _likelihood_flat(model, _columns(variables), state, env)
+    return np.array(flat).reshape(len(model.reports), *(len(v.states) for v in variables))
+
+
+def _conditional_table(task: Task, variable: Variable, parents: Sequence[Variable], state: State) -> np.ndarray:
+    """P(z | parents) of a variable with conditional priors, evaluated, checked and normalised.
+
+    Axis 0 is the variable, then one axis per parent (pgmpy's layout).
+    """
+    combos = _columns(parents)
+    table = np.zeros((len(variable.states), len(combos)))
+    for c, combo in enumerate(combos):
+        for k, z in enumerate(variable.states):
+            expr = task.conditional_priors[(z, *combo)]
+            p = expr.evaluate(state.variables)
+            if not -SUM_TOLERANCE <= p <= 1.0 + SUM_TOLERANCE:
+                raise DescriptionError.at(expr.where, f"P( {z} | {' , '.join(combo)} ) = {p:g}{_at(expr, state)} is "
+                                                      "not a probability; expected a value in [0, 1]")
+            table[k, c] = min(max(p, 0.0), 1.0)
+        total = float(table[:, c].sum())
+        if abs(total - 1.0) > SUM_TOLERANCE:
+            expr = task.conditional_priors[(variable.states[0], *combo)]
+            raise DescriptionError.at(expr.where, f"task '{task.name}': P( {variable.name} | {' , '.join(combo)} ) "
+                                                  f"sums to {total:g}{_at(expr, state)}; expected 1")
+        table[:, c] /= total
+    return table.reshape(len(variable.states), *(len(p.states) for p in parents))
 
 
 def _at(expr, state: State) -> str:
@@ -239,7 +286,7 @@ class TaskCompiler:
         if self.grouping.problems:
             raise DescriptionError(self.grouping.problems)
         self.actions = self.task.action_names()
-        self.utility_exprs = {v.name: [[self.task.utilities[(a, z)] for z in v.states] for a in self.actions]
+        self.utility_exprs = {v.name: [[self.task.utilities.get((a, z)) for z in v.states] for a in self.actions]
                               for v in self.grouping.variables}
         self._models: dict[str, tuple] = {}
         self._tables: dict[tuple, list[float]] = {}
@@ -250,17 +297,19 @@ class TaskCompiler:
         self._cost_reads: dict[str, tuple[str, ...]] = {}
 
     def _model(self, name: str) -> tuple:
+        """(model, its first variable, the state variables it reads, whether it reads beliefs, its reports,
+        its table's columns, the variables it testifies about)."""
         if name not in self._models:
             model = self.d.models[name]
-            var = self.grouping.variable_of(model.state_names()[0])
+            variables = self.grouping.testifies[name]
             names = frozenset().union(*(e.names for e in model.probs.values()))
-            self._models[name] = (model, var, tuple(sorted(names - {"prob"})), "prob" in names,
-                                  model.report_names())
+            self._models[name] = (model, variables[0], tuple(sorted(names - {"prob"})), "prob" in names,
+                                  model.report_names(), _columns(variables), variables)
         return self._models[name]
 
     def likelihood(self, name: str, state: State, env: Mapping[str, object], priors_key: tuple) -> list[float]:
         """The model's table in this state as a flat list, rows its reports."""
-        model, var, reads, uses_prob, _ = self._model(name)
+        model, _, reads, uses_prob, _, columns, _ = self._model(name)
         key = (name, tuple(env.get(n) for n in reads), priors_key if uses_prob else None)
         flat = self._tables.get(key)
         if flat is None:
@@ -270,9 +319,9 @@ class TaskCompiler:
             if group is None and name in self._evaluated:
                 # Evaluated again: worth one eval for the whole table from now on.
                 group = self._groups[name] = evaluate_group(
-                    [model.probs[(x, z)] for x in model.report_names() for z in var.states])
+                    [model.probs[(x, *c)] for x in model.report_names() for c in columns])
             self._evaluated.add(name)
-            flat = self._tables[key] = _likelihood_flat(model, var.states, state, env, group)
+            flat = self._tables[key] = _likelihood_flat(model, columns, state, env, group)
         return flat
 
     def costs(self, request: Request, state: State) -> tuple[float, ...]:
@@ -289,9 +338,48 @@ class TaskCompiler:
             costs = self._costs[key] = request_cost(self.d, request, state)
         return costs
 
+    def _utilities(self, env: Mapping[str, object]) -> dict[str, np.ndarray]:
+        """U_v(a, z) of every variable in ``env``; zeros for a variable outside the task's aim."""
+        return {name: np.array([[e.evaluate_in(env) if e is not None else 0.0 for e in row] for row in rows])
+                for name, rows in self.utility_exprs.items()}
+
+    def _delta(self, env: Mapping[str, object]) -> float:
+        delta = self.task.delta.evaluate_in(env)
+        if delta <= 0:
+            raise DescriptionError.at(self.task.delta.where,
+                                      f"task '{self.task.name}': delta = {delta:g}; Delta must be > 0 (eq. 4.3)")
+        return delta
+
+    def _checked_rows(self, state: State, requests: Sequence[Request], env: Mapping[str, object],
+                      priors_key: tuple) -> tuple[list[tuple], dict[str, Request]]:
+        """(label, variable, reports, flat table, costs, variables) of every request, checked."""
+        rows: list[tuple] = []
+        by_label: dict[str, Request] = {}
+        for request in requests:
+            label = request.label()
+            if label in by_label:
+                raise DescriptionError.at(Given.REQUEST, f"{label} is requested twice")
+            if label not in self._checked:
+                check_request(self.d, self.task, request)
+                self._checked.add(label)
+            _, var, _, _, reports, _, variables = self._model(request.model)
+            costs = self.costs(request, state)
+            if not sum(costs) > 0:
+                raise DescriptionError.at(Given.REQUEST, f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
+                                                       "positive cost")
+            rows.append((label, var, reports, self.likelihood(request.model, state, env, priors_key), costs,
+                         variables))
+            by_label[label] = request
+        return rows, by_label
+
     def compile(self, state: State, requests: Sequence[Request]) -> Compiled:
+        if self.grouping.networked:
+            return self._compile_network(state, requests)
         task, grouping = self.task, self.grouping
-        priors = _priors(task, grouping, state)
+        if state.findings:
+            raise DescriptionError.at(Given.STATE, f"task '{task.name}' has the paper's structure; its beliefs are "
+                                                 "kept as P(z), not as findings")
+        priors = _priors(task, grouping.variables, state)
 
         def prob(z: str) -> float:
             if z not in priors:
@@ -301,33 +389,65 @@ class TaskCompiler:
         env = {**state.variables, "prob": prob}
         variables = tuple(StateVariable(v.name, v.states, np.array([priors[z] for z in v.states]))
                           for v in grouping.variables)
-        utilities = {name: np.array([[e.evaluate_in(env) for e in row] for row in rows])
-                     for name, rows in self.utility_exprs.items()}
-        delta = task.delta.evaluate_in(env)
-        if delta <= 0:
-            raise DescriptionError.at(task.delta.where,
-                                      f"task '{task.name}': delta = {delta:g}; Delta must be > 0 (eq. 4.3)")
-        priors_key = tuple(priors.values())
-        rows: list[tuple] = []
-        by_label: dict[str, Request] = {}
-        for request in requests:
-            label = request.label()
-            if label in by_label:
-                raise DescriptionError.at(Given.REQUEST, f"{label} is requested twice")
-            if label not in self._checked:
-                check_request(self.d, task, request)
-                self._checked.add(label)
-            model, var, _, _, reports = self._model(request.model)
-            costs = self.costs(request, state)
-            if not sum(costs) > 0:
-                raise DescriptionError.at(Given.REQUEST, f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
-                                                       "positive cost")
-            rows.append((label, var, reports, self.likelihood(request.model, state, env, priors_key), costs))
-            by_label[label] = request
+        utilities = self._utilities(env)
+        delta = self._delta(env)
+        rows, by_label = self._checked_rows(state, requests, env, tuple(priors.values()))
         sensing, batches = _stack(rows)
         problem = SensingProblem.trusted(variables, self.actions, utilities, sensing, delta, task.cost_rule)
         return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors),
                         MappingProxyType(batches) if batches is not None else None)
+
+    def world(self, state: State) -> tuple[ChanceVariable, ...]:
+        """The world variables of a networked task in ``state``: roots with their priors, the rest
+        with their conditional priors."""
+        task, grouping = self.task, self.grouping
+        for z in state.beliefs:
+            var = grouping.variable_of(z)
+            if grouping.parents[var.name]:
+                raise DescriptionError.at(Given.STATE, (
+                    f"{z}: variable '{var.name}' has the parents {listing(grouping.parents[var.name])} in task "
+                    f"'{task.name}''s network, so its belief follows from theirs; give beliefs of root variables "
+                    "only"))
+        roots = [v for v in grouping.variables if not grouping.parents[v.name]]
+        priors = _priors(task, roots, state)
+        world = []
+        for v in grouping.variables:
+            parents = [grouping.variable(p) for p in grouping.parents[v.name]]
+            table = (_conditional_table(task, v, parents, state) if parents
+                     else np.array([priors[z] for z in v.states]))
+            world.append(ChanceVariable(v.name, v.states, tuple(p.name for p in parents), table))
+        return tuple(world)
+
+    def _compile_network(self, state: State, requests: Sequence[Request]) -> Compiled:
+        """The task as a :class:`NetworkProblem`: its beliefs the network's posterior given the findings."""
+        task, grouping = self.task, self.grouping
+        world = self.world(state)
+        cards = {v.name: len(v.states) for v in world}
+        for f in state.findings:
+            if any(n not in cards for n in f.variables) or f.likelihood.shape != tuple(cards[n] for n in f.variables):
+                raise DescriptionError.at(Given.STATE, f"the finding {shown(f.name)} does not fit task "
+                                                     f"'{task.name}''s variables")
+        bare = NetworkProblem.trusted(world, self.actions, {v.name: np.zeros((len(self.actions), len(v.states)))
+                                                            for v in world}, (), 1.0, task.cost_rule, state.findings)
+        try:
+            beliefs = marginals(bare)
+        except ValueError as exc:
+            raise DescriptionError.at(Given.STATE, str(exc)) from None
+        priors = {z: float(p) for v in grouping.variables for z, p in zip(v.states, beliefs[v.name])}
+
+        def prob(z: str) -> float:
+            if z not in priors:
+                raise ValueError(f"prob({z!r}): '{z}' is not a world state of task '{task.name}'")
+            return priors[z]
+
+        env = {**state.variables, "prob": prob}
+        rows, by_label = self._checked_rows(state, requests, env, tuple(priors.values()))
+        sensing = [Testimony.trusted(label, tuple(v.name for v in variables), reports,
+                                     np.array(flat).reshape(len(reports), *(len(v.states) for v in variables)), costs)
+                   for label, _, reports, flat, costs, variables in rows]
+        problem = NetworkProblem.trusted(world, self.actions, self._utilities(env), sensing, self._delta(env),
+                                         task.cost_rule, state.findings)
+        return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))
 
 
 def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict | None]:
@@ -357,7 +477,7 @@ def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict | None]:
             for i in index:
                 tables[i] = np.array(rows[i][3]).reshape(len(rows[i][2]), q)
     sensing = [SensoryAction.trusted(label, var.name, reports, table, costs)
-               for (label, var, reports, _, costs), table in zip(rows, tables) if table is not None]
+               for (label, var, reports, _, costs, _), table in zip(rows, tables) if table is not None]
     return sensing, (batches if uniform else None)
 
 
@@ -384,14 +504,20 @@ def compile_task(
 
 
 def model_action(descriptions: Descriptions, compiled: Compiled, model_name: str,
-                 state: State = State()) -> SensoryAction:
-    """A module model as a sensory action without sensors (its EVSI needs no cost)."""
+                 state: State = State()) -> SensoryAction | Testimony:
+    """A module model as a sensory action without sensors (its EVSI needs no cost).
+
+    A :class:`~sensorplan.influence.world_network.Testimony` in a networked task.
+    """
     model = descriptions.models[model_name]
-    var = compiled.grouping.variable_of(model.state_names()[0])
+    variables = compiled.grouping.testifies[model_name]
 
     def prob(z: str) -> float:
         return compiled.priors[z]
 
     env = {**state.variables, "prob": prob}
-    return SensoryAction(model.name, var.name, model.report_names(), _likelihood(model, var.states, state, env))
+    table = _likelihood(model, variables, state, env)
+    if isinstance(compiled.problem, NetworkProblem):
+        return Testimony(model.name, tuple(v.name for v in variables), model.report_names(), table)
+    return SensoryAction(model.name, variables[0].name, model.report_names(), table)
 

@@ -49,7 +49,7 @@ class Descriptions:
 
         ``stime`` is not among them: a cost is given it by each request.
         """
-        exprs = [task.delta, *task.utilities.values(), *task.priors.values(),
+        exprs = [task.delta, *task.utilities.values(), *task.priors.values(), *task.conditional_priors.values(),
                  *(e for m in self.models_for(task) for e in m.probs.values()),
                  *(s.cost for s in self.sensors.values())]
         names = frozenset().union(*(e.names for e in exprs))
@@ -76,7 +76,8 @@ def _compile_file(file: DescriptionFile, symbols: frozenset[str],
     tasks = tuple(
         replace(t, delta=compiled(t.delta),
                 utilities={k: compiled(v) for k, v in t.utilities.items()},
-                priors={k: compiled(v) for k, v in t.priors.items()})
+                priors={k: compiled(v) for k, v in t.priors.items()},
+                conditional_priors={k: compiled(v) for k, v in t.conditional_priors.items()})
         for t in file.tasks
     )
     models = tuple(replace(m, probs={k: compiled(v) for k, v in m.probs.items()}) for m in file.models)
@@ -165,7 +166,7 @@ def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
 
 
 #: The description sets shipped with the package.
-LIBRARY_SETS = ("door", "lottery")
+LIBRARY_SETS = ("door", "lottery", "night_door")
 
 
 def library_files(kind: str) -> list[Path]:

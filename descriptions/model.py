@@ -1,7 +1,7 @@
 """The typed model of the description language (sec. 6.1-6.3).
 
 Sensor S = {phi, N, C(t)}; task T = {lambda, Pi, A, Z, Delta, U} (plus our optional
-priors); module model M = {psi, X, Z, P}; request R = {Omega, t, M}.  Every
+variables, priors and cost rule); module model M = {psi, X, Z, P}; request R = {Omega, t, M}.  Every
 object keeps the place in its file where it was written, so that any later error
 can point there.
 """
@@ -75,11 +75,27 @@ class Sensor:
 
 
 @dataclass(frozen=True)
-class Task:
-    """T = {lambda, Pi, A, Z, Delta, U} (6.2), the optional priors block and cost rule.
+class VariableDeclaration:
+    """``door { door_open door_closed }`` in a task's ``variables`` block."""
 
-    ``utilities[(a, z)]`` is U(a, z); ``priors[z]`` is P(z); ``cost_rule`` says how a
-    request's sensor costs combine (eq. 4.4's sum, or sec. 4.4.5's dearest).
+    name: Name
+    states: tuple[Name, ...]
+
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(z.text for z in self.states)
+
+
+@dataclass(frozen=True)
+class Task:
+    """T = {lambda, Pi, A, Z, Delta, U} (6.2), the optional variables, priors and cost rule.
+
+    ``utilities[(a, z)]`` is U(a, z); ``priors[z]`` is P(z);
+    ``conditional_priors[(z, p_1, ..., p_k)]`` is P(z | p_1, ..., p_k), whose
+    conditioning states name z's parents in a Bayesian network of the world
+    variables; ``variables`` are the declared variables (empty: the states are
+    grouped by the models, :mod:`sensorplan.descriptions.variables`);
+    ``cost_rule`` says how a request's sensor costs combine (eq. 4.4's sum, or
+    sec. 4.4.5's dearest).
     """
 
     name: str
@@ -91,6 +107,8 @@ class Task:
     priors: Mapping[str, Expression]
     where: Location
     cost_rule: CostRule = CostRule.SUM
+    variables: tuple[VariableDeclaration, ...] = ()
+    conditional_priors: Mapping[tuple[str, ...], Expression] = field(default_factory=dict)
     #: The module names as a set, made at construction.
     modules_set: frozenset[str] = field(init=False, repr=False, compare=False)
 
@@ -113,12 +131,16 @@ class Task:
 
 @dataclass(frozen=True)
 class ModuleModel:
-    """M = {psi, X, Z, P} (6.3): ``probs[(x, z)]`` is P(x | z)."""
+    """M = {psi, X, Z, P} (6.3): ``probs[(x, z)]`` is P(x | z).
+
+    A model that testifies about several variables has entries
+    ``probs[(x, z_1, ..., z_k)]`` = P(x | z_1, ..., z_k), one state of each.
+    """
 
     name: str
     reports: tuple[Name, ...]
     world_states: tuple[Name, ...]
-    probs: Mapping[tuple[str, str], Expression]
+    probs: Mapping[tuple[str, ...], Expression]
     where: Location
 
     def report_names(self) -> tuple[str, ...]:

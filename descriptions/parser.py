@@ -37,6 +37,7 @@ from .model import (
     Name,
     Sensor,
     Task,
+    VariableDeclaration,
 )
 
 _TERMINAL_NAMES = {
@@ -122,6 +123,13 @@ def _syntax_problem(exc: UnexpectedInput, path: str, text: str) -> Problem:
                           f"expected {_describe_expected(set(exc.expected))}")
 
 
+def entry_text(key: tuple[str, ...], spelling: str) -> str:
+    """An entry as written: ``U( a , z )``, ``P( x | z )``, ``P( z | p1 , p2 )``, ``P( x | z1 , z2 )``."""
+    if spelling.startswith("P") and len(key) > 1:
+        return f"P( {key[0]} | {' , '.join(key[1:])} )"
+    return spelling.format(*key)
+
+
 class _Builder:
     """Parse tree -> typed model, collecting every problem before raising.
 
@@ -172,7 +180,7 @@ class _Builder:
             names = tuple(self.name(h) for h in heads)
             key = tuple(n.text for n in names)
             if key in out:
-                self.problem(names[0].where, f"{spelling.format(*key)} is given twice "
+                self.problem(names[0].where, f"{entry_text(key, spelling)} is given twice "
                                              f"(first at {out[key].head[0].where})")
                 continue
             out[key] = self.quoted(value, names)
@@ -277,7 +285,13 @@ class _Builder:
                               ("modules", "actuator_actions", "world_states", "delta", "utilities"))
         empty: Tree[Any] = Tree("none", [])
         utilities = cast(dict[tuple[str, str], Expression], self.entries(fields.get("utilities", empty), "U( {} , {} )"))
-        priors = {k[0]: v for k, v in self.entries(fields.get("priors", empty), "P( {} )").items()}
+        priors: dict[str, Expression] = {}
+        conditional: dict[tuple[str, ...], Expression] = {}
+        for key, value in self.entries(fields.get("priors", empty), "P( {} )").items():
+            if len(key) == 1:
+                priors[key[0]] = value
+            else:
+                conditional[key] = value
         delta = fields.get("delta")
         return Task(
             name=label,
@@ -289,7 +303,32 @@ class _Builder:
             priors=priors,
             where=self.at(tree.children[0]),
             cost_rule=self.cost_rule(fields.get("cost_rule"), label),
+            variables=self.variables(fields.get("variables"), label),
+            conditional_priors=conditional,
         )
+
+    def variables(self, field: Any, task: str) -> tuple[VariableDeclaration, ...]:
+        """A task's ``variables { door { door_open door_closed } ... }`` block."""
+        if field is None:
+            return ()
+        out = []
+        for child in field.children:
+            name, *states = child.children
+            declared = VariableDeclaration(self.name(name), self._unique([self.name(z) for z in states],
+                                                                        f"task '{task}': variable state"))
+            if not declared.states:
+                self.problem(declared.name.where, f"task '{task}': variable '{declared.name.text}' has no states")
+            out.append(declared)
+        return self._unique_variables(out, task)
+
+    def _unique_variables(self, declared: list[VariableDeclaration], task: str) -> tuple[VariableDeclaration, ...]:
+        seen: dict[str, VariableDeclaration] = {}
+        for v in declared:
+            if v.name.text in seen:
+                self.problem(v.name.where, f"task '{task}': variable '{v.name.text}' is declared twice "
+                                           f"(first at {seen[v.name.text].name.where})")
+            seen.setdefault(v.name.text, v)
+        return tuple(seen.values())
 
     def cost_rule(self, field: Any, task: str) -> CostRule:
         """A task's ``cost_rule = "sum"`` (eq. 4.4, the default) or ``"max"`` (sec. 4.4.5)."""
@@ -310,7 +349,7 @@ class _Builder:
         label = self.label(tree.children[0])
         fields = self._fields(tree, "mmodel", label, ("reports", "world_states", "probs"))
         empty: Tree[Any] = Tree("none", [])
-        probs = cast(dict[tuple[str, str], Expression], self.entries(fields.get("probs", empty), "P( {} | {} )"))
+        probs = self.entries(fields.get("probs", empty), "P( {} | {} )")
         return ModuleModel(
             name=label,
             reports=self.names(fields.get("reports", empty), "report"),

@@ -10,11 +10,12 @@ probabilities, priors and costs in range.  Every problem is reported at its plac
 from __future__ import annotations
 
 import difflib
+import itertools
 from collections.abc import Collection, Iterable, Mapping, Sequence
 
 from .errors import Problem, listing
 from .model import DescriptionFile, Expression, Location, ModuleModel, Name, Sensor, Task
-from .variables import Grouping, group_states
+from .variables import Grouping, Variable, group_states
 
 #: Tolerance for constant probabilities to count as summing to 1.
 SUM_TOLERANCE = 1e-6
@@ -123,14 +124,26 @@ def _task(t: Task, actions: set[str], states: set[str]) -> list[Problem]:
     own_actions = dict.fromkeys(t.action_names())
     own_states = dict.fromkeys(t.state_names())
     out += _table(t.utilities, "U( {} , {} )", (own_actions, "an actuator action"), (own_states, "a world state"),
-                  [(a, z) for a in own_actions for z in own_states], f"task '{t.name}'", "utility", t.where)[0]
+                  [(a, z) for a in own_actions for z in _utility_states(t)], f"task '{t.name}'", "utility",
+                  t.where)[0]
     for z, expr in t.priors.items():
         out += _foreign(expr.head[0], own_states, f"P( {z} )", "a world state", f"task '{t.name}'")
         out += _in_unit_interval(expr, f"P( {z} )")
+    for key, expr in t.conditional_priors.items():
+        out += _in_unit_interval(expr, f"P( {key[0]} | {' , '.join(key[1:])} )")
     if t.delta.constant and t.delta.evaluate({}) <= 0:
         out.append(Problem(t.delta.where, f"task '{t.name}': delta = {t.delta.evaluate({}):g}; "
                                           "Delta must be > 0 (eq. 4.3)"))
     return out
+
+
+def _utility_states(t: Task) -> list[str]:
+    """The states whose utilities a task must give: all, or with declared variables, those of every
+    variable it gives any utility for (a variable without utilities is no part of the task's aim)."""
+    if not t.variables:
+        return list(t.state_names())
+    given = {z for _, z in t.utilities}
+    return [z.text for v in t.variables if given & set(v.state_names()) for z in v.states]
 
 
 def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[Problem]:
@@ -139,8 +152,16 @@ def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[P
         out += _undeclared(m.world_states, states, "world state", "%ws")
     own_reports = dict.fromkeys(m.report_names())
     own_states = dict.fromkeys(m.state_names())
-    for (x, z), expr in m.probs.items():
-        out += _in_unit_interval(expr, f"P( {x} | {z} )")
+    for key, expr in m.probs.items():
+        out += _in_unit_interval(expr, f"P( {key[0]} | {' , '.join(key[1:])} )")
+    if any(len(key) > 2 for key in m.probs):
+        # Conditioned on several variables' states: checked against the task's variables.
+        for key, expr in m.probs.items():
+            entry = f"P( {key[0]} | {' , '.join(key[1:])} )"
+            out += _foreign(expr.head[0], own_reports, entry, "a report", f"mmodel '{m.name}'")
+            for name in expr.head[1:]:
+                out += _foreign(name, own_states, entry, "a world state", f"mmodel '{m.name}'")
+        return out
     problems, complete = _table(m.probs, "P( {} | {} )", (own_reports, "a report"), (own_states, "a world state"),
                                 [(x, z) for z in own_states for x in own_reports], f"mmodel '{m.name}'",
                                 "probability", m.where)
@@ -182,12 +203,52 @@ def _task_models(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
     if outside:
         return out + outside
     grouping = group_states(t, mine)
-    return out + grouping.problems + ([] if grouping.problems else _priors_complete(t, grouping))
+    if grouping.problems:
+        return out + grouping.problems
+    for m in mine:
+        out += _testimony(m, grouping.testifies.get(m.name, ()))
+    return out + _priors_complete(t, grouping)
+
+
+def _combinations(variables: Sequence[Variable]) -> list[tuple[str, ...]]:
+    return [tuple(c) for c in itertools.product(*(v.states for v in variables))]
+
+
+def _testimony(m: ModuleModel, variables: Sequence[Variable]) -> list[Problem]:
+    """A model's table over the product of the states of the variables it testifies about."""
+    if len(variables) <= 1:
+        long = [e for k, e in m.probs.items() if len(k) > 2]
+        if not long:
+            return []
+        return [Problem(long[0].head[2].where, f"mmodel '{m.name}' reports on one variable"
+                        f"{f' ({variables[0].name})' if variables else ''}; its entries are P( x | z )")]
+    width = 1 + len(variables)
+    spelled = " , ".join(f"<{v.name}>" for v in variables)
+    out = []
+    for key, expr in m.probs.items():
+        if len(key) != width or any(z not in v.states for z, v in zip(key[1:], variables)):
+            return [Problem(expr.head[0].where, f"mmodel '{m.name}' reports on {listing(v.name for v in variables)}; "
+                                                f"write each entry P( {key[0]} | {spelled} ), one state of each "
+                                                "variable in that order")]
+    combos = _combinations(variables)
+    missing = [f"P( {x} | {' , '.join(c)} )" for c in combos for x in m.report_names() if (x, *c) not in m.probs]
+    if missing:
+        return [Problem(m.where, f"mmodel '{m.name}': the probability table is incomplete; missing "
+                                 f"{listing(missing, 40)}")]
+    for c in combos:
+        out += _constant_sum([m.probs[(x, *c)] for x in m.report_names()],
+                             f"mmodel '{m.name}': P( . | {' , '.join(c)} ) sums to {{total:g}} over the reports "
+                             f"{listing(m.report_names())}; expected 1")
+    return out
 
 
 def _priors_complete(t: Task, grouping: Grouping) -> list[Problem]:
     out = []
     for variable in grouping.variables:
+        parents = grouping.parents.get(variable.name, ())
+        if parents:
+            out += _conditional_complete(t, variable, [grouping.variable(p) for p in parents])
+            continue
         given = [z for z in variable.states if z in t.priors]
         if not given:
             continue
@@ -199,4 +260,22 @@ def _priors_complete(t: Task, grouping: Grouping) -> list[Problem]:
             continue
         out += _constant_sum([t.priors[z] for z in variable.states],
                              f"task '{t.name}': priors of variable '{variable.name}' sum to {{total:g}}; expected 1")
+    return out
+
+
+def _conditional_complete(t: Task, variable: Variable, parents: Sequence[Variable]) -> list[Problem]:
+    """One entry per state and combination of parent states; each column sums to 1."""
+    combos = _combinations(parents)
+    first = next(e for k, e in t.conditional_priors.items() if k[0] in variable.states)
+    missing = [f"P( {z} | {' , '.join(c)} )" for c in combos for z in variable.states
+               if (z, *c) not in t.conditional_priors]
+    if missing:
+        return [Problem(first.where, f"task '{t.name}': the conditional priors of variable '{variable.name}' "
+                                     f"given {listing(p.name for p in parents)} are incomplete; missing "
+                                     f"{listing(missing, 40)}")]
+    out: list[Problem] = []
+    for c in combos:
+        out += _constant_sum([t.conditional_priors[(z, *c)] for z in variable.states],
+                             f"task '{t.name}': P( {variable.name} | {' , '.join(c)} ) sums to {{total:g}}; "
+                             "expected 1")
     return out

@@ -6,16 +6,23 @@ values, so the states group by the models that speak of them: the door task has
 ``pos`` = {pos_cor, pos_wrong} and ``door`` = {door_open, door_closed}.  States no
 model speaks of form one more variable together.  Two models whose sets overlap
 without being equal cannot both be one variable's values, and are refused.
+
+A task may instead declare its variables (``variables { door { door_open
+door_closed } ... }``); then a model may testify about several of them, its
+``world_states`` listing all the states of each.  Conditional priors
+(``P( door_open | is_night )``) make the variables a Bayesian network:
+:func:`network_parents` reads each variable's parents from them.
 """
 
 from __future__ import annotations
 
+import difflib
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from .errors import Problem, listing
-from .model import ModuleModel, Task
+from .model import Expression, ModuleModel, Name, Task
 
 
 @dataclass(frozen=True)
@@ -28,10 +35,18 @@ class Variable:
 
 @dataclass(frozen=True)
 class Grouping:
-    """A task's variables, and the problems found while grouping its states."""
+    """A task's variables, and the problems found while grouping its states.
+
+    ``testifies[m]`` are the variables model ``m`` reports on, in the order its
+    world states list them (one, unless the task declares its variables);
+    ``parents[v]`` are variable ``v``'s parents in the task's network, in the
+    order its conditional priors name them (none for a root).
+    """
 
     variables: tuple[Variable, ...]
     problems: list[Problem] = field(default_factory=list)
+    testifies: dict[str, tuple[Variable, ...]] = field(default_factory=dict)
+    parents: dict[str, tuple[str, ...]] = field(default_factory=dict)
     #: World state -> its variable, made at construction.
     by_state: dict[str, Variable] = field(init=False, repr=False, compare=False)
 
@@ -40,6 +55,14 @@ class Grouping:
 
     def variable_of(self, state: str) -> Variable:
         return self.by_state[state]
+
+    def variable(self, name: str) -> Variable:
+        return next(v for v in self.variables if v.name == name)
+
+    @property
+    def networked(self) -> bool:
+        """True unless the task has the paper's structure: independent variables, each model about one."""
+        return any(self.parents.values()) or any(len(vs) > 1 for vs in self.testifies.values())
 
 
 def variable_name(states: Sequence[str]) -> str:
@@ -52,7 +75,154 @@ def variable_name(states: Sequence[str]) -> str:
 
 
 def group_states(task: Task, models: Sequence[ModuleModel]) -> Grouping:
-    """The variables of ``task`` given the module models that serve it."""
+    """The variables of ``task`` given the module models that serve it, and their network."""
+    grouping = _declared(task, models) if task.variables else _grouped(task, models)
+    if grouping.problems:
+        return grouping
+    parents, problems = network_parents(task, grouping)
+    return Grouping(grouping.variables, problems, grouping.testifies, parents)
+
+
+def _declared(task: Task, models: Sequence[ModuleModel]) -> Grouping:
+    """The variables as the task declares them; each model must speak of whole variables."""
+    problems: list[Problem] = []
+    own = dict.fromkeys(task.state_names())
+    first: dict[str, str] = {}
+    variables = []
+    for declared in task.variables:
+        states = []
+        for z in declared.states:
+            if z.text not in own:
+                close = difflib.get_close_matches(z.text, list(own), n=1)
+                problems.append(Problem(z.where, f"task '{task.name}': variable '{declared.name.text}' lists "
+                                                 f"'{z.text}', which is not one of the task's world states"
+                                                 + (f"; did you mean {close[0]}?" if close else "")))
+            elif z.text in first:
+                problems.append(Problem(z.where, f"task '{task.name}': world state '{z.text}' is in two variables, "
+                                                 f"'{first[z.text]}' and '{declared.name.text}'"))
+            else:
+                first[z.text] = declared.name.text
+                states.append(z.text)
+        variables.append(Variable(declared.name.text, tuple(states)))
+    for z in task.world_states:
+        if z.text not in first:
+            problems.append(Problem(z.where, f"task '{task.name}': world state '{z.text}' is in no variable of "
+                                             "its variables block"))
+    grouping = Grouping(tuple(variables))
+    testifies: dict[str, tuple[Variable, ...]] = {}
+    for m in models:
+        listed = [z for z in m.state_names() if z in grouping.by_state]
+        spoken = tuple(dict.fromkeys(grouping.by_state[z] for z in listed))
+        for v in spoken:
+            missing = [z for z in v.states if z not in listed]
+            if missing:
+                problems.append(Problem(m.world_states[0].where, (
+                    f"mmodel '{m.name}' lists some states of variable '{v.name}' but not {listing(missing)}; "
+                    "a model's world_states must be all the states of each variable it reports on")))
+        order = [grouping.by_state[z].name for z in listed]
+        if order != sorted(order, key=[v.name for v in spoken].index):
+            problems.append(Problem(m.world_states[0].where, (
+                f"mmodel '{m.name}' mixes the states of variables {listing(v.name for v in spoken)}; list all the "
+                "states of one variable, then of the next")))
+        if spoken:
+            testifies[m.name] = spoken
+    return Grouping(grouping.variables, problems, testifies)
+
+
+def network_parents(task: Task, grouping: Grouping) -> tuple[dict[str, tuple[str, ...]], list[Problem]]:
+    """Each variable's parents, read from the task's conditional priors, and what is wrong with them.
+
+    ``P( z | p_1 , ..., p_k )`` makes the variables of p_1 ... p_k, in that order,
+    the parents of z's variable.  Every entry of a variable must name the same
+    parents, a conditioning state must be a world state of another variable, a
+    variable cannot have plain and conditional priors both, and the parents must
+    not make a cycle.
+    """
+    problems: list[Problem] = []
+    parents: dict[str, tuple[str, ...]] = {v.name: () for v in grouping.variables}
+    first: dict[str, Expression] = {}
+    own = dict.fromkeys(task.state_names())
+    for key, expr in task.conditional_priors.items():
+        entry = f"P( {key[0]} | {' , '.join(key[1:])} )"
+        names = expr.head
+        if key[0] not in grouping.by_state:
+            problems.append(_not_a_state(names[0], own, entry, task))
+            continue
+        child = grouping.by_state[key[0]].name
+        found: list[str] = []
+        for name in names[1:]:
+            if name.text not in grouping.by_state:
+                problems.append(_not_a_state(name, own, entry, task))
+                break
+            variable = grouping.by_state[name.text].name
+            if variable == child:
+                problems.append(Problem(name.where, f"{entry}: '{name.text}' is a state of '{child}' itself; a "
+                                                    "variable cannot condition on itself"))
+                break
+            if variable in found:
+                problems.append(Problem(name.where, f"{entry}: '{name.text}' is a second state of variable "
+                                                    f"'{variable}'; name one state of each parent"))
+                break
+            found.append(variable)
+        else:
+            if child in first and tuple(found) != parents[child]:
+                problems.append(Problem(names[0].where, (
+                    f"{entry} conditions on {listing(found)}, but the entry at {first[child].where} on "
+                    f"{listing(parents[child])}; every entry of variable '{child}' names the same parents in "
+                    "the same order")))
+                continue
+            first.setdefault(child, expr)
+            parents[child] = tuple(found)
+    for v in grouping.variables:
+        plain = [z for z in v.states if z in task.priors]
+        if plain and v.name in first:
+            problems.append(Problem(task.priors[plain[0]].where, (
+                f"task '{task.name}': variable '{v.name}' has the plain prior P( {plain[0]} ) and the conditional "
+                f"one at {first[v.name].where}; give one or the other")))
+    if not problems:
+        cycle = _cycle(parents)
+        if cycle:
+            problems.append(Problem(first[cycle[0]].where, (
+                f"task '{task.name}': the conditional priors make a cycle, {' -> '.join([*cycle, cycle[0]])}; "
+                "the variables' network must be acyclic")))
+    return parents, problems
+
+
+def _not_a_state(name: Name, own: Mapping[str, None], entry: str, task: Task) -> Problem:
+    close = difflib.get_close_matches(name.text, list(own), n=1)
+    return Problem(name.where, f"{entry}: '{name.text}' is not a world state of task '{task.name}'"
+                               + (f"; did you mean {close[0]}?" if close else ""))
+
+
+def _cycle(parents: Mapping[str, tuple[str, ...]]) -> list[str]:
+    """A cycle of the parent graph, as a list of variables from a parent to its child (empty: none)."""
+    colour: dict[str, int] = {}
+    for start in parents:
+        if colour.get(start):
+            continue
+        stack: list[tuple[str, int]] = [(start, 0)]
+        path: list[str] = []
+        while stack:
+            node, i = stack.pop()
+            if i == 0:
+                colour[node] = 1
+                path.append(node)
+            ps = parents.get(node, ())
+            if i < len(ps):
+                stack.append((node, i + 1))
+                nxt = ps[i]
+                if colour.get(nxt) == 1:
+                    return list(reversed(path[path.index(nxt):]))
+                if not colour.get(nxt):
+                    stack.append((nxt, 0))
+            else:
+                colour[node] = 2
+                path.pop()
+    return []
+
+
+def _grouped(task: Task, models: Sequence[ModuleModel]) -> Grouping:
+    """The paper's grouping: the states as the models speak of them."""
     order = {z: i for i, z in enumerate(task.state_names())}
     sets: list[tuple[frozenset[str], ModuleModel]] = []
     known: set[frozenset[str]] = set()
@@ -86,4 +256,7 @@ def group_states(task: Task, models: Sequence[ModuleModel]) -> Grouping:
             name += "_state"
         taken.add(name)
         variables.append(Variable(name, g))
-    return Grouping(tuple(variables), problems)
+    grouping = Grouping(tuple(variables), problems)
+    testifies = {m.name: (grouping.by_state[z],) for m in models
+                 for z in m.state_names()[:1] if z in grouping.by_state}
+    return Grouping(grouping.variables, problems, testifies)

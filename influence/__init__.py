@@ -19,7 +19,7 @@ _WHERE = {
     "Decision": "diagram", "InfluenceDiagram": "diagram", "UtilityTable": "diagram",
     "diagram_evpi": "information", "diagram_evsi": "information", "value_of_observing": "information",
     "evpi": "sensing", "DEFAULT_SEMANTICS": "sensing", "valuation": "sensing",
-    "ChanceNetwork": "network", "ChanceVariable": "network",
+    "ChanceNetwork": "network", "ChanceVariable": "chance",
     "SEMANTICS": "sensing", "Assessment": "sensing", "SensingProblem": "sensing", "SensoryAction": "sensing",
     "StateVariable": "sensing", "action_values": "sensing", "assess": "sensing", "assess_all": "sensing",
     "to_influence_diagram": "sensing", "uninformed": "sensing",
@@ -60,7 +60,8 @@ if TYPE_CHECKING:
     from .diagram import Decision, InfluenceDiagram, UtilityTable
     from .information import diagram_evpi, diagram_evsi, value_of_observing
     from .limits import TooLarge
-    from .network import ChanceNetwork, ChanceVariable
+    from .chance import ChanceVariable
+    from .network import ChanceNetwork
     from .sensing import (DEFAULT_SEMANTICS, SEMANTICS, Assessment, evpi, valuation, SensingProblem, SensoryAction, StateVariable, action_values,
                           assess, assess_all, to_influence_diagram, uninformed)
     from .solve import Solution, meu, solve

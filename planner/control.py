@@ -22,8 +22,9 @@ from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.errors import clip, shown
 from sensorplan.descriptions.limits import MESSAGE_VALUE_CHARS
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import SensoryAction, action_values
-from sensorplan.influence import sensing
+from sensorplan.influence import SensoryAction, sensing
+from sensorplan.influence.engines import Engine, action_values, resolve, uninformed
+from sensorplan.influence.world_network import Finding, NetworkProblem, Testimony
 
 from .beliefs import bayes_update, depends_on
 from .bus import BusDriver
@@ -63,6 +64,9 @@ class PlannerConfig:
         Granted requests with less than this many seconds left are not re-evaluated (sec. 5.4).
     grant_rule
         The paper's myopic rule, or the joint one that values concurrent grants together (sec. 4.4.1).
+    engine
+        What computes the values: ``fast`` numpy, ``pgmpy``'s inference, or ``auto``
+        (fast for the paper's structure, pgmpy for a network of world variables).
     deadline_factor, deadline_slack
         A grant's deadline is its start plus ``deadline_factor`` times the time asked
         for plus ``deadline_slack`` seconds; a module silent past it loses its tokens.
@@ -74,6 +78,7 @@ class PlannerConfig:
     time_limit: float = 3600.0
     epsilon: float = 0.5
     grant_rule: GrantRule = GrantRule.MYOPIC
+    engine: Engine = Engine.AUTO
     deadline_factor: float = 3.0
     deadline_slack: float = 10.0
 
@@ -91,7 +96,11 @@ class TaskEnd(StrEnum):
 
 @dataclass(frozen=True)
 class BeliefReport:
-    """A report taken in during a cycle, and the beliefs about its variable after it."""
+    """A report taken in during a cycle, and the beliefs in every world state after it.
+
+    ``variable`` names the variables the report spoke of (comma-separated when it
+    testified about several); in a network a report moves the beliefs in others too.
+    """
 
     module: str
     report: str
@@ -112,14 +121,16 @@ class Cycle:
     delta: float
     beliefs: dict[str, float]
     state: dict[str, float]
+    #: The engine that valued the requests (:mod:`sensorplan.influence.engines`).
+    engine: Engine = Engine.FAST
     evaluations: list[Evaluation] = field(default_factory=list)
     granted: list[str] = field(default_factory=list)
     preempted: list[str] = field(default_factory=list)
     reports: list[BeliefReport] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
-        return {"cycle": self.index, "t": self.t, "delta": self.delta, "beliefs": self.beliefs, "state": self.state,
-                "requests": [e.to_json() for e in self.evaluations], "granted": self.granted,
+        return {"cycle": self.index, "t": self.t, "delta": self.delta, "engine": self.engine.value,
+                "beliefs": self.beliefs, "state": self.state, "requests": [e.to_json() for e in self.evaluations], "granted": self.granted,
                 "preempted": self.preempted, "reports": [r.to_json() for r in self.reports]}
 
 
@@ -168,10 +179,11 @@ class TaskControl:
         self.watch = ProgressWatch(config.grant_limit, config.time_limit)
         self.links = {name: Link(clock, name) for name in self.modules}
         self.beliefs: dict[str, float] = {}      # tracked beliefs, by world state
+        self.findings: list[Finding] = []        # reports kept as evidence, in a network
         # The latest request of each module for each of its models (one model per sensor
         # alternative, sec. 4.4.3).
         self.pending: dict[tuple[str, str], Request] = {}
-        self.running: dict[int, tuple[Grant, SensoryAction]] = {}
+        self.running: dict[int, tuple[Grant, SensoryAction | Testimony]] = {}
         self.cycles: list[Cycle] = []
         self.order: list[str] = []
         #: Modules that broke the protocol: their tokens are taken back and they get no more grants.
@@ -183,15 +195,18 @@ class TaskControl:
 
     # -- state -------------------------------------------------------------------------
     def _prior_dependencies(self) -> dict[str, frozenset[str]]:
+        """The state variables each world state's prior reads (its plain or conditional priors)."""
         out = {}
         for variable in self.d.variables(self.task).variables:
-            names = frozenset().union(*(self.task.priors[z].names for z in variable.states if z in self.task.priors))
+            exprs = [self.task.priors[z] for z in variable.states if z in self.task.priors]
+            exprs += [e for key, e in self.task.conditional_priors.items() if key[0] in variable.states]
+            names = frozenset().union(*(e.names for e in exprs))
             for z in variable.states:
                 out[z] = names
         return out
 
     def state(self) -> State:
-        return State(dict(self.world.variables()), dict(self.beliefs))
+        return State(dict(self.world.variables()), dict(self.beliefs), tuple(self.findings))
 
     def compile(self, requests: Sequence[Request] = ()) -> Compiled:
         return self.compiler.compile(self.state(), requests)
@@ -275,27 +290,48 @@ class TaskControl:
         self.world.apply(event.changes)
         self.log.write(now, "report", module=event.module, model=grant.request.model, report=event.report,
                        changes=dict(event.changes))
-        compiled = self.compile()
-        variable = compiled.grouping.variable_of(self.d.models[grant.request.model].state_names()[0])
-        if any(depends_on(self._prior_names[z], event.changes) for z in variable.states):
-            for z in variable.states:
-                self.beliefs.pop(z, None)
-            how = "re-derived from the state"
-        else:
-            prior = np.array([compiled.priors[z] for z in variable.states])
-            posterior = bayes_update(prior, action, event.report)
-            self.beliefs.update({z: float(p) for z, p in zip(variable.states, posterior)})
-            how = "Bayes rule"
-        after = self.compile().priors
-        self.log.write(self.clock.now(), "belief_update", variable=variable.name, how=how,
-                       beliefs={z: after[z] for z in variable.states})
+        how, spoken = self._take_in(action, event)
+        after = dict(self.compile().priors)
+        self.log.write(self.clock.now(), "belief_update", variable=spoken, how=how, beliefs=after)
         if self.cycles:
-            self.cycles[-1].reports.append(BeliefReport(event.module, event.report, variable.name,
-                                                        {z: after[z] for z in variable.states},
+            self.cycles[-1].reports.append(BeliefReport(event.module, event.report, spoken, after,
                                                         dict(event.changes)))
         for name in self.modules:
             if name not in self.faulty:
                 self._tell(name, "updated")
+
+    def _take_in(self, action: SensoryAction | Testimony, event: Reported) -> tuple[str, str]:
+        """Update the beliefs with a report; returns how, and the variables it spoke of.
+
+        In the paper's structure, Bayes rule on the report's variable (eq. 2.7).  In a
+        network the report is kept as a finding and the beliefs are the network's
+        posterior, so a report about the position may move the belief in the door.
+        Either way, a variable whose prior reads a state variable the module changed
+        is re-derived from the new state instead: its earlier evidence is dropped.
+        """
+        compiled = self.compile()
+        grouping = compiled.grouping
+        variables = [grouping.variable(n) for n in
+                     (action.variables if isinstance(action, Testimony) else (action.variable,))]
+        spoken = ", ".join(v.name for v in variables)
+        stale = {v.name for v in grouping.variables
+                 if any(depends_on(self._prior_names[z], event.changes) for z in v.states)}
+        if isinstance(compiled.problem, NetworkProblem) and isinstance(action, Testimony):
+            if stale & set(action.variables):
+                self.findings = [f for f in self.findings if not stale & set(f.variables)]
+                return "re-derived from the state", spoken
+            self.findings.append(action.finding(event.report))
+            return "network posterior", spoken
+        variable = variables[0]
+        if variable.name in stale:
+            for z in variable.states:
+                self.beliefs.pop(z, None)
+            return "re-derived from the state", spoken
+        assert isinstance(action, SensoryAction)
+        prior = np.array([compiled.priors[z] for z in variable.states])
+        posterior = bayes_update(prior, action, event.report)
+        self.beliefs.update({z: float(p) for z, p in zip(variable.states, posterior)})
+        return "Bayes rule", spoken
 
     async def _handle(self, event: Any) -> None:
         if isinstance(event, Reported):
@@ -378,11 +414,12 @@ class TaskControl:
             self._reject(now, e.module or "", e)
         compiled = self.compile(requests)
         cycle = Cycle(len(self.cycles) + 1, now, compiled.problem.delta, dict(compiled.priors),
-                      dict(self.world.variables()))
+                      dict(self.world.variables()), resolve(self.config.engine, compiled.problem))
         tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
         evaluations = grant_round(compiled, tokens, {label: m for label, (m, _) in owner.items()},
                                   self.config.semantics, rule=self.config.grant_rule,
-                                  running={label for label, (_, gid) in owner.items() if gid is not None})
+                                  running={label for label, (_, gid) in owner.items() if gid is not None},
+                                  engine=self.config.engine)
         cycle.evaluations.extend(limited)
         cycle.evaluations.extend(evaluations)
         self._apply(now, cycle, compiled, owner, evaluations)
@@ -428,7 +465,7 @@ class TaskControl:
         self.running.clear()
         compiled = self.compile()
         eu = dict(zip(compiled.problem.actions, map(float, action_values(compiled.problem))))
-        action, _ = sensing.uninformed(compiled.problem)
+        action, _ = uninformed(compiled.problem)
         self.log.write(now, "actuator_action", action=action, eu=eu, reason=end, beliefs=dict(compiled.priors))
         for name in self.modules:
             self._tell(name, "stop")

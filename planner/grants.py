@@ -28,8 +28,8 @@ import numpy as np
 from sensorplan.descriptions.compile import Compiled
 from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.model import Request
-from sensorplan.influence.sensing import (DEFAULT_SEMANTICS, SensingProblem, SensoryAction, Semantics, Valuation,
-                                         together_evsi, valuation)
+from sensorplan.influence.engines import Engine, Problem, together, value_all
+from sensorplan.influence.sensing import DEFAULT_SEMANTICS, Semantics, Valuation
 
 
 class GrantReason(StrEnum):
@@ -166,12 +166,13 @@ def allocate(
 
 
 def allocate_jointly(
-    problem: SensingProblem,
+    problem: Problem,
     costs: Sequence[float],
     ratios: Sequence[float],
     sensors: Sequence[tuple[str, ...]],
     tokens: Mapping[str, int],
     groups: Sequence[str | None],
+    engine: Engine = Engine.AUTO,
 ) -> tuple[list[bool], list[tuple[GrantReason, tuple[str, ...]]], list[float | None]]:
     """The joint grant rule on one problem: ``(granted, reasons, marginal ratios)`` in ``problem.sensing`` order.
 
@@ -180,19 +181,19 @@ def allocate_jointly(
     take the one whose marginal joint EVSI per cost (:func:`together_evsi`, given
     those already granted) is best, ties to the first listed, while it beats Delta.
     """
-    actions = problem.sensing
+    actions = [a.name for a in problem.sensing]
     granted = [False] * len(actions)
     marginal: list[float | None] = [None] * len(actions)
     free = dict(tokens)
     served: set[str] = set()
-    chosen: list[SensoryAction] = []
+    chosen: list[str] = []
     value = 0.0
     while True:
         open_ = [i for i, a in enumerate(actions) if not granted[i]
                  and (groups[i] is None or groups[i] not in served) and all(free[s] >= 1 for s in sensors[i])]
         if not open_:
             break
-        gains = {i: together_evsi(problem, [*chosen, actions[i]]) - value for i in open_}
+        gains = {i: together(problem, [*chosen, actions[i]], engine) - value for i in open_}
         per_cost = {i: gains[i] / costs[i] for i in open_}
         for i in open_:
             marginal[i] = per_cost[i]
@@ -235,12 +236,13 @@ def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: fl
             for c, g, (cause, taken) in zip(candidates, granted.tolist(), reasons)]
 
 
-def value_requests(compiled: Compiled, semantics: Semantics = DEFAULT_SEMANTICS) -> tuple[Valuation, np.ndarray]:
-    """Every request of ``compiled`` valued, and its ratio (eq. 4.4), checked to be finite.
+def value_requests(compiled: Compiled, semantics: Semantics = DEFAULT_SEMANTICS,
+                   engine: Engine = Engine.AUTO) -> tuple[Valuation, np.ndarray]:
+    """Every request of ``compiled`` valued by ``engine``, and its ratio (eq. 4.4), checked to be finite.
 
     A cost so near zero that EVSI / cost overflows is refused, naming its request.
     """
-    valued = valuation(compiled.problem, semantics, compiled.batches)
+    valued, _ = value_all(compiled.problem, semantics, engine, compiled.batches)
     ratios = valued.ratio
     for name, evsi, cost, ratio in zip(valued.names, valued.evsi.tolist(), valued.cost.tolist(), ratios.tolist()):
         if not math.isfinite(ratio):
@@ -256,6 +258,7 @@ def grant_round(
     semantics: Semantics = DEFAULT_SEMANTICS,
     running: Collection[str] = (),
     rule: GrantRule = GrantRule.MYOPIC,
+    engine: Engine = Engine.AUTO,
 ) -> list[Evaluation]:
     """Value every request of ``compiled`` and decide its grant (sec. 4.2-4.4).
 
@@ -264,7 +267,8 @@ def grant_round(
     sensor alternatives; ``running`` are the labels of granted requests being
     re-evaluated.  One :class:`Evaluation` per request, in the order compiled.
     ``rule`` is the paper's myopic rule or the joint one (:class:`GrantRule`); the
-    joint rule values requests together exactly, in ``joint`` semantics.
+    joint rule values requests together exactly, in ``joint`` semantics.  ``engine``
+    computes the values (:mod:`sensorplan.influence.engines`).
 
     Examples
     --------
@@ -278,7 +282,7 @@ def grant_round(
     ...  for e in grant_round(c, {"phone": 1}, {"perfect:phone=1": "perfect", "loose:phone=1": "loose"})]
     [('perfect', 39.2, 'granted'), ('loose', 27.16, 'phone taken')]
     """
-    valued, ratios = value_requests(compiled, semantics)
+    valued, ratios = value_requests(compiled, semantics, engine)
     problem = compiled.problem
     names = valued.names
     sensors = [compiled.requests[n].sensors for n in names]
@@ -286,7 +290,7 @@ def grant_round(
     marginal: list[float | None] = [None] * len(names)
     if rule is GrantRule.JOINT:
         granted, reasons, marginal = allocate_jointly(problem, valued.cost.tolist(), ratios.tolist(), sensors,
-                                                      tokens, groups)
+                                                      tokens, groups, engine)
     else:
         granted_array, reasons = allocate(ratios, sensors, tokens, problem.delta, groups)
         granted = granted_array.tolist()

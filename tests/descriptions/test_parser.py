@@ -45,7 +45,7 @@ static float Pbetaest(ws)
 
 
 def test_every_library_file_parses():
-    assert {p.parent.name for p in LIBRARY_FILES} == {"door", "lottery"}
+    assert {p.parent.name for p in LIBRARY_FILES} == {"door", "lottery", "night_door"}
     for path in LIBRARY_FILES:
         f = parse_text(path.read_text(), str(path))
         assert f.sensors or f.tasks or f.models

@@ -1,0 +1,57 @@
+"""A discrete chance variable and its conditional probability table, in numpy alone.
+
+The building block of the influence diagrams (:mod:`sensorplan.influence.diagram`)
+and of the world networks (:mod:`sensorplan.influence.world_network`); kept apart
+from the pgmpy adapter so that what needs only the tables never imports pgmpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .values import PROBABILITY_TOLERANCE
+
+
+@dataclass(frozen=True)
+class ChanceVariable:
+    """A discrete chance variable with its conditional probability table.
+
+    ``cpt[x, p1, p2, ...]`` is P(variable = x | parent_1 = p1, parent_2 = p2, ...):
+    axis 0 is the variable itself, then one axis per parent in ``parents`` order
+    (pgmpy's layout, and the layout of the paper's tables 2.1, B.1, C.1 and D.1,
+    whose rows are reports and whose columns are world states).
+    """
+
+    name: str
+    states: tuple[str, ...]
+    parents: tuple[str, ...]
+    cpt: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "states", tuple(self.states))
+        object.__setattr__(self, "parents", tuple(self.parents))
+        object.__setattr__(self, "cpt", np.asarray(self.cpt, dtype=float))
+        if len(self.states) < 1 or len(set(self.states)) != len(self.states):
+            raise ValueError(f"variable {self.name!r}: states must be distinct and non-empty")
+        if self.name in self.parents or len(set(self.parents)) != len(self.parents):
+            raise ValueError(f"variable {self.name!r}: parents must be distinct and not itself")
+        if self.cpt.ndim != 1 + len(self.parents) or self.cpt.shape[0] != len(self.states):
+            raise ValueError(
+                f"variable {self.name!r}: table of shape {self.cpt.shape} does not have "
+                f"{len(self.states)} rows and one axis per parent {self.parents}"
+            )
+        if not np.all(np.isfinite(self.cpt)) or np.any(self.cpt < -PROBABILITY_TOLERANCE):
+            raise ValueError(f"variable {self.name!r}: probabilities must be finite and >= 0")
+        columns = self.cpt.sum(axis=0)
+        if not np.allclose(columns, 1.0, atol=PROBABILITY_TOLERANCE, rtol=0.0):
+            raise ValueError(
+                f"variable {self.name!r}: P({self.name} | parents) does not sum to 1 "
+                f"(sums {np.unique(np.round(columns, 12)).tolist()})"
+            )
+
+    @property
+    def card(self) -> int:
+        """The number of states."""
+        return len(self.states)

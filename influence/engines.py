@@ -1,0 +1,108 @@
+"""Which engine answers: the fast numpy paths, or pgmpy's inference.
+
+``fast`` is :func:`sensorplan.influence.sensing.valuation` for a problem of the
+paper's structure (independent variables, each model about one) and the dense
+posterior of :mod:`sensorplan.influence.world_network` for a network; ``pgmpy``
+is :mod:`sensorplan.influence.pgmpy_engine` for either (a paper-structured
+problem is turned into a network of roots first).  ``auto`` picks ``fast`` for
+the paper's structure and ``pgmpy`` for a network.  Every answer says which
+engine gave it.
+
+Examples
+--------
+>>> from sensorplan.influence import examples
+>>> p = examples.godfather_problem()
+>>> resolve(Engine.AUTO, p).value
+'fast'
+>>> v, used = value_all(p, "paper", Engine.PGMPY)
+>>> used.value, v.evsi.round(6).tolist()
+('pgmpy', [39.2, 27.16])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from enum import Enum
+from typing import TypeAlias
+
+import numpy as np
+
+from . import sensing
+from .sensing import Batches, SensingProblem, Semantics, Valuation
+from .world_network import NetworkProblem, as_network, marginals, network_together_evsi, network_valuation
+
+#: A compiled sensing problem: the paper's structure, or a network of world variables.
+Problem: TypeAlias = "SensingProblem | NetworkProblem"
+
+
+class Engine(Enum):
+    """The engine that computes values: chosen by structure, numpy, or pgmpy's inference."""
+
+    AUTO = "auto"
+    FAST = "fast"
+    PGMPY = "pgmpy"
+
+
+ENGINES: tuple[str, ...] = tuple(e.value for e in Engine)
+
+
+def resolve(engine: Engine, problem: Problem) -> Engine:
+    """The engine that will answer for ``problem``: ``auto`` is ``fast`` for the paper's structure."""
+    if engine is not Engine.AUTO:
+        return engine
+    return Engine.FAST if isinstance(problem, SensingProblem) else Engine.PGMPY
+
+
+def _network(problem: Problem) -> NetworkProblem:
+    return problem if isinstance(problem, NetworkProblem) else as_network(problem)
+
+
+def value_all(problem: Problem, semantics: Semantics = sensing.DEFAULT_SEMANTICS, engine: Engine = Engine.AUTO,
+              batches: Batches | None = None) -> tuple[Valuation, Engine]:
+    """Every sensory action of ``problem`` valued (EVSI, costs), and the engine that did it."""
+    used = resolve(engine, problem)
+    if used is Engine.PGMPY:
+        from .pgmpy_engine import pgmpy_valuation
+
+        return pgmpy_valuation(_network(problem), semantics), used
+    if isinstance(problem, SensingProblem):
+        return sensing.valuation(problem, semantics, batches), used
+    return network_valuation(problem, semantics), used
+
+
+def beliefs(problem: Problem, engine: Engine = Engine.AUTO) -> dict[str, np.ndarray]:
+    """P(z_v | e) of every world variable, by ``engine``."""
+    used = resolve(engine, problem)
+    if isinstance(problem, SensingProblem) and used is Engine.FAST:
+        return {v.name: v.prior for v in problem.variables}
+    if used is Engine.PGMPY:
+        from .pgmpy_engine import pgmpy_marginals
+
+        return pgmpy_marginals(_network(problem))
+    return marginals(_network(problem))
+
+
+def together(problem: Problem, actions: Sequence[str], engine: Engine = Engine.AUTO) -> float:
+    """The EVSI of several sensory actions observed together, in ``joint`` semantics, by ``engine``."""
+    used = resolve(engine, problem)
+    if used is Engine.PGMPY:
+        from .pgmpy_engine import pgmpy_together_evsi
+
+        return pgmpy_together_evsi(_network(problem), actions)
+    if isinstance(problem, SensingProblem):
+        return sensing.together_evsi(problem, actions)
+    return network_together_evsi(problem, actions)
+
+
+def action_values(problem: Problem) -> np.ndarray:
+    """EU(a) for every actuator action under the current beliefs (eq. 2.3)."""
+    if isinstance(problem, SensingProblem):
+        return sensing.action_values(problem)
+    expected: Mapping[str, np.ndarray] = marginals(problem)
+    return sum((problem.utilities[v] @ p for v, p in expected.items()), start=np.zeros(len(problem.actions)))
+
+
+def uninformed(problem: Problem) -> tuple[str, float]:
+    """The action taken now and its value EU(A_0) (eq. 3.4)."""
+    best = int(np.argmax(action_values(problem)))
+    return problem.actions[best], float(action_values(problem)[best])
