@@ -9,8 +9,10 @@ from collections.abc import Sequence
 from sensorplan.descriptions.compile import Compiled, State, compile_task, split_state
 from sensorplan.descriptions.loader import Descriptions, load, load_library
 from sensorplan.descriptions.model import Request
+from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.planner.grants import GrantRule
-from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SEMANTICS
+from sensorplan.influence.engines import ENGINES, Engine
+from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SEMANTICS, SensingProblem
 
 from .errors import BadInput
 
@@ -79,6 +81,27 @@ def add_grant_rule(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--grant-rule", choices=[r.value for r in GrantRule], default=GrantRule.MYOPIC.value,
                         help="grant each request by its own ratio (myopic, the paper's) or greedily by the marginal "
                              "value of the requests together (joint)")
+
+
+def add_engine(parser: argparse.ArgumentParser) -> None:
+    """``--engine``: what computes the values (sensorplan.influence.engines)."""
+    parser.add_argument("--engine", choices=ENGINES, default=Engine.AUTO.value,
+                        help="compute values with numpy (fast), with pgmpy's inference (pgmpy), or by the task's "
+                             "structure (auto, the default: fast for independent variables each reported on by "
+                             "one model, pgmpy for a network)")
+
+
+def paper_structure(compiled: Compiled, command: str) -> SensingProblem:
+    """The compiled problem, refused with a message when the task's variables form a network."""
+    problem = compiled.problem
+    if isinstance(problem, SensingProblem):
+        return problem
+    grouping = compiled.grouping
+    why = [f"{v} depends on {', '.join(ps)}" for v, ps in grouping.parents.items() if ps]
+    why += [f"{m} reports on {', '.join(v.name for v in vs)}" for m, vs in grouping.testifies.items() if len(vs) > 1]
+    raise DescriptionError.at(Given.TASK, (
+        f"'{command}' works on the paper's structure, independent variables each reported on by one model; the "
+        f"variables of this task form a network ({'; '.join(why[:4])}); 'sensorplan voi' values its requests"))
 
 
 def _number(text: str, what: str) -> float:

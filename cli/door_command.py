@@ -14,7 +14,9 @@ from sensorplan.planner.log import EventLog
 from sensorplan.sim.door import UNCERTAINTY, door_episode, parse_uncertainty
 from sensorplan.sim.worlds import WORLDS
 
-from .common import add_grant_rule, seed
+from sensorplan.influence.engines import Engine
+
+from .common import add_engine, add_grant_rule, seed
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import open_output
@@ -39,6 +41,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--camera", metavar="FILE.png",
                         help="with --world sim: save the robot's camera view at the end of the task")
     add_grant_rule(parser)
+    add_engine(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -77,7 +80,8 @@ def run(args: argparse.Namespace) -> int:
         log = EventLog(files["--log"]) if "--log" in files else EventLog()
         try:
             episode = asyncio.run(door_episode(args.beta, uncertainty, args.world, args.seed, log,
-                                               config=PlannerConfig(grant_rule=GrantRule(args.grant_rule)),
+                                               config=PlannerConfig(grant_rule=GrantRule(args.grant_rule),
+                                                                   engine=Engine(args.engine)),
                                                at_end=pictures if (args.snapshot or args.camera) else None))
         finally:
             log.close()
@@ -93,7 +97,8 @@ def run(args: argparse.Namespace) -> int:
     for c in episode.result.cycles:
         beliefs = ", ".join(f"P({z})={p:.3g}" for z, p in c.beliefs.items())
         out.write(f"\ncycle {c.index}  t = {c.t:.2f} s  Delta = {c.delta:g}  uncertainty = "
-                  f"{c.state.get('uncertainty', float('nan')):.3g} m\n  beliefs: {beliefs}\n")
+                  f"{c.state.get('uncertainty', float('nan')):.3g} m  engine {c.engine.value}\n"
+                  f"  beliefs: {beliefs}\n")
         rows = [(e.module or "", e.request.model, "+".join(f"{s}={t:g}" for s, t in e.request.times.items()),
                  *((f"{e.cost:g}", f"{e.evsi:.4g}", f"{e.ratio:.4g}", ">" if e.ratio > c.delta else "<=")
                    if e.ratio is not None and e.cost is not None and e.evsi is not None else ("", "", "", "")),

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 
 from sensorplan.descriptions.compile import model_action
 from sensorplan.influence import SensingProblem, to_influence_diagram
+from sensorplan.influence.world_network import network_diagram
 from sensorplan.influence.diagram_io import FORMATS, diagram_text  # pgmpy only when writing
 
 from .common import add_files, add_task, compile_from_args
@@ -32,9 +34,10 @@ def run(args: argparse.Namespace) -> int:
     descriptions, compiled, state, requests = compile_from_args(args)
     task = descriptions.task(args.task)
     reports = tuple(model_action(descriptions, compiled, m.name, state) for m in descriptions.models_for(task))
-    p = compiled.problem
-    problem = SensingProblem(p.variables, p.actions, p.utilities, reports, p.delta, p.cost_rule)
+    problem = replace(compiled.problem, sensing=reports)
     observed = list(dict.fromkeys(r.model for r in requests))
-    text = diagram_text(to_influence_diagram(problem, observed), args.format, name=args.task)
+    diagram = (to_influence_diagram(problem, observed) if isinstance(problem, SensingProblem)
+               else network_diagram(problem, observed))
+    text = diagram_text(diagram, args.format, name=args.task)
     emit(text, args.output)
     return 0

@@ -7,7 +7,7 @@ import difflib
 import sys
 from pathlib import Path
 
-from .common import add_files, add_task, compile_from_args
+from .common import add_files, add_task, compile_from_args, paper_structure
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, open_output
@@ -50,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     if args.two_way and not args.plot:
         raise BadInput("--two-way draws a picture: give --plot FILE.png")
     descriptions, compiled, _, _ = compile_from_args(args)
+    paper_structure(compiled, 'sensitivity')
     task = descriptions.task(args.task)
     params = parameters(descriptions, args.task, compiled)
     names = [p.name for p in params]

@@ -12,7 +12,9 @@ from sensorplan.planner.sweep import frange, plot, sweep
 from sensorplan.sim.facts import TASK as DOOR_TASK
 from sensorplan.sim.door import model_world_state, module_requests
 
-from .common import add_files, add_task, load_files, parse_request, parse_state
+from sensorplan.influence.engines import Engine, resolve
+
+from .common import add_engine, add_files, add_task, load_files, parse_request, parse_state
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, open_output
@@ -26,6 +28,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "the model world's modules' at each value; otherwise give --request.")
     add_files(parser)
     add_task(parser)
+    add_engine(parser)
     parser.add_argument("--var", required=True, metavar="NAME", help="the state variable to sweep")
     parser.add_argument("--range", required=True, metavar="START:STOP:STEP")
     parser.add_argument("--plot", metavar="FILE.png", help="draw the ratios and the Delta line to a PNG")
@@ -83,17 +86,20 @@ def run(args: argparse.Namespace) -> int:
     else:
         raise BadInput("give the requests to evaluate with --request MODEL:SENSOR=SECONDS")
     _check_var(args.var, points, descriptions.state_variables(task), task.state_names())
-    result = sweep(descriptions, args.task, args.var, points, requests_at, base, args.semantics)
+    engine = Engine(args.engine)
+    result = sweep(descriptions, args.task, args.var, points, requests_at, base, args.semantics, engine)
+    used = resolve(engine, descriptions.variables(task).networked).value
     if args.plot:
         with open_output("--plot", args.plot) as temporary:
             plot(result, args.var, args.task, str(temporary), {"uncertainty": "m", "beta": "deg"})
     if args.json:
-        print_json({"task": args.task, "var": args.var, "delta": result[0].delta if result else None,
+        print_json({"task": args.task, "var": args.var, "engine": used, "delta": result[0].delta if result else None,
                     "points": [{"value": p.value, "delta": p.delta, "ratios": p.ratios} for p in result]})
         return 0
     modules = sorted({m for p in result for m in p.ratios})
     rows = [(f"{p.value:g}", *(f"{p.ratios[m]:.4g}{'*' if p.ratios[m] > p.delta else ''}" if m in p.ratios else "-"
                               for m in modules)) for p in result]
     sys.stdout.write(format_table((args.var, *modules), rows, right=tuple(range(len(modules) + 1))))
-    sys.stdout.write(f"* above Delta = {result[0].delta:g}" + (f"; plot in {args.plot}" if args.plot else "") + "\n")
+    sys.stdout.write(f"* above Delta = {result[0].delta:g}; values by the {used} engine"
+                     + (f"; plot in {args.plot}" if args.plot else "") + "\n")
     return 0

@@ -10,7 +10,10 @@ from sensorplan.planner.grants import GrantRule
 from sensorplan.sim.door import table72
 from sensorplan.sim.worlds import WORLDS
 
-from .common import add_grant_rule, runs, seed
+from sensorplan.descriptions.loader import load_library
+from sensorplan.influence.engines import Engine, resolve
+
+from .common import add_engine, add_grant_rule, runs, seed
 from .output import format_table, print_json
 
 
@@ -23,14 +26,19 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--runs", type=runs, default=1, metavar="N", help="runs per row (seeds SEED, SEED+1, ...)")
     parser.add_argument("--seed", type=seed, default=0)
     add_grant_rule(parser)
+    add_engine(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    rows = table72(args.world, args.runs, args.seed, config=PlannerConfig(grant_rule=GrantRule(args.grant_rule)))
+    engine = Engine(args.engine)
+    rows = table72(args.world, args.runs, args.seed,
+                   config=PlannerConfig(grant_rule=GrantRule(args.grant_rule), engine=engine))
+    door = load_library("door")
+    used = resolve(engine, door.variables(door.task("door_traverser")).networked)
     if args.json:
-        doc = {"world": args.world, "runs": args.runs, "seed": args.seed, "rows": []}
+        doc = {"world": args.world, "runs": args.runs, "seed": args.seed, "engine": used.value, "rows": []}
         for r in rows:
             sequence, action = r.most_frequent
             doc["rows"].append({
@@ -59,7 +67,8 @@ def run(args: argparse.Namespace) -> int:
                                    "action", "match", "paper's sequence", "right action"), table,
                                   right=(0, 1, 8, 9)))
     total = sum(r.runs for r in rows)
-    sys.stdout.write(f"{sum(r.match for r in rows)} of {len(rows)} rows match ({args.world} world); the paper's "
+    sys.stdout.write(f"{sum(r.match for r in rows)} of {len(rows)} rows match ({args.world} world, {used.value} engine); the "
+                     f"paper's "
                      f"sequence in {sum(r.paper_sequence_runs for r in rows)} of {total} runs, the right actuator "
                      f"action (go if and only if beta >= 60) in {sum(r.right_action_runs for r in rows)}\n")
     return 0

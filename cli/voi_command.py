@@ -10,7 +10,9 @@ from sensorplan.descriptions.errors import shown
 from sensorplan.planner.grants import Evaluation, GrantRule
 from sensorplan.planner.voi import value_of_information
 
-from .common import add_files, add_grant_rule, add_task, load_files, task_inputs
+from sensorplan.influence.engines import Engine
+
+from .common import add_engine, add_files, add_grant_rule, add_task, load_files, task_inputs
 from .errors import BadInput
 from .output import format_table, print_json
 
@@ -27,6 +29,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                         help="module models valued as observed together (exact, joint semantics), beside the sum "
                              "of their own values and the redundancy; repeat for more sets")
     add_grant_rule(parser)
+    add_engine(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -67,14 +70,15 @@ def run(args: argparse.Namespace) -> int:
     state, requests = task_inputs(args, descriptions)
     together = _together(args.together, [m.name for m in descriptions.models_for(descriptions.task(args.task))])
     report = value_of_information(descriptions, args.task, state, requests, args.semantics, together,
-                                  GrantRule(args.grant_rule))
+                                  GrantRule(args.grant_rule), Engine(args.engine))
     if args.json:
         print_json(report.to_json())
         return 0
     out = sys.stdout
     out.write(f"task {report.task}   semantics {report.semantics}   cost rule {report.cost_rule}   "
-              f"Delta = {_g(report.delta)}\n")
-    beliefs = "; ".join(f"{v}: " + ", ".join(f"P({z})={_g(report.priors[z])}" for z in s)
+              f"Delta = {_g(report.delta)}   engine {report.engine}\n")
+    beliefs = "; ".join(f"{v}" + (f" (depends on {', '.join(report.parents[v])})" if v in report.parents else "")
+                        + ": " + ", ".join(f"P({z})={_g(report.priors[z])}" for z in s)
                         for v, s in report.variables.items())
     out.write(f"beliefs  {beliefs}\n\n")
     out.write(format_table(("actuator action", "EU(a)", ""),

@@ -29,7 +29,8 @@ import numpy as np
 
 from . import sensing
 from .sensing import Batches, SensingProblem, Semantics, Valuation
-from .world_network import NetworkProblem, as_network, marginals, network_together_evsi, network_valuation
+from .world_network import (NetworkProblem, as_network, marginals, network_evpi, network_together_evsi,
+                            network_valuation)
 
 #: A compiled sensing problem: the paper's structure, or a network of world variables.
 Problem: TypeAlias = "SensingProblem | NetworkProblem"
@@ -46,11 +47,15 @@ class Engine(Enum):
 ENGINES: tuple[str, ...] = tuple(e.value for e in Engine)
 
 
-def resolve(engine: Engine, problem: Problem) -> Engine:
-    """The engine that will answer for ``problem``: ``auto`` is ``fast`` for the paper's structure."""
+def resolve(engine: Engine, problem: "Problem | bool") -> Engine:
+    """The engine that will answer for ``problem``: ``auto`` is ``fast`` for the paper's structure.
+
+    ``problem`` may be a bool instead: whether the task's variables form a network.
+    """
     if engine is not Engine.AUTO:
         return engine
-    return Engine.FAST if isinstance(problem, SensingProblem) else Engine.PGMPY
+    networked = problem if isinstance(problem, bool) else not isinstance(problem, SensingProblem)
+    return Engine.PGMPY if networked else Engine.FAST
 
 
 def _network(problem: Problem) -> NetworkProblem:
@@ -106,3 +111,16 @@ def uninformed(problem: Problem) -> tuple[str, float]:
     """The action taken now and its value EU(A_0) (eq. 3.4)."""
     best = int(np.argmax(action_values(problem)))
     return problem.actions[best], float(action_values(problem)[best])
+
+
+def evpi(problem: Problem, variables: Sequence[str] | None = None, semantics: Semantics = sensing.DEFAULT_SEMANTICS,
+         engine: Engine = Engine.AUTO) -> float:
+    """The EVPI on ``variables`` (default all) in ``semantics``, by ``engine`` (cf. :func:`sensing.evpi`)."""
+    used = resolve(engine, problem)
+    if used is Engine.PGMPY and semantics == "joint":
+        from .pgmpy_engine import pgmpy_evpi
+
+        return pgmpy_evpi(_network(problem), variables)
+    if isinstance(problem, SensingProblem):
+        return sensing.evpi(problem, variables, semantics)
+    return network_evpi(problem, variables, semantics)

@@ -166,3 +166,30 @@ def pgmpy_together_evsi(problem: NetworkProblem, actions: Sequence[str]) -> floa
             scores += table.reshape(-1, table.shape[-1]) @ problem.utilities[v].T
     gain = float(scores.max(axis=1).sum()) - net.baseline(everything, net.marginals())
     return 0.0 if values.is_round_off(gain, scale(problem, everything)) else gain
+
+
+def pgmpy_evpi(problem: NetworkProblem, variables: Sequence[str] | None = None) -> float:
+    """The joint EVPI on ``variables`` (default: all), each P(z_S, z_v | e) from pgmpy."""
+    net = PgmpyNetwork(problem)
+    everything = [v.name for v in problem.world]
+    names = everything if variables is None else list(variables)
+    shape = [len(problem.variable(n).states) for n in names]
+    scores = np.zeros((int(np.prod(shape)), len(problem.actions)))
+    for v in everything:
+        table = problem.utilities[v]
+        if not np.any(table):
+            continue
+        if v in names:
+            scores += _with_own(net.joint([_world_node(n) for n in names]), names.index(v), table)
+        else:
+            joint = net.joint([*(_world_node(n) for n in names), _world_node(v)])
+            scores += joint.reshape(-1, joint.shape[-1]) @ table.T
+    return float(scores.max(axis=1).sum()) - net.baseline(everything, net.marginals())
+
+
+def _with_own(marginal: np.ndarray, axis: int, table: np.ndarray) -> np.ndarray:
+    """sum_z P(z_S) U_v(a, z_v) for v among S: the utility of v's own axis, weighted, flattened over S."""
+    u = np.moveaxis(table, 1, 0)  # (q_v, p)
+    shape = [1] * marginal.ndim + [table.shape[0]]
+    shape[axis] = table.shape[1]
+    return (marginal[..., None] * u.reshape(shape)).reshape(-1, table.shape[0])

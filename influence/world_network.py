@@ -346,3 +346,50 @@ def network_action_values(problem: NetworkProblem) -> np.ndarray:
     """EU(a) = sum_v sum_z P(z_v | e) U_v(a, z_v) for every actuator action (eq. 2.3)."""
     beliefs = marginals(problem)
     return sum((problem.utilities[v] @ p for v, p in beliefs.items()), start=np.zeros(len(problem.actions)))
+
+
+def network_evpi(problem: NetworkProblem, variables: Sequence[str] | None = None,
+                 semantics: Semantics = "joint") -> float:
+    """The expected value of perfect information on ``variables`` (default: all), given the findings.
+
+    ``joint``: the value of knowing them all before acting, every utility summed.
+    ``paper``: the sum over them of each one's value in its own sub-problem (its
+    own utilities, its marginal belief), as :func:`sensorplan.influence.sensing.evpi`.
+    """
+    check_semantics(semantics)
+    names = [v.name for v in problem.world] if variables is None else list(variables)
+    if semantics == "paper":
+        beliefs = marginals(problem)
+        return float(sum(values.evpi(beliefs[n], problem.utilities[n]) for n in names))
+    joint = posterior(problem)
+    axes = _axes(problem)
+    u = utility_table(problem)
+    weighted = u * joint[None, ...]
+    hidden = tuple(1 + i for n, i in axes.items() if n not in names)
+    informed = float(weighted.sum(axis=hidden).max(axis=0).sum())
+    return informed - float(np.max(u.reshape(len(problem.actions), -1) @ joint.reshape(-1)))
+
+
+def variable_states(problem: "NetworkProblem | SensingProblem") -> dict[str, tuple[str, ...]]:
+    """Each world variable's states, for either kind of problem."""
+    if isinstance(problem, NetworkProblem):
+        return {v.name: v.states for v in problem.world}
+    return {v.name: v.states for v in problem.variables}
+
+
+def network_diagram(problem: NetworkProblem, observe: Sequence[str] = ()):
+    """The exact influence diagram of ``problem`` (cf. :func:`sensorplan.influence.sensing.to_influence_diagram`).
+
+    Chance variables: the world variables with their tables, one report variable
+    per testimony (parents: the variables it speaks of).  One decision observing
+    the reports named in ``observe``; one utility table per variable in the
+    task's aim.  Findings are not drawn: the diagram is the task's before any report.
+    """
+    from .diagram import Decision, InfluenceDiagram, UtilityTable
+    from .sensing import ACTUATOR
+
+    chance = [*problem.world]
+    chance += [ChanceVariable(s.name, s.reports, s.variables, s.likelihood) for s in problem.sensing]
+    utilities = [UtilityTable(f"U_{v.name}", (ACTUATOR, v.name), problem.utilities[v.name])
+                 for v in problem.world if np.any(problem.utilities[v.name])]
+    return InfluenceDiagram(chance, [Decision(ACTUATOR, problem.actions, tuple(observe))], utilities)

@@ -19,6 +19,7 @@ from sensorplan.descriptions.compile import State, TaskCompiler
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
 from sensorplan.influence import sensing
+from sensorplan.influence.engines import Engine
 
 from .grants import value_requests
 
@@ -63,11 +64,12 @@ def sweep(
     requests_at: Callable[[float], Sequence[Request]],
     base: State = State(),
     semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
+    engine: Engine = Engine.AUTO,
 ) -> list[SweepPoint]:
     """One :class:`SweepPoint` per value; ratios keyed by purposive module.
 
     ``var`` is a state variable or a world state (a belief); ``requests_at(value)``
-    gives the requests the modules would make there.
+    gives the requests the modules would make there; ``engine`` values them.
 
     Examples
     --------
@@ -90,7 +92,7 @@ def sweep(
         requests = list(requests_at(value))
         compiled = compiler.compile(state, requests)
         ratios: dict[str, float] = {}
-        valued, request_ratios = value_requests(compiled, semantics)
+        valued, request_ratios = value_requests(compiled, semantics, engine)
         for name, ratio in zip(valued.names, request_ratios.tolist()):
             request = compiled.requests[name]
             module = descriptions.models[request.model].module(task.module_set()) or request.model

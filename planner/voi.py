@@ -8,14 +8,15 @@ cost, ratio (eq. 4.4) and grant decision against Delta with the sensors' tokens.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from sensorplan.descriptions.errors import DescriptionError, Given, shown
 from sensorplan.descriptions.compile import Compiled, State, compile_task, model_action
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import action_values, assess, uninformed
-from sensorplan.influence import sensing
+from sensorplan.influence import engines, sensing
+from sensorplan.influence.engines import Engine
+from sensorplan.influence.world_network import variable_states
 
 from .grants import Evaluation, GrantRule, grant_round
 
@@ -31,6 +32,7 @@ class ModelValue:
 
     model: str
     module: str
+    #: The variable the model reports on (comma-separated when it testifies about several).
     variable: str
     evsi: float
     eu_informed: float
@@ -79,11 +81,16 @@ class VoiReport:
     requests: list[Evaluation]
     together: list[Together] = field(default_factory=list)
     grant_rule: str = GrantRule.MYOPIC.value
+    #: The engine that computed the values (:mod:`sensorplan.influence.engines`).
+    engine: str = Engine.FAST.value
+    #: Each variable's parents in the task's network (empty: the paper's independent variables).
+    parents: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     def to_json(self) -> dict:
         """The ``voi --json`` document (README: "The value of information")."""
         return {
             "task": self.task,
+            "engine": self.engine,
             "semantics": self.semantics,
             "cost_rule": self.cost_rule,
             "grant_rule": self.grant_rule,
@@ -93,8 +100,8 @@ class VoiReport:
             "evpi": self.evpi,
             "evpi_by_variable": self.evpi_by_variable,
             "actions": [{"action": a, "eu": v} for a, v in self.actions.items()],
-            "variables": [{"variable": v, "states": list(s), "prior": [self.priors[z] for z in s]}
-                          for v, s in self.variables.items()],
+            "variables": [{"variable": v, "states": list(s), "prior": [self.priors[z] for z in s],
+                           "parents": list(self.parents.get(v, ()))} for v, s in self.variables.items()],
             "models": [{"model": m.model, "module": m.module, "variable": m.variable, "evsi": m.evsi,
                         "eu_informed": m.eu_informed, "eu_baseline": m.eu_baseline} for m in self.models],
             "requests": [{"model": r.request.model, "sensors": dict(r.request.times), "costs": list(r.costs or ()),
@@ -113,13 +120,15 @@ def value_of_information(
     semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
     together: Sequence[Sequence[str]] = (),
     grant_rule: GrantRule = GrantRule.MYOPIC,
+    engine: Engine = Engine.AUTO,
 ) -> VoiReport:
     """Everything ``voi`` reports, computed through the influence engine.
 
     The requests are granted by the planner's own rule (:func:`~sensorplan.planner.grants.grant_round`),
     with every sensor's tokens free: what the planner would grant in its first cycle.
     Each set in ``together`` names module models valued as observed together
-    (:class:`Together`).
+    (:class:`Together`).  ``engine`` computes every value (``auto``: fast for the
+    paper's structure, pgmpy for a network of world variables).
 
     Examples
     --------
@@ -134,40 +143,44 @@ def value_of_information(
     sensing.check_semantics(semantics)
     compiled: Compiled = compile_task(descriptions, task_name, state, requests)
     problem = compiled.problem
+    used = engines.resolve(engine, problem)
     task = descriptions.task(task_name)
-    action, eu0 = uninformed(problem)
-    models = []
-    for m in descriptions.models_for(task):
-        a = assess(problem, model_action(descriptions, compiled, m.name, state), semantics)
-        variable = compiled.grouping.variable_of(m.state_names()[0]).name
-        models.append(ModelValue(m.name, m.module(task.module_set()) or "", variable,
-                                 a.evsi, a.eu_informed, a.eu_baseline))
+    action, eu0 = engines.uninformed(problem)
+    mine = descriptions.models_for(task)
+    with_models = replace(problem, sensing=tuple(model_action(descriptions, compiled, m.name, state) for m in mine))
+    valued, _ = engines.value_all(with_models, semantics, used)
+    models = [ModelValue(m.name, m.module(task.module_set()) or "",
+                         ", ".join(v.name for v in compiled.grouping.testifies[m.name]),
+                         float(valued.evsi[i]), float(valued.eu_informed[i]), float(valued.eu_baseline[i]))
+              for i, m in enumerate(mine)]
     sets = []
     for names in together:
-        unknown = [n for n in names if n not in {m.name for m in descriptions.models_for(task)}]
+        unknown = [n for n in names if n not in {m.name for m in mine}]
         if unknown:
             raise DescriptionError.at(Given.TASK, f"task '{task_name}' has no model {shown(unknown[0])}")
-        actions = [model_action(descriptions, compiled, n, state) for n in names]
-        sets.append(Together(tuple(names), sensing.together_evsi(problem, actions),
-                             sum(sensing.together_evsi(problem, [a]) for a in actions)))
+        sets.append(Together(tuple(names), engines.together(with_models, names, used),
+                             sum(engines.together(with_models, [n], used) for n in names)))
     request_values = grant_round(
         compiled, {name: s.tokens for name, s in descriptions.sensors.items()},
         {label: descriptions.models[r.model].module(task.module_set()) for label, r in compiled.requests.items()},
-        semantics, rule=grant_rule)
+        semantics, rule=grant_rule, engine=used)
+    states = variable_states(problem)
     return VoiReport(
         task=task_name,
         semantics=semantics,
         cost_rule=problem.cost_rule.value,
         delta=problem.delta,
         priors=dict(compiled.priors),
-        variables={v.name: v.states for v in problem.variables},
-        actions=dict(zip(problem.actions, map(float, action_values(problem)))),
+        variables=states,
+        actions=dict(zip(problem.actions, map(float, engines.action_values(problem)))),
         action_uninformed=action,
         eu_uninformed=eu0,
-        evpi=sensing.evpi(problem, semantics=semantics),
-        evpi_by_variable={v.name: sensing.evpi(problem, [v.name], semantics="paper") for v in problem.variables},
+        evpi=engines.evpi(problem, semantics=semantics, engine=used),
+        evpi_by_variable={v: engines.evpi(problem, [v], "paper", used) for v in states},
         models=models,
         requests=request_values,
         together=sets,
         grant_rule=grant_rule.value,
+        engine=used.value,
+        parents={v: ps for v, ps in compiled.grouping.parents.items() if ps},
     )
