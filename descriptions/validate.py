@@ -91,7 +91,8 @@ def _in_unit_interval(expr: Expression, what: str) -> list[Problem]:
     if not expr.constant:
         return []
     value = expr.evaluate({})
-    if not 0.0 <= value <= 1.0:
+    # Round-off such as 1 - 0.7 - 0.3 = -5.6e-17 is no mistake: the compiler clips it, as at evaluation.
+    if not -SUM_TOLERANCE <= value <= 1.0 + SUM_TOLERANCE:
         return [Problem(expr.where, f"{what} = {value:g} is not a probability; expected a value in [0, 1]")]
     return []
 

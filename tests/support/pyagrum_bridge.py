@@ -51,3 +51,30 @@ def pyagrum_meu(diagram: InfluenceDiagram) -> float:
         inference.addNoForgettingAssumption([d.name for d in diagram.decisions])
     inference.makeInference()
     return float(inference.MEU()["mean"])
+
+
+def pyagrum_network_meu(problem, observe) -> float:
+    """The MEU of a networked sensing problem (its findings entered as evidence) by pyAgrum.
+
+    Each finding is a two-state node (seen, unseen) under the variables it spoke of,
+    observed by the decision, as the robot saw it, and set to ``seen``.
+    """
+    from sensorplan.influence.sensing import ACTUATOR
+    from sensorplan.influence.world_network import network_diagram
+
+    gid = to_pyagrum(network_diagram(problem, observe))
+    for k, finding in enumerate(problem.findings):
+        name = f"finding{k}"
+        node = gid.addChanceNode(gum.LabelizedVariable(name, name, ["seen", "unseen"]))
+        for v in finding.variables:
+            gid.addArc(gid.idFromName(v), node)
+        gid.addArc(node, gid.idFromName(ACTUATOR))
+        for combo in itertools.product(*(range(len(problem.variable(v).states)) for v in finding.variables)):
+            where = {v: problem.variable(v).states[i] for v, i in zip(finding.variables, combo)}
+            p = float(finding.likelihood[combo])
+            gid.cpt(node)[where] = [p, 1.0 - p]
+    inference = gum.ShaferShenoyLIMIDInference(gid)
+    for k in range(len(problem.findings)):
+        inference.addEvidence(f"finding{k}", "seen")
+    inference.makeInference()
+    return float(inference.MEU()["mean"])

@@ -1,0 +1,108 @@
+"""The fast and the pgmpy engines give the same values, and pyAgrum agrees with both."""
+
+import numpy as np
+import pytest
+
+from sensorplan.descriptions.compile import State, compile_task
+from sensorplan.descriptions.errors import DescriptionError
+from sensorplan.descriptions.loader import load, load_library
+from sensorplan.descriptions.model import Request
+from sensorplan.influence import examples
+from sensorplan.influence.engines import Engine, beliefs, evpi, resolve, together, value_all
+from sensorplan.influence.sensing import SensingProblem
+from sensorplan.influence.world_network import NetworkProblem, as_network, network_valuation
+from support.random_networks import network_task
+
+TOLERANCE = 1e-9
+
+
+def compiled_network(seed, tmp_path, finding=False):
+    files, requests = network_task(seed)
+    folder = tmp_path / f"net{seed}"
+    folder.mkdir()
+    for name, text in files.items():
+        (folder / name).write_text(text)
+    descriptions = load(sorted(folder.glob("*.desc")))
+    compiled = compile_task(descriptions, "net", State(), requests)
+    if not finding:
+        return compiled
+    first = compiled.problem.sensing[0]
+    for report in first.reports:
+        try:
+            return compile_task(descriptions, "net", State(findings=(first.finding(report),)), requests)
+        except DescriptionError:
+            continue  # a report of probability zero cannot be a finding
+    raise AssertionError("no report of the first model is possible")
+
+
+def assert_engines_agree(problem):
+    for semantics in ("paper", "joint"):
+        fast, used_fast = value_all(problem, semantics, Engine.FAST)
+        slow, used_slow = value_all(problem, semantics, Engine.PGMPY)
+        assert (used_fast, used_slow) == (Engine.FAST, Engine.PGMPY)
+        assert np.abs(fast.evsi - slow.evsi).max() <= TOLERANCE
+        assert np.abs(fast.eu_baseline - slow.eu_baseline).max() <= TOLERANCE
+        assert np.all(fast.evsi >= 0)
+        assert evpi(problem, None, semantics, Engine.FAST) == pytest.approx(
+            evpi(problem, None, semantics, Engine.PGMPY), abs=TOLERANCE)
+    names = [s.name for s in problem.sensing]
+    assert together(problem, names[:3], Engine.FAST) == pytest.approx(together(problem, names[:3], Engine.PGMPY),
+                                                                      abs=TOLERANCE)
+    fast_beliefs, pgmpy_beliefs = beliefs(problem, Engine.FAST), beliefs(problem, Engine.PGMPY)
+    for name, p in fast_beliefs.items():
+        assert np.abs(p - pgmpy_beliefs[name]).max() <= TOLERANCE
+
+
+@pytest.mark.parametrize("block", range(6))
+def test_the_engines_agree_to_1e9_on_300_random_networked_tasks_with_and_without_a_finding(block, tmp_path):
+    for seed in range(50 * block, 50 * block + 50):
+        compiled = compiled_network(seed, tmp_path, finding=seed % 2 == 1)
+        assert isinstance(compiled.problem, NetworkProblem)
+        assert resolve(Engine.AUTO, compiled.problem) is Engine.PGMPY
+        assert_engines_agree(compiled.problem)
+
+
+@pytest.mark.parametrize("seed", range(50))
+def test_pyagrum_gives_the_joint_evsi_of_every_report_on_50_random_networked_tasks(seed, tmp_path):
+    from support.pyagrum_bridge import pyagrum_network_meu
+
+    problem = compiled_network(1000 + seed, tmp_path, finding=seed % 2 == 0).problem
+    valued, _ = value_all(problem, "joint")
+    baseline = pyagrum_network_meu(problem, [])
+    assert valued.eu_baseline[0] == pytest.approx(baseline, abs=TOLERANCE)
+    for i, s in enumerate(problem.sensing):
+        assert valued.evsi[i] == pytest.approx(pyagrum_network_meu(problem, [s.name]) - baseline, abs=TOLERANCE)
+
+
+@pytest.mark.parametrize("uncertainty", [0.0, 0.05, 0.12, 0.3, 0.8])
+def test_the_engines_agree_on_the_door_library(uncertainty):
+    d = load_library("door")
+    requests = [Request("finder_sonars", {"vehicle": 4.0, "sonars": 4.0}),
+                Request("beta_est_linestriper", {"vehicle": 8.0, "sonars": 8.0, "linestriper": 8.0}),
+                Request("pinger_sonars", {"sonars": 0.5})]
+    compiled = compile_task(d, "door_traverser", State({"uncertainty": uncertainty, "heading_uncertainty": 2.0}),
+                            requests)
+    assert isinstance(compiled.problem, SensingProblem)
+    assert resolve(Engine.AUTO, compiled.problem) is Engine.FAST
+    assert_engines_agree(compiled.problem)
+    for semantics in ("paper", "joint"):
+        fast, _ = value_all(compiled.problem, semantics)
+        assert np.abs(network_valuation(as_network(compiled.problem), semantics).evsi - fast.evsi).max() <= TOLERANCE
+
+
+def test_the_engines_agree_on_the_lottery_and_give_the_papers_values():
+    problem = examples.godfather_problem()
+    assert_engines_agree(problem)
+    valued, _ = value_all(problem, "paper", Engine.PGMPY)
+    assert valued.evsi.round(9).tolist() == [39.2, 27.16]  # sec. 2.6
+
+
+def test_the_engines_agree_on_the_night_door_library_before_and_after_reports():
+    d = load_library("night_door")
+    requests = [Request("clock_watch", {"lights": 0.2}),
+                Request("beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}),
+                Request("pinger_sonars", {"sonars": 0.5})]
+    compiled = compile_task(d, "night_door", State(), requests)
+    assert_engines_agree(compiled.problem)
+    seen = tuple(s.finding(r) for s, r in zip(compiled.problem.sensing, ("night_seen", "up")))
+    assert_engines_agree(compile_task(d, "night_door", State(findings=seen), requests).problem)
