@@ -144,7 +144,8 @@ def _utility_states(t: Task) -> list[str]:
     if not t.variables:
         return list(t.state_names())
     given = {z for _, z in t.utilities}
-    return [z.text for v in t.variables if given & set(v.state_names()) for z in v.states]
+    own = set(t.state_names())
+    return [z.text for v in t.variables if given & set(v.state_names()) for z in v.states if z.text in own]
 
 
 def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[Problem]:
