@@ -1,0 +1,163 @@
+"""The planner's beliefs follow the task's network: a report on one variable moves the others."""
+
+import asyncio
+
+import numpy as np
+import pytest
+
+from sensorplan.descriptions.loader import load, load_library
+from sensorplan.descriptions.model import Request
+from sensorplan.influence.engines import Engine
+from sensorplan.planner.clock import SimulatedClock
+from sensorplan.planner.control import PlannerConfig, TaskControl
+from sensorplan.planner.log import EventLog
+
+
+class Still:
+    """A world whose state variables nothing changes."""
+
+    def __init__(self, values=None):
+        self.values = dict(values or {})
+
+    def variables(self):
+        return dict(self.values)
+
+    def apply(self, changes):
+        self.values.update(changes)
+
+
+class Scripted:
+    """A module that asks once for its model and reports what it is told to."""
+
+    def __init__(self, name, model, times, report, changes=None):
+        self.name, self.model, self.times, self.report, self.changes = name, model, times, report, changes or {}
+
+    def start(self, link):
+        link.request(Request(self.model, self.times))
+
+    def granted(self, grant, link):
+        link.report(grant, self.report, grant.duration, self.changes)
+
+    def rejected(self, request, decision, link):
+        pass
+
+    def preempted(self, grant, link):
+        pass
+
+    def updated(self, link):
+        pass
+
+    def stop(self, link):
+        pass
+
+
+def run(descriptions, task, modules, engine=Engine.AUTO, world=None, semantics="joint"):
+    log = EventLog()
+    control = TaskControl(descriptions, task, modules, world or Still(), SimulatedClock(), log,
+                          PlannerConfig(semantics=semantics, engine=engine))
+    return asyncio.run(control.run()), log
+
+
+def posterior_door_open(night_seen: bool) -> float:
+    """P(door_open | clock report), by hand from the night_door library's numbers."""
+    p_night, seen_if_night, seen_if_day = 0.35, 0.95, 0.05
+    if not night_seen:
+        seen_if_night, seen_if_day = 1 - seen_if_night, 1 - seen_if_day
+    night, day = p_night * seen_if_night, (1 - p_night) * seen_if_day
+    return (night * 0.2 + day * 0.75) / (night + day)
+
+
+@pytest.mark.parametrize("engine", [Engine.FAST, Engine.PGMPY])
+def test_a_report_on_the_time_moves_the_belief_in_the_door(engine):
+    modules = [Scripted("clock", "clock_watch", {"lights": 0.2}, "night_seen")]
+    result, log = run(load_library("night_door"), "night_door", modules, engine)
+    assert result.actions == ["clock"]
+    report = result.cycles[0].reports[0]
+    assert report.variable == "time"
+    assert report.beliefs["door_open"] == pytest.approx(posterior_door_open(True), abs=1e-12)
+    assert set(report.beliefs) == {"is_night", "is_day", "door_open", "door_closed", "pos_cor", "pos_wrong"}
+    update = log.of("belief_update")[0]
+    assert update["how"] == "network posterior" and update["beliefs"] == report.beliefs
+    assert result.cycles[0].engine is engine
+
+
+def test_the_two_engines_run_the_same_task_alike():
+    def modules():
+        return [Scripted("clock", "clock_watch", {"lights": 0.2}, "night_seen"),
+                Scripted("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
+                Scripted("pinger", "pinger_sonars", {"sonars": 0.5}, "shut")]
+
+    fast, _ = run(load_library("night_door"), "night_door", modules(), Engine.FAST)
+    slow, _ = run(load_library("night_door"), "night_door", modules(), Engine.PGMPY)
+    assert fast.actions == slow.actions and fast.actuator_action == slow.actuator_action
+    for a, b in zip(fast.cycles, slow.cycles):
+        assert [e.evsi for e in a.evaluations] == pytest.approx([e.evsi for e in b.evaluations], abs=1e-9)
+        assert [r.beliefs for r in a.reports] == [pytest.approx(r.beliefs, abs=1e-9) for r in b.reports]
+
+
+def test_a_shut_door_after_an_open_looking_stripe_makes_the_position_suspect():
+    # beta_est's "up" with a door the pinger finds shut is explained by a wrong position:
+    # the two reports together make pos and door depend on each other.
+    modules = [Scripted("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
+               Scripted("pinger", "pinger_sonars", {"sonars": 0.5}, "shut")]
+    result, _ = run(load_library("night_door"), "night_door", modules)
+    reports = [r for c in result.cycles for r in c.reports]
+    assert [r.module for r in reports] == ["pinger", "beta_est"]
+    after_pinger, after_both = reports[0].beliefs, reports[1].beliefs
+    assert after_pinger["door_closed"] == pytest.approx(1.0)
+    assert after_pinger["pos_cor"] == pytest.approx(0.8)  # the pinger speaks of the door alone
+    # By hand: P(pos_cor | up, door closed) = 0.8 * 0.1 / (0.8 * 0.1 + 0.2 * 0.5).
+    assert after_both["pos_cor"] == pytest.approx(0.08 / 0.18, abs=1e-12)
+
+
+DEPENDENT = """
+%aa go abort
+%ws pos_cor pos_wrong door_open door_closed
+%r pos_ok pos_bad
+%%
+sensor "sonars" { 1 "stime" }
+task "t" {
+    modules { finder }
+    actuator_actions { go abort }
+    world_states { pos_cor pos_wrong door_open door_closed }
+    variables { pos { pos_cor pos_wrong } door { door_open door_closed } }
+    delta = "0.01"
+    utilities {
+        U( go , door_open ) = "10"
+        U( go , door_closed ) = "-20"
+        U( abort , door_open ) = "0"
+        U( abort , door_closed ) = "0"
+    }
+    priors {
+        P( pos_cor ) = "0.5"
+        P( pos_wrong ) = "0.5"
+        # Seen from a wrong position, the doorway is more often another, shut door.
+        P( door_open | pos_cor ) = "0.8"
+        P( door_closed | pos_cor ) = "0.2"
+        P( door_open | pos_wrong ) = "0.3"
+        P( door_closed | pos_wrong ) = "0.7"
+    }
+}
+mmodel "finder" {
+    reports { pos_ok pos_bad }
+    world_states { pos_cor pos_wrong }
+    probs {
+        P( pos_ok | pos_cor ) = "0.9"
+        P( pos_bad | pos_cor ) = "0.1"
+        P( pos_ok | pos_wrong ) = "0.2"
+        P( pos_bad | pos_wrong ) = "0.8"
+    }
+}
+"""
+
+
+def test_a_report_about_the_position_changes_the_belief_in_the_door_when_the_door_depends_on_it(tmp_path):
+    (tmp_path / "t.desc").write_text(DEPENDENT)
+    d = load([tmp_path / "t.desc"])
+    result, log = run(d, "t", [Scripted("finder", "finder", {"sonars": 1.0}, "pos_ok")])
+    before = result.cycles[0].beliefs
+    after = result.cycles[0].reports[0].beliefs
+    assert before["door_open"] == pytest.approx(0.55)
+    pos = np.array([0.5 * 0.9, 0.5 * 0.2]) / (0.5 * 0.9 + 0.5 * 0.2)
+    assert after["door_open"] == pytest.approx(pos @ [0.8, 0.3], abs=1e-12)
+    assert result.actuator_action == "go"
