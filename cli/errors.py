@@ -3,7 +3,7 @@
 from sensorplan.descriptions.errors import DescriptionError, Given
 
 #: The flag through which each input of the core (:class:`Given`) arrives.
-FLAGS = {Given.TASK: "--task", Given.STATE: "--state", Given.REQUEST: "--request"}
+FLAGS = {Given.TASK: "--task", Given.STATE: "--state", Given.REQUEST: "--request", Given.REPORT: "--report"}
 
 
 class BadInput(Exception):

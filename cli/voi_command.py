@@ -6,6 +6,7 @@ import argparse
 import difflib
 import sys
 
+from sensorplan.descriptions.compile import take_report
 from sensorplan.descriptions.errors import shown
 from sensorplan.planner.grants import Evaluation, GrantRule
 from sensorplan.planner.voi import value_of_information
@@ -28,6 +29,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--together", action="append", default=[], metavar="MODEL,MODEL[,...]",
                         help="module models valued as observed together (exact, joint semantics), beside the sum "
                              "of their own values and the redundancy; repeat for more sets")
+    parser.add_argument("--report", action="append", default=[], metavar="MODEL=REPORT",
+                        help="a report taken in before valuing, e.g. clock_watch=night_seen: the beliefs are "
+                             "updated by it (through the task's network when it has one); repeat for more, in order")
     add_grant_rule(parser)
     add_engine(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
@@ -68,6 +72,11 @@ def _valued(e: Evaluation) -> tuple[float, float, float]:
 def run(args: argparse.Namespace) -> int:
     descriptions = load_files(args)
     state, requests = task_inputs(args, descriptions)
+    for text in args.report:
+        model, sep, seen = text.partition("=")
+        if not sep or not model.strip() or not seen.strip():
+            raise BadInput(f"--report {shown(text)}: expected MODEL=REPORT, e.g. --report clock_watch=night_seen")
+        state = take_report(descriptions, args.task, state, model.strip(), seen.strip())
     together = _together(args.together, [m.name for m in descriptions.models_for(descriptions.task(args.task))])
     report = value_of_information(descriptions, args.task, state, requests, args.semantics, together,
                                   GrantRule(args.grant_rule), Engine(args.engine))
@@ -77,6 +86,8 @@ def run(args: argparse.Namespace) -> int:
     out = sys.stdout
     out.write(f"task {report.task}   semantics {report.semantics}   cost rule {report.cost_rule}   "
               f"Delta = {_g(report.delta)}   engine {report.engine}\n")
+    if report.findings:
+        out.write(f"after the reports {', '.join(report.findings)}\n")
     beliefs = "; ".join(f"{v}" + (f" (depends on {', '.join(report.parents[v])})" if v in report.parents else "")
                         + ": " + ", ".join(f"P({z})={_g(report.priors[z])}" for z in s)
                         for v, s in report.variables.items())

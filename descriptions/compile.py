@@ -160,6 +160,55 @@ def _priors(task: Task, variables: Sequence[Variable], state: State) -> dict[str
     return out
 
 
+def _take_in(priors: dict[str, float], grouping: Grouping, findings: Sequence[Finding]) -> dict[str, float]:
+    """The beliefs after the findings, by Bayes rule on each one's variable (eq. 2.7; the paper's structure)."""
+    for f in findings:
+        if len(f.variables) != 1 or f.variables[0] not in {v.name for v in grouping.variables} \
+                or f.likelihood.shape != (len(grouping.variable(f.variables[0]).states),):
+            raise DescriptionError.at(Given.REPORT, f"the finding {shown(f.name)} does not fit the task's variables")
+        states = grouping.variable(f.variables[0]).states
+        joint = np.array([priors[z] for z in states]) * f.likelihood
+        if not joint.sum() > 0:
+            raise DescriptionError.at(Given.REPORT, f"{f.name} is impossible under the beliefs before it")
+        priors = {**priors, **dict(zip(states, (joint / joint.sum()).tolist()))}
+    return priors
+
+
+def take_report(descriptions: Descriptions, task_name: str, state: State, model_name: str, report: str) -> State:
+    """``state`` with the report ``report`` of ``model_name`` taken in as a finding.
+
+    The model's table is evaluated in ``state``, with the beliefs before the
+    report.  An unknown model or report is refused with the nearest name.
+
+    Examples
+    --------
+    >>> from sensorplan.descriptions.loader import load_library
+    >>> d = load_library("night_door")
+    >>> after = take_report(d, "night_door", State(), "clock_watch", "night_seen")
+    >>> round(compile_task(d, "night_door", after).priors["door_open"], 4)
+    0.249
+    """
+    task = descriptions.task(task_name)
+    names = [m.name for m in descriptions.models_for(task)]
+    if model_name not in names:
+        close = difflib.get_close_matches(model_name, names, n=1)
+        raise DescriptionError.at(Given.REPORT, f"{shown(model_name)} is not a model of task '{task_name}'"
+                                                + (f"; did you mean {close[0]}?" if close else
+                                                   f" (models: {listing(names)})"))
+    reports = descriptions.models[model_name].report_names()
+    if report not in reports:
+        close = difflib.get_close_matches(report, reports, n=1)
+        raise DescriptionError.at(Given.REPORT, f"{model_name}: {shown(report)} is not one of its reports"
+                                                + (f"; did you mean {close[0]}?" if close else
+                                                   f" ({listing(reports)})"))
+    action = model_action(descriptions, compile_task(descriptions, task_name, state), model_name, state)
+    variables = action.variables if isinstance(action, Testimony) else (action.variable,)
+    finding = Finding(f"{model_name}: {report}", variables, action.likelihood[reports.index(report)])
+    after = State(state.variables, state.beliefs, (*state.findings, finding))
+    compile_task(descriptions, task_name, after)  # refuses a report impossible after the others
+    return after
+
+
 def _likelihood_flat(model: ModuleModel, columns: Sequence[tuple[str, ...]], state: State,
                      env: Mapping[str, object],
                      evaluate: Callable[[Mapping[str, object]], list[float]] | None = None) -> list[float]:
@@ -376,10 +425,7 @@ class TaskCompiler:
         if self.grouping.networked:
             return self._compile_network(state, requests)
         task, grouping = self.task, self.grouping
-        if state.findings:
-            raise DescriptionError.at(Given.STATE, f"task '{task.name}' has the paper's structure; its beliefs are "
-                                                 "kept as P(z), not as findings")
-        priors = _priors(task, grouping.variables, state)
+        priors = _take_in(_priors(task, grouping.variables, state), grouping, state.findings)
 
         def prob(z: str) -> float:
             if z not in priors:
@@ -425,14 +471,14 @@ class TaskCompiler:
         cards = {v.name: len(v.states) for v in world}
         for f in state.findings:
             if any(n not in cards for n in f.variables) or f.likelihood.shape != tuple(cards[n] for n in f.variables):
-                raise DescriptionError.at(Given.STATE, f"the finding {shown(f.name)} does not fit task "
+                raise DescriptionError.at(Given.REPORT, f"the finding {shown(f.name)} does not fit task "
                                                      f"'{task.name}''s variables")
         bare = NetworkProblem.trusted(world, self.actions, {v.name: np.zeros((len(self.actions), len(v.states)))
                                                             for v in world}, (), 1.0, task.cost_rule, state.findings)
         try:
             beliefs = marginals(bare)
         except ValueError as exc:
-            raise DescriptionError.at(Given.STATE, str(exc)) from None
+            raise DescriptionError.at(Given.REPORT, str(exc)) from None
         priors = {z: float(p) for v in grouping.variables for z, p in zip(v.states, beliefs[v.name])}
 
         def prob(z: str) -> float:

@@ -57,7 +57,7 @@ def listing(names: Iterable[str], limit: int = 12) -> str:
 
 
 class Given(Enum):
-    """What a caller gives besides the description files: a task, a state, a request.
+    """What a caller gives besides the description files: a task, a state, a request, a report.
 
     A mistake in one of them is placed on it instead of on a file.  The core names
     them in the domain's words (``state: ...``); a front end names them its own way
@@ -67,6 +67,8 @@ class Given(Enum):
     TASK = "task"
     STATE = "state"
     REQUEST = "request"
+    #: A report taken in before valuing (a finding).
+    REPORT = "report"
 
 
 @dataclass(frozen=True)

@@ -85,12 +85,15 @@ class VoiReport:
     engine: str = Engine.FAST.value
     #: Each variable's parents in the task's network (empty: the paper's independent variables).
     parents: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    #: The reports taken in before valuing, as ``MODEL: REPORT``, in order.
+    findings: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict:
         """The ``voi --json`` document (README: "The value of information")."""
         return {
             "task": self.task,
             "engine": self.engine,
+            "reports": self.findings,
             "semantics": self.semantics,
             "cost_rule": self.cost_rule,
             "grant_rule": self.grant_rule,
@@ -183,4 +186,5 @@ def value_of_information(
         grant_rule=grant_rule.value,
         engine=used.value,
         parents={v: ps for v, ps in compiled.grouping.parents.items() if ps},
+        findings=[f.name for f in state.findings],
     )

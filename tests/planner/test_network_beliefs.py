@@ -161,3 +161,45 @@ def test_a_report_about_the_position_changes_the_belief_in_the_door_when_the_doo
     pos = np.array([0.5 * 0.9, 0.5 * 0.2]) / (0.5 * 0.9 + 0.5 * 0.2)
     assert after["door_open"] == pytest.approx(pos @ [0.8, 0.3], abs=1e-12)
     assert result.actuator_action == "go"
+
+
+def test_the_readme_numbers_of_the_night_door_are_pyagrums():
+    from support.pyagrum_bridge import pyagrum_network_meu
+
+    from sensorplan.descriptions.compile import State, compile_task, take_report
+    from sensorplan.influence.engines import value_all
+    from sensorplan.planner.voi import value_of_information
+
+    d = load_library("night_door")
+    requests = [Request("clock_watch", {"lights": 0.2}), Request("pinger_sonars", {"sonars": 0.5})]
+    before = value_of_information(d, "night_door", State(), requests, "joint")
+    after = value_of_information(d, "night_door", take_report(d, "night_door", State(), "clock_watch", "night_seen"),
+                                 requests, "joint")
+    assert round(before.priors["door_open"], 6) == 0.5575
+    assert round(after.priors["door_open"], 6) == 0.248973
+    clock = next(m for m in before.models if m.model == "clock_watch")
+    assert round(clock.evsi, 5) == 5.95937
+    paper = value_of_information(d, "night_door", State(), requests, "paper")
+    assert next(m for m in paper.models if m.model == "clock_watch").evsi == 0.0
+    # pyAgrum: the clock's joint EVSI, and the belief in the door after its report.
+    problem = compile_task(d, "night_door", State(), requests).problem
+    valued, _ = value_all(problem, "joint")
+    agrum = pyagrum_network_meu(problem, ["clock_watch:lights=0.2"]) - pyagrum_network_meu(problem, [])
+    assert valued.evsi[0] == pytest.approx(agrum, abs=1e-9) and agrum == pytest.approx(clock.evsi, abs=1e-9)
+    import pyagrum as gum
+
+    from support.pyagrum_bridge import to_pyagrum
+    from sensorplan.influence.world_network import network_diagram
+
+    bn = gum.BayesNet()
+    gid = to_pyagrum(network_diagram(problem))
+    for node in ("time", "door", "clock_watch:lights=0.2"):
+        bn.add(gid.variableFromName(node))
+    bn.addArc("time", "door")
+    bn.addArc("time", "clock_watch:lights=0.2")
+    for node in ("time", "door", "clock_watch:lights=0.2"):
+        bn.cpt(node).fillWith(gid.cpt(node))
+    inference = gum.LazyPropagation(bn)
+    inference.setEvidence({"clock_watch:lights=0.2": "night_seen"})
+    inference.makeInference()
+    assert inference.posterior("door")[0] == pytest.approx(after.priors["door_open"], abs=1e-12)
