@@ -6,10 +6,9 @@ import argparse
 import math
 from collections.abc import Sequence
 
-from sensorplan.descriptions.compile import Compiled, State, compile_task, split_state
+from sensorplan.descriptions.compile import Compiled, State, compile_task, paper_problem, split_state
 from sensorplan.descriptions.loader import Descriptions, load, load_library
 from sensorplan.descriptions.model import Request
-from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.planner.grants import GrantRule
 from sensorplan.influence.engines import ENGINES, Engine
 from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SEMANTICS, SensingProblem
@@ -93,15 +92,7 @@ def add_engine(parser: argparse.ArgumentParser) -> None:
 
 def paper_structure(compiled: Compiled, command: str) -> SensingProblem:
     """The compiled problem, refused with a message when the task's variables form a network."""
-    problem = compiled.problem
-    if isinstance(problem, SensingProblem):
-        return problem
-    grouping = compiled.grouping
-    why = [f"{v} depends on {', '.join(ps)}" for v, ps in grouping.parents.items() if ps]
-    why += [f"{m} reports on {', '.join(v.name for v in vs)}" for m, vs in grouping.testifies.items() if len(vs) > 1]
-    raise DescriptionError.at(Given.TASK, (
-        f"'{command}' works on the paper's structure, independent variables each reported on by one model; the "
-        f"variables of this task form a network ({'; '.join(why[:4])}); 'sensorplan voi' values its requests"))
+    return paper_problem(compiled, f"'{command}'")
 
 
 def _number(text: str, what: str) -> float:

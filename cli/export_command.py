@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from dataclasses import replace
 
 from sensorplan.descriptions.compile import model_action
 from sensorplan.influence import SensingProblem, to_influence_diagram
+from sensorplan.influence.engines import with_sensing
 from sensorplan.influence.world_network import network_diagram
 from sensorplan.influence.diagram_io import FORMATS, diagram_text  # pgmpy only when writing
 
@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     descriptions, compiled, state, requests = compile_from_args(args)
     task = descriptions.task(args.task)
     reports = tuple(model_action(descriptions, compiled, m.name, state) for m in descriptions.models_for(task))
-    problem = replace(compiled.problem, sensing=reports)
+    problem = with_sensing(compiled.problem, reports)
     observed = list(dict.fromkeys(r.model for r in requests))
     diagram = (to_influence_diagram(problem, observed) if isinstance(problem, SensingProblem)
                else network_diagram(problem, observed))

@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
             else:
                 from sensorplan.influence.sensing import valuation
 
-                valued = valuation(compiled.problem, args.semantics)
+                valued = valuation(paper_structure(compiled, "sensitivity"), args.semantics)
                 now = {compiled.requests[n].model: float(e) for n, e in zip(valued.names, valued.evsi)}
                 tornado(results, now, str(temporary))
     if args.json:

@@ -160,6 +160,23 @@ def _priors(task: Task, variables: Sequence[Variable], state: State) -> dict[str
     return out
 
 
+def paper_problem(compiled: Compiled, what: str = "this analysis") -> SensingProblem:
+    """The compiled problem when it has the paper's structure; else refused, naming the network.
+
+    For what works on independent variables each reported on by one model only
+    (the decision tree, the lookahead, the sensitivity analysis).
+    """
+    problem = compiled.problem
+    if isinstance(problem, SensingProblem):
+        return problem
+    grouping = compiled.grouping
+    why = [f"{v} depends on {', '.join(ps)}" for v, ps in grouping.parents.items() if ps]
+    why += [f"{m} reports on {', '.join(v.name for v in vs)}" for m, vs in grouping.testifies.items() if len(vs) > 1]
+    raise DescriptionError.at(Given.TASK, (
+        f"{what} works on the paper's structure, independent variables each reported on by one model; the "
+        f"variables of this task form a network ({'; '.join(why[:4])}); 'sensorplan voi' values its requests"))
+
+
 def _take_in(priors: dict[str, float], grouping: Grouping, findings: Sequence[Finding]) -> dict[str, float]:
     """The beliefs after the findings, by Bayes rule on each one's variable (eq. 2.7; the paper's structure)."""
     for f in findings:

@@ -103,7 +103,7 @@ class Task:
     actuator_actions: tuple[Name, ...]
     world_states: tuple[Name, ...]
     delta: Expression
-    utilities: Mapping[tuple[str, str], Expression]
+    utilities: Mapping[tuple[str, ...], Expression]
     priors: Mapping[str, Expression]
     where: Location
     cost_rule: CostRule = CostRule.SUM

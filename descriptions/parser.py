@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import difflib
 import keyword
-from typing import Any, cast
+from typing import Any
 from functools import lru_cache
 from importlib.resources import files
 
@@ -284,7 +284,7 @@ class _Builder:
         fields = self._fields(tree, "task", label,
                               ("modules", "actuator_actions", "world_states", "delta", "utilities"))
         empty: Tree[Any] = Tree("none", [])
-        utilities = cast(dict[tuple[str, str], Expression], self.entries(fields.get("utilities", empty), "U( {} , {} )"))
+        utilities = self.entries(fields.get("utilities", empty), "U( {} , {} )")
         priors: dict[str, Expression] = {}
         conditional: dict[tuple[str, ...], Expression] = {}
         for key, value in self.entries(fields.get("priors", empty), "P( {} )").items():

@@ -97,7 +97,7 @@ def _in_unit_interval(expr: Expression, what: str) -> list[Problem]:
     return []
 
 
-def _table(entries: Mapping[tuple[str, str], Expression], spelling: str, rows: tuple[Mapping[str, None], str],
+def _table(entries: Mapping[tuple[str, ...], Expression], spelling: str, rows: tuple[Mapping[str, None], str],
            columns: tuple[Mapping[str, None], str], cells: Sequence[tuple[str, str]], owner: str, kind: str,
            where: Location) -> tuple[list[Problem], bool]:
     """A table's entries checked against its own row and column names, and for gaps.
@@ -109,8 +109,8 @@ def _table(entries: Mapping[tuple[str, str], Expression], spelling: str, rows: t
     """
     out: list[Problem] = []
     (own_rows, row_kind), (own_columns, column_kind) = rows, columns
-    for (r, c), expr in entries.items():
-        entry = spelling.format(r, c)
+    for key, expr in entries.items():
+        entry = spelling.format(*key)
         out += _foreign(expr.head[0], own_rows, entry, row_kind, owner)
         out += _foreign(expr.head[1], own_columns, entry, column_kind, owner)
     missing = [spelling.format(r, c) for r, c in cells if (r, c) not in entries]

@@ -257,6 +257,6 @@ def _grouped(task: Task, models: Sequence[ModuleModel]) -> Grouping:
         taken.add(name)
         variables.append(Variable(name, g))
     grouping = Grouping(tuple(variables), problems)
-    testifies = {m.name: (grouping.by_state[z],) for m in models
-                 for z in m.state_names()[:1] if z in grouping.by_state}
+    testifies: dict[str, tuple[Variable, ...]] = {m.name: (grouping.by_state[z],) for m in models
+                                                  for z in m.state_names()[:1] if z in grouping.by_state}
     return Grouping(grouping.variables, problems, testifies)

@@ -22,14 +22,15 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from enum import Enum
 from typing import TypeAlias
 
 import numpy as np
 
 from . import sensing
-from .sensing import Batches, SensingProblem, Semantics, Valuation
-from .world_network import (NetworkProblem, as_network, marginals, network_evpi, network_together_evsi,
+from .sensing import Batches, SensingProblem, SensoryAction, Semantics, Valuation
+from .world_network import (NetworkProblem, Testimony, as_network, marginals, network_evpi, network_together_evsi,
                             network_valuation)
 
 #: A compiled sensing problem: the paper's structure, or a network of world variables.
@@ -56,6 +57,17 @@ def resolve(engine: Engine, problem: "Problem | bool") -> Engine:
         return engine
     networked = problem if isinstance(problem, bool) else not isinstance(problem, SensingProblem)
     return Engine.PGMPY if networked else Engine.FAST
+
+
+def with_sensing(problem: Problem, actions: Sequence[SensoryAction | Testimony]) -> Problem:
+    """``problem`` with ``actions`` as its sensory actions (of the kind its structure takes)."""
+    if isinstance(problem, SensingProblem):
+        if not all(isinstance(a, SensoryAction) for a in actions):
+            raise ValueError("a problem of the paper's structure takes sensory actions about one variable")
+        return replace(problem, sensing=tuple(a for a in actions if isinstance(a, SensoryAction)))
+    return replace(problem, sensing=tuple(a if isinstance(a, Testimony)
+                                          else Testimony(a.name, (a.variable,), a.reports, a.likelihood, a.costs)
+                                          for a in actions))
 
 
 def _network(problem: Problem) -> NetworkProblem:

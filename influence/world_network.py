@@ -160,7 +160,8 @@ class NetworkProblem:
         if topological_order(self.world) is None:
             raise ValueError("the world variables' parents make a cycle")
         seen: set[str] = set()
-        for item in (*self.sensing, *self.findings):
+        items: list[Testimony | Finding] = [*self.sensing, *self.findings]
+        for item in items:
             for var in item.variables:
                 if var not in cards:
                     raise ValueError(f"{item.name!r} speaks of unknown variable {var!r}")

@@ -25,7 +25,7 @@ from enum import Enum
 
 import numpy as np
 
-from sensorplan.descriptions.compile import Compiled
+from sensorplan.descriptions.compile import Compiled, paper_problem
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Location
 from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SensingProblem, Semantics, SensoryAction, StateVariable
@@ -110,7 +110,7 @@ def _covary(distribution: np.ndarray, index: int, t: float) -> np.ndarray:
 
 def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
     """Every parameter of ``compiled`` (task ``task_name``), named as the command line and the JSON name them."""
-    problem = compiled.problem
+    problem = paper_problem(compiled)
     task = descriptions.task(task_name)
     out = []
     for v in problem.variables:
@@ -152,7 +152,7 @@ def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -
 
 def with_parameter(compiled: Compiled, parameter: Parameter, t: float) -> Compiled:
     """``compiled`` with ``parameter`` at ``t`` (its distribution co-varying)."""
-    p = compiled.problem
+    p = paper_problem(compiled)
     variables: Sequence[StateVariable] = p.variables
     utilities = dict(p.utilities)
     sensing_actions: Sequence[SensoryAction] = p.sensing
@@ -232,7 +232,7 @@ def _scores(problem: SensingProblem, semantics: Semantics) -> list[np.ndarray]:
 
 def _decisions(compiled: Compiled, tokens: Mapping[str, int], modules: Mapping[str, str | None],
                semantics: Semantics) -> dict[str, str]:
-    problem = compiled.problem
+    problem = paper_problem(compiled)
     out = {"act_now": sensing.uninformed(problem)[0]}
     if problem.sensing:
         evaluations = grant_round(compiled, tokens, modules, semantics)
@@ -268,24 +268,24 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
         return with_parameter(compiled, parameter, t)
 
     def valued(t: float) -> tuple[np.ndarray, np.ndarray]:
-        v = sensing.valuation(at(t).problem, semantics)
+        v = sensing.valuation(paper_problem(at(t)), semantics)
         return v.evsi, v.cost
 
     # 1. Where the lines of the maxima cross: the pieces on which every EVSI is linear.
     points: list[float] = []
     if parameter.kind in (Kind.PRIOR, Kind.UTILITY, Kind.LIKELIHOOD):
         def stacked(t: float) -> np.ndarray:
-            return np.concatenate([g.ravel() for g in _scores(at(t).problem, semantics)])
+            return np.concatenate([g.ravel() for g in _scores(paper_problem(at(t)), semantics)])
 
-        width = len(compiled.problem.actions)
+        width = len(paper_problem(compiled).actions)
         intercepts, slopes = _lines(stacked, low, high)
         for start in range(0, len(intercepts), width):
             points += _crossings(intercepts[start:start + width], slopes[start:start + width])
     if parameter.kind is Kind.COST:
-        points += [c for s in compiled.problem.sensing for c in s.costs]  # kinks of the max rule
+        points += [c for s in paper_problem(compiled).sensing for c in s.costs]  # kinks of the max rule
     points = _clean(points, low, high)
     # 2. On each piece, where a ratio meets Delta or another ratio.
-    delta_of = (lambda t: t) if parameter.kind is Kind.DELTA else (lambda t: compiled.problem.delta)
+    delta_of = (lambda t: t) if parameter.kind is Kind.DELTA else (lambda t: paper_problem(compiled).delta)
     edges = [low, *points, high]
     candidates = list(points)
     for lo, hi in zip(edges, edges[1:]):
@@ -316,7 +316,7 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
         span = [max(x, 1e-12) for x in span]
     evsi_low, evsi_high = valued(min(span))[0], valued(max(span))[0]
     evsi = {}
-    for i, s in enumerate(compiled.problem.sensing):
+    for i, s in enumerate(paper_problem(compiled).sensing):
         evsi[compiled.requests[s.name].model] = (float(evsi_low[i]), float(evsi_high[i]))
     return Sensitivity(parameter, thresholds, evsi)
 

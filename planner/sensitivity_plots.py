@@ -6,7 +6,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from sensorplan.descriptions.compile import Compiled
+from sensorplan.descriptions.compile import Compiled, paper_problem
 from sensorplan.influence import sensing
 
 from .sensitivity import Parameter, Sensitivity, with_parameter
@@ -53,11 +53,11 @@ def two_way(compiled: Compiled, first: Parameter, second: Parameter, path: str) 
                            min(high, p.high if np.isfinite(p.high) else high) - 1e-9, GRID)
 
     xs, ys = span(first), span(second)
-    actions = compiled.problem.actions
+    actions = paper_problem(compiled).actions
     best = np.zeros((len(ys), len(xs)), dtype=int)
     for i, y in enumerate(ys):
         for j, x in enumerate(xs):
-            problem = with_parameter(with_parameter(compiled, first, x), second, y).problem
+            problem = paper_problem(with_parameter(with_parameter(compiled, first, x), second, y))
             best[i, j] = actions.index(sensing.uninformed(problem)[0])
     fig = Figure(figsize=(6, 5))
     ax = fig.add_subplot()

@@ -8,7 +8,7 @@ cost, ratio (eq. 4.4) and grant decision against Delta with the sensors' tokens.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 from sensorplan.descriptions.errors import DescriptionError, Given, shown
 from sensorplan.descriptions.compile import Compiled, State, compile_task, model_action
@@ -150,7 +150,7 @@ def value_of_information(
     task = descriptions.task(task_name)
     action, eu0 = engines.uninformed(problem)
     mine = descriptions.models_for(task)
-    with_models = replace(problem, sensing=tuple(model_action(descriptions, compiled, m.name, state) for m in mine))
+    with_models = engines.with_sensing(problem, [model_action(descriptions, compiled, m.name, state) for m in mine])
     valued, _ = engines.value_all(with_models, semantics, used)
     models = [ModelValue(m.name, m.module(task.module_set()) or "",
                          ", ".join(v.name for v in compiled.grouping.testifies[m.name]),
