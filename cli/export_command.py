@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from sensorplan.descriptions.compile import model_action
+from sensorplan.descriptions.errors import shown
 from sensorplan.influence import SensingProblem, to_influence_diagram
 from sensorplan.influence.engines import with_sensing
 from sensorplan.influence.world_network import network_diagram
-from sensorplan.influence.diagram_io import FORMATS, diagram_text  # pgmpy only when writing
+from sensorplan.influence.diagram_io import FORMATS, SUFFIXES, diagram_text  # pgmpy only when writing
 
 from .common import add_files, add_task, compile_from_args
+from .errors import BadInput
 from .outputs import check_output, emit
 
 
@@ -31,6 +34,11 @@ def register(commands: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.output:
         check_output("-o", args.output)
+        endings = SUFFIXES[args.format]
+        path = Path(args.output)
+        if path.suffix.lower() not in endings:
+            raise BadInput(f"-o {shown(args.output)}: the readers of {args.format} want a file ending in "
+                           f"{' or '.join(endings)}; e.g. -o {shown(str(path.with_suffix(endings[0])))}")
     descriptions, compiled, state, requests = compile_from_args(args)
     task = descriptions.task(args.task)
     reports = tuple(model_action(descriptions, compiled, m.name, state) for m in descriptions.models_for(task))

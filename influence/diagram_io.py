@@ -5,8 +5,15 @@ NET).  Those writers know nothing of decisions and utilities, so the whole
 diagram is written here in the two formats that carry them: BIFXML as pyAgrum
 reads it (``pyagrum.loadID``), and the Hugin NET language (``decision`` and
 ``utility`` nodes; a decision's potential lists its information parents and has
-no data).  Decisions are chained in their temporal order, the earlier a parent of
-the later, so that the readers see the same no-forgetting order.
+no data).  The no-forgetting arcs are written out: each decision's information
+parents are everything it and every earlier decision observes, and every earlier
+decision, so that a reader that assumes no such thing (pyAgrum's LIMID reading by
+default) solves the diagram as sensorplan does.
+
+Which tool reads which format, and the file name it wants (:data:`SUFFIXES`):
+``xmlbif`` pgmpy, pyAgrum and Weka; ``bif`` pgmpy, pyAgrum and the bnlearn
+repository; ``xdsl`` GeNIe and SMILE; ``net`` (the chance part) and ``id-net`` (the
+whole diagram) Hugin; ``id-bifxml`` pyAgrum's ``loadID``.
 """
 
 from __future__ import annotations
@@ -27,6 +34,9 @@ if TYPE_CHECKING:  # pgmpy is imported only when a diagram is written
 BN_FORMATS = ("xmlbif", "bif", "xdsl", "net")
 ID_FORMATS = ("id-bifxml", "id-net")
 FORMATS = BN_FORMATS + ID_FORMATS
+#: The file-name endings each format's readers accept, the first the one to use.
+SUFFIXES = {"xmlbif": (".xmlbif", ".xml"), "bif": (".bif",), "xdsl": (".xdsl",), "net": (".net",),
+            "id-bifxml": (".bifxml", ".xml", ".xmlbif"), "id-net": (".net",)}
 
 
 def _number(x: float) -> str:
@@ -52,12 +62,17 @@ def bn_text(network: ChanceNetwork, fmt: str) -> str:
 
 
 def _decision_parents(diagram: InfluenceDiagram) -> dict[str, list[str]]:
-    """Each decision's information parents, plus the decision before it."""
+    """Each decision's information parents with the no-forgetting arcs explicit.
+
+    What it and every earlier decision observe, then every earlier decision.
+    """
     out: dict[str, list[str]] = {}
-    previous = None
+    seen: list[str] = []
+    earlier: list[str] = []
     for d in diagram.decisions:
-        out[d.name] = list(d.observes) + ([previous] if previous else [])
-        previous = d.name
+        seen += [x for x in d.observes if x not in seen]
+        out[d.name] = [*seen, *earlier]
+        earlier.append(d.name)
     return out
 
 

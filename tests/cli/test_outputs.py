@@ -41,10 +41,10 @@ def _unwritable(tmp_path):
 ])
 def test_an_unwritable_output_is_refused_before_the_work_naming_the_path(tmp_path, capsys, argv):
     for path, why in _unwritable(tmp_path):
-        if argv[-1] == "--plot":
+        if argv[-1] == "--plot" or argv[0] == "export":
             if path == "/dev/full":
-                continue  # a plot's name ends in .png
-            target = path if Path(path).is_dir() else path + ".png"
+                continue  # a plot's name ends in .png, an export's as its readers want
+            target = path if Path(path).is_dir() else path + (".png" if argv[-1] == "--plot" else ".xml")
         else:
             target = path
         started = time.monotonic()
