@@ -22,6 +22,7 @@ import numpy as np
 
 from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
 from sensorplan.influence.chance import ChanceVariable
+from sensorplan.influence.limits import TooLarge
 from sensorplan.influence.world_network import Finding, NetworkProblem, Testimony, marginals
 
 from .errors import DescriptionError, Given, listing, shown
@@ -494,7 +495,9 @@ class TaskCompiler:
                                                             for v in world}, (), 1.0, task.cost_rule, state.findings)
         try:
             beliefs = marginals(bare)
-        except ValueError as exc:
+        except TooLarge:
+            raise
+        except ValueError as exc:  # the findings are impossible together
             raise DescriptionError.at(Given.REPORT, str(exc)) from None
         priors = {z: float(p) for v in grouping.variables for z, p in zip(v.states, beliefs[v.name])}
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import difflib
 import itertools
-from collections.abc import Collection, Iterable, Mapping, Sequence
+import math
+from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 
 from .errors import Problem, listing
 from .model import DescriptionFile, Expression, Location, ModuleModel, Name, Sensor, Task
@@ -212,8 +213,23 @@ def _task_models(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
     return out + _priors_complete(t, grouping)
 
 
-def _combinations(variables: Sequence[Variable]) -> list[tuple[str, ...]]:
-    return [tuple(c) for c in itertools.product(*(v.states for v in variables))]
+def _combinations(variables: Sequence[Variable]) -> Iterator[tuple[str, ...]]:
+    """Every combination of the variables' states, the last fastest, made as they are asked for."""
+    return itertools.product(*(v.states for v in variables))
+
+
+def _first_missing(entries: Iterator[str], limit: int = 40, chars: int = 600) -> str:
+    """The first missing entries for a message (at most ``limit``, about ``chars`` long), and "..." if more.
+
+    Lazy: a table over many parents may have more combinations than can be listed,
+    and it is complete only when the file gives them all, so this stops early.
+    """
+    out: list[str] = []
+    for entry in entries:
+        if len(out) == limit or sum(map(len, out)) + len(entry) > chars and out:
+            return ", ".join(out) + ", ..."
+        out.append(entry)
+    return ", ".join(out)
 
 
 def _testimony(m: ModuleModel, variables: Sequence[Variable]) -> list[Problem]:
@@ -232,12 +248,13 @@ def _testimony(m: ModuleModel, variables: Sequence[Variable]) -> list[Problem]:
             return [Problem(expr.head[0].where, f"mmodel '{m.name}' reports on {listing(v.name for v in variables)}; "
                                                 f"write each entry P( {key[0]} | {spelled} ), one state of each "
                                                 "variable in that order")]
-    combos = _combinations(variables)
-    missing = [f"P( {x} | {' , '.join(c)} )" for c in combos for x in m.report_names() if (x, *c) not in m.probs]
-    if missing:
-        return [Problem(m.where, f"mmodel '{m.name}': the probability table is incomplete; missing "
-                                 f"{listing(missing, 40)}")]
-    for c in combos:
+    needed = math.prod(len(v.states) for v in variables) * len(m.report_names())
+    if needed > len(m.probs):
+        missing = _first_missing((f"P( {x} | {' , '.join(c)} )" for c in _combinations(variables)
+                                  for x in m.report_names() if (x, *c) not in m.probs))
+        return [Problem(m.where, f"mmodel '{m.name}': the probability table is incomplete; it needs {needed} "
+                                 f"entries and has {len(m.probs)}; missing {missing}")]
+    for c in _combinations(variables):
         out += _constant_sum([m.probs[(x, *c)] for x in m.report_names()],
                              f"mmodel '{m.name}': P( . | {' , '.join(c)} ) sums to {{total:g}} over the reports "
                              f"{listing(m.report_names())}; expected 1")
@@ -267,16 +284,16 @@ def _priors_complete(t: Task, grouping: Grouping) -> list[Problem]:
 
 def _conditional_complete(t: Task, variable: Variable, parents: Sequence[Variable]) -> list[Problem]:
     """One entry per state and combination of parent states; each column sums to 1."""
-    combos = _combinations(parents)
-    first = next(e for k, e in t.conditional_priors.items() if k[0] in variable.states)
-    missing = [f"P( {z} | {' , '.join(c)} )" for c in combos for z in variable.states
-               if (z, *c) not in t.conditional_priors]
-    if missing:
-        return [Problem(first.where, f"task '{t.name}': the conditional priors of variable '{variable.name}' "
-                                     f"given {listing(p.name for p in parents)} are incomplete; missing "
-                                     f"{listing(missing, 40)}")]
+    given = [e for k, e in t.conditional_priors.items() if k[0] in variable.states]
+    needed = math.prod(len(p.states) for p in parents) * len(variable.states)
+    if needed > len(given):
+        missing = _first_missing((f"P( {z} | {' , '.join(c)} )" for c in _combinations(parents)
+                                  for z in variable.states if (z, *c) not in t.conditional_priors))
+        return [Problem(given[0].where, f"task '{t.name}': the conditional priors of variable '{variable.name}' "
+                                        f"given {listing(p.name for p in parents)} are incomplete; they need "
+                                        f"{needed} entries and have {len(given)}; missing {missing}")]
     out: list[Problem] = []
-    for c in combos:
+    for c in _combinations(parents):
         out += _constant_sum([t.conditional_priors[(z, *c)] for z in variable.states],
                              f"task '{t.name}': P( {variable.name} | {' , '.join(c)} ) sums to {{total:g}}; "
                              "expected 1")

@@ -50,6 +50,9 @@ from .limits import check_size
 from .sensing import SensingProblem, Semantics, Valuation, check_semantics
 from .values import PROBABILITY_TOLERANCE, CostRule
 
+#: World variables one dense posterior holds at most (numpy's einsum takes 52 axes).
+MAX_VARIABLES = 48
+
 
 @dataclass(frozen=True)
 class Testimony:
@@ -238,6 +241,7 @@ def posterior(problem: NetworkProblem) -> np.ndarray:
     """P(Z | e): the joint belief over the world variables given the findings, axes in ``world`` order."""
     axes = _axes(problem)
     shape = [len(v.states) for v in problem.world]
+    check_size("the joint belief over the world variables", list(axes), len(axes), MAX_VARIABLES, "variables")
     check_size("the joint belief over the world variables", list(axes), math.prod(shape))
     operands: list = []
     for v in problem.world:
@@ -262,6 +266,8 @@ def utility_table(problem: NetworkProblem, variables: Sequence[str] | None = Non
     """U(a, Z) = sum_v U_v(a, z_v) over ``variables`` (default all), shape (p, *world cards)."""
     axes = _axes(problem)
     cards = [len(v.states) for v in problem.world]
+    check_size("the utility over the world variables", ["actuator actions", *axes],
+               len(problem.actions) * math.prod(cards))
     total = np.zeros((len(problem.actions), *cards))
     for name in (axes if variables is None else variables):
         shape = [len(problem.actions)] + [1] * len(cards)

@@ -50,7 +50,7 @@ def test_a_missing_parent_combination_is_named_at_the_variables_first_entry(tmp_
     found = problems(tmp_path, "night_door.desc", '        P( door_closed | is_day ) = "0.25"\n', "")
     row = line_of("night_door.desc", "P( door_open | is_night )")
     assert found == [f"night_door.desc:{row}:38: task 'night_door': the conditional priors of variable 'door' given "
-                     "time are incomplete; missing P( door_closed | is_day )"]
+                     "time are incomplete; they need 4 entries and have 3; missing P( door_closed | is_day )"]
 
 
 def test_a_conditional_column_must_sum_to_one(tmp_path):
@@ -130,7 +130,7 @@ def test_a_table_over_two_variables_needs_one_state_of_each_in_order(tmp_path):
 
 def test_a_missing_entry_of_a_table_over_two_variables_is_named(tmp_path):
     found = problems(tmp_path, "modules.desc", '        P( up | door_closed , pos_wrong ) = "0.5"\n', "")
-    assert any("mmodel 'beta_est_linestriper': the probability table is incomplete; missing "
+    assert any("mmodel 'beta_est_linestriper': the probability table is incomplete; it needs 8 entries and has 7; missing "
                "P( up | door_closed , pos_wrong )" in p for p in found)
 
 
@@ -205,3 +205,69 @@ def test_a_conditional_prior_read_from_the_state_is_checked_when_evaluated(tmp_p
     row = line_of("night_door.desc", "P( door_open | is_night )")
     assert str(caught.value).replace(f"{tmp_path}/", "") == (f"night_door.desc:{row}:38: task 'night_door': P( door | is_night ) sums to 1.3 "
                                  "at level=0.5; expected 1")
+
+
+def test_a_variable_with_thirty_parents_and_few_entries_is_refused_at_once(tmp_path):
+    import time
+
+    states = " ".join(f"p{i}_a p{i}_b" for i in range(30))
+    parents = "\n".join(f"        p{i} {{ p{i}_a p{i}_b }}" for i in range(30))
+    roots = "\n".join(f'        P( p{i}_a ) = "0.5"\n        P( p{i}_b ) = "0.5"' for i in range(30))
+    given = " , ".join(f"p{i}_a" for i in range(30))
+    text = f"""%aa go stay
+%ws {states} x_yes x_no
+%r seen unseen
+%%
+task "t" {{
+    modules {{ m }}
+    actuator_actions {{ go stay }}
+    world_states {{ {states} x_yes x_no }}
+    variables {{
+{parents}
+        x {{ x_yes x_no }}
+    }}
+    delta = "1"
+    utilities {{
+        U( go , x_yes ) = "1"
+        U( go , x_no ) = "0"
+        U( stay , x_yes ) = "0"
+        U( stay , x_no ) = "0"
+    }}
+    priors {{
+{roots}
+        P( x_yes | {given} ) = "0.5"
+        P( x_no | {given} ) = "0.5"
+    }}
+}}
+mmodel "m" {{
+    reports {{ seen unseen }}
+    world_states {{ x_yes x_no }}
+    probs {{
+        P( seen | x_yes ) = "1"
+        P( unseen | x_yes ) = "0"
+        P( seen | x_no ) = "0"
+        P( unseen | x_no ) = "1"
+    }}
+}}
+"""
+    (tmp_path / "t.desc").write_text(text)
+    started = time.monotonic()
+    with pytest.raises(DescriptionError, match=r"the conditional priors of variable 'x' given p0, p1, .* are "
+                                               r"incomplete; they need 2147483648 entries and have 2; missing "
+                                               r"P\( x_yes \| p0_a , .* p29_b \), .*, \.\.\.$") as caught:
+        load([tmp_path / "t.desc"])
+    assert len(str(caught.value)) < 1000
+    assert time.monotonic() - started < 10
+
+
+def test_findings_impossible_together_are_refused_naming_the_reports():
+    import numpy as np
+
+    from sensorplan.influence.world_network import Finding
+
+    never = Finding("pinger_sonars: never", ("door",), np.zeros(2))
+    with pytest.raises(DescriptionError, match="^report: the reports taken in are impossible together"):
+        compile_task(load_library("night_door"), "night_door", State(findings=(never,)))
+    with pytest.raises(DescriptionError, match="^report: the finding 'pinger_sonars: never' does not fit"):
+        compile_task(load_library("night_door"), "night_door",
+                     State(findings=(Finding("pinger_sonars: never", ("door",), np.zeros(3)),)))
