@@ -2,7 +2,8 @@
 
 Influence diagrams whose chance part is a pgmpy Bayesian network; the paper's value
 functions (EU, Bayes decision rule, EVSI, EVPI, the investment ratios); the myopic
-sensor-planning problem in two evaluation semantics; decision trees as networkx
+sensor-planning problem in two evaluation semantics, for independent world variables
+and for a Bayesian network of them, with a numpy and a pgmpy engine; decision trees as networkx
 graphs with folding back, export and drawing.  Knows nothing of files, robots or
 time.
 """
@@ -28,14 +29,19 @@ _WHERE = {
     "fold_back": "trees", "myopic_tree": "trees", "new_tree": "trees", "optimal_path": "trees",
     "propagate_costs": "trees",
     "TooLarge": "limits",
+    "Engine": "engines", "value_all": "engines",
+    "Finding": "world_network", "NetworkProblem": "world_network", "Testimony": "world_network",
+    "network_valuation": "world_network",
+    "pgmpy_valuation": "pgmpy_engine",
 }
 
 __all__ = [
-    "Assessment", "ChanceNetwork", "ChanceVariable", "DEFAULT_SEMANTICS", "Decision", "InfluenceDiagram",
-    "SEMANTICS", "SensingProblem", "SensoryAction", "Solution", "StateVariable", "TooLarge", "UtilityTable",
-    "action_values", "add_chance", "add_decision", "add_terminal", "assess", "assess_all", "decision_tree",
-    "diagram_evpi", "diagram_evsi", "evpi", "fold_back", "meu", "myopic_tree", "new_tree", "optimal_path",
-    "propagate_costs", "solve", "to_influence_diagram", "uninformed", "valuation", "value_of_observing",
+    "Assessment", "ChanceNetwork", "ChanceVariable", "DEFAULT_SEMANTICS", "Decision", "Engine", "Finding",
+    "InfluenceDiagram", "NetworkProblem", "SEMANTICS", "SensingProblem", "SensoryAction", "Solution",
+    "StateVariable", "Testimony", "TooLarge", "UtilityTable", "action_values", "add_chance", "add_decision",
+    "add_terminal", "assess", "assess_all", "decision_tree", "diagram_evpi", "diagram_evsi", "evpi", "fold_back",
+    "meu", "myopic_tree", "network_valuation", "new_tree", "optimal_path", "pgmpy_valuation", "propagate_costs",
+    "solve", "to_influence_diagram", "uninformed", "valuation", "value_all", "value_of_observing",
 ]
 
 
@@ -58,6 +64,9 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:
     from .diagram import Decision, InfluenceDiagram, UtilityTable
+    from .engines import Engine, value_all
+    from .pgmpy_engine import pgmpy_valuation
+    from .world_network import Finding, NetworkProblem, Testimony, network_valuation
     from .information import diagram_evpi, diagram_evsi, value_of_observing
     from .limits import TooLarge
     from .chance import ChanceVariable

@@ -76,7 +76,19 @@ def _network(problem: Problem) -> NetworkProblem:
 
 def value_all(problem: Problem, semantics: Semantics = sensing.DEFAULT_SEMANTICS, engine: Engine = Engine.AUTO,
               batches: Batches | None = None) -> tuple[Valuation, Engine]:
-    """Every sensory action of ``problem`` valued (EVSI, costs), and the engine that did it."""
+    """Every sensory action of ``problem`` valued (EVSI, costs), and the engine that did it.
+
+    Examples
+    --------
+    The Godfather's informants (sec. 2.6) through pgmpy, and by structure:
+
+    >>> from sensorplan.influence import examples
+    >>> v, used = value_all(examples.godfather_problem(), "paper", Engine.PGMPY)
+    >>> used.value, v.evsi.round(6).tolist()
+    ('pgmpy', [39.2, 27.16])
+    >>> value_all(examples.godfather_problem())[1].value
+    'fast'
+    """
     used = resolve(engine, problem)
     if used is Engine.PGMPY:
         from .pgmpy_engine import pgmpy_valuation

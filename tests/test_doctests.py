@@ -30,7 +30,8 @@ ENTRY_POINTS = [
     "influence.trees.myopic_tree", "planner.grants.grant_round", "planner.voi.value_of_information",
     "planner.sweep.sweep", "planner.control.TaskControl", "planner.conformance.check_module",
     "sim.door.door_episode", "sim.door.run_door", "sim.door.table72", "sim.worlds.open_world",
-    "planner.sensitivity.one_way", "influence.sensing.together_evsi",
+    "planner.sensitivity.one_way", "influence.sensing.together_evsi", "descriptions.compile.take_report",
+    "influence.world_network.network_valuation", "influence.engines.value_all",
 ]
 
 
