@@ -18,6 +18,10 @@ Three tables, medians of repeated runs:
    Python's own ``ast``.
 3. door episodes: wall time of a door episode, in the model world and in the
    pybullet world, against the simulated time it covers.
+
+and more sections (``--section NAME``): start-up, hostile sizes, the general
+solver, the lookahead, pomdp_py, and the planning cycle on a task whose variables
+form a network, with either engine (``network``).
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests"))
 
-from generate import generate  # noqa: E402
+from generate import generate, generate_network  # noqa: E402
 
 from sensorplan.descriptions.compile import State, compile_task  # noqa: E402
 from sensorplan.descriptions.loader import load, load_library  # noqa: E402
@@ -344,11 +348,49 @@ def pomdp_peer(repeat: int) -> None:
                   f"{per_decision:.2f} s per decision")
 
 
+def network_cycle(repeat: int) -> None:
+    """The planning cycle on a task whose variables form a network, by each engine, beside the paper's structure."""
+    from sensorplan.influence.engines import Engine
+    from sensorplan.planner.grants import grant_round
+
+    print("\n9. planning cycle on a network (median per cycle, state change to decided grants; ratios to the "
+          "fast engine on the paper's structure)")
+    header = (f"{'m':>5} {'paper, fast':>12} {'network, fast':>14} {'ratio':>7} {'network, pgmpy':>15} "
+              f"{'ratio':>7} {'pgmpy/fast':>10}")
+    print(header)
+    print("-" * len(header))
+    for m in (10, 100):
+        with tempfile.TemporaryDirectory() as folder:
+            paper = load(generate(Path(folder), m, 2, 2))
+        with tempfile.TemporaryDirectory() as folder:
+            network = load(generate_network(Path(folder), m))
+        requests = [Request(f"m{i}", {"s0": 1.0 + i % 5}) for i in range(m)]
+        modules = {r.label(): r.model for r in requests}
+        level = iter(np.linspace(0.0, 0.9, 10_000_000))
+
+        def cycle(d, engine):
+            c = compile_task(d, "t", State({"level": float(next(level))}), requests)
+            return grant_round(c, TOKENS, modules, engine=engine)
+
+        a = [e.evsi for e in cycle(network, Engine.FAST)]
+        b = [e.evsi for e in cycle(network, Engine.PGMPY)]
+        assert not isinstance(compile_task(network, "t", State({"level": 0.1})).problem,
+                              type(compile_task(paper, "t", State({"level": 0.1})).problem))
+        inner = max(1, 200 // m)
+        t_paper = median_time(lambda: cycle(paper, Engine.FAST), repeat, inner)
+        t_fast = median_time(lambda: cycle(network, Engine.FAST), repeat, inner)
+        t_pgmpy = median_time(lambda: cycle(network, Engine.PGMPY), max(1, repeat // 3), 1)
+        assert len(a) == len(b) == m
+        print(f"{m:>5} {t_paper * 1e3:>10.2f}ms {t_fast * 1e3:>12.2f}ms {t_fast / t_paper:>6.1f}x "
+              f"{t_pgmpy * 1e3:>13.1f}ms {t_pgmpy / t_paper:>6.0f}x {t_pgmpy / t_fast:>9.0f}x", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings per median")
     parser.add_argument("--quick", action="store_true", help="m up to 100 only")
-    sections = {"cycle": lambda r: planning_cycle(r, args.quick), "descriptions": descriptions,
+    sections = {"cycle": lambda r: planning_cycle(r, args.quick), "network": network_cycle,
+                "descriptions": descriptions,
                 "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver,
                 "lookahead": lookahead, "pomdp": pomdp_peer}
     parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
