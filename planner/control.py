@@ -32,6 +32,7 @@ from .clock import Clock
 from .grants import Decision, Evaluation, GrantReason, GrantRule, grant_round
 from .log import EventLog
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
+from .perturb import Setting, applied
 from .progress import ProgressWatch
 from .protocol import Fault, Violation, report_violation, request_violation
 
@@ -67,6 +68,9 @@ class PlannerConfig:
     engine
         What computes the values: ``fast`` numpy, ``pgmpy``'s inference, or ``auto``
         (fast for the paper's structure, pgmpy for a network of world variables).
+    settings
+        Numbers of the task set to given values in every cycle (:mod:`sensorplan.planner.perturb`),
+        for studies of how the outcome depends on them.
     deadline_factor, deadline_slack
         A grant's deadline is its start plus ``deadline_factor`` times the time asked
         for plus ``deadline_slack`` seconds; a module silent past it loses its tokens.
@@ -79,6 +83,7 @@ class PlannerConfig:
     epsilon: float = 0.5
     grant_rule: GrantRule = GrantRule.MYOPIC
     engine: Engine = Engine.AUTO
+    settings: tuple[Setting, ...] = ()
     deadline_factor: float = 3.0
     deadline_slack: float = 10.0
 
@@ -209,7 +214,10 @@ class TaskControl:
         return State(dict(self.world.variables()), dict(self.beliefs), tuple(self.findings))
 
     def compile(self, requests: Sequence[Request] = ()) -> Compiled:
-        return self.compiler.compile(self.state(), requests)
+        compiled = self.compiler.compile(self.state(), requests)
+        if self.config.settings:
+            compiled = applied(self.d, self.task.name, compiled, self.config.settings, frozenset(self.beliefs))
+        return compiled
 
     # -- the protocol ------------------------------------------------------------------
     def _fault(self, module: object, violation: Violation) -> None:

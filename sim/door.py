@@ -75,6 +75,8 @@ class Episode:
     tec_path: list[tuple[str, str]]
     exit: str
     log: EventLog = field(repr=False)
+    #: How far the robot truly was from where it believed, at the end (metres; the experimenter's view).
+    final_error: float = float("nan")
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -86,6 +88,7 @@ class Episode:
             "actuator_action": self.result.actuator_action,
             "action_values": self.result.action_values,
             "sensing_time": self.result.sensing_time,
+            "final_error": self.final_error,
             "end": self.result.end,
             "tec": [{"state": s, "event": e} for s, e in self.tec_path] + [{"state": self.exit}],
         }
@@ -101,13 +104,15 @@ async def door_episode(
     descriptions: Descriptions | None = None,
     config: PlannerConfig = PlannerConfig(),
     at_end: Callable[[Any, Sequence[Any]], None] | None = None,
+    shared: bool = False,
 ) -> Episode:
     """One drive from room A to room B through a door at ``beta`` degrees.
 
     ``world`` is ``model`` or ``sim`` (:data:`~sensorplan.sim.worlds.WORLDS`);
     ``uncertainty`` is the robot's positional uncertainty on arrival, in metres.
     ``at_end`` is called with the world and its modules when the task is over,
-    before the world is closed (for pictures of the pybullet scene).
+    before the world is closed (for pictures of the pybullet scene).  ``shared``
+    builds the pybullet scene on the process's one connection (a study's worker).
 
     Examples
     --------
@@ -120,7 +125,7 @@ async def door_episode(
     log = log or EventLog()
     descriptions = descriptions or load_library("door")
     outcome: dict[str, TaskResult] = {}
-    truth = open_world(world, beta, uncertainty, seed)
+    truth = open_world(world, beta, uncertainty, seed, shared)
     modules = truth.modules()
 
     async def go_to_door() -> str:
@@ -140,9 +145,10 @@ async def door_episode(
         exit_state = await machine.run(clock, log)
         if at_end is not None:
             at_end(truth, modules)
+        final_error = truth.position_error()
     finally:
         truth.close()
-    return Episode(beta, uncertainty, world, outcome["result"], machine.path, exit_state, log)
+    return Episode(beta, uncertainty, world, outcome["result"], machine.path, exit_state, log, final_error)
 
 
 def run_door(beta: float, uncertainty: float, world: str = "model", seed: int = 0,

@@ -97,6 +97,10 @@ class ModelWorld:
         robot = ModelRobot(self)
         return [ModelFinder(robot), ModelBetaEstimator(robot), ModelPinger(robot)]
 
+    def position_error(self) -> float:
+        """The true position error, for the experimenter (never for a module)."""
+        return self.true_error
+
     def close(self) -> None:
         """Nothing to release."""
 

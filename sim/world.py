@@ -100,6 +100,17 @@ COLOURS = {"wall": [0.78, 0.78, 0.72, 1.0], "post": [0.35, 0.38, 0.45, 1.0], "do
            "floor": [0.55, 0.60, 0.50, 1.0], "robot": [0.85, 0.55, 0.20, 1.0]}
 
 
+#: This process's one DIRECT connection for shared scenes (a study's worker), made on first use.
+_CONNECTION: list[int] = []
+
+
+def _process_connection() -> int:
+    """The process's pybullet DIRECT connection, connected again if it was lost."""
+    if not _CONNECTION or not pb.isConnected(_CONNECTION[0]):
+        _CONNECTION[:] = [pb.connect(pb.DIRECT)]
+    return _CONNECTION[0]
+
+
 def _quaternion(theta: float) -> list[float]:
     return [0.0, 0.0, math.sin(theta / 2), math.cos(theta / 2)]
 
@@ -119,6 +130,8 @@ class World:
     doorway: DoorwaySpec = DoorwaySpec()
     robot: RobotSpec = RobotSpec()
     gui: bool = False
+    #: Build the scene on the process's one DIRECT connection (kept open) instead of a new one.
+    shared: bool = False
     step: float = 0.05                           # metres per motion step
     client: int = field(init=False)
     pending_fix: tuple | None = field(init=False, default=None)
@@ -127,7 +140,11 @@ class World:
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
-        self.client = pb.connect(pb.GUI if self.gui else pb.DIRECT)
+        if self.shared and not self.gui:
+            self.client = _process_connection()
+            pb.resetSimulation(physicsClientId=self.client)
+        else:
+            self.client = pb.connect(pb.GUI if self.gui else pb.DIRECT)
         _keep_interrupts()
         self._build()
         cov = np.zeros((3, 3)) if self.start_cov is None else np.asarray(self.start_cov, dtype=float)
@@ -280,7 +297,7 @@ class World:
             self.pending_fix = None
 
     @classmethod
-    def at_door(cls, beta: float, uncertainty: float, seed: int = 0) -> "World":
+    def at_door(cls, beta: float, uncertainty: float, seed: int = 0, shared: bool = False) -> "World":
         """The robot arrived at the door with ``uncertainty`` metres, its true pose drawn from it.
 
         As in C.5 the uncertainty bounds the error: it is ``UNCERTAINTY_SIGMAS``
@@ -288,7 +305,7 @@ class World:
         """
         axis = uncertainty / UNCERTAINTY_SIGMAS
         return cls(beta=beta, start=ARRIVAL, seed=seed,
-                   start_cov=np.diag([axis ** 2, axis ** 2, HEADING_SIGMA ** 2]))
+                   start_cov=np.diag([axis ** 2, axis ** 2, HEADING_SIGMA ** 2]), shared=shared)
 
     def arrive(self, uncertainty: float) -> None:
         """The robot is at the door: it arrived with the start covariance, its true pose drawn from it."""
@@ -300,7 +317,13 @@ class World:
 
         return modules(Robot(self))
 
+    def position_error(self) -> float:
+        """How far the true position is from the believed one, metres (for the experimenter)."""
+        return float(np.hypot(*(self.pose[:2] - self.belief.mean[:2])))
+
     def close(self) -> None:
+        if self.shared:
+            return  # the process's connection stays for the next scene
         if self.client is not None and pb.isConnected(self.client):
             pb.disconnect(self.client)
 

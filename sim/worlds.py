@@ -34,9 +34,15 @@ class DoorWorld(Protocol):
     def close(self) -> None:
         """Release what the world holds (a pybullet connection)."""
 
+    def position_error(self) -> float:
+        """The experimenter's view, never a module's: how far the robot truly is from where it believes, metres."""
 
-def open_world(world: str, beta: float, uncertainty: float, seed: int = 0) -> DoorWorld:
+
+def open_world(world: str, beta: float, uncertainty: float, seed: int = 0, shared: bool = False) -> DoorWorld:
     """The world named ``world`` with a door at ``beta`` degrees, for a robot arriving with ``uncertainty`` m.
+
+    ``shared``: the pybullet world keeps one DIRECT connection for the whole process
+    and rebuilds its scene on it, as a study's worker does episode after episode.
 
     Examples
     --------
@@ -53,5 +59,5 @@ def open_world(world: str, beta: float, uncertainty: float, seed: int = 0) -> Do
     if world == "sim":
         from .world import World
 
-        return World.at_door(beta, uncertainty, seed)
+        return World.at_door(beta, uncertainty, seed, shared)
     raise ValueError(f"world {world!r}: expected one of {', '.join(WORLDS)}")

@@ -1,0 +1,87 @@
+"""One batch of a study's episodes, as a worker runs it, and the row each gives.
+
+A worker loads the description files once per process, checks that it read the
+same files as the client (by their digest), and runs its episodes on the
+simulated clock.  In the pybullet world every episode builds its scene on the
+process's one DIRECT connection.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from sensorplan.descriptions.loader import Descriptions, library_files, load, load_library
+from sensorplan.planner.control import PlannerConfig
+
+from ..door import door_episode
+from ..facts import door_closed
+from .design import EpisodeSpec
+
+#: The columns every row has, in order, before one column per perturbed parameter.
+COLUMNS = ("beta", "uncertainty", "seed", "actions", "actuator_action", "right", "sensing_time", "wall_time",
+           "final_error")
+
+
+@dataclass(frozen=True)
+class Files:
+    """The description files a study reads (none: the shipped door library), whether to trust them, their digest."""
+
+    paths: tuple[str, ...]
+    trust: bool
+    digest: str
+
+    @classmethod
+    def of(cls, paths: Sequence[str], trust: bool) -> "Files":
+        chosen = [str(Path(p).resolve()) for p in paths]
+        return cls(tuple(chosen), trust, files_digest(chosen or [str(p) for p in library_files("door")]))
+
+
+def files_digest(paths: Sequence[str]) -> str:
+    """A hash of the files' bytes, in order."""
+    h = hashlib.sha256()
+    for p in paths:
+        data = Path(p).read_bytes()
+        h.update(len(data).to_bytes(8, "big"))
+        h.update(data)
+    return h.hexdigest()
+
+
+@lru_cache(maxsize=4)
+def _descriptions(files: Files) -> Descriptions:
+    """The files as this process reads them, loaded once; refused if they are not the client's."""
+    if not files.paths:
+        return load_library("door")
+    digest = files_digest(files.paths)
+    if digest != files.digest:
+        raise RuntimeError(f"this worker reads other description files than the study's (at {files.paths[0]}, "
+                           "...): a cluster's workers must see the same files at the same paths")
+    return load(files.paths, trust=files.trust)
+
+
+def run_episode(spec: EpisodeSpec, world: str, descriptions: Descriptions) -> dict:
+    """The row of one episode (see :data:`COLUMNS`), its settings' values under their names."""
+    started = time.perf_counter()
+    episode = asyncio.run(door_episode(spec.beta, spec.uncertainty, world, spec.seed, descriptions=descriptions,
+                                       config=PlannerConfig(settings=spec.settings), shared=True))
+    result = episode.result
+    row = {
+        "beta": spec.beta, "uncertainty": spec.uncertainty, "seed": spec.seed,
+        "actions": ",".join(result.actions), "actuator_action": result.actuator_action,
+        "right": result.actuator_action == ("abort" if door_closed(spec.beta) else "go"),
+        "sensing_time": float(result.sensing_time), "wall_time": time.perf_counter() - started,
+        "final_error": float(episode.final_error),
+    }
+    row.update({s.name: s.value for s in spec.settings})
+    return row
+
+
+def run_batch(specs: Sequence[EpisodeSpec], world: str, files: Files) -> list[dict]:
+    """Every episode of ``specs``, in order: the task a worker is given."""
+    descriptions = _descriptions(files)
+    return [run_episode(spec, world, descriptions) for spec in specs]
