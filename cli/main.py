@@ -29,6 +29,7 @@ from . import (
     export_command,
     lookahead_command,
     sensitivity_command,
+    study_command,
     sweep_command,
     table72_command,
     tree_command,
@@ -67,6 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     tree_command.register(commands)
     export_command.register(commands)
     examples_command.register(commands)
+    study_command.register(commands)
     return parser
 
 

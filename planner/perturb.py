@@ -58,19 +58,21 @@ def _all_parameters(descriptions: Descriptions, task_name: str, state: State) ->
     return parameters(descriptions, task_name, compile_task(descriptions, task_name, state, requests))
 
 
-def settable(descriptions: Descriptions, task_name: str, state: State) -> dict[str, tuple[float, float]]:
-    """Every name a setting may take in ``task_name``, with the range its values must lie in."""
-    out = {canonical(p.name): (p.low, p.high) for p in _all_parameters(descriptions, task_name, state)
+def settable(descriptions: Descriptions, task_name: str, state: State) -> dict[str, tuple[str, float, float]]:
+    """Every name a setting may take in ``task_name`` (canonical spelling): its display name and the range
+    its values must lie in."""
+    out = {canonical(p.name): (p.name, p.low, p.high) for p in _all_parameters(descriptions, task_name, state)
            if p.kind is not Kind.COST}
-    out.update({canonical(f"cost({s})"): (0.0, math.inf) for s in descriptions.sensors})
-    out[canonical("delta")] = (0.0, math.inf)
+    out.update({canonical(f"cost({s})"): (f"cost({s})", 0.0, math.inf) for s in descriptions.sensors})
+    out["delta"] = ("delta", 0.0, math.inf)
     return out
 
 
 def check_settings(descriptions: Descriptions, task_name: str, state: State, names: Sequence[str],
                    ranges: Sequence[tuple[float, float]]) -> list[str]:
-    """The names in their canonical spelling, each checked to be a number of the task and its range inside
-    the number's domain; a mistake is a :class:`DescriptionError` on the task, with the nearest name."""
+    """The names as the sensitivity command spells them, each checked to be a number of the task and its
+    range inside the number's domain; a mistake is a :class:`DescriptionError` on the task, with the
+    nearest name."""
     known = settable(descriptions, task_name, state)
     out = []
     for name, (low, high) in zip(names, ranges):
@@ -78,14 +80,14 @@ def check_settings(descriptions: Descriptions, task_name: str, state: State, nam
         if key not in known:
             close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
             raise DescriptionError.at(Given.TASK, f"{shown(name)} is not a number of task '{task_name}'"
-                                                  + (f"; did you mean {close[0]}?" if close else
-                                                     f" (for example {listing(sorted(known)[:6])})"))
-        lo, hi = known[key]
+                                                  + (f"; did you mean {known[close[0]][0]}?" if close else
+                                                     f" (for example {listing(sorted(v[0] for v in known.values())[:6])})"))
+        display, lo, hi = known[key]
         positive = key == "delta" or _is_cost(key)  # Delta and a cost factor must stay > 0
         if not lo <= low <= high <= hi or (positive and low <= 0):
             raise DescriptionError.at(Given.TASK, f"{name}={low:g}:{high:g} leaves the number's domain "
                                                   f"({'(0' if positive else f'[{lo:g}'}, {hi:g}])")
-        out.append(key)
+        out.append(display)
     return out
 
 

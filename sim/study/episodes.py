@@ -52,6 +52,10 @@ def files_digest(paths: Sequence[str]) -> str:
     return h.hexdigest()
 
 
+class WorkerFiles(RuntimeError):
+    """A worker read other description files than the client."""
+
+
 @lru_cache(maxsize=4)
 def _descriptions(files: Files) -> Descriptions:
     """The files as this process reads them, loaded once; refused if they are not the client's."""
@@ -59,8 +63,8 @@ def _descriptions(files: Files) -> Descriptions:
         return load_library("door")
     digest = files_digest(files.paths)
     if digest != files.digest:
-        raise RuntimeError(f"this worker reads other description files than the study's (at {files.paths[0]}, "
-                           "...): a cluster's workers must see the same files at the same paths")
+        raise WorkerFiles(f"a worker reads other description files than the study's (at {files.paths[0]}, "
+                          "...): a cluster's workers must see the same files at the same paths")
     return load(files.paths, trust=files.trust)
 
 

@@ -1,0 +1,165 @@
+"""Running a study's pending episodes on Dask distributed, keeping every finished one.
+
+By default a ``LocalCluster`` of ``workers`` processes, one thread each (pybullet
+keeps one DIRECT connection per process); or an existing cluster at a scheduler's
+address.  Results are written as they come, in chunks, so that a kill loses at
+most the last :data:`FLUSH_SECONDS` of finished episodes, and Ctrl-C (or SIGTERM)
+writes what is finished before it stops.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import signal
+import sys
+import time
+from collections.abc import Callable, Sequence
+from contextlib import contextmanager
+from typing import TextIO
+
+from .design import EpisodeSpec
+from .episodes import Files, run_batch
+from .store import ResultStore
+
+#: Finished rows are written at least this often (seconds), and whenever this many are waiting.
+FLUSH_SECONDS = 1.0
+FLUSH_ROWS = 256
+
+
+class Progress:
+    """Episodes done out of the total, the rate and the time left, on a stream (stderr).
+
+    On a terminal one line is rewritten; elsewhere a line is printed every few seconds.
+    """
+
+    def __init__(self, total: int, done: int, stream: TextIO | None = None, every: float = 5.0) -> None:
+        self.total, self.done, self.start_done = total, done, done
+        self.stream = stream if stream is not None else sys.stderr
+        self.started = time.monotonic()
+        self.every = every
+        self.shown = 0.0
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+
+    def line(self) -> str:
+        elapsed = max(time.monotonic() - self.started, 1e-9)
+        rate = (self.done - self.start_done) / elapsed
+        left = (self.total - self.done) / rate if rate > 0 else math.inf
+        width = 24
+        filled = int(width * self.done / self.total) if self.total else width
+        eta = f"{left:.0f} s left" if math.isfinite(left) else "time left unknown"
+        return f"study [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} episodes, {rate:.1f}/s, {eta}"
+
+    def advance(self, n: int) -> None:
+        self.done += n
+        now = time.monotonic()
+        if self.tty:
+            if now - self.shown >= 0.1 or self.done == self.total:
+                self.stream.write("\r" + self.line())
+                self.stream.flush()
+                self.shown = now
+        elif now - self.shown >= self.every or self.done == self.total:
+            self.stream.write(self.line() + "\n")
+            self.stream.flush()
+            self.shown = now
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def batches(pending: Sequence[EpisodeSpec], workers: int) -> list[list[EpisodeSpec]]:
+    """The pending episodes cut into tasks: about eight per worker, at most 32 episodes each."""
+    size = max(1, min(32, math.ceil(len(pending) / max(1, 8 * workers))))
+    return [list(pending[i:i + size]) for i in range(0, len(pending), size)]
+
+
+@contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt while the study runs, so that a kill by a job system writes what is done."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextmanager
+def dask_client(workers: int | None, scheduler: str | None):
+    """A client of a new LocalCluster with ``workers`` processes, or of the cluster at ``scheduler``."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        client = Client(scheduler, timeout="10s")
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def run_pending(pending: Sequence[EpisodeSpec], world: str, files: Files, store: ResultStore, client,
+                progress: Progress | None = None, on_rows: Callable[[list[dict]], None] | None = None) -> int:
+    """Run ``pending`` on ``client``'s cluster, writing rows to ``store`` as they come; returns how many ran.
+
+    On KeyboardInterrupt (Ctrl-C, or SIGTERM) the finished rows are written, the
+    rest cancelled, and the interrupt raised again.
+    """
+    from dask.distributed import as_completed
+
+    n_workers = max(1, len(client.scheduler_info().get("workers", {})) or 1)
+    tasks = batches(pending, n_workers)
+    buffer: list[dict] = []
+    written = 0
+    last = time.monotonic()
+
+    def flush() -> None:
+        nonlocal written, last
+        store.append(buffer)
+        if on_rows is not None:
+            on_rows(list(buffer))
+        written += len(buffer)
+        buffer.clear()
+        last = time.monotonic()
+
+    futures = client.map(run_batch, tasks, world=world, files=files, pure=False)
+    taken: set[str] = set()
+    with _terminate_as_interrupt():
+        try:
+            for future in as_completed(futures):
+                rows = future.result()
+                taken.add(future.key)
+                buffer.extend(rows)
+                if progress is not None:
+                    progress.advance(len(rows))
+                if len(buffer) >= FLUSH_ROWS or time.monotonic() - last >= FLUSH_SECONDS:
+                    flush()
+            flush()
+        except KeyboardInterrupt:
+            # Every batch that finished is kept, whether or not its result was taken yet.
+            for future in futures:
+                if future.key not in taken and future.status == "finished":
+                    buffer.extend(future.result())
+            flush()
+            client.cancel(futures)
+            raise
+        finally:
+            if progress is not None:
+                progress.close()
+    return written

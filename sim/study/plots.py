@@ -1,0 +1,45 @@
+"""Pictures of a study: the right-action rate over beta x uncertainty, and the Sobol' indices."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .design import StudyDesign
+from .summary import Cell, Indices
+
+
+def draw(cells: Sequence[Cell], design: StudyDesign, path: str, indices: Sequence[Indices] = ()) -> None:
+    """A PNG: the heatmap of the right-action rate, and beside it the indices when there are any."""
+    from matplotlib.figure import Figure
+
+    panels = 1 + len(indices)
+    fig = Figure(figsize=(6.0 + 4.5 * len(indices), 4.8))
+    ax = fig.add_subplot(1, panels, 1)
+    rates = np.array([[c.rate for c in cells if c.beta == b and c.uncertainty == u][0]
+                      for u in design.uncertainties for b in design.betas]).reshape(
+        len(design.uncertainties), len(design.betas))
+    image = ax.imshow(rates, origin="lower", aspect="auto", vmin=0.0, vmax=1.0, cmap="RdYlGn")
+    ax.set_xticks(range(len(design.betas)), [f"{b:g}" for b in design.betas])
+    ax.set_yticks(range(len(design.uncertainties)), [f"{u:g}" for u in design.uncertainties])
+    ax.set_xlabel("door angle beta [deg]")
+    ax.set_ylabel("positional uncertainty [m]")
+    ax.set_title(f"right actuator action, {design.world} world ({design.runs} runs per cell)")
+    if rates.size <= 150:
+        for i in range(rates.shape[0]):
+            for j in range(rates.shape[1]):
+                if np.isfinite(rates[i, j]):
+                    ax.text(j, i, f"{rates[i, j]:.2f}", ha="center", va="center", fontsize=7)
+    fig.colorbar(image, ax=ax, label="right-action rate")
+    for k, ind in enumerate(indices, start=2):
+        bx = fig.add_subplot(1, panels, k)
+        x = np.arange(len(ind.names))
+        bx.bar(x - 0.2, ind.first, 0.4, yerr=ind.first_conf, label="first order S1", capsize=3)
+        bx.bar(x + 0.2, ind.total, 0.4, yerr=ind.total_conf, label="total order ST", capsize=3)
+        bx.set_xticks(x, list(ind.names), rotation=20, ha="right", fontsize=7)
+        bx.set_ylim(0, max(1.0, max([*ind.total, *ind.first], default=0) * 1.15))
+        bx.set_title(f"Sobol' indices of the {ind.output.replace('_', ' ')}")
+        bx.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)

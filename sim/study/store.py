@@ -1,0 +1,101 @@
+"""A study's rows as a Parquet dataset (pyarrow) that a kill cannot spoil and a re-run resumes.
+
+The folder holds ``study.json`` (what the study is: its world, its files' digest,
+its perturbed parameters) and ``part-*.parquet`` files, each a chunk of rows
+written to a hidden temporary file and renamed into place, so that a reader sees a
+chunk whole or not at all.  pyarrow's dataset reader skips the hidden files.  An
+episode's key is computed from its row's inputs, so the rows carry no extra column
+and resuming skips exactly the episodes already kept.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import uuid
+from collections.abc import Sequence
+from pathlib import Path
+
+from .design import episode_key
+from .episodes import COLUMNS
+
+META = "study.json"
+
+
+class StudyMismatch(ValueError):
+    """The folder holds the rows of another study."""
+
+
+class ResultStore:
+    """The Parquet dataset of one study in ``folder``."""
+
+    def __init__(self, folder: str | Path, world: str, files_digest: str, parameters: Sequence[str]) -> None:
+        self.folder = Path(folder)
+        self.meta = {"world": world, "files": files_digest, "parameters": list(parameters)}
+
+    @property
+    def parameters(self) -> list[str]:
+        return self.meta["parameters"]
+
+    def open(self) -> None:
+        """Make the folder, or check that the study already in it is this one."""
+        self.folder.mkdir(exist_ok=True)
+        path = self.folder / META
+        if path.exists():
+            try:
+                found = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:
+                raise StudyMismatch(f"{path} cannot be read ({exc}); give a new folder") from None
+            if found != self.meta:
+                diff = [k for k in self.meta if found.get(k) != self.meta[k]]
+                raise StudyMismatch(f"{self.folder} holds another study (its {' and '.join(diff)} "
+                                    f"{'differs' if len(diff) == 1 else 'differ'}); give a new folder, or the same "
+                                    "world, files and --perturb names to resume it")
+            return
+        if any(self.folder.glob("part-*.parquet")):
+            raise StudyMismatch(f"{self.folder} holds rows without a {META}; give a new folder")
+        tmp = self.folder / f".{META}.{uuid.uuid4().hex}.tmp"
+        tmp.write_text(json.dumps(self.meta, indent=2), encoding="utf-8")
+        os.replace(tmp, path)
+
+    def schema(self):
+        import pyarrow as pa
+
+        types = {"beta": pa.float64(), "uncertainty": pa.float64(), "seed": pa.int64(), "actions": pa.string(),
+                 "actuator_action": pa.string(), "right": pa.bool_(), "sensing_time": pa.float64(),
+                 "wall_time": pa.float64(), "final_error": pa.float64()}
+        return pa.schema([(c, types[c]) for c in COLUMNS] + [(p, pa.float64()) for p in self.parameters])
+
+    def append(self, rows: Sequence[dict]) -> None:
+        """Write ``rows`` as one new part, atomically."""
+        if not rows:
+            return
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        schema = self.schema()
+        table = pa.Table.from_pylist(list(rows), schema=schema)
+        name = f"part-{uuid.uuid4().hex}.parquet"
+        tmp = self.folder / f".{name}.tmp"
+        pq.write_table(table, tmp)
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, self.folder / name)
+
+    def table(self):
+        """Every row kept, as one pyarrow table (empty when there are none)."""
+        import pyarrow as pa
+        import pyarrow.dataset as ds
+
+        parts = sorted(self.folder.glob("part-*.parquet"))
+        if not parts:
+            return self.schema().empty_table()
+        return pa.concat_tables([ds.dataset(str(p), format="parquet", schema=self.schema()).to_table()
+                                 for p in parts])
+
+    def keys(self) -> set[str]:
+        """The keys of the episodes kept."""
+        table = self.table()
+        columns = {c: table.column(c).to_pylist() for c in ("beta", "uncertainty", "seed", *self.parameters)}
+        return {episode_key(self.meta["world"], self.meta["files"], b, u, s, [columns[p][i] for p in self.parameters])
+                for i, (b, u, s) in enumerate(zip(columns["beta"], columns["uncertainty"], columns["seed"]))}
