@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
+from .quiet_pybullet import pb
 
 from .modules.finder import CELL, DoorPostMap
 from .sensors import LineStriper, SonarRing

@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
+from .quiet_pybullet import pb
 
 from .world import World
 

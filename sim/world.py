@@ -22,7 +22,7 @@ import threading
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet as pb
+from .quiet_pybullet import pb
 
 from .facts import DOOR_WIDTH
 

@@ -93,6 +93,21 @@ def _terminate_as_interrupt():
 
 
 @contextmanager
+def _workers_ignore_interrupts():
+    """Start processes with SIGINT ignored: Ctrl-C reaches the whole process group, and only the client
+    should act on it (it writes what is done, then closes the cluster)."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextmanager
 def dask_client(workers: int | None, scheduler: str | None):
     """A client of a new LocalCluster with ``workers`` processes, or of the cluster at ``scheduler``."""
     from dask.distributed import Client, LocalCluster
@@ -104,8 +119,9 @@ def dask_client(workers: int | None, scheduler: str | None):
         finally:
             client.close()
         return
-    cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+    with _workers_ignore_interrupts():
+        cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
     client = Client(cluster)
     try:
         yield client

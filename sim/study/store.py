@@ -1,6 +1,6 @@
 """A study's rows as a Parquet dataset (pyarrow) that a kill cannot spoil and a re-run resumes.
 
-The folder holds ``study.json`` (what the study is: its world, its files' digest,
+The folder holds ``_study.json`` (what the study is: its world, its files' digest,
 its perturbed parameters) and ``part-*.parquet`` files, each a chunk of rows
 written to a hidden temporary file and renamed into place, so that a reader sees a
 chunk whole or not at all.  pyarrow's dataset reader skips the hidden files.  An
@@ -19,7 +19,7 @@ from pathlib import Path
 from .design import episode_key
 from .episodes import COLUMNS
 
-META = "study.json"
+META = "_study.json"
 
 
 class StudyMismatch(ValueError):
