@@ -1,0 +1,42 @@
+"""Wilson intervals, Table 7.2-style cells and Sobol' indices from a study's rows."""
+
+import math
+
+import pytest
+from hypothesis import given, strategies as st
+
+from sensorplan.sim.study.design import StudyDesign
+from sensorplan.sim.study.summary import cells, wilson
+
+
+@pytest.mark.parametrize("k, n, low, high", [
+    (9, 10, 0.5958, 0.9821),   # Wilson (1927), as tabulated by Newcombe (1998), table I
+    (0, 10, 0.0, 0.2775),
+    (10, 10, 0.7225, 1.0),
+    (81, 263, 0.2553, 0.3662),  # Newcombe (1998), example (i)
+])
+def test_the_wilson_interval_gives_the_published_values(k, n, low, high):
+    lo, hi = wilson(k, n)
+    assert (round(lo, 4), round(hi, 4)) == (low, high)
+
+
+@given(st.integers(1, 10_000).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))))
+def test_the_wilson_interval_holds_the_rate_and_stays_in_0_1(case):
+    k, n = case
+    lo, hi = wilson(k, n)
+    assert 0.0 <= lo <= k / n <= hi <= 1.0
+    # by brute force: the bounds are where the score statistic equals 1.96
+    for bound in (lo, hi):
+        if 0.0 < bound < 1.0:
+            z = abs(k / n - bound) / math.sqrt(bound * (1 - bound) / n)
+            assert z == pytest.approx(1.959963984540054, rel=1e-6)
+
+
+def test_cells_give_the_most_frequent_sequence_ties_to_the_first_in_order():
+    design = StudyDesign("model", (5.0,), (0.05,), 4, 0)
+    rows = [{"beta": 5.0, "uncertainty": 0.05, "right": r, "actions": a, "actuator_action": "abort",
+             "sensing_time": t} for r, a, t in ((True, "pinger", 1.0), (True, "pinger,beta_est", 2.0),
+                                                (False, "pinger,beta_est", 3.0), (True, "pinger", 2.0))]
+    (cell,) = cells(rows, design)
+    assert (cell.episodes, cell.right, cell.sequence, cell.sequence_count) == (4, 3, "pinger", 2)
+    assert cell.sensing_time == 2.0 and (cell.low, cell.high) == wilson(3, 4)
