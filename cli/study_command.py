@@ -195,7 +195,7 @@ def _report(args: argparse.Namespace, design, store, episodes: dict, ran: int) -
     from sensorplan.sim.study.summary import cells, sobol_indices
 
     rows = [r for r in store.table().to_pylist()
-            if episode_key(design.world, store.meta["files"], r["beta"], r["uncertainty"], r["seed"],
+            if episode_key(design.world, store.files_digest, r["beta"], r["uncertainty"], r["seed"],
                            [r[n] for n in design.names]) in episodes]
     summary = cells(rows, design)
     indices = sobol_indices(rows, design) if design.perturbations else []

@@ -7,7 +7,7 @@ import sys
 import pytest
 
 PACKAGES = ["sensorplan.influence", "sensorplan.descriptions", "sensorplan.planner", "sensorplan.sim",
-            "sensorplan.sim.modules", "sensorplan.cli"]
+            "sensorplan.sim.modules", "sensorplan.sim.study", "sensorplan.cli"]
 
 
 @pytest.mark.parametrize("name", PACKAGES)
@@ -25,9 +25,9 @@ def test_the_lazy_influence_package_has_a_home_for_every_public_name():
 
 
 @pytest.mark.parametrize("name", ["sensorplan.influence", "sensorplan.descriptions", "sensorplan.planner",
-                                  "sensorplan.sim", "sensorplan.cli", "sensorplan.cli.main"])
+                                  "sensorplan.sim", "sensorplan.sim.study", "sensorplan.cli", "sensorplan.cli.main"])
 def test_importing_a_package_pulls_in_no_heavy_library(name):
     code = (f"import sys, {name}; "
-            "print(' '.join(m for m in ('pgmpy', 'matplotlib', 'pybullet', 'networkx', 'pandas') if m in sys.modules))")
+            "print(' '.join(m for m in ('pgmpy', 'matplotlib', 'pybullet', 'networkx', 'pandas', 'dask', 'distributed', 'pyarrow', 'SALib') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == ""

@@ -31,11 +31,8 @@ class ResultStore:
 
     def __init__(self, folder: str | Path, world: str, files_digest: str, parameters: Sequence[str]) -> None:
         self.folder = Path(folder)
-        self.meta = {"world": world, "files": files_digest, "parameters": list(parameters)}
-
-    @property
-    def parameters(self) -> list[str]:
-        return self.meta["parameters"]
+        self.world, self.files_digest, self.parameters = world, files_digest, list(parameters)
+        self.meta: dict[str, object] = {"world": world, "files": files_digest, "parameters": self.parameters}
 
     def open(self) -> None:
         """Make the folder, or check that the study already in it is this one."""
@@ -97,5 +94,5 @@ class ResultStore:
         """The keys of the episodes kept."""
         table = self.table()
         columns = {c: table.column(c).to_pylist() for c in ("beta", "uncertainty", "seed", *self.parameters)}
-        return {episode_key(self.meta["world"], self.meta["files"], b, u, s, [columns[p][i] for p in self.parameters])
+        return {episode_key(self.world, self.files_digest, b, u, s, [columns[p][i] for p in self.parameters])
                 for i, (b, u, s) in enumerate(zip(columns["beta"], columns["uncertainty"], columns["seed"]))}
