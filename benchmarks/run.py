@@ -385,6 +385,42 @@ def network_cycle(repeat: int) -> None:
               f"{t_pgmpy * 1e3:>13.1f}ms {t_pgmpy / t_paper:>6.0f}x {t_pgmpy / t_fast:>9.0f}x", flush=True)
 
 
+def study_scaling(repeat: int) -> None:
+    """A sim-world study of 200 episodes: a plain serial loop, then Dask with 1 and 2 workers."""
+    from sensorplan.sim.study.cluster import dask_client, run_pending
+    from sensorplan.sim.study.design import StudyDesign
+    from sensorplan.sim.study.episodes import Files, run_batch
+    from sensorplan.sim.study.store import ResultStore
+
+    print("\n10. study: 200 episodes in the pybullet world (targets: 2 workers >= 1.7x 1 worker on 2 cores; "
+          "1 worker within 10 % of the serial loop)")
+    design = StudyDesign("sim", (5.0, 45.0, 90.0, 135.0), (0.05, 0.18, 0.3, 0.4, 0.45), runs=10, seed=0)
+    specs = design.episodes()
+    files = Files.of([], False)
+    run_batch(specs[:2], "sim", files)  # pybullet imported and connected, as a worker is after its first task
+    times = {}
+    start = time.perf_counter()
+    serial = run_batch(specs, "sim", files)
+    times["serial loop"] = time.perf_counter() - start
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as folder, dask_client(workers, None) as client:
+            client.gather([client.submit(run_batch, specs[:2], "sim", files, workers=[w], pure=False)
+                           for w in client.scheduler_info()["workers"]])  # each worker warmed as above
+            store = ResultStore(folder, "sim", files.digest, [])
+            store.open()
+            start = time.perf_counter()
+            run_pending(specs, "sim", files, store, client)
+            times[f"Dask, {workers} worker{'s' if workers > 1 else ''}"] = time.perf_counter() - start
+            kept = sorted((r["beta"], r["uncertainty"], r["seed"], r["actions"]) for r in store.table().to_pylist())
+        assert kept == sorted((r["beta"], r["uncertainty"], r["seed"], r["actions"]) for r in serial)
+    print(f"{'':>16} {'seconds':>8} {'episodes/s':>11}")
+    for name, t in times.items():
+        print(f"{name:>16} {t:>8.2f} {len(specs) / t:>11.1f}")
+    one, two = times["Dask, 1 worker"], times["Dask, 2 workers"]
+    print(f"2 workers / 1 worker: {one / two:.2f}x faster; 1 worker / serial loop: "
+          f"{(one / times['serial loop'] - 1) * 100:+.1f} % (cluster start not counted; {os.cpu_count()} cpus)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings per median")
@@ -392,7 +428,7 @@ def main() -> None:
     sections = {"cycle": lambda r: planning_cycle(r, args.quick), "network": network_cycle,
                 "descriptions": descriptions,
                 "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver,
-                "lookahead": lookahead, "pomdp": pomdp_peer}
+                "lookahead": lookahead, "pomdp": pomdp_peer, "study": study_scaling}
     parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
     args = parser.parse_args()
     print(f"machine: {machine()}")

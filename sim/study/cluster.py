@@ -22,6 +22,10 @@ from .design import EpisodeSpec
 from .episodes import Files, run_batch
 from .store import ResultStore
 
+#: Dask settings of the workers a study starts itself.
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                 "distributed.admin.system-monitor.gil.enabled": False}
+
 #: Finished rows are written at least this often (seconds), and whenever this many are waiting.
 FLUSH_SECONDS = 1.0
 FLUSH_ROWS = 256
@@ -119,7 +123,11 @@ def dask_client(workers: int | None, scheduler: str | None):
         finally:
             client.close()
         return
-    with _workers_ignore_interrupts():
+    import dask
+
+    # The workers' statistical profiler samples every thread every 10 ms and takes the GIL from the
+    # episodes; a study has no use for its flame graphs.
+    with _workers_ignore_interrupts(), dask.config.set(WORKER_CONFIG):
         cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
     client = Client(cluster)

@@ -25,7 +25,8 @@ def draw(cells: Sequence[Cell], design: StudyDesign, path: str, indices: Sequenc
     ax.set_yticks(range(len(design.uncertainties)), [f"{u:g}" for u in design.uncertainties])
     ax.set_xlabel("door angle beta [deg]")
     ax.set_ylabel("positional uncertainty [m]")
-    ax.set_title(f"right actuator action, {design.world} world ({design.runs} runs per cell)")
+    per_cell = max((c.episodes for c in cells), default=0)
+    ax.set_title(f"right actuator action, {design.world} world ({per_cell} episodes per cell)")
     if rates.size <= 150:
         for i in range(rates.shape[0]):
             for j in range(rates.shape[1]):
@@ -39,7 +40,8 @@ def draw(cells: Sequence[Cell], design: StudyDesign, path: str, indices: Sequenc
         bx.bar(x + 0.2, ind.total, 0.4, yerr=ind.total_conf, label="total order ST", capsize=3)
         bx.set_xticks(x, list(ind.names), rotation=20, ha="right", fontsize=7)
         bx.set_ylim(0, max(1.0, max([*ind.total, *ind.first], default=0) * 1.15))
-        bx.set_title(f"Sobol' indices of the {ind.output.replace('_', ' ')}")
+        what = {"right_rate": "right-action rate", "sensing_time": "sensing time"}.get(ind.output, ind.output)
+        bx.set_title(f"Sobol' indices of the {what}")
         bx.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
