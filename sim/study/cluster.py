@@ -73,9 +73,13 @@ class Progress:
             self.stream.flush()
 
 
-def batches(pending: Sequence[EpisodeSpec], workers: int) -> list[list[EpisodeSpec]]:
-    """The pending episodes cut into tasks: about eight per worker, at most 32 episodes each."""
-    size = max(1, min(32, math.ceil(len(pending) / max(1, 8 * workers))))
+def batches(pending: Sequence[EpisodeSpec], workers: int, largest: int = 32) -> list[list[EpisodeSpec]]:
+    """The pending episodes cut into tasks: about eight per worker, at most ``largest`` episodes each.
+
+    Small tasks lose little when a worker is killed; many small ones cost Dask about
+    a millisecond each, nothing beside a pybullet episode, so those go four at most.
+    """
+    size = max(1, min(largest, math.ceil(len(pending) / max(1, 8 * workers))))
     return [list(pending[i:i + size]) for i in range(0, len(pending), size)]
 
 
@@ -128,8 +132,11 @@ def dask_client(workers: int | None, scheduler: str | None):
     # The workers' statistical profiler samples every thread every 10 ms and takes the GIL from the
     # episodes; a study has no use for its flame graphs.
     with _workers_ignore_interrupts(), dask.config.set(WORKER_CONFIG):
+        # The scheduler's HTTP server (health and metrics) on a free loopback port: no clash with
+        # another cluster's 8787, and nothing served beyond this machine.
         cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                               silence_logs=logging.ERROR)
     client = Client(cluster)
     try:
         yield client
@@ -148,7 +155,7 @@ def run_pending(pending: Sequence[EpisodeSpec], world: str, files: Files, store:
     from dask.distributed import as_completed
 
     n_workers = max(1, len(client.scheduler_info().get("workers", {})) or 1)
-    tasks = batches(pending, n_workers)
+    tasks = batches(pending, n_workers, 4 if world == "sim" else 32)
     buffer: list[dict] = []
     written = 0
     last = time.monotonic()

@@ -118,14 +118,16 @@ def test_a_study_killed_during_the_run_keeps_its_rows_and_resumes_without_duplic
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_the_study_cleanly_and_leaves_the_dataset_valid(tmp_path):
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_or_sigterm_stops_the_study_cleanly_and_leaves_the_dataset_valid(tmp_path, stop):
     folder = tmp_path / "s"
     process = _start(folder)
     _wait_for_rows(folder, process)
-    os.killpg(process.pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole process group
+    os.killpg(process.pid, stop)  # a terminal's Ctrl-C, or a job system's kill, reaches the whole group
     out, err = process.communicate(timeout=60)
     assert process.returncode == 130
-    assert "Traceback" not in err and "stopped:" in err and "run the same command again to resume" in err
+    assert "Traceback" not in err and "Warning" not in err
+    assert "stopped:" in err and "run the same command again to resume" in err
     kept = int(err.split("stopped: ")[1].split(" of ")[0])
     assert len(rows(folder)) == kept > 0
     assert not [p for p in folder.iterdir() if p.name.startswith(".")]  # no half-written chunk left behind
