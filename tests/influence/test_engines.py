@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 from sensorplan.descriptions.compile import State, compile_task
 from sensorplan.descriptions.errors import DescriptionError
@@ -19,7 +20,7 @@ TOLERANCE = 1e-9
 def compiled_network(seed, tmp_path, finding=False):
     files, requests = network_task(seed)
     folder = tmp_path / f"net{seed}"
-    folder.mkdir()
+    folder.mkdir(exist_ok=True)
     for name, text in files.items():
         (folder / name).write_text(text)
     descriptions = load(sorted(folder.glob("*.desc")))
@@ -106,3 +107,16 @@ def test_the_engines_agree_on_the_night_door_library_before_and_after_reports():
     assert_engines_agree(compiled.problem)
     seen = tuple(s.finding(r) for s, r in zip(compiled.problem.sensing, ("night_seen", "up")))
     assert_engines_agree(compile_task(d, "night_door", State(findings=seen), requests).problem)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(2000, 100_000), finding=st.booleans())
+def test_on_networked_tasks_information_is_worth_between_nothing_and_knowing_everything(tmp_path, seed, finding):
+    problem = compiled_network(seed, tmp_path, finding).problem
+    joint, _ = value_all(problem, "joint", Engine.FAST)
+    everything = evpi(problem, None, "joint", Engine.FAST)
+    assert np.all(joint.evsi >= 0) and np.all(joint.evsi <= everything + 1e-9)
+    together_value = together(problem, [s.name for s in problem.sensing], Engine.FAST)
+    assert max(joint.evsi) - 1e-9 <= together_value <= everything + 1e-9
+    paper, _ = value_all(problem, "paper", Engine.FAST)
+    assert np.all(paper.evsi >= 0)

@@ -203,3 +203,24 @@ def test_the_readme_numbers_of_the_night_door_are_pyagrums():
     inference.setEvidence({"clock_watch:lights=0.2": "night_seen"})
     inference.makeInference()
     assert inference.posterior("door")[0] == pytest.approx(after.priors["door_open"], abs=1e-12)
+
+
+def test_the_joint_grant_rule_runs_a_network_task_alike_with_either_engine():
+    from sensorplan.planner.grants import GrantRule
+
+    def modules():
+        return [Scripted("clock", "clock_watch", {"lights": 0.2}, "day_seen"),
+                Scripted("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
+                Scripted("pinger", "pinger_sonars", {"sonars": 0.5}, "up")]
+
+    results = []
+    for engine in (Engine.FAST, Engine.PGMPY):
+        log = EventLog()
+        control = TaskControl(load_library("night_door"), "night_door", modules(), Still(), SimulatedClock(), log,
+                              PlannerConfig(semantics="joint", engine=engine, grant_rule=GrantRule.JOINT))
+        results.append(asyncio.run(control.run()))
+    fast, slow = results
+    assert fast.actions == slow.actions and fast.actuator_action == slow.actuator_action == "go"
+    marginal = [[e.marginal_ratio for e in c.evaluations] for c in fast.cycles]
+    assert marginal == [[pytest.approx(m, abs=1e-9) if m is not None else None for m in row]
+                        for row in ([e.marginal_ratio for e in c.evaluations] for c in slow.cycles)]
