@@ -44,6 +44,20 @@ def check_output(flag: str, path: str | Path) -> Path:
     return target
 
 
+def check_output_folder(flag: str, path: str | Path) -> Path:
+    """``path`` as a folder a command may make or add files to (a study's dataset), or :class:`BadInput`."""
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise _refuse(flag, folder, "is not a folder; the dataset is a folder of Parquet files")
+    if not folder.parent.is_dir():
+        raise _refuse(flag, folder, f"the folder {str(folder.parent)[:200]} does not exist")
+    library = library_root()
+    resolved = folder.resolve()
+    if resolved == library or library in resolved.parents:
+        raise _refuse(flag, folder, "is inside the shipped description library; write somewhere else")
+    return folder
+
+
 @contextlib.contextmanager
 def open_output(flag: str, path: str | Path) -> Iterator[Path]:
     """A temporary file beside ``path``, renamed to it when the block ends without error.

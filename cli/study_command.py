@@ -12,7 +12,7 @@ from pathlib import Path
 from .common import add_files, load_files, runs, seed
 from .errors import BadInput
 from .output import format_table, print_json
-from .outputs import check_output, open_output
+from .outputs import check_output, check_output_folder, open_output
 
 #: Workers a LocalCluster may have.
 MAX_WORKERS = 256
@@ -138,11 +138,7 @@ def _check_where(args: argparse.Namespace) -> None:
         raise BadInput(f"--workers {args.workers}: give 1 to {MAX_WORKERS} processes")
     if args.scheduler is not None and not re.fullmatch(r"[a-z]+://[^\s/]+:\d{1,5}", args.scheduler):
         raise BadInput(f"--scheduler {args.scheduler[:80]!r}: expected an address such as tcp://HOST:PORT")
-    folder = Path(args.output)
-    if folder.exists() and not folder.is_dir():
-        raise BadInput(f"-o {args.output}: is not a folder; the dataset is a folder of Parquet files")
-    if not folder.parent.is_dir():
-        raise BadInput(f"-o {args.output}: the folder {folder.parent} does not exist")
+    check_output_folder("-o", args.output)
     if args.plot:
         if Path(args.plot).suffix.lower() != ".png":
             raise BadInput(f"--plot {args.plot}: the plot is a PNG; give a file name ending in .png")
@@ -158,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     design = _design(args, descriptions)
     from sensorplan.sim.study.design import spec_key
     from sensorplan.sim.study.episodes import Files, WorkerFiles
-    from sensorplan.sim.study.store import ResultStore, StudyMismatch
+    from sensorplan.sim.study.store import ResultStore, StoreError, StudyMismatch
 
     files = Files.of(args.files, args.trust)
     store = ResultStore(args.output, design.world, files.digest, design.names)
@@ -184,6 +180,8 @@ def run(args: argparse.Namespace) -> int:
             raise
         except WorkerFiles as exc:
             raise BadInput(str(exc)) from None
+        except StoreError as exc:
+            raise BadInput(f"-o {args.output}: {exc}; the episodes written before stay, run again to resume") from None
         except (OSError, TimeoutError) as exc:
             raise BadInput(f"--scheduler {args.scheduler}: cannot reach the cluster ({exc})" if args.scheduler
                            else f"the local cluster failed: {exc}") from None

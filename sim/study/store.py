@@ -26,6 +26,10 @@ class StudyMismatch(ValueError):
     """The folder holds the rows of another study."""
 
 
+class StoreError(OSError):
+    """A chunk of rows could not be written (the folder is full or gone); the chunks before it stay."""
+
+
 class ResultStore:
     """The Parquet dataset of one study in ``folder``."""
 
@@ -74,10 +78,14 @@ class ResultStore:
         table = pa.Table.from_pylist(list(rows), schema=schema)
         name = f"part-{uuid.uuid4().hex}.parquet"
         tmp = self.folder / f".{name}.tmp"
-        pq.write_table(table, tmp)
-        with open(tmp, "rb") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, self.folder / name)
+        try:
+            pq.write_table(table, tmp)
+            with open(tmp, "rb") as f:
+                os.fsync(f.fileno())
+            os.replace(tmp, self.folder / name)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise StoreError(f"cannot write a chunk of {len(rows)} rows ({exc})") from None
 
     def table(self):
         """Every row kept, as one pyarrow table (empty when there are none)."""

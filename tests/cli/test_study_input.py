@@ -86,3 +86,11 @@ def test_description_files_with_code_need_trust_and_other_tasks_are_refused(caps
     lottery = [str(p) for p in library_files("lottery")]
     code, _, err = run(capsys, *lottery, *GRID, "-o", str(tmp_path / "s"))
     assert code == 2 and "no task named 'door_traverser'" in err
+
+
+def test_a_dataset_inside_the_shipped_library_is_refused(capsys):
+    from sensorplan.descriptions.code import library_root
+
+    code, _, err = run(capsys, *GRID, "-o", str(library_root() / "door" / "study"))
+    assert code == 2 and "is inside the shipped description library" in err
+    assert not (library_root() / "door" / "study").exists()

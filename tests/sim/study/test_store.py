@@ -55,3 +55,18 @@ def test_a_damaged_or_missing_description_of_the_study_is_refused(tmp_path):
     (tmp_path / "t" / "part-x.parquet").write_bytes(b"")
     with pytest.raises(StudyMismatch, match="holds rows without"):
         ResultStore(tmp_path / "t", "model", "d", []).open()
+
+
+def test_a_chunk_that_cannot_be_written_is_an_error_that_leaves_the_chunks_before(tmp_path):
+    import shutil
+
+    from sensorplan.sim.study.store import StoreError
+
+    store = ResultStore(tmp_path / "s", "model", "d", ["delta"])
+    store.open()
+    store.append([row(5.0, 0)])
+    moved = tmp_path / "kept"
+    shutil.move(str(tmp_path / "s"), moved)  # the folder is gone, as on a lost disk
+    with pytest.raises(StoreError, match="cannot write a chunk of 1 rows"):
+        store.append([row(5.0, 1)])
+    assert ds.dataset(str(moved), format="parquet").to_table().num_rows == 1
