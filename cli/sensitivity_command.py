@@ -7,7 +7,7 @@ import difflib
 import sys
 from pathlib import Path
 
-from .common import add_files, add_task, compile_from_args, paper_structure
+from .common import add_engine, add_files, add_task, compile_from_args, paper_structure
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, open_output
@@ -24,6 +24,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                "by a function or a state-dependent expression is varied as its value at the given state.")
     add_files(parser)
     add_task(parser)
+    add_engine(parser)
     parser.add_argument("--two-way", nargs=2, metavar=("P1", "P2"),
                         help="draw the regions of the best action now over two parameters (needs --plot)")
     parser.add_argument("--plot", metavar="FILE.png", help="the tornado chart of the EVSIs, or the two-way regions")
@@ -63,7 +64,10 @@ def run(args: argparse.Namespace) -> int:
         raise BadInput(f"--two-way {args.two_way[0]!r} {args.two_way[1]!r}: give two different parameters")
     tokens = {name: s.tokens for name, s in descriptions.sensors.items()}
     modules = {label: descriptions.models[r.model].module(task.module_set()) for label, r in compiled.requests.items()}
-    results = [one_way(descriptions, compiled, p, tokens, modules, args.semantics) for p in params]
+    from sensorplan.influence.engines import Engine, resolve, value_all
+
+    engine = resolve(Engine(args.engine), compiled.problem)
+    results = [one_way(descriptions, compiled, p, tokens, modules, args.semantics, engine) for p in params]
     if args.plot:
         from sensorplan.planner.sensitivity_plots import tornado, two_way
 
@@ -72,13 +76,11 @@ def run(args: argparse.Namespace) -> int:
                 by_name = {p.name: p for p in params}
                 two_way(compiled, by_name[args.two_way[0]], by_name[args.two_way[1]], str(temporary))
             else:
-                from sensorplan.influence.sensing import valuation
-
-                valued = valuation(paper_structure(compiled, "sensitivity"), args.semantics)
+                valued, _ = value_all(paper_structure(compiled, "sensitivity"), args.semantics, engine)
                 now = {compiled.requests[n].model: float(e) for n, e in zip(valued.names, valued.evsi)}
                 tornado(results, now, str(temporary))
     if args.json:
-        print_json({"task": args.task, "parameters": [
+        print_json({"task": args.task, "engine": engine.value, "parameters": [
             {"name": r.parameter.name, "file": r.parameter.where.file if r.parameter.where else None,
              "line": r.parameter.where.line if r.parameter.where else None, "value": r.parameter.value,
              "evaluated": r.parameter.evaluated,
@@ -100,6 +102,6 @@ def run(args: argparse.Namespace) -> int:
                      "rank the\norder of the requests by ratio (eq. 4.3-4.4); "
                      + (f"the tornado chart is in {args.plot}" if args.plot and not args.two_way else
                         f"the regions are in {args.plot}" if args.plot else "--plot FILE.png draws the EVSIs' tornado")
-                     + "\n")
+                     + f"\nEVSIs and grants by the {engine.value} engine\n")
     return 0
 

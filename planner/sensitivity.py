@@ -31,6 +31,8 @@ from sensorplan.descriptions.model import Location
 from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SensingProblem, Semantics, SensoryAction, StateVariable
 from sensorplan.influence import sensing, values
 
+from sensorplan.influence.engines import Engine, value_all
+
 from .grants import grant_round
 
 #: Candidate points closer than this are one point.
@@ -231,11 +233,11 @@ def _scores(problem: SensingProblem, semantics: Semantics) -> list[np.ndarray]:
 
 
 def _decisions(compiled: Compiled, tokens: Mapping[str, int], modules: Mapping[str, str | None],
-               semantics: Semantics) -> dict[str, str]:
+               semantics: Semantics, engine: Engine = Engine.AUTO) -> dict[str, str]:
     problem = paper_problem(compiled)
     out = {"act_now": sensing.uninformed(problem)[0]}
     if problem.sensing:
-        evaluations = grant_round(compiled, tokens, modules, semantics)
+        evaluations = grant_round(compiled, tokens, modules, semantics, engine=engine)
         order = sorted(range(len(evaluations)), key=lambda i: (-(evaluations[i].ratio or 0.0), i))
         out["rank"] = " > ".join(compiled.requests[evaluations[i].decision.name].model for i in order)
         for e in evaluations:
@@ -244,11 +246,14 @@ def _decisions(compiled: Compiled, tokens: Mapping[str, int], modules: Mapping[s
 
 
 def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter, tokens: Mapping[str, int],
-            modules: Mapping[str, str | None], semantics: Semantics = DEFAULT_SEMANTICS) -> Sensitivity:
+            modules: Mapping[str, str | None], semantics: Semantics = DEFAULT_SEMANTICS,
+            engine: Engine = Engine.AUTO) -> Sensitivity:
     """The thresholds of ``parameter`` over its domain, and each model's EVSI at -10 % and +10 %.
 
     ``tokens`` are the sensors' free tokens and ``modules`` each request's module, as
-    for :func:`~sensorplan.planner.grants.grant_round`.
+    for :func:`~sensorplan.planner.grants.grant_round`.  ``engine`` computes the
+    EVSIs and the grants; where the pieces of the EVSIs meet is found from the
+    paper's tables by their lines.
 
     Examples
     --------
@@ -268,7 +273,7 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
         return with_parameter(compiled, parameter, t)
 
     def valued(t: float) -> tuple[np.ndarray, np.ndarray]:
-        v = sensing.valuation(paper_problem(at(t)), semantics)
+        v, _ = value_all(paper_problem(at(t)), semantics, engine)
         return v.evsi, v.cost
 
     # 1. Where the lines of the maxima cross: the pieces on which every EVSI is linear.
@@ -303,7 +308,7 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
     # 3. The decisions on either side of every candidate: where they differ is a threshold.
     edges = [low, *candidates, high]
     middles = [sum(_inside(a, b)) / 2 for a, b in zip(edges, edges[1:]) if b > a]
-    states = [_decisions(at(t), tokens, modules, semantics) for t in middles]
+    states = [_decisions(at(t), tokens, modules, semantics, engine) for t in middles]
     thresholds = []
     for point, before, after in zip(candidates, states, states[1:]):
         for decision in before:

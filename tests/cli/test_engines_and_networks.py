@@ -146,3 +146,20 @@ task "t" {{
 """)
     code, _, err = run(capsys, "voi", str(tmp_path / "many.desc"), "--task", "t")
     assert code == 2 and "needs 61 variables; the limit is 48" in err and "Traceback" not in err
+
+
+def test_sensitivity_finds_the_same_thresholds_and_evsis_with_either_engine(capsys):
+    docs = {}
+    for engine in ("fast", "pgmpy"):
+        code, out, err = run(capsys, "sensitivity", *LOTTERY, "--task", "lottery", "--request", "loose:phone=1",
+                             "--request", "perfect:phone=2", "--engine", engine, "--json")
+        assert code == 0, err
+        docs[engine] = json.loads(out)
+    assert (docs["fast"]["engine"], docs["pgmpy"]["engine"]) == ("fast", "pgmpy")
+    for a, b in zip(docs["fast"]["parameters"], docs["pgmpy"]["parameters"]):
+        assert a["name"] == b["name"]
+        assert [(t["decision"], t["from"], t["to"]) for t in a["thresholds"]] == \
+               [(t["decision"], t["from"], t["to"]) for t in b["thresholds"]]
+        assert [t["at"] for t in a["thresholds"]] == pytest.approx([t["at"] for t in b["thresholds"]], abs=1e-9)
+        for model, span in a["evsi"].items():
+            assert span == pytest.approx(b["evsi"][model], abs=1e-9)
