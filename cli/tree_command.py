@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .common import add_files, add_task, compile_from_args, paper_structure
+from .common import add_files, add_task, compile_from_args
 from .tree_output import TREE_FORMATS, write_tree
 
 
@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.influence import myopic_tree
 
     _, compiled, _, _ = compile_from_args(args)
-    tree = myopic_tree(paper_structure(compiled, 'tree'), args.semantics)
+    tree = myopic_tree(compiled.problem, args.semantics)
     tree.graph["name"] = f"myopic decision tree of {args.task}"
     write_tree(tree, args.format, args.output)
     return 0

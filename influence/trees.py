@@ -43,6 +43,7 @@ from .values import PROBABILITY_TOLERANCE
 
 if TYPE_CHECKING:
     from .diagram import InfluenceDiagram
+    from .world_network import NetworkProblem
 
 DECISION, CHANCE, TERMINAL = "decision", "chance", "terminal"
 KINDS = (DECISION, CHANCE, TERMINAL)
@@ -290,7 +291,7 @@ UNINFORMED = "A0"
 
 
 def myopic_tree(
-    problem: sensing.SensingProblem,
+    problem: "sensing.SensingProblem | NetworkProblem",
     semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
     criterion: str = "ratio",
 ) -> nx.DiGraph:
@@ -304,6 +305,10 @@ def myopic_tree(
     ``joint`` every branch carries all variables.  With several variables a state
     node branches over their combinations.  Returned folded back.
 
+    For a :class:`~sensorplan.influence.world_network.NetworkProblem` the state
+    nodes carry the network's posterior over the variables with utilities (given
+    the findings, and the report on the branch), not a product of marginals.
+
     Examples
     --------
     >>> from sensorplan.influence import examples
@@ -314,6 +319,8 @@ def myopic_tree(
     sensing.check_semantics(semantics)
     if criterion not in ("ratio", "cost"):
         raise ValueError(f"criterion must be 'ratio' or 'cost', got {criterion!r}")
+    if not isinstance(problem, sensing.SensingProblem):
+        return _network_tree(problem, semantics, criterion)
     _check_myopic_size(problem, semantics)
     tree = new_tree("myopic decision tree")
     tree.graph["semantics"] = semantics
@@ -363,3 +370,60 @@ def _actuator_branches(tree, node, problem, names, beliefs) -> None:
             u = float(sum(problem.utilities[v.name][k, i] for v, i in zip(variables, combo)))
             label = ", ".join(v.states[i] for v, i in zip(variables, combo))
             add_terminal(tree, u, state, branch=label, probability=p)
+
+
+def _network_tree(problem: NetworkProblem, semantics: sensing.Semantics, criterion: str) -> nx.DiGraph:
+    """:func:`myopic_tree` of a problem whose world variables form a network."""
+    from .world_network import network_valuation, posterior, spread
+
+    aim = [v.name for v in problem.world if np.any(problem.utilities[v.name])]
+    owned = {s.name: [n for n in s.variables if n in aim] if semantics == "paper" else aim for s in problem.sensing}
+    cards = {v.name: len(v.states) for v in problem.world}
+    p = len(problem.actions)
+    nodes = 2 + p * (1 + math.prod(cards[n] for n in aim))
+    for s in problem.sensing:
+        nodes += 1 + len(s.reports) * (1 + p * (1 + math.prod(cards[n] for n in owned[s.name])))
+    check_size("the myopic decision tree", aim, nodes, MAX_TREE_NODES, "nodes")
+    joint = posterior(problem)
+    tree = new_tree("myopic decision tree")
+    tree.graph["semantics"] = semantics
+    root = add_decision(tree, SENSORY_ACTION)
+    if criterion == "ratio":
+        tree.nodes[root].update(rule="ratio", delta=float(problem.delta))
+    a0 = add_decision(tree, ACTUATOR_ACTION, root, branch=UNINFORMED)
+    tree.edges[root, a0]["uninformed"] = True
+    _joint_branches(tree, a0, problem, aim, _marginal(problem, joint, aim))
+    valued = network_valuation(problem, semantics)
+    for i, s in enumerate(problem.sensing):
+        report = add_chance(tree, REPORT, root, branch=s.name, cost=problem.action_cost(s))
+        tree.edges[root, report]["baseline"] = float(valued.eu_baseline[i])
+        with_report = spread(problem, s.likelihood, s.variables) * joint[None, ...]
+        for j, x in enumerate(s.reports):
+            p_x = float(with_report[j].sum())
+            given = with_report[j] / p_x if p_x > 0 else joint
+            act = add_decision(tree, ACTUATOR_ACTION, report, branch=x, probability=p_x)
+            _joint_branches(tree, act, problem, owned[s.name], _marginal(problem, given, owned[s.name]))
+    fold_back(tree)
+    return tree
+
+
+def _marginal(problem: NetworkProblem, joint: np.ndarray, names: list[str]) -> np.ndarray:
+    """The joint distribution over ``names`` (axes in that order) from one over every world variable."""
+    order = [v.name for v in problem.world]
+    keep = [order.index(n) for n in names]
+    summed = joint.sum(axis=tuple(i for i in range(joint.ndim) if i not in keep))
+    return np.transpose(summed, np.argsort(np.argsort(keep))) if names else summed
+
+
+def _joint_branches(tree, node, problem: NetworkProblem, names: list[str], distribution: np.ndarray) -> None:
+    """Actuator actions under ``node``, each followed by the state node over ``names`` with ``distribution``."""
+    variables = [problem.variable(n) for n in names]
+    for k, action in enumerate(problem.actions):
+        state = add_chance(tree, STATE, node, branch=action)
+        if not variables:
+            add_terminal(tree, 0.0, state, branch="(no utility)", probability=1.0)
+            continue
+        for combo in itertools.product(*(range(len(v.states)) for v in variables)):
+            u = float(sum(problem.utilities[v.name][k, i] for v, i in zip(variables, combo)))
+            label = ", ".join(v.states[i] for v, i in zip(variables, combo))
+            add_terminal(tree, u, state, branch=label, probability=float(distribution[combo]))

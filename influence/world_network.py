@@ -276,7 +276,7 @@ def utility_table(problem: NetworkProblem, variables: Sequence[str] | None = Non
     return total
 
 
-def _spread(problem: NetworkProblem, table: np.ndarray, variables: Sequence[str]) -> np.ndarray:
+def spread(problem: NetworkProblem, table: np.ndarray, variables: Sequence[str]) -> np.ndarray:
     """A table over ``variables`` (after any leading axes) broadcast to the world's axes."""
     axes = _axes(problem)
     lead = table.ndim - len(variables)
@@ -320,7 +320,7 @@ def network_valuation(problem: NetworkProblem, semantics: Semantics = "paper") -
             u = utility_table(problem, aim).reshape(len(problem.actions), -1)
             tables[aim] = (u, float(np.max(u @ joint.reshape(-1))))
         u, base = tables[aim]
-        with_report = (_spread(problem, s.likelihood, s.variables) * joint).reshape(len(s.reports), -1)
+        with_report = (spread(problem, s.likelihood, s.variables) * joint).reshape(len(s.reports), -1)
         gain = float((with_report @ u.T).max(axis=1).sum()) - base
         evsi[i] = 0.0 if values.is_round_off(gain, scale(problem, aim)) else gain
         baseline[i] = base
@@ -340,8 +340,8 @@ def network_together_evsi(problem: NetworkProblem, actions: Sequence[str]) -> fl
                math.prod(len(s.reports) for s in chosen) * joint.size)
     weight = joint
     for k, s in enumerate(chosen):
-        spread = _spread(problem, s.likelihood, s.variables)
-        weight = weight[None, ...] * spread.reshape((len(s.reports),) + (1,) * k + spread.shape[1:])
+        table = spread(problem, s.likelihood, s.variables)
+        weight = weight[None, ...] * table.reshape((len(s.reports),) + (1,) * k + table.shape[1:])
     everything = [v.name for v in problem.world]
     u = utility_table(problem).reshape(len(problem.actions), -1)
     scores = weight.reshape(-1, joint.size) @ u.T

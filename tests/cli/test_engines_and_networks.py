@@ -81,7 +81,18 @@ def test_a_report_impossible_after_the_others_is_refused(capsys):
     assert code == 0, err
 
 
-@pytest.mark.parametrize("command, extra", [("tree", []), ("lookahead", NIGHT_REQUESTS), ("sensitivity", [])])
+def test_tree_draws_a_networks_myopic_tree_with_the_ratios_voi_gives(capsys):
+    code, out, err = run(capsys, "tree", *NIGHT, "--task", "night_door", *NIGHT_REQUESTS, "--semantics", "joint")
+    assert code == 0, err
+    doc = voi_json(capsys, *NIGHT, "--task", "night_door", *NIGHT_REQUESTS, "--semantics", "joint")
+    for request in doc["requests"]:
+        label = f"{request['model']}:" + "+".join(f"{s}={t:g}" for s, t in request["sensors"].items())
+        line = next(line for line in out.splitlines() if f"-{label}  " in line)
+        assert f"ratio={request['ratio']:.6g}" in line
+    assert "door_open, pos_cor" in out
+
+
+@pytest.mark.parametrize("command, extra", [("lookahead", NIGHT_REQUESTS), ("sensitivity", [])])
 def test_commands_of_the_papers_structure_refuse_a_network_by_name(capsys, command, extra):
     code, _, err = run(capsys, command, *NIGHT, "--task", "night_door", *extra)
     assert code == 2

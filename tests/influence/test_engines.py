@@ -120,3 +120,30 @@ def test_on_networked_tasks_information_is_worth_between_nothing_and_knowing_eve
     assert max(joint.evsi) - 1e-9 <= together_value <= everything + 1e-9
     paper, _ = value_all(problem, "paper", Engine.FAST)
     assert np.all(paper.evsi >= 0)
+
+
+@pytest.mark.parametrize("semantics", ["paper", "joint"])
+def test_the_myopic_tree_of_a_network_folds_back_to_the_engines_values(semantics, tmp_path):
+    from sensorplan.influence.trees import myopic_tree
+
+    for seed in range(3000, 3030):
+        problem = compiled_network(seed, tmp_path, finding=seed % 2 == 0).problem
+        tree = myopic_tree(problem, semantics)
+        root = tree.graph["root"]
+        valued, _ = value_all(problem, semantics, Engine.PGMPY)
+        for _, child, data in tree.out_edges(root, data=True):
+            if data.get("uninformed"):
+                continue
+            i = [s.name for s in problem.sensing].index(data["label"])
+            informed = tree.nodes[child]["value"]
+            assert informed - data["baseline"] == pytest.approx(valued.evsi[i], abs=1e-9)
+
+
+def test_the_tree_of_the_papers_structure_as_a_network_is_the_papers_tree():
+    from sensorplan.influence.trees import myopic_tree
+
+    problem = examples.godfather_problem()
+    for semantics in ("paper", "joint"):
+        paper, network = myopic_tree(problem, semantics), myopic_tree(as_network(problem), semantics)
+        assert network.nodes[network.graph["root"]]["value"] == pytest.approx(paper.nodes[paper.graph["root"]]["value"])
+        assert network.number_of_nodes() == paper.number_of_nodes()
