@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import add_files, add_task, compile_from_args, horizon, paper_structure
+from .common import add_files, add_task, compile_from_args, horizon
 from .errors import BadInput
 from .outputs import check_output, emit, open_output
 
@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     _, compiled, _, requests = compile_from_args(args)
     if not requests:
         raise BadInput("give the requests to plan with --request MODEL:SENSOR=SECONDS (repeat for more)")
-    problem = paper_structure(compiled, 'lookahead')
+    problem = compiled.problem
     best, myopic = optimal_plan(problem, args.horizon), myopic_plan(problem, args.horizon)
     horizon = len(problem.sensing) if args.horizon is None else args.horizon
     model = {label: r.model for label, r in compiled.requests.items()}

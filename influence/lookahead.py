@@ -9,7 +9,9 @@ difference is EVSI(A_i) - Delta * C(A_i) > 0, that is EVSI / C > Delta (eq. 4.3,
 4.4).
 
 Each request is used at most once in a task (the progress watch's grant limit)
-and one runs at a time.  :func:`optimal_plan` is exact dynamic programming over the
+and one runs at a time.  For a problem whose world variables form a network
+(:class:`~sensorplan.influence.world_network.NetworkProblem`) the belief is the
+network's joint posterior, and each report multiplies it by its likelihood.  :func:`optimal_plan` is exact dynamic programming over the
 beliefs, to a horizon of K requests, memoised on what has been observed (the
 belief after a set of reports does not depend on their order).  Ties go to acting
 before sensing, and to the request listed first.  :func:`myopic_plan` takes, at
@@ -40,6 +42,7 @@ import numpy as np
 from . import values
 from .limits import check_size
 from .sensing import SensingProblem
+from .world_network import NetworkProblem, posterior, spread, utility_table
 
 #: Beliefs a plan may visit before it is refused as too large.
 MAX_BELIEFS = 2_000_000
@@ -75,7 +78,7 @@ class Plan:
         return self.tree.sense
 
 
-def _size(problem: SensingProblem, horizon: int) -> int:
+def _size(problem: "SensingProblem | NetworkProblem", horizon: int) -> int:
     """How many beliefs a plan to ``horizon`` may visit: the sets of observed reports."""
     n = [len(s.reports) for s in problem.sensing]
     total = 0
@@ -90,25 +93,51 @@ def _size(problem: SensingProblem, horizon: int) -> int:
 
 
 class _Planner:
-    def __init__(self, problem: SensingProblem, horizon: int | None) -> None:
+    def __init__(self, problem: "SensingProblem | NetworkProblem", horizon: int | None) -> None:
         self.p = problem
+        self.network = isinstance(problem, NetworkProblem)
         self.k = len(problem.sensing) if horizon is None else horizon
         if self.k < 0:
             raise ValueError(f"the horizon must be >= 0, got {horizon}")
         check_size(f"a sensing plan to horizon {self.k}", [s.name for s in problem.sensing], _size(problem, self.k),
                    MAX_BELIEFS, "beliefs")
-        self.costs = [problem.action_cost(s) for s in problem.sensing]
-        self.index = {v.name: i for i, v in enumerate(problem.variables)}
+        self.costs = [problem.action_cost(s.name) for s in problem.sensing]
         self.scale = sum(float(np.max(np.abs(u), initial=0.0)) for u in problem.utilities.values())
         self.memo: dict[frozenset, PlanNode] = {}
+        if isinstance(problem, NetworkProblem):
+            entries = math.prod(len(v.states) for v in problem.world)
+            check_size(f"a sensing plan to horizon {self.k} over the network's joint belief",
+                       [s.name for s in problem.sensing], _size(problem, self.k) * entries, 64 * MAX_BELIEFS,
+                       "belief entries")
+            self.utility = utility_table(problem).reshape(len(problem.actions), -1)
+            self.tables = [spread(problem, s.likelihood, s.variables) for s in problem.sensing]
+        else:
+            self.index = {v.name: i for i, v in enumerate(problem.variables)}
 
-    def act(self, belief: tuple[np.ndarray, ...]) -> PlanNode:
-        eu = sum(values.expected_utilities(b, self.p.utilities[v.name]) for v, b in zip(self.p.variables, belief))
+    def start(self):
+        """The belief before any report: the priors, or the network's posterior given its findings."""
+        if isinstance(self.p, NetworkProblem):
+            return posterior(self.p)
+        return tuple(v.prior for v in self.p.variables)
+
+    def act(self, belief) -> PlanNode:
+        if isinstance(self.p, NetworkProblem):
+            eu = self.utility @ belief.reshape(-1)
+        else:
+            eu = sum(values.expected_utilities(b, self.p.utilities[v.name]) for v, b in zip(self.p.variables, belief))
         best, value = values.bayes_decision(np.asarray(eu))
         return PlanNode(float(value), action=self.p.actions[best])
 
-    def outcomes(self, belief: tuple[np.ndarray, ...], r: int) -> list[tuple[int, float, tuple[np.ndarray, ...]]]:
+    def outcomes(self, belief, r: int) -> list[tuple[int, float, object]]:
         """(report, P(report), the belief after it) for request r, impossible reports left out."""
+        if isinstance(self.p, NetworkProblem):
+            weighted = self.tables[r] * belief[None, ...]
+            out = []
+            for x in range(weighted.shape[0]):
+                px = float(weighted[x].sum())
+                if px > 0:
+                    out.append((x, px, weighted[x] / px))
+            return out
         s = self.p.sensing[r]
         v = self.index[s.variable]
         joint = s.likelihood * belief[v]
@@ -183,15 +212,15 @@ def policy_tree(plan: Plan, name: str = "optimal sensing plan"):
     return tree
 
 
-def optimal_plan(problem: SensingProblem, horizon: int | None = None) -> Plan:
+def optimal_plan(problem: "SensingProblem | NetworkProblem", horizon: int | None = None) -> Plan:
     """The plan of highest E[U] - Delta E[cost], to ``horizon`` requests (default: all of them)."""
     planner = _Planner(problem, horizon)
-    tree = planner.optimal(tuple(v.prior for v in problem.variables), frozenset(), frozenset())
+    tree = planner.optimal(planner.start(), frozenset(), frozenset())
     return Plan(tree.value, tree)
 
 
-def myopic_plan(problem: SensingProblem, horizon: int | None = None) -> Plan:
+def myopic_plan(problem: "SensingProblem | NetworkProblem", horizon: int | None = None) -> Plan:
     """The paper's rule applied at every belief, valued under the same objective."""
     planner = _Planner(problem, horizon)
-    tree = planner.myopic(tuple(v.prior for v in problem.variables), frozenset(), frozenset())
+    tree = planner.myopic(planner.start(), frozenset(), frozenset())
     return Plan(tree.value, tree)

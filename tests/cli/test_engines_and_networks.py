@@ -92,7 +92,14 @@ def test_tree_draws_a_networks_myopic_tree_with_the_ratios_voi_gives(capsys):
     assert "door_open, pos_cor" in out
 
 
-@pytest.mark.parametrize("command, extra", [("lookahead", NIGHT_REQUESTS), ("sensitivity", [])])
+def test_lookahead_plans_on_a_network(capsys):
+    code, out, err = run(capsys, "lookahead", *NIGHT, "--task", "night_door", *NIGHT_REQUESTS, "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["optimal"]["value"] >= doc["myopic"]["value"] - 1e-9 and doc["gap"] >= -1e-9
+
+
+@pytest.mark.parametrize("command, extra", [("sensitivity", [])])
 def test_commands_of_the_papers_structure_refuse_a_network_by_name(capsys, command, extra):
     code, _, err = run(capsys, command, *NIGHT, "--task", "night_door", *extra)
     assert code == 2

@@ -147,3 +147,47 @@ def test_the_tree_of_the_papers_structure_as_a_network_is_the_papers_tree():
         paper, network = myopic_tree(problem, semantics), myopic_tree(as_network(problem), semantics)
         assert network.nodes[network.graph["root"]]["value"] == pytest.approx(paper.nodes[paper.graph["root"]]["value"])
         assert network.number_of_nodes() == paper.number_of_nodes()
+
+
+def network_brute_force(problem, joint, unused, horizon):
+    """The best plan's value by enumerating every plan, on the dense joint belief (independent of the DP)."""
+    from sensorplan.influence.world_network import spread, utility_table
+
+    u = utility_table(problem).reshape(len(problem.actions), -1)
+    best = float(np.max(u @ joint.reshape(-1)))
+    if horizon == 0:
+        return best
+    for r in unused:
+        s = problem.sensing[r]
+        weighted = spread(problem, s.likelihood, s.variables) * joint[None, ...]
+        value = -problem.delta * problem.action_cost(s)
+        for x in range(len(s.reports)):
+            px = float(weighted[x].sum())
+            if px > 0:
+                value += px * network_brute_force(problem, weighted[x] / px, unused - {r}, horizon - 1)
+        best = max(best, value)
+    return best
+
+
+@pytest.mark.parametrize("seed", range(4000, 4012))
+def test_the_optimal_plan_on_a_network_is_the_best_of_every_plan(seed, tmp_path):
+    from sensorplan.influence.lookahead import myopic_plan, optimal_plan
+    from sensorplan.influence.world_network import posterior
+
+    problem = compiled_network(seed, tmp_path, finding=seed % 2 == 1).problem
+    horizon = min(3, len(problem.sensing))
+    best = optimal_plan(problem, horizon)
+    expected = network_brute_force(problem, posterior(problem), frozenset(range(len(problem.sensing))), horizon)
+    assert best.value == pytest.approx(expected, abs=1e-9)
+    assert myopic_plan(problem, horizon).value <= best.value + 1e-9
+
+
+def test_plans_of_the_papers_structure_as_a_network_are_the_papers_plans():
+    import dataclasses
+
+    from sensorplan.influence.lookahead import myopic_plan, optimal_plan
+
+    p = dataclasses.replace(examples.godfather_problem(cost_perfect=30.0, cost_loose=1.0), delta=1.0)
+    assert optimal_plan(as_network(p)).value == pytest.approx(optimal_plan(p).value, abs=1e-12)
+    assert myopic_plan(as_network(p)).value == pytest.approx(myopic_plan(p).value, abs=1e-12)
+    assert optimal_plan(as_network(p)).first == optimal_plan(p).first == "loose"
