@@ -41,3 +41,21 @@ def test_a_key_is_a_function_of_the_row_values_it_is_read_back_from(beta, uncert
     spec = d.episodes()[0]
     assert spec_key(spec, "model", "x") == episode_key("model", "x", float(beta), float(uncertainty), seed, [])
     assert len(episode_key("model", "x", beta, uncertainty, seed, values)) == 64
+
+
+def test_shared_pybullet_scenes_reuse_the_processs_one_connection():
+    from sensorplan.sim.world import World
+
+    first = World.at_door(45.0, 0.1, seed=1, shared=True)
+    first.close()
+    second = World.at_door(90.0, 0.3, seed=2, shared=True)
+    try:
+        assert second.client == first.client
+        assert second.beta == 90.0 and second.position_error() >= 0.0
+    finally:
+        second.close()
+    own = World.at_door(45.0, 0.1, seed=1)
+    try:
+        assert own.client != second.client  # a world of its own has its own connection
+    finally:
+        own.close()
