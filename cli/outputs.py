@@ -37,11 +37,16 @@ def check_output(flag: str, path: str | Path) -> Path:
     folder = target.parent
     if not folder.is_dir():
         raise _refuse(flag, target, f"folder {str(folder)[:200]} does not exist")
+    _outside_library(flag, target, folder)
+    return target
+
+
+def _outside_library(flag: str, path: Path, folder: Path) -> None:
+    """:class:`BadInput` when ``folder`` is, or is inside, the shipped description library."""
     library = library_root()
     resolved = folder.resolve()
     if resolved == library or library in resolved.parents:
-        raise _refuse(flag, target, "is inside the shipped description library; write somewhere else")
-    return target
+        raise _refuse(flag, path, "is inside the shipped description library; write somewhere else")
 
 
 def check_output_folder(flag: str, path: str | Path) -> Path:
@@ -51,10 +56,7 @@ def check_output_folder(flag: str, path: str | Path) -> Path:
         raise _refuse(flag, folder, "is not a folder; the dataset is a folder of Parquet files")
     if not folder.parent.is_dir():
         raise _refuse(flag, folder, f"the folder {str(folder.parent)[:200]} does not exist")
-    library = library_root()
-    resolved = folder.resolve()
-    if resolved == library or library in resolved.parents:
-        raise _refuse(flag, folder, "is inside the shipped description library; write somewhere else")
+    _outside_library(flag, folder, folder)
     return folder
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from . import values
 from .sensing import Semantics, Valuation, check_semantics
-from .world_network import NetworkProblem, aims, scale
+from .world_network import NetworkProblem, aims, chosen, scale
 
 with warnings.catch_warnings():
     # pgmpy announces future renames of modules we do not use when it is imported.
@@ -150,15 +150,13 @@ def pgmpy_marginals(problem: NetworkProblem) -> dict[str, np.ndarray]:
 
 def pgmpy_together_evsi(problem: NetworkProblem, actions: Sequence[str]) -> float:
     """The EVSI of several testimonies observed together, in ``joint`` semantics, from pgmpy."""
-    chosen = [problem.sensory_action(a) for a in actions]
-    if len({s.name for s in chosen}) != len(chosen):
-        raise ValueError(f"a sensory action is listed twice in {list(actions)}")
-    if not chosen:
+    named = chosen(problem, actions)
+    if not named:
         return 0.0
     net = PgmpyNetwork(problem)
-    index = [problem.sensing.index(s) for s in chosen]
+    index = [problem.sensing.index(s) for s in named]
     everything = [v.name for v in problem.world]
-    n = [len(s.reports) for s in chosen]
+    n = [len(s.reports) for s in named]
     scores = np.zeros((int(np.prod(n)), len(problem.actions)))
     for v in everything:
         if np.any(problem.utilities[v]):

@@ -328,18 +328,24 @@ def network_valuation(problem: NetworkProblem, semantics: Semantics = "paper") -
     return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost)
 
 
+def chosen(problem: NetworkProblem, actions: Sequence[str]) -> list[Testimony]:
+    """The testimonies named, each once (a name given twice is refused)."""
+    out = [problem.sensory_action(a) for a in actions]
+    if len({s.name for s in out}) != len(out):
+        raise ValueError(f"a sensory action is listed twice in {list(actions)}")
+    return out
+
+
 def network_together_evsi(problem: NetworkProblem, actions: Sequence[str]) -> float:
     """The EVSI of several testimonies observed together, in ``joint`` semantics (cf. sensing.together_evsi)."""
-    chosen = [problem.sensory_action(a) for a in actions]
-    if len({s.name for s in chosen}) != len(chosen):
-        raise ValueError(f"a sensory action is listed twice in {list(actions)}")
-    if not chosen:
+    named = chosen(problem, actions)
+    if not named:
         return 0.0
     joint = posterior(problem)
-    check_size("the EVSI of requests together", [*(s.name for s in chosen), "world"],
-               math.prod(len(s.reports) for s in chosen) * joint.size)
+    check_size("the EVSI of requests together", [*(s.name for s in named), "world"],
+               math.prod(len(s.reports) for s in named) * joint.size)
     weight = joint
-    for k, s in enumerate(chosen):
+    for k, s in enumerate(named):
         table = spread(problem, s.likelihood, s.variables)
         weight = weight[None, ...] * table.reshape((len(s.reports),) + (1,) * k + table.shape[1:])
     everything = [v.name for v in problem.world]

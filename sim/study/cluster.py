@@ -84,35 +84,32 @@ def batches(pending: Sequence[EpisodeSpec], workers: int, largest: int = 32) -> 
 
 
 @contextmanager
-def _terminate_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt while the study runs, so that a kill by a job system writes what is done."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
+def _handled(signum: int, handler):
+    """``handler`` for signal ``signum`` inside the block (nothing changes outside the main thread)."""
     try:
-        previous = signal.signal(signal.SIGTERM, handler)
+        previous = signal.signal(signum, handler)
     except ValueError:  # not the main thread
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        signal.signal(signum, previous)
 
 
-@contextmanager
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt while the study runs, so that a kill by a job system writes what is done."""
+    return _handled(signal.SIGTERM, _raise_interrupt)
+
+
 def _workers_ignore_interrupts():
     """Start processes with SIGINT ignored: Ctrl-C reaches the whole process group, and only the client
     should act on it (it writes what is done, then closes the cluster)."""
-    try:
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    return _handled(signal.SIGINT, signal.SIG_IGN)
 
 
 @contextmanager
