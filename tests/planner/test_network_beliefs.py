@@ -11,44 +11,12 @@ from sensorplan.influence.engines import Engine
 from sensorplan.planner.clock import SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl
 from sensorplan.planner.log import EventLog
+from support.scripted import Scripted, Still
 
 
-class Still:
-    """A world whose state variables nothing changes."""
-
-    def __init__(self, values=None):
-        self.values = dict(values or {})
-
-    def variables(self):
-        return dict(self.values)
-
-    def apply(self, changes):
-        self.values.update(changes)
-
-
-class Scripted:
-    """A module that asks once for its model and reports what it is told to."""
-
-    def __init__(self, name, model, times, report, changes=None):
-        self.name, self.model, self.times, self.report, self.changes = name, model, times, report, changes or {}
-
-    def start(self, link):
-        link.request(Request(self.model, self.times))
-
-    def granted(self, grant, link):
-        link.report(grant, self.report, grant.duration, self.changes)
-
-    def rejected(self, request, decision, link):
-        pass
-
-    def preempted(self, grant, link):
-        pass
-
-    def updated(self, link):
-        pass
-
-    def stop(self, link):
-        pass
+def ask(name, model, times, report):
+    """A module that asks once for ``model`` with ``times`` and reports ``report``."""
+    return Scripted(name, [Request(model, times)], report)
 
 
 def run(descriptions, task, modules, engine=Engine.AUTO, world=None, semantics="joint"):
@@ -69,7 +37,7 @@ def posterior_door_open(night_seen: bool) -> float:
 
 @pytest.mark.parametrize("engine", [Engine.FAST, Engine.PGMPY])
 def test_a_report_on_the_time_moves_the_belief_in_the_door(engine):
-    modules = [Scripted("clock", "clock_watch", {"lights": 0.2}, "night_seen")]
+    modules = [ask("clock", "clock_watch", {"lights": 0.2}, "night_seen")]
     result, log = run(load_library("night_door"), "night_door", modules, engine)
     assert result.actions == ["clock"]
     report = result.cycles[0].reports[0]
@@ -83,9 +51,9 @@ def test_a_report_on_the_time_moves_the_belief_in_the_door(engine):
 
 def test_the_two_engines_run_the_same_task_alike():
     def modules():
-        return [Scripted("clock", "clock_watch", {"lights": 0.2}, "night_seen"),
-                Scripted("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
-                Scripted("pinger", "pinger_sonars", {"sonars": 0.5}, "shut")]
+        return [ask("clock", "clock_watch", {"lights": 0.2}, "night_seen"),
+                ask("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
+                ask("pinger", "pinger_sonars", {"sonars": 0.5}, "shut")]
 
     fast, _ = run(load_library("night_door"), "night_door", modules(), Engine.FAST)
     slow, _ = run(load_library("night_door"), "night_door", modules(), Engine.PGMPY)
@@ -98,8 +66,8 @@ def test_the_two_engines_run_the_same_task_alike():
 def test_a_shut_door_after_an_open_looking_stripe_makes_the_position_suspect():
     # beta_est's "up" with a door the pinger finds shut is explained by a wrong position:
     # the two reports together make pos and door depend on each other.
-    modules = [Scripted("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
-               Scripted("pinger", "pinger_sonars", {"sonars": 0.5}, "shut")]
+    modules = [ask("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
+               ask("pinger", "pinger_sonars", {"sonars": 0.5}, "shut")]
     result, _ = run(load_library("night_door"), "night_door", modules)
     reports = [r for c in result.cycles for r in c.reports]
     assert [r.module for r in reports] == ["pinger", "beta_est"]
@@ -154,7 +122,7 @@ mmodel "finder" {
 def test_a_report_about_the_position_changes_the_belief_in_the_door_when_the_door_depends_on_it(tmp_path):
     (tmp_path / "t.desc").write_text(DEPENDENT)
     d = load([tmp_path / "t.desc"])
-    result, log = run(d, "t", [Scripted("finder", "finder", {"sonars": 1.0}, "pos_ok")])
+    result, log = run(d, "t", [ask("finder", "finder", {"sonars": 1.0}, "pos_ok")])
     before = result.cycles[0].beliefs
     after = result.cycles[0].reports[0].beliefs
     assert before["door_open"] == pytest.approx(0.55)
@@ -209,9 +177,9 @@ def test_the_joint_grant_rule_runs_a_network_task_alike_with_either_engine():
     from sensorplan.planner.grants import GrantRule
 
     def modules():
-        return [Scripted("clock", "clock_watch", {"lights": 0.2}, "day_seen"),
-                Scripted("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
-                Scripted("pinger", "pinger_sonars", {"sonars": 0.5}, "up")]
+        return [ask("clock", "clock_watch", {"lights": 0.2}, "day_seen"),
+                ask("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
+                ask("pinger", "pinger_sonars", {"sonars": 0.5}, "up")]
 
     results = []
     for engine in (Engine.FAST, Engine.PGMPY):

@@ -14,43 +14,7 @@ from sensorplan.planner.grants import GrantReason
 from sensorplan.planner.voi import value_of_information
 from sensorplan.sim import model_world
 from support.probe import probe_files, write_set
-
-
-class Asking:
-    """A module that asks for given requests when the task starts and reports its first report."""
-
-    def __init__(self, name, requests, report):
-        self.name, self.requests, self.report = name, list(requests), report
-
-    def start(self, link):
-        for k, request in enumerate(self.requests):
-            link.request(request, 0.01 * k)
-
-    def granted(self, grant, link):
-        link.report(grant, self.report, grant.duration)
-
-    def rejected(self, request, decision, link):
-        pass
-
-    def preempted(self, grant, link):
-        pass
-
-    def updated(self, link):
-        pass
-
-    def stop(self, link):
-        pass
-
-
-class Fixed:
-    def __init__(self, variables):
-        self._variables = dict(variables)
-
-    def variables(self):
-        return self._variables
-
-    def apply(self, changes):
-        self._variables.update(changes)
+from support.scripted import Scripted as Asking, Still as Fixed
 
 
 def first_cycle(descriptions, task, modules, world):
