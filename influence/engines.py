@@ -21,7 +21,7 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import replace
 from enum import Enum
 from typing import TypeAlias
@@ -30,8 +30,8 @@ import numpy as np
 
 from . import sensing
 from .sensing import Batches, SensingProblem, SensoryAction, Semantics, Valuation
-from .world_network import (NetworkProblem, Testimony, as_network, marginals, network_evpi, network_together_evsi,
-                            network_valuation)
+from .world_network import (NetworkProblem, Testimony, as_network, marginals, network_action_values, network_evpi,
+                            network_together_evsi, network_valuation)
 
 #: A compiled sensing problem: the paper's structure, or a network of world variables.
 Problem: TypeAlias = "SensingProblem | NetworkProblem"
@@ -127,14 +127,14 @@ def action_values(problem: Problem) -> np.ndarray:
     """EU(a) for every actuator action under the current beliefs (eq. 2.3)."""
     if isinstance(problem, SensingProblem):
         return sensing.action_values(problem)
-    expected: Mapping[str, np.ndarray] = marginals(problem)
-    return sum((problem.utilities[v] @ p for v, p in expected.items()), start=np.zeros(len(problem.actions)))
+    return network_action_values(problem)
 
 
 def uninformed(problem: Problem) -> tuple[str, float]:
-    """The action taken now and its value EU(A_0) (eq. 3.4)."""
-    best = int(np.argmax(action_values(problem)))
-    return problem.actions[best], float(action_values(problem)[best])
+    """The action taken now and its value EU(A_0) (eq. 3.4); ties to the first action."""
+    expected = action_values(problem)
+    best = int(np.argmax(expected))
+    return problem.actions[best], float(expected[best])
 
 
 def evpi(problem: Problem, variables: Sequence[str] | None = None, semantics: Semantics = sensing.DEFAULT_SEMANTICS,

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import values
-from .sensing import Semantics, Valuation, check_semantics
+from .sensing import DEFAULT_SEMANTICS, Semantics, Valuation, check_semantics
 from .world_network import NetworkProblem, aims, chosen, scale
 
 with warnings.catch_warnings():
@@ -125,7 +125,7 @@ class PgmpyNetwork:
                                 start=np.zeros(len(self.problem.actions)))))
 
 
-def pgmpy_valuation(problem: NetworkProblem, semantics: Semantics = "paper") -> Valuation:
+def pgmpy_valuation(problem: NetworkProblem, semantics: Semantics = DEFAULT_SEMANTICS) -> Valuation:
     """EVSI of every testimony of ``problem``, each P(x, z | e) from pgmpy's variable elimination."""
     check_semantics(semantics)
     net = PgmpyNetwork(problem)

@@ -47,7 +47,7 @@ import numpy as np
 from . import values
 from .chance import ChanceVariable
 from .limits import check_size
-from .sensing import SensingProblem, Semantics, Valuation, check_semantics
+from .sensing import DEFAULT_SEMANTICS, SensingProblem, Semantics, Valuation, check_semantics
 from .values import PROBABILITY_TOLERANCE, CostRule
 
 #: World variables one dense posterior holds at most (numpy's einsum takes 52 axes).
@@ -298,7 +298,7 @@ def aims(problem: NetworkProblem, action: Testimony, semantics: Semantics) -> li
     return [v.name for v in problem.world] if semantics == "joint" else list(action.variables)
 
 
-def network_valuation(problem: NetworkProblem, semantics: Semantics = "paper") -> Valuation:
+def network_valuation(problem: NetworkProblem, semantics: Semantics = DEFAULT_SEMANTICS) -> Valuation:
     """EVSI of every testimony of ``problem``, exactly, from the dense posterior.
 
     Examples
