@@ -6,12 +6,12 @@ import argparse
 import math
 from collections.abc import Sequence
 
-from sensorplan.descriptions.compile import Compiled, State, compile_task, paper_problem, split_state
+from sensorplan.descriptions.compile import Compiled, State, compile_task, split_state
 from sensorplan.descriptions.loader import Descriptions, load, load_library
 from sensorplan.descriptions.model import Request
 from sensorplan.planner.grants import GrantRule
 from sensorplan.influence.engines import ENGINES, Engine
-from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SEMANTICS, SensingProblem
+from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SEMANTICS
 
 from .errors import BadInput
 
@@ -88,11 +88,6 @@ def add_engine(parser: argparse.ArgumentParser) -> None:
                         help="compute values with numpy (fast), with pgmpy's inference (pgmpy), or by the task's "
                              "structure (auto, the default: fast for independent variables each reported on by "
                              "one model, pgmpy for a network)")
-
-
-def paper_structure(compiled: Compiled, command: str) -> SensingProblem:
-    """The compiled problem, refused with a message when the task's variables form a network."""
-    return paper_problem(compiled, f"'{command}'")
 
 
 def _number(text: str, what: str) -> float:

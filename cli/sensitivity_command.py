@@ -7,7 +7,7 @@ import difflib
 import sys
 from pathlib import Path
 
-from .common import add_engine, add_files, add_task, compile_from_args, paper_structure
+from .common import add_engine, add_files, add_task, compile_from_args
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, open_output
@@ -51,7 +51,6 @@ def run(args: argparse.Namespace) -> int:
     if args.two_way and not args.plot:
         raise BadInput("--two-way draws a picture: give --plot FILE.png")
     descriptions, compiled, _, _ = compile_from_args(args)
-    paper_structure(compiled, 'sensitivity')
     task = descriptions.task(args.task)
     params = parameters(descriptions, args.task, compiled)
     names = [p.name for p in params]
@@ -76,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
                 by_name = {p.name: p for p in params}
                 two_way(compiled, by_name[args.two_way[0]], by_name[args.two_way[1]], str(temporary))
             else:
-                valued, _ = value_all(paper_structure(compiled, "sensitivity"), args.semantics, engine)
+                valued, _ = value_all(compiled.problem, args.semantics, engine)
                 now = {compiled.requests[n].model: float(e) for n, e in zip(valued.names, valued.evsi)}
                 tornado(results, now, str(temporary))
     if args.json:

@@ -18,20 +18,26 @@ the points where they differ are the thresholds.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from enum import Enum
+from typing import Any
 
 import numpy as np
 
 from sensorplan.descriptions.compile import Compiled, paper_problem
+from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Location
 from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SensingProblem, Semantics, SensoryAction, StateVariable
 from sensorplan.influence import sensing, values
 
+from sensorplan.influence import engines
+from sensorplan.influence.chance import ChanceVariable
 from sensorplan.influence.engines import Engine, value_all
+from sensorplan.influence.world_network import NetworkProblem, Testimony, aims, posterior, spread, utility_table
 
 from .grants import grant_round
 
@@ -110,8 +116,24 @@ def _covary(distribution: np.ndarray, index: int, t: float) -> np.ndarray:
     return out
 
 
+def _analysed(compiled: Compiled) -> "SensingProblem | NetworkProblem":
+    """The compiled problem; a network with reports taken in is refused, as its beliefs are not linear in
+    a parameter (they are normalised by the reports' probability)."""
+    problem = compiled.problem
+    if isinstance(problem, NetworkProblem) and problem.findings:
+        raise DescriptionError.at(Given.REPORT, "the sensitivity analysis of a network is exact before any report "
+                                                "is taken in; its beliefs after reports are not linear in a parameter")
+    return problem
+
+
 def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
-    """Every parameter of ``compiled`` (task ``task_name``), named as the command line and the JSON name them."""
+    """Every parameter of ``compiled`` (task ``task_name``), named as the command line and the JSON name them.
+
+    In a network the priors are the roots' P(z) and the conditional P(z | p_1, ..., p_k),
+    and a model about several variables has entries ``MODEL: P(x | z_1, ..., z_k)``.
+    """
+    if isinstance(_analysed(compiled), NetworkProblem):
+        return _network_parameters(descriptions, task_name, compiled)
     problem = paper_problem(compiled)
     task = descriptions.task(task_name)
     out = []
@@ -139,6 +161,15 @@ def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -
                 expr = model.probs[(x, z)]
                 out.append(Parameter(f"{model.name}: P({x} | {z})", Kind.LIKELIHOOD, float(s.likelihood[i, j]),
                                      0.0, 1.0, expr.where, bool(expr.names), (model.name, x, z)))
+    out += _cost_and_delta(descriptions, task_name, compiled)
+    return [p for p in out if math.isfinite(p.value)]
+
+
+def _cost_and_delta(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
+    """``cost(SENSOR)`` of every sensor the requests share at one cost, and ``delta``."""
+    problem = compiled.problem
+    task = descriptions.task(task_name)
+    out = []
     costs: dict[str, set[float]] = {}
     for s in problem.sensing:
         for sensor, c in zip(compiled.requests[s.name].sensors, s.costs):
@@ -149,11 +180,53 @@ def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -
         out.append(Parameter(f"cost({sensor})", Kind.COST, value, 0.0, math.inf, expr.where, True, (sensor,)))
     out.append(Parameter("delta", Kind.DELTA, float(problem.delta), 0.0, math.inf, task.delta.where,
                          bool(task.delta.names)))
+    return out
+
+
+def _network_parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
+    """:func:`parameters` of a network: roots' and conditional priors, utilities, the tables over several states."""
+    problem = compiled.problem
+    assert isinstance(problem, NetworkProblem)
+    task = descriptions.task(task_name)
+    out = []
+    for v in problem.world:
+        parents = [problem.variable(n) for n in v.parents]
+        for combo in itertools.product(*(range(len(pv.states)) for pv in parents)):
+            given = tuple(pv.states[i] for pv, i in zip(parents, combo))
+            for k, z in enumerate(v.states):
+                expr = task.conditional_priors.get((z, *given)) if given else task.priors.get(z)
+                name = f"P({z} | {', '.join(given)})" if given else f"P({z})"
+                out.append(Parameter(name, Kind.PRIOR, float(v.cpt[(k, *combo)]), 0.0, 1.0,
+                                     expr.where if expr else None, bool(expr and expr.names), (v.name, z, *given)))
+    for v in problem.world:
+        for k, a in enumerate(problem.actions):
+            for j, z in enumerate(v.states):
+                expr = task.utilities.get((a, z))
+                if expr is not None:
+                    out.append(Parameter(f"U({a}, {z})", Kind.UTILITY, float(problem.utilities[v.name][k, j]),
+                                         -math.inf, math.inf, expr.where, bool(expr.names), (v.name, a, z)))
+    seen: set[str] = set()
+    for s in problem.sensing:
+        model = descriptions.models[compiled.requests[s.name].model]
+        if model.name in seen:
+            continue
+        seen.add(model.name)
+        variables = [problem.variable(n) for n in s.variables]
+        for combo in itertools.product(*(range(len(v.states)) for v in variables)):
+            zs = tuple(v.states[i] for v, i in zip(variables, combo))
+            for i, x in enumerate(s.reports):
+                expr = model.probs[(x, *zs)]
+                out.append(Parameter(f"{model.name}: P({x} | {', '.join(zs)})", Kind.LIKELIHOOD,
+                                     float(s.likelihood[(i, *combo)]), 0.0, 1.0, expr.where, bool(expr.names),
+                                     (model.name, x, *zs)))
+    out += _cost_and_delta(descriptions, task_name, compiled)
     return [p for p in out if math.isfinite(p.value)]
 
 
 def with_parameter(compiled: Compiled, parameter: Parameter, t: float) -> Compiled:
     """``compiled`` with ``parameter`` at ``t`` (its distribution co-varying)."""
+    if isinstance(compiled.problem, NetworkProblem):
+        return _network_with(compiled, parameter, t)
     p = paper_problem(compiled)
     variables: Sequence[StateVariable] = p.variables
     utilities = dict(p.utilities)
@@ -191,6 +264,47 @@ def with_parameter(compiled: Compiled, parameter: Parameter, t: float) -> Compil
     return replace(compiled, problem=problem, batches=None)
 
 
+def _network_with(compiled: Compiled, parameter: Parameter, t: float) -> Compiled:
+    """:func:`with_parameter` of a network: a table's column co-varies as a distribution's entries do."""
+    p = compiled.problem
+    assert isinstance(p, NetworkProblem)
+    world, utilities, sensing_actions, delta = list(p.world), dict(p.utilities), list(p.sensing), p.delta
+    if parameter.kind is Kind.PRIOR:
+        name, z, *given = parameter.key
+        v = p.variable(name)
+        cpt = np.array(v.cpt)
+        column: tuple[Any, ...] = (slice(None), *(p.variable(n).states.index(g) for n, g in zip(v.parents, given)))
+        cpt[column] = _covary(cpt[column], v.states.index(z), t)
+        world = [ChanceVariable(v.name, v.states, v.parents, cpt) if w.name == name else w for w in world]
+    elif parameter.kind is Kind.UTILITY:
+        name, a, z = parameter.key
+        table = np.array(utilities[name])
+        table[p.actions.index(a), p.variable(name).states.index(z)] = t
+        utilities[name] = table
+    elif parameter.kind is Kind.LIKELIHOOD:
+        model, x, *zs = parameter.key
+        changed = []
+        for s in sensing_actions:
+            if compiled.requests[s.name].model == model:
+                table = np.array(s.likelihood)
+                entry: tuple[Any, ...] = (slice(None), *(p.variable(n).states.index(z) for n, z in zip(s.variables, zs)))
+                table[entry] = _covary(table[entry], s.reports.index(x), t)
+                s = Testimony(s.name, s.variables, s.reports, table, s.costs)
+            changed.append(s)
+        sensing_actions = changed
+    elif parameter.kind is Kind.COST:
+        (sensor,) = parameter.key
+        sensing_actions = [Testimony(s.name, s.variables, s.reports, s.likelihood,
+                                     tuple(t if n == sensor else c for n, c in
+                                           zip(compiled.requests[s.name].sensors, s.costs)))
+                           for s in sensing_actions]
+    else:
+        delta = t
+    problem = NetworkProblem(tuple(world), p.actions, utilities, tuple(sensing_actions), delta, p.cost_rule,
+                             p.findings)
+    return replace(compiled, problem=problem, batches=None)
+
+
 def _lines(f: Callable[[float], np.ndarray], low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
     """Intercepts and slopes of ``f``, linear on [low, high], from two points inside."""
     a, b = _inside(low, high)
@@ -220,8 +334,19 @@ def _crossings(intercepts: np.ndarray, slopes: np.ndarray) -> list[float]:
     return out
 
 
-def _scores(problem: SensingProblem, semantics: Semantics) -> list[np.ndarray]:
+def _scores(problem: "SensingProblem | NetworkProblem", semantics: Semantics) -> list[np.ndarray]:
     """Groups of lines, one per action each, whose maxima make EU(A_0) and every EVSI (eq. 4.2)."""
+    if isinstance(problem, NetworkProblem):
+        belief = posterior(problem)
+        joint = belief.reshape(-1)
+        actions = len(problem.actions)
+        groups = [utility_table(problem).reshape(actions, -1) @ joint]
+        for t in problem.sensing:
+            u = utility_table(problem, aims(problem, t, semantics)).reshape(actions, -1)
+            weighted = spread(problem, t.likelihood, t.variables) * belief[None]
+            groups.extend(weighted.reshape(len(t.reports), -1) @ u.T)
+            groups.append(u @ joint)
+        return groups
     out = [sensing.action_values(problem)]
     for s in problem.sensing:
         var = problem.variable(s.variable)
@@ -234,8 +359,8 @@ def _scores(problem: SensingProblem, semantics: Semantics) -> list[np.ndarray]:
 
 def _decisions(compiled: Compiled, tokens: Mapping[str, int], modules: Mapping[str, str | None],
                semantics: Semantics, engine: Engine = Engine.AUTO) -> dict[str, str]:
-    problem = paper_problem(compiled)
-    out = {"act_now": sensing.uninformed(problem)[0]}
+    problem = _analysed(compiled)
+    out = {"act_now": engines.uninformed(problem)[0]}
     if problem.sensing:
         evaluations = grant_round(compiled, tokens, modules, semantics, engine=engine)
         order = sorted(range(len(evaluations)), key=lambda i: (-(evaluations[i].ratio or 0.0), i))
@@ -273,24 +398,24 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
         return with_parameter(compiled, parameter, t)
 
     def valued(t: float) -> tuple[np.ndarray, np.ndarray]:
-        v, _ = value_all(paper_problem(at(t)), semantics, engine)
+        v, _ = value_all(_analysed(at(t)), semantics, engine)
         return v.evsi, v.cost
 
     # 1. Where the lines of the maxima cross: the pieces on which every EVSI is linear.
     points: list[float] = []
     if parameter.kind in (Kind.PRIOR, Kind.UTILITY, Kind.LIKELIHOOD):
         def stacked(t: float) -> np.ndarray:
-            return np.concatenate([g.ravel() for g in _scores(paper_problem(at(t)), semantics)])
+            return np.concatenate([g.ravel() for g in _scores(_analysed(at(t)), semantics)])
 
-        width = len(paper_problem(compiled).actions)
+        width = len(_analysed(compiled).actions)
         intercepts, slopes = _lines(stacked, low, high)
         for start in range(0, len(intercepts), width):
             points += _crossings(intercepts[start:start + width], slopes[start:start + width])
     if parameter.kind is Kind.COST:
-        points += [c for s in paper_problem(compiled).sensing for c in s.costs]  # kinks of the max rule
+        points += [c for a in _analysed(compiled).sensing for c in a.costs]  # kinks of the max rule
     points = _clean(points, low, high)
     # 2. On each piece, where a ratio meets Delta or another ratio.
-    delta_of = (lambda t: t) if parameter.kind is Kind.DELTA else (lambda t: paper_problem(compiled).delta)
+    delta_of = (lambda t: t) if parameter.kind is Kind.DELTA else (lambda t: _analysed(compiled).delta)
     edges = [low, *points, high]
     candidates = list(points)
     for lo, hi in zip(edges, edges[1:]):
@@ -320,9 +445,8 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
     if parameter.kind in (Kind.COST, Kind.DELTA):
         span = [max(x, 1e-12) for x in span]
     evsi_low, evsi_high = valued(min(span))[0], valued(max(span))[0]
-    evsi = {}
-    for i, s in enumerate(paper_problem(compiled).sensing):
-        evsi[compiled.requests[s.name].model] = (float(evsi_low[i]), float(evsi_high[i]))
+    names = [a.name for a in _analysed(compiled).sensing]
+    evsi = {compiled.requests[n].model: (float(evsi_low[i]), float(evsi_high[i])) for i, n in enumerate(names)}
     return Sensitivity(parameter, thresholds, evsi)
 
 

@@ -6,8 +6,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from sensorplan.descriptions.compile import Compiled, paper_problem
-from sensorplan.influence import sensing
+from sensorplan.descriptions.compile import Compiled
+from sensorplan.influence import engines
 
 from .sensitivity import Parameter, Sensitivity, with_parameter
 
@@ -53,12 +53,12 @@ def two_way(compiled: Compiled, first: Parameter, second: Parameter, path: str) 
                            min(high, p.high if np.isfinite(p.high) else high) - 1e-9, GRID)
 
     xs, ys = span(first), span(second)
-    actions = paper_problem(compiled).actions
+    actions = compiled.problem.actions
     best = np.zeros((len(ys), len(xs)), dtype=int)
     for i, y in enumerate(ys):
         for j, x in enumerate(xs):
-            problem = paper_problem(with_parameter(with_parameter(compiled, first, x), second, y))
-            best[i, j] = actions.index(sensing.uninformed(problem)[0])
+            problem = with_parameter(with_parameter(compiled, first, x), second, y).problem
+            best[i, j] = actions.index(engines.uninformed(problem)[0])
     fig = Figure(figsize=(6, 5))
     ax = fig.add_subplot()
     colours = ListedColormap(["#cfe0f5", "#f5e3c8", "#d5f0d0", "#f0d0e0"][: max(len(actions), 1)])

@@ -99,12 +99,15 @@ def test_lookahead_plans_on_a_network(capsys):
     assert doc["optimal"]["value"] >= doc["myopic"]["value"] - 1e-9 and doc["gap"] >= -1e-9
 
 
-@pytest.mark.parametrize("command, extra", [("sensitivity", [])])
-def test_commands_of_the_papers_structure_refuse_a_network_by_name(capsys, command, extra):
-    code, _, err = run(capsys, command, *NIGHT, "--task", "night_door", *extra)
-    assert code == 2
-    assert f"--task: '{command}' works on the paper's structure" in err
-    assert "door depends on time; beta_est_linestriper reports on door, pos" in err
+def test_sensitivity_on_a_network_names_its_conditional_priors_and_says_which_engine(capsys):
+    code, out, err = run(capsys, "sensitivity", *NIGHT, "--task", "night_door", "--request", "clock_watch:lights=0.2",
+                         "--semantics", "joint", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["engine"] == "pgmpy"
+    night = next(p for p in doc["parameters"] if p["name"] == "P(is_night)")
+    assert [t["decision"] for t in night["thresholds"]] == ["grant:clock_watch", "act_now", "grant:clock_watch"]
+    assert any(p["name"] == "P(door_open | is_night)" for p in doc["parameters"])
 
 
 def test_door_runs_alike_with_either_engine_and_each_cycle_says_which(capsys):

@@ -8,6 +8,7 @@ import pytest
 
 from sensorplan.cli.main import main
 from sensorplan.descriptions import Request, State, compile_task, library_files, load_library
+from sensorplan.influence.engines import Engine
 from sensorplan.planner.sensitivity import _decisions, one_way, parameters, with_parameter
 
 LOTTERY = [str(p) for p in library_files("lottery")]
@@ -31,7 +32,8 @@ def test_the_chapter_2_thresholds_by_hand():
 
 
 def scanned_changes(c, p, tokens, modules, points):
-    states = [_decisions(with_parameter(c, p, t), tokens, modules, "paper") for t in points]
+    # The fast engine: the scan's 801 points per parameter; the engines agree elsewhere (test_engines.py).
+    states = [_decisions(with_parameter(c, p, t), tokens, modules, "paper", Engine.FAST) for t in points]
     return [(a, b) for a, b, s, u in zip(points, points[1:], states, states[1:]) if s != u]
 
 
@@ -40,6 +42,9 @@ CASES = [
     ("door", "door_traverser", State({"uncertainty": 0.18, "heading_uncertainty": 2.0}),
      [Request("beta_est_linestriper", {"vehicle": 8, "sonars": 8, "linestriper": 8}),
       Request("finder_sonars", {"vehicle": 100, "sonars": 100}), Request("pinger_sonars", {"sonars": 0.5})]),
+    ("night_door", "night_door", State(),
+     [Request("clock_watch", {"lights": 0.2}), Request("beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}),
+      Request("pinger_sonars", {"sonars": 0.5})]),
 ]
 
 
@@ -47,7 +52,7 @@ CASES = [
 def test_every_change_a_fine_scan_finds_is_a_threshold_and_every_threshold_a_change(case):
     d, c, tokens, modules, params = analyse(*CASES[case])
     for p in params.values():
-        result = one_way(d, c, p, tokens, modules)
+        result = one_way(d, c, p, tokens, modules, engine=Engine.FAST)
         low = p.low if math.isfinite(p.low) else p.value - 4 * max(abs(p.value), 1.0)
         high = p.high if math.isfinite(p.high) else p.value + 4 * max(abs(p.value), 1.0)
         points = np.linspace(low + 1e-9, high - 1e-9, 801)
@@ -56,8 +61,8 @@ def test_every_change_a_fine_scan_finds_is_a_threshold_and_every_threshold_a_cha
             assert any(a <= t <= b for t in at), (p.name, a, b, at)
         for t in result.thresholds:  # the decision really differs just either side
             eps = 1e-7 * max(1.0, abs(t.at))
-            before = _decisions(with_parameter(c, p, t.at - eps), tokens, modules, "paper")
-            after = _decisions(with_parameter(c, p, t.at + eps), tokens, modules, "paper")
+            before = _decisions(with_parameter(c, p, t.at - eps), tokens, modules, "paper", Engine.FAST)
+            after = _decisions(with_parameter(c, p, t.at + eps), tokens, modules, "paper", Engine.FAST)
             assert before[t.decision] == t.before and after[t.decision] == t.after, (p.name, t)
 
 
@@ -98,3 +103,25 @@ def test_the_two_way_picture_is_drawn(tmp_path):
     assert main(["sensitivity", *LOTTERY, "--task", "lottery", "--two-way", "P(mood_good)", "U(L2, mood_good)",
                  "--plot", str(path)]) == 0
     assert path.stat().st_size > 5000
+
+
+def test_a_networks_parameters_are_its_priors_conditional_priors_utilities_and_tables_over_several_states():
+    d, c, tokens, modules, params = analyse(*CASES[2])
+    assert {"P(is_night)", "P(door_open | is_night)", "P(door_closed | is_day)", "U(go, pos_wrong)",
+            "beta_est_linestriper: P(up | door_open, pos_cor)", "clock_watch: P(night_seen | is_night)", "delta",
+            "cost(lights)"} <= set(params)
+    assert params["P(door_open | is_night)"].value == pytest.approx(0.2)
+    assert params["P(door_open | is_night)"].where.file.endswith("night_door.desc")
+    # In joint semantics, reading the clock is worth its cost only while the night is uncertain enough.
+    clock = one_way(d, c, params["P(is_night)"], tokens, modules, "joint", Engine.FAST)
+    assert any(t.decision == "grant:clock_watch" for t in clock.thresholds)
+
+
+def test_a_network_with_reports_taken_in_is_refused_as_not_linear():
+    from sensorplan.descriptions import DescriptionError, take_report
+
+    d = load_library("night_door")
+    state = take_report(d, "night_door", State(), "clock_watch", "night_seen")
+    c = compile_task(d, "night_door", state)
+    with pytest.raises(DescriptionError, match="exact before any report is taken in"):
+        parameters(d, "night_door", c)
