@@ -31,7 +31,7 @@ from sensorplan.descriptions.compile import Compiled, paper_problem
 from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Location
-from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SensingProblem, Semantics, SensoryAction, StateVariable
+from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SensingProblem, Semantics, StateVariable
 from sensorplan.influence import sensing, values
 
 from sensorplan.influence import engines
@@ -224,85 +224,56 @@ def _network_parameters(descriptions: Descriptions, task_name: str, compiled: Co
 
 
 def with_parameter(compiled: Compiled, parameter: Parameter, t: float) -> Compiled:
-    """``compiled`` with ``parameter`` at ``t`` (its distribution co-varying)."""
-    if isinstance(compiled.problem, NetworkProblem):
-        return _network_with(compiled, parameter, t)
-    p = paper_problem(compiled)
-    variables: Sequence[StateVariable] = p.variables
-    utilities = dict(p.utilities)
-    sensing_actions: Sequence[SensoryAction] = p.sensing
-    delta = p.delta
-    if parameter.kind is Kind.PRIOR:
-        name, z = parameter.key
-        variables = [StateVariable(v.name, v.states, _covary(v.prior, v.states.index(z), t)) if v.name == name
-                     else v for v in variables]
-    elif parameter.kind is Kind.UTILITY:
-        name, a, z = parameter.key
-        table = np.array(utilities[name])
-        table[p.actions.index(a), p.variable(name).states.index(z)] = t
-        utilities[name] = table
-    elif parameter.kind is Kind.LIKELIHOOD:
-        model, x, z = parameter.key
-        changed = []
-        for s in sensing_actions:
-            if compiled.requests[s.name].model == model:
-                table = np.array(s.likelihood)
-                j = p.variable(s.variable).states.index(z)
-                table[:, j] = _covary(table[:, j], s.reports.index(x), t)
-                s = SensoryAction(s.name, s.variable, s.reports, table, s.costs)
-            changed.append(s)
-        sensing_actions = changed
-    elif parameter.kind is Kind.COST:
-        (sensor,) = parameter.key
-        sensing_actions = [SensoryAction(s.name, s.variable, s.reports, s.likelihood,
-                                         tuple(t if n == sensor else c for n, c in
-                                               zip(compiled.requests[s.name].sensors, s.costs)))
-                           for s in sensing_actions]
-    else:
-        delta = t
-    problem = SensingProblem(tuple(variables), p.actions, utilities, tuple(sensing_actions), delta, p.cost_rule)
-    return replace(compiled, problem=problem, batches=None)
+    """``compiled`` with ``parameter`` at ``t`` (its distribution co-varying).
 
-
-def _network_with(compiled: Compiled, parameter: Parameter, t: float) -> Compiled:
-    """:func:`with_parameter` of a network: a table's column co-varies as a distribution's entries do."""
-    p = compiled.problem
-    assert isinstance(p, NetworkProblem)
-    world, utilities, sensing_actions, delta = list(p.world), dict(p.utilities), list(p.sensing), p.delta
+    A prior or a table entry moves with the other entries of its column (its
+    distribution) scaled to keep the sum; in a network the column is the one of
+    the parent states, or of the states of the variables a model testifies about.
+    """
+    p = _analysed(compiled)
+    changes: dict[str, Any] = {}
     if parameter.kind is Kind.PRIOR:
         name, z, *given = parameter.key
-        v = p.variable(name)
-        cpt = np.array(v.cpt)
-        column: tuple[Any, ...] = (slice(None), *(p.variable(n).states.index(g) for n, g in zip(v.parents, given)))
-        cpt[column] = _covary(cpt[column], v.states.index(z), t)
-        world = [ChanceVariable(v.name, v.states, v.parents, cpt) if w.name == name else w for w in world]
+        if isinstance(p, NetworkProblem):
+            v = p.variable(name)
+            cpt = np.array(v.cpt)
+            column: tuple[Any, ...] = (slice(None), *(p.variable(n).states.index(g)
+                                                      for n, g in zip(v.parents, given)))
+            cpt[column] = _covary(cpt[column], v.states.index(z), t)
+            changes["world"] = tuple(ChanceVariable(v.name, v.states, v.parents, cpt) if w.name == name else w
+                                     for w in p.world)
+        else:
+            changes["variables"] = tuple(StateVariable(v.name, v.states, _covary(v.prior, v.states.index(z), t))
+                                         if v.name == name else v for v in p.variables)
     elif parameter.kind is Kind.UTILITY:
         name, a, z = parameter.key
-        table = np.array(utilities[name])
-        table[p.actions.index(a), p.variable(name).states.index(z)] = t
-        utilities[name] = table
+        table = np.array(p.utilities[name])
+        table[p.actions.index(a), _states(p, name).index(z)] = t
+        changes["utilities"] = {**p.utilities, name: table}
     elif parameter.kind is Kind.LIKELIHOOD:
         model, x, *zs = parameter.key
         changed = []
-        for s in sensing_actions:
+        for s in p.sensing:
             if compiled.requests[s.name].model == model:
                 table = np.array(s.likelihood)
-                entry: tuple[Any, ...] = (slice(None), *(p.variable(n).states.index(z) for n, z in zip(s.variables, zs)))
+                spoken = s.variables if isinstance(s, Testimony) else (s.variable,)
+                entry: tuple[Any, ...] = (slice(None), *(_states(p, n).index(z) for n, z in zip(spoken, zs)))
                 table[entry] = _covary(table[entry], s.reports.index(x), t)
-                s = Testimony(s.name, s.variables, s.reports, table, s.costs)
+                s = replace(s, likelihood=table)
             changed.append(s)
-        sensing_actions = changed
+        changes["sensing"] = tuple(changed)
     elif parameter.kind is Kind.COST:
         (sensor,) = parameter.key
-        sensing_actions = [Testimony(s.name, s.variables, s.reports, s.likelihood,
-                                     tuple(t if n == sensor else c for n, c in
-                                           zip(compiled.requests[s.name].sensors, s.costs)))
-                           for s in sensing_actions]
+        changes["sensing"] = tuple(replace(s, costs=tuple(t if n == sensor else c for n, c in
+                                                          zip(compiled.requests[s.name].sensors, s.costs)))
+                                   for s in p.sensing)
     else:
-        delta = t
-    problem = NetworkProblem(tuple(world), p.actions, utilities, tuple(sensing_actions), delta, p.cost_rule,
-                             p.findings)
-    return replace(compiled, problem=problem, batches=None)
+        changes["delta"] = t
+    return replace(compiled, problem=replace(p, **changes), batches=None)
+
+
+def _states(problem: "SensingProblem | NetworkProblem", name: str) -> tuple[str, ...]:
+    return problem.variable(name).states
 
 
 def _lines(f: Callable[[float], np.ndarray], low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
