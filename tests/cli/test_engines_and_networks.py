@@ -137,34 +137,10 @@ def test_table72_and_sweep_say_which_engine_answered(capsys):
 
 
 def test_a_network_too_large_to_hold_is_refused_not_attempted(capsys, tmp_path):
-    states = " ".join(f"only{i}" for i in range(60))
-    variables = "\n".join(f"        v{i} {{ only{i} }}" for i in range(60))
-    priors = "\n".join(f'        P( only{i} ) = "1"' for i in range(60))
-    (tmp_path / "many.desc").write_text(f"""%aa go stay
-%ws {states} x_yes x_no
-%%
-task "t" {{
-    modules {{ }}
-    actuator_actions {{ go stay }}
-    world_states {{ {states} x_yes x_no }}
-    variables {{
-{variables}
-        x {{ x_yes x_no }}
-    }}
-    delta = "1"
-    utilities {{
-        U( go , x_yes ) = "1"
-        U( go , x_no ) = "0"
-        U( stay , x_yes ) = "0"
-        U( stay , x_no ) = "0"
-    }}
-    priors {{
-{priors}
-        P( x_yes | only0 ) = "0.5"
-        P( x_no | only0 ) = "0.5"
-    }}
-}}
-""")
+    from support.wide_tasks import wide_task
+
+    text = wide_task({f"v{i}": [f"only{i}"] for i in range(60)}, {f"only{i}": "1" for i in range(60)}, ["only0"])
+    (tmp_path / "many.desc").write_text(text)
     code, _, err = run(capsys, "voi", str(tmp_path / "many.desc"), "--task", "t")
     assert code == 2 and "needs 61 variables; the limit is 48" in err and "Traceback" not in err
 

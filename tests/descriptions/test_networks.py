@@ -210,46 +210,11 @@ def test_a_conditional_prior_read_from_the_state_is_checked_when_evaluated(tmp_p
 def test_a_variable_with_thirty_parents_and_few_entries_is_refused_at_once(tmp_path):
     import time
 
-    states = " ".join(f"p{i}_a p{i}_b" for i in range(30))
-    parents = "\n".join(f"        p{i} {{ p{i}_a p{i}_b }}" for i in range(30))
-    roots = "\n".join(f'        P( p{i}_a ) = "0.5"\n        P( p{i}_b ) = "0.5"' for i in range(30))
-    given = " , ".join(f"p{i}_a" for i in range(30))
-    text = f"""%aa go stay
-%ws {states} x_yes x_no
-%r seen unseen
-%%
-task "t" {{
-    modules {{ m }}
-    actuator_actions {{ go stay }}
-    world_states {{ {states} x_yes x_no }}
-    variables {{
-{parents}
-        x {{ x_yes x_no }}
-    }}
-    delta = "1"
-    utilities {{
-        U( go , x_yes ) = "1"
-        U( go , x_no ) = "0"
-        U( stay , x_yes ) = "0"
-        U( stay , x_no ) = "0"
-    }}
-    priors {{
-{roots}
-        P( x_yes | {given} ) = "0.5"
-        P( x_no | {given} ) = "0.5"
-    }}
-}}
-mmodel "m" {{
-    reports {{ seen unseen }}
-    world_states {{ x_yes x_no }}
-    probs {{
-        P( seen | x_yes ) = "1"
-        P( unseen | x_yes ) = "0"
-        P( seen | x_no ) = "0"
-        P( unseen | x_no ) = "1"
-    }}
-}}
-"""
+    from support.wide_tasks import wide_task
+
+    text = wide_task({f"p{i}": [f"p{i}_a", f"p{i}_b"] for i in range(30)},
+                     {z: "0.5" for i in range(30) for z in (f"p{i}_a", f"p{i}_b")}, [f"p{i}_a" for i in range(30)],
+                     with_model=True)
     (tmp_path / "t.desc").write_text(text)
     started = time.monotonic()
     with pytest.raises(DescriptionError, match=r"the conditional priors of variable 'x' given p0, p1, .* are "
