@@ -4,7 +4,7 @@ Parsing, validation with FILE:LINE:COL messages, and compilation of a task with 
 module models and the current state into :mod:`sensorplan.influence`.
 """
 
-from .compile import Compiled, State, TaskCompiler, compile_task, paper_problem, split_state, take_report
+from .compile import Compiled, State, TaskCompiler, compile_task, split_state, take_report
 from .errors import DescriptionError, Given, Problem
 from .loader import LIBRARY_SETS, Descriptions, library_files, load, load_library
 from .model import Expression, Location, ModuleModel, Request, Sensor, Task, VariableDeclaration
@@ -13,6 +13,6 @@ from .parser import parse_text
 __all__ = [
     "Compiled", "DescriptionError", "Descriptions", "Expression", "Given", "LIBRARY_SETS", "Location",
     "ModuleModel", "Problem", "Request", "Sensor", "State", "Task", "TaskCompiler", "VariableDeclaration",
-    "compile_task", "library_files", "load", "load_library", "paper_problem", "parse_text", "split_state",
+    "compile_task", "library_files", "load", "load_library", "parse_text", "split_state",
     "take_report",
 ]

@@ -161,23 +161,6 @@ def _priors(task: Task, variables: Sequence[Variable], state: State) -> dict[str
     return out
 
 
-def paper_problem(compiled: Compiled, what: str = "this analysis") -> SensingProblem:
-    """The compiled problem when it has the paper's structure; else refused, naming the network.
-
-    For what works on independent variables each reported on by one model only
-    (the decision tree, the lookahead, the sensitivity analysis).
-    """
-    problem = compiled.problem
-    if isinstance(problem, SensingProblem):
-        return problem
-    grouping = compiled.grouping
-    why = [f"{v} depends on {', '.join(ps)}" for v, ps in grouping.parents.items() if ps]
-    why += [f"{m} reports on {', '.join(v.name for v in vs)}" for m, vs in grouping.testifies.items() if len(vs) > 1]
-    raise DescriptionError.at(Given.TASK, (
-        f"{what} works on the paper's structure, independent variables each reported on by one model; the "
-        f"variables of this task form a network ({'; '.join(why[:4])}); 'sensorplan voi' values its requests"))
-
-
 def _take_in(priors: dict[str, float], grouping: Grouping, findings: Sequence[Finding]) -> dict[str, float]:
     """The beliefs after the findings, by Bayes rule on each one's variable (eq. 2.7; the paper's structure)."""
     for f in findings:
@@ -444,13 +427,7 @@ class TaskCompiler:
             return self._compile_network(state, requests)
         task, grouping = self.task, self.grouping
         priors = _take_in(_priors(task, grouping.variables, state), grouping, state.findings)
-
-        def prob(z: str) -> float:
-            if z not in priors:
-                raise ValueError(f"prob({z!r}): '{z}' is not a world state of task '{task.name}'")
-            return priors[z]
-
-        env = {**state.variables, "prob": prob}
+        env = _environment(task, state, priors)
         variables = tuple(StateVariable(v.name, v.states, np.array([priors[z] for z in v.states]))
                           for v in grouping.variables)
         utilities = self._utilities(env)
@@ -500,13 +477,7 @@ class TaskCompiler:
         except ValueError as exc:  # the findings are impossible together
             raise DescriptionError.at(Given.REPORT, str(exc)) from None
         priors = {z: float(p) for v in grouping.variables for z, p in zip(v.states, beliefs[v.name])}
-
-        def prob(z: str) -> float:
-            if z not in priors:
-                raise ValueError(f"prob({z!r}): '{z}' is not a world state of task '{task.name}'")
-            return priors[z]
-
-        env = {**state.variables, "prob": prob}
+        env = _environment(task, state, priors)
         rows, by_label = self._checked_rows(state, requests, env, tuple(priors.values()))
         sensing = [Testimony.trusted(label, tuple(v.name for v in variables), reports,
                                      np.array(flat).reshape(len(reports), *(len(v.states) for v in variables)), costs)
@@ -514,6 +485,16 @@ class TaskCompiler:
         problem = NetworkProblem.trusted(world, self.actions, self._utilities(env), sensing, self._delta(env),
                                          task.cost_rule, state.findings)
         return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))
+
+
+def _environment(task: Task, state: State, priors: Mapping[str, float]) -> dict[str, object]:
+    """What expressions are evaluated among: the state variables, and ``prob(z)``, the belief in z (A.2)."""
+    def prob(z: str) -> float:
+        if z not in priors:
+            raise ValueError(f"prob({z!r}): '{z}' is not a world state of task '{task.name}'")
+        return priors[z]
+
+    return {**state.variables, "prob": prob}
 
 
 def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict | None]:

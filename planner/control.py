@@ -135,8 +135,8 @@ class Cycle:
 
     def to_json(self) -> dict[str, Any]:
         return {"cycle": self.index, "t": self.t, "delta": self.delta, "engine": self.engine.value,
-                "beliefs": self.beliefs, "state": self.state, "requests": [e.to_json() for e in self.evaluations], "granted": self.granted,
-                "preempted": self.preempted, "reports": [r.to_json() for r in self.reports]}
+                "beliefs": self.beliefs, "state": self.state, "requests": [e.to_json() for e in self.evaluations],
+                "granted": self.granted, "preempted": self.preempted, "reports": [r.to_json() for r in self.reports]}
 
 
 @dataclass

@@ -24,11 +24,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-from sensorplan.descriptions.compile import Compiled, State, compile_task, paper_problem
+from sensorplan.descriptions.compile import Compiled, State, compile_task
 from sensorplan.descriptions.errors import DescriptionError, Given, listing, shown
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
-from sensorplan.influence.sensing import SensingProblem, SensoryAction
 
 from .sensitivity import Kind, Parameter, parameters, with_parameter
 
@@ -100,7 +99,6 @@ def applied(descriptions: Descriptions, task_name: str, compiled: Compiled, sett
     """
     if not settings:
         return compiled
-    paper_problem(compiled, "a study's perturbation")
     by_name = {canonical(p.name): p for p in parameters(descriptions, task_name, compiled)}
     for setting in settings:
         key = canonical(setting.name)
@@ -111,8 +109,7 @@ def applied(descriptions: Descriptions, task_name: str, compiled: Compiled, sett
         if parameter is None:
             continue
         if parameter.kind is Kind.PRIOR:
-            variable = paper_problem(compiled).variable(parameter.key[0])
-            if held & set(variable.states):
+            if held & set(compiled.grouping.variable(parameter.key[0]).states):
                 continue
         compiled = with_parameter(compiled, parameter, setting.value)
     return compiled
@@ -120,10 +117,8 @@ def applied(descriptions: Descriptions, task_name: str, compiled: Compiled, sett
 
 def _cost_factor(compiled: Compiled, sensor: str, factor: float) -> Compiled:
     """Every request's cost of ``sensor`` times ``factor``."""
-    p: SensingProblem = paper_problem(compiled)
-    sensing = tuple(SensoryAction(s.name, s.variable, s.reports, s.likelihood,
-                                  tuple(c * factor if n == sensor else c
-                                        for n, c in zip(compiled.requests[s.name].sensors, s.costs)))
+    p = compiled.problem
+    sensing = tuple(replace(s, costs=tuple(c * factor if n == sensor else c
+                                           for n, c in zip(compiled.requests[s.name].sensors, s.costs)))
                     for s in p.sensing)
-    problem = SensingProblem(p.variables, p.actions, p.utilities, sensing, p.delta, p.cost_rule)
-    return replace(compiled, problem=problem, batches=None)
+    return replace(compiled, problem=replace(p, sensing=sensing), batches=None)

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from sensorplan.descriptions.compile import Compiled, paper_problem
+from sensorplan.descriptions.compile import Compiled
 from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Location
@@ -132,9 +132,9 @@ def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -
     In a network the priors are the roots' P(z) and the conditional P(z | p_1, ..., p_k),
     and a model about several variables has entries ``MODEL: P(x | z_1, ..., z_k)``.
     """
-    if isinstance(_analysed(compiled), NetworkProblem):
+    problem = _analysed(compiled)
+    if isinstance(problem, NetworkProblem):
         return _network_parameters(descriptions, task_name, compiled)
-    problem = paper_problem(compiled)
     task = descriptions.task(task_name)
     out = []
     for v in problem.variables:
