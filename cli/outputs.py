@@ -51,6 +51,8 @@ def _outside_library(flag: str, path: Path, folder: Path) -> None:
 
 def check_output_folder(flag: str, path: str | Path) -> Path:
     """``path`` as a folder a command may make or add files to (a study's dataset), or :class:`BadInput`."""
+    if not str(path).strip():
+        raise BadInput(f"{flag} '': give the folder to keep the dataset in")
     folder = Path(path)
     if folder.exists() and not folder.is_dir():
         raise _refuse(flag, folder, "is not a folder; the dataset is a folder of Parquet files")

@@ -88,6 +88,13 @@ def test_description_files_with_code_need_trust_and_other_tasks_are_refused(caps
     assert code == 2 and "no task named 'door_traverser'" in err
 
 
+def test_an_empty_output_folder_is_refused_not_taken_as_the_current_one(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, *GRID, "-o", "")
+    assert code == 2 and "-o '': give the folder" in err
+    assert not list(tmp_path.iterdir())
+
+
 def test_a_dataset_inside_the_shipped_library_is_refused(capsys):
     from sensorplan.descriptions.code import library_root
 
