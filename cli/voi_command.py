@@ -7,7 +7,7 @@ import difflib
 import sys
 
 from sensorplan.descriptions.compile import take_report
-from sensorplan.descriptions.errors import shown
+from sensorplan.descriptions.errors import listing, shown
 from sensorplan.planner.grants import Evaluation, GrantRule
 from sensorplan.planner.voi import value_of_information
 
@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     out.write(f"task {report.task}   semantics {report.semantics}   cost rule {report.cost_rule}   "
               f"Delta = {_g(report.delta)}   engine {report.engine}\n")
     if report.findings:
-        out.write(f"after the reports {', '.join(report.findings)}\n")
+        out.write(f"after the reports {listing(report.findings)}\n")
     beliefs = "; ".join(f"{v}" + (f" (depends on {', '.join(report.parents[v])})" if v in report.parents else "")
                         + ": " + ", ".join(f"P({z})={_g(report.priors[z])}" for z in s)
                         for v, s in report.variables.items())

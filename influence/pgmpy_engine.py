@@ -2,7 +2,9 @@
 
 One pgmpy ``DiscreteBayesianNetwork`` per problem: the world variables with their
 tables, one report node per testimony (its parents the variables it speaks of),
-and one node per finding, observed, whose table is the finding's likelihood
+and one node per set of variables the findings speak of (their likelihoods
+multiplied, :func:`~sensorplan.influence.world_network.merged_findings`), observed,
+whose table is that likelihood
 (P(seen | z) and 1 - P(seen | z)), so that evidence on it multiplies the belief by
 the likelihood of the report taken in.  pgmpy's ``VariableElimination`` then
 supplies, for every testimony i and utility variable v, the joint P(x_i, z_v | e):
@@ -30,7 +32,7 @@ import numpy as np
 
 from . import values
 from .sensing import DEFAULT_SEMANTICS, Semantics, Valuation, check_semantics
-from .world_network import NetworkProblem, aims, chosen, scale
+from .world_network import NetworkProblem, aims, chosen, merged_findings, scale
 
 with warnings.catch_warnings():
     # pgmpy announces future renames of modules we do not use when it is imported.
@@ -75,7 +77,8 @@ class PgmpyNetwork:
         for i, s in enumerate(problem.sensing):
             cpds.append(self._cpd(_report_node(i), s.reports, s.likelihood,
                                   [problem.variable(n) for n in s.variables]))
-        for k, f in enumerate(problem.findings):
+        self.findings = merged_findings(problem.findings)
+        for k, f in enumerate(self.findings):
             table = np.stack([f.likelihood, 1.0 - f.likelihood])
             cpds.append(self._cpd(_finding_node(k), (SEEN, "unseen"), np.clip(table, 0.0, 1.0),
                                   [problem.variable(n) for n in f.variables]))
@@ -86,7 +89,7 @@ class PgmpyNetwork:
         model.add_cpds(*cpds)
         self.model = model
         self.inference = VariableElimination(model)
-        self.evidence = {_finding_node(k): SEEN for k in range(len(problem.findings))}
+        self.evidence = {_finding_node(k): SEEN for k in range(len(self.findings))}
 
     @staticmethod
     def _cpd(node: str, states: Sequence[str], table: np.ndarray, parents: Sequence) -> TabularCPD:

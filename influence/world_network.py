@@ -50,7 +50,7 @@ from .limits import check_size
 from .sensing import DEFAULT_SEMANTICS, SensingProblem, Semantics, Valuation, check_semantics
 from .values import PROBABILITY_TOLERANCE, CostRule
 
-#: World variables one dense posterior holds at most (numpy's einsum takes 52 axes).
+#: World variables one dense posterior holds at most (a numpy array has at most 64 axes).
 MAX_VARIABLES = 48
 
 
@@ -243,16 +243,34 @@ def posterior(problem: NetworkProblem) -> np.ndarray:
     shape = [len(v.states) for v in problem.world]
     check_size("the joint belief over the world variables", list(axes), len(axes), MAX_VARIABLES, "variables")
     check_size("the joint belief over the world variables", list(axes), math.prod(shape))
-    operands: list = []
+    # One factor at a time, broadcast over the world's axes: any number of findings, no operand limit.
+    joint = np.ones(shape)
     for v in problem.world:
-        operands += [v.cpt, [axes[v.name], *(axes[p] for p in v.parents)]]
+        joint = joint * spread(problem, v.cpt, (v.name, *v.parents))
     for f in problem.findings:
-        operands += [f.likelihood, [axes[n] for n in f.variables]]
-    joint = np.einsum(*operands, list(range(len(axes))), optimize=len(operands) > 6)
-    total = float(joint.sum())
-    if not total > 0:
-        raise ValueError("the reports taken in are impossible together under the task's network")
-    return joint / total
+        joint = joint * spread(problem, f.likelihood, f.variables)
+        total = float(joint.sum())
+        if not total > 0:
+            raise ValueError("the reports taken in are impossible together under the task's network")
+        joint = joint / total  # renormalised at each report: many reports must not underflow to 0
+    return joint / float(joint.sum())
+
+
+def merged_findings(findings: Sequence[Finding]) -> tuple[Finding, ...]:
+    """The findings with one per set of variables: their likelihoods multiplied, scaled to a largest entry of 1.
+
+    A likelihood's scale does not change a posterior, and the scaling at every step
+    keeps hundreds of reports from underflowing to 0 (an impossible combination
+    stays all zeros).
+    """
+    merged: dict[tuple[str, ...], Finding] = {}
+    for f in findings:
+        before = merged.get(f.variables)
+        table = f.likelihood if before is None else before.likelihood * f.likelihood
+        top = float(table.max())
+        name = f.name if before is None else f"{before.name}; {f.name}"
+        merged[f.variables] = Finding(name, f.variables, table / top if top > 0 else table)
+    return tuple(merged.values())
 
 
 def marginals(problem: NetworkProblem) -> dict[str, np.ndarray]:

@@ -29,6 +29,8 @@ from sensorplan.descriptions.errors import DescriptionError, Given, listing, sho
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
 
+from sensorplan.influence.engines import with_sensing
+
 from .sensitivity import Kind, Parameter, parameters, with_parameter
 
 
@@ -118,7 +120,7 @@ def applied(descriptions: Descriptions, task_name: str, compiled: Compiled, sett
 def _cost_factor(compiled: Compiled, sensor: str, factor: float) -> Compiled:
     """Every request's cost of ``sensor`` times ``factor``."""
     p = compiled.problem
-    sensing = tuple(replace(s, costs=tuple(c * factor if n == sensor else c
-                                           for n, c in zip(compiled.requests[s.name].sensors, s.costs)))
-                    for s in p.sensing)
-    return replace(compiled, problem=replace(p, sensing=sensing), batches=None)
+    sensing = [replace(s, costs=tuple(c * factor if n == sensor else c
+                                      for n, c in zip(compiled.requests[s.name].sensors, s.costs)))
+               for s in p.sensing]
+    return replace(compiled, problem=with_sensing(p, sensing), batches=None)

@@ -191,3 +191,17 @@ def test_plans_of_the_papers_structure_as_a_network_are_the_papers_plans():
     assert optimal_plan(as_network(p)).value == pytest.approx(optimal_plan(p).value, abs=1e-12)
     assert myopic_plan(as_network(p)).value == pytest.approx(myopic_plan(p).value, abs=1e-12)
     assert optimal_plan(as_network(p)).first == optimal_plan(p).first == "loose"
+
+
+def test_hundreds_of_reports_neither_underflow_nor_overflow_an_engine():
+    d = load_library("night_door")
+    requests = [Request("clock_watch", {"lights": 0.2}), Request("pinger_sonars", {"sonars": 0.5})]
+    compiled = compile_task(d, "night_door", State(), requests)
+    clock = compiled.problem.sensing[0]
+    # 300 pairs of contradicting reports leave the belief where it was; 301 nights make it all but sure.
+    pairs = tuple(clock.finding(r) for _ in range(300) for r in ("night_seen", "day_seen"))
+    for findings, night in ((pairs, 0.35), (pairs + (clock.finding("night_seen"),), 0.35 * 0.95 / (0.35 * 0.95 + 0.65 * 0.05))):
+        problem = compile_task(d, "night_door", State(findings=findings), requests).problem
+        for engine in (Engine.FAST, Engine.PGMPY):
+            assert beliefs(problem, engine)["time"][0] == pytest.approx(night, abs=1e-9)
+        assert_engines_agree(problem)
