@@ -151,7 +151,7 @@ def run_pending(pending: Sequence[EpisodeSpec], world: str, files: Files, store:
     """
     from dask.distributed import as_completed
 
-    n_workers = max(1, len(client.scheduler_info().get("workers", {})) or 1)
+    n_workers = len(client.scheduler_info().get("workers", {})) or 1
     tasks = batches(pending, n_workers, 4 if world == "sim" else 32)
     buffer: list[dict] = []
     written = 0
