@@ -101,7 +101,7 @@ class SensingPOMDP:
                 if action.kind != "sense" or next_state.done or not next_state.fresh:
                     return NOTHING
                 s = me.p.sensing[action.index]
-                column = s.likelihood[:, next_state.z[me.index[s.variable]]]
+                column = s.likelihood[:, next_state.z[me.index[s.variables[0]]]]
                 return _Observation(action.index, int(np.searchsorted(np.cumsum(column), random.random())))
 
             def get_all_observations(self):
@@ -137,7 +137,7 @@ class SensingPOMDP:
         if observation.request != action.index:
             return 0.0
         s = self.p.sensing[action.index]
-        return float(s.likelihood[observation.report, next_state.z[self.index[s.variable]]])
+        return float(s.likelihood[observation.report, next_state.z[self.index[s.variables[0]]]])
 
     def reward(self, state: _State, action: _Action) -> float:
         if state.done:

@@ -49,7 +49,7 @@ from sensorplan.descriptions.loader import load, load_library  # noqa: E402
 from sensorplan.descriptions.model import Request  # noqa: E402
 from sensorplan.influence import to_influence_diagram, values  # noqa: E402
 from sensorplan.influence.network import ChanceNetwork, ChanceVariable  # noqa: E402
-from sensorplan.influence.sensing import valuation  # noqa: E402
+from sensorplan.influence.engines import valuation  # noqa: E402
 from sensorplan.planner.grants import allocate  # noqa: E402
 
 TOKENS = {"s0": 3, "s1": 2}
@@ -135,7 +135,7 @@ def planning_cycle(repeat: int, quick: bool) -> None:
                 prior = problem.variables[0].prior
                 stacked = np.stack([s.likelihood for s in problem.sensing])
                 utility = problem.utilities[problem.variables[0].name]
-                costs = np.array([s.cost for s in problem.sensing])
+                costs = np.array([problem.action_cost(s) for s in problem.sensing])
 
                 def direct():
                     np.argsort(-(values.evsi_batch(prior, stacked, utility) / costs))
@@ -275,10 +275,10 @@ def general_solver(repeat: int) -> None:
 
 
 def _random_problem(rng: np.random.Generator, m: int):
-    from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+    from sensorplan.influence import ChanceVariable, SensingProblem, SensoryAction
 
     sizes = [int(rng.integers(2, 4)) for _ in range(int(rng.integers(1, 3)))]
-    variables = [StateVariable(f"v{i}", tuple(f"z{i}{j}" for j in range(q)), rng.dirichlet(np.ones(q)))
+    variables = [ChanceVariable.root(f"v{i}", tuple(f"z{i}{j}" for j in range(q)), rng.dirichlet(np.ones(q)))
                  for i, q in enumerate(sizes)]
     actions = tuple(f"a{k}" for k in range(int(rng.integers(2, 4))))
     utilities = {v.name: rng.normal(0, 10, (len(actions), len(v.states))) for v in variables}
@@ -321,7 +321,7 @@ def lookahead(repeat: int) -> None:
 
 def pomdp_peer(repeat: int) -> None:
     """pomdp_py on the same sensing problems: its exact search and POMCP, beside the exact DP."""
-    from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+    from sensorplan.influence import ChanceVariable, SensingProblem, SensoryAction
     from sensorplan.influence.lookahead import myopic_plan, optimal_plan
 
     try:
@@ -329,7 +329,7 @@ def pomdp_peer(repeat: int) -> None:
     except ImportError:  # pomdp_py comes with the bench extra: pip install -e '.[bench]'
         print("\n8. peer baseline: pomdp_py is not installed (pip install -e '.[bench]')")
         return
-    z = StateVariable("z", ("on", "off"), np.array([0.5, 0.5]))
+    z = ChanceVariable.root("z", ("on", "off"), np.array([0.5, 0.5]))
     weak = np.array([[0.7, 0.3], [0.3, 0.7]])
     two_weak = SensingProblem((z,), ("go", "stay"), {"z": np.array([[1.0, -4.0], [0.0, 0.0]])},
                               tuple(SensoryAction(n, "z", ("yes", "no"), weak, (0.01,)) for n in "ab"), delta=1.0)
@@ -350,7 +350,6 @@ def pomdp_peer(repeat: int) -> None:
 
 def network_cycle(repeat: int) -> None:
     """The planning cycle on a task whose variables form a network, by each engine, beside the paper's structure."""
-    from sensorplan.influence.engines import Engine
     from sensorplan.planner.grants import grant_round
 
     print("\n9. planning cycle on a network (median per cycle, state change to decided grants; ratios to the "
@@ -372,14 +371,14 @@ def network_cycle(repeat: int) -> None:
             c = compile_task(d, "t", State({"level": float(next(level))}), requests)
             return grant_round(c, TOKENS, modules, engine=engine)
 
-        a = [e.evsi for e in cycle(network, Engine.FAST)]
-        b = [e.evsi for e in cycle(network, Engine.PGMPY)]
+        a = [e.evsi for e in cycle(network, "fast")]
+        b = [e.evsi for e in cycle(network, "pgmpy")]
         assert not isinstance(compile_task(network, "t", State({"level": 0.1})).problem,
                               type(compile_task(paper, "t", State({"level": 0.1})).problem))
         inner = max(1, 200 // m)
-        t_paper = median_time(lambda: cycle(paper, Engine.FAST), repeat, inner)
-        t_fast = median_time(lambda: cycle(network, Engine.FAST), repeat, inner)
-        t_pgmpy = median_time(lambda: cycle(network, Engine.PGMPY), max(1, repeat // 3), 1)
+        t_paper = median_time(lambda: cycle(paper, "fast"), repeat, inner)
+        t_fast = median_time(lambda: cycle(network, "fast"), repeat, inner)
+        t_pgmpy = median_time(lambda: cycle(network, "pgmpy"), max(1, repeat // 3), 1)
         assert len(a) == len(b) == m
         print(f"{m:>5} {t_paper * 1e3:>10.2f}ms {t_fast * 1e3:>12.2f}ms {t_fast / t_paper:>6.1f}x "
               f"{t_pgmpy * 1e3:>13.1f}ms {t_pgmpy / t_paper:>6.0f}x {t_pgmpy / t_fast:>9.0f}x", flush=True)

@@ -10,8 +10,8 @@ from sensorplan.descriptions.compile import Compiled, State, compile_task, split
 from sensorplan.descriptions.loader import Descriptions, load, load_library
 from sensorplan.descriptions.model import Request
 from sensorplan.planner.grants import GrantRule
-from sensorplan.influence.engines import ENGINES, Engine
-from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SEMANTICS
+from sensorplan.influence import engines
+from sensorplan.influence.values import SEMANTICS
 
 from .errors import BadInput
 
@@ -65,9 +65,10 @@ def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: 
                             help="a sensor request: the module model and the seconds asked for each sensor, "
                                  "e.g. beta_est_linestriper:vehicle=8+linestriper=8; repeat for more")
     if semantics:
-        parser.add_argument("--semantics", choices=SEMANTICS, default=DEFAULT_SEMANTICS,
-                            help="evaluate a module over its own variable (paper, fig. 4.4) or the exact "
-                                 "diagram over all variables (joint)")
+        parser.add_argument("--semantics", choices=SEMANTICS, default=None,
+                            help="value a report in the exact diagram over all variables (joint) or over the "
+                                 "variables its model speaks of (paper, fig. 4.4); default: as the task declares "
+                                 "(joint unless it says semantics = \"paper\")")
 
 
 def load_files(args: argparse.Namespace) -> Descriptions:
@@ -84,10 +85,11 @@ def add_grant_rule(parser: argparse.ArgumentParser) -> None:
 
 def add_engine(parser: argparse.ArgumentParser) -> None:
     """``--engine``: what computes the values (sensorplan.influence.engines)."""
-    parser.add_argument("--engine", choices=ENGINES, default=Engine.AUTO.value,
-                        help="compute values with numpy (fast), with pgmpy's inference (pgmpy), or by the task's "
-                             "structure (auto, the default: fast for independent variables each reported on by "
-                             "one model, pgmpy for a network)")
+    parser.add_argument("--engine", choices=engines.names(), default=engines.AUTO,
+                        help="compute values with numpy (fast), with pgmpy's inference (pgmpy), with another "
+                             "registered engine, or with the fastest exact one for the task's size (auto, the "
+                             f"default: fast up to {engines.AUTO_DENSE_LIMIT} entries of the joint belief, pgmpy "
+                             "beyond)")
 
 
 def _number(text: str, what: str) -> float:
@@ -133,10 +135,12 @@ def parse_request(text: str) -> Request:
 
 
 def compile_from_args(args: argparse.Namespace) -> tuple[Descriptions, Compiled, State, list[Request]]:
-    """Load the files, read --state and --request, and compile ``args.task``."""
+    """Load the files, read --state and --request, and compile ``args.task`` (with --engine and --semantics)."""
     descriptions = load_files(args)
     state, requests = task_inputs(args, descriptions)
-    return descriptions, compile_task(descriptions, args.task, state, requests), state, requests
+    compiled = compile_task(descriptions, args.task, state, requests, getattr(args, "engine", engines.AUTO),
+                            getattr(args, "semantics", None))
+    return descriptions, compiled, state, requests
 
 
 def task_inputs(args: argparse.Namespace, descriptions: Descriptions) -> tuple[State, list[Request]]:

@@ -14,7 +14,6 @@ from sensorplan.planner.log import EventLog
 from sensorplan.sim.door import UNCERTAINTY, door_episode, parse_uncertainty
 from sensorplan.sim.worlds import WORLDS
 
-from sensorplan.influence.engines import Engine
 
 from .common import add_engine, add_grant_rule, seed
 from .errors import BadInput
@@ -81,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             episode = asyncio.run(door_episode(args.beta, uncertainty, args.world, args.seed, log,
                                                config=PlannerConfig(grant_rule=GrantRule(args.grant_rule),
-                                                                   engine=Engine(args.engine)),
+                                                                   engine=args.engine),
                                                at_end=pictures if (args.snapshot or args.camera) else None))
         finally:
             log.close()
@@ -97,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     for c in episode.result.cycles:
         beliefs = ", ".join(f"P({z})={p:.3g}" for z, p in c.beliefs.items())
         out.write(f"\ncycle {c.index}  t = {c.t:.2f} s  Delta = {c.delta:g}  uncertainty = "
-                  f"{c.state.get('uncertainty', float('nan')):.3g} m  engine {c.engine.value}\n"
+                  f"{c.state.get('uncertainty', float('nan')):.3g} m  engine {c.engine}\n"
                   f"  beliefs: {beliefs}\n")
         rows = [(e.module or "", e.request.model, "+".join(f"{s}={t:g}" for s, t in e.request.times.items()),
                  *((f"{e.cost:g}", f"{e.evsi:.4g}", f"{e.ratio:.4g}", ">" if e.ratio > c.delta else "<=")

@@ -7,9 +7,7 @@ from pathlib import Path
 
 from sensorplan.descriptions.compile import model_action
 from sensorplan.descriptions.errors import shown
-from sensorplan.influence import SensingProblem, to_influence_diagram
-from sensorplan.influence.engines import with_sensing
-from sensorplan.influence.world_network import network_diagram
+from sensorplan.influence.sensing import to_influence_diagram
 from sensorplan.influence.diagram_io import FORMATS, SUFFIXES, diagram_text  # pgmpy only when writing
 
 from .common import add_files, add_task, compile_from_args
@@ -42,10 +40,9 @@ def run(args: argparse.Namespace) -> int:
     descriptions, compiled, state, requests = compile_from_args(args)
     task = descriptions.task(args.task)
     reports = tuple(model_action(descriptions, compiled, m.name, state) for m in descriptions.models_for(task))
-    problem = with_sensing(compiled.problem, reports)
+    problem = compiled.problem.with_sensing(reports)
     observed = list(dict.fromkeys(r.model for r in requests))
-    diagram = (to_influence_diagram(problem, observed) if isinstance(problem, SensingProblem)
-               else network_diagram(problem, observed))
+    diagram = to_influence_diagram(problem, observed)
     text = diagram_text(diagram, args.format, name=args.task)
     emit(text, args.output)
     return 0

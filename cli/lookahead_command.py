@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import add_files, add_task, compile_from_args, horizon
+from .common import add_engine, add_files, add_grant_rule, add_task, compile_from_args, horizon
 from .errors import BadInput
 from .outputs import check_output, emit, open_output
 
@@ -18,11 +18,14 @@ def register(commands: argparse._SubParsersAction) -> None:
         "lookahead", help="the optimal sensing plan to a horizon, beside the myopic rule's, and the gap",
         description="Solve for the plan of requests that maximises E[U(final action)] - Delta * E[total cost] "
                     "(exact dynamic programming over the beliefs; each request at most once, one at a time), "
-                    "value the myopic rule's plan the same way, and show both.",
+                    "value the planner's own rule's plan the same way (in the task's semantics and the grant "
+                    "rule asked for), and show both.",
         epilog="The one-step version of the objective is the paper's rule: EVSI - Delta * C > 0 exactly when "
                "EVSI / C > Delta. Ties go to acting, then to the request listed first.")
     add_files(parser)
-    add_task(parser, semantics=False)
+    add_task(parser)
+    add_grant_rule(parser)
+    add_engine(parser)
     parser.add_argument("--horizon", type=horizon, default=None, metavar="K",
                         help="at most K requests in a plan (default: all the requests)")
     parser.add_argument("--format", choices=FORMATS, default="text", help="output format (default: text)")
@@ -44,6 +47,7 @@ def _outline(node, depth: int = 0) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from sensorplan.influence.lookahead import myopic_plan, optimal_plan, policy_tree
+    from sensorplan.planner.grants import GrantRule
 
     fmt = "json" if args.json else args.format
     if fmt == "png":
@@ -55,10 +59,13 @@ def run(args: argparse.Namespace) -> int:
     if not requests:
         raise BadInput("give the requests to plan with --request MODEL:SENSOR=SECONDS (repeat for more)")
     problem = compiled.problem
-    best, myopic = optimal_plan(problem, args.horizon), myopic_plan(problem, args.horizon)
+    rule = GrantRule(args.grant_rule)
+    semantics = "joint" if rule is GrantRule.JOINT else problem.semantics
+    best = optimal_plan(problem, args.horizon, args.engine)
+    myopic = myopic_plan(problem, args.horizon, args.engine, semantics)
     horizon = len(problem.sensing) if args.horizon is None else args.horizon
     model = {label: r.model for label, r in compiled.requests.items()}
-    document = {"horizon": horizon,
+    document = {"horizon": horizon, "engine": args.engine, "semantics": semantics, "grant_rule": rule.value,
                 "optimal": {"value": best.value, "first": best.first, "tree": best.tree.to_json()},
                 "myopic": {"value": myopic.value, "first": myopic.first},
                 "gap": best.value - myopic.value}
@@ -73,9 +80,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         lines = [f"optimal plan to horizon {horizon}: value {best.value:.6g}, first "
                  f"{best.first or 'act now'}", *_outline(best.tree),
-                 f"myopic plan: value {myopic.value:.6g}, first {myopic.first or 'act now'}",
+                 f"myopic plan (the planner's {rule.value} rule, requests ranked in {semantics} semantics): value "
+                 f"{myopic.value:.6g}, first {myopic.first or 'act now'}",
                  f"gap (optimal - myopic): {best.value - myopic.value:.6g}",
-                 "value: E[U(final action)] - Delta * E[total cost], joint semantics; requests: "
+                 "value of a plan: E[U(final action)] - Delta * E[total cost] over all variables; requests: "
                  + ", ".join(f"{label} ({m})" for label, m in model.items())]
         text = "\n".join(lines) + "\n"
     emit(text, args.output)

@@ -63,9 +63,9 @@ def run(args: argparse.Namespace) -> int:
         raise BadInput(f"--two-way {args.two_way[0]!r} {args.two_way[1]!r}: give two different parameters")
     tokens = {name: s.tokens for name, s in descriptions.sensors.items()}
     modules = {label: descriptions.models[r.model].module(task.module_set()) for label, r in compiled.requests.items()}
-    from sensorplan.influence.engines import Engine, resolve, value_all
+    from sensorplan.influence import engines
 
-    engine = resolve(Engine(args.engine), compiled.problem)
+    engine = engines.choose(args.engine, compiled.problem).engine
     results = [one_way(descriptions, compiled, p, tokens, modules, args.semantics, engine) for p in params]
     if args.plot:
         from sensorplan.planner.sensitivity_plots import tornado, two_way
@@ -75,11 +75,11 @@ def run(args: argparse.Namespace) -> int:
                 by_name = {p.name: p for p in params}
                 two_way(compiled, by_name[args.two_way[0]], by_name[args.two_way[1]], str(temporary))
             else:
-                valued, _ = value_all(compiled.problem, args.semantics, engine)
+                valued = engines.valuation(compiled.problem, args.semantics, engine)
                 now = {compiled.requests[n].model: float(e) for n, e in zip(valued.names, valued.evsi)}
                 tornado(results, now, str(temporary))
     if args.json:
-        print_json({"task": args.task, "engine": engine.value, "parameters": [
+        print_json({"task": args.task, "engine": engine.name, "semantics": args.semantics or compiled.problem.semantics, "parameters": [
             {"name": r.parameter.name, "file": r.parameter.where.file if r.parameter.where else None,
              "line": r.parameter.where.line if r.parameter.where else None, "value": r.parameter.value,
              "evaluated": r.parameter.evaluated,
@@ -101,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
                      "rank the\norder of the requests by ratio (eq. 4.3-4.4); "
                      + (f"the tornado chart is in {args.plot}" if args.plot and not args.two_way else
                         f"the regions are in {args.plot}" if args.plot else "--plot FILE.png draws the EVSIs' tornado")
-                     + f"\nEVSIs and grants by the {engine.value} engine\n")
+                     + f"\nEVSIs and grants by the {engine.name} engine, in "
+                     f"{args.semantics or compiled.problem.semantics} semantics\n")
     return 0
 

@@ -7,12 +7,12 @@ import difflib
 import sys
 from pathlib import Path
 
-from sensorplan.descriptions.compile import State, check_state_value, split_state
+from sensorplan.descriptions.compile import State, check_state_value, compile_task, split_state
 from sensorplan.planner.sweep import frange, plot, sweep
 from sensorplan.sim.facts import TASK as DOOR_TASK
 from sensorplan.sim.door import model_world_state, module_requests
 
-from sensorplan.influence.engines import Engine, resolve
+from sensorplan.influence import engines
 
 from .common import add_engine, add_files, add_task, load_files, parse_request, parse_state
 from .errors import BadInput
@@ -86,9 +86,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         raise BadInput("give the requests to evaluate with --request MODEL:SENSOR=SECONDS")
     _check_var(args.var, points, descriptions.state_variables(task), task.state_names())
-    engine = Engine(args.engine)
-    result = sweep(descriptions, args.task, args.var, points, requests_at, base, args.semantics, engine)
-    used = resolve(engine, descriptions.variables(task).networked).value
+    result = sweep(descriptions, args.task, args.var, points, requests_at, base, args.semantics, args.engine)
+    used = engines.choose(args.engine, compile_task(descriptions, args.task, base).problem).name
     if args.plot:
         with open_output("--plot", args.plot) as temporary:
             plot(result, args.var, args.task, str(temporary), {"uncertainty": "m", "beta": "deg"})

@@ -11,7 +11,8 @@ from sensorplan.sim.door import table72
 from sensorplan.sim.worlds import WORLDS
 
 from sensorplan.descriptions.loader import load_library
-from sensorplan.influence.engines import Engine, resolve
+from sensorplan.descriptions.compile import State, compile_task
+from sensorplan.influence import engines
 
 from .common import add_engine, add_grant_rule, runs, seed
 from .output import format_table, print_json
@@ -32,13 +33,12 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    engine = Engine(args.engine)
     rows = table72(args.world, args.runs, args.seed,
-                   config=PlannerConfig(grant_rule=GrantRule(args.grant_rule), engine=engine))
-    door = load_library("door")
-    used = resolve(engine, door.variables(door.task("door_traverser")).networked)
+                   config=PlannerConfig(grant_rule=GrantRule(args.grant_rule), engine=args.engine))
+    used = engines.choose(args.engine, compile_task(load_library("door"), "door_traverser",
+                                                    State({"uncertainty": 0.18, "heading_uncertainty": 2.0})).problem).engine
     if args.json:
-        doc = {"world": args.world, "runs": args.runs, "seed": args.seed, "engine": used.value, "rows": []}
+        doc = {"world": args.world, "runs": args.runs, "seed": args.seed, "engine": used.name, "rows": []}
         for r in rows:
             sequence, action = r.most_frequent
             doc["rows"].append({
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
                                    "action", "match", "paper's sequence", "right action"), table,
                                   right=(0, 1, 8, 9)))
     total = sum(r.runs for r in rows)
-    sys.stdout.write(f"{sum(r.match for r in rows)} of {len(rows)} rows match ({args.world} world, {used.value} engine); the "
+    sys.stdout.write(f"{sum(r.match for r in rows)} of {len(rows)} rows match ({args.world} world, {used.name} engine); the "
                      f"paper's "
                      f"sequence in {sum(r.paper_sequence_runs for r in rows)} of {total} runs, the right actuator "
                      f"action (go if and only if beta >= 60) in {sum(r.right_action_runs for r in rows)}\n")

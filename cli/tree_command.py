@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .common import add_files, add_task, compile_from_args
+from .common import add_engine, add_files, add_task, compile_from_args
 from .tree_output import TREE_FORMATS, write_tree
 
 
@@ -19,6 +19,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                "its own variable only (fig. 4.4), so compare ratios, not EUs. The outline ends with this legend.")
     add_files(parser)
     add_task(parser)
+    add_engine(parser)
     parser.add_argument("--format", choices=TREE_FORMATS, default="text", help="output format (default: text)")
     parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
     parser.set_defaults(run=run)
@@ -28,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.influence import myopic_tree
 
     _, compiled, _, _ = compile_from_args(args)
-    tree = myopic_tree(compiled.problem, args.semantics)
+    tree = myopic_tree(compiled.problem, args.semantics, engine=args.engine)
     tree.graph["name"] = f"myopic decision tree of {args.task}"
     write_tree(tree, args.format, args.output)
     return 0

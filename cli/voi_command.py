@@ -11,7 +11,6 @@ from sensorplan.descriptions.errors import listing, shown
 from sensorplan.planner.grants import Evaluation, GrantRule
 from sensorplan.planner.voi import value_of_information
 
-from sensorplan.influence.engines import Engine
 
 from .common import add_engine, add_files, add_grant_rule, add_task, load_files, task_inputs
 from .errors import BadInput
@@ -79,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
         state = take_report(descriptions, args.task, state, model.strip(), seen.strip())
     together = _together(args.together, [m.name for m in descriptions.models_for(descriptions.task(args.task))])
     report = value_of_information(descriptions, args.task, state, requests, args.semantics, together,
-                                  GrantRule(args.grant_rule), Engine(args.engine))
+                                  GrantRule(args.grant_rule), args.engine)
     if args.json:
         print_json(report.to_json())
         return 0

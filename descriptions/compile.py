@@ -4,8 +4,8 @@ The state holds the variables the expressions read (``uncertainty`` in metres,
 ``beta`` in degrees, ...) and the current beliefs P(z) in world states.  Priors come
 from the state where it has them, else from the task's ``priors`` block; utilities,
 probabilities, costs and Delta are evaluated with that state; each request becomes a
-:class:`~sensorplan.influence.SensoryAction` whose cost is the sum over its sensors
-of C_h(t_h) (eq. 4.4).  Probabilities computed by functions are checked here, at
+:class:`~sensorplan.influence.SensoryAction` with each of its sensors' costs C_h(t_h),
+which the task's cost rule combines (eq. 4.4, sec. 4.4.5).  Probabilities computed by functions are checked here, at
 evaluation, and any problem is reported at the expression's place.
 """
 
@@ -14,16 +14,18 @@ from __future__ import annotations
 import difflib
 import itertools
 import math
+from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
 
-from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
 from sensorplan.influence.chance import ChanceVariable
+from sensorplan.influence.engines import Engine, beliefs
 from sensorplan.influence.limits import TooLarge
-from sensorplan.influence.world_network import Finding, NetworkProblem, Testimony, marginals
+from sensorplan.influence.sensing import Finding, SensingProblem, SensoryAction
+from sensorplan.influence.values import SEMANTICS
 
 from .errors import DescriptionError, Given, listing, shown
 from .expressions import RESERVED, evaluate_group
@@ -37,8 +39,8 @@ from .variables import Grouping, Variable
 class State:
     """What the world tells the planner: state variables, beliefs P(z), and reports taken in.
 
-    ``findings`` are the reports kept as evidence in a task whose variables form
-    a network; the paper's structure keeps its beliefs in ``beliefs`` instead.
+    ``beliefs`` are beliefs given for root variables (``door_open=0.7``);
+    ``findings`` are the reports taken in since, kept as evidence.
     """
 
     variables: Mapping[str, float] = field(default_factory=dict)
@@ -115,18 +117,16 @@ def split_state(values: Mapping[str, float], descriptions: Descriptions, task: T
 class Compiled:
     """A compiled task: the sensing problem and, for each sensory action, its request.
 
-    ``problem`` is a :class:`~sensorplan.influence.SensingProblem` when the task has
-    the paper's structure, else a :class:`~sensorplan.influence.world_network.NetworkProblem`;
-    ``priors`` are the current beliefs in each world state (in a network, the
-    posterior marginals given the findings).
+    ``priors`` are the current beliefs in each world state: the posterior marginals
+    given the findings.
     """
 
-    problem: SensingProblem | NetworkProblem
+    problem: SensingProblem
     requests: Mapping[str, Request]
     grouping: Grouping
     priors: Mapping[str, float]
-    #: The sensory actions' tables as the compiler stacked them, per variable, for
-    #: :func:`sensorplan.influence.sensing.valuation` (None: let it stack them).
+    #: The sensory actions' tables as the compiler stacked them, per variable, for an
+    #: engine that values them together (None: the problem does not allow it).
     batches: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None
 
 
@@ -161,20 +161,6 @@ def _priors(task: Task, variables: Sequence[Variable], state: State) -> dict[str
     return out
 
 
-def _take_in(priors: dict[str, float], grouping: Grouping, findings: Sequence[Finding]) -> dict[str, float]:
-    """The beliefs after the findings, by Bayes rule on each one's variable (eq. 2.7; the paper's structure)."""
-    for f in findings:
-        if len(f.variables) != 1 or f.variables[0] not in {v.name for v in grouping.variables} \
-                or f.likelihood.shape != (len(grouping.variable(f.variables[0]).states),):
-            raise DescriptionError.at(Given.REPORT, f"the finding {shown(f.name)} does not fit the task's variables")
-        states = grouping.variable(f.variables[0]).states
-        joint = np.array([priors[z] for z in states]) * f.likelihood
-        if not joint.sum() > 0:
-            raise DescriptionError.at(Given.REPORT, f"{f.name} is impossible under the beliefs before it")
-        priors = {**priors, **dict(zip(states, (joint / joint.sum()).tolist()))}
-    return priors
-
-
 def take_report(descriptions: Descriptions, task_name: str, state: State, model_name: str, report: str) -> State:
     """``state`` with the report ``report`` of ``model_name`` taken in as a finding.
 
@@ -203,9 +189,7 @@ def take_report(descriptions: Descriptions, task_name: str, state: State, model_
                                                 + (f"; did you mean {close[0]}?" if close else
                                                    f" ({listing(reports)})"))
     action = model_action(descriptions, compile_task(descriptions, task_name, state), model_name, state)
-    variables = action.variables if isinstance(action, Testimony) else (action.variable,)
-    finding = Finding(f"{model_name}: {report}", variables, action.likelihood[reports.index(report)])
-    after = State(state.variables, state.beliefs, (*state.findings, finding))
+    after = State(state.variables, state.beliefs, (*state.findings, action.finding(report)))
     compile_task(descriptions, task_name, after)  # refuses a report impossible after the others
     return after
 
@@ -317,75 +301,144 @@ def request_cost(descriptions: Descriptions, request: Request, state: State) -> 
     return tuple(costs)
 
 
+@dataclass(frozen=True)
+class _ModelPlan:
+    """What a model's table needs, prepared once: its expressions' reads, reports and columns."""
+
+    model: ModuleModel
+    #: The state variables its expressions read (``prob`` aside).
+    reads: tuple[str, ...]
+    #: Whether it reads beliefs through ``prob(z)``.
+    uses_prob: bool
+    reports: tuple[str, ...]
+    columns: tuple[tuple[str, ...], ...]
+    #: The variables it testifies about, in its table's axis order.
+    variables: tuple[Variable, ...]
+
+
+@dataclass(frozen=True)
+class _Row:
+    """One request of a cycle, evaluated: its label, request, variables, reports, flat table and costs."""
+
+    label: str
+    request: Request
+    variables: tuple[Variable, ...]
+    reports: tuple[str, ...]
+    flat: list[float]
+    costs: tuple[float, ...]
+
+
+class BoundedCache:
+    """A least-recently-used map of at most ``limit`` entries: the compiler's one kind of cache.
+
+    >>> cache = BoundedCache(2)
+    >>> cache.put("a", 1); cache.put("b", 2); cache.get("a"); cache.put("c", 3)
+    1
+    >>> cache.get("b") is None, len(cache)
+    (True, 2)
+    """
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self._entries: OrderedDict = OrderedDict()
+
+    def get(self, key):
+        found = self._entries.get(key)
+        if found is not None:
+            self._entries.move_to_end(key)
+        return found
+
+    def put(self, key, value) -> None:
+        self._entries[key] = value
+        self._entries.move_to_end(key)
+        if len(self._entries) > self.limit:
+            self._entries.popitem(last=False)
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def keys(self) -> list:
+        """The keys, least recently used first."""
+        return list(self._entries)
+
+
 class TaskCompiler:
     """:func:`compile_task` for one task, with what does not change between cycles done once.
 
     The grouping of states into variables, each model's table of expressions in its
-    variable's order, and the utilities' are prepared here; each cycle only
+    variables' order, and the utilities' are prepared here; each cycle only
     evaluates.  A model's P(x | z) is evaluated again only when a state variable it
-    reads (or, through ``prob``, a prior) has changed: the planning cycle
-    re-evaluates what the state change touches and reuses the rest.
+    reads (or, through ``prob``, a belief) has changed: the planning cycle
+    re-evaluates what the state change touches and reuses the rest, from bounded
+    least-recently-used caches this object owns.  ``engine`` computes the beliefs
+    after the findings (:mod:`sensorplan.influence.engines`); ``semantics``, when
+    given, overrides the task's.
     """
 
     CACHE_LIMIT = 8192
 
-    def __init__(self, descriptions: Descriptions, task_name: str) -> None:
+    def __init__(self, descriptions: Descriptions, task_name: str, engine: "str | Engine" = "auto",
+                 semantics: str | None = None) -> None:
         self.d = descriptions
         self.task = descriptions.task(task_name)
         self.grouping = descriptions.variables(self.task)
         if self.grouping.problems:
             raise DescriptionError(self.grouping.problems)
+        if semantics is not None and semantics not in SEMANTICS:
+            raise DescriptionError.at(Given.SEMANTICS, f"{shown(semantics)} is not a semantics; expected "
+                                                     f"{' or '.join(SEMANTICS)}")
+        self.engine = engine
+        self.semantics = self.task.semantics if semantics is None else semantics
         self.actions = self.task.action_names()
         self.utility_exprs = {v.name: [[self.task.utilities.get((a, z)) for z in v.states] for a in self.actions]
                               for v in self.grouping.variables}
-        self._models: dict[str, tuple] = {}
-        self._tables: dict[tuple, list[float]] = {}
+        self._plans: dict[str, _ModelPlan] = {}
+        self._tables = BoundedCache(self.CACHE_LIMIT)
+        self._costs = BoundedCache(self.CACHE_LIMIT)
         self._groups: dict[str, Callable[[Mapping[str, object]], list[float]]] = {}
         self._evaluated: set[str] = set()
-        self._checked: set[str] = set()
-        self._costs: dict[tuple, tuple[float, ...]] = {}
-        self._cost_reads: dict[str, tuple[str, ...]] = {}
+        self._checked: set[Request] = set()
+        self._cost_reads: dict[Request, tuple[str, ...]] = {}
+        self._world: tuple[tuple, tuple[ChanceVariable, ...]] | None = None
 
-    def _model(self, name: str) -> tuple:
-        """(model, its first variable, the state variables it reads, whether it reads beliefs, its reports,
-        its table's columns, the variables it testifies about)."""
-        if name not in self._models:
+    def plan(self, name: str) -> _ModelPlan:
+        """Model ``name``'s table, prepared."""
+        found = self._plans.get(name)
+        if found is None:
             model = self.d.models[name]
-            variables = self.grouping.testifies[name]
+            variables = tuple(self.grouping.testifies[name])
             names = frozenset().union(*(e.names for e in model.probs.values()))
-            self._models[name] = (model, variables[0], tuple(sorted(names - {"prob"})), "prob" in names,
-                                  model.report_names(), _columns(variables), variables)
-        return self._models[name]
+            found = self._plans[name] = _ModelPlan(model, tuple(sorted(names - {"prob"})), "prob" in names,
+                                                   model.report_names(), tuple(_columns(variables)), variables)
+        return found
 
     def likelihood(self, name: str, state: State, env: Mapping[str, object], priors_key: tuple) -> list[float]:
         """The model's table in this state as a flat list, rows its reports."""
-        model, _, reads, uses_prob, _, columns, _ = self._model(name)
-        key = (name, tuple(env.get(n) for n in reads), priors_key if uses_prob else None)
+        plan = self.plan(name)
+        key = (name, tuple(env.get(n) for n in plan.reads), priors_key if plan.uses_prob else None)
         flat = self._tables.get(key)
         if flat is None:
-            if len(self._tables) > self.CACHE_LIMIT:
-                self._tables.clear()
             group = self._groups.get(name)
             if group is None and name in self._evaluated:
                 # Evaluated again: worth one eval for the whole table from now on.
                 group = self._groups[name] = evaluate_group(
-                    [model.probs[(x, *c)] for x in model.report_names() for c in columns])
+                    [plan.model.probs[(x, *c)] for x in plan.reports for c in plan.columns])
             self._evaluated.add(name)
-            flat = self._tables[key] = _likelihood_flat(model, columns, state, env, group)
+            flat = _likelihood_flat(plan.model, plan.columns, state, env, group)
+            self._tables.put(key, flat)
         return flat
 
     def costs(self, request: Request, state: State) -> tuple[float, ...]:
         """C_h(t_h) of a request, evaluated again only when a variable a cost reads has changed."""
-        reads = self._cost_reads.get(request.label())
+        reads = self._cost_reads.get(request)
         if reads is None:
             names = frozenset().union(*(self.d.sensors[s].cost.names for s in request.times))
-            reads = self._cost_reads[request.label()] = tuple(sorted(names - {"stime"}))
-        key = (request.label(), tuple(state.variables.get(n) for n in reads))
+            reads = self._cost_reads[request] = tuple(sorted(names - {"stime"}))
+        key = (request, tuple(state.variables.get(n) for n in reads))
         costs = self._costs.get(key)
         if costs is None:
-            if len(self._costs) > self.CACHE_LIMIT:
-                self._costs.clear()
-            costs = self._costs[key] = request_cost(self.d, request, state)
+            costs = request_cost(self.d, request, state)
+            self._costs.put(key, costs)
         return costs
 
     def _utilities(self, env: Mapping[str, object]) -> dict[str, np.ndarray]:
@@ -400,47 +453,29 @@ class TaskCompiler:
                                       f"task '{self.task.name}': delta = {delta:g}; Delta must be > 0 (eq. 4.3)")
         return delta
 
-    def _checked_rows(self, state: State, requests: Sequence[Request], env: Mapping[str, object],
-                      priors_key: tuple) -> tuple[list[tuple], dict[str, Request]]:
-        """(label, variable, reports, flat table, costs, variables) of every request, checked."""
-        rows: list[tuple] = []
-        by_label: dict[str, Request] = {}
+    def _rows(self, state: State, requests: Sequence[Request], env: Mapping[str, object],
+              priors_key: tuple) -> list[_Row]:
+        """Every request, checked and evaluated; a request given twice is refused."""
+        rows: list[_Row] = []
+        seen: set[Request] = set()
         for request in requests:
-            label = request.label()
-            if label in by_label:
-                raise DescriptionError.at(Given.REQUEST, f"{label} is requested twice")
-            if label not in self._checked:
+            if request in seen:
+                raise DescriptionError.at(Given.REQUEST, f"{request.label()} is requested twice")
+            seen.add(request)
+            if request not in self._checked:
                 check_request(self.d, self.task, request)
-                self._checked.add(label)
-            _, var, _, _, reports, _, variables = self._model(request.model)
+                self._checked.add(request)
+            plan = self.plan(request.model)
             costs = self.costs(request, state)
             if not sum(costs) > 0:
-                raise DescriptionError.at(Given.REQUEST, f"{label}: costs nothing; the ratio of eq. 4.4 needs a "
-                                                       "positive cost")
-            rows.append((label, var, reports, self.likelihood(request.model, state, env, priors_key), costs,
-                         variables))
-            by_label[label] = request
-        return rows, by_label
-
-    def compile(self, state: State, requests: Sequence[Request]) -> Compiled:
-        if self.grouping.networked:
-            return self._compile_network(state, requests)
-        task, grouping = self.task, self.grouping
-        priors = _take_in(_priors(task, grouping.variables, state), grouping, state.findings)
-        env = _environment(task, state, priors)
-        variables = tuple(StateVariable(v.name, v.states, np.array([priors[z] for z in v.states]))
-                          for v in grouping.variables)
-        utilities = self._utilities(env)
-        delta = self._delta(env)
-        rows, by_label = self._checked_rows(state, requests, env, tuple(priors.values()))
-        sensing, batches = _stack(rows)
-        problem = SensingProblem.trusted(variables, self.actions, utilities, sensing, delta, task.cost_rule)
-        return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors),
-                        MappingProxyType(batches) if batches is not None else None)
+                raise DescriptionError.at(Given.REQUEST, f"{request.label()}: costs nothing; the ratio of eq. 4.4 "
+                                                       "needs a positive cost")
+            rows.append(_Row(request.label(), request, plan.variables, plan.reports,
+                             self.likelihood(request.model, state, env, priors_key), costs))
+        return rows
 
     def world(self, state: State) -> tuple[ChanceVariable, ...]:
-        """The world variables of a networked task in ``state``: roots with their priors, the rest
-        with their conditional priors."""
+        """The task's variables in ``state``: roots with their priors, the rest with their conditional priors."""
         task, grouping = self.task, self.grouping
         for z in state.beliefs:
             var = grouping.variable_of(z)
@@ -456,35 +491,40 @@ class TaskCompiler:
             parents = [grouping.variable(p) for p in grouping.parents[v.name]]
             table = (_conditional_table(task, v, parents, state) if parents
                      else np.array([priors[z] for z in v.states]))
-            world.append(ChanceVariable(v.name, v.states, tuple(p.name for p in parents), table))
+            world.append(ChanceVariable.root(v.name, v.states, table) if not parents
+                         else ChanceVariable(v.name, v.states, tuple(p.name for p in parents), table))
         return tuple(world)
 
-    def _compile_network(self, state: State, requests: Sequence[Request]) -> Compiled:
-        """The task as a :class:`NetworkProblem`: its beliefs the network's posterior given the findings."""
-        task, grouping = self.task, self.grouping
-        world = self.world(state)
+    def _beliefs(self, world: tuple[ChanceVariable, ...], state: State) -> dict[str, float]:
+        """The belief in every world state after the findings, by the compiler's engine."""
         cards = {v.name: len(v.states) for v in world}
         for f in state.findings:
             if any(n not in cards for n in f.variables) or f.likelihood.shape != tuple(cards[n] for n in f.variables):
                 raise DescriptionError.at(Given.REPORT, f"the finding {shown(f.name)} does not fit task "
-                                                     f"'{task.name}''s variables")
-        bare = NetworkProblem.trusted(world, self.actions, {v.name: np.zeros((len(self.actions), len(v.states)))
-                                                            for v in world}, (), 1.0, task.cost_rule, state.findings)
+                                                     f"'{self.task.name}''s variables")
+        if not state.findings and all(not v.parents for v in world):
+            return {z: float(p) for v in world for z, p in zip(v.states, v.cpt.tolist())}
+        bare = SensingProblem.trusted(world, self.actions, {}, (), 1.0, self.task.cost_rule, state.findings,
+                                      self.semantics)
         try:
-            beliefs = marginals(bare)
+            marginals = beliefs(bare, self.engine)
         except TooLarge:
             raise
         except ValueError as exc:  # the findings are impossible together
             raise DescriptionError.at(Given.REPORT, str(exc)) from None
-        priors = {z: float(p) for v in grouping.variables for z, p in zip(v.states, beliefs[v.name])}
+        return {z: float(p) for v in world for z, p in zip(v.states, marginals[v.name].tolist())}
+
+    def compile(self, state: State, requests: Sequence[Request]) -> Compiled:
+        task = self.task
+        world = self.world(state)
+        priors = self._beliefs(world, state)
         env = _environment(task, state, priors)
-        rows, by_label = self._checked_rows(state, requests, env, tuple(priors.values()))
-        sensing = [Testimony.trusted(label, tuple(v.name for v in variables), reports,
-                                     np.array(flat).reshape(len(reports), *(len(v.states) for v in variables)), costs)
-                   for label, _, reports, flat, costs, variables in rows]
-        problem = NetworkProblem.trusted(world, self.actions, self._utilities(env), sensing, self._delta(env),
-                                         task.cost_rule, state.findings)
-        return Compiled(problem, MappingProxyType(by_label), grouping, MappingProxyType(priors))
+        rows = self._rows(state, requests, env, tuple(priors.values()))
+        sensing, batches = _sensory_actions(rows)
+        problem = SensingProblem.trusted(world, self.actions, self._utilities(env), sensing, self._delta(env),
+                                         task.cost_rule, state.findings, self.semantics)
+        return Compiled(problem, MappingProxyType({r.label: r.request for r in rows}), self.grouping,
+                        MappingProxyType(priors), MappingProxyType(batches) if batches is not None else None)
 
 
 def _environment(task: Task, state: State, priors: Mapping[str, float]) -> dict[str, object]:
@@ -497,24 +537,29 @@ def _environment(task: Task, state: State, priors: Mapping[str, float]) -> dict[
     return {**state.variables, "prob": prob}
 
 
-def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict | None]:
-    """Sensory actions from (label, variable, reports, flat table, costs) rows.
+def _sensory_actions(rows: list[_Row]) -> tuple[list[SensoryAction], dict | None]:
+    """The rows as sensory actions, and their tables stacked per variable when the problem allows it.
 
-    The tables of each variable are built as one array, and each action's table is
-    a view of it; the stacks are returned (for :attr:`Compiled.batches`) when every
+    The tables of the models about one variable are built as one array, and each
+    action's table is a view of it; the stacks are returned (for
+    :attr:`Compiled.batches`) when every model speaks of one variable and every
     variable's tables have one shape, else None.
     """
+    if any(len(r.variables) != 1 for r in rows):
+        return [SensoryAction.trusted(r.label, tuple(v.name for v in r.variables), r.reports,
+                                      np.array(r.flat).reshape(len(r.reports), *(len(v.states) for v in r.variables)),
+                                      r.costs) for r in rows], None
     by_variable: dict[str, list[int]] = {}
     for i, row in enumerate(rows):
-        by_variable.setdefault(row[1].name, []).append(i)
+        by_variable.setdefault(row.variables[0].name, []).append(i)
     tables: list[np.ndarray | None] = [None] * len(rows)
     batches = {}
     uniform = True
     for name, index in by_variable.items():
-        n = len(rows[index[0]][2])
-        q = len(rows[index[0]][1].states)
-        if all(len(rows[i][2]) == n for i in index):
-            stacked = np.array([v for i in index for v in rows[i][3]]).reshape(len(index), n, q)
+        n = len(rows[index[0]].reports)
+        q = len(rows[index[0]].variables[0].states)
+        if all(len(rows[i].reports) == n for i in index):
+            stacked = np.array([v for i in index for v in rows[i].flat]).reshape(len(index), n, q)
             stacked.flags.writeable = False
             for k, i in enumerate(index):
                 tables[i] = stacked[k]
@@ -522,9 +567,9 @@ def _stack(rows: list[tuple]) -> tuple[list[SensoryAction], dict | None]:
         else:
             uniform = False
             for i in index:
-                tables[i] = np.array(rows[i][3]).reshape(len(rows[i][2]), q)
-    sensing = [SensoryAction.trusted(label, var.name, reports, table, costs)
-               for (label, var, reports, _, costs, _), table in zip(rows, tables) if table is not None]
+                tables[i] = np.array(rows[i].flat).reshape(len(rows[i].reports), q)
+    sensing = [SensoryAction.trusted(r.label, (r.variables[0].name,), r.reports, table, r.costs)
+               for r, table in zip(rows, tables) if table is not None]
     return sensing, (batches if uniform else None)
 
 
@@ -533,10 +578,12 @@ def compile_task(
     task_name: str,
     state: State = State(),
     requests: Sequence[Request] = (),
+    engine: "str | Engine" = "auto",
+    semantics: str | None = None,
 ) -> Compiled:
     """The sensing problem of ``task_name`` in ``state`` with ``requests`` as its sensory actions.
 
-    Compiles from scratch; a caller that compiles the same task again and again
+    ``engine`` takes the findings in; ``semantics`` overrides the task's.  Compiles from scratch; a caller that compiles the same task again and again
     (the planner, a sweep) keeps a :class:`TaskCompiler` instead.
 
     Examples
@@ -547,15 +594,12 @@ def compile_task(
     >>> [v.name for v in c.problem.variables], c.problem.actions
     (['mood'], ('L1', 'L2'))
     """
-    return TaskCompiler(descriptions, task_name).compile(state, requests)
+    return TaskCompiler(descriptions, task_name, engine, semantics).compile(state, requests)
 
 
 def model_action(descriptions: Descriptions, compiled: Compiled, model_name: str,
-                 state: State = State()) -> SensoryAction | Testimony:
-    """A module model as a sensory action without sensors (its EVSI needs no cost).
-
-    A :class:`~sensorplan.influence.world_network.Testimony` in a networked task.
-    """
+                 state: State = State()) -> SensoryAction:
+    """A module model as a sensory action without sensors (its EVSI needs no cost)."""
     model = descriptions.models[model_name]
     variables = compiled.grouping.testifies[model_name]
 
@@ -564,7 +608,4 @@ def model_action(descriptions: Descriptions, compiled: Compiled, model_name: str
 
     env = {**state.variables, "prob": prob}
     table = _likelihood(model, variables, state, env)
-    if isinstance(compiled.problem, NetworkProblem):
-        return Testimony(model.name, tuple(v.name for v in variables), model.report_names(), table)
-    return SensoryAction(model.name, variables[0].name, model.report_names(), table)
-
+    return SensoryAction(model.name, tuple(v.name for v in variables), model.report_names(), table)

@@ -69,6 +69,8 @@ class Given(Enum):
     REQUEST = "request"
     #: A report taken in before valuing (a finding).
     REPORT = "report"
+    #: The semantics asked for instead of the task's.
+    SEMANTICS = "semantics"
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from sensorplan.influence.values import CostRule
+from sensorplan.influence.values import SEMANTICS, CostRule
 
 
 @dataclass(frozen=True, order=True)
@@ -95,7 +95,8 @@ class Task:
     variables; ``variables`` are the declared variables (empty: the states are
     grouped by the models, :mod:`sensorplan.descriptions.variables`);
     ``cost_rule`` says how a request's sensor costs combine (eq. 4.4's sum, or
-    sec. 4.4.5's dearest).
+    sec. 4.4.5's dearest); ``semantics`` how its reports are valued: ``joint``,
+    the exact influence diagram, unless it declares ``paper`` (fig. 4.4).
     """
 
     name: str
@@ -107,6 +108,7 @@ class Task:
     priors: Mapping[str, Expression]
     where: Location
     cost_rule: CostRule = CostRule.SUM
+    semantics: str = SEMANTICS[0]
     variables: tuple[VariableDeclaration, ...] = ()
     conditional_priors: Mapping[tuple[str, ...], Expression] = field(default_factory=dict)
     #: The module names as a set, made at construction.
@@ -166,8 +168,14 @@ class ModuleModel:
 
 
 def _seconds(t: object) -> str:
-    """A time asked for as the label spells it; a module's malformed time is shown, not raised on."""
-    return format(t, "g") if isinstance(t, (int, float)) else repr(t)[:40]
+    """A time asked for as the label spells it, to every digit it has; a module's malformed time is shown.
+
+    ``100`` for 100.0, ``100.00001`` for 100.00001: two times that differ never print as one.
+    """
+    if not isinstance(t, (int, float)):
+        return repr(t)[:40]
+    short = format(t, "g")
+    return short if float(short) == t else repr(float(t))
 
 
 @dataclass(frozen=True)
@@ -188,8 +196,11 @@ class Request:
         return tuple(self.times)
 
     def label(self) -> str:
-        """``MODEL:SENSOR=SECONDS+SENSOR=SECONDS``, the command-line spelling."""
+        """``MODEL:SENSOR=SECONDS+SENSOR=SECONDS``, the command-line spelling: one label per request."""
         return self.text
+
+    def __hash__(self) -> int:
+        return hash((self.model, frozenset(self.times.items())))
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from importlib.resources import files
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from sensorplan.influence.values import CostRule
+from sensorplan.influence.values import SEMANTICS, CostRule
 
 from .errors import DescriptionError, Problem, clip, shown
 from .expressions import RESERVED
@@ -303,6 +303,7 @@ class _Builder:
             priors=priors,
             where=self.at(tree.children[0]),
             cost_rule=self.cost_rule(fields.get("cost_rule"), label),
+            semantics=self.semantics(fields.get("semantics"), label),
             variables=self.variables(fields.get("variables"), label),
             conditional_priors=conditional,
         )
@@ -344,6 +345,20 @@ class _Builder:
                                          + (f" (did you mean {close[0]!r}?)" if close else ""))
             return CostRule.SUM
         return CostRule(text)
+
+    def semantics(self, field: Any, task: str) -> str:
+        """A task's ``semantics = "joint"`` (the exact influence diagram, the default) or ``"paper"`` (fig. 4.4)."""
+        if field is None:
+            return SEMANTICS[0]
+        token = field.children[0]
+        text = str(token)[1:-1].strip()
+        if text not in SEMANTICS:
+            close = difflib.get_close_matches(text, SEMANTICS, n=1, cutoff=0.5)
+            self.problem(self.at(token), f"task '{task}': semantics {shown(text)} is not a semantics; expected "
+                                         f"{' or '.join(repr(r) for r in SEMANTICS)}"
+                                         + (f" (did you mean {close[0]!r}?)" if close else ""))
+            return SEMANTICS[0]
+        return text
 
     def mmodel(self, tree: Tree) -> ModuleModel:
         label = self.label(tree.children[0])

@@ -2,8 +2,8 @@
 
 Influence diagrams whose chance part is a pgmpy Bayesian network; the paper's value
 functions (EU, Bayes decision rule, EVSI, EVPI, the investment ratios); the myopic
-sensor-planning problem in two evaluation semantics, for independent world variables
-and for a Bayesian network of them, with a numpy and a pgmpy engine; decision trees as networkx
+sensor-planning problem, one type whose world variables form a Bayesian network, in two
+evaluation semantics, answered by registered engines (numpy, pgmpy); decision trees as networkx
 graphs with folding back, export and drawing.  Knows nothing of files, robots or
 time.
 """
@@ -19,30 +19,21 @@ from typing import TYPE_CHECKING, Any
 _WHERE = {
     "Decision": "diagram", "InfluenceDiagram": "diagram", "UtilityTable": "diagram",
     "diagram_evpi": "information", "diagram_evsi": "information", "value_of_observing": "information",
-    "evpi": "sensing", "DEFAULT_SEMANTICS": "sensing", "valuation": "sensing",
     "ChanceNetwork": "network", "ChanceVariable": "chance",
-    "SEMANTICS": "sensing", "Assessment": "sensing", "SensingProblem": "sensing", "SensoryAction": "sensing",
-    "StateVariable": "sensing", "action_values": "sensing", "assess": "sensing", "assess_all": "sensing",
-    "to_influence_diagram": "sensing", "uninformed": "sensing",
+    "DEFAULT_SEMANTICS": "sensing", "SEMANTICS": "sensing", "Assessment": "sensing", "Finding": "sensing",
+    "SensingProblem": "sensing", "SensoryAction": "sensing", "Valuation": "sensing",
+    "to_influence_diagram": "sensing",
+    "Engine": "engines", "action_values": "engines", "assess": "engines", "assess_all": "engines",
+    "beliefs": "engines", "choose": "engines", "evpi": "engines", "register": "engines",
+    "together_evsi": "engines", "uninformed": "engines", "valuation": "engines",
     "Solution": "solve", "meu": "solve", "solve": "solve",
     "add_chance": "trees", "add_decision": "trees", "add_terminal": "trees", "decision_tree": "trees",
     "fold_back": "trees", "myopic_tree": "trees", "new_tree": "trees", "optimal_path": "trees",
     "propagate_costs": "trees",
     "TooLarge": "limits",
-    "Engine": "engines", "value_all": "engines",
-    "Finding": "world_network", "NetworkProblem": "world_network", "Testimony": "world_network",
-    "network_valuation": "world_network",
-    "pgmpy_valuation": "pgmpy_engine",
 }
 
-__all__ = [
-    "Assessment", "ChanceNetwork", "ChanceVariable", "DEFAULT_SEMANTICS", "Decision", "Engine", "Finding",
-    "InfluenceDiagram", "NetworkProblem", "SEMANTICS", "SensingProblem", "SensoryAction", "Solution",
-    "StateVariable", "Testimony", "TooLarge", "UtilityTable", "action_values", "add_chance", "add_decision",
-    "add_terminal", "assess", "assess_all", "decision_tree", "diagram_evpi", "diagram_evsi", "evpi", "fold_back",
-    "meu", "myopic_tree", "network_valuation", "new_tree", "optimal_path", "pgmpy_valuation", "propagate_costs",
-    "solve", "to_influence_diagram", "uninformed", "valuation", "value_all", "value_of_observing",
-]
+__all__ = sorted(_WHERE)
 
 
 # ``solve`` is both a submodule and its function: bound here, the function wins.
@@ -63,16 +54,15 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
+    from .chance import ChanceVariable
     from .diagram import Decision, InfluenceDiagram, UtilityTable
-    from .engines import Engine, value_all
-    from .pgmpy_engine import pgmpy_valuation
-    from .world_network import Finding, NetworkProblem, Testimony, network_valuation
+    from .engines import (Engine, action_values, assess, assess_all, beliefs, choose, evpi, register, together_evsi,
+                          uninformed, valuation)
     from .information import diagram_evpi, diagram_evsi, value_of_observing
     from .limits import TooLarge
-    from .chance import ChanceVariable
     from .network import ChanceNetwork
-    from .sensing import (DEFAULT_SEMANTICS, SEMANTICS, Assessment, evpi, valuation, SensingProblem, SensoryAction, StateVariable, action_values,
-                          assess, assess_all, to_influence_diagram, uninformed)
+    from .sensing import (DEFAULT_SEMANTICS, SEMANTICS, Assessment, Finding, SensingProblem, SensoryAction, Valuation,
+                          to_influence_diagram)
     from .solve import Solution, meu, solve
     from .trees import (add_chance, add_decision, add_terminal, decision_tree, fold_back, myopic_tree, new_tree,
                         optimal_path, propagate_costs)

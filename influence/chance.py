@@ -1,7 +1,7 @@
 """A discrete chance variable and its conditional probability table, in numpy alone.
 
 The building block of the influence diagrams (:mod:`sensorplan.influence.diagram`)
-and of the world networks (:mod:`sensorplan.influence.world_network`); kept apart
+and of the sensing problems (:mod:`sensorplan.influence.sensing`); kept apart
 from the pgmpy adapter so that what needs only the tables never imports pgmpy.
 """
 
@@ -42,14 +42,29 @@ class ChanceVariable:
                 f"variable {self.name!r}: table of shape {self.cpt.shape} does not have "
                 f"{len(self.states)} rows and one axis per parent {self.parents}"
             )
-        if not np.all(np.isfinite(self.cpt)) or np.any(self.cpt < -PROBABILITY_TOLERANCE):
-            raise ValueError(f"variable {self.name!r}: probabilities must be finite and >= 0")
+        if not np.all(np.isfinite(self.cpt)):
+            raise ValueError(f"variable {self.name!r}: the {'prior' if not self.parents else 'table'} has a NaN "
+                             "or infinite entry")
+        if np.any(self.cpt < -PROBABILITY_TOLERANCE):
+            raise ValueError(f"variable {self.name!r}: probabilities must be >= 0")
         columns = self.cpt.sum(axis=0)
         if not np.allclose(columns, 1.0, atol=PROBABILITY_TOLERANCE, rtol=0.0):
             raise ValueError(
                 f"variable {self.name!r}: P({self.name} | parents) does not sum to 1 "
                 f"(sums {np.unique(np.round(columns, 12)).tolist()})"
             )
+
+    @classmethod
+    def root(cls, name: str, states, prior) -> "ChanceVariable":
+        """A variable with no parents: its table is its prior P(z)."""
+        return cls(name, tuple(states), (), prior)
+
+    @property
+    def prior(self) -> np.ndarray:
+        """P(z) of a variable with no parents (a ``ValueError`` for one with parents)."""
+        if self.parents:
+            raise ValueError(f"variable {self.name!r} has parents {self.parents}; its table is P(z | parents)")
+        return self.cpt
 
     @property
     def card(self) -> int:

@@ -1,150 +1,322 @@
-"""Which engine answers: the fast numpy paths, or pgmpy's inference.
+"""Engines: what answers the questions of decision analysis, and the one place that picks one.
 
-``fast`` is :func:`sensorplan.influence.sensing.valuation` for a problem of the
-paper's structure (independent variables, each model about one) and the dense
-posterior of :mod:`sensorplan.influence.world_network` for a network; ``pgmpy``
-is :mod:`sensorplan.influence.pgmpy_engine` for either (a paper-structured
-problem is turned into a network of roots first).  ``auto`` picks ``fast`` for
-the paper's structure and ``pgmpy`` for a network.  Every answer says which
-engine gave it.
+Every consumer (the grant rule, ``voi``, ``tree``, ``lookahead``, ``sensitivity``,
+the planner's belief updates, ``sweep``, the studies) asks its questions through
+the functions here, naming the engine it was given.  An engine is an object with
+the methods of :class:`Engine`; it is registered under a name with
+:func:`register` (one file and one call, as ``tests/support/oracle_engine.py``
+shows), and :func:`choose` is the one dispatch point.
+
+Two engines come registered, each imported only when it answers:
+
+``fast``
+    numpy (:mod:`sensorplan.influence.fast_engine`): one marginal per variable for
+    the paper's structure, the dense joint belief for a network.
+``pgmpy``
+    pgmpy's ``VariableElimination`` on a ``DiscreteBayesianNetwork``
+    (:mod:`sensorplan.influence.pgmpy_engine`).
+
+``auto`` is not an engine but a rule: the fastest exact engine for the problem's
+size (:data:`AUTO_DENSE_LIMIT`), and it says which it chose and why.
 
 Examples
 --------
 >>> from sensorplan.influence import examples
 >>> p = examples.godfather_problem()
->>> resolve(Engine.AUTO, p).value
-'fast'
->>> v, used = value_all(p, "paper", Engine.PGMPY)
->>> used.value, v.evsi.round(6).tolist()
-('pgmpy', [39.2, 27.16])
+>>> c = choose("auto", p)
+>>> c.engine.name, c.reason
+('fast', "the paper's structure: one marginal per variable")
+>>> valuation(p, engine="pgmpy").evsi.round(6).tolist()
+[39.2, 27.16]
+>>> round(evpi(p), 6), uninformed(p)
+(39.2, ('state', 50.0))
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import replace
-from enum import Enum
-from typing import TypeAlias
+import importlib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from . import sensing
-from .sensing import Batches, SensingProblem, SensoryAction, Semantics, Valuation
-from .world_network import (NetworkProblem, Testimony, as_network, marginals, network_action_values, network_evpi,
-                            network_together_evsi, network_valuation)
+from . import values
+from .sensing import Assessment, Semantics, SensingProblem, SensoryAction, Valuation, check_semantics
 
-#: A compiled sensing problem: the paper's structure, or a network of world variables.
-Problem: TypeAlias = "SensingProblem | NetworkProblem"
+#: Stacked tables a compiler already has: ``batches[v] = (indices into problem.sensing,
+#: likelihoods of shape (k, n, q))``.  An engine may use them or ignore them.
+Batches = Mapping[str, tuple[np.ndarray, np.ndarray]]
 
+#: ``auto`` picks ``fast`` for a network while its dense joint belief has at most
+#: this many entries, and ``pgmpy`` beyond (measured by ``benchmarks/run.py
+#: --section engines``: at 2**16 entries the dense posterior still answers a
+#: cycle of 10 requests faster than one variable elimination per request).
+AUTO_DENSE_LIMIT = 2**16
 
-class Engine(Enum):
-    """The engine that computes values: chosen by structure, numpy, or pgmpy's inference."""
-
-    AUTO = "auto"
-    FAST = "fast"
-    PGMPY = "pgmpy"
-
-
-ENGINES: tuple[str, ...] = tuple(e.value for e in Engine)
+AUTO = "auto"
 
 
-def resolve(engine: Engine, problem: "Problem | bool") -> Engine:
-    """The engine that will answer for ``problem``: ``auto`` is ``fast`` for the paper's structure.
+@runtime_checkable
+class Engine(Protocol):
+    """The questions an engine answers about a :class:`SensingProblem`, exactly.
 
-    ``problem`` may be a bool instead: whether the task's variables form a network.
+    ``semantics`` is always given (``joint`` or ``paper``); every answer is given
+    the problem's findings e.
     """
-    if engine is not Engine.AUTO:
-        return engine
-    networked = problem if isinstance(problem, bool) else not isinstance(problem, SensingProblem)
-    return Engine.PGMPY if networked else Engine.FAST
+
+    name: str
+
+    def beliefs(self, problem: SensingProblem) -> dict[str, np.ndarray]:
+        """P(z_v | e) of every variable."""
+
+    def posterior(self, problem: SensingProblem, variables: Sequence[str]) -> np.ndarray:
+        """P(Z_S | e), the joint over ``variables``, axes in the order given."""
+
+    def action_values(self, problem: SensingProblem) -> np.ndarray:
+        """EU(a) of every actuator action (eq. 2.3)."""
+
+    def report_probabilities(self, problem: SensingProblem, action: str) -> np.ndarray:
+        """P(x | e) of every report of the sensory action ``action``."""
+
+    def report_scores(self, problem: SensingProblem, action: str, semantics: str) -> np.ndarray:
+        """sum_Z P(x_j, Z | e) U(a_k, Z) over the variables the semantics aims at, shape (n, p)."""
+
+    def valuation(self, problem: SensingProblem, semantics: str, batches: Batches | None = None) -> Valuation:
+        """Every sensory action's EVSI (eq. 4.2), EU informed and baseline, and cost."""
+
+    def together_evsi(self, problem: SensingProblem, actions: Sequence[str]) -> float:
+        """The EVSI of ``actions`` observed together, in ``joint`` semantics (sec. 4.4.1)."""
+
+    def evpi(self, problem: SensingProblem, variables: Sequence[str], semantics: str) -> float:
+        """The value of knowing ``variables`` before acting, in ``semantics``."""
 
 
-def with_sensing(problem: Problem, actions: Sequence[SensoryAction | Testimony]) -> Problem:
-    """``problem`` with ``actions`` as its sensory actions (of the kind its structure takes)."""
-    if isinstance(problem, SensingProblem):
-        if not all(isinstance(a, SensoryAction) for a in actions):
-            raise ValueError("a problem of the paper's structure takes sensory actions about one variable")
-        return replace(problem, sensing=tuple(a for a in actions if isinstance(a, SensoryAction)))
-    return replace(problem, sensing=tuple(a if isinstance(a, Testimony)
-                                          else Testimony(a.name, (a.variable,), a.reports, a.likelihood, a.costs)
-                                          for a in actions))
+@dataclass(frozen=True)
+class Choice:
+    """The engine that answers for a problem, and why it was chosen."""
+
+    engine: Engine
+    reason: str
+
+    @property
+    def name(self) -> str:
+        return self.engine.name
 
 
-def _network(problem: Problem) -> NetworkProblem:
-    return problem if isinstance(problem, NetworkProblem) else as_network(problem)
+#: Registered engines: an instance, or where to import one from (``module:attribute``).
+_REGISTRY: dict[str, "Engine | str"] = {
+    "fast": "sensorplan.influence.fast_engine:ENGINE",
+    "pgmpy": "sensorplan.influence.pgmpy_engine:ENGINE",
+}
 
 
-def value_all(problem: Problem, semantics: Semantics = sensing.DEFAULT_SEMANTICS, engine: Engine = Engine.AUTO,
-              batches: Batches | None = None) -> tuple[Valuation, Engine]:
-    """Every sensory action of ``problem`` valued (EVSI, costs), and the engine that did it.
+def register(engine: "Engine | str", name: str | None = None) -> None:
+    """Register ``engine`` under its name (or ``name``), replacing one of that name.
+
+    ``engine`` is an object with :class:`Engine`'s methods, or ``"module:attribute"``
+    naming one, imported when it first answers.  Every command's ``--engine`` then
+    takes the name.
 
     Examples
     --------
-    The Godfather's informants (sec. 2.6) through pgmpy, and by structure:
+    >>> from sensorplan.influence.fast_engine import FastEngine
+    >>> register(FastEngine(), "numpy")
+    >>> "numpy" in names()
+    True
+    >>> unregister("numpy")
+    """
+    key = name if name is not None else getattr(engine, "name", None)
+    if not isinstance(key, str) or not key.isidentifier() or key == AUTO:
+        raise ValueError(f"an engine needs a name that is an identifier other than {AUTO!r}, got {key!r}")
+    if not isinstance(engine, str) and not isinstance(engine, Engine):
+        raise TypeError(f"engine {key!r} does not have the methods of an Engine")
+    _REGISTRY[key] = engine
+
+
+def unregister(name: str) -> None:
+    """Remove the engine registered as ``name``."""
+    _REGISTRY.pop(name, None)
+
+
+def names() -> tuple[str, ...]:
+    """The names ``--engine`` takes: ``auto`` and every registered engine."""
+    return (AUTO, *_REGISTRY)
+
+
+def engine(name: str) -> Engine:
+    """The engine registered as ``name``, imported on first use; unknown names are a ``ValueError``."""
+    found = _REGISTRY.get(name)
+    if found is None:
+        raise ValueError(f"no engine named {name!r}; the engines are {', '.join(names())}")
+    if isinstance(found, str):
+        module, _, attribute = found.partition(":")
+        found = _REGISTRY[name] = getattr(importlib.import_module(module), attribute)
+    return found
+
+
+def choose(name: "str | Engine", problem: SensingProblem) -> Choice:
+    """The engine that answers for ``problem``: the one named, or ``auto``'s choice, with the reason.
+
+    ``auto`` takes ``fast`` for the paper's structure and for a network whose dense
+    belief has at most :data:`AUTO_DENSE_LIMIT` entries, and ``pgmpy`` beyond.
+    """
+    if not isinstance(name, str):
+        return Choice(name, "given")
+    if name != AUTO:
+        return Choice(engine(name), "asked for")
+    if problem.independent:
+        return Choice(engine("fast"), "the paper's structure: one marginal per variable")
+    entries = problem.joint_entries
+    if entries <= AUTO_DENSE_LIMIT:
+        return Choice(engine("fast"), f"a network whose dense belief has {entries} entries "
+                                      f"(at most {AUTO_DENSE_LIMIT})")
+    return Choice(engine("pgmpy"), f"a network whose dense belief would have {entries} entries "
+                                   f"(over {AUTO_DENSE_LIMIT})")
+
+
+def _semantics(problem: SensingProblem, semantics: str | None) -> str:
+    chosen = problem.semantics if semantics is None else semantics
+    check_semantics(chosen)
+    return chosen
+
+
+# -- the questions, each through the one dispatch point -----------------------------------
+def beliefs(problem: SensingProblem, engine: "str | Engine" = AUTO) -> dict[str, np.ndarray]:
+    """P(z_v | e) of every variable, by ``engine``."""
+    return choose(engine, problem).engine.beliefs(problem)
+
+
+def posterior(problem: SensingProblem, variables: Sequence[str], engine: "str | Engine" = AUTO) -> np.ndarray:
+    """P(Z_S | e) over ``variables``, axes in the order given, by ``engine``."""
+    return choose(engine, problem).engine.posterior(problem, list(variables))
+
+
+def action_values(problem: SensingProblem, engine: "str | Engine" = AUTO) -> np.ndarray:
+    """EU(a) of every actuator action under the beliefs (eq. 2.3), by ``engine``."""
+    return choose(engine, problem).engine.action_values(problem)
+
+
+def uninformed(problem: SensingProblem, engine: "str | Engine" = AUTO) -> tuple[str, float]:
+    """The action taken now and its value EU(A_0) (eq. 3.4), over all variables; ties to the first action."""
+    best, value = values.bayes_decision(action_values(problem, engine))
+    return problem.actions[best], value
+
+
+def report_probabilities(problem: SensingProblem, action: str, engine: "str | Engine" = AUTO) -> np.ndarray:
+    """P(x | e) of every report of ``action``, by ``engine``."""
+    return choose(engine, problem).engine.report_probabilities(problem, action)
+
+
+def report_scores(problem: SensingProblem, action: str, semantics: str | None = None,
+                  engine: "str | Engine" = AUTO) -> np.ndarray:
+    """sum_Z P(x_j, Z | e) U(a_k, Z), shape (n, p), over the variables ``semantics`` aims at."""
+    return choose(engine, problem).engine.report_scores(problem, action, _semantics(problem, semantics))
+
+
+def valuation(problem: SensingProblem, semantics: str | None = None, engine: "str | Engine" = AUTO,
+              batches: Batches | None = None) -> Valuation:
+    """EVSI of every sensory action (eq. 4.2) in ``semantics`` (default: the problem's), by ``engine``.
+
+    Examples
+    --------
+    >>> from sensorplan.influence import examples
+    >>> v = valuation(examples.godfather_problem(cost_perfect=2.0))
+    >>> v.names, v.evsi.round(6).tolist(), v.ratio.round(6).tolist()
+    (('perfect', 'loose'), [39.2, 27.16], [19.6, 27.16])
+    """
+    return choose(engine, problem).engine.valuation(problem, _semantics(problem, semantics), batches)
+
+
+def assess(problem: SensingProblem, action: str, semantics: str | None = None,
+           engine: "str | Engine" = AUTO) -> Assessment:
+    """The value of one sensory action (eq. 3.3, 4.2, 4.4), its cost by the problem's cost rule.
+
+    Examples
+    --------
+    Mr Loose on the Godfather's mood (sec. 2.6, table 2.1), at a cost of 1:
 
     >>> from sensorplan.influence import examples
-    >>> v, used = value_all(examples.godfather_problem(), "paper", Engine.PGMPY)
-    >>> used.value, v.evsi.round(6).tolist()
-    ('pgmpy', [39.2, 27.16])
-    >>> value_all(examples.godfather_problem())[1].value
-    'fast'
+    >>> a = assess(examples.godfather_problem(), "loose")
+    >>> round(a.evsi, 6), round(a.eu_informed, 6), round(a.ratio, 6)
+    (27.16, 77.16, 27.16)
     """
-    used = resolve(engine, problem)
-    if used is Engine.PGMPY:
-        from .pgmpy_engine import pgmpy_valuation
-
-        return pgmpy_valuation(_network(problem), semantics), used
-    if isinstance(problem, SensingProblem):
-        return sensing.valuation(problem, semantics, batches), used
-    return network_valuation(problem, semantics), used
+    one = problem.with_sensing([problem.sensory_action(action)])
+    return valuation(one, semantics, engine).assessments()[0]
 
 
-def beliefs(problem: Problem, engine: Engine = Engine.AUTO) -> dict[str, np.ndarray]:
-    """P(z_v | e) of every world variable, by ``engine``."""
-    used = resolve(engine, problem)
-    if isinstance(problem, SensingProblem) and used is Engine.FAST:
-        return {v.name: v.prior for v in problem.variables}
-    if used is Engine.PGMPY:
-        from .pgmpy_engine import pgmpy_marginals
-
-        return pgmpy_marginals(_network(problem))
-    return marginals(_network(problem))
+def assess_all(problem: SensingProblem, semantics: str | None = None,
+               engine: "str | Engine" = AUTO) -> list[Assessment]:
+    """Every sensory action of ``problem`` as an :class:`Assessment`."""
+    return valuation(problem, semantics, engine).assessments()
 
 
-def together(problem: Problem, actions: Sequence[str], engine: Engine = Engine.AUTO) -> float:
-    """The EVSI of several sensory actions observed together, in ``joint`` semantics, by ``engine``."""
-    used = resolve(engine, problem)
-    if used is Engine.PGMPY:
-        from .pgmpy_engine import pgmpy_together_evsi
+def together_evsi(problem: SensingProblem, actions: "Sequence[str | SensoryAction]",
+                  engine: "str | Engine" = AUTO) -> float:
+    """The EVSI of several sensory actions observed together, exact, in ``joint`` semantics (sec. 4.4.1).
 
-        return pgmpy_together_evsi(_network(problem), actions)
-    if isinstance(problem, SensingProblem):
-        return sensing.together_evsi(problem, actions)
-    return network_together_evsi(problem, actions)
+    The reports are conditionally independent given the world state, as the paper
+    assumes (sec. 3.3); the action taken after all of them serves every variable.
+
+    Examples
+    --------
+    Mr Perfect tells all; Mr Loose adds nothing to him (sec. 2.6):
+
+    >>> from sensorplan.influence import examples
+    >>> p = examples.godfather_problem()
+    >>> round(together_evsi(p, ["perfect", "loose"]), 6), round(together_evsi(p, ["loose"]), 6)
+    (39.2, 27.16)
+    """
+    named = [a if isinstance(a, str) else a.name for a in actions]
+    if len(set(named)) != len(named):
+        raise ValueError(f"a sensory action is listed twice in {named}")
+    for n in named:
+        problem.sensory_action(n)
+    if not named:
+        return 0.0
+    return choose(engine, problem).engine.together_evsi(problem, named)
 
 
-def action_values(problem: Problem) -> np.ndarray:
-    """EU(a) for every actuator action under the current beliefs (eq. 2.3)."""
-    if isinstance(problem, SensingProblem):
-        return sensing.action_values(problem)
-    return network_action_values(problem)
+def evpi(problem: SensingProblem, variables: Sequence[str] | None = None, semantics: str | None = None,
+         engine: "str | Engine" = AUTO) -> float:
+    """The expected value of perfect information on ``variables`` (default: all), given the findings.
+
+    ``joint``: the value of knowing them all before acting, every utility summed,
+    the bound that the joint EVSI of any report about them stays under.
+    ``paper``: the sum over them of each one's value in its own sub-problem (its own
+    utilities, its marginal belief), the bound of the ``paper`` EVSI.
+
+    Examples
+    --------
+    Knowing the Godfather's mood is worth 39.2 (sec. 2.6):
+
+    >>> from sensorplan.influence import examples
+    >>> round(evpi(examples.godfather_problem()), 6)
+    39.2
+    """
+    names = [v.name for v in problem.variables] if variables is None else list(variables)
+    for n in names:
+        problem.variable(n)
+    return choose(engine, problem).engine.evpi(problem, names, _semantics(problem, semantics))
 
 
-def uninformed(problem: Problem) -> tuple[str, float]:
-    """The action taken now and its value EU(A_0) (eq. 3.4); ties to the first action."""
-    expected = action_values(problem)
-    best = int(np.argmax(expected))
-    return problem.actions[best], float(expected[best])
+def valuation_by_scores(problem: SensingProblem, semantics: str, marginals: Mapping[str, np.ndarray],
+                        scores: Callable[[int], np.ndarray]) -> Valuation:
+    """A :class:`Valuation` from P(z_v | e) and each sensory action's report scores, one action at a time.
 
-
-def evpi(problem: Problem, variables: Sequence[str] | None = None, semantics: Semantics = sensing.DEFAULT_SEMANTICS,
-         engine: Engine = Engine.AUTO) -> float:
-    """The EVPI on ``variables`` (default all) in ``semantics``, by ``engine`` (cf. :func:`sensing.evpi`)."""
-    used = resolve(engine, problem)
-    if used is Engine.PGMPY and semantics == "joint":
-        from .pgmpy_engine import pgmpy_evpi
-
-        return pgmpy_evpi(_network(problem), variables)
-    if isinstance(problem, SensingProblem):
-        return sensing.evpi(problem, variables, semantics)
-    return network_evpi(problem, variables, semantics)
+    ``scores(i)`` is :meth:`Engine.report_scores` of sensory action i.  EVSI_i =
+    sum_x max_a scores_i(x, a) - EU(A_0) over the aim (eq. 4.2); an EVSI within
+    round-off of the utilities' scale is 0.  For engines with no faster way.
+    """
+    m = len(problem.sensing)
+    evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
+    cost = np.array([problem.action_cost(s) for s in problem.sensing])
+    for i, s in enumerate(problem.sensing):
+        aim = problem.aim(s, semantics)
+        base = float(np.max(sum((problem.utilities[v] @ marginals[v] for v in aim),
+                                start=np.zeros(len(problem.actions)))))
+        gain = float(scores(i).max(axis=1).sum()) - base
+        evsi[i] = 0.0 if values.is_round_off(gain, problem.utility_scale(aim)) else gain
+        baseline[i] = base
+        informed[i] = base + evsi[i]
+    return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost, semantics)

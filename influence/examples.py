@@ -14,13 +14,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .sensing import SensingProblem, SensoryAction, StateVariable
+from .chance import ChanceVariable
+from .sensing import SensingProblem, SensoryAction
 
 if TYPE_CHECKING:  # pgmpy is imported only when a diagram is built
     import networkx as nx
 
     from .diagram import InfluenceDiagram
-    from .network import ChanceVariable
 
 #: Fig. 2.2: (probability, prize) of the state lottery L1 and the family lottery L2.
 L1 = ((0.5, 100.0), (0.5, 20.0))
@@ -65,7 +65,6 @@ def two_lotteries_tree() -> nx.DiGraph:
 def two_lotteries() -> InfluenceDiagram:
     """Fig. 2.2 as an influence diagram: the outcome z depends on the lottery chosen."""
     from .diagram import Decision, InfluenceDiagram, UtilityTable
-    from .network import ChanceVariable
 
     cpt = np.array([[L1[0][0], L2[0][0]], [L1[1][0], L2[1][0]]])
     prizes = np.array([[L1[0][1], L1[1][1]], [L2[0][1], L2[1][1]]])
@@ -120,7 +119,6 @@ def godfather() -> InfluenceDiagram:
     In a bad mood the family lottery's upper prize has probability 0.
     """
     from .diagram import Decision, InfluenceDiagram, UtilityTable
-    from .network import ChanceVariable
 
     mood = ChanceVariable("mood", MOODS, (), np.array([1 - P_BAD_MOOD, P_BAD_MOOD]))
     # P(z | mood, lottery): axes (z, mood, lottery)
@@ -138,14 +136,12 @@ def godfather() -> InfluenceDiagram:
 
 def mr_perfect() -> ChanceVariable:
     """Mr Perfect's report: always the true mood (sec. 2.6)."""
-    from .network import ChanceVariable
 
     return ChanceVariable("perfect", MOODS, ("mood",), np.eye(2))
 
 
 def mr_loose() -> ChanceVariable:
     """Mr Loose's report, happy or angry, by table 2.1."""
-    from .network import ChanceVariable
 
     return ChanceVariable("loose", ("happy", "angry"), ("mood",), LOOSE)
 
@@ -161,12 +157,12 @@ def godfather_problem(cost_perfect: float = 1.0, cost_loose: float = 1.0) -> Sen
     net = d.network.variable("z").cpt  # (z, mood, lottery)
     utility = np.einsum("zml,lz->lm", net, _net_prizes())
     return SensingProblem(
-        variables=(StateVariable("mood", MOODS, np.array([1 - P_BAD_MOOD, P_BAD_MOOD])),),
+        variables=(ChanceVariable.root("mood", MOODS, np.array([1 - P_BAD_MOOD, P_BAD_MOOD])),),
         actions=LOTTERIES,
         utilities={"mood": utility},
         sensing=(
-            SensoryAction("perfect", "mood", MOODS, np.eye(2), (cost_perfect,)),
-            SensoryAction("loose", "mood", ("happy", "angry"), LOOSE, (cost_loose,)),
+            SensoryAction("perfect", ("mood",), MOODS, np.eye(2), (cost_perfect,)),
+            SensoryAction("loose", ("mood",), ("happy", "angry"), LOOSE, (cost_loose,)),
         ),
     )
 

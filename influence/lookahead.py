@@ -9,14 +9,13 @@ difference is EVSI(A_i) - Delta * C(A_i) > 0, that is EVSI / C > Delta (eq. 4.3,
 4.4).
 
 Each request is used at most once in a task (the progress watch's grant limit)
-and one runs at a time.  For a problem whose world variables form a network
-(:class:`~sensorplan.influence.world_network.NetworkProblem`) the belief is the
-network's joint posterior, and each report multiplies it by its likelihood.  :func:`optimal_plan` is exact dynamic programming over the
-beliefs, to a horizon of K requests, memoised on what has been observed (the
+and one runs at a time.  A belief is the problem with the reports seen so far
+taken in as findings, and every value of it comes from the engine asked for.
+:func:`optimal_plan` is exact dynamic programming over the beliefs, to a horizon of K requests, memoised on what has been observed (the
 belief after a set of reports does not depend on their order).  Ties go to acting
-before sensing, and to the request listed first.  :func:`myopic_plan` takes, at
-each belief, the unused request with the best ratio EVSI / C (in ``joint``
-semantics, at that belief) if it beats Delta, and acts otherwise.
+before sensing, and to the request listed first.  :func:`myopic_plan` is the
+planner's own rule at each belief: the unused request with the best ratio EVSI / C
+(in the problem's semantics, at that belief) if it beats Delta, else act.
 
 Examples
 --------
@@ -33,16 +32,15 @@ NN may buy Mr Perfect's answer for 30 or Mr Loose's for 1, at a dollar per dolla
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import values
+from .engines import AUTO, Engine, choose
 from .limits import check_size
 from .sensing import SensingProblem
-from .world_network import NetworkProblem, posterior, spread, utility_table
 
 #: Beliefs a plan may visit before it is refused as too large.
 MAX_BELIEFS = 2_000_000
@@ -78,7 +76,7 @@ class Plan:
         return self.tree.sense
 
 
-def _size(problem: "SensingProblem | NetworkProblem", horizon: int) -> int:
+def _size(problem: SensingProblem, horizon: int) -> int:
     """How many beliefs a plan to ``horizon`` may visit: the sets of observed reports."""
     n = [len(s.reports) for s in problem.sensing]
     total = 0
@@ -93,63 +91,38 @@ def _size(problem: "SensingProblem | NetworkProblem", horizon: int) -> int:
 
 
 class _Planner:
-    def __init__(self, problem: "SensingProblem | NetworkProblem", horizon: int | None) -> None:
+    """Dynamic programming over beliefs: a belief is the problem with the reports seen so far as findings."""
+
+    def __init__(self, problem: SensingProblem, horizon: int | None, engine: "str | Engine",
+                 semantics: str | None) -> None:
         self.p = problem
-        self.network = isinstance(problem, NetworkProblem)
+        self.engine = choose(engine, problem).engine
+        self.semantics = problem.semantics if semantics is None else semantics
         self.k = len(problem.sensing) if horizon is None else horizon
         if self.k < 0:
             raise ValueError(f"the horizon must be >= 0, got {horizon}")
         check_size(f"a sensing plan to horizon {self.k}", [s.name for s in problem.sensing], _size(problem, self.k),
                    MAX_BELIEFS, "beliefs")
-        self.costs = [problem.action_cost(s.name) for s in problem.sensing]
-        self.scale = sum(float(np.max(np.abs(u), initial=0.0)) for u in problem.utilities.values())
-        self.memo: dict[frozenset, PlanNode] = {}
-        if isinstance(problem, NetworkProblem):
-            entries = math.prod(len(v.states) for v in problem.world)
+        if not problem.independent:
             check_size(f"a sensing plan to horizon {self.k} over the network's joint belief",
-                       [s.name for s in problem.sensing], _size(problem, self.k) * entries, 64 * MAX_BELIEFS,
-                       "belief entries")
-            self.utility = utility_table(problem).reshape(len(problem.actions), -1)
-            self.tables = [spread(problem, s.likelihood, s.variables) for s in problem.sensing]
-        else:
-            self.index = {v.name: i for i, v in enumerate(problem.variables)}
+                       [s.name for s in problem.sensing], _size(problem, self.k) * problem.joint_entries,
+                       64 * MAX_BELIEFS, "belief entries")
+        self.costs = [problem.action_cost(s.name) for s in problem.sensing]
+        self.scale = problem.utility_scale()
+        self.memo: dict[frozenset, PlanNode] = {}
 
-    def start(self):
-        """The belief before any report: the priors, or the network's posterior given its findings."""
-        if isinstance(self.p, NetworkProblem):
-            return posterior(self.p)
-        return tuple(v.prior for v in self.p.variables)
-
-    def act(self, belief) -> PlanNode:
-        if isinstance(self.p, NetworkProblem):
-            eu = self.utility @ belief.reshape(-1)
-        else:
-            eu = sum(values.expected_utilities(b, self.p.utilities[v.name]) for v, b in zip(self.p.variables, belief))
-        best, value = values.bayes_decision(np.asarray(eu))
+    def act(self, belief: SensingProblem) -> PlanNode:
+        best, value = values.bayes_decision(self.engine.action_values(belief))
         return PlanNode(float(value), action=self.p.actions[best])
 
-    def outcomes(self, belief, r: int) -> list[tuple[int, float, object]]:
+    def outcomes(self, belief: SensingProblem, r: int) -> list[tuple[int, float, SensingProblem]]:
         """(report, P(report), the belief after it) for request r, impossible reports left out."""
-        if isinstance(self.p, NetworkProblem):
-            weighted = self.tables[r] * belief[None, ...]
-            out = []
-            for x in range(weighted.shape[0]):
-                px = float(weighted[x].sum())
-                if px > 0:
-                    out.append((x, px, weighted[x] / px))
-            return out
         s = self.p.sensing[r]
-        v = self.index[s.variable]
-        joint = s.likelihood * belief[v]
-        out = []
-        for x, px in enumerate(joint.sum(axis=1)):
-            if px > 0:
-                after = list(belief)
-                after[v] = joint[x] / px
-                out.append((x, float(px), tuple(after)))
-        return out
+        probabilities = self.engine.report_probabilities(belief, s.name)
+        return [(x, float(px), belief.with_findings(s.finding(report)))
+                for x, (report, px) in enumerate(zip(s.reports, probabilities)) if px > 0]
 
-    def sense(self, belief, r: int, used: frozenset, seen: frozenset, then: Callable) -> PlanNode:
+    def sense(self, belief: SensingProblem, r: int, used: frozenset, seen: frozenset, then: Callable) -> PlanNode:
         branches = [(self.p.sensing[r].reports[x], px, then(after, used | {r}, seen | {(r, x)}))
                     for x, px, after in self.outcomes(belief, r)]
         value = sum(px * n.value for _, px, n in branches) - self.p.delta * self.costs[r]
@@ -159,7 +132,7 @@ class _Planner:
         """``a`` beats ``b`` by more than round-off of the utilities' scale."""
         return a > b and not values.is_round_off(a - b, self.scale)
 
-    def optimal(self, belief, used: frozenset, seen: frozenset) -> PlanNode:
+    def optimal(self, belief: SensingProblem, used: frozenset, seen: frozenset) -> PlanNode:
         key = seen
         if key in self.memo:
             return self.memo[key]
@@ -173,22 +146,20 @@ class _Planner:
         self.memo[key] = best
         return best
 
-    def myopic(self, belief, used: frozenset, seen: frozenset) -> PlanNode:
+    def myopic(self, belief: SensingProblem, used: frozenset, seen: frozenset) -> PlanNode:
+        """The planner's rule at ``belief``: the unused request of best ratio EVSI / C, if it beats Delta."""
         now = self.act(belief)
         if len(used) >= self.k:
             return now
-        best, ratio = None, -math.inf
-        for r in range(len(self.p.sensing)):
-            if r in used:
-                continue
-            informed = sum(px * self.act(after).value for _, px, after in self.outcomes(belief, r))
-            gain = informed - now.value
-            gain = 0.0 if values.is_round_off(gain, self.scale) else gain
-            if gain / self.costs[r] > ratio:
-                best, ratio = r, gain / self.costs[r]
-        if best is None or not ratio > self.p.delta:
+        unused = [r for r in range(len(self.p.sensing)) if r not in used]
+        if not unused:
             return now
-        return self.sense(belief, best, used, seen, self.myopic)
+        valued = self.engine.valuation(belief.with_sensing([self.p.sensing[r] for r in unused]), self.semantics)
+        ratios = valued.evsi / np.array([self.costs[r] for r in unused])
+        i = int(np.argmax(ratios))  # ties to the first listed, as the grant rule's ranking
+        if not ratios[i] > self.p.delta:
+            return now
+        return self.sense(belief, unused[i], used, seen, self.myopic)
 
 
 def policy_tree(plan: Plan, name: str = "optimal sensing plan"):
@@ -212,15 +183,32 @@ def policy_tree(plan: Plan, name: str = "optimal sensing plan"):
     return tree
 
 
-def optimal_plan(problem: "SensingProblem | NetworkProblem", horizon: int | None = None) -> Plan:
-    """The plan of highest E[U] - Delta E[cost], to ``horizon`` requests (default: all of them)."""
-    planner = _Planner(problem, horizon)
-    tree = planner.optimal(planner.start(), frozenset(), frozenset())
+def optimal_plan(problem: SensingProblem, horizon: int | None = None, engine: "str | Engine" = AUTO) -> Plan:
+    """The plan of highest E[U] - Delta E[cost], to ``horizon`` requests (default: all of them), by ``engine``.
+
+    Examples
+    --------
+    Mr Perfect at 30 and Mr Loose at 1 (sec. 2.6): ask Mr Loose, then act on his answer.
+
+    >>> import dataclasses
+    >>> from sensorplan.influence import examples
+    >>> p = dataclasses.replace(examples.godfather_problem(cost_perfect=30.0, cost_loose=1.0), delta=1.0)
+    >>> plan = optimal_plan(p, engine="pgmpy")
+    >>> plan.first, round(plan.value, 6), [x for x, _, _ in plan.tree.reports]
+    ('loose', 76.16, ['happy', 'angry'])
+    """
+    planner = _Planner(problem, horizon, engine, None)
+    tree = planner.optimal(problem, frozenset(), frozenset())
     return Plan(tree.value, tree)
 
 
-def myopic_plan(problem: "SensingProblem | NetworkProblem", horizon: int | None = None) -> Plan:
-    """The paper's rule applied at every belief, valued under the same objective."""
-    planner = _Planner(problem, horizon)
-    tree = planner.myopic(planner.start(), frozenset(), frozenset())
+def myopic_plan(problem: SensingProblem, horizon: int | None = None, engine: "str | Engine" = AUTO,
+                semantics: str | None = None) -> Plan:
+    """The planner's own rule applied at every belief, valued under the same objective as :func:`optimal_plan`.
+
+    A request is ranked by its EVSI in ``semantics`` (default: the problem's; the
+    joint grant rule values in ``joint``) per cost, and taken while that beats Delta.
+    """
+    planner = _Planner(problem, horizon, engine, semantics)
+    tree = planner.myopic(problem, frozenset(), frozenset())
     return Plan(tree.value, tree)

@@ -1,14 +1,14 @@
-"""The values of :mod:`sensorplan.influence.world_network` through pgmpy's inference.
+"""The ``pgmpy`` engine: every answer from pgmpy's variable elimination (registered in
+:mod:`sensorplan.influence.engines`).
 
 One pgmpy ``DiscreteBayesianNetwork`` per problem: the world variables with their
-tables, one report node per testimony (its parents the variables it speaks of),
-and one node per set of variables the findings speak of (their likelihoods
-multiplied, :func:`~sensorplan.influence.world_network.merged_findings`), observed,
-whose table is that likelihood
+tables, one report node per sensory action (its parents the variables it speaks
+of), and one node per set of variables the findings speak of (their likelihoods
+multiplied, :func:`merged_findings`), observed, whose table is that likelihood
 (P(seen | z) and 1 - P(seen | z)), so that evidence on it multiplies the belief by
 the likelihood of the report taken in.  pgmpy's ``VariableElimination`` then
-supplies, for every testimony i and utility variable v, the joint P(x_i, z_v | e):
-with an additive utility that is all the EVSI needs,
+supplies, for every sensory action i and utility variable v, the joint
+P(x_i, z_v | e): with an additive utility that is all the EVSI needs,
 
     EVSI_i = sum_x max_a sum_v sum_z P(x, z_v | e) U_v(a, z_v) - max_a sum_v sum_z P(z_v | e) U_v(a, z_v)
 
@@ -17,10 +17,8 @@ and no query ever conditions on a report of probability zero.
 Example, the Godfather's mood (sec. 2.6):
 
 >>> from sensorplan.influence import examples
->>> from sensorplan.influence.world_network import as_network
->>> v = pgmpy_valuation(as_network(examples.godfather_problem()))
->>> v.names, v.evsi.round(6).tolist()
-(('perfect', 'loose'), [39.2, 27.16])
+>>> ENGINE.valuation(examples.godfather_problem(), "joint").evsi.round(6).tolist()
+[39.2, 27.16]
 """
 
 from __future__ import annotations
@@ -31,8 +29,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import values
-from .sensing import DEFAULT_SEMANTICS, Semantics, Valuation, check_semantics
-from .world_network import NetworkProblem, aims, chosen, merged_findings, scale
+from .engines import Batches, valuation_by_scores
+from .sensing import Finding, SensingProblem, Valuation
 
 with warnings.catch_warnings():
     # pgmpy announces future renames of modules we do not use when it is imported.
@@ -59,18 +57,35 @@ def _finding_node(k: int) -> str:
     return f"finding:{k}"
 
 
+def merged_findings(findings: Sequence[Finding]) -> tuple[Finding, ...]:
+    """The findings with one per set of variables: their likelihoods multiplied, scaled to a largest entry of 1.
+
+    A likelihood's scale does not change a posterior, and the scaling at every step
+    keeps hundreds of reports from underflowing to 0 (an impossible combination
+    stays all zeros).
+    """
+    merged: dict[tuple[str, ...], Finding] = {}
+    for f in findings:
+        before = merged.get(f.variables)
+        table = f.likelihood if before is None else before.likelihood * f.likelihood
+        top = float(table.max())
+        name = f.name if before is None else f"{before.name}; {f.name}"
+        merged[f.variables] = Finding(name, f.variables, table / top if top > 0 else table)
+    return tuple(merged.values())
+
+
 class PgmpyNetwork:
-    """A :class:`NetworkProblem`'s pgmpy network and its variable-elimination engine.
+    """A :class:`SensingProblem`'s pgmpy network and its variable-elimination engine.
 
     Node names are prefixed (``world:door``, ``report:0``, ``finding:0``) so that no
     request label or variable name can clash with another.
     """
 
-    def __init__(self, problem: NetworkProblem) -> None:
+    def __init__(self, problem: SensingProblem) -> None:
         self.problem = problem
         model = DiscreteBayesianNetwork()
         cpds = []
-        for v in problem.world:
+        for v in problem.variables:
             node = _world_node(v.name)
             model.add_node(node)
             cpds.append(self._cpd(node, v.states, v.cpt, [problem.variable(p) for p in v.parents]))
@@ -107,9 +122,9 @@ class PgmpyNetwork:
 
     def marginals(self) -> dict[str, np.ndarray]:
         """P(z_v | e) for every world variable."""
-        factors = self.inference.query([_world_node(v.name) for v in self.problem.world],
+        factors = self.inference.query([_world_node(v.name) for v in self.problem.variables],
                                        evidence=self.evidence or None, joint=False, show_progress=False)
-        return {v.name: np.asarray(factors[_world_node(v.name)].values) for v in self.problem.world}
+        return {v.name: np.asarray(factors[_world_node(v.name)].values) for v in self.problem.variables}
 
     def report_scores(self, i: int, aim: Sequence[str]) -> np.ndarray:
         """sum_v sum_z P(x_i, z_v | e) U_v(a, z_v), shape (n, p), over the variables ``aim``."""
@@ -128,64 +143,83 @@ class PgmpyNetwork:
                                 start=np.zeros(len(self.problem.actions)))))
 
 
-def pgmpy_valuation(problem: NetworkProblem, semantics: Semantics = DEFAULT_SEMANTICS) -> Valuation:
-    """EVSI of every testimony of ``problem``, each P(x, z | e) from pgmpy's variable elimination."""
-    check_semantics(semantics)
-    net = PgmpyNetwork(problem)
-    beliefs = net.marginals()
-    m = len(problem.sensing)
-    evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
-    cost = np.array([problem.action_cost(s) for s in problem.sensing])
-    for i, s in enumerate(problem.sensing):
-        aim = aims(problem, s, semantics)
-        base = net.baseline(aim, beliefs)
-        gain = float(net.report_scores(i, aim).max(axis=1).sum()) - base
-        evsi[i] = 0.0 if values.is_round_off(gain, scale(problem, aim)) else gain
-        baseline[i] = base
-        informed[i] = base + evsi[i]
-    return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost)
+class PgmpyEngine:
+    """Every answer from pgmpy's ``VariableElimination`` on the problem's ``DiscreteBayesianNetwork``."""
+
+    name = "pgmpy"
+
+    def _net(self, problem: SensingProblem) -> PgmpyNetwork:
+        net = PgmpyNetwork(problem)
+        if net.findings and not _possible(net):
+            raise ValueError("the reports taken in are impossible together under the task's network")
+        return net
+
+    def beliefs(self, problem: SensingProblem) -> dict[str, np.ndarray]:
+        return self._net(problem).marginals()
+
+    def posterior(self, problem: SensingProblem, variables: Sequence[str]) -> np.ndarray:
+        if not variables:
+            return np.ones(())
+        return self._net(problem).joint([_world_node(n) for n in variables])
+
+    def action_values(self, problem: SensingProblem) -> np.ndarray:
+        marginals = self.beliefs(problem)
+        return sum((problem.utilities[v] @ p for v, p in marginals.items()), start=np.zeros(len(problem.actions)))
+
+    def report_probabilities(self, problem: SensingProblem, action: str) -> np.ndarray:
+        i = problem.sensing.index(problem.sensory_action(action))
+        return self._net(problem).joint([_report_node(i)])
+
+    def report_scores(self, problem: SensingProblem, action: str, semantics: str) -> np.ndarray:
+        s = problem.sensory_action(action)
+        return self._net(problem).report_scores(problem.sensing.index(s), problem.aim(s, semantics))
+
+    def valuation(self, problem: SensingProblem, semantics: str, batches: Batches | None = None) -> Valuation:
+        net = self._net(problem)
+        return valuation_by_scores(problem, semantics, net.marginals() if problem.sensing else {},
+                                   lambda i: net.report_scores(i, problem.aim(problem.sensing[i], semantics)))
+
+    def together_evsi(self, problem: SensingProblem, actions: Sequence[str]) -> float:
+        named = [problem.sensory_action(a) for a in actions]
+        net = self._net(problem)
+        index = [problem.sensing.index(s) for s in named]
+        everything = [v.name for v in problem.variables]
+        n = [len(s.reports) for s in named]
+        scores = np.zeros((int(np.prod(n)), len(problem.actions)))
+        for v in everything:
+            if np.any(problem.utilities[v]):
+                table = net.joint([*(_report_node(i) for i in index), _world_node(v)])
+                scores += table.reshape(-1, table.shape[-1]) @ problem.utilities[v].T
+        gain = float(scores.max(axis=1).sum()) - net.baseline(everything, net.marginals())
+        return 0.0 if values.is_round_off(gain, problem.utility_scale()) else gain
+
+    def evpi(self, problem: SensingProblem, variables: Sequence[str], semantics: str) -> float:
+        net = self._net(problem)
+        names = list(variables)
+        if semantics == "paper":
+            marginals = net.marginals()
+            return float(sum(values.evpi(marginals[n], problem.utilities[n]) for n in names))
+        everything = [v.name for v in problem.variables]
+        shape = [len(problem.variable(n).states) for n in names]
+        scores = np.zeros((int(np.prod(shape)), len(problem.actions)))
+        for v in everything:
+            table = problem.utilities[v]
+            if not np.any(table):
+                continue
+            if v in names:
+                scores += _with_own(net.joint([_world_node(n) for n in names]), names.index(v), table)
+            else:
+                joint = net.joint([*(_world_node(n) for n in names), _world_node(v)])
+                scores += joint.reshape(-1, joint.shape[-1]) @ table.T
+        return float(scores.max(axis=1).sum()) - net.baseline(everything, net.marginals())
 
 
-def pgmpy_marginals(problem: NetworkProblem) -> dict[str, np.ndarray]:
-    """P(z_v | e) for every world variable, from pgmpy."""
-    return PgmpyNetwork(problem).marginals()
-
-
-def pgmpy_together_evsi(problem: NetworkProblem, actions: Sequence[str]) -> float:
-    """The EVSI of several testimonies observed together, in ``joint`` semantics, from pgmpy."""
-    named = chosen(problem, actions)
-    if not named:
-        return 0.0
-    net = PgmpyNetwork(problem)
-    index = [problem.sensing.index(s) for s in named]
-    everything = [v.name for v in problem.world]
-    n = [len(s.reports) for s in named]
-    scores = np.zeros((int(np.prod(n)), len(problem.actions)))
-    for v in everything:
-        if np.any(problem.utilities[v]):
-            table = net.joint([*(_report_node(i) for i in index), _world_node(v)])
-            scores += table.reshape(-1, table.shape[-1]) @ problem.utilities[v].T
-    gain = float(scores.max(axis=1).sum()) - net.baseline(everything, net.marginals())
-    return 0.0 if values.is_round_off(gain, scale(problem, everything)) else gain
-
-
-def pgmpy_evpi(problem: NetworkProblem, variables: Sequence[str] | None = None) -> float:
-    """The joint EVPI on ``variables`` (default: all), each P(z_S, z_v | e) from pgmpy."""
-    net = PgmpyNetwork(problem)
-    everything = [v.name for v in problem.world]
-    names = everything if variables is None else list(variables)
-    shape = [len(problem.variable(n).states) for n in names]
-    scores = np.zeros((int(np.prod(shape)), len(problem.actions)))
-    for v in everything:
-        table = problem.utilities[v]
-        if not np.any(table):
-            continue
-        if v in names:
-            scores += _with_own(net.joint([_world_node(n) for n in names]), names.index(v), table)
-        else:
-            joint = net.joint([*(_world_node(n) for n in names), _world_node(v)])
-            scores += joint.reshape(-1, joint.shape[-1]) @ table.T
-    return float(scores.max(axis=1).sum()) - net.baseline(everything, net.marginals())
+def _possible(net: PgmpyNetwork) -> bool:
+    """Whether the findings have a positive probability together."""
+    nodes = list(net.evidence)
+    factor = net.inference.query(nodes, joint=True, show_progress=False)
+    index = tuple(factor.state_names[n].index(SEEN) for n in factor.variables)
+    return bool(factor.values[index] > 0)
 
 
 def _with_own(marginal: np.ndarray, axis: int, table: np.ndarray) -> np.ndarray:
@@ -194,3 +228,7 @@ def _with_own(marginal: np.ndarray, axis: int, table: np.ndarray) -> np.ndarray:
     shape = [1] * marginal.ndim + [table.shape[0]]
     shape[axis] = table.shape[1]
     return (marginal[..., None] * u.reshape(shape)).reshape(-1, table.shape[0])
+
+
+#: The registered instance.
+ENGINE = PgmpyEngine()

@@ -33,11 +33,6 @@ def _directed(graph: nx.Graph) -> nx.DiGraph:
     return graph
 
 
-def from_node_link(data: dict[str, Any]) -> nx.DiGraph:
-    """The inverse of :func:`to_node_link`."""
-    return _directed(nx.node_link_graph(data, directed=True, multigraph=False, edges="edges"))
-
-
 def to_json(tree: nx.DiGraph) -> str:
     """The tree as node-link JSON text (:func:`to_node_link`), NaN refused."""
     return json.dumps(to_node_link(tree), indent=2, allow_nan=False)

@@ -37,13 +37,14 @@ from typing import TYPE_CHECKING
 import networkx as nx
 import numpy as np
 
-from . import sensing, values
+from . import values
 from .limits import MAX_TREE_NODES, check_size
 from .values import PROBABILITY_TOLERANCE
 
 if TYPE_CHECKING:
     from .diagram import InfluenceDiagram
-    from .world_network import NetworkProblem
+    from .engines import Engine
+    from .sensing import SensingProblem
 
 DECISION, CHANCE, TERMINAL = "decision", "chance", "terminal"
 KINDS = (DECISION, CHANCE, TERMINAL)
@@ -291,9 +292,10 @@ UNINFORMED = "A0"
 
 
 def myopic_tree(
-    problem: "sensing.SensingProblem | NetworkProblem",
-    semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
+    problem: SensingProblem,
+    semantics: str | None = None,
     criterion: str = "ratio",
+    engine: "str | Engine" = "auto",
 ) -> nx.DiGraph:
     """The myopic decision tree: sensory action -> report -> actuator action -> state.
 
@@ -301,13 +303,11 @@ def myopic_tree(
     ``problem``.  ``criterion="ratio"`` ranks them by EVSI / cost against Delta
     (eq. 4.2-4.4); ``criterion="cost"`` by EU(A_i) = value - C(A_i) against
     EU(A_0) (eq. 3.3-3.4).  Under ``paper`` semantics a sensory action's branch
-    carries only its own variable's states and utilities (fig. 4.4); under
-    ``joint`` every branch carries all variables.  With several variables a state
-    node branches over their combinations.  Returned folded back.
-
-    For a :class:`~sensorplan.influence.world_network.NetworkProblem` the state
-    nodes carry the network's posterior over the variables with utilities (given
-    the findings, and the report on the branch), not a product of marginals.
+    carries only the states and utilities of the variables it testifies about
+    (fig. 4.4); under ``joint`` (default: the problem's semantics) every branch
+    carries all the variables in a utility.  A state node branches over their
+    combinations, with the posterior that ``engine`` gives (after the findings, and
+    the report on the branch).  Returned folded back.
 
     Examples
     --------
@@ -316,75 +316,22 @@ def myopic_tree(
     >>> optimal_path(tree), round(tree.nodes[tree.graph["root"]]["value"], 6)
     (['perfect'], 89.2)
     """
-    sensing.check_semantics(semantics)
+    from .engines import choose
+    from .sensing import check_semantics
+
+    semantics = problem.semantics if semantics is None else semantics
+    check_semantics(semantics)
     if criterion not in ("ratio", "cost"):
         raise ValueError(f"criterion must be 'ratio' or 'cost', got {criterion!r}")
-    if not isinstance(problem, sensing.SensingProblem):
-        return _network_tree(problem, semantics, criterion)
-    _check_myopic_size(problem, semantics)
-    tree = new_tree("myopic decision tree")
-    tree.graph["semantics"] = semantics
-    root = add_decision(tree, SENSORY_ACTION)
-    if criterion == "ratio":
-        tree.nodes[root].update(rule="ratio", delta=float(problem.delta))
-    everything = [v.name for v in problem.variables]
-
-    a0 = add_decision(tree, ACTUATOR_ACTION, root, branch=UNINFORMED)
-    tree.edges[root, a0]["uninformed"] = True
-    priors = {v.name: v.prior for v in problem.variables}
-    _actuator_branches(tree, a0, problem, everything, priors)
-
-    assessments = {a.name: a for a in sensing.assess_all(problem, semantics)}
-    for s in problem.sensing:
-        var = problem.variable(s.variable)
-        names = [var.name] if semantics == "paper" else everything
-        report = add_chance(tree, REPORT, root, branch=s.name, cost=problem.action_cost(s))
-        tree.edges[root, report]["baseline"] = assessments[s.name].eu_baseline
-        p_report, posterior = values.bayes_rule(var.prior, s.likelihood)
-        for j, x in enumerate(s.reports):
-            act = add_decision(tree, ACTUATOR_ACTION, report, branch=x, probability=float(p_report[j]))
-            beliefs = {**priors, var.name: posterior[j]}
-            _actuator_branches(tree, act, problem, names, beliefs)
-    fold_back(tree)
-    return tree
-
-
-def _check_myopic_size(problem: sensing.SensingProblem, semantics: str) -> None:
-    """Refuse a tree of more than :data:`~sensorplan.influence.limits.MAX_TREE_NODES` nodes, before building it."""
-    p = len(problem.actions)
-    combinations = math.prod(len(v.states) for v in problem.variables)
-    nodes = 2 + p * (1 + combinations)  # the root, and acting now over every combination
-    for s in problem.sensing:
-        states = len(problem.variable(s.variable).states) if semantics == "paper" else combinations
-        nodes += 1 + len(s.reports) * (1 + p * (1 + states))
-    check_size("the myopic decision tree", [v.name for v in problem.variables], nodes, MAX_TREE_NODES, "nodes")
-
-
-def _actuator_branches(tree, node, problem, names, beliefs) -> None:
-    """Actuator actions under ``node``, each followed by the state node over ``names``."""
-    variables = [problem.variable(n) for n in names]
-    for k, action in enumerate(problem.actions):
-        state = add_chance(tree, STATE, node, branch=action)
-        for combo in itertools.product(*(range(len(v.states)) for v in variables)):
-            p = float(np.prod([beliefs[v.name][i] for v, i in zip(variables, combo)]))
-            u = float(sum(problem.utilities[v.name][k, i] for v, i in zip(variables, combo)))
-            label = ", ".join(v.states[i] for v, i in zip(variables, combo))
-            add_terminal(tree, u, state, branch=label, probability=p)
-
-
-def _network_tree(problem: NetworkProblem, semantics: sensing.Semantics, criterion: str) -> nx.DiGraph:
-    """:func:`myopic_tree` of a problem whose world variables form a network."""
-    from .world_network import network_valuation, posterior, spread
-
-    aim = [v.name for v in problem.world if np.any(problem.utilities[v.name])]
-    owned = {s.name: [n for n in s.variables if n in aim] if semantics == "paper" else aim for s in problem.sensing}
-    cards = {v.name: len(v.states) for v in problem.world}
+    answers = choose(engine, problem).engine
+    aim = [v.name for v in problem.variables if np.any(problem.utilities[v.name])]
+    owned = {s.name: [n for n in problem.aim(s, semantics) if n in aim] for s in problem.sensing}
+    cards = {v.name: len(v.states) for v in problem.variables}
     p = len(problem.actions)
     nodes = 2 + p * (1 + math.prod(cards[n] for n in aim))
     for s in problem.sensing:
         nodes += 1 + len(s.reports) * (1 + p * (1 + math.prod(cards[n] for n in owned[s.name])))
     check_size("the myopic decision tree", aim, nodes, MAX_TREE_NODES, "nodes")
-    joint = posterior(problem)
     tree = new_tree("myopic decision tree")
     tree.graph["semantics"] = semantics
     root = add_decision(tree, SENSORY_ACTION)
@@ -392,30 +339,22 @@ def _network_tree(problem: NetworkProblem, semantics: sensing.Semantics, criteri
         tree.nodes[root].update(rule="ratio", delta=float(problem.delta))
     a0 = add_decision(tree, ACTUATOR_ACTION, root, branch=UNINFORMED)
     tree.edges[root, a0]["uninformed"] = True
-    _joint_branches(tree, a0, problem, aim, _marginal(problem, joint, aim))
-    valued = network_valuation(problem, semantics)
+    _state_branches(tree, a0, problem, aim, answers.posterior(problem, aim))
+    valued = answers.valuation(problem, semantics)
     for i, s in enumerate(problem.sensing):
         report = add_chance(tree, REPORT, root, branch=s.name, cost=problem.action_cost(s))
         tree.edges[root, report]["baseline"] = float(valued.eu_baseline[i])
-        with_report = spread(problem, s.likelihood, s.variables) * joint[None, ...]
+        probabilities = answers.report_probabilities(problem, s.name)
         for j, x in enumerate(s.reports):
-            p_x = float(with_report[j].sum())
-            given = with_report[j] / p_x if p_x > 0 else joint
+            p_x = float(probabilities[j])
+            given = problem.with_findings(s.finding(x)) if p_x > 0 else problem
             act = add_decision(tree, ACTUATOR_ACTION, report, branch=x, probability=p_x)
-            _joint_branches(tree, act, problem, owned[s.name], _marginal(problem, given, owned[s.name]))
+            _state_branches(tree, act, problem, owned[s.name], answers.posterior(given, owned[s.name]))
     fold_back(tree)
     return tree
 
 
-def _marginal(problem: NetworkProblem, joint: np.ndarray, names: list[str]) -> np.ndarray:
-    """The joint distribution over ``names`` (axes in that order) from one over every world variable."""
-    order = [v.name for v in problem.world]
-    keep = [order.index(n) for n in names]
-    summed = joint.sum(axis=tuple(i for i in range(joint.ndim) if i not in keep))
-    return np.transpose(summed, np.argsort(np.argsort(keep))) if names else summed
-
-
-def _joint_branches(tree, node, problem: NetworkProblem, names: list[str], distribution: np.ndarray) -> None:
+def _state_branches(tree, node, problem: SensingProblem, names: list[str], distribution: np.ndarray) -> None:
     """Actuator actions under ``node``, each followed by the state node over ``names`` with ``distribution``."""
     variables = [problem.variable(n) for n in names]
     for k, action in enumerate(problem.actions):

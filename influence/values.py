@@ -89,11 +89,6 @@ def eu_informed(prior: np.ndarray, likelihood: np.ndarray, utility: np.ndarray) 
     return float(p_report @ report_values(posterior, utility))
 
 
-def eu_sensing(prior: np.ndarray, likelihood: np.ndarray, utility: np.ndarray, cost: float) -> float:
-    """EU(A_i) = sum_j P(x_j) EU(x_j) - C(A_i) (eq. 3.3)."""
-    return eu_informed(prior, likelihood, utility) - float(cost)
-
-
 def eu_uninformed(prior: np.ndarray, utility: np.ndarray) -> float:
     """EU(A_0) = max_a sum_l P(z_l) U(a_k, z_l): acting now, without sensing (eq. 3.4)."""
     return bayes_decision(expected_utilities(prior, utility))[1]
@@ -119,6 +114,11 @@ def evpi(prior: np.ndarray, utility: np.ndarray) -> float:
     prior = np.asarray(prior, dtype=float)
     utility = np.asarray(utility, dtype=float)
     return float(prior @ utility.max(axis=0) - eu_uninformed(prior, utility))
+
+
+#: The two evaluation semantics of a report's value, the default first: ``joint``, the exact
+#: influence diagram, and ``paper``, each report over its own variables (fig. 4.4).
+SEMANTICS: tuple[str, ...] = ("joint", "paper")
 
 
 class CostRule(Enum):

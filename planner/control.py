@@ -15,18 +15,17 @@ from dataclasses import asdict, dataclass, field
 from enum import StrEnum
 from typing import Any, Protocol
 
-import numpy as np
 
 from sensorplan.descriptions.compile import Compiled, State, TaskCompiler
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.errors import clip, shown
 from sensorplan.descriptions.limits import MESSAGE_VALUE_CHARS
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import SensoryAction, sensing
-from sensorplan.influence.engines import Engine, action_values, resolve, uninformed
-from sensorplan.influence.world_network import Finding, NetworkProblem, Testimony
+from sensorplan.influence import engines
+from sensorplan.influence.engines import AUTO
+from sensorplan.influence.sensing import Finding, SensoryAction
 
-from .beliefs import bayes_update, depends_on
+from .beliefs import depends_on, take_in
 from .bus import BusDriver
 from .clock import Clock
 from .grants import Decision, Evaluation, GrantReason, GrantRule, grant_round
@@ -54,7 +53,8 @@ class PlannerConfig:
     Attributes
     ----------
     semantics
-        How a request is valued: ``paper`` (its own variable, fig. 4.4) or ``joint``.
+        How a request is valued: ``joint`` (the exact influence diagram) or ``paper``
+        (its own variables, fig. 4.4); None: as the task declares.
     bus
         The bus driver: how long to wait for requests before granting (sec. 5.2).
     grant_limit
@@ -66,8 +66,8 @@ class PlannerConfig:
     grant_rule
         The paper's myopic rule, or the joint one that values concurrent grants together (sec. 4.4.1).
     engine
-        What computes the values: ``fast`` numpy, ``pgmpy``'s inference, or ``auto``
-        (fast for the paper's structure, pgmpy for a network of world variables).
+        What computes the values and the beliefs: a registered engine's name
+        (``fast``, ``pgmpy``, ...), or ``auto`` (:func:`sensorplan.influence.engines.choose`).
     settings
         Numbers of the task set to given values in every cycle (:mod:`sensorplan.planner.perturb`),
         for studies of how the outcome depends on them.
@@ -76,13 +76,13 @@ class PlannerConfig:
         for plus ``deadline_slack`` seconds; a module silent past it loses its tokens.
     """
 
-    semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS
+    semantics: str | None = None
     bus: BusDriver = BusDriver()
     grant_limit: int | None = 1
     time_limit: float = 3600.0
     epsilon: float = 0.5
     grant_rule: GrantRule = GrantRule.MYOPIC
-    engine: Engine = Engine.AUTO
+    engine: str = AUTO
     settings: tuple[Setting, ...] = ()
     deadline_factor: float = 3.0
     deadline_slack: float = 10.0
@@ -127,14 +127,14 @@ class Cycle:
     beliefs: dict[str, float]
     state: dict[str, float]
     #: The engine that valued the requests (:mod:`sensorplan.influence.engines`).
-    engine: Engine = Engine.FAST
+    engine: str = "fast"
     evaluations: list[Evaluation] = field(default_factory=list)
     granted: list[str] = field(default_factory=list)
     preempted: list[str] = field(default_factory=list)
     reports: list[BeliefReport] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
-        return {"cycle": self.index, "t": self.t, "delta": self.delta, "engine": self.engine.value,
+        return {"cycle": self.index, "t": self.t, "delta": self.delta, "engine": self.engine,
                 "beliefs": self.beliefs, "state": self.state, "requests": [e.to_json() for e in self.evaluations],
                 "granted": self.granted, "preempted": self.preempted, "reports": [r.to_json() for r in self.reports]}
 
@@ -183,12 +183,11 @@ class TaskControl:
         self.config = config
         self.watch = ProgressWatch(config.grant_limit, config.time_limit)
         self.links = {name: Link(clock, name) for name in self.modules}
-        self.beliefs: dict[str, float] = {}      # tracked beliefs, by world state
-        self.findings: list[Finding] = []        # reports kept as evidence, in a network
+        self.findings: tuple[Finding, ...] = ()   # the reports taken in, kept as evidence
         # The latest request of each module for each of its models (one model per sensor
         # alternative, sec. 4.4.3).
         self.pending: dict[tuple[str, str], Request] = {}
-        self.running: dict[int, tuple[Grant, SensoryAction | Testimony]] = {}
+        self.running: dict[int, tuple[Grant, SensoryAction]] = {}
         self.cycles: list[Cycle] = []
         self.order: list[str] = []
         #: Modules that broke the protocol: their tokens are taken back and they get no more grants.
@@ -196,7 +195,7 @@ class TaskControl:
         self.issued: dict[int, Grant] = {}   # every grant of this task, by id
         self.reported: set[int] = set()      # grants whose report has been taken in
         self._prior_names = self._prior_dependencies()
-        self.compiler = TaskCompiler(descriptions, task)
+        self.compiler = TaskCompiler(descriptions, task, config.engine, config.semantics)
 
     # -- state -------------------------------------------------------------------------
     def _prior_dependencies(self) -> dict[str, frozenset[str]]:
@@ -211,12 +210,13 @@ class TaskControl:
         return out
 
     def state(self) -> State:
-        return State(dict(self.world.variables()), dict(self.beliefs), tuple(self.findings))
+        return State(dict(self.world.variables()), {}, self.findings)
 
     def compile(self, requests: Sequence[Request] = ()) -> Compiled:
         compiled = self.compiler.compile(self.state(), requests)
         if self.config.settings:
-            compiled = applied(self.d, self.task.name, compiled, self.config.settings, frozenset(self.beliefs))
+            compiled = applied(self.d, self.task.name, compiled, self.config.settings,
+                               frozenset(n for f in self.findings for n in f.variables))
         return compiled
 
     # -- the protocol ------------------------------------------------------------------
@@ -308,38 +308,20 @@ class TaskControl:
             if name not in self.faulty:
                 self._tell(name, "updated")
 
-    def _take_in(self, action: SensoryAction | Testimony, event: Reported) -> tuple[str, str]:
-        """Update the beliefs with a report; returns how, and the variables it spoke of.
+    def _take_in(self, action: SensoryAction, event: Reported) -> tuple[str, str]:
+        """Take a report in as a finding (:func:`~sensorplan.planner.beliefs.take_in`); returns how, and the
+        variables it spoke of.
 
-        In the paper's structure, Bayes rule on the report's variable (eq. 2.7).  In a
-        network the report is kept as a finding and the beliefs are the network's
-        posterior, so a report about the position may move the belief in the door.
-        Either way, a variable whose prior reads a state variable the module changed
-        is re-derived from the new state instead: its earlier evidence is dropped.
+        A variable whose prior reads a state variable the module changed is
+        re-derived from the new state instead: its earlier evidence is dropped.
         """
         compiled = self.compile()
         grouping = compiled.grouping
-        variables = [grouping.variable(n) for n in
-                     (action.variables if isinstance(action, Testimony) else (action.variable,))]
-        spoken = ", ".join(v.name for v in variables)
         stale = {v.name for v in grouping.variables
                  if any(depends_on(self._prior_names[z], event.changes) for z in v.states)}
-        if isinstance(compiled.problem, NetworkProblem) and isinstance(action, Testimony):
-            if stale & set(action.variables):
-                self.findings = [f for f in self.findings if not stale & set(f.variables)]
-                return "re-derived from the state", spoken
-            self.findings.append(action.finding(event.report))
-            return "network posterior", spoken
-        variable = variables[0]
-        if variable.name in stale:
-            for z in variable.states:
-                self.beliefs.pop(z, None)
-            return "re-derived from the state", spoken
-        assert isinstance(action, SensoryAction)
-        prior = np.array([compiled.priors[z] for z in variable.states])
-        posterior = bayes_update(prior, action, event.report)
-        self.beliefs.update({z: float(p) for z, p in zip(variable.states, posterior)})
-        return "Bayes rule", spoken
+        after = take_in(self.findings, action, event.report, stale, compiled.problem.independent)
+        self.findings = after.findings
+        return after.how.value, ", ".join(after.variables)
 
     async def _handle(self, event: Any) -> None:
         if isinstance(event, Reported):
@@ -422,7 +404,7 @@ class TaskControl:
             self._reject(now, e.module or "", e)
         compiled = self.compile(requests)
         cycle = Cycle(len(self.cycles) + 1, now, compiled.problem.delta, dict(compiled.priors),
-                      dict(self.world.variables()), resolve(self.config.engine, compiled.problem))
+                      dict(self.world.variables()), engines.choose(self.config.engine, compiled.problem).name)
         tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
         evaluations = grant_round(compiled, tokens, {label: m for label, (m, _) in owner.items()},
                                   self.config.semantics, rule=self.config.grant_rule,
@@ -472,8 +454,9 @@ class TaskControl:
             self.log.write(now, "repossess", module=grant.module, model=grant.request.model)
         self.running.clear()
         compiled = self.compile()
-        eu = dict(zip(compiled.problem.actions, map(float, action_values(compiled.problem))))
-        action, _ = uninformed(compiled.problem)
+        eu = dict(zip(compiled.problem.actions, map(float, engines.action_values(compiled.problem,
+                                                                                 self.config.engine))))
+        action, _ = engines.uninformed(compiled.problem, self.config.engine)
         self.log.write(now, "actuator_action", action=action, eu=eu, reason=end, beliefs=dict(compiled.priors))
         for name in self.modules:
             self._tell(name, "stop")

@@ -10,10 +10,10 @@ it are granted (4.2).  Of one module's requests for different sensor alternative
 :func:`grant_round` is the one grant rule of the project: the planner's grant-sensor
 state and ``sensorplan voi`` both call it.
 
->>> decide([Candidate("pinger", 1.5, ("sonars",)), Candidate("beta", 0.6, ("sonars", "linestriper"))],
-...        {"sonars": 1, "linestriper": 1}, delta=0.05)  # doctest: +NORMALIZE_WHITESPACE
-[Decision(name='pinger', granted=True, cause=<GrantReason.GRANTED: 'granted'>, taken=()),
- Decision(name='beta', granted=False, cause=<GrantReason.SENSORS_TAKEN: 'sensors taken'>, taken=('sonars',))]
+>>> granted, reasons = allocate([1.5, 0.6], [("sonars",), ("sonars", "linestriper")],
+...                             {"sonars": 1, "linestriper": 1}, delta=0.05)
+>>> granted.tolist(), [(cause.value, taken) for cause, taken in reasons]
+([True, False], [('granted', ()), ('sensors taken', ('sonars',))])
 """
 
 from __future__ import annotations
@@ -28,8 +28,9 @@ import numpy as np
 from sensorplan.descriptions.compile import Compiled
 from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.model import Request
-from sensorplan.influence.engines import Engine, Problem, together, value_all
-from sensorplan.influence.sensing import DEFAULT_SEMANTICS, Semantics, Valuation
+from sensorplan.influence import engines
+from sensorplan.influence.engines import AUTO, Engine
+from sensorplan.influence.sensing import SensingProblem, Valuation
 
 
 class GrantReason(StrEnum):
@@ -56,21 +57,6 @@ class GrantRule(StrEnum):
     #: Greedy on the value of the requests together: the next grant is the request whose
     #: marginal joint EVSI per cost is best, while that beats Delta (sec. 4.4.1).
     JOINT = "joint"
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """A request as the grant rule sees it: its name, ratio (eq. 4.4) and sensor set.
-
-    ``group`` names the purposive module: of one module's requests for different
-    sensor alternatives (sec. 4.4.3) at most the best-ranked is granted, so that no
-    token is held by an alternative the module would hand back at once.
-    """
-
-    name: str
-    ratio: float
-    sensors: tuple[str, ...]
-    group: str | None = None
 
 
 @dataclass(frozen=True)
@@ -166,20 +152,20 @@ def allocate(
 
 
 def allocate_jointly(
-    problem: Problem,
+    problem: SensingProblem,
     costs: Sequence[float],
     ratios: Sequence[float],
     sensors: Sequence[tuple[str, ...]],
     tokens: Mapping[str, int],
     groups: Sequence[str | None],
-    engine: Engine = Engine.AUTO,
+    engine: "str | Engine" = AUTO,
 ) -> tuple[list[bool], list[tuple[GrantReason, tuple[str, ...]]], list[float | None]]:
     """The joint grant rule on one problem: ``(granted, reasons, marginal ratios)`` in ``problem.sensing`` order.
 
     Greedy, as in the nonmyopic value-of-information literature: of the requests
     that still fit the free tokens (and whose module has no grant yet this round),
-    take the one whose marginal joint EVSI per cost (:func:`together_evsi`, given
-    those already granted) is best, ties to the first listed, while it beats Delta.
+    take the one whose marginal joint EVSI per cost (:func:`~sensorplan.influence.engines.together_evsi`,
+    given those already granted) is best, ties to the first listed, while it beats Delta.
     """
     actions = [a.name for a in problem.sensing]
     granted = [False] * len(actions)
@@ -193,7 +179,7 @@ def allocate_jointly(
                  and (groups[i] is None or groups[i] not in served) and all(free[s] >= 1 for s in sensors[i])]
         if not open_:
             break
-        gains = {i: together(problem, [*chosen, actions[i]], engine) - value for i in open_}
+        gains = {i: engines.together_evsi(problem, [*chosen, actions[i]], engine) - value for i in open_}
         per_cost = {i: gains[i] / costs[i] for i in open_}
         for i in open_:
             marginal[i] = per_cost[i]
@@ -224,25 +210,14 @@ def allocate_jointly(
     return granted, reasons, marginal
 
 
-def decide(candidates: Sequence[Candidate], tokens: Mapping[str, int], delta: float) -> list[Decision]:
-    """The grant decision for every candidate, in the order given.
-
-    Ties in ratio go to the candidate listed first.  Raises ``KeyError`` for a
-    sensor with no token count.
-    """
-    granted, reasons = allocate(np.fromiter((c.ratio for c in candidates), float, len(candidates)),
-                                [c.sensors for c in candidates], tokens, delta, [c.group for c in candidates])
-    return [Decision(c.name, bool(g), cause, taken)
-            for c, g, (cause, taken) in zip(candidates, granted.tolist(), reasons)]
-
-
-def value_requests(compiled: Compiled, semantics: Semantics = DEFAULT_SEMANTICS,
-                   engine: Engine = Engine.AUTO) -> tuple[Valuation, np.ndarray]:
-    """Every request of ``compiled`` valued by ``engine``, and its ratio (eq. 4.4), checked to be finite.
+def value_requests(compiled: Compiled, semantics: str | None = None,
+                   engine: "str | Engine" = AUTO) -> tuple[Valuation, np.ndarray]:
+    """Every request of ``compiled`` valued by ``engine`` in ``semantics`` (default: the task's), and its
+    ratio (eq. 4.4), checked to be finite.
 
     A cost so near zero that EVSI / cost overflows is refused, naming its request.
     """
-    valued, _ = value_all(compiled.problem, semantics, engine, compiled.batches)
+    valued = engines.valuation(compiled.problem, semantics, engine, compiled.batches)
     ratios = valued.ratio
     for name, evsi, cost, ratio in zip(valued.names, valued.evsi.tolist(), valued.cost.tolist(), ratios.tolist()):
         if not math.isfinite(ratio):
@@ -255,10 +230,10 @@ def grant_round(
     compiled: Compiled,
     tokens: Mapping[str, int],
     modules: Mapping[str, str | None],
-    semantics: Semantics = DEFAULT_SEMANTICS,
+    semantics: str | None = None,
     running: Collection[str] = (),
     rule: GrantRule = GrantRule.MYOPIC,
-    engine: Engine = Engine.AUTO,
+    engine: "str | Engine" = AUTO,
 ) -> list[Evaluation]:
     """Value every request of ``compiled`` and decide its grant (sec. 4.2-4.4).
 
@@ -267,7 +242,8 @@ def grant_round(
     sensor alternatives; ``running`` are the labels of granted requests being
     re-evaluated.  One :class:`Evaluation` per request, in the order compiled.
     ``rule`` is the paper's myopic rule or the joint one (:class:`GrantRule`); the
-    joint rule values requests together exactly, in ``joint`` semantics.  ``engine``
+    joint rule values requests together exactly, in ``joint`` semantics.  The myopic
+    rule values each in ``semantics``, the task's unless given.  ``engine``
     computes the values (:mod:`sensorplan.influence.engines`).
 
     Examples
@@ -282,7 +258,7 @@ def grant_round(
     ...  for e in grant_round(c, {"phone": 1}, {"perfect:phone=1": "perfect", "loose:phone=1": "loose"})]
     [('perfect', 39.2, 'granted'), ('loose', 27.16, 'phone taken')]
     """
-    valued, ratios = value_requests(compiled, semantics, engine)
+    valued, ratios = value_requests(compiled, "joint" if rule is GrantRule.JOINT else semantics, engine)
     problem = compiled.problem
     names = valued.names
     sensors = [compiled.requests[n].sensors for n in names]

@@ -9,7 +9,6 @@ whole, so a run cut off mid-way leaves a log whose every line is valid JSON.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -22,10 +21,6 @@ class EventLog:
         self._own = isinstance(sink, (str, Path))
         self._stream: TextIO | None = (open(sink, "w", encoding="utf-8")  # noqa: SIM115 - closed by close()
                                        if isinstance(sink, (str, Path)) else sink)
-        self._listeners: list[Callable[[dict[str, Any]], None]] = []
-
-    def listen(self, listener: Callable[[dict[str, Any]], None]) -> None:
-        self._listeners.append(listener)
 
     def write(self, t: float, event: str, **fields: Any) -> dict[str, Any]:
         record = {"t": round(float(t), 9), "event": event, **fields}
@@ -33,8 +28,6 @@ class EventLog:
         if self._stream is not None:
             self._stream.write(json.dumps(record, allow_nan=False) + "\n")
             self._stream.flush()
-        for listener in self._listeners:
-            listener(record)
         return record
 
     def of(self, event: str) -> list[dict[str, Any]]:

@@ -29,8 +29,6 @@ from sensorplan.descriptions.errors import DescriptionError, Given, listing, sho
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
 
-from sensorplan.influence.engines import with_sensing
-
 from .sensitivity import Kind, Parameter, parameters, with_parameter
 
 
@@ -94,7 +92,7 @@ def check_settings(descriptions: Descriptions, task_name: str, state: State, nam
 
 def applied(descriptions: Descriptions, task_name: str, compiled: Compiled, settings: Sequence[Setting],
             held: frozenset[str] = frozenset()) -> Compiled:
-    """``compiled`` with every setting put in; ``held`` are the world states the planner holds beliefs of.
+    """``compiled`` with every setting put in; ``held`` are the variables the planner has taken reports about.
 
     A setting of a number the cycle does not have (a model with no request this
     cycle) changes nothing in it.
@@ -111,7 +109,7 @@ def applied(descriptions: Descriptions, task_name: str, compiled: Compiled, sett
         if parameter is None:
             continue
         if parameter.kind is Kind.PRIOR:
-            if held & set(compiled.grouping.variable(parameter.key[0]).states):
+            if parameter.key[0] in held:
                 continue
         compiled = with_parameter(compiled, parameter, setting.value)
     return compiled
@@ -123,4 +121,4 @@ def _cost_factor(compiled: Compiled, sensor: str, factor: float) -> Compiled:
     sensing = [replace(s, costs=tuple(c * factor if n == sensor else c
                                       for n, c in zip(compiled.requests[s.name].sensors, s.costs)))
                for s in p.sensing]
-    return replace(compiled, problem=with_sensing(p, sensing), batches=None)
+    return replace(compiled, problem=p.with_sensing(sensing), batches=None)

@@ -31,13 +31,10 @@ from sensorplan.descriptions.compile import Compiled
 from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Location
-from sensorplan.influence.sensing import DEFAULT_SEMANTICS, SensingProblem, Semantics, StateVariable
-from sensorplan.influence import sensing, values
-
 from sensorplan.influence import engines
 from sensorplan.influence.chance import ChanceVariable
-from sensorplan.influence.engines import Engine, value_all
-from sensorplan.influence.world_network import NetworkProblem, Testimony, aims, posterior, spread, utility_table
+from sensorplan.influence.engines import AUTO, Engine
+from sensorplan.influence.sensing import SensingProblem
 
 from .grants import grant_round
 
@@ -116,11 +113,11 @@ def _covary(distribution: np.ndarray, index: int, t: float) -> np.ndarray:
     return out
 
 
-def _analysed(compiled: Compiled) -> "SensingProblem | NetworkProblem":
+def _analysed(compiled: Compiled) -> SensingProblem:
     """The compiled problem; a network with reports taken in is refused, as its beliefs are not linear in
     a parameter (they are normalised by the reports' probability)."""
     problem = compiled.problem
-    if isinstance(problem, NetworkProblem) and problem.findings:
+    if problem.findings and not problem.independent:
         raise DescriptionError.at(Given.REPORT, "the sensitivity analysis of a network is exact before any report "
                                                 "is taken in; its beliefs after reports are not linear in a parameter")
     return problem
@@ -129,67 +126,14 @@ def _analysed(compiled: Compiled) -> "SensingProblem | NetworkProblem":
 def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
     """Every parameter of ``compiled`` (task ``task_name``), named as the command line and the JSON name them.
 
-    In a network the priors are the roots' P(z) and the conditional P(z | p_1, ..., p_k),
-    and a model about several variables has entries ``MODEL: P(x | z_1, ..., z_k)``.
+    The priors are the roots' P(z) and the conditional P(z | p_1, ..., p_k); a
+    model's entries are ``MODEL: P(x | z)``, or ``MODEL: P(x | z_1, ..., z_k)`` for a
+    model about several variables.
     """
     problem = _analysed(compiled)
-    if isinstance(problem, NetworkProblem):
-        return _network_parameters(descriptions, task_name, compiled)
     task = descriptions.task(task_name)
     out = []
     for v in problem.variables:
-        for z, p in zip(v.states, v.prior):
-            expr = task.priors.get(z)
-            out.append(Parameter(f"P({z})", Kind.PRIOR, float(p), 0.0, 1.0, expr.where if expr else None,
-                                 bool(expr and expr.names), (v.name, z)))
-    for v in problem.variables:
-        for k, a in enumerate(problem.actions):
-            for j, z in enumerate(v.states):
-                expr = task.utilities[(a, z)]
-                out.append(Parameter(f"U({a}, {z})", Kind.UTILITY, float(problem.utilities[v.name][k, j]),
-                                     -math.inf, math.inf, expr.where, bool(expr.names), (v.name, a, z)))
-    seen: set[str] = set()
-    for s in problem.sensing:
-        request = compiled.requests[s.name]
-        if request.model in seen:
-            continue
-        seen.add(request.model)
-        model = descriptions.models[request.model]
-        variable = problem.variable(s.variable)
-        for i, x in enumerate(s.reports):
-            for j, z in enumerate(variable.states):
-                expr = model.probs[(x, z)]
-                out.append(Parameter(f"{model.name}: P({x} | {z})", Kind.LIKELIHOOD, float(s.likelihood[i, j]),
-                                     0.0, 1.0, expr.where, bool(expr.names), (model.name, x, z)))
-    out += _cost_and_delta(descriptions, task_name, compiled)
-    return [p for p in out if math.isfinite(p.value)]
-
-
-def _cost_and_delta(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
-    """``cost(SENSOR)`` of every sensor the requests share at one cost, and ``delta``."""
-    problem = compiled.problem
-    task = descriptions.task(task_name)
-    out = []
-    costs: dict[str, set[float]] = {}
-    for s in problem.sensing:
-        for sensor, c in zip(compiled.requests[s.name].sensors, s.costs):
-            costs.setdefault(sensor, set()).add(c)
-    for sensor, found in costs.items():
-        expr = descriptions.sensors[sensor].cost
-        value = min(found) if len(found) == 1 else float("nan")
-        out.append(Parameter(f"cost({sensor})", Kind.COST, value, 0.0, math.inf, expr.where, True, (sensor,)))
-    out.append(Parameter("delta", Kind.DELTA, float(problem.delta), 0.0, math.inf, task.delta.where,
-                         bool(task.delta.names)))
-    return out
-
-
-def _network_parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
-    """:func:`parameters` of a network: roots' and conditional priors, utilities, the tables over several states."""
-    problem = compiled.problem
-    assert isinstance(problem, NetworkProblem)
-    task = descriptions.task(task_name)
-    out = []
-    for v in problem.world:
         parents = [problem.variable(n) for n in v.parents]
         for combo in itertools.product(*(range(len(pv.states)) for pv in parents)):
             given = tuple(pv.states[i] for pv, i in zip(parents, combo))
@@ -198,7 +142,7 @@ def _network_parameters(descriptions: Descriptions, task_name: str, compiled: Co
                 name = f"P({z} | {', '.join(given)})" if given else f"P({z})"
                 out.append(Parameter(name, Kind.PRIOR, float(v.cpt[(k, *combo)]), 0.0, 1.0,
                                      expr.where if expr else None, bool(expr and expr.names), (v.name, z, *given)))
-    for v in problem.world:
+    for v in problem.variables:
         for k, a in enumerate(problem.actions):
             for j, z in enumerate(v.states):
                 expr = task.utilities.get((a, z))
@@ -223,6 +167,24 @@ def _network_parameters(descriptions: Descriptions, task_name: str, compiled: Co
     return [p for p in out if math.isfinite(p.value)]
 
 
+def _cost_and_delta(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
+    """``cost(SENSOR)`` of every sensor the requests share at one cost, and ``delta``."""
+    problem = compiled.problem
+    task = descriptions.task(task_name)
+    out = []
+    costs: dict[str, set[float]] = {}
+    for s in problem.sensing:
+        for sensor, c in zip(compiled.requests[s.name].sensors, s.costs):
+            costs.setdefault(sensor, set()).add(c)
+    for sensor, found in costs.items():
+        expr = descriptions.sensors[sensor].cost
+        value = min(found) if len(found) == 1 else float("nan")
+        out.append(Parameter(f"cost({sensor})", Kind.COST, value, 0.0, math.inf, expr.where, True, (sensor,)))
+    out.append(Parameter("delta", Kind.DELTA, float(problem.delta), 0.0, math.inf, task.delta.where,
+                         bool(task.delta.names)))
+    return out
+
+
 def with_parameter(compiled: Compiled, parameter: Parameter, t: float) -> Compiled:
     """``compiled`` with ``parameter`` at ``t`` (its distribution co-varying).
 
@@ -234,17 +196,12 @@ def with_parameter(compiled: Compiled, parameter: Parameter, t: float) -> Compil
     changes: dict[str, Any] = {}
     if parameter.kind is Kind.PRIOR:
         name, z, *given = parameter.key
-        if isinstance(p, NetworkProblem):
-            v = p.variable(name)
-            cpt = np.array(v.cpt)
-            column: tuple[Any, ...] = (slice(None), *(p.variable(n).states.index(g)
-                                                      for n, g in zip(v.parents, given)))
-            cpt[column] = _covary(cpt[column], v.states.index(z), t)
-            changes["world"] = tuple(ChanceVariable(v.name, v.states, v.parents, cpt) if w.name == name else w
-                                     for w in p.world)
-        else:
-            changes["variables"] = tuple(StateVariable(v.name, v.states, _covary(v.prior, v.states.index(z), t))
-                                         if v.name == name else v for v in p.variables)
+        v = p.variable(name)
+        cpt = np.array(v.cpt)
+        column: tuple[Any, ...] = (slice(None), *(p.variable(n).states.index(g) for n, g in zip(v.parents, given)))
+        cpt[column] = _covary(cpt[column], v.states.index(z), t)
+        changes["variables"] = tuple(ChanceVariable(v.name, v.states, v.parents, cpt) if w.name == name else w
+                                     for w in p.variables)
     elif parameter.kind is Kind.UTILITY:
         name, a, z = parameter.key
         table = np.array(p.utilities[name])
@@ -256,8 +213,7 @@ def with_parameter(compiled: Compiled, parameter: Parameter, t: float) -> Compil
         for s in p.sensing:
             if compiled.requests[s.name].model == model:
                 table = np.array(s.likelihood)
-                spoken = s.variables if isinstance(s, Testimony) else (s.variable,)
-                entry: tuple[Any, ...] = (slice(None), *(_states(p, n).index(z) for n, z in zip(spoken, zs)))
+                entry: tuple[Any, ...] = (slice(None), *(_states(p, n).index(z) for n, z in zip(s.variables, zs)))
                 table[entry] = _covary(table[entry], s.reports.index(x), t)
                 s = replace(s, likelihood=table)
             changed.append(s)
@@ -272,7 +228,7 @@ def with_parameter(compiled: Compiled, parameter: Parameter, t: float) -> Compil
     return replace(compiled, problem=replace(p, **changes), batches=None)
 
 
-def _states(problem: "SensingProblem | NetworkProblem", name: str) -> tuple[str, ...]:
+def _states(problem: SensingProblem, name: str) -> tuple[str, ...]:
     return problem.variable(name).states
 
 
@@ -305,33 +261,21 @@ def _crossings(intercepts: np.ndarray, slopes: np.ndarray) -> list[float]:
     return out
 
 
-def _scores(problem: "SensingProblem | NetworkProblem", semantics: Semantics) -> list[np.ndarray]:
-    """Groups of lines, one per action each, whose maxima make EU(A_0) and every EVSI (eq. 4.2)."""
-    if isinstance(problem, NetworkProblem):
-        belief = posterior(problem)
-        joint = belief.reshape(-1)
-        actions = len(problem.actions)
-        groups = [utility_table(problem).reshape(actions, -1) @ joint]
-        for t in problem.sensing:
-            u = utility_table(problem, aims(problem, t, semantics)).reshape(actions, -1)
-            weighted = spread(problem, t.likelihood, t.variables) * belief[None]
-            groups.extend(weighted.reshape(len(t.reports), -1) @ u.T)
-            groups.append(u @ joint)
-        return groups
-    out = [sensing.action_values(problem)]
+def _scores(problem: SensingProblem, semantics: str, engine: "str | Engine") -> list[np.ndarray]:
+    """Groups of lines, one per action each, whose maxima make EU(A_0) and every EVSI (eq. 4.2), by ``engine``."""
+    marginals = engines.beliefs(problem, engine)
+    out = [sum((problem.utilities[v] @ p for v, p in marginals.items()), start=np.zeros(len(problem.actions)))]
     for s in problem.sensing:
-        var = problem.variable(s.variable)
-        other = sensing.other_values(problem, {var.name}) if semantics == "joint" else np.zeros(len(problem.actions))
-        joint = s.likelihood * var.prior                     # P(x, z)
-        out.extend(joint @ problem.utilities[var.name].T + joint.sum(axis=1)[:, None] * other)
-        out.append(values.expected_utilities(var.prior, problem.utilities[var.name]) + other)
+        out.extend(engines.report_scores(problem, s.name, semantics, engine))
+        out.append(sum((problem.utilities[v] @ marginals[v] for v in problem.aim(s, semantics)),
+                       start=np.zeros(len(problem.actions))))
     return out
 
 
 def _decisions(compiled: Compiled, tokens: Mapping[str, int], modules: Mapping[str, str | None],
-               semantics: Semantics, engine: Engine = Engine.AUTO) -> dict[str, str]:
+               semantics: str, engine: "str | Engine" = AUTO) -> dict[str, str]:
     problem = _analysed(compiled)
-    out = {"act_now": engines.uninformed(problem)[0]}
+    out = {"act_now": engines.uninformed(problem, engine)[0]}
     if problem.sensing:
         evaluations = grant_round(compiled, tokens, modules, semantics, engine=engine)
         order = sorted(range(len(evaluations)), key=lambda i: (-(evaluations[i].ratio or 0.0), i))
@@ -342,14 +286,14 @@ def _decisions(compiled: Compiled, tokens: Mapping[str, int], modules: Mapping[s
 
 
 def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter, tokens: Mapping[str, int],
-            modules: Mapping[str, str | None], semantics: Semantics = DEFAULT_SEMANTICS,
-            engine: Engine = Engine.AUTO) -> Sensitivity:
+            modules: Mapping[str, str | None], semantics: str | None = None,
+            engine: "str | Engine" = AUTO) -> Sensitivity:
     """The thresholds of ``parameter`` over its domain, and each model's EVSI at -10 % and +10 %.
 
     ``tokens`` are the sensors' free tokens and ``modules`` each request's module, as
-    for :func:`~sensorplan.planner.grants.grant_round`.  ``engine`` computes the
-    EVSIs and the grants; where the pieces of the EVSIs meet is found from the
-    paper's tables by their lines.
+    for :func:`~sensorplan.planner.grants.grant_round`.  ``engine`` computes every
+    value: the EVSIs, the grants, and the lines whose crossings bound the pieces on
+    which the EVSIs are linear.  ``semantics`` defaults to the task's.
 
     Examples
     --------
@@ -364,19 +308,20 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
     [(0.7142857, 'act_now', 'L1', 'L2')]
     """
     low, high = parameter.low, parameter.high
+    semantics = compiled.problem.semantics if semantics is None else semantics
 
     def at(t: float) -> Compiled:
         return with_parameter(compiled, parameter, t)
 
     def valued(t: float) -> tuple[np.ndarray, np.ndarray]:
-        v, _ = value_all(_analysed(at(t)), semantics, engine)
+        v = engines.valuation(_analysed(at(t)), semantics, engine)
         return v.evsi, v.cost
 
     # 1. Where the lines of the maxima cross: the pieces on which every EVSI is linear.
     points: list[float] = []
     if parameter.kind in (Kind.PRIOR, Kind.UTILITY, Kind.LIKELIHOOD):
         def stacked(t: float) -> np.ndarray:
-            return np.concatenate([g.ravel() for g in _scores(_analysed(at(t)), semantics)])
+            return np.concatenate([g.ravel() for g in _scores(_analysed(at(t)), semantics, engine)])
 
         width = len(_analysed(compiled).actions)
         intercepts, slopes = _lines(stacked, low, high)

@@ -18,8 +18,7 @@ import numpy as np
 from sensorplan.descriptions.compile import State, TaskCompiler
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import sensing
-from sensorplan.influence.engines import Engine
+from sensorplan.influence.engines import AUTO, Engine
 
 from .grants import value_requests
 
@@ -63,8 +62,8 @@ def sweep(
     points: Sequence[float],
     requests_at: Callable[[float], Sequence[Request]],
     base: State = State(),
-    semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
-    engine: Engine = Engine.AUTO,
+    semantics: str | None = None,
+    engine: "str | Engine" = AUTO,
 ) -> list[SweepPoint]:
     """One :class:`SweepPoint` per value; ratios keyed by purposive module.
 
@@ -82,7 +81,7 @@ def sweep(
     [(0.5, 15.4), (0.7, 27.16), (0.9, 2.52)]
     """
     task = descriptions.task(task_name)
-    compiler = TaskCompiler(descriptions, task_name)
+    compiler = TaskCompiler(descriptions, task_name, engine, semantics)
     out = []
     for value in points:
         if var in task.state_names():

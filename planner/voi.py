@@ -14,9 +14,8 @@ from sensorplan.descriptions.errors import DescriptionError, Given, shown
 from sensorplan.descriptions.compile import Compiled, State, compile_task, model_action
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import engines, sensing
-from sensorplan.influence.engines import Engine
-from sensorplan.influence.world_network import variable_states
+from sensorplan.influence import engines
+from sensorplan.influence.engines import AUTO, Engine
 
 from .grants import Evaluation, GrantRule, grant_round
 
@@ -81,8 +80,9 @@ class VoiReport:
     requests: list[Evaluation]
     together: list[Together] = field(default_factory=list)
     grant_rule: str = GrantRule.MYOPIC.value
-    #: The engine that computed the values (:mod:`sensorplan.influence.engines`).
-    engine: str = Engine.FAST.value
+    #: The engine that computed the values (:mod:`sensorplan.influence.engines`), and why it was chosen.
+    engine: str = "fast"
+    engine_reason: str = ""
     #: Each variable's parents in the task's network (empty: the paper's independent variables).
     parents: dict[str, tuple[str, ...]] = field(default_factory=dict)
     #: The reports taken in before valuing, as ``MODEL: REPORT``, in order.
@@ -93,6 +93,7 @@ class VoiReport:
         return {
             "task": self.task,
             "engine": self.engine,
+            "engine_reason": self.engine_reason,
             "reports": self.findings,
             "semantics": self.semantics,
             "cost_rule": self.cost_rule,
@@ -120,18 +121,21 @@ def value_of_information(
     task_name: str,
     state: State = State(),
     requests: Sequence[Request] = (),
-    semantics: sensing.Semantics = sensing.DEFAULT_SEMANTICS,
+    semantics: str | None = None,
     together: Sequence[Sequence[str]] = (),
     grant_rule: GrantRule = GrantRule.MYOPIC,
-    engine: Engine = Engine.AUTO,
+    engine: "str | Engine" = AUTO,
 ) -> VoiReport:
     """Everything ``voi`` reports, computed through the influence engine.
 
     The requests are granted by the planner's own rule (:func:`~sensorplan.planner.grants.grant_round`),
     with every sensor's tokens free: what the planner would grant in its first cycle.
     Each set in ``together`` names module models valued as observed together
-    (:class:`Together`).  ``engine`` computes every value (``auto``: fast for the
-    paper's structure, pgmpy for a network of world variables).
+    (:class:`Together`).  ``engine`` computes every value (``auto``: the fastest
+    exact engine for the problem, :func:`~sensorplan.influence.engines.choose`);
+    ``semantics`` is the task's unless given, and the joint grant rule values in
+    ``joint``.  The EVPIs, whole and by variable, are in the same semantics as the
+    EVSIs, so that no report is worth more than knowing its variables.
 
     Examples
     --------
@@ -143,15 +147,16 @@ def value_of_information(
     >>> [(e.request.model, round(e.ratio, 4), e.reason) for e in r.requests]
     [('perfect', 39.2, 'granted'), ('loose', 27.16, 'phone taken')]
     """
-    sensing.check_semantics(semantics)
-    compiled: Compiled = compile_task(descriptions, task_name, state, requests)
+    compiled: Compiled = compile_task(descriptions, task_name, state, requests, engine, semantics)
     problem = compiled.problem
-    used = engines.resolve(engine, problem)
+    semantics = "joint" if grant_rule is GrantRule.JOINT else problem.semantics
+    choice = engines.choose(engine, problem)
+    used = choice.engine
     task = descriptions.task(task_name)
-    action, eu0 = engines.uninformed(problem)
+    action, eu0 = engines.uninformed(problem, used)
     mine = descriptions.models_for(task)
-    with_models = engines.with_sensing(problem, [model_action(descriptions, compiled, m.name, state) for m in mine])
-    valued, _ = engines.value_all(with_models, semantics, used)
+    with_models = problem.with_sensing([model_action(descriptions, compiled, m.name, state) for m in mine])
+    valued = engines.valuation(with_models, semantics, used)
     models = [ModelValue(m.name, m.module(task.module_set()) or "",
                          ", ".join(v.name for v in compiled.grouping.testifies[m.name]),
                          float(valued.evsi[i]), float(valued.eu_informed[i]), float(valued.eu_baseline[i]))
@@ -161,13 +166,13 @@ def value_of_information(
         unknown = [n for n in names if n not in {m.name for m in mine}]
         if unknown:
             raise DescriptionError.at(Given.TASK, f"task '{task_name}' has no model {shown(unknown[0])}")
-        sets.append(Together(tuple(names), engines.together(with_models, names, used),
-                             sum(engines.together(with_models, [n], used) for n in names)))
+        sets.append(Together(tuple(names), engines.together_evsi(with_models, names, used),
+                             sum(engines.together_evsi(with_models, [n], used) for n in names)))
     request_values = grant_round(
         compiled, {name: s.tokens for name, s in descriptions.sensors.items()},
         {label: descriptions.models[r.model].module(task.module_set()) for label, r in compiled.requests.items()},
         semantics, rule=grant_rule, engine=used)
-    states = variable_states(problem)
+    states = {v.name: v.states for v in problem.variables}
     return VoiReport(
         task=task_name,
         semantics=semantics,
@@ -175,16 +180,17 @@ def value_of_information(
         delta=problem.delta,
         priors=dict(compiled.priors),
         variables=states,
-        actions=dict(zip(problem.actions, map(float, engines.action_values(problem)))),
+        actions=dict(zip(problem.actions, map(float, engines.action_values(problem, used)))),
         action_uninformed=action,
         eu_uninformed=eu0,
         evpi=engines.evpi(problem, semantics=semantics, engine=used),
-        evpi_by_variable={v: engines.evpi(problem, [v], "paper", used) for v in states},
+        evpi_by_variable={v: engines.evpi(problem, [v], semantics, used) for v in states},
         models=models,
         requests=request_values,
         together=sets,
         grant_rule=grant_rule.value,
-        engine=used.value,
+        engine=used.name,
+        engine_reason=choice.reason,
         parents={v: ps for v, ps in compiled.grouping.parents.items() if ps},
         findings=[f.name for f in state.findings],
     )

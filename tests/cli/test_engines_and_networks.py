@@ -38,14 +38,16 @@ def test_voi_gives_the_same_values_with_either_engine_and_says_which_answered(ca
         assert [r["granted"] for r in fast["requests"]] == [r["granted"] for r in slow["requests"]]
 
 
-def test_auto_is_fast_for_the_papers_structure_and_pgmpy_for_a_network(capsys):
-    assert voi_json(capsys, *LOTTERY, "--task", "lottery")["engine"] == "fast"
+def test_auto_is_fast_for_the_papers_structure_and_a_small_network_and_says_why(capsys):
+    lottery = voi_json(capsys, *LOTTERY, "--task", "lottery")
+    assert lottery["engine"] == "fast" and lottery["engine_reason"] == "the paper's structure: one marginal per variable"
     doc = voi_json(capsys, *NIGHT, "--task", "night_door")
-    assert doc["engine"] == "pgmpy"
+    assert doc["engine"] == "fast"
+    assert doc["engine_reason"] == "a network whose dense belief has 8 entries (at most 65536)"
     assert {v["variable"]: v["parents"] for v in doc["variables"]} == {"time": [], "door": ["time"], "pos": []}
     assert {m["model"]: m["variable"] for m in doc["models"]}["beta_est_linestriper"] == "door, pos"
     code, out, _ = run(capsys, "voi", *NIGHT, "--task", "night_door")
-    assert code == 0 and "engine pgmpy" in out.splitlines()[0] and "door (depends on time)" in out
+    assert code == 0 and "engine fast" in out.splitlines()[0] and "door (depends on time)" in out
 
 
 def test_a_report_taken_in_moves_the_beliefs_and_is_listed(capsys):
@@ -101,10 +103,10 @@ def test_lookahead_plans_on_a_network(capsys):
 
 def test_sensitivity_on_a_network_names_its_conditional_priors_and_says_which_engine(capsys):
     code, out, err = run(capsys, "sensitivity", *NIGHT, "--task", "night_door", "--request", "clock_watch:lights=0.2",
-                         "--semantics", "joint", "--json")
+                         "--semantics", "joint", "--engine", "pgmpy", "--json")
     assert code == 0, err
     doc = json.loads(out)
-    assert doc["engine"] == "pgmpy"
+    assert doc["engine"] == "pgmpy" and doc["semantics"] == "joint"
     night = next(p for p in doc["parameters"] if p["name"] == "P(is_night)")
     assert [t["decision"] for t in night["thresholds"]] == ["grant:clock_watch", "act_now", "grant:clock_watch"]
     assert any(p["name"] == "P(door_open | is_night)" for p in doc["parameters"])
@@ -128,7 +130,7 @@ def test_table72_and_sweep_say_which_engine_answered(capsys):
     doc = json.loads(out)
     assert code == 0 and doc["engine"] == "pgmpy" and doc["matches"] == 9
     code, out, _ = run(capsys, "sweep", *NIGHT, "--task", "night_door", "--var", "is_night", "--range", "0:1:0.25",
-                       *NIGHT_REQUESTS, "--semantics", "joint", "--json")
+                       *NIGHT_REQUESTS, "--semantics", "joint", "--engine", "pgmpy", "--json")
     doc = json.loads(out)
     assert code == 0 and doc["engine"] == "pgmpy"
     clock = [p["ratios"]["clock"] for p in doc["points"]]

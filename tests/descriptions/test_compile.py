@@ -8,7 +8,7 @@ from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.loader import load, load_library
 from sensorplan.descriptions.model import Request
 from sensorplan.influence import assess_all, meu, to_influence_diagram, uninformed
-from sensorplan.influence import examples, sensing
+from sensorplan.influence import engines, examples, sensing
 
 DOOR_REQUESTS = [
     Request("finder_sonars", {"vehicle": 100, "sonars": 100}),
@@ -37,7 +37,7 @@ def test_lottery_compiles_to_chapter_2s_problem(lottery):
     assert uninformed(c.problem) == ("L1", pytest.approx(50.0))
     values = {a.name: a.evsi for a in assess_all(c.problem)}
     assert values == pytest.approx({"perfect:phone=1": 39.2, "loose:phone=1": 27.16}, abs=1e-12)
-    assert sensing.evpi(c.problem) == pytest.approx(39.2)
+    assert engines.evpi(c.problem) == pytest.approx(39.2)
     assert c.problem.delta == 1.0
 
 
@@ -46,8 +46,9 @@ def test_door_states_group_into_pos_and_door(door):
     assert [(v.name, v.states) for v in c.problem.variables] == [
         ("pos", ("pos_cor", "pos_wrong")), ("door", ("door_open", "door_closed"))]
     finder, beta, pinger = c.problem.sensing
-    assert (finder.variable, beta.variable, pinger.variable) == ("pos", "door", "door")
-    assert beta.costs == (8.0, 8.0, 8.0) and beta.cost == 24.0  # eq. 4.4 sums the sensor set
+    assert (finder.variables, beta.variables, pinger.variables) == (("pos",), ("door",), ("door",))
+    assert beta.costs == (8.0, 8.0, 8.0)
+    assert c.problem.action_cost(beta) == 8.0  # the door task's cost rule is the dearest sensor (sec. 4.4.5)
     # Table D.1, rows shut/up, columns in the variable's order door_open, door_closed.
     assert np.allclose(pinger.likelihood, [[0.0, 0.4], [1.0, 0.6]])
 
@@ -166,17 +167,17 @@ def test_tables_are_reevaluated_only_when_a_variable_they_read_changes(door):
     assert np.array_equal(a.sensing[1].likelihood, b.sensing[1].likelihood)
     assert not np.array_equal(a.sensing[1].likelihood, c.sensing[1].likelihood)
     assert not a.sensing[1].likelihood.flags.writeable
-    assert sum(1 for key in compiler._tables if key[0] == "pinger_sonars") == 1  # evaluated once
+    assert sum(1 for key in compiler._tables.keys() if key[0] == "pinger_sonars") == 1  # evaluated once
 
 
 def test_stacked_tables_value_as_the_unstacked_problem_does(door):
     from sensorplan.influence import SensingProblem, SensoryAction
-    from sensorplan.influence.sensing import valuation
+    from sensorplan.influence.engines import valuation
 
     c = compile_task(door, "door_traverser", State({"uncertainty": 0.15, "heading_uncertainty": 2.0}, {"door_open": 0.7}), DOOR_REQUESTS)
     p = c.problem
     fresh = SensingProblem(p.variables, p.actions, p.utilities,
-                           tuple(SensoryAction(s.name, s.variable, s.reports, np.array(s.likelihood), s.costs)
+                           tuple(SensoryAction(s.name, s.variables, s.reports, np.array(s.likelihood), s.costs)
                                  for s in p.sensing), p.delta, p.cost_rule)
     for semantics in ("paper", "joint"):
         a, b = valuation(p, semantics), valuation(fresh, semantics)

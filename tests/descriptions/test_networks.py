@@ -175,10 +175,10 @@ def test_a_hidden_variable_in_no_utility_and_no_model_changes_no_value(tmp_path)
     plain = compile_task(load_library("night_door"), "night_door", State(), requests)
     hidden = compile_task(write_hidden(tmp_path), "night_door", State(), requests)
     assert [v.name for v in hidden.grouping.variables] == ["time", "door", "pos", "weather"]
-    from sensorplan.influence.engines import value_all
+    from sensorplan.influence.engines import valuation
     for semantics in ("paper", "joint"):
-        a, _ = value_all(plain.problem, semantics)
-        b, _ = value_all(hidden.problem, semantics)
+        a = valuation(plain.problem, semantics)
+        b = valuation(hidden.problem, semantics)
         assert b.evsi.tolist() == pytest.approx(a.evsi.tolist(), abs=1e-12)
     assert hidden.priors["storm"] == pytest.approx(0.1)
 
@@ -228,7 +228,7 @@ def test_a_variable_with_thirty_parents_and_few_entries_is_refused_at_once(tmp_p
 def test_findings_impossible_together_are_refused_naming_the_reports():
     import numpy as np
 
-    from sensorplan.influence.world_network import Finding
+    from sensorplan.influence.sensing import Finding
 
     never = Finding("pinger_sonars: never", ("door",), np.zeros(2))
     with pytest.raises(DescriptionError, match="^report: the reports taken in are impossible together"):

@@ -1,4 +1,4 @@
-"""The fast and the pgmpy engines give the same values, and pyAgrum agrees with both."""
+"""The fast, the pgmpy and the oracle engines give the same values, and pyAgrum agrees with them."""
 
 import numpy as np
 import pytest
@@ -8,13 +8,20 @@ from sensorplan.descriptions.compile import State, compile_task
 from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.loader import load, load_library
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import examples
-from sensorplan.influence.engines import Engine, beliefs, evpi, resolve, together, value_all
-from sensorplan.influence.sensing import SensingProblem
-from sensorplan.influence.world_network import NetworkProblem, as_network, network_valuation
+from sensorplan.influence import engines, examples
+from sensorplan.influence.engines import beliefs, choose, evpi, together_evsi, valuation
+from sensorplan.influence.lookahead import myopic_plan, optimal_plan
+from sensorplan.influence.trees import myopic_tree
+from support.oracle_engine import register_oracle
 from support.random_networks import network_task
 
 TOLERANCE = 1e-9
+ENGINES = ("fast", "pgmpy", "oracle")
+
+
+@pytest.fixture(autouse=True)
+def oracle():
+    register_oracle()
 
 
 def compiled_network(seed, tmp_path, finding=False):
@@ -36,31 +43,54 @@ def compiled_network(seed, tmp_path, finding=False):
     raise AssertionError("no report of the first model is possible")
 
 
-def assert_engines_agree(problem):
-    for semantics in ("paper", "joint"):
-        fast, used_fast = value_all(problem, semantics, Engine.FAST)
-        slow, used_slow = value_all(problem, semantics, Engine.PGMPY)
-        assert (used_fast, used_slow) == (Engine.FAST, Engine.PGMPY)
-        assert np.abs(fast.evsi - slow.evsi).max() <= TOLERANCE
-        assert np.abs(fast.eu_baseline - slow.eu_baseline).max() <= TOLERANCE
-        assert np.all(fast.evsi >= 0)
-        assert evpi(problem, None, semantics, Engine.FAST) == pytest.approx(
-            evpi(problem, None, semantics, Engine.PGMPY), abs=TOLERANCE)
+def close(a, b):
+    return np.abs(np.asarray(a, dtype=float) - np.asarray(b, dtype=float)).max(initial=0.0) <= TOLERANCE
+
+
+def assert_engines_agree(problem, plans=False):
+    """Every question of the engine protocol answered alike by every engine; with ``plans``, the trees and
+    the lookahead's plans too."""
     names = [s.name for s in problem.sensing]
-    assert together(problem, names[:3], Engine.FAST) == pytest.approx(together(problem, names[:3], Engine.PGMPY),
-                                                                      abs=TOLERANCE)
-    fast_beliefs, pgmpy_beliefs = beliefs(problem, Engine.FAST), beliefs(problem, Engine.PGMPY)
-    for name, p in fast_beliefs.items():
-        assert np.abs(p - pgmpy_beliefs[name]).max() <= TOLERANCE
+    variables = [v.name for v in problem.variables]
+    answers = {}
+    for engine in ENGINES:
+        got = answers[engine] = {}
+        got["beliefs"] = beliefs(problem, engine)
+        got["actions"] = engines.action_values(problem, engine)
+        for semantics in ("paper", "joint"):
+            v = valuation(problem, semantics, engine)
+            got[semantics] = (v.evsi, v.eu_baseline, v.eu_informed)
+            got[f"evpi {semantics}"] = [evpi(problem, None, semantics, engine)] + \
+                [evpi(problem, [n], semantics, engine) for n in variables]
+            got[f"scores {semantics}"] = [engines.report_scores(problem, n, semantics, engine) for n in names]
+        got["reports"] = [engines.report_probabilities(problem, n, engine) for n in names]
+        got["together"] = together_evsi(problem, names[:3], engine)
+        if plans:
+            for semantics in ("paper", "joint"):
+                tree = myopic_tree(problem, semantics, engine=engine)
+                got[f"tree {semantics}"] = sorted(round(d["value"], 9) for _, d in tree.nodes(data=True)
+                                                  if "value" in d)
+            horizon = min(2, len(names))
+            got["optimal"] = optimal_plan(problem, horizon, engine).value
+            got["myopic"] = myopic_plan(problem, horizon, engine).value
+        assert np.all(got["joint"][0] >= 0) and np.all(got["paper"][0] >= 0)
+    for engine in ENGINES[1:]:
+        for key, value in answers["fast"].items():
+            other = answers[engine][key]
+            if key == "beliefs":
+                assert all(close(value[n], other[n]) for n in value), (engine, key)
+            elif isinstance(value, tuple) or key.startswith(("scores", "reports")):
+                assert all(close(a, b) for a, b in zip(value, other)), (engine, key)
+            else:
+                assert close(value, other), (engine, key)
 
 
 @pytest.mark.parametrize("block", range(6))
-def test_the_engines_agree_to_1e9_on_300_random_networked_tasks_with_and_without_a_finding(block, tmp_path):
+def test_the_three_engines_agree_to_1e9_on_300_random_networked_tasks_with_and_without_a_finding(block, tmp_path):
     for seed in range(50 * block, 50 * block + 50):
         compiled = compiled_network(seed, tmp_path, finding=seed % 2 == 1)
-        assert isinstance(compiled.problem, NetworkProblem)
-        assert resolve(Engine.AUTO, compiled.problem) is Engine.PGMPY
-        assert_engines_agree(compiled.problem)
+        assert not compiled.problem.independent
+        assert_engines_agree(compiled.problem, plans=seed % 5 == 0)
 
 
 @pytest.mark.parametrize("seed", range(50))
@@ -68,7 +98,7 @@ def test_pyagrum_gives_the_joint_evsi_of_every_report_on_50_random_networked_tas
     from support.pyagrum_bridge import pyagrum_network_meu
 
     problem = compiled_network(1000 + seed, tmp_path, finding=seed % 2 == 0).problem
-    valued, _ = value_all(problem, "joint")
+    valued = valuation(problem, "joint")
     baseline = pyagrum_network_meu(problem, [])
     assert valued.eu_baseline[0] == pytest.approx(baseline, abs=TOLERANCE)
     for i, s in enumerate(problem.sensing):
@@ -83,18 +113,15 @@ def test_the_engines_agree_on_the_door_library(uncertainty):
                 Request("pinger_sonars", {"sonars": 0.5})]
     compiled = compile_task(d, "door_traverser", State({"uncertainty": uncertainty, "heading_uncertainty": 2.0}),
                             requests)
-    assert isinstance(compiled.problem, SensingProblem)
-    assert resolve(Engine.AUTO, compiled.problem) is Engine.FAST
-    assert_engines_agree(compiled.problem)
-    for semantics in ("paper", "joint"):
-        fast, _ = value_all(compiled.problem, semantics)
-        assert np.abs(network_valuation(as_network(compiled.problem), semantics).evsi - fast.evsi).max() <= TOLERANCE
+    assert compiled.problem.independent
+    assert choose("auto", compiled.problem).name == "fast"
+    assert_engines_agree(compiled.problem, plans=True)
 
 
 def test_the_engines_agree_on_the_lottery_and_give_the_papers_values():
     problem = examples.godfather_problem()
-    assert_engines_agree(problem)
-    valued, _ = value_all(problem, "paper", Engine.PGMPY)
+    assert_engines_agree(problem, plans=True)
+    valued = valuation(problem, "paper", "pgmpy")
     assert valued.evsi.round(9).tolist() == [39.2, 27.16]  # sec. 2.6
 
 
@@ -113,24 +140,22 @@ def test_the_engines_agree_on_the_night_door_library_before_and_after_reports():
 @given(seed=st.integers(2000, 100_000), finding=st.booleans())
 def test_on_networked_tasks_information_is_worth_between_nothing_and_knowing_everything(tmp_path, seed, finding):
     problem = compiled_network(seed, tmp_path, finding).problem
-    joint, _ = value_all(problem, "joint", Engine.FAST)
-    everything = evpi(problem, None, "joint", Engine.FAST)
+    joint = valuation(problem, "joint", "fast")
+    everything = evpi(problem, None, "joint", "fast")
     assert np.all(joint.evsi >= 0) and np.all(joint.evsi <= everything + 1e-9)
-    together_value = together(problem, [s.name for s in problem.sensing], Engine.FAST)
+    together_value = together_evsi(problem, [s.name for s in problem.sensing], "fast")
     assert max(joint.evsi) - 1e-9 <= together_value <= everything + 1e-9
-    paper, _ = value_all(problem, "paper", Engine.FAST)
+    paper = valuation(problem, "paper", "fast")
     assert np.all(paper.evsi >= 0)
 
 
 @pytest.mark.parametrize("semantics", ["paper", "joint"])
 def test_the_myopic_tree_of_a_network_folds_back_to_the_engines_values(semantics, tmp_path):
-    from sensorplan.influence.trees import myopic_tree
-
     for seed in range(3000, 3030):
         problem = compiled_network(seed, tmp_path, finding=seed % 2 == 0).problem
-        tree = myopic_tree(problem, semantics)
+        tree = myopic_tree(problem, semantics, engine="oracle")
         root = tree.graph["root"]
-        valued, _ = value_all(problem, semantics, Engine.PGMPY)
+        valued = valuation(problem, semantics, "pgmpy")
         for _, child, data in tree.out_edges(root, data=True):
             if data.get("uninformed"):
                 continue
@@ -139,19 +164,9 @@ def test_the_myopic_tree_of_a_network_folds_back_to_the_engines_values(semantics
             assert informed - data["baseline"] == pytest.approx(valued.evsi[i], abs=1e-9)
 
 
-def test_the_tree_of_the_papers_structure_as_a_network_is_the_papers_tree():
-    from sensorplan.influence.trees import myopic_tree
-
-    problem = examples.godfather_problem()
-    for semantics in ("paper", "joint"):
-        paper, network = myopic_tree(problem, semantics), myopic_tree(as_network(problem), semantics)
-        assert network.nodes[network.graph["root"]]["value"] == pytest.approx(paper.nodes[paper.graph["root"]]["value"])
-        assert network.number_of_nodes() == paper.number_of_nodes()
-
-
 def network_brute_force(problem, joint, unused, horizon):
     """The best plan's value by enumerating every plan, on the dense joint belief (independent of the DP)."""
-    from sensorplan.influence.world_network import spread, utility_table
+    from sensorplan.influence.dense import spread, utility_table
 
     u = utility_table(problem).reshape(len(problem.actions), -1)
     best = float(np.max(u @ joint.reshape(-1)))
@@ -171,8 +186,7 @@ def network_brute_force(problem, joint, unused, horizon):
 
 @pytest.mark.parametrize("seed", range(4000, 4012))
 def test_the_optimal_plan_on_a_network_is_the_best_of_every_plan(seed, tmp_path):
-    from sensorplan.influence.lookahead import myopic_plan, optimal_plan
-    from sensorplan.influence.world_network import posterior
+    from sensorplan.influence.dense import posterior
 
     problem = compiled_network(seed, tmp_path, finding=seed % 2 == 1).problem
     horizon = min(3, len(problem.sensing))
@@ -180,17 +194,6 @@ def test_the_optimal_plan_on_a_network_is_the_best_of_every_plan(seed, tmp_path)
     expected = network_brute_force(problem, posterior(problem), frozenset(range(len(problem.sensing))), horizon)
     assert best.value == pytest.approx(expected, abs=1e-9)
     assert myopic_plan(problem, horizon).value <= best.value + 1e-9
-
-
-def test_plans_of_the_papers_structure_as_a_network_are_the_papers_plans():
-    import dataclasses
-
-    from sensorplan.influence.lookahead import myopic_plan, optimal_plan
-
-    p = dataclasses.replace(examples.godfather_problem(cost_perfect=30.0, cost_loose=1.0), delta=1.0)
-    assert optimal_plan(as_network(p)).value == pytest.approx(optimal_plan(p).value, abs=1e-12)
-    assert myopic_plan(as_network(p)).value == pytest.approx(myopic_plan(p).value, abs=1e-12)
-    assert optimal_plan(as_network(p)).first == optimal_plan(p).first == "loose"
 
 
 def test_hundreds_of_reports_neither_underflow_nor_overflow_an_engine():
@@ -202,6 +205,7 @@ def test_hundreds_of_reports_neither_underflow_nor_overflow_an_engine():
     pairs = tuple(clock.finding(r) for _ in range(300) for r in ("night_seen", "day_seen"))
     for findings, night in ((pairs, 0.35), (pairs + (clock.finding("night_seen"),), 0.35 * 0.95 / (0.35 * 0.95 + 0.65 * 0.05))):
         problem = compile_task(d, "night_door", State(findings=findings), requests).problem
-        for engine in (Engine.FAST, Engine.PGMPY):
+        for engine in ("fast", "pgmpy"):  # the oracle would enumerate 601 findings in pure Python
             assert beliefs(problem, engine)["time"][0] == pytest.approx(night, abs=1e-9)
-        assert_engines_agree(problem)
+        fast, slow = valuation(problem, "joint", "fast"), valuation(problem, "joint", "pgmpy")
+        assert close(fast.evsi, slow.evsi)

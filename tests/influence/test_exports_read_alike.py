@@ -41,19 +41,21 @@ def test_a_later_decision_lists_every_earlier_observation_and_decision():
 @pytest.mark.parametrize("fmt", sorted(SUFFIXES))
 def test_an_export_file_named_as_its_readers_do_not_want_is_refused_with_the_name_to_use(tmp_path, capsys, fmt):
     path = tmp_path / "diagram.txt"
-    code = main(["export", "descriptions/library/lottery/lottery.desc", "descriptions/library/lottery/informants.desc",
-                 "descriptions/library/lottery/sensors.desc", "--task", "lottery", "--format", fmt, "-o", str(path)])
+    from sensorplan.descriptions.loader import library_files
+
+    code = main(["export", *map(str, library_files("lottery")), "--task", "lottery", "--format", fmt, "-o", str(path)])
     err = capsys.readouterr().err
     assert code == 2 and not path.exists()
     assert f"the readers of {fmt} want a file ending in {SUFFIXES[fmt][0]}" in err
-    assert str(tmp_path / f"diagram{SUFFIXES[fmt][0]}") in err
+    from sensorplan.descriptions.errors import shown
+
+    assert shown(str(tmp_path / f"diagram{SUFFIXES[fmt][0]}")) in err
 
 
 def test_the_night_door_exported_as_bifxml_is_solved_by_pyagrum_as_by_us(tmp_path, capsys):
     from sensorplan.descriptions.compile import State, compile_task, model_action
     from sensorplan.descriptions.loader import library_files, load_library
-    from sensorplan.influence.engines import with_sensing
-    from sensorplan.influence.world_network import network_diagram
+    from sensorplan.influence.sensing import to_influence_diagram as network_diagram
 
     path = tmp_path / "night.bifxml"
     files = [str(p) for p in library_files("night_door")]
@@ -63,5 +65,5 @@ def test_the_night_door_exported_as_bifxml_is_solved_by_pyagrum_as_by_us(tmp_pat
     inference.makeInference()
     d = load_library("night_door")
     compiled = compile_task(d, "night_door", State())
-    problem = with_sensing(compiled.problem, [model_action(d, compiled, m.name) for m in d.models_for(d.task("night_door"))])
+    problem = compiled.problem.with_sensing([model_action(d, compiled, m.name) for m in d.models_for(d.task("night_door"))])
     assert inference.MEU()["mean"] == pytest.approx(solve(network_diagram(problem, ["clock_watch"])).meu, abs=1e-9)

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+from sensorplan.influence import ChanceVariable, SensingProblem, SensoryAction
 from sensorplan.influence.lookahead import MAX_BELIEFS, myopic_plan, optimal_plan, policy_tree
 from sensorplan.influence.limits import TooLarge
 from support.strategies import sensing_problems
@@ -26,7 +26,7 @@ def brute_force(problem, belief, unused, horizon):
         return best
     for r in unused:
         s = problem.sensing[r]
-        v = [x.name for x in problem.variables].index(s.variable)
+        v = [x.name for x in problem.variables].index(s.variables[0])
         total = -problem.delta * problem.action_cost(s)
         for x in range(len(s.reports)):
             joint = s.likelihood[x] * belief[v]
@@ -52,7 +52,7 @@ def test_the_optimal_plan_is_the_best_of_every_plan_and_the_myopic_one_no_better
 
 def two_weak_sensors():
     """Each sensor alone cannot move the belief past the action's threshold; two that agree can."""
-    z = StateVariable("z", ("on", "off"), np.array([0.5, 0.5]))
+    z = ChanceVariable.root("z", ("on", "off"), np.array([0.5, 0.5]))
     weak = np.array([[0.7, 0.3], [0.3, 0.7]])
     return SensingProblem((z,), ("go", "stay"), {"z": np.array([[1.0, -4.0], [0.0, 0.0]])},
                           (SensoryAction("a", "z", ("yes", "no"), weak, (0.01,)),
@@ -74,13 +74,13 @@ def test_two_weak_sensors_each_worthless_alone_are_worth_sensing_together():
 
 def test_acting_wins_a_tie_with_sensing_and_the_horizon_limits_the_plan():
     p = dataclasses.replace(two_weak_sensors(), sensing=tuple(
-        SensoryAction(s.name, s.variable, s.reports, s.likelihood, (0.0000001,)) for s in two_weak_sensors().sensing))
+        SensoryAction(s.name, s.variables, s.reports, s.likelihood, (0.0000001,)) for s in two_weak_sensors().sensing))
     assert optimal_plan(p, horizon=1).first is None   # one sensor alone: acting ties at best, and wins
     assert optimal_plan(p, horizon=2).first == "a"
 
 
 def test_a_plan_too_large_is_refused_naming_its_size():
-    z = StateVariable("z", tuple(f"s{i}" for i in range(4)), np.full(4, 0.25))
+    z = ChanceVariable.root("z", tuple(f"s{i}" for i in range(4)), np.full(4, 0.25))
     many = tuple(SensoryAction(f"m{i}", "z", tuple(f"x{j}" for j in range(8)), np.full((8, 4), 1 / 8), (1.0,))
                  for i in range(12))
     p = SensingProblem((z,), ("a", "b"), {"z": np.zeros((2, 4))}, many, delta=0.1)
@@ -133,3 +133,48 @@ def test_the_lookahead_command_gives_both_plans_and_the_gap(tmp_path, capsys):
         assert main([*argv, *bad]) == 2 and message in capsys.readouterr().err
     assert main(["lookahead", str(desc), "--task", "probe"]) == 2
     assert "--request" in capsys.readouterr().err
+
+
+def _first_grant(compiled, descriptions, task, rule):
+    from sensorplan.planner.grants import GrantRule, grant_round
+
+    tokens = {n: s.tokens for n, s in descriptions.sensors.items()}
+    modules = {label: descriptions.models[r.model].module(descriptions.task(task).module_set())
+               for label, r in compiled.requests.items()}
+    granted = [e for e in grant_round(compiled, tokens, modules, rule=GrantRule(rule)) if e.granted]
+    # The first grant of a round is its best ratio (under the joint rule, the joint EVSI per cost alone).
+    best = max(granted, key=lambda e: e.ratio, default=None)
+    return None if best is None else best.decision.name
+
+
+@pytest.mark.parametrize("uncertainty, first", [(0.05, "pinger_sonars"), (0.18, "beta_est_linestriper"),
+                                                (0.40, "finder_sonars")])
+def test_the_myopic_plans_first_request_is_the_planners_first_grant_at_table_72s_states(uncertainty, first):
+    from sensorplan.descriptions import compile_task, load_library
+    from sensorplan.descriptions.compile import State
+    from sensorplan.sim.door import model_world_state, module_requests
+
+    d = load_library("door")
+    compiled = compile_task(d, "door_traverser", State(model_world_state(uncertainty)), module_requests(uncertainty))
+    assert compiled.problem.semantics == "paper"
+    planned = myopic_plan(compiled.problem, 1).first
+    assert _first_grant(compiled, d, "door_traverser", "myopic") == planned
+    assert compiled.requests[planned].model == first
+
+
+@pytest.mark.parametrize("rule", ["myopic", "joint"])
+def test_the_myopic_plans_first_request_is_the_planners_first_grant_on_100_random_tasks(rule, tmp_path):
+    from sensorplan.descriptions import compile_task, load
+    from support.random_networks import network_task
+
+    for seed in range(100):
+        files, requests = network_task(5000 + seed)
+        folder = tmp_path / f"t{seed}"
+        folder.mkdir()
+        for name, text in files.items():
+            (folder / name).write_text(text)
+        d = load(sorted(folder.glob("*.desc")))
+        compiled = compile_task(d, "net", requests=requests, semantics="paper" if seed % 2 else None)
+        semantics = "joint" if rule == "joint" else compiled.problem.semantics
+        planned = myopic_plan(compiled.problem, 1, semantics=semantics).first
+        assert _first_grant(compiled, d, "net", rule) == planned, seed

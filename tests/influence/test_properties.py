@@ -15,7 +15,7 @@ from sensorplan.influence import (
     meu,
     to_influence_diagram,
 )
-from sensorplan.influence import sensing as sensing_module
+from sensorplan.influence import engines as sensing_module
 from sensorplan.influence import values
 from support.strategies import distributions, likelihoods, sensing_problems
 
@@ -28,10 +28,10 @@ def _with_action(problem: SensingProblem, action: SensoryAction) -> SensingProbl
 
 
 @fast
-@given(sensing_problems(), st.sampled_from(sensing_module.SEMANTICS))
+@given(sensing_problems(), st.sampled_from(values.SEMANTICS))
 def test_evsi_lies_between_zero_and_evpi(problem, semantics):
     for a in assess_all(problem, semantics):
-        var = problem.sensory_action(a.name).variable
+        var = problem.sensory_action(a.name).variables[0]
         bound = sensing_module.evpi(problem, [var], semantics=semantics)
         assert -TOL <= a.evsi <= bound + TOL
         assert bound <= sensing_module.evpi(problem, semantics=semantics) + TOL
@@ -43,7 +43,7 @@ def test_uninformative_report_is_worth_nothing(problem, data):
     var = problem.variables[0]
     column = data.draw(distributions(3))
     flat = SensoryAction("flat", var.name, ("x0", "x1", "x2"), np.tile(column[:, None], (1, len(var.states))))
-    for semantics in sensing_module.SEMANTICS:
+    for semantics in values.SEMANTICS:
         assert assess(_with_action(problem, flat), "flat", semantics).evsi == pytest.approx(0.0, abs=TOL)
 
 
@@ -55,7 +55,7 @@ def test_perfect_report_is_worth_the_evpi_of_its_variable(problem, rnd):
     rnd.shuffle(order)
     perfect = SensoryAction("perfect", var.name, tuple(f"x{i}" for i in order), np.eye(len(order))[order])
     p = _with_action(problem, perfect)
-    for semantics in sensing_module.SEMANTICS:
+    for semantics in values.SEMANTICS:
         expected = sensing_module.evpi(p, [var.name], semantics=semantics)
         assert assess(p, "perfect", semantics).evsi == pytest.approx(expected, abs=1e-7)
 
@@ -73,7 +73,7 @@ def test_affine_change_of_utilities_eq_2_6_keeps_every_ranking(problem, scale, s
         for j in range(len(before)):
             if before[i] > before[j] + 1e-6:
                 assert after[i] > after[j]
-    for semantics in sensing_module.SEMANTICS:
+    for semantics in values.SEMANTICS:
         a, b = assess_all(problem, semantics), assess_all(changed, semantics)
         assert [scale * x.evsi for x in a] == pytest.approx([y.evsi for y in b], abs=1e-6)
         # With Delta scaled alike (sec. 4.3), each ratio's margin over Delta scales by A > 0:
@@ -104,7 +104,7 @@ def test_joint_fast_path_agrees_with_the_exact_influence_diagram(problem):
 @fast
 @given(sensing_problems())
 def test_batch_and_single_evaluation_agree(problem):
-    for semantics in sensing_module.SEMANTICS:
+    for semantics in values.SEMANTICS:
         batch = assess_all(problem, semantics)
         single = [assess(problem, s.name, semantics) for s in problem.sensing]
         assert [a.evsi for a in batch] == pytest.approx([a.evsi for a in single], abs=1e-12)

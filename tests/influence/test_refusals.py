@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sensorplan.influence import SensingProblem, SensoryAction, StateVariable, assess
+from sensorplan.influence import ChanceVariable, SensingProblem, SensoryAction, assess
 from sensorplan.influence.values import evsi, evsi_batch
 
 BAD = [math.nan, math.inf, -math.inf]
@@ -16,12 +16,12 @@ BAD = [math.nan, math.inf, -math.inf]
 @pytest.mark.parametrize("bad", BAD)
 def test_a_prior_with_nan_or_inf_is_refused(bad):
     with pytest.raises(ValueError, match="variable 'mood': the prior has a NaN or infinite entry"):
-        StateVariable("mood", ("good", "bad"), np.array([bad, 0.3]))
+        ChanceVariable.root("mood", ("good", "bad"), np.array([bad, 0.3]))
 
 
 @pytest.mark.parametrize("bad", BAD)
 def test_utilities_costs_likelihoods_and_delta_with_nan_or_inf_are_refused(bad):
-    mood = StateVariable("mood", ("good", "bad"), np.array([0.7, 0.3]))
+    mood = ChanceVariable.root("mood", ("good", "bad"), np.array([0.7, 0.3]))
     good = np.array([[50.0, 50.0], [106.0, -90.0]])
     with pytest.raises(ValueError, match="variable 'mood': the utilities have a NaN or infinite entry"):
         SensingProblem((mood,), ("L1", "L2"), {"mood": np.array([[bad, 50.0], [106.0, -90.0]])})
@@ -38,7 +38,7 @@ def test_a_useless_sensor_is_worth_exactly_zero_at_any_utility_scale():
     useless = np.array([[0.4, 0.4], [0.6, 0.6]])
     utility = np.array([[1.3e12, -7.1e11], [-2.2e12, 9.9e11]])
     assert evsi(prior, useless, utility) == 0.0
-    mood = StateVariable("mood", ("good", "bad"), prior)
+    mood = ChanceVariable.root("mood", ("good", "bad"), prior)
     problem = SensingProblem((mood,), ("a", "b"), {"mood": utility},
                              (SensoryAction("useless", "mood", ("x", "y"), useless),))
     assert assess(problem, "useless").evsi == 0.0

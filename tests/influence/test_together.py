@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sensorplan.influence import assess, diagram_evsi, meu, solve, to_influence_diagram
-from sensorplan.influence.sensing import together_evsi
+from sensorplan.influence.engines import together_evsi
 from support.strategies import sensing_problems
 
 TOL = 1e-9
@@ -27,7 +27,7 @@ def brute_force(problem, names):
             p = np.prod([v.prior[z] for v, z in zip(variables, states)])
             index = {v.name: z for v, z in zip(variables, states)}
             for s, x in zip(chosen, reports):
-                p *= s.likelihood[x, index[s.variable]]
+                p *= s.likelihood[x, index[s.variables[0]]]
             scores += p * np.array([sum(problem.utilities[v.name][a, index[v.name]] for v in variables)
                                     for a in range(len(problem.actions))])
         total += scores.max()

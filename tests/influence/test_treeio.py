@@ -43,7 +43,6 @@ def test_node_link_json_reads_back_into_the_same_tree(name):
     data = json.loads(treeio.to_json(tree))
     assert all("kind" in n and "value" in n for n in data["nodes"])
     _same(tree, nx.node_link_graph(data, edges="edges"))
-    _same(tree, treeio.from_node_link(data))
 
 
 @pytest.mark.parametrize("name", TREES)

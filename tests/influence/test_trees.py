@@ -6,7 +6,7 @@ import pytest
 from sensorplan.influence import (
     SensingProblem,
     SensoryAction,
-    StateVariable,
+    ChanceVariable,
     add_chance,
     add_decision,
     add_terminal,
@@ -23,8 +23,8 @@ from sensorplan.influence.trees import compose, decision_tree
 
 def door_like_problem(delta: float = 0.05) -> SensingProblem:
     """Two variables, as in the door task: position and door, with A.2's utilities."""
-    pos = StateVariable("pos", ("pos_cor", "pos_wrong"), np.array([0.5, 0.5]))
-    door = StateVariable("door", ("door_open", "door_closed"), np.array([0.5, 0.5]))
+    pos = ChanceVariable.root("pos", ("pos_cor", "pos_wrong"), np.array([0.5, 0.5]))
+    door = ChanceVariable.root("door", ("door_open", "door_closed"), np.array([0.5, 0.5]))
     utilities = {"pos": np.array([[40.0, -80.0], [-20.0, 10.0]]),
                  "door": np.array([[15.0, -30.0], [-15.0, 15.0]])}
     sensing = (

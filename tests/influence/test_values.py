@@ -39,10 +39,9 @@ def test_report_values_eq_3_2_take_the_best_action_per_report():
     assert values.report_values(posterior, UTILITY) == pytest.approx([106, 50])
 
 
-def test_eu_uninformed_eq_3_4_and_eu_sensing_eq_3_3():
+def test_eu_uninformed_eq_3_4_and_eu_informed_the_first_term_of_eq_3_3():
     assert values.eu_uninformed(PRIOR, UTILITY) == pytest.approx(50.0)
     assert values.eu_informed(PRIOR, np.eye(2), UTILITY) == pytest.approx(89.2)
-    assert values.eu_sensing(PRIOR, np.eye(2), UTILITY, cost=10.0) == pytest.approx(79.2)
 
 
 def test_evsi_is_the_numerator_of_eq_4_2():

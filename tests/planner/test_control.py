@@ -160,16 +160,18 @@ def test_every_event_is_one_flushed_json_line(probe, tmp_path):
 
 def test_a_run_cut_off_mid_way_leaves_a_valid_log(tmp_path):
     path = tmp_path / "door.jsonl"
-    log = EventLog(path)
 
     class Crash(RuntimeError):
         pass
 
-    def crash(record):
-        if record["event"] == "report" and record["module"] == "finder":
-            raise Crash("the robot fell over")
+    class CrashingLog(EventLog):
+        def write(self, t, event, **fields):
+            record = super().write(t, event, **fields)
+            if event == "report" and fields.get("module") == "finder":
+                raise Crash("the robot fell over")
+            return record
 
-    log.listen(crash)
+    log = CrashingLog(path)
     with pytest.raises(Crash):
         try:
             asyncio.run(door_episode(90, UNCERTAINTY["large"], log=log))

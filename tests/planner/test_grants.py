@@ -1,9 +1,28 @@
 """The grant rule: ranking by ratio, Delta, tokens and whole sensor sets (sec. 4.2-4.4)."""
 
+from dataclasses import dataclass
+
 from hypothesis import given
 from hypothesis import strategies as st
 
-from sensorplan.planner.grants import Candidate, decide
+from sensorplan.planner.grants import Decision, allocate
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A request as the grant rule sees it: its name, ratio (eq. 4.4), sensor set and module."""
+
+    name: str
+    ratio: float
+    sensors: tuple[str, ...]
+    group: str | None = None
+
+
+def decide(candidates, tokens, delta):
+    """The grant rule (:func:`allocate`) on named candidates, one decision each, in the order given."""
+    granted, reasons = allocate([c.ratio for c in candidates], [c.sensors for c in candidates], tokens, delta,
+                                [c.group for c in candidates])
+    return [Decision(c.name, bool(g), cause, taken) for c, g, (cause, taken) in zip(candidates, granted, reasons)]
 
 
 def granted(decisions):

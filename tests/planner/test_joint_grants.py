@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from sensorplan.cli.main import main
 from sensorplan.descriptions import Request, State, compile_task, library_files, load
-from sensorplan.influence.sensing import together_evsi
+from sensorplan.influence.engines import together_evsi
 from sensorplan.planner.grants import GrantReason, GrantRule, allocate_jointly, grant_round
 from support.strategies import sensing_problems
 

@@ -7,7 +7,6 @@ import pytest
 
 from sensorplan.descriptions.loader import load, load_library
 from sensorplan.descriptions.model import Request
-from sensorplan.influence.engines import Engine
 from sensorplan.planner.clock import SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl
 from sensorplan.planner.log import EventLog
@@ -19,7 +18,7 @@ def ask(name, model, times, report):
     return Scripted(name, [Request(model, times)], report)
 
 
-def run(descriptions, task, modules, engine=Engine.AUTO, world=None, semantics="joint"):
+def run(descriptions, task, modules, engine="auto", world=None, semantics="joint"):
     log = EventLog()
     control = TaskControl(descriptions, task, modules, world or Still(), SimulatedClock(), log,
                           PlannerConfig(semantics=semantics, engine=engine))
@@ -35,7 +34,7 @@ def posterior_door_open(night_seen: bool) -> float:
     return (night * 0.2 + day * 0.75) / (night + day)
 
 
-@pytest.mark.parametrize("engine", [Engine.FAST, Engine.PGMPY])
+@pytest.mark.parametrize("engine", ["fast", "pgmpy"])
 def test_a_report_on_the_time_moves_the_belief_in_the_door(engine):
     modules = [ask("clock", "clock_watch", {"lights": 0.2}, "night_seen")]
     result, log = run(load_library("night_door"), "night_door", modules, engine)
@@ -55,8 +54,8 @@ def test_the_two_engines_run_the_same_task_alike():
                 ask("beta_est", "beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}, "up"),
                 ask("pinger", "pinger_sonars", {"sonars": 0.5}, "shut")]
 
-    fast, _ = run(load_library("night_door"), "night_door", modules(), Engine.FAST)
-    slow, _ = run(load_library("night_door"), "night_door", modules(), Engine.PGMPY)
+    fast, _ = run(load_library("night_door"), "night_door", modules(), "fast")
+    slow, _ = run(load_library("night_door"), "night_door", modules(), "pgmpy")
     assert fast.actions == slow.actions and fast.actuator_action == slow.actuator_action
     for a, b in zip(fast.cycles, slow.cycles):
         assert [e.evsi for e in a.evaluations] == pytest.approx([e.evsi for e in b.evaluations], abs=1e-9)
@@ -135,7 +134,7 @@ def test_the_readme_numbers_of_the_night_door_are_pyagrums():
     from support.pyagrum_bridge import pyagrum_network_meu
 
     from sensorplan.descriptions.compile import State, compile_task, take_report
-    from sensorplan.influence.engines import value_all
+    from sensorplan.influence.engines import valuation
     from sensorplan.planner.voi import value_of_information
 
     d = load_library("night_door")
@@ -146,18 +145,18 @@ def test_the_readme_numbers_of_the_night_door_are_pyagrums():
     assert round(before.priors["door_open"], 6) == 0.5575
     assert round(after.priors["door_open"], 6) == 0.248973
     clock = next(m for m in before.models if m.model == "clock_watch")
-    assert round(clock.evsi, 5) == 5.95937
+    assert clock.evsi == pytest.approx(5.959375, abs=1e-12)
     paper = value_of_information(d, "night_door", State(), requests, "paper")
     assert next(m for m in paper.models if m.model == "clock_watch").evsi == 0.0
     # pyAgrum: the clock's joint EVSI, and the belief in the door after its report.
     problem = compile_task(d, "night_door", State(), requests).problem
-    valued, _ = value_all(problem, "joint")
+    valued = valuation(problem, "joint")
     agrum = pyagrum_network_meu(problem, ["clock_watch:lights=0.2"]) - pyagrum_network_meu(problem, [])
     assert valued.evsi[0] == pytest.approx(agrum, abs=1e-9) and agrum == pytest.approx(clock.evsi, abs=1e-9)
     import pyagrum as gum
 
     from support.pyagrum_bridge import to_pyagrum
-    from sensorplan.influence.world_network import network_diagram
+    from sensorplan.influence.sensing import to_influence_diagram as network_diagram
 
     bn = gum.BayesNet()
     gid = to_pyagrum(network_diagram(problem))
@@ -182,7 +181,7 @@ def test_the_joint_grant_rule_runs_a_network_task_alike_with_either_engine():
                 ask("pinger", "pinger_sonars", {"sonars": 0.5}, "up")]
 
     results = []
-    for engine in (Engine.FAST, Engine.PGMPY):
+    for engine in ("fast", "pgmpy"):
         log = EventLog()
         control = TaskControl(load_library("night_door"), "night_door", modules(), Still(), SimulatedClock(), log,
                               PlannerConfig(semantics="joint", engine=engine, grant_rule=GrantRule.JOINT))

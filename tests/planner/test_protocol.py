@@ -94,7 +94,7 @@ def test_a_report_for_a_request_not_granted_is_refused_and_moves_no_belief(descr
 
     result, control, log, _ = run(descriptions, [Forger("bad")])
     assert errors(log) == [("bad", "not_granted")]
-    assert not log.of("belief_update") and control.beliefs == {}
+    assert not log.of("belief_update") and control.findings == ()
     ended_normally(result, log)
 
 

@@ -8,7 +8,6 @@ import pytest
 
 from sensorplan.cli.main import main
 from sensorplan.descriptions import Request, State, compile_task, library_files, load_library
-from sensorplan.influence.engines import Engine
 from sensorplan.planner.sensitivity import _decisions, one_way, parameters, with_parameter
 
 LOTTERY = [str(p) for p in library_files("lottery")]
@@ -33,7 +32,7 @@ def test_the_chapter_2_thresholds_by_hand():
 
 def scanned_changes(c, p, tokens, modules, points):
     # The fast engine: the scan's 801 points per parameter; the engines agree elsewhere (test_engines.py).
-    states = [_decisions(with_parameter(c, p, t), tokens, modules, "paper", Engine.FAST) for t in points]
+    states = [_decisions(with_parameter(c, p, t), tokens, modules, c.problem.semantics, "fast") for t in points]
     return [(a, b) for a, b, s, u in zip(points, points[1:], states, states[1:]) if s != u]
 
 
@@ -52,7 +51,7 @@ CASES = [
 def test_every_change_a_fine_scan_finds_is_a_threshold_and_every_threshold_a_change(case):
     d, c, tokens, modules, params = analyse(*CASES[case])
     for p in params.values():
-        result = one_way(d, c, p, tokens, modules, engine=Engine.FAST)
+        result = one_way(d, c, p, tokens, modules, engine="fast")
         low = p.low if math.isfinite(p.low) else p.value - 4 * max(abs(p.value), 1.0)
         high = p.high if math.isfinite(p.high) else p.value + 4 * max(abs(p.value), 1.0)
         points = np.linspace(low + 1e-9, high - 1e-9, 801)
@@ -61,8 +60,8 @@ def test_every_change_a_fine_scan_finds_is_a_threshold_and_every_threshold_a_cha
             assert any(a <= t <= b for t in at), (p.name, a, b, at)
         for t in result.thresholds:  # the decision really differs just either side
             eps = 1e-7 * max(1.0, abs(t.at))
-            before = _decisions(with_parameter(c, p, t.at - eps), tokens, modules, "paper", Engine.FAST)
-            after = _decisions(with_parameter(c, p, t.at + eps), tokens, modules, "paper", Engine.FAST)
+            before = _decisions(with_parameter(c, p, t.at - eps), tokens, modules, c.problem.semantics, "fast")
+            after = _decisions(with_parameter(c, p, t.at + eps), tokens, modules, c.problem.semantics, "fast")
             assert before[t.decision] == t.before and after[t.decision] == t.after, (p.name, t)
 
 
@@ -113,7 +112,7 @@ def test_a_networks_parameters_are_its_priors_conditional_priors_utilities_and_t
     assert params["P(door_open | is_night)"].value == pytest.approx(0.2)
     assert params["P(door_open | is_night)"].where.file.endswith("night_door.desc")
     # In joint semantics, reading the clock is worth its cost only while the night is uncertain enough.
-    clock = one_way(d, c, params["P(is_night)"], tokens, modules, "joint", Engine.FAST)
+    clock = one_way(d, c, params["P(is_night)"], tokens, modules, "joint", "fast")
     assert any(t.decision == "grant:clock_watch" for t in clock.thresholds)
 
 

@@ -7,20 +7,20 @@ import numpy as np
 import pytest
 
 from sensorplan.cli.main import main
-from sensorplan.influence import SensingProblem, StateVariable, TooLarge, myopic_tree, solve
+from sensorplan.influence import ChanceVariable, SensingProblem, TooLarge, myopic_tree, solve
 from sensorplan.influence.limits import MAX_TABLE_ENTRIES, MAX_TREE_NODES
-from sensorplan.influence.sensing import evpi
+from sensorplan.influence.engines import evpi
 from support.large_sets import many_models
 
 
 def _binary_problem(k: int) -> SensingProblem:
-    variables = tuple(StateVariable(f"v{i}", ("a", "b"), np.array([0.5, 0.5])) for i in range(k))
+    variables = tuple(ChanceVariable.root(f"v{i}", ("a", "b"), np.array([0.5, 0.5])) for i in range(k))
     return SensingProblem(variables, ("go", "abort"), {v.name: np.array([[1.0, -1.0], [0.0, 0.0]]) for v in variables})
 
 
 def test_voi_in_paper_semantics_never_builds_the_joint_table(tmp_path, capsys):
     files = [str(p) for p in many_models(tmp_path, 30)]
-    assert main(["voi", *files, "--task", "t", "--state", "level=0.5", "--json"]) == 0
+    assert main(["voi", *files, "--task", "t", "--state", "level=0.5", "--semantics", "paper", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["semantics"] == "paper"
     assert doc["evpi"] == pytest.approx(sum(doc["evpi_by_variable"].values()))

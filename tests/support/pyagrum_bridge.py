@@ -60,7 +60,7 @@ def pyagrum_network_meu(problem, observe) -> float:
     observed by the decision, as the robot saw it, and set to ``seen``.
     """
     from sensorplan.influence.sensing import ACTUATOR
-    from sensorplan.influence.world_network import network_diagram
+    from sensorplan.influence.sensing import to_influence_diagram as network_diagram
 
     gid = to_pyagrum(network_diagram(problem, observe))
     for k, finding in enumerate(problem.findings):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from sensorplan.influence import SensingProblem, SensoryAction, StateVariable
+from sensorplan.influence import ChanceVariable, SensingProblem, SensoryAction
 
 _weights = st.one_of(st.just(0.0), st.floats(0.01, 1.0))
 utilities_values = st.floats(-100.0, 100.0, allow_nan=False).map(lambda x: round(x, 3))
@@ -33,7 +33,7 @@ def sensing_problems(draw, max_variables: int = 3, max_sensing: int = 3) -> Sens
     utilities = {}
     for v in range(n_vars):
         q = draw(st.integers(2, 4))
-        variables.append(StateVariable(f"v{v}", tuple(f"z{v}_{i}" for i in range(q)), draw(distributions(q))))
+        variables.append(ChanceVariable.root(f"v{v}", tuple(f"z{v}_{i}" for i in range(q)), draw(distributions(q))))
         table = draw(st.lists(utilities_values, min_size=n_actions * q, max_size=n_actions * q))
         utilities[f"v{v}"] = np.array(table).reshape(n_actions, q)
     sensing = []

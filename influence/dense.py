@@ -1,0 +1,97 @@
+"""The dense joint belief of a sensing problem: one numpy array over every variable's states.
+
+The ``fast`` engine's representation of a network (:mod:`sensorplan.influence.fast_engine`):
+P(Z | e) as one array, axes in the problem's variable order, and every table (a
+prior, a likelihood, a utility) broadcast onto those axes.  The value of a report
+is then one matrix product:
+
+    EVSI_i = sum_x max_a sum_Z P(Z, x | e) U(a, Z) - max_a sum_Z P(Z | e) U(a, Z)
+
+Example, a clock that tells the time, which tells about the door:
+
+>>> import numpy as np
+>>> from sensorplan.influence.sensing import ChanceVariable, SensingProblem
+>>> time = ChanceVariable.root("time", ("night", "day"), np.array([0.35, 0.65]))
+>>> door = ChanceVariable("door", ("open", "closed"), ("time",), np.array([[0.2, 0.75], [0.8, 0.25]]))
+>>> problem = SensingProblem((time, door), ("go", "abort"), {"door": np.array([[15.0, -30.0], [-15.0, 15.0]])})
+>>> posterior(problem).sum(axis=0).round(4).tolist()
+[0.5575, 0.4425]
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .limits import check_size
+from .sensing import SensingProblem
+
+#: Variables one dense belief holds at most (a numpy array has at most 64 axes).
+MAX_VARIABLES = 48
+
+
+def axes(problem: SensingProblem) -> dict[str, int]:
+    """Each variable's axis in the dense belief."""
+    return {v.name: i for i, v in enumerate(problem.variables)}
+
+
+def check_dense(problem: SensingProblem, what: str = "the joint belief over the world variables") -> None:
+    """Refuse a dense belief of more than the table limit (or more axes than numpy has)."""
+    names = [v.name for v in problem.variables]
+    check_size(what, names, len(names), MAX_VARIABLES, "variables")
+    check_size(what, names, problem.joint_entries)
+
+
+def spread(problem: SensingProblem, table: np.ndarray, variables: Sequence[str]) -> np.ndarray:
+    """A table over ``variables`` (after any leading axes) broadcast to the problem's variable axes."""
+    where = axes(problem)
+    lead = table.ndim - len(variables)
+    order = sorted(range(len(variables)), key=lambda i: where[variables[i]])
+    moved = np.transpose(table, [*range(lead), *(lead + i for i in order)])
+    shape = list(moved.shape[:lead]) + [1] * len(where)
+    for i in order:
+        shape[lead + where[variables[i]]] = table.shape[lead + i]
+    return moved.reshape(shape)
+
+
+def posterior(problem: SensingProblem) -> np.ndarray:
+    """P(Z | e): the joint belief over the variables given the findings, axes in variable order.
+
+    Built one factor at a time and renormalised at each finding, so that hundreds
+    of reports never underflow to 0.  Findings impossible together are a ``ValueError``.
+    """
+    check_dense(problem)
+    joint = np.ones([len(v.states) for v in problem.variables])
+    for v in problem.variables:
+        joint = joint * spread(problem, v.cpt, (v.name, *v.parents))
+    for f in problem.findings:
+        joint = joint * spread(problem, f.likelihood, f.variables)
+        total = float(joint.sum())
+        if not total > 0:
+            raise ValueError("the reports taken in are impossible together under the task's network")
+        joint = joint / total
+    return joint / float(joint.sum())
+
+
+def utility_table(problem: SensingProblem, variables: Sequence[str] | None = None) -> np.ndarray:
+    """U(a, Z) = sum_v U_v(a, z_v) over ``variables`` (default all), shape (p, *cards)."""
+    where = axes(problem)
+    cards = [len(v.states) for v in problem.variables]
+    check_size("the utility over the world variables", ["actuator actions", *where],
+               len(problem.actions) * math.prod(cards))
+    total = np.zeros((len(problem.actions), *cards))
+    for name in (where if variables is None else variables):
+        shape = [len(problem.actions)] + [1] * len(cards)
+        shape[1 + where[name]] = cards[where[name]]
+        total = total + problem.utilities[name].reshape(shape)
+    return total
+
+
+def marginal(problem: SensingProblem, joint: np.ndarray, names: Sequence[str]) -> np.ndarray:
+    """The distribution over ``names`` (axes in that order) from a dense one over every variable."""
+    order = [v.name for v in problem.variables]
+    keep = [order.index(n) for n in names]
+    summed = joint.sum(axis=tuple(i for i in range(joint.ndim) if i not in keep))
+    return np.transpose(summed, np.argsort(np.argsort(keep))) if names else summed

@@ -1,0 +1,230 @@
+"""The ``fast`` engine: exact answers in numpy (registered in :mod:`sensorplan.influence.engines`).
+
+For the paper's structure (:attr:`~sensorplan.influence.sensing.SensingProblem.independent`)
+the belief is one marginal per variable, each the prior times the findings about
+it (eq. 2.7), and the requests about one variable are valued in one pass
+(:func:`sensorplan.influence.values.evsi_batch`, eq. 4.2 without division).  For a
+network the belief is the dense joint of :mod:`sensorplan.influence.dense`, and
+each request is one matrix product.
+
+Examples
+--------
+>>> from sensorplan.influence import examples
+>>> ENGINE.valuation(examples.godfather_problem(), "joint").evsi.round(6).tolist()
+[39.2, 27.16]
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import dense, values
+from .engines import Batches
+from .limits import check_size
+from .sensing import SensingProblem, Valuation
+
+
+def _marginals(problem: SensingProblem) -> dict[str, np.ndarray]:
+    """P(z_v | e) of the paper's structure: each prior times the findings about its variable."""
+    out = {v.name: v.cpt for v in problem.variables}
+    for f in problem.findings:
+        name = f.variables[0]
+        joint = out[name] * f.likelihood
+        total = float(joint.sum())
+        if not total > 0:
+            raise ValueError(f"{f.name} is impossible under the beliefs before it")
+        out[name] = joint / total
+    return out
+
+
+def _other(problem: SensingProblem, marginals: dict[str, np.ndarray], exclude: Sequence[str]) -> np.ndarray:
+    """EU(a) earned from every variable not in ``exclude`` (what a report about the others leaves)."""
+    total = np.zeros(len(problem.actions))
+    for v in problem.variables:
+        if v.name not in exclude:
+            total = total + problem.utilities[v.name] @ marginals[v.name]
+    return total
+
+
+def stack_batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The sensory actions of the paper's structure stacked per variable (shorter tables padded with zeros)."""
+    by_variable: dict[str, list[int]] = {}
+    for i, s in enumerate(problem.sensing):
+        by_variable.setdefault(s.variables[0], []).append(i)
+    out = {}
+    for name, index in by_variable.items():
+        tables = [problem.sensing[i].likelihood for i in index]
+        if all(t.shape == tables[0].shape for t in tables):
+            stacked = np.stack(tables)
+        else:
+            stacked = np.zeros((len(tables), max(t.shape[0] for t in tables), tables[0].shape[1]))
+            for k, t in enumerate(tables):
+                stacked[k, : t.shape[0]] = t
+        out[name] = (np.array(index), stacked)
+    return out
+
+
+class FastEngine:
+    """Exact values in numpy: marginals for the paper's structure, the dense joint for a network."""
+
+    name = "fast"
+
+    # -- beliefs ---------------------------------------------------------------------------
+    def beliefs(self, problem: SensingProblem) -> dict[str, np.ndarray]:
+        if problem.independent:
+            return _marginals(problem)
+        joint = dense.posterior(problem)
+        everything = set(range(joint.ndim))
+        return {v.name: joint.sum(axis=tuple(everything - {i})) for i, v in enumerate(problem.variables)}
+
+    def posterior(self, problem: SensingProblem, variables: Sequence[str]) -> np.ndarray:
+        if problem.independent:
+            marginals = _marginals(problem)
+            check_size("the joint belief", list(variables), math.prod(len(marginals[n]) for n in variables))
+            out = np.ones(())
+            for n in variables:
+                out = np.multiply.outer(out, marginals[n])
+            return out
+        return dense.marginal(problem, dense.posterior(problem), variables)
+
+    def action_values(self, problem: SensingProblem) -> np.ndarray:
+        return _other(problem, self.beliefs(problem), ())
+
+    def report_probabilities(self, problem: SensingProblem, action: str) -> np.ndarray:
+        s = problem.sensory_action(action)
+        if problem.independent:
+            return s.likelihood @ _marginals(problem)[s.variables[0]]
+        weighted = dense.spread(problem, s.likelihood, s.variables) * dense.posterior(problem)[None, ...]
+        return weighted.reshape(len(s.reports), -1).sum(axis=1)
+
+    def report_scores(self, problem: SensingProblem, action: str, semantics: str) -> np.ndarray:
+        s = problem.sensory_action(action)
+        if problem.independent:
+            marginals = _marginals(problem)
+            name = s.variables[0]
+            joint = s.likelihood * marginals[name]  # P(x, z_v | e)
+            scores = joint @ problem.utilities[name].T
+            if semantics == "joint":
+                scores = scores + joint.sum(axis=1)[:, None] * _other(problem, marginals, (name,))[None, :]
+            return scores
+        joint = dense.posterior(problem)
+        u = dense.utility_table(problem, problem.aim(s, semantics)).reshape(len(problem.actions), -1)
+        with_report = (dense.spread(problem, s.likelihood, s.variables) * joint).reshape(len(s.reports), -1)
+        return with_report @ u.T
+
+    # -- values ----------------------------------------------------------------------------
+    def valuation(self, problem: SensingProblem, semantics: str, batches: Batches | None = None) -> Valuation:
+        if problem.independent:
+            return self._independent_valuation(problem, semantics, batches)
+        joint = dense.posterior(problem)
+        m = len(problem.sensing)
+        evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
+        cost = np.array([problem.action_cost(s) for s in problem.sensing])
+        tables: dict[tuple[str, ...], tuple[np.ndarray, float]] = {}
+        for i, s in enumerate(problem.sensing):
+            aim = problem.aim(s, semantics)
+            if aim not in tables:
+                u = dense.utility_table(problem, aim).reshape(len(problem.actions), -1)
+                tables[aim] = (u, float(np.max(u @ joint.reshape(-1))))
+            u, base = tables[aim]
+            with_report = (dense.spread(problem, s.likelihood, s.variables) * joint).reshape(len(s.reports), -1)
+            gain = float((with_report @ u.T).max(axis=1).sum()) - base
+            evsi[i] = 0.0 if values.is_round_off(gain, problem.utility_scale(aim)) else gain
+            baseline[i] = base
+            informed[i] = base + evsi[i]
+        return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost, semantics)
+
+    def _independent_valuation(self, problem: SensingProblem, semantics: str,
+                               batches: Batches | None) -> Valuation:
+        marginals = _marginals(problem)
+        m = len(problem.sensing)
+        evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
+        cost = np.fromiter((values.combined_cost(s.costs, problem.cost_rule) for s in problem.sensing), float, m)
+        for name, (index, stacked) in (stack_batches(problem) if batches is None else batches).items():
+            prior = marginals[name]
+            utility = problem.utilities[name]
+            other = _other(problem, marginals, (name,)) if semantics == "joint" else None
+            gains = values.evsi_batch(prior, stacked, utility, other)
+            base = utility @ prior
+            best = float(np.max(base if other is None else base + other))
+            evsi[index] = gains
+            baseline[index] = best
+            informed[index] = best + gains
+        return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost, semantics)
+
+    def together_evsi(self, problem: SensingProblem, actions: Sequence[str]) -> float:
+        named = [problem.sensory_action(a) for a in actions]
+        if problem.independent:
+            return self._independent_together(problem, named)
+        joint = dense.posterior(problem)
+        check_size("the EVSI of requests together", [*(s.name for s in named), "world"],
+                   math.prod(len(s.reports) for s in named) * joint.size)
+        weight = joint
+        for k, s in enumerate(named):
+            table = dense.spread(problem, s.likelihood, s.variables)
+            weight = weight[None, ...] * table.reshape((len(s.reports),) + (1,) * k + table.shape[1:])
+        u = dense.utility_table(problem).reshape(len(problem.actions), -1)
+        scores = weight.reshape(-1, joint.size) @ u.T
+        gain = float(scores.max(axis=1).sum()) - float(np.max(u @ joint.reshape(-1)))
+        return 0.0 if values.is_round_off(gain, problem.utility_scale()) else gain
+
+    def _independent_together(self, problem: SensingProblem, named: list) -> float:
+        """sum_x max_a sum_z P(z) P(x | z) U(a, z) - EU(A_0) over the joint states of the variables spoken of."""
+        marginals = _marginals(problem)
+        variables = list(dict.fromkeys(s.variables[0] for s in named))
+        q = [len(marginals[v]) for v in variables]
+        n = [len(s.reports) for s in named]
+        check_size("the EVSI of requests together", [*variables, *(s.name for s in named)],
+                   math.prod(n) * math.prod(q))
+        check_size("the EVSI of requests together", ["actuator actions", *variables],
+                   len(problem.actions) * math.prod(q))
+        z_axes = list(range(len(variables)))
+        x_axes = list(range(len(variables), len(variables) + len(named)))
+        operands: list = []
+        for v, axis in zip(variables, z_axes):
+            operands += [marginals[v], [axis]]
+        for s, axis in zip(named, x_axes):
+            operands += [s.likelihood, [axis, z_axes[variables.index(s.variables[0])]]]
+        joint = np.einsum(*operands, x_axes + z_axes).reshape(math.prod(n), math.prod(q))
+        utility = np.zeros((len(problem.actions), *q))
+        for v, axis in zip(variables, z_axes):
+            shape = [len(problem.actions)] + [1] * len(variables)
+            shape[1 + axis] = q[axis]
+            utility = utility + problem.utilities[v].reshape(shape)
+        other = _other(problem, marginals, variables)
+        scores = joint @ utility.reshape(len(problem.actions), -1).T + joint.sum(axis=1)[:, None] * other[None, :]
+        gain = float(scores.max(axis=1).sum()) - float(np.max(_other(problem, marginals, ())))
+        return 0.0 if values.is_round_off(gain, problem.utility_scale()) else gain
+
+    def evpi(self, problem: SensingProblem, variables: Sequence[str], semantics: str) -> float:
+        if semantics == "paper":
+            marginals = self.beliefs(problem)
+            return float(sum(values.evpi(marginals[n], problem.utilities[n]) for n in variables))
+        if problem.independent:
+            return self._independent_evpi(problem, list(variables))
+        joint = dense.posterior(problem)
+        where = dense.axes(problem)
+        u = dense.utility_table(problem)
+        hidden = tuple(1 + i for n, i in where.items() if n not in variables)
+        informed = float((u * joint[None, ...]).sum(axis=hidden).max(axis=0).sum())
+        return informed - float(np.max(u.reshape(len(problem.actions), -1) @ joint.reshape(-1)))
+
+    def _independent_evpi(self, problem: SensingProblem, names: list[str]) -> float:
+        marginals = _marginals(problem)
+        check_size("the joint EVPI", names, len(problem.actions) * math.prod(len(marginals[n]) for n in names))
+        value = _other(problem, marginals, names).reshape((-1,) + (1,) * len(names))
+        weight = np.ones(())
+        for i, n in enumerate(names):
+            shape = [1] * len(names)
+            shape[i] = len(marginals[n])
+            value = value + problem.utilities[n].reshape((len(problem.actions), *shape))
+            weight = weight * marginals[n].reshape(shape)
+        informed = float(np.sum(weight * value.max(axis=0)))
+        return informed - float(np.max(_other(problem, marginals, ())))
+
+
+#: The registered instance.
+ENGINE = FastEngine()
