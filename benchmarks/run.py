@@ -44,7 +44,7 @@ sys.path.insert(0, str(HERE.parent / "tests"))
 
 from generate import generate, generate_network  # noqa: E402
 
-from sensorplan.descriptions.compile import State, compile_task  # noqa: E402
+from sensorplan.descriptions.compile import State, TaskCompiler, compile_task  # noqa: E402
 from sensorplan.descriptions.loader import load, load_library  # noqa: E402
 from sensorplan.descriptions.model import Request  # noqa: E402
 from sensorplan.influence import to_influence_diagram, values  # noqa: E402
@@ -72,9 +72,10 @@ def machine() -> str:
             f"numpy {np.__version__}").replace("  ", " ")
 
 
-def _grant(problem, sensors):
-    v = valuation(problem)
-    return allocate(v.ratio, sensors, TOKENS, problem.delta)
+def _grant(compiled, sensors):
+    """The EVSI+rank step: every request valued (on the tables the compiler stacked) and the grants decided."""
+    v = valuation(compiled.problem, batches=compiled.batches)
+    return allocate(v.ratio, sensors, TOKENS, compiled.problem.delta)
 
 
 def pgmpy_evsi(problem) -> list[float]:
@@ -123,15 +124,16 @@ def planning_cycle(repeat: int, quick: bool) -> None:
 
                 sensors = [r.sensors for r in requests]
 
+                compiler = TaskCompiler(d, "t")  # the planner keeps one per task, across its cycles
+
                 def cycle():
-                    c = compile_task(d, "t", State({"level": float(next(level))}), requests)
-                    _grant(c.problem, sensors)
+                    _grant(compiler.compile(State({"level": float(next(level))}), requests), sensors)
 
                 compiled = compile_task(d, "t", State({"level": 0.3}), requests)
                 problem = compiled.problem
                 inner = max(1, 2000 // m)
                 t_cycle = median_time(cycle, repeat, inner)
-                t_rank = median_time(lambda: _grant(problem, sensors), repeat, inner)
+                t_rank = median_time(lambda: _grant(compiled, sensors), repeat, inner)
                 prior = problem.variables[0].prior
                 stacked = np.stack([s.likelihood for s in problem.sensing])
                 utility = problem.utilities[problem.variables[0].name]
@@ -352,10 +354,12 @@ def network_cycle(repeat: int) -> None:
     """The planning cycle on a task whose variables form a network, by each engine, beside the paper's structure."""
     from sensorplan.planner.grants import grant_round
 
+    from sensorplan.influence.engines import choose
+
     print("\n9. planning cycle on a network (median per cycle, state change to decided grants; ratios to the "
-          "fast engine on the paper's structure)")
-    header = (f"{'m':>5} {'paper, fast':>12} {'network, fast':>14} {'ratio':>7} {'network, pgmpy':>15} "
-              f"{'ratio':>7} {'pgmpy/fast':>10}")
+          "paper's structure, whose engine auto picks; target at m = 100: auto on the network within 2x)")
+    header = (f"{'m':>5} {'paper, auto':>12} {'network, auto':>14} {'engine':>7} {'ratio':>7} "
+              f"{'network, pgmpy':>15} {'ratio':>7}")
     print(header)
     print("-" * len(header))
     for m in (10, 100):
@@ -367,21 +371,79 @@ def network_cycle(repeat: int) -> None:
         modules = {r.label(): r.model for r in requests}
         level = iter(np.linspace(0.0, 0.9, 10_000_000))
 
+        compilers = {(id(d), e): TaskCompiler(d, "t", e) for d in (paper, network) for e in ("auto", "pgmpy")}
+
         def cycle(d, engine):
-            c = compile_task(d, "t", State({"level": float(next(level))}), requests)
+            c = compilers[(id(d), engine)].compile(State({"level": float(next(level))}), requests)
             return grant_round(c, TOKENS, modules, engine=engine)
 
-        a = [e.evsi for e in cycle(network, "fast")]
+        a = [e.evsi for e in cycle(network, "auto")]
         b = [e.evsi for e in cycle(network, "pgmpy")]
-        assert not isinstance(compile_task(network, "t", State({"level": 0.1})).problem,
-                              type(compile_task(paper, "t", State({"level": 0.1})).problem))
+        assert np.allclose(a, b, atol=1e-9) and len(a) == m
+        networked = compile_task(network, "t", State({"level": 0.1}), requests).problem
+        assert not networked.independent
+        used = choose("auto", networked).name
         inner = max(1, 200 // m)
-        t_paper = median_time(lambda: cycle(paper, "fast"), repeat, inner)
-        t_fast = median_time(lambda: cycle(network, "fast"), repeat, inner)
+        t_paper = median_time(lambda: cycle(paper, "auto"), repeat, inner)
+        t_auto = median_time(lambda: cycle(network, "auto"), repeat, inner)
         t_pgmpy = median_time(lambda: cycle(network, "pgmpy"), max(1, repeat // 3), 1)
-        assert len(a) == len(b) == m
-        print(f"{m:>5} {t_paper * 1e3:>10.2f}ms {t_fast * 1e3:>12.2f}ms {t_fast / t_paper:>6.1f}x "
-              f"{t_pgmpy * 1e3:>13.1f}ms {t_pgmpy / t_paper:>6.0f}x {t_pgmpy / t_fast:>9.0f}x", flush=True)
+        print(f"{m:>5} {t_paper * 1e3:>10.2f}ms {t_auto * 1e3:>12.2f}ms {used:>7} {t_auto / t_paper:>6.1f}x "
+              f"{t_pgmpy * 1e3:>13.1f}ms {t_pgmpy / t_paper:>6.0f}x", flush=True)
+
+
+def kilo_cycle(repeat: int) -> None:
+    """The planning cycle at m = 1000 requests, against the aim of 1000 modules at a 1 kHz cycle."""
+    print("\n11. planning cycle at m = 1000 (aim: 1000 modules at a 1 kHz cycle, 1 ms per cycle)")
+    print(f"{'n':>3} {'q':>3} {'cycle':>10} {'EVSI+rank':>10} {'cycle rate':>11} {'from 1 kHz':>11}")
+    for n, q in ((2, 2), (4, 8)):
+        with tempfile.TemporaryDirectory() as folder:
+            d = load(generate(Path(folder), 1000, n, q))
+        requests = [Request(f"m{i}", {"s0": 1.0 + i % 5}) for i in range(1000)]
+        sensors = [r.sensors for r in requests]
+        level = iter(np.linspace(0.0, 0.9, 10_000_000))
+        compiler = TaskCompiler(d, "t")
+        compiled = compiler.compile(State({"level": 0.3}), requests)
+        t_cycle = median_time(lambda: _grant(compiler.compile(State({"level": float(next(level))}), requests),
+                                             sensors), repeat, 2)
+        t_rank = median_time(lambda: _grant(compiled, sensors), repeat, 2)
+        print(f"{n:>3} {q:>3} {t_cycle * 1e3:>8.2f}ms {t_rank * 1e3:>8.2f}ms {1 / t_cycle:>8.0f} Hz "
+              f"{t_cycle / 1e-3:>9.1f}x", flush=True)
+
+
+def _chain(k: int, m: int):
+    """k binary variables in a chain, m requests each about two neighbours: a network of 2**k dense entries."""
+    from sensorplan.influence import ChanceVariable, SensingProblem, SensoryAction
+
+    rng = np.random.default_rng(k)
+    variables = [ChanceVariable.root("v0", ("a", "b"), np.array([0.4, 0.6]))]
+    for i in range(1, k):
+        p = rng.uniform(0.1, 0.9, 2)
+        variables.append(ChanceVariable(f"v{i}", ("a", "b"), (f"v{i - 1}",), np.array([p, 1 - p])))
+    sensing = []
+    for j in range(m):
+        i = int(rng.integers(0, k - 1))
+        table = rng.dirichlet(np.ones(2), size=(2, 2)).transpose(2, 0, 1)
+        sensing.append(SensoryAction(f"r{j}", (f"v{i}", f"v{i + 1}"), ("x", "y"), table, (1.0,)))
+    utilities = {"v0": rng.normal(0, 10, (2, 2)), f"v{k - 1}": rng.normal(0, 10, (2, 2))}
+    return SensingProblem(tuple(variables), ("go", "stay"), utilities, tuple(sensing))
+
+
+def engine_crossover(repeat: int) -> None:
+    """Where the dense belief of the fast engine stops beating pgmpy's variable elimination: auto's bound."""
+    from sensorplan.influence import engines
+
+    print(f"\n12. engines on a network of k binary variables, 10 requests (auto: fast up to "
+          f"{engines.AUTO_DENSE_LIMIT} dense entries)")
+    print(f"{'k':>3} {'entries':>9} {'fast':>10} {'pgmpy':>10} {'pgmpy/fast':>11} {'auto':>6}")
+    for k in (8, 12, 14, 16, 18, 20):
+        problem = _chain(k, 10)
+        fast = engines.valuation(problem, "joint", "fast").evsi
+        slow = engines.valuation(problem, "joint", "pgmpy").evsi
+        assert np.allclose(fast, slow, atol=1e-9)
+        t_fast = median_time(lambda: engines.valuation(problem, "joint", "fast"), max(1, repeat // 2))
+        t_pgmpy = median_time(lambda: engines.valuation(problem, "joint", "pgmpy"), max(1, repeat // 2))
+        print(f"{k:>3} {2 ** k:>9} {t_fast * 1e3:>8.2f}ms {t_pgmpy * 1e3:>8.2f}ms {t_pgmpy / t_fast:>10.1f}x "
+              f"{engines.choose('auto', problem).name:>6}", flush=True)
 
 
 def study_scaling(repeat: int) -> None:
@@ -427,7 +489,8 @@ def main() -> None:
     sections = {"cycle": lambda r: planning_cycle(r, args.quick), "network": network_cycle,
                 "descriptions": descriptions,
                 "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver,
-                "lookahead": lookahead, "pomdp": pomdp_peer, "study": study_scaling}
+                "lookahead": lookahead, "pomdp": pomdp_peer, "study": study_scaling, "kilo": kilo_cycle,
+                "engines": engine_crossover}
     parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
     args = parser.parse_args()
     print(f"machine: {machine()}")

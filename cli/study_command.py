@@ -9,7 +9,7 @@ import re
 import sys
 from pathlib import Path
 
-from .common import add_files, load_files, runs, seed
+from .common import add_engine, add_files, load_files, runs, seed
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, check_output_folder, open_output
@@ -45,6 +45,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     where.add_argument("--workers", type=int, default=None, metavar="N",
                        help=f"processes of a new LocalCluster (default: the CPUs, {os.cpu_count()})")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    add_engine(parser)
     parser.add_argument("-o", "--output", required=True, metavar="DIR", help="the Parquet dataset's folder")
     parser.add_argument("--plot", metavar="FILE.png", help="draw the right-action heatmap (and the Sobol' indices)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON document")
@@ -172,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
         progress = Progress(len(episodes), len(episodes) - len(pending))
         try:
             with dask_client(args.workers or os.cpu_count() or 1, args.scheduler) as client:
-                ran = run_pending(pending, design.world, files, store, client, progress)
+                ran = run_pending(pending, design.world, files, store, client, progress, engine=args.engine)
         except KeyboardInterrupt:
             done = len(episodes.keys() & store.keys())
             print(f"\nstopped: {done} of {len(episodes)} episodes are kept in {args.output}; run the same command "

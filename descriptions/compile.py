@@ -312,20 +312,46 @@ class _ModelPlan:
     uses_prob: bool
     reports: tuple[str, ...]
     columns: tuple[tuple[str, ...], ...]
-    #: The variables it testifies about, in its table's axis order.
+    #: The variables it testifies about, in its table's axis order, and their names.
     variables: tuple[Variable, ...]
+    names: tuple[str, ...]
 
 
 @dataclass(frozen=True)
-class _Row:
-    """One request of a cycle, evaluated: its label, request, variables, reports, flat table and costs."""
+class _Group:
+    """Models of one request set whose tables are evaluated together: they read the same state variables.
 
-    label: str
-    request: Request
-    variables: tuple[Variable, ...]
-    reports: tuple[str, ...]
-    flat: list[float]
-    costs: tuple[float, ...]
+    ``models`` index the set's requests; their entries lie at ``start:stop`` of the
+    set's flat vector, ``columns`` numbering each entry's column across the group.
+    """
+
+    key: int
+    models: tuple[int, ...]
+    reads: tuple[str, ...]
+    uses_prob: bool
+    evaluate: Callable[[Mapping[str, object]], list[float]]
+    start: int
+    stop: int
+    columns: np.ndarray
+    n_columns: int
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """A set of requests, prepared once: their models, groups, where each table lies, and how they stack."""
+
+    requests: tuple[Request, ...]
+    labels: tuple[str, ...]
+    plans: tuple[_ModelPlan, ...]
+    groups: tuple[_Group, ...]
+    #: Each request's table as ``flat[offsets[i]:offsets[i] + sizes[i]]``.
+    offsets: tuple[int, ...]
+    size: int
+    #: Per variable: the requests about it and where their tables lie in ``flat``, when every model speaks of
+    #: one variable and each variable's models have one shape; else None.
+    stacks: tuple[tuple[str, np.ndarray, np.ndarray, tuple[int, int, int]], ...] | None
+    #: The state variables the requests' costs read.
+    cost_reads: tuple[str, ...]
 
 
 class BoundedCache:
@@ -367,15 +393,20 @@ class TaskCompiler:
 
     The grouping of states into variables, each model's table of expressions in its
     variables' order, and the utilities' are prepared here; each cycle only
-    evaluates.  A model's P(x | z) is evaluated again only when a state variable it
-    reads (or, through ``prob``, a belief) has changed: the planning cycle
-    re-evaluates what the state change touches and reuses the rest, from bounded
-    least-recently-used caches this object owns.  ``engine`` computes the beliefs
+    evaluates.  For a set of requests, the tables of the models that read the same
+    state variables are evaluated together, as one ``eval``, and checked in one
+    numpy pass; they are evaluated again only when a state variable they read (or,
+    through ``prob``, a belief) has changed: the planning cycle re-evaluates what the
+    state change touches and reuses the rest, from bounded least-recently-used
+    caches this object owns.  ``engine`` computes the beliefs
     after the findings (:mod:`sensorplan.influence.engines`); ``semantics``, when
     given, overrides the task's.
     """
 
+    #: Tables and cost lists kept, least recently used dropped first.
     CACHE_LIMIT = 8192
+    #: Request sets kept prepared: a planner's rounds see a few.
+    LAYOUT_LIMIT = 64
 
     def __init__(self, descriptions: Descriptions, task_name: str, engine: "str | Engine" = "auto",
                  semantics: str | None = None) -> None:
@@ -393,13 +424,13 @@ class TaskCompiler:
         self.utility_exprs = {v.name: [[self.task.utilities.get((a, z)) for z in v.states] for a in self.actions]
                               for v in self.grouping.variables}
         self._plans: dict[str, _ModelPlan] = {}
+        self._layouts = BoundedCache(self.LAYOUT_LIMIT)
+        self._group_keys: list[tuple[str, ...]] = []
         self._tables = BoundedCache(self.CACHE_LIMIT)
-        self._costs = BoundedCache(self.CACHE_LIMIT)
-        self._groups: dict[str, Callable[[Mapping[str, object]], list[float]]] = {}
-        self._evaluated: set[str] = set()
-        self._checked: set[Request] = set()
-        self._cost_reads: dict[Request, tuple[str, ...]] = {}
-        self._world: tuple[tuple, tuple[ChanceVariable, ...]] | None = None
+        self._costs_cache = BoundedCache(self.CACHE_LIMIT)
+        self._worlds = BoundedCache(self.LAYOUT_LIMIT)
+        exprs = [*self.task.priors.values(), *self.task.conditional_priors.values()]
+        self._prior_reads = tuple(sorted(frozenset().union(*(e.names for e in exprs))))
 
     def plan(self, name: str) -> _ModelPlan:
         """Model ``name``'s table, prepared."""
@@ -409,37 +440,9 @@ class TaskCompiler:
             variables = tuple(self.grouping.testifies[name])
             names = frozenset().union(*(e.names for e in model.probs.values()))
             found = self._plans[name] = _ModelPlan(model, tuple(sorted(names - {"prob"})), "prob" in names,
-                                                   model.report_names(), tuple(_columns(variables)), variables)
+                                                   model.report_names(), tuple(_columns(variables)), variables,
+                                                   tuple(v.name for v in variables))
         return found
-
-    def likelihood(self, name: str, state: State, env: Mapping[str, object], priors_key: tuple) -> list[float]:
-        """The model's table in this state as a flat list, rows its reports."""
-        plan = self.plan(name)
-        key = (name, tuple(env.get(n) for n in plan.reads), priors_key if plan.uses_prob else None)
-        flat = self._tables.get(key)
-        if flat is None:
-            group = self._groups.get(name)
-            if group is None and name in self._evaluated:
-                # Evaluated again: worth one eval for the whole table from now on.
-                group = self._groups[name] = evaluate_group(
-                    [plan.model.probs[(x, *c)] for x in plan.reports for c in plan.columns])
-            self._evaluated.add(name)
-            flat = _likelihood_flat(plan.model, plan.columns, state, env, group)
-            self._tables.put(key, flat)
-        return flat
-
-    def costs(self, request: Request, state: State) -> tuple[float, ...]:
-        """C_h(t_h) of a request, evaluated again only when a variable a cost reads has changed."""
-        reads = self._cost_reads.get(request)
-        if reads is None:
-            names = frozenset().union(*(self.d.sensors[s].cost.names for s in request.times))
-            reads = self._cost_reads[request] = tuple(sorted(names - {"stime"}))
-        key = (request, tuple(state.variables.get(n) for n in reads))
-        costs = self._costs.get(key)
-        if costs is None:
-            costs = request_cost(self.d, request, state)
-            self._costs.put(key, costs)
-        return costs
 
     def _utilities(self, env: Mapping[str, object]) -> dict[str, np.ndarray]:
         """U_v(a, z) of every variable in ``env``; zeros for a variable outside the task's aim."""
@@ -453,29 +456,137 @@ class TaskCompiler:
                                       f"task '{self.task.name}': delta = {delta:g}; Delta must be > 0 (eq. 4.3)")
         return delta
 
-    def _rows(self, state: State, requests: Sequence[Request], env: Mapping[str, object],
-              priors_key: tuple) -> list[_Row]:
-        """Every request, checked and evaluated; a request given twice is refused."""
-        rows: list[_Row] = []
+    def layout(self, requests: Sequence[Request]) -> _Layout:
+        """The layout of a set of requests, made and checked once; a request given twice is refused."""
+        key = tuple(r.text for r in requests)
+        found = self._layouts.get(key)
+        if found is not None:
+            return found
         seen: set[Request] = set()
         for request in requests:
             if request in seen:
                 raise DescriptionError.at(Given.REQUEST, f"{request.label()} is requested twice")
             seen.add(request)
-            if request not in self._checked:
-                check_request(self.d, self.task, request)
-                self._checked.add(request)
-            plan = self.plan(request.model)
-            costs = self.costs(request, state)
-            if not sum(costs) > 0:
-                raise DescriptionError.at(Given.REQUEST, f"{request.label()}: costs nothing; the ratio of eq. 4.4 "
-                                                       "needs a positive cost")
-            rows.append(_Row(request.label(), request, plan.variables, plan.reports,
-                             self.likelihood(request.model, state, env, priors_key), costs))
-        return rows
+            check_request(self.d, self.task, request)
+        plans = tuple(self.plan(r.model) for r in requests)
+        sizes = [len(p.reports) * len(p.columns) for p in plans]
+        by_group: dict[tuple, list[int]] = {}
+        for i, p in enumerate(plans):
+            namespace = id(next(iter(p.model.probs.values())).compiled[1]) if p.model.probs else 0
+            by_group.setdefault((p.reads, p.uses_prob, namespace), []).append(i)
+        offsets = [0] * len(plans)
+        groups = []
+        at = 0
+        for (reads, uses_prob, _), members in by_group.items():
+            start = at
+            columns: list[np.ndarray] = []
+            base = 0
+            for i in members:
+                offsets[i] = at
+                q = len(plans[i].columns)
+                columns.append(base + np.tile(np.arange(q), len(plans[i].reports)))
+                base += q
+                at += sizes[i]
+            exprs = [plans[i].model.probs[(x, *c)] for i in members for x in plans[i].reports
+                     for c in plans[i].columns]
+            groups.append(_Group(len(self._group_keys), tuple(members), reads, uses_prob, evaluate_group(exprs),
+                                 start, at, np.concatenate(columns) if columns else np.zeros(0, int), base))
+            self._group_keys.append(key)
+        stacks = None
+        if all(len(p.variables) == 1 for p in plans):
+            by_variable: dict[str, list[int]] = {}
+            for i, p in enumerate(plans):
+                by_variable.setdefault(p.variables[0].name, []).append(i)
+            shapes = {name: {(len(plans[i].reports), len(plans[i].columns)) for i in index}
+                      for name, index in by_variable.items()}
+            if all(len(v) == 1 for v in shapes.values()):
+                stacks = tuple((name, np.array(index), np.concatenate([np.arange(offsets[i], offsets[i] + sizes[i])
+                                                                       for i in index]),
+                                (len(index), *next(iter(shapes[name]))))
+                               for name, index in by_variable.items())
+        cost_reads = frozenset().union(*(self.d.sensors[s].cost.names for r in requests for s in r.times))
+        found = _Layout(tuple(requests), key, plans, tuple(groups), tuple(offsets), at, stacks,
+                        tuple(sorted(cost_reads - {"stime"})))
+        self._layouts.put(key, found)
+        return found
+
+    def _group_values(self, layout: _Layout, group: _Group, state: State, env: Mapping[str, object],
+                      priors_key: tuple) -> np.ndarray:
+        """A group's tables in this state, checked and normalised, evaluated again only when what they read
+        has changed."""
+        key = (group.key, layout.labels, tuple(env.get(n) for n in group.reads),
+               priors_key if group.uses_prob else None)
+        found = self._tables.get(key)
+        if found is not None:
+            return found
+        flat = np.array(group.evaluate(env), dtype=float)
+        totals = np.bincount(group.columns, weights=flat, minlength=group.n_columns)
+        if (flat.size and (flat.min() < -SUM_TOLERANCE or flat.max() > 1.0 + SUM_TOLERANCE)) \
+                or np.any(np.abs(totals - 1.0) > SUM_TOLERANCE):
+            for i in group.models:  # the model at fault reports at its own place
+                plan = layout.plans[i]
+                _likelihood_flat(plan.model, plan.columns, state, env)
+        flat = np.clip(flat, 0.0, 1.0)
+        flat = flat / np.bincount(group.columns, weights=flat, minlength=group.n_columns)[group.columns]
+        flat.flags.writeable = False
+        self._tables.put(key, flat)
+        return flat
+
+    def _costs(self, layout: _Layout, state: State) -> list[tuple[float, ...]]:
+        """C_h(t_h) of every request of the layout, evaluated again only when a variable a cost reads changed."""
+        key = (layout.labels, tuple(state.variables.get(n) for n in layout.cost_reads))
+        found = self._costs_cache.get(key)
+        if found is None:
+            found = [request_cost(self.d, r, state) for r in layout.requests]
+            for r, costs in zip(layout.requests, found):
+                if not sum(costs) > 0:
+                    raise DescriptionError.at(Given.REQUEST, f"{r.label()}: costs nothing; the ratio of eq. 4.4 "
+                                                           "needs a positive cost")
+            self._costs_cache.put(key, found)
+        return found
+
+    def _sensing(self, layout: _Layout, state: State, env: Mapping[str, object],
+                 priors_key: tuple) -> tuple[list[SensoryAction], dict | None]:
+        """The layout's sensory actions in this state, and their tables stacked per variable when they stack."""
+        flat = np.empty(layout.size)
+        for group in layout.groups:
+            flat[group.start:group.stop] = self._group_values(layout, group, state, env, priors_key)
+        flat.flags.writeable = False
+        costs = self._costs(layout, state)
+        batches = None
+        tables: list[np.ndarray] = []
+        if layout.stacks is not None:
+            batches = {}
+            views: dict[int, np.ndarray] = {}
+            for name, index, where, shape in layout.stacks:
+                stacked = flat[where].reshape(shape)
+                stacked.flags.writeable = False
+                batches[name] = (index, stacked)
+                for k, i in enumerate(index.tolist()):
+                    views[i] = stacked[k]
+            tables = [views[i] for i in range(len(layout.plans))]
+        else:
+            for plan, at in zip(layout.plans, layout.offsets):
+                n = len(plan.reports) * len(plan.columns)
+                tables.append(flat[at:at + n].reshape(len(plan.reports), *(len(v.states) for v in plan.variables)))
+        trusted = SensoryAction.trusted
+        sensing = [trusted(label, plan.names, plan.reports, table, c)
+                   for label, plan, table, c in zip(layout.labels, layout.plans, tables, costs)]
+        return sensing, batches
 
     def world(self, state: State) -> tuple[ChanceVariable, ...]:
-        """The task's variables in ``state``: roots with their priors, the rest with their conditional priors."""
+        """The task's variables in ``state``: roots with their priors, the rest with their conditional priors.
+
+        Evaluated again only when a state variable the priors read, or a belief given, has changed.
+        """
+        key = (tuple(state.variables.get(n) for n in self._prior_reads), tuple(state.beliefs.items()))
+        found = self._worlds.get(key)
+        if found is None:
+            found = self._world(state)
+            self._worlds.put(key, found)
+        return found
+
+    def _world(self, state: State) -> tuple[ChanceVariable, ...]:
         task, grouping = self.task, self.grouping
         for z in state.beliefs:
             var = grouping.variable_of(z)
@@ -516,14 +627,14 @@ class TaskCompiler:
 
     def compile(self, state: State, requests: Sequence[Request]) -> Compiled:
         task = self.task
+        layout = self.layout(requests)
         world = self.world(state)
         priors = self._beliefs(world, state)
         env = _environment(task, state, priors)
-        rows = self._rows(state, requests, env, tuple(priors.values()))
-        sensing, batches = _sensory_actions(rows)
+        sensing, batches = self._sensing(layout, state, env, tuple(priors.values()))
         problem = SensingProblem.trusted(world, self.actions, self._utilities(env), sensing, self._delta(env),
                                          task.cost_rule, state.findings, self.semantics)
-        return Compiled(problem, MappingProxyType({r.label: r.request for r in rows}), self.grouping,
+        return Compiled(problem, MappingProxyType(dict(zip(layout.labels, layout.requests))), self.grouping,
                         MappingProxyType(priors), MappingProxyType(batches) if batches is not None else None)
 
 
@@ -535,42 +646,6 @@ def _environment(task: Task, state: State, priors: Mapping[str, float]) -> dict[
         return priors[z]
 
     return {**state.variables, "prob": prob}
-
-
-def _sensory_actions(rows: list[_Row]) -> tuple[list[SensoryAction], dict | None]:
-    """The rows as sensory actions, and their tables stacked per variable when the problem allows it.
-
-    The tables of the models about one variable are built as one array, and each
-    action's table is a view of it; the stacks are returned (for
-    :attr:`Compiled.batches`) when every model speaks of one variable and every
-    variable's tables have one shape, else None.
-    """
-    if any(len(r.variables) != 1 for r in rows):
-        return [SensoryAction.trusted(r.label, tuple(v.name for v in r.variables), r.reports,
-                                      np.array(r.flat).reshape(len(r.reports), *(len(v.states) for v in r.variables)),
-                                      r.costs) for r in rows], None
-    by_variable: dict[str, list[int]] = {}
-    for i, row in enumerate(rows):
-        by_variable.setdefault(row.variables[0].name, []).append(i)
-    tables: list[np.ndarray | None] = [None] * len(rows)
-    batches = {}
-    uniform = True
-    for name, index in by_variable.items():
-        n = len(rows[index[0]].reports)
-        q = len(rows[index[0]].variables[0].states)
-        if all(len(rows[i].reports) == n for i in index):
-            stacked = np.array([v for i in index for v in rows[i].flat]).reshape(len(index), n, q)
-            stacked.flags.writeable = False
-            for k, i in enumerate(index):
-                tables[i] = stacked[k]
-            batches[name] = (np.array(index), stacked)
-        else:
-            uniform = False
-            for i in index:
-                tables[i] = np.array(rows[i].flat).reshape(len(rows[i].reports), q)
-    sensing = [SensoryAction.trusted(r.label, (r.variables[0].name,), r.reports, table, r.costs)
-               for r, table in zip(rows, tables) if table is not None]
-    return sensing, (batches if uniform else None)
 
 
 def compile_task(

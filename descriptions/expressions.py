@@ -367,8 +367,10 @@ def evaluate_group(exprs: Sequence[Expression]) -> Callable[[Mapping[str, object
             values = eval(code, namespace, env)  # noqa: S307 - checked ASTs, no builtins
         except Exception:  # noqa: BLE001 - let each expression report its own place
             return [e.evaluate_in(env) for e in exprs]
-        if all(type(v) is float and v - v == 0.0 for v in values):
-            return list(values)
+        if set(map(type, values)) <= {float}:
+            total = sum(values)
+            if total - total == 0.0:  # every value finite (an overflowing sum takes the slow path, which allows it)
+                return list(values)
         return [e.evaluate_in(env) for e in exprs]
 
     return evaluate

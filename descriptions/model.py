@@ -186,10 +186,13 @@ class Request:
     times: Mapping[str, float]
     #: The command-line spelling, made at construction (see :meth:`label`).
     text: str = field(init=False, repr=False, compare=False)
+    #: The request's hash, of its model and times, made at construction.
+    identity: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "times", MappingProxyType(dict(self.times)))
         object.__setattr__(self, "text", f"{self.model}:" + "+".join(f"{s}={_seconds(t)}" for s, t in self.times.items()))
+        object.__setattr__(self, "identity", hash((self.model, frozenset(self.times.items()))))
 
     @property
     def sensors(self) -> tuple[str, ...]:
@@ -200,7 +203,7 @@ class Request:
         return self.text
 
     def __hash__(self) -> int:
-        return hash((self.model, frozenset(self.times.items())))
+        return self.identity
 
 
 @dataclass(frozen=True)

@@ -49,9 +49,9 @@ from .sensing import Assessment, Semantics, SensingProblem, SensoryAction, Valua
 Batches = Mapping[str, tuple[np.ndarray, np.ndarray]]
 
 #: ``auto`` picks ``fast`` for a network while its dense joint belief has at most
-#: this many entries, and ``pgmpy`` beyond (measured by ``benchmarks/run.py
-#: --section engines``: at 2**16 entries the dense posterior still answers a
-#: cycle of 10 requests faster than one variable elimination per request).
+#: this many entries, and ``pgmpy`` beyond.  Measured by ``benchmarks/run.py
+#: --section engines`` on chains of binary variables with 10 requests: the dense
+#: belief is 3.8x faster at 2**16 entries, even at 2**18, and 3x slower at 2**20.
 AUTO_DENSE_LIMIT = 2**16
 
 AUTO = "auto"
@@ -310,7 +310,7 @@ def valuation_by_scores(problem: SensingProblem, semantics: str, marginals: Mapp
     """
     m = len(problem.sensing)
     evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
-    cost = np.array([problem.action_cost(s) for s in problem.sensing])
+    cost = problem.action_costs()
     for i, s in enumerate(problem.sensing):
         aim = problem.aim(s, semantics)
         base = float(np.max(sum((problem.utilities[v] @ marginals[v] for v in aim),

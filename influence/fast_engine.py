@@ -26,6 +26,9 @@ from .engines import Batches
 from .limits import check_size
 from .sensing import SensingProblem, Valuation
 
+#: Entries of the stacked weighted beliefs valued at once: requests beyond it go in further chunks.
+CHUNK_ENTRIES = 2**20
+
 
 def _marginals(problem: SensingProblem) -> dict[str, np.ndarray]:
     """P(z_v | e) of the paper's structure: each prior times the findings about its variable."""
@@ -119,41 +122,69 @@ class FastEngine:
     def valuation(self, problem: SensingProblem, semantics: str, batches: Batches | None = None) -> Valuation:
         if problem.independent:
             return self._independent_valuation(problem, semantics, batches)
+        return self._dense_valuation(problem, semantics)
+
+    def _dense_valuation(self, problem: SensingProblem, semantics: str) -> Valuation:
+        """Every request's EVSI on the dense joint belief, the requests about the same variables (with as
+        many reports) stacked and valued in one product, in chunks of at most :data:`CHUNK_ENTRIES`."""
         joint = dense.posterior(problem)
         m = len(problem.sensing)
         evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
-        cost = np.array([problem.action_cost(s) for s in problem.sensing])
-        tables: dict[tuple[str, ...], tuple[np.ndarray, float]] = {}
+        by_kind: dict[tuple[tuple[str, ...], int], list[int]] = {}
         for i, s in enumerate(problem.sensing):
-            aim = problem.aim(s, semantics)
+            by_kind.setdefault((s.variables, len(s.reports)), []).append(i)
+        tables: dict[tuple[str, ...], tuple[np.ndarray, float, float]] = {}
+        for (variables, n), index in by_kind.items():
+            aim = problem.aim(problem.sensing[index[0]], semantics)
             if aim not in tables:
                 u = dense.utility_table(problem, aim).reshape(len(problem.actions), -1)
-                tables[aim] = (u, float(np.max(u @ joint.reshape(-1))))
-            u, base = tables[aim]
-            with_report = (dense.spread(problem, s.likelihood, s.variables) * joint).reshape(len(s.reports), -1)
-            gain = float((with_report @ u.T).max(axis=1).sum()) - base
-            evsi[i] = 0.0 if values.is_round_off(gain, problem.utility_scale(aim)) else gain
-            baseline[i] = base
-            informed[i] = base + evsi[i]
-        return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost, semantics)
+                tables[aim] = (u, float(np.max(u @ joint.reshape(-1))), problem.utility_scale(aim))
+            u, base, scale = tables[aim]
+            step = max(1, CHUNK_ENTRIES // (n * joint.size))
+            for start in range(0, len(index), step):
+                part = index[start:start + step]
+                stacked = np.stack([problem.sensing[i].likelihood for i in part])
+                weighted = (dense.spread(problem, stacked, variables) * joint).reshape(len(part), n, -1)
+                gains = (weighted @ u.T).max(axis=2).sum(axis=1) - base
+                gains = np.where(values.is_round_off(gains, scale), 0.0, gains)
+                evsi[part] = gains
+                baseline[part] = base
+                informed[part] = base + gains
+        return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, problem.action_costs(),
+                         semantics)
 
     def _independent_valuation(self, problem: SensingProblem, semantics: str,
                                batches: Batches | None) -> Valuation:
         marginals = _marginals(problem)
         m = len(problem.sensing)
+        cost = problem.action_costs()
+        stacks = stack_batches(problem) if batches is None else batches
+        names = tuple(s.name for s in problem.sensing)
+        if len(stacks) == 1:  # every request about one variable, in order: nothing to scatter
+            ((name, (_, stacked)),) = stacks.items()
+            gains, best = self._batch(problem, marginals, name, stacked, semantics)
+            baseline = np.full(m, best)
+            return Valuation(names, gains, baseline + gains, baseline, cost, semantics)
         evsi, informed, baseline = np.zeros(m), np.zeros(m), np.zeros(m)
-        cost = np.fromiter((values.combined_cost(s.costs, problem.cost_rule) for s in problem.sensing), float, m)
-        for name, (index, stacked) in (stack_batches(problem) if batches is None else batches).items():
-            prior = marginals[name]
-            utility = problem.utilities[name]
-            other = _other(problem, marginals, (name,)) if semantics == "joint" else None
-            gains = values.evsi_batch(prior, stacked, utility, other)
-            base = utility @ prior
-            best = float(np.max(base if other is None else base + other))
+        for name, (index, stacked) in stacks.items():
+            gains, best = self._batch(problem, marginals, name, stacked, semantics)
             evsi[index] = gains
             baseline[index] = best
             informed[index] = best + gains
-        return Valuation(tuple(s.name for s in problem.sensing), evsi, informed, baseline, cost, semantics)
+        return Valuation(names, evsi, informed, baseline, cost, semantics)
+
+    @staticmethod
+    def _batch(problem: SensingProblem, marginals: dict[str, np.ndarray], name: str, stacked: np.ndarray,
+               semantics: str) -> tuple[np.ndarray, float]:
+        """The EVSIs of the stacked tables about variable ``name`` (eq. 4.2), and the baseline EU(A_0)."""
+        prior = marginals[name]
+        utility = problem.utilities[name]
+        other = _other(problem, marginals, (name,)) if semantics == "joint" else None
+        if other is not None and not other.any():
+            other = None  # the other variables earn nothing whatever the action: the paper's formula
+        base = utility @ prior
+        return values.evsi_batch(prior, stacked, utility, other), float(np.max(base if other is None else
+                                                                               base + other))
 
     def together_evsi(self, problem: SensingProblem, actions: Sequence[str]) -> float:
         named = [problem.sensory_action(a) for a in actions]

@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from operator import attrgetter
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -64,6 +65,9 @@ ACTUATOR = "actuator_action"
 
 __all__ = ["ACTUATOR", "DEFAULT_SEMANTICS", "SEMANTICS", "Assessment", "ChanceVariable", "Finding", "Semantics",
            "SensingProblem", "SensoryAction", "Valuation", "check_semantics", "to_influence_diagram"]
+
+
+_COSTS = attrgetter("costs")
 
 
 def _unchecked(cls, **fields):
@@ -167,10 +171,15 @@ class SensingProblem:
     cost_rule: CostRule = CostRule.SUM
     findings: tuple[Finding, ...] = ()
     semantics: str = DEFAULT_SEMANTICS
+    #: The paper's structure: no variable has parents, and every model and report speaks of one
+    #: variable, so that the belief is a product of one marginal per variable, which an engine may
+    #: exploit.  Derived from the fields at construction.
+    independent: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("variables", "actions", "sensing", "findings"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
+        object.__setattr__(self, "independent", _independent(self.variables, self.sensing, self.findings))
         names = [v.name for v in self.variables]
         if not names or len(set(names)) != len(names):
             raise ValueError("variable names must be unique and there must be at least one")
@@ -219,19 +228,10 @@ class SensingProblem:
     def trusted(cls, variables, actions, utilities, sensing, delta, cost_rule: CostRule = CostRule.SUM,
                 findings=(), semantics: str = DEFAULT_SEMANTICS) -> "SensingProblem":
         """Build without checking, for a caller that has validated every field (the compiler)."""
-        return _unchecked(cls, variables=tuple(variables), actions=tuple(actions), utilities=dict(utilities),
-                          sensing=tuple(sensing), delta=float(delta), cost_rule=cost_rule,
-                          findings=tuple(findings), semantics=semantics)
-
-    @property
-    def independent(self) -> bool:
-        """The paper's structure: no variable has parents, and every model and report speaks of one variable.
-
-        The belief is then a product of one marginal per variable, which an
-        engine may exploit.
-        """
-        return (all(not v.parents for v in self.variables) and all(len(s.variables) == 1 for s in self.sensing)
-                and all(len(f.variables) == 1 for f in self.findings))
+        variables, sensing, findings = tuple(variables), tuple(sensing), tuple(findings)
+        return _unchecked(cls, variables=variables, actions=tuple(actions), utilities=dict(utilities),
+                          sensing=sensing, delta=float(delta), cost_rule=cost_rule, findings=findings,
+                          semantics=semantics, independent=_independent(variables, sensing, findings))
 
     @property
     def joint_entries(self) -> int:
@@ -242,6 +242,11 @@ class SensingProblem:
         """C(A_i) of a sensory action: its sensors' costs combined by :attr:`cost_rule`."""
         s = action if isinstance(action, SensoryAction) else self.sensory_action(action)
         return values.combined_cost(s.costs, self.cost_rule)
+
+    def action_costs(self) -> np.ndarray:
+        """C(A_i) of every sensory action, in order."""
+        combine = sum if self.cost_rule is CostRule.SUM else max
+        return np.fromiter(map(combine, map(_COSTS, self.sensing)), float, len(self.sensing))
 
     def variable(self, name: str) -> ChanceVariable:
         for v in self.variables:
@@ -265,7 +270,9 @@ class SensingProblem:
         Not checked again: each must be a :meth:`SensoryAction.finding` of this
         problem's variables (a finding built elsewhere goes through the constructor).
         """
-        return _unchecked(type(self), **{**self.__dict__, "findings": (*self.findings, *findings)})
+        after = (*self.findings, *findings)
+        return _unchecked(type(self), **{**self.__dict__, "findings": after,
+                                         "independent": _independent(self.variables, self.sensing, after)})
 
     def utility_scale(self, variables: Sequence[str] | None = None) -> float:
         """The utilities' magnitude over ``variables`` (default all), for the round-off test."""
@@ -275,6 +282,13 @@ class SensingProblem:
     def aim(self, action: SensoryAction, semantics: str) -> tuple[str, ...]:
         """The variables whose utilities a report's branch sums: all (joint) or its own (paper)."""
         return tuple(v.name for v in self.variables) if semantics == "joint" else action.variables
+
+
+def _independent(variables: Sequence[ChanceVariable], sensing: Sequence[SensoryAction],
+                 findings: Sequence[Finding]) -> bool:
+    """Whether the variables are roots and every sensory action and finding speaks of one of them."""
+    return (all(not v.parents for v in variables) and all(len(s.variables) == 1 for s in sensing)
+            and all(len(f.variables) == 1 for f in findings))
 
 
 def topological_order(variables: Sequence[ChanceVariable]) -> list[ChanceVariable] | None:

@@ -143,8 +143,12 @@ def dask_client(workers: int | None, scheduler: str | None):
 
 
 def run_pending(pending: Sequence[EpisodeSpec], world: str, files: Files, store: ResultStore, client,
-                progress: Progress | None = None, on_rows: Callable[[list[dict]], None] | None = None) -> int:
+                progress: Progress | None = None, on_rows: Callable[[list[dict]], None] | None = None,
+                engine: str = "auto") -> int:
     """Run ``pending`` on ``client``'s cluster, writing rows to ``store`` as they come; returns how many ran.
+
+    ``engine`` is the engine the workers' planners value with (a built-in one: a
+    worker process knows the engines its package registers).
 
     On KeyboardInterrupt (Ctrl-C, or SIGTERM) the finished rows are written, the
     rest cancelled, and the interrupt raised again.
@@ -166,7 +170,7 @@ def run_pending(pending: Sequence[EpisodeSpec], world: str, files: Files, store:
         buffer.clear()
         last = time.monotonic()
 
-    futures = client.map(run_batch, tasks, world=world, files=files, pure=False)
+    futures = client.map(run_batch, tasks, world=world, files=files, engine=engine, pure=False)
     taken: set[str] = set()
     with _terminate_as_interrupt():
         try:

@@ -68,11 +68,11 @@ def _descriptions(files: Files) -> Descriptions:
     return load(files.paths, trust=files.trust)
 
 
-def run_episode(spec: EpisodeSpec, world: str, descriptions: Descriptions) -> dict:
+def run_episode(spec: EpisodeSpec, world: str, descriptions: Descriptions, engine: str = "auto") -> dict:
     """The row of one episode (see :data:`COLUMNS`), its settings' values under their names."""
     started = time.perf_counter()
     episode = asyncio.run(door_episode(spec.beta, spec.uncertainty, world, spec.seed, descriptions=descriptions,
-                                       config=PlannerConfig(settings=spec.settings), shared=True))
+                                       config=PlannerConfig(settings=spec.settings, engine=engine), shared=True))
     result = episode.result
     row = {
         "beta": spec.beta, "uncertainty": spec.uncertainty, "seed": spec.seed,
@@ -85,7 +85,7 @@ def run_episode(spec: EpisodeSpec, world: str, descriptions: Descriptions) -> di
     return row
 
 
-def run_batch(specs: Sequence[EpisodeSpec], world: str, files: Files) -> list[dict]:
-    """Every episode of ``specs``, in order: the task a worker is given."""
+def run_batch(specs: Sequence[EpisodeSpec], world: str, files: Files, engine: str = "auto") -> list[dict]:
+    """Every episode of ``specs``, in order, valued by ``engine``: the task a worker is given."""
     descriptions = _descriptions(files)
-    return [run_episode(spec, world, descriptions) for spec in specs]
+    return [run_episode(spec, world, descriptions, engine) for spec in specs]

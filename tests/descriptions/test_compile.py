@@ -167,7 +167,10 @@ def test_tables_are_reevaluated_only_when_a_variable_they_read_changes(door):
     assert np.array_equal(a.sensing[1].likelihood, b.sensing[1].likelihood)
     assert not np.array_equal(a.sensing[1].likelihood, c.sensing[1].likelihood)
     assert not a.sensing[1].likelihood.flags.writeable
-    assert sum(1 for key in compiler._tables.keys() if key[0] == "pinger_sonars") == 1  # evaluated once
+    groups = {i: g.key for g in compiler.layout(DOOR_REQUESTS).groups for i in g.models}
+    evaluated = [key[0] for key in compiler._tables.keys()]
+    assert evaluated.count(groups[2]) == 1  # the pinger's table: evaluated once
+    assert evaluated.count(groups[1]) == 2  # the beta estimator's: once per uncertainty
 
 
 def test_stacked_tables_value_as_the_unstacked_problem_does(door):
