@@ -128,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
 LEGEND = """\
 legend: cost is C(A_i), the seconds asked for through each sensor's cost function (eq. 4.4); EVSI is
 the request's value in the semantics asked for (eq. 4.2); ratio = EVSI / cost, and > or <= compares it
-with Delta = EU(A_0) (eq. 4.3). A request is granted when its ratio beats Delta and its sensors have free
+with Delta, the minimum rate of return that acting now is scored at in the ratio criterion (eq. 4.3), not
+the expected utility of acting now. A request is granted when its ratio beats Delta and its sensors have free
 tokens, best ratio first; "running" marks a granted request re-valued at its remaining time (sec. 5.4).
 """

@@ -127,8 +127,9 @@ def run(args: argparse.Namespace) -> int:
                       "the joint EVSI\nthey add to those granted, per cost, while it beats Delta (sec. 4.4.1)\n")
         combined = "summed (eq. 4.4)" if report.cost_rule == "sum" else "the dearest one's (sec. 4.4.5)"
         out.write(f"cost: C(A_i), the costs of the sensors asked for, {combined}; ratio = EVSI / cost; a request is "
-                  "granted\nwhen its ratio beats Delta = EU(A_0) (eq. 4.3) and its sensors have free tokens, best "
-                  "ratio first\n")
+                  "granted\nwhen its ratio beats Delta, the minimum rate of return acting now is scored at in the "
+                  "ratio criterion\n(eq. 4.3; not the expected utility of acting now above), and its sensors have "
+                  "free tokens, best ratio first\n")
     else:
         out.write("no requests: give --request MODEL:SENSOR=SECONDS to cost and rank them\n")
     return 0

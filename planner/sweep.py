@@ -110,7 +110,7 @@ def plot(points: Sequence[SweepPoint], var: str, task: str, path: str, units: Ma
     xs = [p.value for p in points]
     for m in modules:
         ax.plot(xs, [p.ratios.get(m, np.nan) for p in points], label=m, linewidth=1.8)
-    ax.plot(xs, [p.delta for p in points], "k--", linewidth=1.0, label="Delta = EU(A0)")
+    ax.plot(xs, [p.delta for p in points], "k--", linewidth=1.0, label="Delta, the rate acting now is scored at (eq. 4.3)")
     unit = (units or {}).get(var, "")
     ax.set_xlabel(f"{var}{f' [{unit}]' if unit else ''}")
     ax.set_ylabel("EU(A_i) = EVSI / cost (eq. 4.4)")

@@ -24,10 +24,9 @@ from sensorplan.descriptions.model import Request
 
 from .door import TABLE_72
 from .facts import BETA_EST, FINDER, PINGER, TASK, ModuleFacts, door_closed
-from .modules import finder, pinger
-from .modules.purposive import read_beta
+from .asking import AskingModule
+from .modules.purposive import SimBetaEstimator, SimFinder, SimPinger
 from .robot import Robot
-from .sensors import LineStriper, SonarRing
 from .world import HEADING_SIGMA, UNCERTAINTY_SIGMAS, World
 
 
@@ -76,10 +75,28 @@ def shipped_table(spec: Spec) -> dict[tuple[str, int], float]:
     return table
 
 
+#: A position is correct (``pos_cor``) when the belief is within this many metres of the truth: B.5's
+#: "under 10 cm" after a fix.
+POSITION_CORRECT = 0.10
+
+
+def _granted_work(module: AskingModule, world: World) -> str | None:
+    """What the module reports when granted in ``world``, by its own code (None: it asks for no sensors there).
+
+    The changes it reports are applied as the planner applies them, so that a
+    position fix takes effect with its report.
+    """
+    if not module.wants_sensors():
+        return None
+    report, changes = module.work()
+    world.apply(changes)
+    return report
+
+
 def _run_pinger(rng, uncertainty, seed, beta=None):
     beta = float(rng.uniform(0, 90)) if beta is None else beta
     with World.at_door(beta, uncertainty, seed) as w:
-        report = pinger.ping(Robot(w), SonarRing())
+        report = _granted_work(SimPinger(Robot(w)), w)
     if report is None:
         return None  # the pinger does not ask for the sonars where it cannot see
     return report, ("door_closed" if door_closed(beta) else "door_open")
@@ -88,19 +105,15 @@ def _run_pinger(rng, uncertainty, seed, beta=None):
 def _run_beta(rng, uncertainty, seed, beta=None):
     beta = float(rng.uniform(0, 90)) if beta is None else beta
     with World.at_door(beta, uncertainty, seed) as w:
-        reading = read_beta(Robot(w), LineStriper())
-    report = "shut" if reading is None or door_closed(reading) else "up"
+        report = _granted_work(SimBetaEstimator(Robot(w)), w)
     return report, ("door_closed" if door_closed(beta) else "door_open")
 
 
 def _run_finder(rng, uncertainty, seed, beta=None):
     with World.at_door(float(rng.uniform(0, 90)) if beta is None else beta, uncertainty, seed) as w:
-        robot = Robot(w)
-        report, shift = finder.find_door(robot)
-        if shift is not None:
-            finder.fix_position(robot, shift)
+        report = _granted_work(SimFinder(Robot(w)), w)
         error = float(np.linalg.norm(w.pose[:2] - w.belief.mean[:2]))
-    return report, ("pos_cor" if error < 0.10 else "pos_wrong")
+    return report, ("pos_cor" if error < POSITION_CORRECT else "pos_wrong")
 
 
 SPECS = {

@@ -29,6 +29,18 @@ from .facts import DOOR_WIDTH
 
 #: The uncertainty the planner sees is this many standard deviations of the pose belief.
 UNCERTAINTY_SIGMAS = 2.0
+
+
+def reported_uncertainty(sigma: float) -> float:
+    """An uncertainty as the state variables give it: ``UNCERTAINTY_SIGMAS`` standard deviations ``sigma``.
+
+    The one convention of the sim: the world's ``uncertainty`` and every module's reported change
+    use it (C.5: the uncertainty bounds the error).
+
+    >>> reported_uncertainty(0.04)
+    0.08
+    """
+    return UNCERTAINTY_SIGMAS * sigma
 #: Where the robot arrives at the door, facing it (the pinger's place, D.2), and the
 #: heading uncertainty it arrives with (one standard deviation).
 ARRIVAL = (0.0, -0.7, math.pi / 2)
@@ -287,8 +299,8 @@ class World:
         ``UNCERTAINTY_SIGMAS`` standard deviations of the belief (the position's
         along its worst axis).
         """
-        return {"uncertainty": UNCERTAINTY_SIGMAS * self.belief.uncertainty,
-                "heading_uncertainty": math.degrees(UNCERTAINTY_SIGMAS * self.belief.heading_uncertainty)}
+        return {"uncertainty": reported_uncertainty(self.belief.uncertainty),
+                "heading_uncertainty": math.degrees(reported_uncertainty(self.belief.heading_uncertainty))}
 
     def apply(self, changes) -> None:
         """A report's changes arrive: a pending position fix takes effect with its report."""

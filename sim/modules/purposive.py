@@ -17,7 +17,7 @@ from ..asking import AskingModule
 from ..facts import BETA_EST, FINDER, PINGER, door_closed
 from ..robot import Robot
 from ..sensors import LineStriper, SonarRing
-from ..world import SetPoint
+from ..world import SetPoint, reported_uncertainty
 from . import beta_estimator, finder, pinger
 
 #: The beta estimator's set-point (fig. C.3), relative to the doorway's centre, and the
@@ -47,7 +47,7 @@ class SimFinder(AskingModule):
             mean[:2] += shift
             cov = np.diag([finder.FIXED_SIGMA ** 2, finder.FIXED_SIGMA ** 2, self.robot.belief.cov[2, 2]])
             self.robot.fix_with_report(mean, cov)
-            return report, {"uncertainty": finder.FIXED_SIGMA}
+            return report, {"uncertainty": reported_uncertainty(finder.FIXED_SIGMA)}
         return report, {}
 
 

@@ -232,7 +232,7 @@ def test_a_module_that_never_answers_loses_its_grant_at_the_deadline(description
     config = PlannerConfig(time_limit=math.inf, deadline_factor=3.0, deadline_slack=1.0)
     result, control, log, _ = run(descriptions, [silent], config)
     (error,) = log.of("protocol_error")
-    assert error["fault"] == "no_report" and error["t"] == pytest.approx(error["t"])
+    assert error["fault"] == "no_report" and error["module"] == "bad"
     grant = log.of("grant")[0]
     assert error["t"] == pytest.approx(grant["t"] + 3.0 * 2.0 + 1.0)
     ended_normally(result, log)

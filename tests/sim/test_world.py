@@ -68,3 +68,22 @@ def test_the_world_reports_its_heading_uncertainty_in_degrees_as_two_standard_de
         assert state["uncertainty"] == pytest.approx(0.18)
         w.turn_to(0.0)                       # turning grows the heading's uncertainty
         assert w.variables()["heading_uncertainty"] > state["heading_uncertainty"]
+
+
+@pytest.mark.slow
+def test_every_uncertainty_in_the_sim_is_two_standard_deviations_the_finders_reported_change_too():
+    import asyncio
+
+    from sensorplan.planner.log import EventLog
+    from sensorplan.sim.door import door_episode
+    from sensorplan.sim.world import reported_uncertainty
+
+    log = EventLog()
+    episode = asyncio.run(door_episode(90.0, 0.40, "sim", 11, log))
+    fixes = [r for r in log.of("report") if r["module"] == "finder" and "uncertainty" in r["changes"]]
+    assert fixes, "the finder fixed no position on this seed"
+    after = [e for e in log.of("evaluation") if e["t"] >= fixes[0]["t"]]
+    # What the finder says the uncertainty is now is what the world then gives the planner.
+    assert fixes[0]["changes"]["uncertainty"] == pytest.approx(after[0]["state"]["uncertainty"], abs=1e-9)
+    assert fixes[0]["changes"]["uncertainty"] == pytest.approx(reported_uncertainty(0.04))
+    assert episode.result.actuator_action == "go"
