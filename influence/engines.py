@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -88,8 +88,9 @@ class Engine(Protocol):
     def together_evsi(self, problem: SensingProblem, actions: Sequence[str]) -> float:
         """The EVSI of ``actions`` observed together, in ``joint`` semantics (sec. 4.4.1)."""
 
-    def evpi(self, problem: SensingProblem, variables: Sequence[str], semantics: str) -> float:
-        """The value of knowing ``variables`` before acting, in ``semantics``."""
+    def evpi(self, problem: SensingProblem, variables: Sequence[str]) -> float:
+        """The value of knowing ``variables`` before acting, every utility summed (the ``paper`` semantics'
+        EVPI is this one of a problem with fewer utilities: :func:`evpi`)."""
 
 
 @dataclass(frozen=True)
@@ -281,10 +282,12 @@ def evpi(problem: SensingProblem, variables: Sequence[str] | None = None, semant
          engine: "str | Engine" = AUTO) -> float:
     """The expected value of perfect information on ``variables`` (default: all), given the findings.
 
-    ``joint``: the value of knowing them all before acting, every utility summed,
-    the bound that the joint EVSI of any report about them stays under.
-    ``paper``: the sum over them of each one's value in its own sub-problem (its own
-    utilities, its marginal belief), the bound of the ``paper`` EVSI.
+    ``joint``: the value of knowing them before acting, every utility summed: the
+    bound that the joint EVSI of any report about them stays under.
+    ``paper``: the value of knowing them in the sub-problem of their own utilities
+    (the others count for nothing), the bound that the ``paper`` EVSI of a report
+    about them stays under.  With no ``variables``, ``paper`` gives the sum of each
+    variable's own value: the bound of every report about one variable.
 
     Examples
     --------
@@ -297,7 +300,17 @@ def evpi(problem: SensingProblem, variables: Sequence[str] | None = None, semant
     names = [v.name for v in problem.variables] if variables is None else list(variables)
     for n in names:
         problem.variable(n)
-    return choose(engine, problem).engine.evpi(problem, names, _semantics(problem, semantics))
+    chosen = choose(engine, problem).engine
+    if _semantics(problem, semantics) == "joint":
+        return chosen.evpi(problem, names)
+    if variables is None:
+        return float(sum(chosen.evpi(_own(problem, [n]), [n]) for n in names))
+    return chosen.evpi(_own(problem, names), names)
+
+
+def _own(problem: SensingProblem, names: Sequence[str]) -> SensingProblem:
+    """``problem`` with the utilities of ``names`` only: the sub-problem of the ``paper`` semantics (fig. 4.4)."""
+    return replace(problem, utilities={v: (u if v in names else np.zeros_like(u)) for v, u in problem.utilities.items()})
 
 
 def valuation_by_scores(problem: SensingProblem, semantics: str, marginals: Mapping[str, np.ndarray],

@@ -230,10 +230,7 @@ class FastEngine:
         gain = float(scores.max(axis=1).sum()) - float(np.max(_other(problem, marginals, ())))
         return 0.0 if values.is_round_off(gain, problem.utility_scale()) else gain
 
-    def evpi(self, problem: SensingProblem, variables: Sequence[str], semantics: str) -> float:
-        if semantics == "paper":
-            marginals = self.beliefs(problem)
-            return float(sum(values.evpi(marginals[n], problem.utilities[n]) for n in variables))
+    def evpi(self, problem: SensingProblem, variables: Sequence[str]) -> float:
         if problem.independent:
             return self._independent_evpi(problem, list(variables))
         joint = dense.posterior(problem)

@@ -193,12 +193,9 @@ class PgmpyEngine:
         gain = float(scores.max(axis=1).sum()) - net.baseline(everything, net.marginals())
         return 0.0 if values.is_round_off(gain, problem.utility_scale()) else gain
 
-    def evpi(self, problem: SensingProblem, variables: Sequence[str], semantics: str) -> float:
+    def evpi(self, problem: SensingProblem, variables: Sequence[str]) -> float:
         net = self._net(problem)
         names = list(variables)
-        if semantics == "paper":
-            marginals = net.marginals()
-            return float(sum(values.evpi(marginals[n], problem.utilities[n]) for n in names))
         everything = [v.name for v in problem.variables]
         shape = [len(problem.variable(n).states) for n in names]
         scores = np.zeros((int(np.prod(shape)), len(problem.actions)))

@@ -147,6 +147,10 @@ def test_on_networked_tasks_information_is_worth_between_nothing_and_knowing_eve
     assert max(joint.evsi) - 1e-9 <= together_value <= everything + 1e-9
     paper = valuation(problem, "paper", "fast")
     assert np.all(paper.evsi >= 0)
+    # Every report is worth at most knowing the variables it testifies about, in either semantics.
+    for semantics, valued in (("joint", joint), ("paper", paper)):
+        for s, value in zip(problem.sensing, valued.evsi):
+            assert value <= evpi(problem, s.variables, semantics, "fast") + 1e-9, (semantics, s.name)
 
 
 @pytest.mark.parametrize("semantics", ["paper", "joint"])

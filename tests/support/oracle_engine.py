@@ -102,22 +102,10 @@ class OracleEngine:
             informed += max(scores)
         return informed - float(np.max(self.action_values(problem)))
 
-    def evpi(self, problem: SensingProblem, variables: Sequence[str], semantics: str) -> float:
-        joint = _joint(problem)
-        if semantics == "paper":
-            total = 0.0
-            for v in variables:
-                informed: dict[int, list[float]] = {}
-                for state, p in joint:
-                    row = informed.setdefault(state[v], [0.0] * len(problem.actions))
-                    for k in range(len(problem.actions)):
-                        row[k] += p * float(problem.utilities[v][k, state[v]])
-                now = [sum(r[k] for r in informed.values()) for k in range(len(problem.actions))]
-                total += sum(max(r) for r in informed.values()) - max(now)
-            return total
+    def evpi(self, problem: SensingProblem, variables: Sequence[str]) -> float:
         everything = [v.name for v in problem.variables]
         groups: dict[tuple[int, ...], list[float]] = {}
-        for state, p in joint:
+        for state, p in _joint(problem):
             row = groups.setdefault(tuple(state[n] for n in variables), [0.0] * len(problem.actions))
             for k in range(len(problem.actions)):
                 row[k] += p * _utility(problem, k, state, everything)
