@@ -6,7 +6,6 @@ import argparse
 import sys
 
 from sensorplan.descriptions.errors import DescriptionError
-from sensorplan.descriptions.loader import load
 
 from .errors import FLAGS
 from .output import print_json
@@ -24,6 +23,8 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.descriptions.loader import load
+
     try:
         d = load(args.files, trust=args.trust)
     except DescriptionError as exc:

@@ -5,15 +5,18 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from sensorplan.descriptions.compile import Compiled, State, compile_task, split_state
-from sensorplan.descriptions.loader import Descriptions, load, load_library
 from sensorplan.descriptions.model import Request
-from sensorplan.planner.grants import GrantRule
-from sensorplan.influence import engines
-from sensorplan.influence.values import SEMANTICS
+from sensorplan.influence import registry as engines
+from sensorplan.influence.choices import SEMANTICS
+from sensorplan.planner.grant_rules import GrantRule
 
 from .errors import BadInput
+
+if TYPE_CHECKING:  # the maths is imported by the commands that run, not by the parser
+    from sensorplan.descriptions.compile import Compiled, State
+    from sensorplan.descriptions.loader import Descriptions
 
 
 MAX_SEED = 2**32 - 1
@@ -73,6 +76,8 @@ def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: 
 
 def load_files(args: argparse.Namespace) -> Descriptions:
     """The files given, or the shipped door library when none are."""
+    from sensorplan.descriptions.loader import load, load_library
+
     return load(args.files, trust=args.trust) if args.files else load_library("door")
 
 
@@ -136,6 +141,8 @@ def parse_request(text: str) -> Request:
 
 def compile_from_args(args: argparse.Namespace) -> tuple[Descriptions, Compiled, State, list[Request]]:
     """Load the files, read --state and --request, and compile ``args.task`` (with --engine and --semantics)."""
+    from sensorplan.descriptions.compile import compile_task
+
     descriptions = load_files(args)
     state, requests = task_inputs(args, descriptions)
     compiled = compile_task(descriptions, args.task, state, requests, getattr(args, "engine", engines.AUTO),
@@ -145,6 +152,8 @@ def compile_from_args(args: argparse.Namespace) -> tuple[Descriptions, Compiled,
 
 def task_inputs(args: argparse.Namespace, descriptions: Descriptions) -> tuple[State, list[Request]]:
     """The state and requests given on the command line for ``args.task``."""
+    from sensorplan.descriptions.compile import split_state
+
     task = descriptions.task(args.task)
     state = split_state(parse_state(args.state), descriptions, task)
     return state, [parse_request(r) for r in getattr(args, "request", [])]

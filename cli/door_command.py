@@ -8,10 +8,8 @@ import asyncio
 import sys
 from pathlib import Path
 
-from sensorplan.planner.control import PlannerConfig, TaskEnd
-from sensorplan.planner.grants import GrantRule
-from sensorplan.planner.log import EventLog
-from sensorplan.sim.door import UNCERTAINTY, door_episode, parse_uncertainty
+from sensorplan.planner.grant_rules import GrantRule
+from sensorplan.sim.facts import UNCERTAINTY
 from sensorplan.sim.worlds import WORLDS
 
 
@@ -46,6 +44,10 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.planner.control import PlannerConfig, TaskEnd
+    from sensorplan.planner.log import EventLog
+    from sensorplan.sim.door import door_episode, parse_uncertainty
+
     if not 0.0 <= args.beta <= 180.0:
         raise BadInput(f"--beta {args.beta:g}: a door angle is between 0 and 180 degrees")
     try:

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import difflib
 import sys
 
-from sensorplan.influence.examples import FIGURES, chapter2_results, figure_tree
-
+from .errors import BadInput
 from .output import format_table, print_json
 from .tree_output import TREE_FORMATS, write_tree
 
@@ -20,8 +20,8 @@ def register(commands: argparse._SubParsersAction) -> None:
         "value the paper prints; or, with --tree, show one figure's decision tree.",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
-    parser.add_argument("--tree", choices=FIGURES, metavar="FIG",
-                        help=f"show the folded-back decision tree of one figure ({', '.join(FIGURES)})")
+    parser.add_argument("--tree", metavar="FIG",
+                        help="show the folded-back decision tree of one figure of chapter 2 (2.2 to 2.7)")
     parser.add_argument("--format", choices=TREE_FORMATS, default="text",
                         help="tree output format (default: text outline)")
     parser.add_argument("-o", "--output", metavar="FILE", help="write the tree to FILE instead of stdout")
@@ -29,6 +29,12 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.influence.examples import FIGURES, chapter2_results, figure_tree
+
+    if args.tree is not None and args.tree not in FIGURES:
+        close = difflib.get_close_matches(args.tree, FIGURES, n=1, cutoff=0.5)
+        raise BadInput(f"--tree {args.tree[:40]!r}: no such figure" + (f"; did you mean {close[0]}?" if close else "")
+                       + f" (figures: {', '.join(FIGURES)})")
     if args.tree:
         write_tree(figure_tree(args.tree), args.format, args.output)
         return 0

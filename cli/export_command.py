@@ -5,9 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sensorplan.descriptions.compile import model_action
 from sensorplan.descriptions.errors import shown
-from sensorplan.influence.sensing import to_influence_diagram
 from sensorplan.influence.diagram_io import FORMATS, SUFFIXES, diagram_text  # pgmpy only when writing
 
 from .common import add_files, add_task, compile_from_args
@@ -30,6 +28,9 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.descriptions.compile import model_action
+    from sensorplan.influence.sensing import to_influence_diagram
+
     if args.output:
         check_output("-o", args.output)
         endings = SUFFIXES[args.format]

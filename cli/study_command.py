@@ -54,7 +54,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 def _numbers(text: str, flag: str, parse=float) -> list[float]:
     """``A,B,C`` or ``START:STOP:STEP``."""
-    from sensorplan.planner.sweep import frange
+    from sensorplan.planner.sweeps import frange
 
     if ":" in text:
         try:

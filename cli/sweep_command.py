@@ -7,12 +7,7 @@ import difflib
 import sys
 from pathlib import Path
 
-from sensorplan.descriptions.compile import State, check_state_value, compile_task, split_state
-from sensorplan.planner.sweep import frange, plot, sweep
 from sensorplan.sim.facts import TASK as DOOR_TASK
-from sensorplan.sim.door import model_world_state, module_requests
-
-from sensorplan.influence import engines
 
 from .common import add_engine, add_files, add_task, load_files, parse_request, parse_state
 from .errors import BadInput
@@ -37,6 +32,8 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def _range(text: str) -> list[float]:
+    from sensorplan.planner.sweeps import frange
+
     parts = text.split(":")
     try:
         start, stop, step = (float(p) for p in parts)
@@ -50,6 +47,8 @@ def _range(text: str) -> list[float]:
 
 def _check_var(var: str, points: list[float], variables: frozenset[str], states: tuple[str, ...]) -> None:
     """``--var`` must be a state variable the task reads, or one of its world states (a belief)."""
+    from sensorplan.descriptions.compile import check_state_value
+
     if var in variables:
         for value in (points[0], points[-1]):
             try:
@@ -68,6 +67,11 @@ def _check_var(var: str, points: list[float], variables: frozenset[str], states:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.descriptions.compile import State, compile_task, split_state
+    from sensorplan.influence import engines
+    from sensorplan.planner.sweeps import plot, sweep
+    from sensorplan.sim.door import model_world_state, module_requests
+
     points = _range(args.range)
     if args.plot and Path(args.plot).suffix.lower() != ".png":
         raise BadInput(f"--plot {args.plot}: the plot is a PNG; give a file name ending in .png")

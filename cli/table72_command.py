@@ -5,14 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sensorplan.planner.control import PlannerConfig
-from sensorplan.planner.grants import GrantRule
-from sensorplan.sim.door import table72
+from sensorplan.planner.grant_rules import GrantRule
 from sensorplan.sim.worlds import WORLDS
-
-from sensorplan.descriptions.loader import load_library
-from sensorplan.descriptions.compile import State, compile_task
-from sensorplan.influence import engines
 
 from .common import add_engine, add_grant_rule, runs, seed
 from .output import format_table, print_json
@@ -33,6 +27,12 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.descriptions.compile import State, compile_task
+    from sensorplan.descriptions.loader import load_library
+    from sensorplan.influence import engines
+    from sensorplan.planner.control import PlannerConfig
+    from sensorplan.sim.door import table72
+
     rows = table72(args.world, args.runs, args.seed,
                    config=PlannerConfig(grant_rule=GrantRule(args.grant_rule), engine=args.engine))
     used = engines.choose(args.engine, compile_task(load_library("door"), "door_traverser",

@@ -6,15 +6,18 @@ import argparse
 import difflib
 import sys
 
-from sensorplan.descriptions.compile import take_report
+from typing import TYPE_CHECKING
+
 from sensorplan.descriptions.errors import listing, shown
-from sensorplan.planner.grants import Evaluation, GrantRule
-from sensorplan.planner.voi import value_of_information
+from sensorplan.planner.grant_rules import GrantRule
 
 
 from .common import add_engine, add_files, add_grant_rule, add_task, load_files, task_inputs
 from .errors import BadInput
 from .output import format_table, print_json
+
+if TYPE_CHECKING:
+    from sensorplan.planner.grants import Evaluation
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -69,6 +72,9 @@ def _valued(e: Evaluation) -> tuple[float, float, float]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.descriptions.compile import take_report
+    from sensorplan.planner.voi import value_of_information
+
     descriptions = load_files(args)
     state, requests = task_inputs(args, descriptions)
     for text in args.report:

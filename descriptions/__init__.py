@@ -4,15 +4,40 @@ Parsing, validation with FILE:LINE:COL messages, and compilation of a task with 
 module models and the current state into :mod:`sensorplan.influence`.
 """
 
-from .compile import Compiled, State, TaskCompiler, compile_task, split_state, take_report
-from .errors import DescriptionError, Given, Problem
-from .loader import LIBRARY_SETS, Descriptions, library_files, load, load_library
-from .model import Expression, Location, ModuleModel, Request, Sensor, Task, VariableDeclaration
-from .parser import parse_text
+from __future__ import annotations
 
-__all__ = [
-    "Compiled", "DescriptionError", "Descriptions", "Expression", "Given", "LIBRARY_SETS", "Location",
-    "ModuleModel", "Problem", "Request", "Sensor", "State", "Task", "TaskCompiler", "VariableDeclaration",
-    "compile_task", "library_files", "load", "load_library", "parse_text", "split_state",
-    "take_report",
-]
+import importlib
+from typing import TYPE_CHECKING, Any
+
+#: Where each public name lives; submodules are imported on first use, so that importing the
+#: package (the command line's parser) loads no maths.
+_WHERE = {
+    "Compiled": "compile", "State": "compile", "TaskCompiler": "compile", "compile_task": "compile",
+    "split_state": "compile", "take_report": "compile", "DescriptionError": "errors", "Given": "errors",
+    "Problem": "errors", "LIBRARY_SETS": "loader", "Descriptions": "loader", "library_files": "loader",
+    "load": "loader", "load_library": "loader", "Expression": "model", "Location": "model", "ModuleModel": "model",
+    "Request": "model", "Sensor": "model", "Task": "model", "VariableDeclaration": "model", "parse_text": "parser",
+}
+
+__all__ = sorted(_WHERE, key=str)
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))
+
+
+if TYPE_CHECKING:
+    from .compile import Compiled, State, TaskCompiler, compile_task, split_state, take_report
+    from .errors import DescriptionError, Given, Problem
+    from .loader import LIBRARY_SETS, Descriptions, library_files, load, load_library
+    from .model import Expression, Location, ModuleModel, Request, Sensor, Task, VariableDeclaration
+    from .parser import parse_text

@@ -25,7 +25,7 @@ from sensorplan.influence.chance import ChanceVariable
 from sensorplan.influence.engines import Engine, beliefs
 from sensorplan.influence.limits import TooLarge
 from sensorplan.influence.sensing import Finding, SensingProblem, SensoryAction
-from sensorplan.influence.values import SEMANTICS
+from sensorplan.influence.choices import SEMANTICS
 
 from .errors import DescriptionError, Given, listing, shown
 from .expressions import RESERVED, evaluate_group

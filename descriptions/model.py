@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from sensorplan.influence.values import SEMANTICS, CostRule
+from sensorplan.influence.choices import SEMANTICS, CostRule
 
 
 @dataclass(frozen=True, order=True)

@@ -22,7 +22,7 @@ from importlib.resources import files
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from sensorplan.influence.values import SEMANTICS, CostRule
+from sensorplan.influence.choices import SEMANTICS, CostRule
 
 from .errors import DescriptionError, Problem, clip, shown
 from .expressions import RESERVED

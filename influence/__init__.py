@@ -26,7 +26,7 @@ _WHERE = {
     "Engine": "engines", "action_values": "engines", "assess": "engines", "assess_all": "engines",
     "beliefs": "engines", "choose": "engines", "evpi": "engines", "register": "engines",
     "together_evsi": "engines", "uninformed": "engines", "valuation": "engines",
-    "Solution": "solve", "meu": "solve", "solve": "solve",
+    "Solution": "solver", "meu": "solver", "solve": "solver",
     "add_chance": "trees", "add_decision": "trees", "add_terminal": "trees", "decision_tree": "trees",
     "fold_back": "trees", "myopic_tree": "trees", "new_tree": "trees", "optimal_path": "trees",
     "propagate_costs": "trees",
@@ -34,10 +34,6 @@ _WHERE = {
 }
 
 __all__ = sorted(_WHERE)
-
-
-# ``solve`` is both a submodule and its function: bound here, the function wins.
-from .solve import Solution, meu, solve  # noqa: E402  (numpy only)
 
 
 def __getattr__(name: str) -> Any:
@@ -63,6 +59,6 @@ if TYPE_CHECKING:
     from .network import ChanceNetwork
     from .sensing import (DEFAULT_SEMANTICS, SEMANTICS, Assessment, Finding, SensingProblem, SensoryAction, Valuation,
                           to_influence_diagram)
-    from .solve import Solution, meu, solve
+    from .solver import Solution, meu, solve
     from .trees import (add_chance, add_decision, add_terminal, decision_tree, fold_back, myopic_tree, new_tree,
                         optimal_path, propagate_costs)

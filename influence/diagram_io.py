@@ -23,8 +23,6 @@ import tempfile
 import warnings
 from xml.sax.saxutils import escape
 
-import numpy as np
-
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pgmpy is imported only when a diagram is written
@@ -81,6 +79,8 @@ def to_bifxml(diagram: InfluenceDiagram, name: str = "sensorplan") -> str:
 
     Tables list the GIVEN variables slowest first and the FOR variable fastest.
     """
+    import numpy as np
+
     net = diagram.network
     lines = ['<?xml version="1.0" encoding="UTF-8"?>', '<BIF VERSION="0.3">', "<NETWORK>",
              f"<NAME>{escape(name)}</NAME>"]
@@ -123,6 +123,8 @@ def _quoted(names) -> str:
 
 def _nested(table: np.ndarray, indent: str) -> str:
     """Hugin's data layout: parentheses per parent axis, the last axis innermost."""
+    import numpy as np
+
     if table.ndim <= 1:
         return "(" + " ".join(_number(x) for x in np.atleast_1d(table)) + ")"
     inner = [_nested(t, indent + " ") for t in table]
@@ -131,6 +133,8 @@ def _nested(table: np.ndarray, indent: str) -> str:
 
 def to_hugin_net(diagram: InfluenceDiagram) -> str:
     """The whole diagram in the Hugin NET language."""
+    import numpy as np
+
     net = diagram.network
     lines = ["net", "{", "}", ""]
     for v in diagram.chance_variables:

@@ -221,7 +221,7 @@ def chapter2_results() -> list[Result]:
     """Every figure of chapter 2 recomputed through the engine, beside the paper's value."""
     from . import values
     from .information import diagram_evpi, diagram_evsi
-    from .solve import meu
+    from .solver import meu
     from .trees import fold_back, propagate_costs
 
     out: list[Result] = []

@@ -26,7 +26,7 @@ from collections.abc import Sequence
 
 from .diagram import InfluenceDiagram
 from .network import ChanceVariable
-from .solve import meu
+from .solver import meu
 
 
 def value_of_observing(

@@ -22,9 +22,10 @@ Example, Mr Loose of sec. 2.6 (table 2.1) on the Godfather's mood:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from enum import Enum
 
 import numpy as np
+
+from .choices import SEMANTICS, CostRule  # noqa: F401  (the choices the value functions take)
 
 #: Tolerance for a probability table column (or a prior) to count as normalised.
 PROBABILITY_TOLERANCE = 1e-9
@@ -114,22 +115,6 @@ def evpi(prior: np.ndarray, utility: np.ndarray) -> float:
     prior = np.asarray(prior, dtype=float)
     utility = np.asarray(utility, dtype=float)
     return float(prior @ utility.max(axis=0) - eu_uninformed(prior, utility))
-
-
-#: The two evaluation semantics of a report's value, the default first: ``joint``, the exact
-#: influence diagram, and ``paper``, each report over its own variables (fig. 4.4).
-SEMANTICS: tuple[str, ...] = ("joint", "paper")
-
-
-class CostRule(Enum):
-    """How the costs C_h(A_i) of a request's sensors combine into C(A_i).
-
-    ``SUM`` is eq. 4.4.  ``MAX`` is sec. 4.4.5's rule for sensors that would
-    otherwise stand idle: a request costs what its dearest sensor costs.
-    """
-
-    SUM = "sum"
-    MAX = "max"
 
 
 def combined_cost(costs: Sequence[float], rule: CostRule = CostRule.SUM) -> float:

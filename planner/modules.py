@@ -12,12 +12,14 @@ from __future__ import annotations
 import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from sensorplan.descriptions.model import Request
 
 from .clock import Clock
-from .grants import Decision
+
+if TYPE_CHECKING:
+    from .grants import Decision
 
 _ids = itertools.count(1)
 

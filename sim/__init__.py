@@ -6,12 +6,37 @@ What is exported here needs neither pybullet nor matplotlib; the pybullet world
 calibration are imported from their modules when wanted.
 """
 
-from .door import TABLE_72, UNCERTAINTY, Episode, door_episode, run_door, table72
-from .facts import MODULES, ModuleFacts
-from .model_world import ModelRobot, ModelWorld
-from .worlds import WORLDS, DoorWorld, open_world
+from __future__ import annotations
 
-__all__ = [
-    "DoorWorld", "Episode", "MODULES", "ModelRobot", "ModelWorld", "ModuleFacts", "TABLE_72", "UNCERTAINTY",
-    "WORLDS", "door_episode", "open_world", "run_door", "table72",
-]
+import importlib
+from typing import TYPE_CHECKING, Any
+
+#: Where each public name lives; submodules are imported on first use, so that importing the
+#: package (the command line's parser) loads no maths.
+_WHERE = {
+    "TABLE_72": "door", "UNCERTAINTY": "door", "Episode": "door", "door_episode": "door", "run_door": "door",
+    "table72": "door", "MODULES": "facts", "ModuleFacts": "facts", "ModelRobot": "model_world",
+    "ModelWorld": "model_world", "WORLDS": "worlds", "DoorWorld": "worlds", "open_world": "worlds",
+}
+
+__all__ = sorted(_WHERE, key=str)
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))
+
+
+if TYPE_CHECKING:
+    from .door import TABLE_72, UNCERTAINTY, Episode, door_episode, run_door, table72
+    from .facts import MODULES, ModuleFacts
+    from .model_world import ModelRobot, ModelWorld
+    from .worlds import WORLDS, DoorWorld, open_world

@@ -30,11 +30,9 @@ from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.tec import drive_from_room_a_to_room_b
 
-from .facts import APPROACH_DISTANCE, APPROACH_SPEED, TASK, door_closed
+from .facts import APPROACH_DISTANCE, APPROACH_SPEED, TASK, UNCERTAINTY, door_closed
 from .model_world import ModelWorld
 from .worlds import open_world
-
-UNCERTAINTY = {"small": 0.05, "medium": 0.18, "large": 0.40}
 
 #: Table 7.2 as printed: type, beta, uncertainty, actions, actuator action.
 TABLE_72 = (

@@ -51,6 +51,9 @@ CLOSED_BELOW_DEG = 60.0
 #: The pinger hears a closed door up to this angle from the doorway's plane, in degrees (D.3).
 PINGER_HEARS_UP_TO_DEG = 15.0
 
+#: Table 7.2's levels of positional uncertainty on arrival at the door, in metres (sim/door.py says why).
+UNCERTAINTY = {"small": 0.05, "medium": 0.18, "large": 0.40}
+
 #: The drive from room A to the door: metres, metres per second, and the growth of
 #: the position's standard deviation per metre driven (odometry).
 APPROACH_DISTANCE = 3.0

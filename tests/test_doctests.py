@@ -26,9 +26,9 @@ MODULES = modules()
 ENTRY_POINTS = [
     "descriptions.loader.load", "descriptions.loader.load_library", "descriptions.parser.parse_text",
     "descriptions.compile.compile_task", "influence.engines.assess", "influence.engines.valuation",
-    "influence.engines.evpi", "influence.solve.solve", "influence.trees.fold_back", "influence.trees.decision_tree",
+    "influence.engines.evpi", "influence.solver.solve", "influence.trees.fold_back", "influence.trees.decision_tree",
     "influence.trees.myopic_tree", "planner.grants.grant_round", "planner.voi.value_of_information",
-    "planner.sweep.sweep", "planner.control.TaskControl", "planner.conformance.check_module",
+    "planner.sweeps.sweep", "planner.control.TaskControl", "planner.conformance.check_module",
     "sim.door.door_episode", "sim.door.run_door", "sim.door.table72", "sim.worlds.open_world",
     "planner.sensitivity.one_way", "influence.engines.together_evsi", "descriptions.compile.take_report",
     "influence.engines.register", "influence.lookahead.optimal_plan",

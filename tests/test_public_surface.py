@@ -31,3 +31,16 @@ def test_importing_a_package_pulls_in_no_heavy_library(name):
             "print(' '.join(m for m in ('pgmpy', 'matplotlib', 'pybullet', 'networkx', 'pandas', 'dask', 'distributed', 'pyarrow', 'SALib') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == ""
+
+
+@pytest.mark.parametrize("command", ["", "voi", "door", "table72", "sweep", "sensitivity", "lookahead", "tree",
+                                     "export", "study", "check", "calibrate", "examples"])
+def test_the_command_lines_help_loads_no_maths(command):
+    argv = [command, "--help"] if command else ["--help"]
+    code = ("import contextlib, io, sys\n"
+            "from sensorplan.cli.main import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    status = main({argv!r})\n"
+            "print(status, ' '.join(m for m in ('numpy', 'lark', 'pgmpy', 'networkx') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "0"

@@ -8,7 +8,6 @@ import sys
 import networkx as nx
 import pytest
 
-from sensorplan.cli import examples_command
 from sensorplan.cli.main import main
 
 
@@ -77,7 +76,9 @@ def test_internal_failure_exits_one_without_a_traceback(capsys, monkeypatch):
     def broken():
         raise RuntimeError("the engine fell over")
 
-    monkeypatch.setattr(examples_command, "chapter2_results", broken)
+    from sensorplan.influence import examples
+
+    monkeypatch.setattr(examples, "chapter2_results", broken)
     code, _, err = run(capsys, "examples")
     assert code == 1
     assert "internal error: RuntimeError: the engine fell over" in err

@@ -3,7 +3,7 @@
 import pytest
 
 from sensorplan.sim.door import TABLE_72, UNCERTAINTY, module_requests, parse_uncertainty, run_door, table72
-from sensorplan.planner.sweep import frange, sweep
+from sensorplan.planner.sweeps import frange, sweep
 from sensorplan.descriptions.compile import State
 from sensorplan.descriptions.loader import load_library
 
