@@ -25,7 +25,9 @@ from xml.sax.saxutils import escape
 
 from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # pgmpy is imported only when a diagram is written
+if TYPE_CHECKING:  # numpy and pgmpy are imported only when a diagram is written
+    import numpy as np
+
     from .diagram import InfluenceDiagram
     from .network import ChanceNetwork
 
