@@ -26,7 +26,7 @@ problem; one that keeps it returns a :class:`Conformance` record of what it did.
 from __future__ import annotations
 
 import asyncio
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -88,9 +88,10 @@ class _Checker:
         if text not in self.problems:
             self.problems.append(text)
 
-    def call(self, method: str, *args: Any) -> None:
+    def call(self, method: str, call: Callable[[Any, Link], object]) -> None:
+        """One protocol call, ``call(module, link)``, named ``method`` in what it finds."""
         try:
-            getattr(self.module, method)(*args, self.link)
+            call(self.module, self.link)
         except Exception as exc:  # noqa: BLE001 - any failure of a module is a finding
             self.problem(f"{method}() raised {type(exc).__name__}: {clip(str(exc))}")
 
@@ -156,7 +157,7 @@ class _Checker:
         request = self.pending.pop()
         grant = Grant(self.result.module, request, self.clock.now())
         self.grants[grant.id] = grant
-        self.call("granted", grant)
+        self.call("granted", lambda m, link: m.granted(grant, link))
         return grant
 
     def check(self) -> Conformance:
@@ -168,17 +169,17 @@ class _Checker:
             self.problem(f"has no {', '.join(missing)} method{'s' if len(missing) > 1 else ''}")
         if self.problems:
             raise ModuleCheckError(self.result.module, self.problems)
-        self.call("start")
+        self.call("start", lambda m, link: m.start(link))
         self.run_until(self.clock.now() + ASK_WINDOW)
         if not self.result.requests:
             self.problem("asked for no sensors after start; check it in a state where it wants them")
         # Granted, then preempted at once: a report may still come, and must be valid.
         first = self.grant()
         if first is not None:
-            self.call("preempted", first)
+            self.call("preempted", lambda m, link: m.preempted(first, link))
             self.result.preempted = True
             self.run_until(self.deadline(first))
-            self.call("updated")
+            self.call("updated", lambda m, link: m.updated(link))
             self.run_until(self.clock.now() + ASK_WINDOW)
         # Granted and left to work: it must report by the deadline.
         second = self.grant()
@@ -187,17 +188,18 @@ class _Checker:
             if second.id not in self.answered:
                 self.problem(f"granted {second.request.label()} at {second.start:g} s, no report by its "
                              f"deadline {self.deadline(second):g} s")
-            self.call("updated")
+            self.call("updated", lambda m, link: m.updated(link))
             self.run_until(self.clock.now() + ASK_WINDOW)
         elif first is not None and first.id not in self.answered:
             self.problem(f"granted {first.request.label()} and asked for nothing after it was preempted, "
                          "so no grant could be seen through to a report")
         for request in self.pending:
             label = request.label()
-            self.call("rejected", request, Decision(label, False, GrantReason.BELOW_DELTA))
-            self.call("rejected", request, Decision(label, False, GrantReason.GRANT_LIMIT))
+            for reason in (GrantReason.BELOW_DELTA, GrantReason.GRANT_LIMIT):
+                self.call("rejected", lambda m, link, reason=reason: m.rejected(request, Decision(label, False, reason),
+                                                                                 link))
         self.pending.clear()
-        self.call("stop")
+        self.call("stop", lambda m, link: m.stop(link))
         self.stopped = True
         self.run_until(max([self.clock.now() + ASK_WINDOW, *(self.deadline(g) for g in self.grants.values())]))
         if self.problems:

@@ -10,7 +10,7 @@ modules told to stop.  Every step goes to the event log.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from enum import StrEnum
 from typing import Any, Protocol
@@ -25,6 +25,7 @@ from sensorplan.influence import engines
 from sensorplan.influence.engines import AUTO
 from sensorplan.influence.sensing import Finding, SensoryAction
 
+from . import events
 from .beliefs import depends_on, take_in
 from .bus import BusDriver
 from .clock import Clock
@@ -224,8 +225,8 @@ class TaskControl:
         """Log a protocol error; a module of the task loses its tokens and gets no more grants."""
         name = module if isinstance(module, str) and module in self.modules else None
         shown_name = name or (clip(module, MESSAGE_VALUE_CHARS) if isinstance(module, str) else "unknown")
-        self.log.write(self.clock.now(), "protocol_error", module=shown_name,
-                       fault=violation.fault.name.lower(), message=str(violation))
+        self.log.write(self.clock.now(), events.ProtocolErrorEvent(shown_name, violation.fault.name.lower(),
+                                                                    str(violation)))
         if name is None or name in self.faulty:
             return
         self.faulty.add(name)
@@ -234,12 +235,13 @@ class TaskControl:
         for gid, (grant, _) in list(self.running.items()):
             if grant.module == name:
                 del self.running[gid]
-                self.log.write(self.clock.now(), "repossess", module=name, model=grant.request.model)
+                self.log.write(self.clock.now(), events.RepossessEvent(name, grant.request.model))
 
-    def _tell(self, name: str, method: str, *args: Any) -> None:
-        """Call one of module ``name``'s protocol methods; an exception is the module's fault."""
+    def _tell(self, name: str, method: str, call: Callable[[PurposiveModule, Link], object]) -> None:
+        """Make one protocol call of module ``name`` (``call(module, link)``, named ``method`` in a fault);
+        an exception is the module's fault."""
         try:
-            getattr(self.modules[name], method)(*args, self.links[name])
+            call(self.modules[name], self.links[name])
         except Exception as exc:  # noqa: BLE001 - any failure of a module is a protocol error
             self._fault(name, Violation(Fault.RAISED, f"{method}() raised {type(exc).__name__}: "
                                                       f"{clip(str(exc))}"))
@@ -267,8 +269,8 @@ class TaskControl:
             self._fault(event.module, violation)
             return
         self.pending[(event.module, event.request.model)] = event.request
-        self.log.write(self.clock.now(), "request", module=event.module, model=event.request.model,
-                       sensors=dict(event.request.times))
+        self.log.write(self.clock.now(), events.RequestEvent(event.module, event.request.model,
+                                                              dict(event.request.times)))
 
     def _report_violation(self, event: Reported) -> Violation | None:
         issued = self.issued.get(event.grant) if isinstance(event.grant, int) else None
@@ -292,21 +294,21 @@ class TaskControl:
             return
         self.reported.add(event.grant)
         if event.grant not in self.running:
-            self.log.write(now, "late_report", module=event.module, report=event.report)
+            self.log.write(now, events.LateReportEvent(event.module, event.report))
             return
         grant, action = self.running.pop(event.grant)
         self.world.apply(event.changes)
-        self.log.write(now, "report", module=event.module, model=grant.request.model, report=event.report,
-                       changes=dict(event.changes))
+        self.log.write(now, events.ReportEvent(event.module, grant.request.model, event.report,
+                                               dict(event.changes)))
         how, spoken = self._take_in(action, event)
         after = dict(self.compile().priors)
-        self.log.write(self.clock.now(), "belief_update", variable=spoken, how=how, beliefs=after)
+        self.log.write(self.clock.now(), events.BeliefUpdateEvent(spoken, how, after))
         if self.cycles:
             self.cycles[-1].reports.append(BeliefReport(event.module, event.report, spoken, after,
                                                         dict(event.changes)))
         for name in self.modules:
             if name not in self.faulty:
-                self._tell(name, "updated")
+                self._tell(name, "updated", lambda m, link: m.updated(link))
 
     def _take_in(self, action: SensoryAction, event: Reported) -> tuple[str, str]:
         """Take a report in as a finding (:func:`~sensorplan.planner.beliefs.take_in`); returns how, and the
@@ -371,10 +373,9 @@ class TaskControl:
             if gid is not None:
                 if not e.granted and gid in self.running:
                     grant, _ = self.running.pop(gid)
-                    self._tell(name, "preempted", grant)
+                    self._tell(name, "preempted", lambda m, link: m.preempted(grant, link))
                     cycle.preempted.append(name)
-                    self.log.write(now, "preempt", module=name, model=e.request.model, ratio=e.ratio,
-                                   reason=e.reason)
+                    self.log.write(now, events.PreemptEvent(name, e.request.model, e.ratio, e.reason))
                 continue
             self.pending.pop((name, e.request.model), None)
             if name in self.faulty:
@@ -386,15 +387,14 @@ class TaskControl:
                 self.watch.granted(name)
                 self.order.append(name)
                 cycle.granted.append(name)
-                self.log.write(now, "grant", module=name, model=e.request.model, sensors=dict(e.request.times),
-                               ratio=e.ratio)
-                self._tell(name, "granted", grant)
+                self.log.write(now, events.GrantEvent(name, e.request.model, dict(e.request.times), e.ratio))
+                self._tell(name, "granted", lambda m, link: m.granted(grant, link))
             else:
                 self._reject(now, name, e)
 
     def _reject(self, now: float, name: str, e: Evaluation) -> None:
-        self._tell(name, "rejected", e.request, e.decision)
-        self.log.write(now, "reject", module=name, model=e.request.model, reason=e.reason)
+        self._tell(name, "rejected", lambda m, link: m.rejected(e.request, e.decision, link))
+        self.log.write(now, events.RejectEvent(name, e.request.model, e.reason))
 
     def _plan(self) -> Cycle:
         """One pass through the grant-sensor state: collect, value and decide, apply (fig. 4.3)."""
@@ -413,18 +413,17 @@ class TaskControl:
         cycle.evaluations.extend(limited)
         cycle.evaluations.extend(evaluations)
         self._apply(now, cycle, compiled, owner, evaluations)
-        self.log.write(now, "evaluation", cycle=cycle.index, delta=cycle.delta, beliefs=cycle.beliefs,
-                       state=cycle.state, requests=[e.to_json() for e in cycle.evaluations])
+        self.log.write(now, events.EvaluationEvent(cycle.index, cycle.delta, cycle.beliefs, cycle.state,
+                                                   [e.to_json() for e in cycle.evaluations]))
         self.cycles.append(cycle)
         return cycle
 
     # -- the task ----------------------------------------------------------------------
     async def run(self) -> TaskResult:
         start = self.clock.now()
-        self.log.write(start, "task_start", task=self.task.name, modules=list(self.modules),
-                       state=dict(self.world.variables()))
+        self.log.write(start, events.TaskStartEvent(self.task.name, list(self.modules), dict(self.world.variables())))
         for name in self.modules:
-            self._tell(name, "start")
+            self._tell(name, "start", lambda m, link: m.start(link))
         end = TaskEnd.A0
         while True:
             limit = min([start + self.config.time_limit, *(self._deadline(g) for g, _ in self.running.values())])
@@ -450,16 +449,16 @@ class TaskControl:
     def _finish(self, start: float, end: TaskEnd) -> TaskResult:
         now = self.clock.now()
         for grant, _ in list(self.running.values()):
-            self._tell(grant.module, "preempted", grant)
-            self.log.write(now, "repossess", module=grant.module, model=grant.request.model)
+            self._tell(grant.module, "preempted", lambda m, link, grant=grant: m.preempted(grant, link))
+            self.log.write(now, events.RepossessEvent(grant.module, grant.request.model))
         self.running.clear()
         compiled = self.compile()
         eu = dict(zip(compiled.problem.actions, map(float, engines.action_values(compiled.problem,
                                                                                  self.config.engine))))
         action, _ = engines.uninformed(compiled.problem, self.config.engine)
-        self.log.write(now, "actuator_action", action=action, eu=eu, reason=end, beliefs=dict(compiled.priors))
+        self.log.write(now, events.ActuatorActionEvent(action, eu, end.value, dict(compiled.priors)))
         for name in self.modules:
-            self._tell(name, "stop")
+            self._tell(name, "stop", lambda m, link: m.stop(link))
             self.links[name].open = False
-        self.log.write(now, "task_end", task=self.task.name, sensing_time=now - start)
+        self.log.write(now, events.TaskEndEvent(self.task.name, now - start))
         return TaskResult(self.task.name, action, eu, self.cycles, self.order, now - start, end)

@@ -12,6 +12,8 @@ import json
 from pathlib import Path
 from typing import Any, TextIO
 
+from .events import Event, EventKind
+
 
 class EventLog:
     """Collects events in memory and, when given a stream or path, writes them as JSON lines."""
@@ -22,16 +24,19 @@ class EventLog:
         self._stream: TextIO | None = (open(sink, "w", encoding="utf-8")  # noqa: SIM115 - closed by close()
                                        if isinstance(sink, (str, Path)) else sink)
 
-    def write(self, t: float, event: str, **fields: Any) -> dict[str, Any]:
-        record = {"t": round(float(t), 9), "event": event, **fields}
+    def write(self, t: float, event: Event) -> dict[str, Any]:
+        """Record ``event`` at ``t`` seconds: in memory, and as one flushed JSON line."""
+        record = {"t": round(float(t), 9), "event": event.kind.value, **event.fields()}
         self.records.append(record)
         if self._stream is not None:
             self._stream.write(json.dumps(record, allow_nan=False) + "\n")
             self._stream.flush()
         return record
 
-    def of(self, event: str) -> list[dict[str, Any]]:
-        return [r for r in self.records if r["event"] == event]
+    def of(self, kind: EventKind | str) -> list[dict[str, Any]]:
+        """The records of one kind of event, in order; an unknown kind is a ``ValueError``."""
+        wanted = EventKind(kind).value
+        return [r for r in self.records if r["event"] == wanted]
 
     def close(self) -> None:
         if self._own and self._stream is not None:

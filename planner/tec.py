@@ -13,6 +13,7 @@ from collections.abc import Awaitable, Callable, Mapping
 from dataclasses import dataclass, field
 
 from .clock import Clock
+from .events import TecDoneEvent, TecStateEvent, TecTaskEvent
 from .log import EventLog
 
 Task = Callable[[], Awaitable[str]]
@@ -32,15 +33,15 @@ class TaskStateMachine:
     async def run(self, clock: Clock, log: EventLog) -> str:
         """Run from ``start`` to an exit; return the exit reached."""
         state = self.start
-        log.write(clock.now(), "tec_task", task=self.name)
+        log.write(clock.now(), TecTaskEvent(self.name))
         while state not in self.exits:
-            log.write(clock.now(), "tec_state", task=self.name, state=state)
+            log.write(clock.now(), TecStateEvent(self.name, state))
             event = await self.states[state]()
             self.path.append((state, event))
             if (state, event) not in self.transitions:
                 raise RuntimeError(f"{self.name}: no transition from {state!r} on {event!r}")
             state = self.transitions[(state, event)]
-        log.write(clock.now(), "tec_done", task=self.name, exit=state)
+        log.write(clock.now(), TecDoneEvent(self.name, state))
         return state
 
 

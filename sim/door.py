@@ -27,6 +27,7 @@ from sensorplan.descriptions.loader import Descriptions, load_library
 from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import Clock, SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
+from sensorplan.planner.events import MotionEvent
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.tec import drive_from_room_a_to_room_b
 
@@ -129,8 +130,7 @@ async def door_episode(
     async def go_to_door() -> str:
         await clock.sleep(APPROACH_DISTANCE / APPROACH_SPEED)
         truth.arrive(uncertainty)
-        log.write(clock.now(), "motion", task="go-to-door", distance=APPROACH_DISTANCE,
-                  uncertainty=truth.variables()["uncertainty"])
+        log.write(clock.now(), MotionEvent("go-to-door", APPROACH_DISTANCE, truth.variables()["uncertainty"]))
         return "at-door"
 
     async def traverse_door() -> str:

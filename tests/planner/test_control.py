@@ -165,9 +165,9 @@ def test_a_run_cut_off_mid_way_leaves_a_valid_log(tmp_path):
         pass
 
     class CrashingLog(EventLog):
-        def write(self, t, event, **fields):
-            record = super().write(t, event, **fields)
-            if event == "report" and fields.get("module") == "finder":
+        def write(self, t, event):
+            record = super().write(t, event)
+            if record["event"] == "report" and record["module"] == "finder":
                 raise Crash("the robot fell over")
             return record
 
