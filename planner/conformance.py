@@ -196,8 +196,7 @@ class _Checker:
         for request in self.pending:
             label = request.label()
             for reason in (GrantReason.BELOW_DELTA, GrantReason.GRANT_LIMIT):
-                self.call("rejected", lambda m, link, reason=reason: m.rejected(request, Decision(label, False, reason),
-                                                                                 link))
+                self.call("rejected", lambda m, link: m.rejected(request, Decision(label, False, reason), link))
         self.pending.clear()
         self.call("stop", lambda m, link: m.stop(link))
         self.stopped = True

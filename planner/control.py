@@ -449,7 +449,7 @@ class TaskControl:
     def _finish(self, start: float, end: TaskEnd) -> TaskResult:
         now = self.clock.now()
         for grant, _ in list(self.running.values()):
-            self._tell(grant.module, "preempted", lambda m, link, grant=grant: m.preempted(grant, link))
+            self._tell(grant.module, "preempted", lambda m, link: m.preempted(grant, link))
             self.log.write(now, events.RepossessEvent(grant.module, grant.request.model))
         self.running.clear()
         compiled = self.compile()
