@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from sensorplan.planner.grant_rules import GrantRule
-from sensorplan.sim.facts import UNCERTAINTY
+from sensorplan.sim.facts import UNCERTAINTY, check_beta
 from sensorplan.sim.worlds import WORLDS
 
 
@@ -48,8 +48,10 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.planner.log import EventLog
     from sensorplan.sim.door import door_episode, parse_uncertainty
 
-    if not 0.0 <= args.beta <= 180.0:
-        raise BadInput(f"--beta {args.beta:g}: a door angle is between 0 and 180 degrees")
+    try:
+        check_beta(args.beta)
+    except ValueError as exc:
+        raise BadInput(f"--beta {args.beta:g}: {exc}") from None
     try:
         uncertainty = parse_uncertainty(args.uncertainty)
     except ValueError as exc:

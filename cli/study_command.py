@@ -9,6 +9,9 @@ import re
 import sys
 from pathlib import Path
 
+from sensorplan.sim.facts import check_beta
+from sensorplan.sim.worlds import WORLDS
+
 from .common import add_engine, add_files, load_files, runs, seed
 from .errors import BadInput
 from .output import format_table, print_json
@@ -28,7 +31,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "its Wilson 95%% interval and most frequent sequence, and the Sobol' indices of the perturbed "
                     "parameters.")
     add_files(parser)
-    parser.add_argument("--world", choices=("model", "sim"), default="model")
+    parser.add_argument("--world", choices=WORLDS, default="model")
     parser.add_argument("--beta", required=True, metavar="LIST|START:STOP:STEP",
                         help="door angles in degrees, e.g. 5,45,90 or 0:90:15")
     parser.add_argument("--uncertainty", required=True, metavar="LIST",
@@ -102,8 +105,11 @@ def _design(args: argparse.Namespace, descriptions):
     from sensorplan.sim.study.design import MAX_EPISODES, MAX_SAMPLES, Perturbation, StudyDesign
 
     betas = _numbers(args.beta, "--beta", _finite)
-    if not all(0.0 <= b <= 180.0 for b in betas):
-        raise BadInput(f"--beta {args.beta[:80]!r}: a door angle is between 0 and 180 degrees")
+    for beta in betas:
+        try:
+            check_beta(beta)
+        except ValueError as exc:
+            raise BadInput(f"--beta {args.beta[:80]!r}: {exc}") from None
 
     def uncertainty(text: str) -> float:
         try:
@@ -153,51 +159,32 @@ def run(args: argparse.Namespace) -> int:
 
     descriptions.task(TASK)
     design = _design(args, descriptions)
-    from sensorplan.sim.study.design import spec_key
     from sensorplan.sim.study.episodes import Files, WorkerFiles
-    from sensorplan.sim.study.store import ResultStore, StoreError, StudyMismatch
+    from sensorplan.sim.study.runner import (ClusterUnreachable, FolderFull, FolderRefused, StudyInterrupted,
+                                             run_study)
 
-    files = Files.of(args.files, args.trust)
-    store = ResultStore(args.output, design.world, files.digest, design.names)
     try:
-        store.open()
-    except (StudyMismatch, OSError) as exc:
+        result = run_study(design, Files.of(args.files, args.trust), args.output, args.workers or os.cpu_count() or 1,
+                           args.scheduler, args.engine)
+    except StudyInterrupted as stopped:
+        print(f"\nstopped: {stopped.kept} of {stopped.total} episodes are kept in {args.output}; run the same "
+              "command again to resume", file=sys.stderr)
+        raise
+    except FolderRefused as exc:
         raise BadInput(f"-o {args.output}: {exc}") from None
-    episodes = {spec_key(s, design.world, files.digest): s for s in design.episodes()}
-    kept = store.keys()
-    pending = [s for k, s in episodes.items() if k not in kept]
-    ran = 0
-    if pending:
-        from sensorplan.sim.study.cluster import Progress, dask_client, run_pending
-
-        progress = Progress(len(episodes), len(episodes) - len(pending))
-        try:
-            with dask_client(args.workers or os.cpu_count() or 1, args.scheduler) as client:
-                ran = run_pending(pending, design.world, files, store, client, progress, engine=args.engine)
-        except KeyboardInterrupt:
-            done = len(episodes.keys() & store.keys())
-            print(f"\nstopped: {done} of {len(episodes)} episodes are kept in {args.output}; run the same command "
-                  "again to resume", file=sys.stderr)
-            raise
-        except WorkerFiles as exc:
-            raise BadInput(str(exc)) from None
-        except StoreError as exc:
-            raise BadInput(f"-o {args.output}: {exc}; the episodes written before stay, run again to resume") from None
-        except (OSError, TimeoutError) as exc:
-            raise BadInput(f"--scheduler {args.scheduler}: cannot reach the cluster ({exc})" if args.scheduler
-                           else f"the local cluster failed: {exc}") from None
-    return _report(args, design, store, episodes, ran)
+    except WorkerFiles as exc:
+        raise BadInput(str(exc)) from None
+    except FolderFull as exc:
+        raise BadInput(f"-o {args.output}: {exc}; the episodes written before stay, run again to resume") from None
+    except ClusterUnreachable as exc:
+        raise BadInput(f"--scheduler {args.scheduler}: cannot reach the cluster ({exc})" if args.scheduler
+                       else f"the local cluster failed: {exc}") from None
+    return _report(args, result)
 
 
-def _report(args: argparse.Namespace, design, store, episodes: dict, ran: int) -> int:
-    from sensorplan.sim.study.design import episode_key
-    from sensorplan.sim.study.summary import cells, sobol_indices
-
-    rows = [r for r in store.table().to_pylist()
-            if episode_key(design.world, store.files_digest, r["beta"], r["uncertainty"], r["seed"],
-                           [r[n] for n in design.names]) in episodes]
-    summary = cells(rows, design)
-    indices = sobol_indices(rows, design) if design.perturbations else []
+def _report(args: argparse.Namespace, result) -> int:
+    design, summary, indices, ran = result.design, result.cells, result.indices, result.ran
+    episodes = result.episodes
     if args.plot:
         from sensorplan.sim.study.plots import draw
 
@@ -205,7 +192,7 @@ def _report(args: argparse.Namespace, design, store, episodes: dict, ran: int) -
             draw(summary, design, str(temporary), indices)
     if args.json:
         print_json({"dir": str(args.output), "world": design.world, "episodes": len(episodes), "ran": ran,
-                    "kept_before": len(episodes) - ran if ran <= len(episodes) else 0,
+                    "kept_before": result.kept_before,
                     "parameters": list(design.names), "samples": design.samples,
                     "cells": [c.to_json() for c in summary],
                     "sobol": {i.output: i.to_json() for i in indices} or None})

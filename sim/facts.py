@@ -61,6 +61,29 @@ APPROACH_SPEED = 0.3
 ODOMETRY_GROWTH = 0.01
 
 
+#: The door angles a door can have, in degrees.
+BETA_RANGE = (0.0, 180.0)
+
+
+def check_beta(beta: float) -> float:
+    """``beta`` if it is a door angle (a finite number of degrees in :data:`BETA_RANGE`), else ``ValueError``.
+
+    The one check of a door angle, for every command and both worlds.
+
+    >>> check_beta(90.0)
+    90.0
+    >>> try:
+    ...     check_beta(200)
+    ... except ValueError as exc:
+    ...     print(exc)
+    a door angle is between 0 and 180 degrees
+    """
+    low, high = BETA_RANGE
+    if isinstance(beta, bool) or not isinstance(beta, (int, float)) or not low <= beta <= high:
+        raise ValueError(f"a door angle is between {low:g} and {high:g} degrees")
+    return float(beta)
+
+
 def door_closed(beta: float) -> bool:
     """Whether a door at ``beta`` degrees is closed for the robot (Table 7.2)."""
     return beta < CLOSED_BELOW_DEG

@@ -5,7 +5,8 @@
 the rows as a Parquet dataset that survives a kill and resumes; :mod:`.cluster`
 runs the pending episodes on Dask; :mod:`.summary` turns the rows into rates with
 Wilson intervals, Table 7.2's most frequent sequences and Sobol' indices;
-:mod:`.plots` draws them.  Dask, pyarrow, SALib and matplotlib are imported only
+:mod:`.plots` draws them; :mod:`.runner` does all of it for a study, start to
+summary, resuming what a folder keeps.  Dask, pyarrow, SALib and matplotlib are imported only
 by the modules that use them.
 """
 
