@@ -178,3 +178,21 @@ def test_the_myopic_plans_first_request_is_the_planners_first_grant_on_100_rando
         semantics = "joint" if rule == "joint" else compiled.problem.semantics
         planned = myopic_plan(compiled.problem, 1, semantics=semantics).first
         assert _first_grant(compiled, d, "net", rule) == planned, seed
+
+
+def test_a_request_whose_ratio_only_equals_delta_is_neither_planned_nor_granted():
+    """The rule is EVSI / C > Delta (eq. 4.3): a ratio equal to Delta is not enough, in the plan or the grant."""
+    from sensorplan.planner.grants import GrantReason, allocate
+
+    coin = ChanceVariable.root("coin", ("heads", "tails"), np.array([0.5, 0.5]))
+    peek = SensoryAction("peek", "coin", ("heads", "tails"), np.eye(2), (1.0,))
+    problem = SensingProblem((coin,), ("call_heads", "call_tails"), {"coin": np.eye(2)}, (peek,), delta=0.5)
+    from sensorplan.influence.engines import valuation
+
+    valued = valuation(problem)
+    assert valued.evsi[0] == 0.5 and valued.ratio[0] == problem.delta  # exactly, in binary
+    assert myopic_plan(problem).first is None
+    granted, reasons = allocate(valued.ratio, [("eyes",)], {"eyes": 1}, problem.delta)
+    assert not granted[0] and reasons[0][0] is GrantReason.BELOW_DELTA
+    cheaper = dataclasses.replace(problem, sensing=(dataclasses.replace(peek, costs=(0.999,)),))
+    assert myopic_plan(cheaper).first == "peek"

@@ -74,3 +74,20 @@ def test_the_joint_rule_grants_only_while_the_added_value_per_cost_beats_delta(p
             assert not ratios[i] > problem.delta
         if cause is GrantReason.REDUNDANT:
             assert ratios[i] > problem.delta and not marginal[i] > problem.delta
+
+
+def test_the_joint_rule_grants_a_module_one_of_its_sensor_alternatives_only():
+    """Of one module's alternatives (sec. 4.4.3) the joint rule, like the paper's, grants at most one."""
+    import numpy as np
+
+    from sensorplan.influence.sensing import ChanceVariable, SensingProblem, SensoryAction
+
+    z = ChanceVariable.root("z", ("a", "b"), np.array([0.5, 0.5]))
+    noisy = np.array([[0.8, 0.3], [0.2, 0.7]])
+    sensing = tuple(SensoryAction(n, "z", ("x", "y"), noisy, (1.0,)) for n in ("m:left", "m:right", "other"))
+    problem = SensingProblem((z,), ("a", "b"), {"z": np.array([[10.0, 0.0], [0.0, 10.0]])}, sensing, delta=0.01)
+    ratios = [together_evsi(problem, [s]) for s in sensing]
+    granted, reasons, _ = allocate_jointly(problem, [1.0] * 3, ratios, [("l",), ("r",), ("o",)],
+                                           {"l": 1, "r": 1, "o": 1}, ["m", "m", None])
+    assert sum(granted[:2]) == 1 and granted[2]
+    assert GrantReason.ALTERNATIVE_GRANTED in [cause for cause, _ in reasons[:2]]
