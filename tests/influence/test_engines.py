@@ -90,7 +90,7 @@ def test_the_three_engines_agree_to_1e9_on_300_random_networked_tasks_with_and_w
     for seed in range(50 * block, 50 * block + 50):
         compiled = compiled_network(seed, tmp_path, finding=seed % 2 == 1)
         assert not compiled.problem.independent
-        assert_engines_agree(compiled.problem, plans=seed % 5 == 0)
+        assert_engines_agree(compiled.problem, plans=True)
 
 
 @pytest.mark.parametrize("seed", range(50))
