@@ -91,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
     out = sys.stdout
     out.write(f"task {report.task}   semantics {report.semantics}   cost rule {report.cost_rule}   "
               f"Delta = {_g(report.delta)}   engine {report.engine}\n")
+    if args.engine == "auto":
+        out.write(f"auto chose {report.engine}: {report.engine_reason}\n")
     if report.findings:
         out.write(f"after the reports {listing(report.findings)}\n")
     beliefs = "; ".join(f"{v}" + (f" (depends on {', '.join(report.parents[v])})" if v in report.parents else "")

@@ -48,6 +48,7 @@ def test_auto_is_fast_for_the_papers_structure_and_a_small_network_and_says_why(
     assert {m["model"]: m["variable"] for m in doc["models"]}["beta_est_linestriper"] == "door, pos"
     code, out, _ = run(capsys, "voi", *NIGHT, "--task", "night_door")
     assert code == 0 and "engine fast" in out.splitlines()[0] and "door (depends on time)" in out
+    assert out.splitlines()[1] == "auto chose fast: a network whose dense belief has 8 entries (at most 65536)"
 
 
 def test_a_report_taken_in_moves_the_beliefs_and_is_listed(capsys):
