@@ -213,3 +213,20 @@ def test_hundreds_of_reports_neither_underflow_nor_overflow_an_engine():
             assert beliefs(problem, engine)["time"][0] == pytest.approx(night, abs=1e-9)
         fast, slow = valuation(problem, "joint", "fast"), valuation(problem, "joint", "pgmpy")
         assert close(fast.evsi, slow.evsi)
+
+
+@pytest.mark.parametrize("seed", range(5000, 5012))
+def test_sensitivity_finds_the_same_thresholds_and_evsis_with_every_engine(seed, tmp_path):
+    from sensorplan.planner.sensitivity import one_way, parameters
+
+    compiled = compiled_network(seed, tmp_path)
+    d = load(sorted((tmp_path / f"net{seed}").glob("*.desc")))
+    tokens = {n: s.tokens for n, s in d.sensors.items()}
+    modules = {label: r.model for label, r in compiled.requests.items()}
+    for parameter in parameters(d, "net", compiled)[:6]:
+        results = {e: one_way(d, compiled, parameter, tokens, modules, engine=e) for e in ENGINES}
+        for e in ENGINES[1:]:
+            assert [(round(t.at, 9), t.decision, t.before, t.after) for t in results[e].thresholds] == \
+                [(round(t.at, 9), t.decision, t.before, t.after) for t in results["fast"].thresholds], (e, parameter)
+            for model, (low, high) in results["fast"].evsi.items():
+                assert results[e].evsi[model] == pytest.approx((low, high), abs=1e-9)
