@@ -235,7 +235,10 @@ def _states(problem: SensingProblem, name: str) -> tuple[str, ...]:
 def _lines(f: Callable[[float], np.ndarray], low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
     """Intercepts and slopes of ``f``, linear on [low, high], from two points inside."""
     a, b = _inside(low, high)
-    fa, fb = f(a), f(b)
+    fa = f(a)
+    if not b > a:  # a piece narrower than the floats between its ends: constant on it
+        return fa, np.zeros_like(fa)
+    fb = f(b)
     slope = (fb - fa) / (b - a)
     return fa - slope * a, slope
 
