@@ -10,8 +10,9 @@ time.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from .lazy_names import resolver
 
 #: Where each public name lives.  Submodules are imported on first use, so that
 #: what needs only the numpy maths (the planner's hot path, ``sensorplan --help``)
@@ -36,17 +37,7 @@ _WHERE = {
 __all__ = sorted(_WHERE)
 
 
-def __getattr__(name: str) -> Any:
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module 'sensorplan.influence' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = resolver(__name__, _WHERE)
 
 
 if TYPE_CHECKING:

@@ -8,8 +8,9 @@ calibration are imported from their modules when wanted.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from sensorplan.influence.lazy_names import resolver
 
 #: Where each public name lives; submodules are imported on first use, so that importing the
 #: package (the command line's parser) loads no maths.
@@ -22,17 +23,7 @@ _WHERE = {
 __all__ = sorted(_WHERE, key=str)
 
 
-def __getattr__(name: str) -> Any:
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = resolver(__name__, _WHERE)
 
 
 if TYPE_CHECKING:
