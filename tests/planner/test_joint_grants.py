@@ -91,3 +91,28 @@ def test_the_joint_rule_grants_a_module_one_of_its_sensor_alternatives_only():
                                            {"l": 1, "r": 1, "o": 1}, ["m", "m", None])
     assert sum(granted[:2]) == 1 and granted[2]
     assert GrantReason.ALTERNATIVE_GRANTED in [cause for cause, _ in reasons[:2]]
+
+
+def test_the_joint_rule_spends_each_token_once_and_breaks_ties_to_the_first_listed():
+    import numpy as np
+
+    from sensorplan.influence.sensing import ChanceVariable, SensingProblem, SensoryAction
+
+    z = ChanceVariable.root("z", ("a", "b"), np.array([0.5, 0.5]))
+    w = ChanceVariable.root("w", ("a", "b"), np.array([0.5, 0.5]))
+    perfect = np.eye(2)
+    sensing = (SensoryAction("first", "z", ("x", "y"), perfect, (1.0,)),
+               SensoryAction("second", "w", ("x", "y"), np.array([[0.9, 0.2], [0.1, 0.8]]), (1.0,)),
+               SensoryAction("twin", "z", ("x", "y"), perfect, (1.0,)))
+    actions = ("aa", "ab", "ba", "bb")  # one letter for z, one for w: the two reports complement each other
+    u_z = np.array([[10.0 * (a[0] == s) for s in "ab"] for a in actions])
+    u_w = np.array([[5.0 * (a[1] == s) for s in "ab"] for a in actions])
+    problem = SensingProblem((z, w), actions, {"z": u_z, "w": u_w}, sensing, delta=0.01)
+    ratios = [together_evsi(problem, [s]) for s in sensing]
+    assert ratios[0] == ratios[2] > ratios[1] > 0
+    granted, reasons, marginal = allocate_jointly(problem, [1.0] * 3, ratios, [("s",)] * 3, {"s": 1},
+                                                  [None] * 3)
+    assert granted == [True, False, False]  # the tie goes to the first listed; one token, one grant
+    assert reasons[1] == reasons[2] == (GrantReason.SENSORS_TAKEN, ("s",))
+    granted, reasons, _ = allocate_jointly(problem, [1.0] * 3, ratios, [("s",)] * 3, {"s": 2}, [None] * 3)
+    assert granted == [True, True, False] and reasons[2] == (GrantReason.SENSORS_TAKEN, ("s",))
