@@ -3,7 +3,8 @@
 from sensorplan.descriptions.errors import DescriptionError, Given
 
 #: The flag through which each input of the core (:class:`Given`) arrives.
-FLAGS = {Given.TASK: "--task", Given.STATE: "--state", Given.REQUEST: "--request", Given.REPORT: "--report"}
+FLAGS = {Given.TASK: "--task", Given.STATE: "--state", Given.REQUEST: "--request", Given.REPORT: "--report",
+         Given.SEMANTICS: "--semantics"}
 
 
 class BadInput(Exception):

@@ -53,3 +53,39 @@ def test_check_voi_tree_and_sweep_use_the_tasks_cost_rule(tmp_path, capsys):
     assert main(["sweep", *files, "--task", "probe", "--var", "on", "--range", "0.5:0.5:1", *request, "--json"]) == 0
     sweep = json.loads(capsys.readouterr().out)["points"][0]["ratios"]["slow"]
     assert sweep == pytest.approx(doc["requests"][0]["ratio"])
+
+
+def test_a_task_declares_its_semantics_and_a_misspelt_one_is_refused_at_its_place(tmp_path):
+    from sensorplan.descriptions import compile_task, load
+    from sensorplan.descriptions.errors import DescriptionError
+
+    def task(semantics: str) -> list:
+        (tmp_path / "t.desc").write_text(f'''%aa go stop
+%ws z_on z_off
+%r x y
+%%
+sensor "s" {{ 1 "stime" }}
+task "t" {{
+    modules {{ m }}
+    actuator_actions {{ go stop }}
+    world_states {{ z_on z_off }}
+    delta = "0.1"
+    {semantics}
+    utilities {{ U( go , z_on ) = "1" U( go , z_off ) = "0" U( stop , z_on ) = "0" U( stop , z_off ) = "1" }}
+    priors {{ P( z_on ) = "0.5" P( z_off ) = "0.5" }}
+}}
+mmodel "m" {{ reports {{ x y }} world_states {{ z_on z_off }}
+    probs {{ P( x | z_on ) = "0.9" P( y | z_on ) = "0.1" P( x | z_off ) = "0.2" P( y | z_off ) = "0.8" }} }}
+''')
+        return [tmp_path / "t.desc"]
+
+    assert compile_task(load(task("")), "t").problem.semantics == "joint"
+    assert compile_task(load(task('semantics = "paper"')), "t").problem.semantics == "paper"
+    assert compile_task(load(task('semantics = "paper"')), "t", semantics="joint").problem.semantics == "joint"
+    with pytest.raises(DescriptionError) as info:
+        load(task('semantics = "papr"'))
+    assert str(info.value) == (f"{tmp_path / 't.desc'}:11:17: task 't': semantics 'papr' is not a semantics; "
+                               "expected 'joint' or 'paper' (did you mean 'paper'?)")
+    with pytest.raises(DescriptionError) as info:
+        load(task('semantics = "joint"\n    semantics = "paper"'))
+    assert "a second 'semantics' block" in str(info.value)
