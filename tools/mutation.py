@@ -6,8 +6,11 @@ mutmut imports the mutated code from the folder it runs in, under the names the
 tests import.  The repository's folders are the subpackages of ``sensorplan``
 only once installed, so this stages a copy laid out as the installed package
 (``build/mutation/sensorplan/influence``, ...) with the tests beside it, and runs
-mutmut there on the suite's quick tests (the slow, whole-process ones are left
-out: they would test every mutant for minutes and add no assertion on the maths).
+mutmut there on the quick tests of ``tests/influence``, ``tests/planner`` and
+``tests/descriptions``.  Left out: the slow, whole-process tests, and the four
+sweeps over hundreds of random tasks (engines against each other and pyAgrum, the
+sensitivity's fine scan, the lookahead against the planner), which would test
+every surviving mutant for minutes; the smaller tests of the same properties stay.
 ``--results`` prints the survivors of the last run and the score.
 """
 
@@ -27,7 +30,8 @@ CONFIG = """\
 [tool.mutmut]
 source_paths = ["sensorplan/influence", "sensorplan/planner/grants.py"]
 also_copy = ["sensorplan", "tests"]
-pytest_add_cli_args = ["-p", "no:xdist", "-p", "no:cacheprovider", "-q", "-m", "not slow", "-x"]
+pytest_add_cli_args = ["-p", "no:xdist", "-p", "no:cacheprovider", "-q", "-m", "not slow", "-x", "-k",
+                       "not 300_random and not pyagrum_gives and not fine_scan and not 100_random"]
 pytest_add_cli_args_test_selection = ["tests/influence", "tests/planner", "tests/descriptions"]
 
 [tool.pytest.ini_options]

@@ -99,3 +99,24 @@ def test_auto_takes_fast_while_the_dense_belief_is_small_and_pgmpy_beyond_and_sa
     chosen = engines.choose("auto", large)
     assert chosen.name == "pgmpy" and "131072 entries" in chosen.reason
     assert engines.valuation(large).evsi == pytest.approx(engines.valuation(large, engine="fast").evsi, abs=1e-12)
+
+
+def test_every_question_takes_the_problems_own_semantics_when_none_is_given():
+    from sensorplan.descriptions import State, compile_task, load_library
+    from sensorplan.descriptions.model import Request
+
+    requests = [Request("finder_sonars", {"vehicle": 100.0, "sonars": 100.0}),
+                Request("beta_est_linestriper", {"vehicle": 8.0, "sonars": 8.0, "linestriper": 8.0})]
+    problem = compile_task(load_library("door"), "door_traverser",
+                           State({"uncertainty": 0.18, "heading_uncertainty": 2.0}), requests).problem
+    assert problem.semantics == "paper"
+    paper, joint = engines.evpi(problem, semantics="paper"), engines.evpi(problem, semantics="joint")
+    assert paper != pytest.approx(joint)
+    assert engines.evpi(problem) == paper
+    for engine in ("fast", "pgmpy"):
+        assert engines.valuation(problem, engine=engine).evsi.tolist() == pytest.approx(
+            engines.valuation(problem, "paper", engine).evsi.tolist(), abs=1e-12)
+    assert engines.valuation(problem, "joint").evsi.tolist() != pytest.approx(engines.valuation(problem).evsi.tolist())
+    # The door task's cost rule is the dearest sensor's (sec. 4.4.5), in every valuation.
+    assert problem.action_costs().tolist() == [100.0, 8.0]
+    assert engines.valuation(problem).cost.tolist() == [100.0, 8.0]
