@@ -25,6 +25,7 @@ from sensorplan.influence.chance import ChanceVariable
 from sensorplan.influence.engines import Engine, beliefs
 from sensorplan.influence.limits import TooLarge
 from sensorplan.influence.sensing import Finding, SensingProblem, SensoryAction
+from sensorplan.influence.values import combined_cost
 from sensorplan.influence.choices import SEMANTICS
 
 from .errors import DescriptionError, Given, listing, shown
@@ -532,27 +533,32 @@ class TaskCompiler:
         self._tables.put(key, flat)
         return flat
 
-    def _costs(self, layout: _Layout, state: State) -> list[tuple[float, ...]]:
-        """C_h(t_h) of every request of the layout, evaluated again only when a variable a cost reads changed."""
+    def _costs(self, layout: _Layout, state: State) -> tuple[list[tuple[float, ...]], np.ndarray]:
+        """C_h(t_h) of every request of the layout, and their C(A_i) by the task's cost rule (read-only),
+        evaluated again only when a variable a cost reads changed."""
         key = (layout.labels, tuple(state.variables.get(n) for n in layout.cost_reads))
         found = self._costs_cache.get(key)
         if found is None:
-            found = [request_cost(self.d, r, state) for r in layout.requests]
-            for r, costs in zip(layout.requests, found):
+            each = [request_cost(self.d, r, state) for r in layout.requests]
+            for r, costs in zip(layout.requests, each):
                 if not sum(costs) > 0:
                     raise DescriptionError.at(Given.REQUEST, f"{r.label()}: costs nothing; the ratio of eq. 4.4 "
                                                            "needs a positive cost")
+            combined = np.array([combined_cost(c, self.task.cost_rule) for c in each])
+            combined.flags.writeable = False
+            found = (each, combined)
             self._costs_cache.put(key, found)
         return found
 
     def _sensing(self, layout: _Layout, state: State, env: Mapping[str, object],
-                 priors_key: tuple) -> tuple[list[SensoryAction], dict | None]:
-        """The layout's sensory actions in this state, and their tables stacked per variable when they stack."""
+                 priors_key: tuple) -> tuple[list[SensoryAction], dict | None, np.ndarray]:
+        """The layout's sensory actions in this state, their tables stacked per variable when they stack,
+        and their C(A_i)."""
         flat = np.empty(layout.size)
         for group in layout.groups:
             flat[group.start:group.stop] = self._group_values(layout, group, state, env, priors_key)
         flat.flags.writeable = False
-        costs = self._costs(layout, state)
+        costs, combined = self._costs(layout, state)
         batches = None
         tables: list[np.ndarray] = []
         if layout.stacks is not None:
@@ -572,7 +578,7 @@ class TaskCompiler:
         trusted = SensoryAction.trusted
         sensing = [trusted(label, plan.names, plan.reports, table, c)
                    for label, plan, table, c in zip(layout.labels, layout.plans, tables, costs)]
-        return sensing, batches
+        return sensing, batches, combined
 
     def world(self, state: State) -> tuple[ChanceVariable, ...]:
         """The task's variables in ``state``: roots with their priors, the rest with their conditional priors.
@@ -631,9 +637,9 @@ class TaskCompiler:
         world = self.world(state)
         priors = self._beliefs(world, state)
         env = _environment(task, state, priors)
-        sensing, batches = self._sensing(layout, state, env, tuple(priors.values()))
+        sensing, batches, costs = self._sensing(layout, state, env, tuple(priors.values()))
         problem = SensingProblem.trusted(world, self.actions, self._utilities(env), sensing, self._delta(env),
-                                         task.cost_rule, state.findings, self.semantics)
+                                         task.cost_rule, state.findings, self.semantics, costs)
         return Compiled(problem, MappingProxyType(dict(zip(layout.labels, layout.requests))), self.grouping,
                         MappingProxyType(priors), MappingProxyType(batches) if batches is not None else None)
 

@@ -77,6 +77,18 @@ def _unchecked(cls, **fields):
     return obj
 
 
+def _dearest(costs: tuple[float, ...]) -> float:
+    return max(costs, default=0.0)
+
+
+def _combined_costs(sensing: Sequence["SensoryAction"], rule: CostRule) -> np.ndarray:
+    """C(A_i) of each sensory action, its sensors' costs combined by ``rule``, as a read-only array."""
+    combine = sum if rule is CostRule.SUM else _dearest
+    costs = np.fromiter(map(combine, map(_COSTS, sensing)), float, len(sensing))
+    costs.flags.writeable = False
+    return costs
+
+
 def check_semantics(semantics: str) -> None:
     """A ``ValueError`` naming the choices unless ``semantics`` is ``joint`` or ``paper``."""
     if semantics not in SEMANTICS:
@@ -175,18 +187,22 @@ class SensingProblem:
     #: variable, so that the belief is a product of one marginal per variable, which an engine may
     #: exploit.  Derived from the fields at construction.
     independent: bool = field(init=False, repr=False, compare=False)
+    #: C(A_i) of every sensory action, in order (eq. 4.4 or sec. 4.4.5), read-only.  Derived
+    #: from the fields at construction.
+    combined_costs: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("variables", "actions", "sensing", "findings"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         object.__setattr__(self, "independent", _independent(self.variables, self.sensing, self.findings))
+        if not isinstance(self.cost_rule, CostRule):
+            raise ValueError(f"cost_rule must be a CostRule, got {self.cost_rule!r}")
+        object.__setattr__(self, "combined_costs", _combined_costs(self.sensing, self.cost_rule))
         names = [v.name for v in self.variables]
         if not names or len(set(names)) != len(names):
             raise ValueError("variable names must be unique and there must be at least one")
         if not self.actions or len(set(self.actions)) != len(self.actions):
             raise ValueError("actuator actions must be distinct and non-empty")
-        if not isinstance(self.cost_rule, CostRule):
-            raise ValueError(f"cost_rule must be a CostRule, got {self.cost_rule!r}")
         check_semantics(self.semantics)
         if not math.isfinite(float(self.delta)):
             raise ValueError(f"delta must be a finite number, got {self.delta!r}")
@@ -226,12 +242,20 @@ class SensingProblem:
 
     @classmethod
     def trusted(cls, variables, actions, utilities, sensing, delta, cost_rule: CostRule = CostRule.SUM,
-                findings=(), semantics: str = DEFAULT_SEMANTICS) -> "SensingProblem":
-        """Build without checking, for a caller that has validated every field (the compiler)."""
+                findings=(), semantics: str = DEFAULT_SEMANTICS,
+                combined_costs: np.ndarray | None = None) -> "SensingProblem":
+        """Build without checking, for a caller that has validated every field (the compiler).
+
+        ``combined_costs``, when given, must be what :attr:`combined_costs` would derive:
+        a caller that keeps the costs of its requests across problems passes them on.
+        """
         variables, sensing, findings = tuple(variables), tuple(sensing), tuple(findings)
+        if combined_costs is None:
+            combined_costs = _combined_costs(sensing, cost_rule)
         return _unchecked(cls, variables=variables, actions=tuple(actions), utilities=dict(utilities),
                           sensing=sensing, delta=float(delta), cost_rule=cost_rule, findings=findings,
-                          semantics=semantics, independent=_independent(variables, sensing, findings))
+                          semantics=semantics, independent=_independent(variables, sensing, findings),
+                          combined_costs=combined_costs)
 
     @property
     def joint_entries(self) -> int:
@@ -244,9 +268,8 @@ class SensingProblem:
         return values.combined_cost(s.costs, self.cost_rule)
 
     def action_costs(self) -> np.ndarray:
-        """C(A_i) of every sensory action, in order."""
-        combine = sum if self.cost_rule is CostRule.SUM else max
-        return np.fromiter(map(combine, map(_COSTS, self.sensing)), float, len(self.sensing))
+        """C(A_i) of every sensory action, in order (read-only)."""
+        return self.combined_costs
 
     def variable(self, name: str) -> ChanceVariable:
         for v in self.variables:

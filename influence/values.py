@@ -123,7 +123,7 @@ def combined_cost(costs: Sequence[float], rule: CostRule = CostRule.SUM) -> floa
     >>> combined_cost([8.0, 1.0, 1.0]), combined_cost([8.0, 1.0, 1.0], CostRule.MAX)
     (10.0, 8.0)
     """
-    return float(sum(costs)) if rule is CostRule.SUM else float(max(costs))
+    return float(sum(costs)) if rule is CostRule.SUM else float(max(costs, default=0.0))
 
 
 def investment_ratio(evsi_value, cost):

@@ -130,3 +130,19 @@ def test_general_evsi_is_bounded_by_evpi_of_the_reported_variable(seed):
     case = random_case(seed)
     gain = diagram_evsi(case.diagram, case.report)
     assert -TOL <= gain <= diagram_evpi(case.diagram, [case.report.parents[0]]) + TOL
+
+
+@fast
+@given(sensing_problems(), st.sampled_from(list(values.CostRule)), st.lists(st.floats(0.0, 100.0), min_size=1,
+                                                                             max_size=3))
+def test_combined_costs_follow_the_cost_rule_however_the_problem_is_built(problem, rule, costs):
+    priced = [SensoryAction(s.name, s.variables, s.reports, s.likelihood, tuple(costs)) for s in problem.sensing]
+    built = SensingProblem(problem.variables, problem.actions, problem.utilities, priced, problem.delta, rule)
+    expected = [values.combined_cost(costs, rule)] * len(priced)
+    assert built.action_costs().tolist() == expected
+    assert [built.action_cost(s) for s in priced] == expected
+    trusted = SensingProblem.trusted(built.variables, built.actions, built.utilities, priced, built.delta, rule)
+    assert trusted.action_costs().tolist() == expected
+    cheaper = [SensoryAction(s.name, s.variables, s.reports, s.likelihood, (0.5,)) for s in priced]
+    assert built.with_sensing(cheaper).action_costs().tolist() == [0.5] * len(cheaper)
+    assert not built.action_costs().flags.writeable
