@@ -108,9 +108,42 @@ def test_full_tree_of_each_chapter_2_diagram_folds_back_to_its_meu():
         assert decision_tree(diagram).nodes[0]["value"] == pytest.approx(meu(diagram))
 
 
+CHAPTER2_TABLE = [  # (figure, quantity, the paper's number, ours: by hand from the paper's tables)
+    ("2.2", "EU(a1), lottery L1", 60.0, 60.0),
+    ("2.2", "EU(a2), lottery L2", 206.0, 206.0),
+    ("2.2", "MEU of the influence diagram", 206.0, 206.0),
+    ("2.3", "EU(L3)", 240.0, 240.0),
+    ("2.3", "EU(L4), chosen: a4", 254.0, 254.0),
+    ("2.3", "EU at the root, still a2", 206.0, 206.0),
+    ("2.4", "EU(a1) less the $10 ticket", 50.0, 50.0),
+    ("2.4", "EU(a2) less the $100 ticket", 106.0, 106.0),
+    ("2.5", "EU with costs moved to the leaves", 106.0, 106.0),
+    ("2.6", "P(z1) of the family lottery, mood unknown", 0.28, 0.28),
+    ("2.6", "EU(a_not): play without information", 50.0, 50.0),
+    ("2.6", "EU(a_buy): buy Mr Perfect's information", 89.2, 89.2),
+    ("2.6", "worth of perfect information", 39.2, 39.2),
+    ("2.7", "P(happy)", 0.59, 0.59),
+    ("2.7", "P(angry)", 0.41, 0.41),
+    ("2.7", "P(good | happy), table 2.2", 0.95, 0.56 / 0.59),
+    ("2.7", "P(good | angry), table 2.2", 0.34, 0.14 / 0.41),
+    ("2.7", "EU buying from Mr Loose, from table 2.2 as printed", 77.26, 77.258),
+    ("2.7", "EU buying from Mr Loose, exact from table 2.1", 77.26, 77.16),
+    ("2.7", "most worth paying Mr Loose, exact", 27.26, 27.16),
+]
+
+
+def test_chapter2_results_are_the_papers_figures_in_order():
+    results = examples.chapter2_results()
+    assert [(r.figure, r.quantity, r.paper) for r in results] == [row[:3] for row in CHAPTER2_TABLE]
+    assert [r.computed for r in results] == pytest.approx([row[3] for row in CHAPTER2_TABLE], abs=1e-9)
+    assert [r.match for r in results] == [True] * 18 + [False] * 2
+    assert {r.note for r in results[6:9]} == {"fig. 2.2's EU less the ticket (sec. 2.4)"}
+    assert {r.note for r in results[-2:]} == {"the paper rounds table 2.2 to two decimals"}
+    assert not any(r.note for r in results[:6] + results[9:18])
+
+
 def test_chapter2_results_match_the_paper_except_where_it_rounds():
     results = examples.chapter2_results()
-    assert len(results) >= 18
     mismatched = {r.quantity for r in results if not r.match}
     assert all("exact" in q for q in mismatched)
     assert all(r.note for r in results if not r.match)

@@ -72,6 +72,30 @@ def test_two_weak_sensors_each_worthless_alone_are_worth_sensing_together():
     assert policy_tree(best).number_of_nodes() == 5  # a; b after yes; go and stay after b; stay after no
 
 
+def test_a_plan_reads_as_json_and_as_a_tree_with_every_step_named():
+    best = optimal_plan(two_weak_sensors())
+    after_b = 0.58 * (5 * 0.49 / 0.58 - 4)
+    doc = best.tree.to_json()
+    assert set(doc) == {"sense", "value", "cost", "reports"} and (doc["sense"], doc["cost"]) == ("a", 0.01)
+    assert [r["report"] for r in doc["reports"]] == ["yes", "no"]
+    assert [r["probability"] for r in doc["reports"]] == pytest.approx([0.5, 0.5])
+    yes, no = (r["then"] for r in doc["reports"])
+    assert no == {"act": "stay", "value": 0.0}
+    assert yes["sense"] == "b" and yes["value"] == pytest.approx(after_b - 0.01)
+    assert [r["then"]["act"] for r in yes["reports"]] == ["go", "stay"]
+    tree = policy_tree(best)
+    assert tree.graph["name"] == "optimal sensing plan"
+    assert policy_tree(best, "mine").graph["name"] == "mine"
+    root = tree.graph["root"]
+    assert tree.nodes[root]["label"] == "sense a" and tree.nodes[root]["value"] == pytest.approx(best.value)
+    labels = {tree.edges[e]["label"]: tree.nodes[e[1]]["label"] for e in tree.out_edges(root)}
+    assert labels == {"yes": "sense b", "no": "stay"}
+    assert all(tree.edges[e]["probability"] == pytest.approx(0.5) for e in tree.out_edges(root))
+    after = next(e[1] for e in tree.out_edges(root) if tree.edges[e]["label"] == "yes")
+    assert tree.nodes[after]["value"] == pytest.approx(after_b - 0.01)
+    assert sorted(tree.edges[e]["label"] for e in tree.out_edges(after)) == ["no", "yes"]
+
+
 def test_acting_wins_a_tie_with_sensing_and_the_horizon_limits_the_plan():
     p = dataclasses.replace(two_weak_sensors(), sensing=tuple(
         SensoryAction(s.name, s.variables, s.reports, s.likelihood, (0.0000001,)) for s in two_weak_sensors().sensing))

@@ -58,3 +58,30 @@ def test_an_informative_sensor_keeps_its_value():
     loose = np.array([[0.8, 0.1], [0.2, 0.9]])
     utility = 1e12 * np.array([[50.0, 50.0], [106.0, -90.0]])
     assert evsi(prior, loose, utility) == pytest.approx(27.16e12)
+
+
+def test_a_refusal_for_size_names_what_over_which_variables_how_much_and_the_limit():
+    from sensorplan.influence import TooLarge, decision_tree, to_influence_diagram
+    from sensorplan.influence.limits import MAX_TREE_NODES, check_size
+
+    with pytest.raises(TooLarge) as refused:
+        check_size("the joint EVPI", [f"v{i}" for i in range(8)], 300, 256)
+    assert str(refused.value) == "the joint EVPI over v0, v1, v2, v3, v4, v5, v6, v7 needs 300 table entries; " \
+                                 "the limit is 256"
+    assert (refused.value.names, refused.value.size, refused.value.limit) == (tuple(f"v{i}" for i in range(8)),
+                                                                              300, 256)
+    with pytest.raises(TooLarge) as refused:
+        check_size("the joint EVPI", [f"v{i}" for i in range(9)], 300, 256)
+    assert str(refused.value) == ("the joint EVPI over v0, v1, v2, v3, v4, v5, v6, v7, ... (9 variables) needs 300 "
+                                  "table entries; the limit is 256")
+    check_size("the joint EVPI", ["v0"], 256, 256)  # at the limit: allowed
+
+    variables = tuple(ChanceVariable.root(f"v{i}", ("a", "b"), np.array([0.5, 0.5])) for i in range(15))
+    problem = SensingProblem(variables, ("go", "abort"), {v.name: np.array([[1.0, -1.0], [0.0, 0.0]])
+                                                          for v in variables})
+    diagram = to_influence_diagram(problem)
+    names = [d.name for d in diagram.decisions] + list(diagram.chance_variables)
+    with pytest.raises(TooLarge) as refused:
+        decision_tree(diagram)  # 2 actions x 2^15 states: twice 65,536 nodes
+    assert str(refused.value) == (f"the decision tree over {', '.join(names[:8])}, ... (16 variables) needs "
+                                  f"131072 nodes; the limit is {MAX_TREE_NODES}")

@@ -27,10 +27,20 @@ def test_bayes_rule_on_table_2_1_gives_table_2_2():
     assert np.round(posterior.T, 2) == pytest.approx(LOOSE_POSTERIOR_ROUNDED)
 
 
-def test_report_of_probability_zero_keeps_the_prior():
-    p_report, posterior = values.bayes_rule(PRIOR, np.array([[1.0, 1.0], [0.0, 0.0]]))
+def test_report_of_probability_zero_keeps_the_prior_without_dividing_by_zero():
+    with np.errstate(all="raise"):  # 0 / 0 would raise here
+        p_report, posterior = values.bayes_rule(PRIOR, np.array([[1.0, 1.0], [0.0, 0.0]]))
     assert p_report == pytest.approx([1.0, 0.0])
     assert posterior[1] == pytest.approx(PRIOR)
+    assert posterior[0] == pytest.approx(PRIOR)
+
+
+def test_integer_tables_are_valued_as_real_numbers():
+    """Tables given as integers give floats: EU and EU(a | x) are never integer arrays."""
+    eu = values.expected_utilities(np.array([[1, 0], [0, 1]]), np.array([[3, 1], [1, 2]]))
+    assert eu.dtype == np.float64 and eu.tolist() == [3.0, 2.0]
+    by_report = values.report_action_values(np.array([[1, 0], [0, 1]]), np.array([[3, 1], [1, 2]]))
+    assert by_report.dtype == np.float64 and by_report.tolist() == [[3.0, 1.0], [1.0, 2.0]]
 
 
 def test_report_values_eq_3_2_take_the_best_action_per_report():

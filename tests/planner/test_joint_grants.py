@@ -116,3 +116,47 @@ def test_the_joint_rule_spends_each_token_once_and_breaks_ties_to_the_first_list
     assert reasons[1] == reasons[2] == (GrantReason.SENSORS_TAKEN, ("s",))
     granted, reasons, _ = allocate_jointly(problem, [1.0] * 3, ratios, [("s",)] * 3, {"s": 2}, [None] * 3)
     assert granted == [True, True, False] and reasons[2] == (GrantReason.SENSORS_TAKEN, ("s",))
+
+
+def test_the_joint_rule_counts_every_earlier_grant_in_the_value_it_adds_to():
+    """Three independent perfect reports: each adds its own EVPI, however many were granted before it."""
+    import numpy as np
+
+    from sensorplan.influence.sensing import ChanceVariable, SensingProblem, SensoryAction
+
+    names = ("u", "v", "w")
+    variables = tuple(ChanceVariable.root(n, ("a", "b"), np.array([0.5, 0.5])) for n in names)
+    sensing = tuple(SensoryAction(f"see {n}", n, ("a", "b"), np.eye(2), (1.0,)) for n in names)
+    actions = tuple(f"{x}{y}{z}" for x in "ab" for y in "ab" for z in "ab")  # one letter per variable
+    worth = {"u": 30.0, "v": 20.0, "w": 10.0}
+    utilities = {n: np.array([[worth[n] * (a[k] == s) for s in "ab"] for a in actions])
+                 for k, n in enumerate(names)}
+    problem = SensingProblem(variables, actions, utilities, sensing, delta=0.01)
+    ratios = [together_evsi(problem, [s]) for s in sensing]
+    assert ratios == pytest.approx([15.0, 10.0, 5.0])  # EVPI of each: half the time the guess is wrong
+    granted, reasons, marginal = allocate_jointly(problem, [1.0] * 3, ratios, [("s",)] * 3, {"s": 3}, [None] * 3)
+    assert granted == [True, True, True]
+    assert marginal == pytest.approx([15.0, 10.0, 5.0])
+    assert sum(marginal) == pytest.approx(together_evsi(problem, sensing))
+
+
+@pytest.mark.parametrize("rule", list(GrantRule))
+def test_a_grant_rounds_row_in_json_carries_every_field_under_its_name(rule):
+    """The rows of ``door --json`` and ``voi --json``: Mr Perfect (39.2) beside Mr Loose (27.16, sec. 2.7)."""
+    d = load(LOTTERY)
+    c = compile_task(d, "lottery", State(), [Request("perfect", {"phone": 1.0}), Request("loose", {"phone": 2.0})])
+    rows = [e.to_json() for e in grant_round(c, {"phone": 1}, {lbl: r.model for lbl, r in c.requests.items()},
+                                             rule=rule)]
+    joint = rule is GrantRule.JOINT
+    expected = [
+        {"module": "perfect", "model": "perfect", "sensors": {"phone": 1.0}, "cost": 1.0, "evsi": 39.2,
+         "ratio": 39.2, "granted": True, "reason": "granted", "running": False,
+         "marginal_ratio": 39.2 if joint else None},
+        {"module": "loose", "model": "loose", "sensors": {"phone": 2.0}, "cost": 2.0, "evsi": 27.16,
+         "ratio": 13.58, "granted": False, "reason": "phone taken", "running": False,
+         "marginal_ratio": 13.58 if joint else None},
+    ]
+    assert [list(r) for r in rows] == [list(e) for e in expected]  # the fields, in order
+    for row, want in zip(rows, expected):
+        for key, value in want.items():
+            assert row[key] == (pytest.approx(value, abs=1e-12) if isinstance(value, float) else value), key
