@@ -8,7 +8,7 @@ from sensorplan.descriptions.compile import State, compile_task
 from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.loader import load, load_library
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import engines, examples
+from sensorplan.influence import ChanceVariable, SensingProblem, SensoryAction, engines, examples
 from sensorplan.influence.engines import beliefs, choose, evpi, together_evsi, valuation
 from sensorplan.influence.lookahead import myopic_plan, optimal_plan
 from sensorplan.influence.trees import myopic_tree
@@ -230,3 +230,21 @@ def test_sensitivity_finds_the_same_thresholds_and_evsis_with_every_engine(seed,
                 [(round(t.at, 9), t.decision, t.before, t.after) for t in results["fast"].thresholds], (e, parameter)
             for model, (low, high) in results["fast"].evsi.items():
                 assert results[e].evsi[model] == pytest.approx((low, high), abs=1e-9)
+
+
+def test_reports_that_tell_nothing_are_worth_exactly_nothing_together_on_the_shipped_engines():
+    """Round-off of the utilities' scale is 0 on the shipped engines (the oracle keeps its raw sums): 40
+    networks where the sums leave ~1e-14."""
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        z = ChanceVariable.root("z", ("a", "b", "c"), rng.dirichlet(np.ones(3)))
+        w = ChanceVariable("w", ("x", "y"), ("z",), rng.dirichlet(np.ones(2), size=3).T)
+        blind_z = np.repeat(rng.dirichlet(np.ones(2))[:, None], 3, axis=1)
+        blind_w = np.repeat(rng.dirichlet(np.ones(2))[:, None], 2, axis=1)
+        utilities = {"z": rng.normal(size=(3, 3)) * 100, "w": rng.normal(size=(3, 2)) * 100}
+        problem = SensingProblem((z, w), ("p", "q", "r"), utilities,
+                                 (SensoryAction("m", "z", ("yes", "no"), blind_z),
+                                  SensoryAction("n", "w", ("yes", "no"), blind_w)))
+        for engine in ("fast", "pgmpy"):
+            assert together_evsi(problem, ["m", "n"], engine) == 0.0, engine
+            assert valuation(problem, "joint", engine).evsi.tolist() == [0.0, 0.0], engine

@@ -98,3 +98,27 @@ def test_a_sparse_diagram_of_40_chance_variables_and_3_decisions_is_solved_as_py
     joint = math.prod(d.network.card(n) for n in (*d.chance_variables, *(x.name for x in d.decisions)))
     assert joint > MAX_TABLE_ENTRIES * 1000  # the joint table could not be built
     assert solve(d).meu == pytest.approx(pyagrum_meu(d), abs=1e-9)
+
+
+def test_information_is_worth_what_it_is_worth_before_the_decision_it_reaches():
+    """Knowing z before the bet (d1) is worth 5; knowing it only before the later, idle choice (d2) nothing."""
+    from sensorplan.influence import diagram_evpi, diagram_evsi, optimal_path
+
+    z = ChanceVariable("z", ("good", "bad"), (), np.array([0.5, 0.5]))
+    d1, d2 = Decision("d1", ("go", "stay"), ()), Decision("d2", ("x", "y"), ())
+    bet = UtilityTable("bet", ("d1", "z"), np.array([[10.0, -10.0], [0.0, 0.0]]))
+    diagram = InfluenceDiagram([z], [d1, d2], [bet])
+    assert diagram_evpi(diagram, ["z"]) == pytest.approx(5.0)
+    assert diagram_evpi(diagram) == pytest.approx(5.0)
+    assert diagram_evpi(diagram, ["z"], before="d1") == pytest.approx(5.0)
+    assert diagram_evpi(diagram, ["z"], before="d2") == pytest.approx(0.0, abs=1e-12)
+    tip = ChanceVariable("tip", ("good", "bad"), ("z",), np.array([[0.8, 0.2], [0.2, 0.8]]))
+    # The tip before the bet: go after "good" pays 0.5 (0.8 * 10 - 0.2 * 10) = 3, stay after "bad".
+    assert diagram_evsi(diagram, tip) == pytest.approx(3.0)
+    assert diagram_evsi(diagram, tip, before="d2") == pytest.approx(0.0, abs=1e-12)
+    tree = decision_tree(diagram)
+    assert optimal_path(tree)[:1] == ["go"]  # EU 0 either way: the tie goes to the first listed
+    unfolded = decision_tree(diagram)
+    for e in unfolded.edges:
+        unfolded.edges[e].pop("optimal", None)
+    assert optimal_path(unfolded) == []
