@@ -248,3 +248,19 @@ def test_reports_that_tell_nothing_are_worth_exactly_nothing_together_on_the_shi
         for engine in ("fast", "pgmpy"):
             assert together_evsi(problem, ["m", "n"], engine) == 0.0, engine
             assert valuation(problem, "joint", engine).evsi.tolist() == [0.0, 0.0], engine
+
+
+def test_findings_impossible_together_are_refused_by_every_engine_and_a_possible_pair_is_not():
+    from sensorplan.influence.sensing import Finding
+
+    z = ChanceVariable.root("z", ("a", "b"), np.array([0.5, 0.5]))
+    w = ChanceVariable("w", ("x", "y"), ("z",), np.array([[1.0, 0.0], [0.0, 1.0]]))  # w copies z
+    utilities = {"z": np.array([[1.0, 0.0], [0.0, 1.0]])}
+    says_a, says_y = Finding("z is a", ("z",), np.array([1.0, 0.0])), Finding("w is y", ("w",), np.array([0.0, 1.0]))
+    says_x = Finding("w is x", ("w",), np.array([1.0, 0.0]))
+    never = SensingProblem((z, w), ("p", "q"), utilities, findings=(says_a, says_y))
+    fine = SensingProblem((z, w), ("p", "q"), utilities, findings=(says_a, says_x))
+    for engine in ENGINES:
+        with pytest.raises(ValueError, match="impossible together"):
+            beliefs(never, engine)
+        assert beliefs(fine, engine)["z"].tolist() == pytest.approx([1.0, 0.0]), engine

@@ -85,3 +85,35 @@ def test_a_refusal_for_size_names_what_over_which_variables_how_much_and_the_lim
         decision_tree(diagram)  # 2 actions x 2^15 states: twice 65,536 nodes
     assert str(refused.value) == (f"the decision tree over {', '.join(names[:8])}, ... (16 variables) needs "
                                   f"131072 nodes; the limit is {MAX_TREE_NODES}")
+
+
+def test_an_unknown_figure_is_refused_naming_the_figures_there_are():
+    from sensorplan.influence import examples
+
+    with pytest.raises(KeyError) as refused:
+        examples.figure_tree("9.9")
+    assert refused.value.args[0] == "no tree for fig. 9.9; choose from 2.2, 2.3, 2.4, 2.5, 2.6, 2.7"
+
+
+def test_a_joint_belief_too_large_for_the_fast_engine_is_refused_by_name():
+    from sensorplan.influence import TooLarge
+    from sensorplan.influence.engines import posterior
+    from sensorplan.influence.limits import MAX_TABLE_ENTRIES
+
+    variables = tuple(ChanceVariable.root(f"v{i}", ("a", "b"), np.array([0.5, 0.5])) for i in range(30))
+    problem = SensingProblem(variables, ("go", "abort"), {})
+    with pytest.raises(TooLarge) as refused:
+        posterior(problem, [v.name for v in variables], "fast")
+    assert str(refused.value) == (f"the joint belief over v0, v1, v2, v3, v4, v5, v6, v7, ... (30 variables) needs "
+                                  f"{2 ** 30} table entries; the limit is {MAX_TABLE_ENTRIES}")
+    assert posterior(problem, ["v0", "v1"], "fast").tolist() == [[0.25, 0.25], [0.25, 0.25]]
+
+
+def test_a_sensory_action_with_no_sensor_costs_nothing_under_either_rule():
+    from sensorplan.influence.values import CostRule
+
+    mood = ChanceVariable.root("mood", ("good", "bad"), np.array([0.7, 0.3]))
+    free = SensoryAction("free", "mood", ("x", "y"), np.eye(2), ())
+    for rule in CostRule:
+        problem = SensingProblem((mood,), ("L1", "L2"), {}, (free,), cost_rule=rule)
+        assert problem.action_costs().tolist() == [0.0] and problem.action_cost("free") == 0.0

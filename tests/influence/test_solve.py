@@ -116,6 +116,9 @@ def test_information_is_worth_what_it_is_worth_before_the_decision_it_reaches():
     # The tip before the bet: go after "good" pays 0.5 (0.8 * 10 - 0.2 * 10) = 3, stay after "bad".
     assert diagram_evsi(diagram, tip) == pytest.approx(3.0)
     assert diagram_evsi(diagram, tip, before="d2") == pytest.approx(0.0, abs=1e-12)
+    with_tip = InfluenceDiagram([z, tip], [d1, d2], [bet])  # the tip a variable of the diagram, named
+    assert diagram_evsi(with_tip, "tip") == pytest.approx(3.0)
+    assert diagram_evsi(with_tip, "tip", before="d2") == pytest.approx(0.0, abs=1e-12)
     tree = decision_tree(diagram)
     assert optimal_path(tree)[:1] == ["go"]  # EU 0 either way: the tie goes to the first listed
     unfolded = decision_tree(diagram)
