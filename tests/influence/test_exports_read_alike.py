@@ -1,5 +1,7 @@
 """Other tools read our exports as we solve them: the no-forgetting arcs are written out."""
 
+import re
+
 import pytest
 
 from sensorplan.cli.main import main
@@ -67,3 +69,52 @@ def test_the_night_door_exported_as_bifxml_is_solved_by_pyagrum_as_by_us(tmp_pat
     compiled = compile_task(d, "night_door", State())
     problem = compiled.problem.with_sensing([model_action(d, compiled, m.name) for m in d.models_for(d.task("night_door"))])
     assert inference.MEU()["mean"] == pytest.approx(solve(network_diagram(problem, ["clock_watch"])).meu, abs=1e-9)
+
+
+def test_the_bifxml_export_is_strict_xml_with_every_variable_typed_and_defined():
+    """Read by Python's own strict parser: no stray text anywhere, one VARIABLE and one DEFINITION each."""
+    import xml.etree.ElementTree as ET
+
+    from sensorplan.influence import examples
+
+    diagram = examples.godfather()
+    text = to_bifxml(diagram, name="godfather & co")
+    assert text.startswith('<?xml version="1.0" encoding="UTF-8"?>\n<BIF VERSION="0.3">\n') and text.endswith(
+        "</BIF>\n")
+    root = ET.fromstring(text.encode())
+    assert (root.tag, root.attrib) == ("BIF", {"VERSION": "0.3"})
+    for element in root.iter():
+        assert not (element.text or "").strip() or element.tag in {"NAME", "OUTCOME", "FOR", "GIVEN", "TABLE"}
+        assert not (element.tail or "").strip(), element.tag
+    (network,) = root
+    assert network.tag == "NETWORK" and network.find("NAME").text == "godfather & co"
+    kinds = {v.find("NAME").text: v.attrib["TYPE"] for v in network.iter("VARIABLE")}
+    expected = {**{v: "nature" for v in diagram.chance_variables}, **{d.name: "decision" for d in diagram.decisions},
+                **{u.name: "utility" for u in diagram.utilities}}
+    assert kinds == expected
+    for v in network.iter("VARIABLE"):
+        name, outcomes = v.find("NAME").text, [o.text for o in v.iter("OUTCOME")]
+        if kinds[name] == "nature":
+            assert outcomes == list(diagram.network.states(name))
+        elif kinds[name] == "utility":
+            assert outcomes == ["0"]
+    assert sorted(d.find("FOR").text for d in network.iter("DEFINITION")) == sorted(expected)
+    prize = next(d for d in network.iter("DEFINITION") if d.find("FOR").text == "prize")
+    assert [g.text for g in prize.iter("GIVEN")] == ["lottery", "z"]
+    assert [float(x) for x in prize.find("TABLE").text.split()] == diagram.utilities[0].table.ravel().tolist()
+
+
+def test_each_export_format_is_written_by_its_own_writer():
+    from sensorplan.influence import examples
+    from sensorplan.influence.diagram_io import FORMATS, bn_text, diagram_text, to_hugin_net
+
+    diagram = examples.godfather()
+    assert diagram_text(diagram, "id-bifxml") == to_bifxml(diagram, "sensorplan")
+    assert diagram_text(diagram, "id-bifxml", "mine") == to_bifxml(diagram, "mine")
+    assert diagram_text(diagram, "id-net") == to_hugin_net(diagram)
+    def laid_out(text):  # pgmpy's XDSL writer places the nodes anew each time
+        return re.sub(r"<position>[^<]*</position>", "<position/>", text)
+
+    for fmt in set(FORMATS) - {"id-bifxml", "id-net"}:
+        assert laid_out(diagram_text(diagram, fmt)) == laid_out(bn_text(diagram.network, fmt)), fmt
+    assert len({laid_out(diagram_text(diagram, fmt)) for fmt in FORMATS}) == len(FORMATS)
