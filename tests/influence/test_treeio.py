@@ -89,3 +89,63 @@ def test_dot_reads_back_into_the_same_tree(name, tmp_path):
 def test_unknown_format_is_refused():
     with pytest.raises(ValueError, match="unknown tree format"):
         treeio.serialise(figure_tree("2.2"), "yaml")
+
+
+def test_dot_draws_each_kind_in_its_shape_with_values_probabilities_and_the_chosen_branches(tmp_path):
+    """Fig. 2.2 in DOT: a box for the decision, circles for the lotteries, plain leaves; values and
+    probabilities as outside labels; the chosen branch (a2, EU 206) bold, the other grey."""
+    pydot = pytest.importorskip("pydot")
+    tree = figure_tree("2.2")
+    text = treeio.to_dot(tree)
+    assert text.endswith("}\n") and text.count("\n}\n") == 1
+    (graph,) = pydot.graph_from_dot_data(text)
+    assert graph.get_name().strip('"') == tree.graph["name"]
+    assert graph.get_graph_defaults()[0]["rankdir"].strip('"') == "LR"
+    assert graph.get_node_defaults()[0]["fontname"].strip('"') == "Helvetica"
+    assert {k: v.strip('"') for k, v in graph.get_edge_defaults()[0].items()} == {"fontname": "Helvetica",
+                                                                                  "fontsize": "10"}
+    shapes = {"decision": "box", "chance": "circle", "terminal": "plaintext"}
+    for node, data in tree.nodes(data=True):
+        (drawn,) = graph.get_node(str(node))
+        attrs = {k: v.strip('"') for k, v in drawn.get_attributes().items()}
+        assert attrs["shape"] == shapes[data["kind"]]
+        assert attrs["xlabel"] == f"{data['value']:.6g}"
+    chosen = 0
+    for u, v, data in tree.edges(data=True):
+        (drawn,) = graph.get_edge(str(u), str(v))
+        attrs = {k: x.strip('"') for k, x in drawn.get_attributes().items()}
+        if "probability" in data:
+            assert attrs["xlabel"] == f"p={data['probability']:.4g}"
+        else:
+            assert "xlabel" not in attrs
+        if data.get("optimal"):
+            chosen += 1
+            assert attrs["penwidth"] == "2.5" and "color" not in attrs
+        elif data.get("optimal") is False:
+            assert attrs["color"] == "gray55" and "penwidth" not in attrs
+        else:
+            assert "color" not in attrs and "penwidth" not in attrs
+    assert chosen == 1
+    unnamed = figure_tree("2.2")
+    unnamed.graph["name"] = ""
+    assert treeio.to_dot(unnamed).startswith('digraph "decision tree" {')
+    quoted = figure_tree("2.2")
+    quoted.graph["name"] = 'say "hi"\\\nthere'
+    assert treeio.to_dot(quoted).startswith('digraph "say \\"hi\\"\\\\\\nthere" {')
+
+
+def test_a_tree_with_nan_is_refused_as_json_and_an_undirected_graphml_file_is_not_a_tree(tmp_path):
+    tree = figure_tree("2.2")
+    assert treeio.to_json(tree).startswith('{\n  "directed": true,')  # indented for a reader
+    tree.nodes[tree.graph["root"]]["value"] = float("nan")
+    with pytest.raises(ValueError, match="not JSON compliant"):
+        treeio.to_json(tree)
+    path = tmp_path / "flat.graphml"
+    undirected = nx.Graph(root=0)
+    undirected.add_edge(0, 1)
+    nx.write_graphml(undirected, path)
+    with pytest.raises(ValueError) as refused:
+        treeio.read_graphml(path)
+    assert str(refused.value) == "a decision tree is a directed graph; this one is undirected"
+    text = treeio.to_graphml(figure_tree("2.2"))
+    assert text.startswith("<graphml ") and text.endswith("\n  </graph>\n</graphml>\n")
