@@ -147,3 +147,49 @@ def test_chapter2_results_match_the_paper_except_where_it_rounds():
     mismatched = {r.quantity for r in results if not r.match}
     assert all("exact" in q for q in mismatched)
     assert all(r.note for r in results if not r.match)
+
+
+L1_BRANCHES = [("L1", "$100", 0.5, 0.0, "100", "terminal"), ("L1", "$20", 0.5, 0.0, "20", "terminal")]
+L2_BRANCHES = [("L2", "$500", 0.4, 0.0, "500", "terminal"), ("L2", "$10", 0.6, 0.0, "10", "terminal")]
+FIGURES = {  # (from, branch, probability, cost, to, kind) in depth-first order, as the paper draws them
+    "2.2": [("NN", "a1", None, 0.0, "L1", "chance"), *L1_BRANCHES,
+            ("NN", "a2", None, 0.0, "L2", "chance"), *L2_BRANCHES],
+    "2.3": [("NN", "a1", None, 0.0, "L1", "chance"), ("L1", "upper", 0.5, 0.0, "NN again", "decision"),
+            ("NN again", "a3", None, 0.0, "L3", "chance"), ("L3", "$1500", 0.1, 0.0, "1500", "terminal"),
+            ("L3", "$100", 0.9, 0.0, "100", "terminal"), ("NN again", "a4", None, 0.0, "L4", "chance"),
+            ("L4", "$800", 0.3, 0.0, "800", "terminal"), ("L4", "$20", 0.7, 0.0, "20", "terminal"),
+            ("L1", "$20", 0.5, 0.0, "20", "terminal"), ("NN", "a2", None, 0.0, "L2", "chance"), *L2_BRANCHES],
+    "2.4": [("NN", "a1", None, 10.0, "L1", "chance"), *L1_BRANCHES,
+            ("NN", "a2", None, 100.0, "L2", "chance"), *L2_BRANCHES],
+}
+
+
+@pytest.mark.parametrize("figure", FIGURES)
+def test_the_figure_trees_are_drawn_as_the_paper_draws_them(figure):
+    import networkx as nx
+
+    tree = examples.figure_tree(figure)
+    root = tree.graph["root"]
+    assert tree.graph["name"] == f"fig. {figure}"
+    assert (tree.nodes[root]["label"], tree.nodes[root]["kind"]) == ("NN", "decision")
+    drawn = [(tree.nodes[u]["label"], tree.edges[u, v]["label"], tree.edges[u, v].get("probability"),
+              tree.edges[u, v]["cost"], tree.nodes[v]["label"], tree.nodes[v]["kind"]) for u, v in nx.dfs_edges(tree, root)]
+    assert drawn == FIGURES[figure]
+
+
+def test_the_chapter2_diagrams_value_each_choice_as_the_trees_do_and_name_what_the_paper_names():
+    from sensorplan.influence import decision_tree
+
+    tree = decision_tree(examples.two_lotteries())
+    root = tree.graph["root"]
+    eu = {tree.edges[e]["label"]: tree.nodes[e[1]]["value"] for e in tree.out_edges(root)}
+    assert eu == pytest.approx({"a1": 60.0, "a2": 206.0})
+    assert [u.name for u in examples.two_lotteries().utilities] == ["prize"]
+    assert [u.name for u in examples.godfather().utilities] == ["prize"]
+    assert examples.mr_perfect().name == "perfect"
+    loose = examples.godfather_problem().sensory_action("loose")
+    assert loose.reports == ("happy", "angry") and loose.variables == ("mood",)
+    informed = examples.information_tree(examples.mr_perfect())
+    top = informed.graph["root"]
+    assert informed.nodes[top]["label"] == "NN"
+    assert sorted(informed.edges[e]["label"] for e in informed.out_edges(top)) == ["a_buy", "a_not"]
