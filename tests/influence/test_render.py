@@ -86,3 +86,54 @@ def test_an_svg_picture_keeps_its_text_as_text(tmp_path):
     texts = "".join("".join(e.itertext()) for e in ET.parse(path).iter() if e.tag.endswith("text"))
     for label in ("sensory action", "pinger_sonars:sonars=1", "actuator action", "EU=1.5"):
         assert label in texts
+
+
+FIG_2_4_OUTLINE = """\
+[] NN  EU=106
+   -a1  cost=10  () L1  EU=60
+     -$100  p=0.5  -> U=100  p*U=50
+     -$20  p=0.5  -> U=20  p*U=10
+  *-a2  cost=100  () L2  EU=206
+     -$500  p=0.4  -> U=500  p*U=200
+     -$10  p=0.6  -> U=10  p*U=6
+"""
+
+BASIC_LEGEND = [
+    "legend:",
+    "  []  a decision: the branch marked * is taken (the Bayes decision rule, eq. 2.4-2.5)",
+    "  ()  a chance node: its EU is the mean of its branches weighted by their p (eq. 2.3)",
+    "  ->  a leaf: U is its utility, p*U what it adds to the EU above it",
+]
+RATIO_LEGEND = [
+    "  at the sensory-action root each request scores its ratio EVSI / cost (eq. 4.4) and A0, acting",
+    "  now, scores Delta (eq. 4.3); the best score is taken, so a request is chosen when its ratio",
+    "  beats Delta, and the root's EU is the chosen branch's",
+]
+PAPER_LEGEND = [
+    "  paper semantics: a request's branch is valued over its own variable only (fig. 4.4), so its",
+    "  EU is not on the scale of A0's EU over all variables; compare ratios (--semantics joint",
+    "  values every branch over all variables)",
+]
+
+
+def test_fig_2_4_outlines_with_the_tickets_on_their_branches_and_the_bayes_choice_starred():
+    from sensorplan.influence import examples, fold_back
+
+    tree = examples.ticket_costs_tree()
+    fold_back(tree)
+    assert render.outline(tree) == FIG_2_4_OUTLINE
+
+
+@pytest.mark.parametrize("semantics", ["paper", "joint"])
+def test_the_legend_explains_the_ratio_rule_on_a_myopic_tree_and_paper_semantics_where_it_applies(semantics):
+    from sensorplan.influence import myopic_tree
+    from sensorplan.influence.examples import godfather_problem
+
+    assert render.legend(figure_tree("2.2")).splitlines() == BASIC_LEGEND
+    tree = myopic_tree(godfather_problem(), semantics)
+    expected = BASIC_LEGEND + RATIO_LEGEND + (PAPER_LEGEND if semantics == "paper" else [])
+    assert render.legend(tree) == "\n".join(expected) + "\n"
+    lines = render.outline(tree).splitlines()
+    assert "   -A0  ratio=0  [] actuator action  EU=50" in lines
+    assert "     -happy  p=0.59  [] actuator action  EU=96.0339" in lines  # 106 P(good | happy) - 90 P(bad | happy)
+    assert "         -good  p=0.949153  -> U=106  p*U=100.61" in lines
