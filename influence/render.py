@@ -10,6 +10,7 @@ the paper's implicit time axis.
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -152,14 +153,18 @@ CAPTION_WIDTH = 26
 
 
 def _wrapped(text: str, width: int = CAPTION_WIDTH) -> list[str]:
-    """``text`` in lines of about ``width`` characters, broken after ``+``, ``,`` or a space."""
+    """``text`` in lines of about ``width`` characters, broken after ``+``, ``,`` or a space.
+
+    A line runs over ``width`` only where one unbroken piece is longer; no line
+    starts or ends with a space, and nothing else of ``text`` is lost.
+    """
     lines, line = [], ""
-    for piece in text.replace("+", "+\0").replace(", ", ",\0").replace(" ", " \0").split("\0"):
-        if line and len(line) + len(piece) > width:
+    for piece in re.split(r"(?<=[+, ])", text):
+        if line.strip() and len((line + piece).rstrip()) > width:
             lines.append(line.rstrip())
             line = ""
-        line += piece
-    return [*lines, line.rstrip()] if line else lines
+        line += piece if line else piece.lstrip()
+    return [*lines, line.rstrip()] if line.strip() else lines
 
 
 def _picture_caption(edge: dict) -> str:

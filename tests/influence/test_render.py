@@ -4,6 +4,8 @@ import shutil
 import xml.etree.ElementTree as ET
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sensorplan.influence import render
 from sensorplan.influence.examples import figure_tree
@@ -137,3 +139,46 @@ def test_the_legend_explains_the_ratio_rule_on_a_myopic_tree_and_paper_semantics
     assert "   -A0  ratio=0  [] actuator action  EU=50" in lines
     assert "     -happy  p=0.59  [] actuator action  EU=96.0339" in lines  # 106 P(good | happy) - 90 P(bad | happy)
     assert "         -good  p=0.949153  -> U=106  p*U=100.61" in lines
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.sampled_from(["ab", "pinger_sonars:sonars=1", "+", ", ", " ", "x" * 30, "door"]), max_size=12),
+       st.integers(5, 40))
+def test_a_caption_wraps_only_after_a_plus_a_comma_or_a_space_and_loses_nothing(pieces, width):
+    text = "".join(pieces)
+    lines = render._wrapped(text, width)
+    assert all(line and line == line.strip() for line in lines)
+    at = 0
+    for line in lines:  # each line is the text's next piece, after the spaces at a break
+        while text[at] == " ":
+            at += 1
+        assert text.startswith(line, at)
+        at += len(line)
+        assert at == len(text) or line.endswith(("+", ",")) or text[at] == " "
+    assert text[at:].strip() == ""
+    for line in lines:  # a line runs over only when one piece alone is longer
+        assert len(line) <= width or not any(mark in line[:-1] for mark in "+, ")
+
+
+def test_a_picture_caption_is_the_wrapped_label_over_its_numbers():
+    assert render._wrapped("pinger_sonars:sonars=1+vehicle=100, beta_est", 26) == [
+        "pinger_sonars:sonars=1+", "vehicle=100, beta_est"]
+    assert render._wrapped("abab+ ab", 5) == ["abab+", "ab"]
+    assert render._picture_caption({"label": "good", "probability": 0.70001, "cost": 2.5}) == "good\np=0.7  cost=2.5"
+    assert render._picture_caption({"label": "a1"}) == "a1"
+    assert render._picture_caption({"label": "a1", "score": 39.2}) == "a1\nratio=39.2"
+
+
+def test_a_tree_picture_puts_leaves_one_apart_and_each_parent_midway_between_its_outer_children():
+    tree = figure_tree("2.3")
+    position = render._layout(tree)
+    root = tree.graph["root"]
+    assert position[root][0] == 0.0
+    leaves = [n for n in tree if tree.out_degree(n) == 0]
+    assert sorted(-position[n][1] for n in leaves) == [float(k) for k in range(len(leaves))]
+    for node in tree:
+        children = list(tree.successors(node))
+        for child in children:
+            assert position[child][0] == position[node][0] + 1.0
+        if children:
+            assert position[node][1] == (position[children[0]][1] + position[children[-1]][1]) / 2
