@@ -192,7 +192,7 @@ class FastEngine:
             return self._independent_together(problem, named)
         joint = dense.posterior(problem)
         check_size("the EVSI of requests together", [*(s.name for s in named), "world"],
-                   math.prod(len(s.reports) for s in named) * joint.size)
+                   math.prod(len(s.reports) for s in named) * joint.size, kind="names")
         weight = joint
         for k, s in enumerate(named):
             table = dense.spread(problem, s.likelihood, s.variables)
@@ -209,7 +209,7 @@ class FastEngine:
         q = [len(marginals[v]) for v in variables]
         n = [len(s.reports) for s in named]
         check_size("the EVSI of requests together", [*variables, *(s.name for s in named)],
-                   math.prod(n) * math.prod(q))
+                   math.prod(n) * math.prod(q), kind="names")
         check_size("the EVSI of requests together", ["actuator actions", *variables],
                    len(problem.actions) * math.prod(q))
         z_axes = list(range(len(variables)))

@@ -27,14 +27,15 @@ MAX_TREE_NODES = 50_000
 class TooLarge(ValueError):
     """A computation refused because it would need more than its documented size."""
 
-    def __init__(self, what: str, names: Sequence[str], size: int, limit: int, unit: str) -> None:
-        shown = ", ".join(names[:8]) + (f", ... ({len(names)} variables)" if len(names) > 8 else "")
+    def __init__(self, what: str, names: Sequence[str], size: int, limit: int, unit: str,
+                 kind: str = "variables") -> None:
+        shown = ", ".join(names[:8]) + (f", ... ({len(names)} {kind})" if len(names) > 8 else "")
         super().__init__(f"{what} over {shown} needs {size} {unit}; the limit is {limit}")
         self.what, self.names, self.size, self.limit = what, tuple(names), size, limit
 
 
 def check_size(what: str, names: Sequence[str], entries: int, limit: int = MAX_TABLE_ENTRIES,
-               unit: str = "table entries") -> None:
-    """Raise :class:`TooLarge` when ``entries`` exceeds ``limit``."""
+               unit: str = "table entries", kind: str = "variables") -> None:
+    """Raise :class:`TooLarge` when ``entries`` exceeds ``limit``; ``names`` are the ``kind`` it is over."""
     if entries > limit:
-        raise TooLarge(what, list(names), entries, limit, unit)
+        raise TooLarge(what, list(names), entries, limit, unit, kind)

@@ -102,11 +102,11 @@ class _Planner:
         if self.k < 0:
             raise ValueError(f"the horizon must be >= 0, got {horizon}")
         check_size(f"a sensing plan to horizon {self.k}", [s.name for s in problem.sensing], _size(problem, self.k),
-                   MAX_BELIEFS, "beliefs")
+                   MAX_BELIEFS, "beliefs", "requests")
         if not problem.independent:
             check_size(f"a sensing plan to horizon {self.k} over the network's joint belief",
                        [s.name for s in problem.sensing], _size(problem, self.k) * problem.joint_entries,
-                       64 * MAX_BELIEFS, "belief entries")
+                       64 * MAX_BELIEFS, "belief entries", "requests")
         self.costs = [problem.action_cost(s.name) for s in problem.sensing]
         self.scale = problem.utility_scale()
         self.memo: dict[frozenset, PlanNode] = {}

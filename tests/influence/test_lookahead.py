@@ -108,8 +108,13 @@ def test_a_plan_too_large_is_refused_naming_its_size():
     many = tuple(SensoryAction(f"m{i}", "z", tuple(f"x{j}" for j in range(8)), np.full((8, 4), 1 / 8), (1.0,))
                  for i in range(12))
     p = SensingProblem((z,), ("a", "b"), {"z": np.zeros((2, 4))}, many, delta=0.1)
-    with pytest.raises(TooLarge, match=f"beliefs; the limit is {MAX_BELIEFS}"):
+    with pytest.raises(TooLarge) as refused:
         optimal_plan(p)
+    # The sets of reports seen: sum over k of C(12, k) 8^k = 9^12.
+    assert str(refused.value) == (f"a sensing plan to horizon 12 over m0, m1, m2, m3, m4, m5, m6, m7, ... (12 "
+                                  f"requests) needs {9 ** 12} beliefs; the limit is {MAX_BELIEFS}")
+    with pytest.raises(TooLarge, match=f" needs {1 + 12 * 8 + 66 * 8**2 + 220 * 8**3 + 495 * 8**4 + 792 * 8**5} "):
+        optimal_plan(p, horizon=5)
     assert optimal_plan(p, horizon=2).first is None and math.isfinite(optimal_plan(p, horizon=2).value)
 
 

@@ -125,3 +125,21 @@ def test_information_is_worth_what_it_is_worth_before_the_decision_it_reaches():
     for e in unfolded.edges:
         unfolded.edges[e].pop("optimal", None)
     assert optimal_path(unfolded) == []
+
+
+def test_solving_a_policy_too_large_is_refused_naming_the_decision_and_its_information():
+    from sensorplan.influence import TooLarge
+    from sensorplan.influence.limits import MAX_TABLE_ENTRIES
+
+    reports = [ChanceVariable(f"x{i}", ("a", "b"), (), np.array([0.5, 0.5])) for i in range(23)]
+    utilities = [UtilityTable(f"u{i}", ("d", f"x{i}"), np.array([[1.0, 0.0], [0.0, 1.0]])) for i in range(23)]
+    diagram = InfluenceDiagram(reports, [Decision("d", ("go", "stay"), tuple(r.name for r in reports))], utilities)
+    with pytest.raises(TooLarge) as refused:
+        solve(diagram)
+    assert str(refused.value) == (f"solving the influence diagram over x0, x1, x2, x3, x4, x5, x6, x7, ... (24 "
+                                  f"variables) needs {2 ** 24} table entries; the limit is {MAX_TABLE_ENTRIES}")
+    small = InfluenceDiagram(reports[:3], [Decision("d", ("go", "stay"), ("x0", "x1", "x2"))], utilities[:3])
+    solution = solve(small)
+    # go pays the count of a's, stay of b's: knowing all three, the majority, E max(#a, #b) = (3 * 2 + 2 * 6) / 8.
+    assert solution.meu == pytest.approx(2.25)
+    assert solution.policy_axes["d"] == ("x0", "x1", "x2")
