@@ -117,3 +117,15 @@ def test_vectorised_evsi_agrees_with_evsi_from_pgmpy_queries_to_1e_12():
         )
         baseline = values.eu_uninformed(net.query(["mood"]), utility)  # P(z)
         assert abs(a.evsi - (informed - baseline)) < 1e-12
+
+
+def test_evidence_impossible_under_the_decision_taken_is_refused_and_possible_under_another():
+    """x is surely a after p; seeing b after p is impossible, though pgmpy would answer from y's table alone."""
+    x = ChanceVariable("x", ("a", "b"), ("d",), np.array([[1.0, 0.5], [0.0, 0.5]]))
+    y = ChanceVariable("y", ("c", "e"), ("x",), np.array([[0.9, 0.2], [0.1, 0.8]]))
+    net = ChanceNetwork([x, y], {"d": ("p", "q")})
+    with pytest.raises(ValueError, match="probability zero"):
+        net.query(["y"], {"d": "p", "x": "b"})
+    assert net.query(["y"], {"d": "q", "x": "b"}) == pytest.approx([0.2, 0.8])
+    assert net.query(["y"], {"d": "p"}) == pytest.approx([0.9, 0.1])
+    assert net.parents("y") == ("x",) and net.parents("d") == ()

@@ -117,3 +117,27 @@ def test_a_sensory_action_with_no_sensor_costs_nothing_under_either_rule():
     for rule in CostRule:
         problem = SensingProblem((mood,), ("L1", "L2"), {}, (free,), cost_rule=rule)
         assert problem.action_costs().tolist() == [0.0] and problem.action_cost("free") == 0.0
+
+
+def test_the_fast_engine_refuses_a_joint_evpi_or_a_joint_evsi_too_large_naming_its_size():
+    from sensorplan.influence import TooLarge
+    from sensorplan.influence.engines import evpi, together_evsi
+    from sensorplan.influence.limits import MAX_TABLE_ENTRIES
+
+    def binary(k, sensing=False):
+        variables = tuple(ChanceVariable.root(f"v{i}", ("a", "b"), np.array([0.5, 0.5])) for i in range(k))
+        seen = tuple(SensoryAction(f"s{i}", f"v{i}", ("x", "y"), np.eye(2)) for i in range(k)) if sensing else ()
+        return SensingProblem(variables, ("go", "abort"), {v.name: np.array([[1.0, -1.0], [0.0, 0.0]])
+                                                           for v in variables}, seen)
+
+    with pytest.raises(TooLarge) as refused:
+        evpi(binary(24), None, "joint", "fast")  # 2 actions x 2^24 states
+    assert str(refused.value) == (f"the joint EVPI over v0, v1, v2, v3, v4, v5, v6, v7, ... (24 variables) needs "
+                                  f"{2 * 2 ** 24} table entries; the limit is {MAX_TABLE_ENTRIES}")
+    with pytest.raises(TooLarge) as refused:
+        together_evsi(binary(12, True), [f"s{i}" for i in range(12)], "fast")  # 2^12 reports x 2^12 states
+    assert str(refused.value) == (f"the EVSI of requests together over v0, v1, v2, v3, v4, v5, v6, v7, ... (24 names) "
+                                  f"needs {2 ** 24} table entries; the limit is {MAX_TABLE_ENTRIES}")
+    # Brute force: knowing every v_i, go pays the sum of +-1 when it is positive; acting now pays 0.
+    assert evpi(binary(10), None, "joint", "fast") == pytest.approx(
+        sum(max(sum(1 if (c >> i) & 1 else -1 for i in range(10)), 0) for c in range(2 ** 10)) / 2 ** 10)
