@@ -15,6 +15,8 @@ MAX_EXPRESSION_DEPTH = 64
 MAX_NAME_CHARS = 100
 #: Tokens of one sensor.
 MAX_TOKENS = 1_000_000
+#: Seconds a model's ``asks`` may ask of one sensor (a day).
+MAX_SECONDS = 86_400.0
 #: A value quoted in a message is cut to this many characters.
 MESSAGE_VALUE_CHARS = 80
 #: An error lists at most this many problems, then says how many more there are.

@@ -144,6 +144,14 @@ class ModuleModel:
     world_states: tuple[Name, ...]
     probs: Mapping[tuple[str, ...], Expression]
     where: Location
+    #: What the model's module asks for by default (``asks { sonars = 1 }``): each sensor with
+    #: the seconds asked of it, in the order written.
+    asks: tuple[tuple[Name, float], ...] = ()
+
+    def default_request(self) -> Request | None:
+        """The request the model's module makes by default (R = {Omega, t, M}, 6.3), or None when the
+        model does not say."""
+        return Request(self.name, {sensor.text: seconds for sensor, seconds in self.asks}) if self.asks else None
 
     def report_names(self) -> tuple[str, ...]:
         return tuple(x.text for x in self.reports)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import difflib
 import keyword
+import math
 from typing import Any
 from functools import lru_cache
 from importlib.resources import files
@@ -26,7 +27,7 @@ from sensorplan.influence.choices import SEMANTICS, CostRule
 
 from .errors import DescriptionError, Problem, clip, shown
 from .expressions import RESERVED
-from .limits import MAX_NAME_CHARS, MAX_TOKENS, MESSAGE_VALUE_CHARS
+from .limits import MAX_NAME_CHARS, MAX_SECONDS, MAX_TOKENS, MESSAGE_VALUE_CHARS
 from .model import (
     CodeSection,
     Declarations,
@@ -371,4 +372,30 @@ class _Builder:
             world_states=self.names(fields.get("world_states", empty), "world state"),
             probs=probs,
             where=self.at(tree.children[0]),
+            asks=self.asks(fields.get("asks"), label, tree.children[0]),
         )
+
+    def asks(self, field: Any, model: str, head: Token) -> tuple[tuple[Name, float], ...]:
+        """A model's ``asks { sonars = 1 + vehicle = 100 }``: each sensor once, for a positive number of seconds."""
+        if field is None:
+            return ()
+        if not field.children:
+            self.problem(self.at(head), f"mmodel '{model}': 'asks {{ }}' names no sensor; write e.g. "
+                                        "asks { sonars = 1 }")
+            return ()
+        out: dict[str, tuple[Name, float]] = {}
+        for ask in field.children:
+            name_tree, number = ask.children
+            sensor = self.name(name_tree)
+            text = str(number)
+            seconds = float(text)
+            if not (math.isfinite(seconds) and 0 < seconds <= MAX_SECONDS):
+                self.problem(self.at(number), f"mmodel '{model}': {sensor.text} asked for {clip(text, 20)} seconds; "
+                                              f"give a number of seconds above 0 and at most {MAX_SECONDS:g}")
+                continue
+            if sensor.text in out:
+                self.problem(sensor.where, f"mmodel '{model}': sensor '{sensor.text}' is asked for twice "
+                                           f"(first at {out[sensor.text][0].where})")
+                continue
+            out[sensor.text] = (sensor, seconds)
+        return tuple(out.values())

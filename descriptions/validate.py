@@ -36,8 +36,11 @@ def validate(files: Sequence[DescriptionFile]) -> list[Problem]:
             problems += _constant_cost(s.name, s.cost)
     for t in tasks:
         problems += _task(t, actions, states)
+    sensors = {s.name for f in files for s in f.sensors}
     for m in models:
         problems += _model(m, reports, states if tasks else None)
+        if sensors:
+            problems += _asked_sensors(m, sensors)
     if models:
         for t in tasks:
             problems += _task_models(t, models)
@@ -73,6 +76,18 @@ def _foreign(name: Name, allowed: Collection[str], entry: str, what: str, owner:
     hint = f"; did you mean {close[0]}?" if close else ""
     return [Problem(name.where, f"{entry}: '{name.text}' is not {what} of {owner}{hint} "
                                 f"(expected one of: {listing(allowed)})")]
+
+
+def _asked_sensors(m: ModuleModel, sensors: set[str]) -> list[Problem]:
+    """A model's ``asks`` names described sensors only."""
+    out = []
+    for sensor, _ in m.asks:
+        if sensor.text not in sensors:
+            close = difflib.get_close_matches(sensor.text, sorted(sensors), n=1)
+            hint = f"; did you mean {close[0]}?" if close else ""
+            out.append(Problem(sensor.where, f"mmodel '{m.name}': asks for sensor '{sensor.text}', which no file "
+                                             f"describes{hint} (sensors: {listing(sorted(sensors))})"))
+    return out
 
 
 def _constant_cost(name: str, cost: Expression) -> list[Problem]:

@@ -124,3 +124,57 @@ def test_library_files_are_trusted_and_copies_elsewhere_are_not(tmp_path):
     with pytest.raises(DescriptionError, match="code runs only for trusted files"):
         load([copy])
     assert Path(source).is_file()
+
+
+MODEL_WITH_ASKS = '''%r a b
+%ws x y
+%%
+sensor "sonars" { 2 "stime" }
+sensor "vehicle" { 1 "stime" }
+mmodel "m_sonars" {
+    reports { a b }
+    world_states { x y }
+    asks { ASKS }
+    probs { P( a | x ) = "0.9" P( b | x ) = "0.1" P( a | y ) = "0.2" P( b | y ) = "0.8" }
+}
+'''
+
+
+def test_a_model_says_what_its_module_asks_for_in_the_order_written():
+    f = parse_text(MODEL_WITH_ASKS.replace("ASKS", "vehicle = 100 + sonars = 0.5"), "m.desc")
+    (model,) = f.models
+    assert [(n.text, t, str(n.where)) for n, t in model.asks] == [("vehicle", 100.0, "m.desc:9:12"),
+                                                                  ("sonars", 0.5, "m.desc:9:28")]
+    request = model.default_request()
+    assert request.model == "m_sonars" and list(request.times.items()) == [("vehicle", 100.0), ("sonars", 0.5)]
+    assert parse_text(MODEL_WITH_ASKS.replace("    asks { ASKS }\n", ""), "m.desc").models[0].default_request() \
+        is None
+
+
+@pytest.mark.parametrize("asks, message", [
+    ("", "m.desc:6:8: mmodel 'm_sonars': 'asks { }' names no sensor; write e.g. asks { sonars = 1 }"),
+    ("sonars = 0", "m.desc:9:21: mmodel 'm_sonars': sonars asked for 0 seconds; give a number of seconds above 0 "
+                   "and at most 86400"),
+    ("sonars = -2", "m.desc:9:21: mmodel 'm_sonars': sonars asked for -2 seconds; give a number of seconds above 0 "
+                    "and at most 86400"),
+    ("sonars = 1e999", "m.desc:9:21: mmodel 'm_sonars': sonars asked for 1e999 seconds; give a number of seconds "
+                       "above 0 and at most 86400"),
+    ("sonars = 90000", "m.desc:9:21: mmodel 'm_sonars': sonars asked for 90000 seconds; give a number of seconds "
+                       "above 0 and at most 86400"),
+    ("sonars = 1 + sonars = 2", "m.desc:9:25: mmodel 'm_sonars': sensor 'sonars' is asked for twice (first at "
+                                "m.desc:9:12)"),
+    ("sonar = 1", "m.desc:9:12: mmodel 'm_sonars': asks for sensor 'sonar', which no file describes; did you mean "
+                  "sonars? (sensors: sonars, vehicle)"),
+])
+def test_a_bad_asks_is_refused_at_its_place(tmp_path, asks, message):
+    path = tmp_path / "m.desc"
+    path.write_text(MODEL_WITH_ASKS.replace("ASKS", asks))
+    with pytest.raises(DescriptionError) as refused:
+        load([path])
+    assert str(refused.value).replace(str(tmp_path) + "/", "") == message
+
+
+def test_a_second_asks_block_is_refused():
+    text = MODEL_WITH_ASKS.replace("ASKS", "sonars = 1").replace("    probs", "    asks { vehicle = 2 }\n    probs")
+    with pytest.raises(DescriptionError, match=r"m.desc:10:12: mmodel .m_sonars.: a second .asks. block \(the first is at m.desc:9:12\)"):
+        parse_text(text, "m.desc")
