@@ -14,8 +14,9 @@ from sensorplan.sim.worlds import WORLDS
 
 
 from .common import add_engine, add_grant_rule, seed
+from .cycles_output import write_cycles, write_ending
 from .errors import BadInput
-from .output import format_table, print_json
+from .output import print_json
 from .outputs import open_output
 
 
@@ -44,7 +45,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sensorplan.planner.control import PlannerConfig, TaskEnd
+    from sensorplan.planner.control import PlannerConfig
     from sensorplan.planner.log import EventLog
     from sensorplan.sim.door import door_episode, parse_uncertainty
 
@@ -97,42 +98,10 @@ def run(args: argparse.Namespace) -> int:
     motion = log.of("motion")
     if motion:
         out.write(f"go-to-door: {motion[0]['distance']:g} m driven, uncertainty now {motion[0]['uncertainty']:.3g} m\n")
-    for c in episode.result.cycles:
-        beliefs = ", ".join(f"P({z})={p:.3g}" for z, p in c.beliefs.items())
-        out.write(f"\ncycle {c.index}  t = {c.t:.2f} s  Delta = {c.delta:g}  uncertainty = "
-                  f"{c.state.get('uncertainty', float('nan')):.3g} m  engine {c.engine}\n"
-                  f"  beliefs: {beliefs}\n")
-        rows = [(e.module or "", e.request.model, "+".join(f"{s}={t:g}" for s, t in e.request.times.items()),
-                 *((f"{e.cost:g}", f"{e.evsi:.4g}", f"{e.ratio:.4g}", ">" if e.ratio > c.delta else "<=")
-                   if e.ratio is not None and e.cost is not None and e.evsi is not None else ("", "", "", "")),
-                 ("yes" if e.granted else f"no ({e.reason})") + (" (running)" if e.running else ""))
-                for e in c.evaluations]
-        if rows:
-            table = format_table(("module", "model", "sensors", "cost", "EVSI", "ratio", "", "granted"), rows,
-                                 right=(3, 4, 5))
-            out.write("".join(f"  {line}\n" for line in table.splitlines()))
-        else:
-            out.write("  no requests\n")
-        for r in c.reports:
-            after = ", ".join(f"P({z})={p:.3g}" for z, p in r.beliefs.items())
-            change = f"; state {r.changes}" if r.changes else ""
-            out.write(f"  -> {r.module} reports {r.report}{change}: {after}\n")
-    out.write(f"\n{LEGEND}")
+    write_cycles(out, episode.result.cycles,
+                 lambda c: f"uncertainty = {c.state.get('uncertainty', float('nan')):.3g} m")
     result = episode.result
-    eu = ", ".join(f"EU({a})={v:.4g}" for a, v in result.action_values.items())
-    why = {TaskEnd.A0: "acting now beats every request", TaskEnd.TIME_LIMIT: "the task's time limit is up",
-           TaskEnd.CYCLE: "the same grants came round again (cycle)"}[result.end]
-    out.write(f"\n{why}: {result.actuator_action} ({eu})\n")
+    write_ending(out, result)
     out.write(f"actions: {', '.join(result.actions) or 'none'}; sensing time {result.sensing_time:.2f} s; "
               f"ended in {episode.exit}\n")
     return 0
-
-
-#: What the cycle tables' columns mean, printed under them.
-LEGEND = """\
-legend: cost is C(A_i), the seconds asked for through each sensor's cost function (eq. 4.4); EVSI is
-the request's value in the semantics asked for (eq. 4.2); ratio = EVSI / cost, and > or <= compares it
-with Delta, the minimum rate of return that acting now is scored at in the ratio criterion (eq. 4.3), not
-the expected utility of acting now. A request is granted when its ratio beats Delta and its sensors have free
-tokens, best ratio first; "running" marks a granted request re-valued at its remaining time (sec. 5.4).
-"""

@@ -28,6 +28,7 @@ from . import (
     examples_command,
     export_command,
     lookahead_command,
+    run_command,
     sensitivity_command,
     study_command,
     sweep_command,
@@ -58,6 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     door_command.register(commands)
+    run_command.register(commands)
     table72_command.register(commands)
     sweep_command.register(commands)
     calibrate_command.register(commands)

@@ -375,7 +375,7 @@ class _Builder:
             asks=self.asks(fields.get("asks"), label, tree.children[0]),
         )
 
-    def asks(self, field: Any, model: str, head: Token) -> tuple[tuple[Name, float], ...]:
+    def asks(self, field: Any, model: str, head: Any) -> tuple[tuple[Name, float], ...]:
         """A model's ``asks { sonars = 1 + vehicle = 100 }``: each sensor once, for a positive number of seconds."""
         if field is None:
             return ()

@@ -1,0 +1,56 @@
+"""The planner's cycles as text, as ``door`` and ``run`` print them."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import IO, TYPE_CHECKING
+
+from .output import format_table
+
+if TYPE_CHECKING:
+    from sensorplan.planner.control import Cycle, TaskResult
+
+#: What the cycle tables' columns mean, printed under them.
+LEGEND = """\
+legend: cost is C(A_i), the seconds asked for through each sensor's cost function (eq. 4.4); EVSI is
+the request's value in the semantics asked for (eq. 4.2); ratio = EVSI / cost, and > or <= compares it
+with Delta, the minimum rate of return that acting now is scored at in the ratio criterion (eq. 4.3), not
+the expected utility of acting now. A request is granted when its ratio beats Delta and its sensors have free
+tokens, best ratio first; "running" marks a granted request re-valued at its remaining time (sec. 5.4).
+"""
+
+
+def write_cycles(out: IO[str], cycles: Sequence["Cycle"], state: Callable[["Cycle"], str]) -> None:
+    """Each cycle: its time, Delta, ``state(cycle)``, the beliefs, every request's row and the reports; then
+    the legend."""
+    for c in cycles:
+        beliefs = ", ".join(f"P({z})={p:.3g}" for z, p in c.beliefs.items())
+        shown = state(c)
+        out.write(f"\ncycle {c.index}  t = {c.t:.2f} s  Delta = {c.delta:g}  {shown + '  ' if shown else ''}"
+                  f"engine {c.engine}\n  beliefs: {beliefs}\n")
+        rows = [(e.module or "", e.request.model, "+".join(f"{s}={t:g}" for s, t in e.request.times.items()),
+                 *((f"{e.cost:g}", f"{e.evsi:.4g}", f"{e.ratio:.4g}", ">" if e.ratio > c.delta else "<=")
+                   if e.ratio is not None and e.cost is not None and e.evsi is not None else ("", "", "", "")),
+                 ("yes" if e.granted else f"no ({e.reason})") + (" (running)" if e.running else ""))
+                for e in c.evaluations]
+        if rows:
+            table = format_table(("module", "model", "sensors", "cost", "EVSI", "ratio", "", "granted"), rows,
+                                 right=(3, 4, 5))
+            out.write("".join(f"  {line}\n" for line in table.splitlines()))
+        else:
+            out.write("  no requests\n")
+        for r in c.reports:
+            after = ", ".join(f"P({z})={p:.3g}" for z, p in r.beliefs.items())
+            change = f"; state {r.changes}" if r.changes else ""
+            out.write(f"  -> {r.module} reports {r.report}{change}: {after}\n")
+    out.write(f"\n{LEGEND}")
+
+
+def write_ending(out: IO[str], result: "TaskResult") -> None:
+    """Why the task stopped sensing, and the actuator action with every action's EU."""
+    from sensorplan.planner.control import TaskEnd
+
+    eu = ", ".join(f"EU({a})={v:.4g}" for a, v in result.action_values.items())
+    why = {TaskEnd.A0: "acting now beats every request", TaskEnd.TIME_LIMIT: "the task's time limit is up",
+           TaskEnd.CYCLE: "the same grants came round again (cycle)"}[result.end]
+    out.write(f"\n{why}: {result.actuator_action} ({eu})\n")

@@ -1,0 +1,120 @@
+"""One run of any task in its model world: the planner's cycles, the action, and what it was worth.
+
+The planner (fig. 4.3) runs the task with the modules of
+:class:`~sensorplan.sim.task_world.TaskWorld` until acting beats every request.
+Then the run is scored against the truth: the utility the action realised,
+U(a, z_true), the sensing it cost, and the clairvoyant's action, the best under
+the truth, with its utility.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from sensorplan.descriptions.loader import Descriptions
+from sensorplan.descriptions.model import Request
+from sensorplan.planner.clock import Clock, SimulatedClock
+from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
+from sensorplan.planner.log import EventLog
+
+from .task_world import TaskWorld, Truth
+
+
+@dataclass
+class TaskRun:
+    """A task run in its model world, scored against the truth."""
+
+    task: str
+    seed: int
+    truth: Truth
+    result: TaskResult
+    #: U(a, z_true) of the actuator action taken, summed over the variables.
+    utility: float
+    #: C(A_i) of every grant, summed: the sensing the run paid for.
+    sensing_cost: float
+    #: The best action under the truth, and what it pays.
+    clairvoyant_action: str
+    clairvoyant_utility: float
+    #: Delta, the rate of return the task asks of sensing (eq. 4.3), at the end.
+    delta: float
+    log: EventLog = field(repr=False)
+
+    @property
+    def right(self) -> bool:
+        """Whether the action taken pays what the clairvoyant's does."""
+        return self.utility == self.clairvoyant_utility
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "task": self.task,
+            "seed": self.seed,
+            "truth": dict(self.truth.states),
+            "cycles": [c.to_json() for c in self.result.cycles],
+            "actions": list(self.result.actions),
+            "actuator_action": self.result.actuator_action,
+            "action_values": self.result.action_values,
+            "sensing_time": self.result.sensing_time,
+            "sensing_cost": self.sensing_cost,
+            "utility": self.utility,
+            "delta": self.delta,
+            "clairvoyant_action": self.clairvoyant_action,
+            "clairvoyant_utility": self.clairvoyant_utility,
+            "right": self.right,
+            "end": self.result.end,
+        }
+
+
+def realised_utilities(world: TaskWorld) -> tuple[dict[str, float], float]:
+    """U(a, z_true) of every actuator action, summed over the variables, and Delta, in the world as it
+    truly is (a utility that reads a belief, ``prob(z)``, reads the truth)."""
+    problem = world.compiler.compile(world.true_state(), []).problem
+    truth = world.truth
+    values = {}
+    for k, action in enumerate(problem.actions):
+        values[action] = float(sum(problem.utilities[v.name][k, v.states.index(truth.states[v.name])]
+                                   for v in problem.variables))
+    return values, problem.delta
+
+
+async def task_episode(descriptions: Descriptions, task: str, requests: Sequence[Request],
+                       state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None,
+                       seed: int = 0, config: PlannerConfig = PlannerConfig(), log: EventLog | None = None,
+                       clock: Clock | None = None) -> TaskRun:
+    """Run ``task`` once in its model world, with ``requests`` as its modules' requests.
+
+    ``truth`` fixes some world variables' states (the rest are drawn from the
+    task's network given them, with ``seed``); ``state`` gives the state variables.
+    """
+    clock = clock or SimulatedClock()
+    log = log or EventLog()
+    world = TaskWorld(descriptions, task, requests, state, truth, seed, config.engine)
+    control = TaskControl(descriptions, task, world.modules(), world, clock, log, config)
+    result = await control.run()
+    utilities, delta = realised_utilities(world)
+    best = max(utilities, key=lambda a: utilities[a])  # ties: the first listed
+    cost = sum(e.cost or 0.0 for c in result.cycles for e in c.evaluations if e.granted and not e.running)
+    return TaskRun(task, seed, world.truth, result, utilities[result.actuator_action], float(cost), best,
+                   utilities[best], delta, log)
+
+
+def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],
+             state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None, seed: int = 0,
+             config: PlannerConfig = PlannerConfig(), log: EventLog | None = None) -> TaskRun:
+    """:func:`task_episode` on the simulated clock.
+
+    Examples
+    --------
+    The lottery of chapter 2 on a day of good mood: Mr Perfect says so, and NN
+    plays the family lottery (106 against the state lottery's 50):
+
+    >>> from sensorplan.descriptions import load_library
+    >>> d = load_library("lottery")
+    >>> requests = [d.models["perfect"].default_request()]
+    >>> run = run_task(d, "lottery", requests, truth={"mood": "mood_good"})
+    >>> run.result.actions, run.result.actuator_action, run.utility, run.clairvoyant_action, run.right
+    (['perfect'], 'L2', 106.0, 'L2', True)
+    """
+    return asyncio.run(task_episode(descriptions, task, requests, state, truth, seed, config, log))

@@ -1,0 +1,199 @@
+"""The model world of any task: a true world state, and modules whose reports are drawn from their models.
+
+The paper's planner runs on a task of the user's own, with nothing but its
+descriptions.  The truth is one state of each of the task's world variables, given
+or drawn from the task's network (its priors in the starting state).  Each module
+asks for its requests (``--request``, or what its models' ``asks`` say); when
+granted, its report is drawn from its own model, P(x | z_true, state), in the state
+of that moment, and is delivered once the time asked for has passed on the clock.
+The world's tables are the planner's, evaluated in the world as it truly is: an
+expression that reads a belief, ``prob(z)``, reads 1 for a true state and 0 for
+the others.  State variables stay as given: no model declares an effect on them.
+
+A module holds a :class:`TaskRobot`, never the world: the truth reaches it only as
+a reading of its sensors.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sensorplan.descriptions.compile import State, TaskCompiler
+from sensorplan.descriptions.loader import Descriptions
+from sensorplan.descriptions.model import Request
+from sensorplan.influence import engines
+from sensorplan.influence.engines import AUTO
+from sensorplan.influence.sensing import Finding, SensingProblem
+from sensorplan.planner.modules import Grant, Link
+
+from .asking import LATENCY, AskingModule
+
+
+@dataclass(frozen=True)
+class Truth:
+    """The world state a run is about: one state of each world variable, in the task's order."""
+
+    states: Mapping[str, str]
+
+    def finding(self, problem: SensingProblem, variable: str) -> Finding:
+        """The truth of ``variable`` as hard evidence on ``problem``'s variable."""
+        states = problem.variable(variable).states
+        return Finding(f"truth: {variable} = {self.states[variable]}", (variable,),
+                       np.array([float(s == self.states[variable]) for s in states]))
+
+    def findings(self, problem: SensingProblem) -> tuple[Finding, ...]:
+        """Every variable's truth as hard evidence: the state in which the world truly is."""
+        return tuple(self.finding(problem, v) for v in self.states)
+
+
+class ImpossibleTruth(ValueError):
+    """A truth the task's priors give probability zero."""
+
+
+def draw_truth(problem: SensingProblem, given: Mapping[str, str], rng: np.random.Generator,
+               engine: str = AUTO) -> Truth:
+    """Every variable's true state: ``given`` ones as they are, the rest drawn from P(rest | given).
+
+    Exact for any network, one variable at a time by the chain rule: each is drawn
+    from its belief given the truth so far, which is then taken in as evidence.
+    Raises :class:`ImpossibleTruth` when the priors give ``given`` probability zero.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sensorplan.influence import examples
+    >>> problem = examples.godfather_problem()
+    >>> draw_truth(problem, {"mood": "bad"}, np.random.default_rng(0)).states
+    {'mood': 'bad'}
+    """
+    states: dict[str, str] = {}
+    findings: list[Finding] = []
+
+    def take(variable: str, state: str) -> None:
+        states[variable] = state
+        findings.append(Truth(states).finding(problem, variable))
+
+    for variable, state in given.items():
+        take(variable, state)
+    if findings:
+        try:
+            engines.beliefs(problem.with_findings(*findings), engine)
+        except ValueError:
+            raise ImpossibleTruth(_impossible(given)) from None
+    for v in problem.variables:
+        if v.name in states:
+            continue
+        beliefs = engines.beliefs(problem.with_findings(*findings), engine)
+        p = np.clip(beliefs[v.name], 0.0, None)
+        take(v.name, v.states[int(rng.choice(len(v.states), p=p / p.sum()))])
+    return Truth({v.name: states[v.name] for v in problem.variables})
+
+
+def _impossible(given: Mapping[str, str]) -> str:
+    shown = ", ".join(f"{v}={s}" for v, s in given.items())
+    return f"the task's priors give the truth {shown} probability 0"
+
+
+class TaskWorld:
+    """The truth of a task's model world, its state variables, and its modules.
+
+    Implements the planner's :class:`~sensorplan.planner.control.World`.
+    """
+
+    def __init__(self, descriptions: Descriptions, task: str, requests: Sequence[Request],
+                 state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None,
+                 seed: int = 0, engine: str = AUTO) -> None:
+        self.state = dict(state or {})
+        self.rng = np.random.default_rng(seed)
+        self.compiler = TaskCompiler(descriptions, task, engine)
+        start = self.compiler.compile(State(self.state), requests)
+        self.task = descriptions.task(task)
+        self.truth = draw_truth(start.problem, dict(truth or {}), self.rng, engine)
+        self._true = self.truth.findings(start.problem)
+        self.requests = tuple(requests)
+        self._module_of = {r: descriptions.models[r.model].module(self.task.module_set()) for r in requests}
+
+    # -- what the planner sees -----------------------------------------------------------
+    def variables(self) -> Mapping[str, float]:
+        return dict(self.state)
+
+    def apply(self, changes: Mapping[str, float]) -> None:
+        self.state.update({k: float(v) for k, v in changes.items()})
+
+    def true_state(self) -> State:
+        """The state variables, with the truth taken in: the world as it truly is."""
+        return State(self.state, {}, self._true)
+
+    # -- the modules -----------------------------------------------------------------------
+    def modules(self) -> list["TaskModule"]:
+        """One module per module of the task that has requests, with a view of the robot only."""
+        robot = TaskRobot(self)
+        grouped: dict[str, list[Request]] = {}
+        for r in self.requests:
+            grouped.setdefault(str(self._module_of[r]), []).append(r)
+        return [TaskModule(robot, name, tuple(requests)) for name, requests in grouped.items()]
+
+    def reading(self, request: Request) -> str:
+        """A report drawn from ``request``'s model under the truth, in the state of now."""
+        compiled = self.compiler.compile(self.true_state(), [request])
+        (action,) = compiled.problem.sensing
+        column = [compiled.problem.variable(v).states.index(self.truth.states[v]) for v in action.variables]
+        p = np.clip(action.likelihood.reshape(len(action.reports), -1)[:, int(np.ravel_multi_index(
+            column, action.likelihood.shape[1:]))], 0.0, None)
+        return action.reports[int(self.rng.choice(len(action.reports), p=p / p.sum()))]
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+class TaskRobot:
+    """What a module of a task's model world has: readings of its sensors, never the truth itself."""
+
+    __slots__ = ("_world",)
+
+    def __init__(self, world: TaskWorld) -> None:
+        self._world = world
+
+    def reading(self, request: Request) -> str:
+        """What the sensors granted to ``request`` report (drawn from its model, P(x | z_true, state))."""
+        return self._world.reading(request)
+
+
+class TaskModule(AskingModule):
+    """A module that asks for its requests and reports what its sensors read (sec. 4.1).
+
+    It asks for all its requests (one per model: its sensor alternatives, sec.
+    4.4.3) when the task starts and after every report, until it has had its grant.
+    """
+
+    robot: TaskRobot
+
+    def __init__(self, robot: TaskRobot, name: str, requests: tuple[Request, ...]) -> None:
+        super().__init__(robot)
+        self._name = name
+        self.requests = requests
+
+    @property
+    def name(self) -> str:
+        return self._name
+
+    @property
+    def model(self) -> str:
+        return self.requests[0].model
+
+    @property
+    def times(self) -> dict[str, float]:
+        return dict(self.requests[0].times)
+
+    def _ask(self, link: Link) -> None:
+        if not self.done and not self.working and self.wants_sensors():
+            for request in self.requests:
+                link.request(request, LATENCY)
+
+    def granted(self, grant: Grant, link: Link) -> None:
+        self.working = True
+        self.busy_until = link.clock.now() + grant.duration
+        link.report(grant, self.robot.reading(grant.request), grant.duration, {})

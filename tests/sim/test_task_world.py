@@ -1,0 +1,132 @@
+"""The model world of any task: truths drawn from the task's network, reports from the models, runs scored."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sensorplan.descriptions import Request, State, compile_task, load_library
+from sensorplan.influence import engines
+from sensorplan.sim.task_episode import run_task
+from sensorplan.sim.task_world import ImpossibleTruth, TaskWorld, draw_truth
+
+LOTTERY = load_library("lottery")
+NIGHT = load_library("night_door")
+BETA = Request("beta_est_linestriper", {"vehicle": 8.0, "linestriper": 8.0})
+
+
+def _within_four_sigma(count, n, p):
+    return abs(count - n * p) <= 4 * math.sqrt(n * p * (1 - p)) + 1
+
+
+def test_truths_are_drawn_from_the_tasks_network_jointly():
+    problem = compile_task(NIGHT, "night_door").problem
+    names = [v.name for v in problem.variables]
+    joint = engines.posterior(problem, names, "fast")
+    rng = np.random.default_rng(7)
+    n = 4000
+    counts: dict[tuple[str, ...], int] = {}
+    for _ in range(n):
+        truth = draw_truth(problem, {}, rng)
+        assert list(truth.states) == names
+        key = tuple(truth.states[v] for v in names)
+        counts[key] = counts.get(key, 0) + 1
+    for index in itertools.product(*(range(len(v.states)) for v in problem.variables)):
+        key = tuple(v.states[i] for v, i in zip(problem.variables, index))
+        assert _within_four_sigma(counts.get(key, 0), n, float(joint[index])), key
+
+
+def test_a_given_truth_stays_and_the_rest_follows_the_network_given_it():
+    problem = compile_task(NIGHT, "night_door").problem
+    rng = np.random.default_rng(3)
+    n = 3000
+    night = [draw_truth(problem, {"time": "is_night"}, rng).states for _ in range(n)]
+    assert all(t["time"] == "is_night" for t in night)
+    assert _within_four_sigma(sum(t["door"] == "door_open" for t in night), n, 0.2)  # P(door_open | is_night)
+    # Told the door is open, the night is rarer: 0.35 * 0.2 / (0.35 * 0.2 + 0.65 * 0.75).
+    opened = [draw_truth(problem, {"door": "door_open"}, rng).states for _ in range(n)]
+    assert _within_four_sigma(sum(t["time"] == "is_night" for t in opened), n, 0.07 / (0.07 + 0.4875))
+
+
+def test_a_truth_the_priors_rule_out_is_refused(tmp_path):
+    problem = compile_task(NIGHT, "night_door").problem
+    certain = problem.variables[0].__class__.root("time", ("is_night", "is_day"), np.array([1.0, 0.0]))
+    impossible = problem.__class__((certain, *problem.variables[1:]), problem.actions, problem.utilities)
+    with pytest.raises(ImpossibleTruth, match="the task's priors give the truth time=is_day probability 0"):
+        draw_truth(impossible, {"time": "is_day"}, np.random.default_rng(0))
+
+
+def test_a_modules_reports_are_drawn_from_its_model_at_the_truth():
+    """Mr Loose at a good mood says happy with P = 0.8 (table 2.1), at a bad one with 0.1."""
+    n = 3000
+    for mood, p_happy in (("mood_good", 0.8), ("mood_bad", 0.1)):
+        world = TaskWorld(LOTTERY, "lottery", [Request("loose", {"phone": 1.0})], truth={"mood": mood}, seed=5)
+        happy = sum(world.reading(Request("loose", {"phone": 1.0})) == "happy" for _ in range(n))
+        assert _within_four_sigma(happy, n, p_happy), mood
+
+
+@pytest.mark.parametrize("door, pos, p_shut", [("door_open", "pos_cor", 0.05), ("door_closed", "pos_cor", 0.9),
+                                               ("door_closed", "pos_wrong", 0.5)])
+def test_a_model_about_two_variables_reports_by_its_column_at_both_truths(door, pos, p_shut):
+    world = TaskWorld(NIGHT, "night_door", [BETA], truth={"door": door, "pos": pos}, seed=2)
+    n = 3000
+    assert _within_four_sigma(sum(world.reading(BETA) == "shut" for _ in range(n)), n, p_shut)
+
+
+def test_a_module_sees_a_robot_never_the_world():
+    world = TaskWorld(LOTTERY, "lottery", [Request("perfect", {"phone": 1.0})], truth={"mood": "mood_good"})
+    (module,) = world.modules()
+    assert module.name == "perfect" and not hasattr(module.robot, "truth")
+    with pytest.raises(AttributeError):
+        module.robot.truth  # noqa: B018 - the robot's slots hold no truth
+    assert module.robot.reading(Request("perfect", {"phone": 1.0})) == "says_good"
+
+
+@pytest.mark.parametrize("mood, report, action, utility", [("mood_good", "says_good", "L2", 106.0),
+                                                           ("mood_bad", "says_bad", "L1", 50.0)])
+def test_the_lottery_runs_mr_perfects_call_then_the_right_lottery(mood, report, action, utility):
+    requests = [LOTTERY.models["perfect"].default_request(), LOTTERY.models["loose"].default_request()]
+    run = run_task(LOTTERY, "lottery", requests, truth={"mood": mood})
+    first = run.result.cycles[0]
+    assert [(e.request.model, e.reason) for e in first.evaluations] == [("perfect", "granted"),
+                                                                      ("loose", "phone taken")]
+    assert [(r.module, r.report) for r in first.reports] == [("perfect", report)]
+    assert run.result.actions == ["perfect"] and run.result.actuator_action == action
+    assert (run.utility, run.clairvoyant_action, run.clairvoyant_utility, run.right) == (utility, action, utility,
+                                                                                          True)
+    assert run.sensing_cost == 1.0 and run.delta == 1.0
+    assert run.to_json()["truth"] == {"mood": mood}
+
+
+def test_without_requests_the_task_acts_at_once_on_its_priors():
+    run = run_task(LOTTERY, "lottery", [], truth={"mood": "mood_good"})
+    # EU(L2) = 0.7 * 106 - 0.3 * 90 = 47.2 < EU(L1) = 50: the state lottery, though the mood is good.
+    assert run.result.actions == [] and run.result.actuator_action == "L1"
+    assert run.utility == 50.0 and run.clairvoyant_action == "L2" and run.clairvoyant_utility == 106.0
+    assert not run.right and run.sensing_cost == 0.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from(["myopic", "joint"]))
+def test_no_run_beats_the_clairvoyant_and_right_means_as_good(seed, rule):
+    from sensorplan.planner.control import PlannerConfig
+    from sensorplan.planner.grants import GrantRule
+
+    requests = [LOTTERY.models["loose"].default_request(), LOTTERY.models["perfect"].default_request()]
+    run = run_task(LOTTERY, "lottery", requests, seed=seed, config=PlannerConfig(grant_rule=GrantRule(rule)))
+    assert run.utility <= run.clairvoyant_utility
+    assert run.right == (run.utility == run.clairvoyant_utility)
+    assert run.truth.states["mood"] in ("mood_good", "mood_bad")
+
+
+def test_a_belief_in_a_utility_reads_the_truth_when_the_run_is_scored():
+    """The door task's U(go, pos_cor) = 80 prob(door_open): at a shut door, going pays 0 - 30, aborting -20 + 15."""
+    requests = [Request("beta_est_linestriper", {"vehicle": 8.0, "sonars": 8.0, "linestriper": 8.0})]
+    run = run_task(load_library("door"), "door_traverser", requests,
+                   state={"uncertainty": 0.05, "heading_uncertainty": 2.0},
+                   truth={"pos": "pos_cor", "door": "door_closed"})
+    assert run.clairvoyant_action == "abort" and run.clairvoyant_utility == -5.0
+    assert run.result.actions == ["beta_est"]
