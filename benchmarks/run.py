@@ -222,6 +222,7 @@ def start_up(repeat: int) -> None:
         "sensorplan voi (lottery)": ([*cli, "voi", *lottery, "--task", "lottery"], 1.0),
         "sensorplan door --beta 90 --uncertainty medium": ([*cli, "door", "--beta", "90", "--uncertainty", "medium"],
                                                            1.5),
+        "sensorplan run (lottery, one episode)": ([*cli, "run", *lottery, "--task", "lottery"], 0.5),
     }
     print("\n4. start-up: whole processes (limits for a quiet 2-core machine)")
     base = None
