@@ -110,8 +110,10 @@ def register(engine: "Engine | str", name: str | None = None) -> None:
 
 
 def unregister(name: str) -> None:
-    """Remove the engine registered as ``name``."""
-    _REGISTRY.pop(name, None)
+    """Remove the engine registered as ``name``; an unknown name is a ``ValueError``."""
+    if name not in _REGISTRY:
+        raise ValueError(f"no engine named {name!r} to unregister; the engines are {', '.join(_REGISTRY)}")
+    del _REGISTRY[name]
 
 
 def names() -> tuple[str, ...]:

@@ -120,3 +120,27 @@ def test_every_question_takes_the_problems_own_semantics_when_none_is_given():
     # The door task's cost rule is the dearest sensor's (sec. 4.4.5), in every valuation.
     assert problem.action_costs().tolist() == [100.0, 8.0]
     assert engines.valuation(problem).cost.tolist() == [100.0, 8.0]
+
+
+def test_an_unregistered_engine_is_gone_and_an_unknown_one_cannot_be_unregistered():
+    engines.register(OracleEngine(), "second_oracle")
+    assert "second_oracle" in engines.names()
+    engines.unregister("second_oracle")
+    assert "second_oracle" not in engines.names() and "oracle" in engines.names()
+    with pytest.raises(ValueError, match="no engine named 'second_oracle'"):
+        engines.engine("second_oracle")
+    with pytest.raises(ValueError, match="no engine named 'second_oracle' to unregister; the engines are fast, pgmpy"):
+        engines.unregister("second_oracle")
+
+
+def test_the_posterior_and_a_reports_probabilities_under_auto_are_the_chosen_engines():
+    z = ChanceVariable.root("z", ("a", "b"), np.array([0.25, 0.75]))
+    w = ChanceVariable("w", ("x", "y"), ("z",), np.array([[0.9, 0.2], [0.1, 0.8]]))
+    problem = SensingProblem((z, w), ("p", "q"), {"z": np.eye(2)},
+                             (SensoryAction("m", "w", ("yes", "no"), np.array([[0.7, 0.4], [0.3, 0.6]])),))
+    joint = np.array([[0.25 * 0.9, 0.25 * 0.1], [0.75 * 0.2, 0.75 * 0.8]])
+    assert engines.posterior(problem, ["z", "w"]) == pytest.approx(joint)
+    assert engines.posterior(problem, ["w", "z"]) == pytest.approx(joint.T)
+    p_w = joint.sum(axis=0)
+    assert engines.report_probabilities(problem, "m") == pytest.approx([0.7 * p_w[0] + 0.4 * p_w[1],
+                                                                       0.3 * p_w[0] + 0.6 * p_w[1]])

@@ -225,3 +225,21 @@ def test_a_request_whose_ratio_only_equals_delta_is_neither_planned_nor_granted(
     assert not granted[0] and reasons[0][0] is GrantReason.BELOW_DELTA
     cheaper = dataclasses.replace(problem, sensing=(dataclasses.replace(peek, costs=(0.999,)),))
     assert myopic_plan(cheaper).first == "peek"
+
+
+def test_the_myopic_plan_ranks_requests_in_the_semantics_asked_or_the_problems_own():
+    """A report on z alone is worth 2.5 over z (paper), and nothing over both variables (joint): w's
+    utility makes b the action whatever z is."""
+    z = ChanceVariable.root("z", ("z1", "z2"), np.array([0.5, 0.5]))
+    w = ChanceVariable.root("w", ("w1", "w2"), np.array([0.5, 0.5]))
+    utilities = {"z": np.array([[10.0, 0.0], [5.0, 5.0]]), "w": np.array([[0.0, 0.0], [20.0, 20.0]])}
+    see_z = SensoryAction("see z", "z", ("z1", "z2"), np.eye(2), (1.0,))
+    paper = SensingProblem((z, w), ("a", "b"), utilities, (see_z,), delta=0.1, semantics="paper")
+    joint = dataclasses.replace(paper, semantics="joint")
+    assert myopic_plan(paper).first == "see z" and myopic_plan(joint).first is None
+    assert myopic_plan(paper, semantics="joint").first is None
+    assert myopic_plan(joint, semantics="paper").first == "see z"
+    # Valued under the same objective, the exact one: sensing in vain costs Delta x its second.
+    assert myopic_plan(joint).value == pytest.approx(25.0)
+    assert myopic_plan(paper).value == pytest.approx(25.0 - 0.1 * 1.0)
+    assert optimal_plan(paper).value == pytest.approx(25.0) and optimal_plan(paper).first is None
