@@ -93,6 +93,17 @@ def test_the_three_engines_agree_to_1e9_on_300_random_networked_tasks_with_and_w
         assert_engines_agree(compiled.problem, plans=True)
 
 
+def test_the_three_engines_agree_on_a_few_networked_tasks_of_every_shape(tmp_path):
+    """The quick sibling of the 300-task sweep, for mutation testing: tasks whose actions outnumber or
+    undercount the states, with and without a finding."""
+    shapes = set()
+    for seed in range(1000, 1012):
+        problem = compiled_network(seed, tmp_path, finding=seed % 2 == 1).problem
+        shapes |= {len(problem.actions) - len(v.states) > 0 for v in problem.variables}
+        assert_engines_agree(problem)
+    assert shapes == {True, False}
+
+
 @pytest.mark.parametrize("seed", range(50))
 def test_pyagrum_gives_the_joint_evsi_of_every_report_on_50_random_networked_tasks(seed, tmp_path):
     from support.pyagrum_bridge import pyagrum_network_meu
