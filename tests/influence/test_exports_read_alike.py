@@ -118,3 +118,75 @@ def test_each_export_format_is_written_by_its_own_writer():
     for fmt in set(FORMATS) - {"id-bifxml", "id-net"}:
         assert laid_out(diagram_text(diagram, fmt)) == laid_out(bn_text(diagram.network, fmt)), fmt
     assert len({laid_out(diagram_text(diagram, fmt)) for fmt in FORMATS}) == len(FORMATS)
+
+
+GODFATHER_NET = (  # fig. 2.6 as Hugin's NET: potential (child | parents), data nested slowest parent first
+    'net\n'
+    '{\n'
+    '}\n'
+    '\n'
+    'node mood\n'
+    '{\n'
+    '    label = "mood";\n'
+    '    states = ("good" "bad");\n'
+    '}\n'
+    '\n'
+    'node z\n'
+    '{\n'
+    '    label = "z";\n'
+    '    states = ("upper" "lower");\n'
+    '}\n'
+    '\n'
+    'decision lottery\n'
+    '{\n'
+    '    label = "lottery";\n'
+    '    states = ("state" "family");\n'
+    '}\n'
+    '\n'
+    'utility prize\n'
+    '{\n'
+    '    label = "prize";\n'
+    '}\n'
+    '\n'
+    'potential (mood)\n'
+    '{\n'
+    '    data = (0.7 0.3);\n'
+    '}\n'
+    '\n'
+    'potential (z | mood lottery)\n'
+    '{\n'
+    '    data = (((0.5 0.5)\n'
+    '             (0.4 0.6))\n'
+    '            ((0.5 0.5)\n'
+    '             (0.0 1.0)));\n'
+    '}\n'
+    '\n'
+    'potential (lottery)\n'
+    '{\n'
+    '}\n'
+    '\n'
+    'potential (prize | lottery z)\n'
+    '{\n'
+    '    data = ((90.0 10.0)\n'
+    '            (400.0 -90.0));\n'
+    '}\n'
+)
+
+
+def test_the_godfather_in_hugins_net_format_reads_as_the_papers_tables():
+    """The tables of figs. 2.5-2.6: P(z | mood, lottery), with the family lottery's upper prize gone in a bad
+    mood, and the prizes less the tickets, U(state) = (90, 10) and U(family) = (400, -90)."""
+    from sensorplan.influence import examples
+    from sensorplan.influence.diagram_io import diagram_text, to_hugin_net
+
+    assert to_hugin_net(examples.godfather()) == GODFATHER_NET
+    assert diagram_text(examples.godfather(), "id-net") == GODFATHER_NET
+
+
+def test_an_unknown_network_format_is_refused_naming_the_formats():
+    from sensorplan.influence import examples
+    from sensorplan.influence.diagram_io import BN_FORMATS, bn_text
+
+    with pytest.raises(ValueError) as refused:
+        bn_text(examples.godfather().network, "hugin")
+    assert str(refused.value) == f"unknown network format 'hugin'; expected one of {BN_FORMATS}"
