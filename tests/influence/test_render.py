@@ -182,3 +182,31 @@ def test_a_tree_picture_puts_leaves_one_apart_and_each_parent_midway_between_its
             assert position[child][0] == position[node][0] + 1.0
         if children:
             assert position[node][1] == (position[children[0]][1] + position[children[-1]][1]) / 2
+
+
+def test_a_tree_picture_draws_the_chosen_branches_bold_the_others_grey_and_every_node_where_it_stands():
+    from matplotlib.colors import to_rgba
+
+    tree = figure_tree("2.3")
+    fig = render.figure(tree)
+    (ax,) = fig.axes
+    position = render._layout(tree)
+    lines = ax.lines
+    assert len(lines) == tree.number_of_edges()
+    for line, (u, v, e) in zip(lines, tree.edges(data=True)):
+        (x0, y0), (x1, y1) = position[u], position[v]
+        assert list(line.get_xdata()) == [x0, x0 + 0.25, x1] and list(line.get_ydata()) == [y0, y1, y1]
+        if e.get("optimal"):
+            assert (line.get_linewidth(), to_rgba(line.get_color())) == (2.2, to_rgba("black"))
+        elif e.get("optimal") is False:
+            assert (line.get_linewidth(), to_rgba(line.get_color())) == (0.9, to_rgba("0.65"))
+        else:  # a chance branch: thin and black
+            assert (line.get_linewidth(), to_rgba(line.get_color())) == (0.9, to_rgba("black"))
+    assert sum(line.get_linewidth() == 2.2 for line in lines) == 2  # a4 under L1, a2 at the root
+    captions = {t.get_text() for t in ax.texts if t.get_gid() == "node"}
+    assert {"NN  EU=206", "L3  EU=240", "NN again  EU=254", "1500"} <= captions
+    assert ax.get_xlim() == (-0.8, max(x for x, _ in position.values()) + 0.8)
+    width, height = fig.get_size_inches()
+    leaves = sum(tree.out_degree(n) == 0 for n in tree)
+    depth = max(x for x, _ in position.values()) + 1  # five columns: NN, L1, NN again, L3, the leaves
+    assert depth == 5 and (width, height) == pytest.approx((2.6 * depth + 1.5, 0.62 * leaves + 1.0))
