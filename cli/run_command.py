@@ -95,9 +95,16 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.sim.task_episode import run_task
     from sensorplan.sim.task_world import ImpossibleTruth
 
+    from sensorplan.descriptions.compile import split_state
+
     descriptions = load_files(args)
     task = descriptions.task(args.task)
-    state = parse_state(args.state)
+    given = split_state(parse_state(args.state), descriptions, task)
+    if given.beliefs:
+        name = next(iter(given.beliefs))
+        raise BadInput(f"--state {name}: a belief in a world state; run draws the truth from the task's priors "
+                       f"(fix some with --truth, or change the priors in the task)")
+    state = dict(given.variables)
     truth = parse_truth(args.truth, descriptions, task)
     requests = _requests(args, descriptions, task)
     config = PlannerConfig(semantics=args.semantics, grant_rule=GrantRule(args.grant_rule), engine=args.engine)
@@ -114,8 +121,9 @@ def run(args: argparse.Namespace) -> int:
         print_json(episode.to_json())
         return 0
     out = sys.stdout
-    given = ", ".join(f"{k}={v:g}" for k, v in state.items())
-    out.write(f"task {args.task} in its model world, seed {args.seed}" + (f", state {given}" if given else "")
+    shown_state = ", ".join(f"{k}={v:g}" for k, v in state.items())
+    out.write(f"task {args.task} in its model world, seed {args.seed}"
+              + (f", state {shown_state}" if shown_state else "")
               + (f"; requests {', '.join(r.label() for r in requests)}" if requests else
                  "; no requests (give --request, or say 'asks' in the models)") + "\n")
     write_cycles(out, episode.result.cycles, lambda c: ", ".join(f"{k} = {v:.3g}" for k, v in c.state.items()))

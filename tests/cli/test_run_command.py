@@ -99,3 +99,14 @@ def test_a_failing_log_keeps_the_old_file(capsys, tmp_path):
     assert log.read_text() == "old\n"
     assert main(["run", *LOTTERY, "--task", "lottery", "--log", str(tmp_path / "no" / "such" / "run.jsonl")]) == 2
     assert "--log" in capsys.readouterr().err
+
+
+def test_a_state_run_cannot_take_is_refused_naming_it(capsys):
+    assert main(["run", *LOTTERY, "--task", "lottery", "--state", "mood_good=0.9"]) == 2
+    assert capsys.readouterr().err == ("sensorplan run: --state mood_good: a belief in a world state; run draws the "
+                                       "truth from the task's priors (fix some with --truth, or change the priors "
+                                       "in the task)\n")
+    assert main(["run", "--task", "door_traverser", "--state", "uncertanity=0.1"]) == 2
+    assert "unknown state 'uncertanity'; did you mean uncertainty?" in capsys.readouterr().err
+    assert main(["run", "--task", "door_traverser", "--state", "uncertainty=nan"]) == 2
+    assert "not a finite number" in capsys.readouterr().err
