@@ -57,12 +57,15 @@ def add_files(parser: argparse.ArgumentParser) -> None:
                         help="run the Python code in these files (preambles and functions sections)")
 
 
-def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: bool = True) -> None:
-    """``--task``, ``--state`` and, as asked, ``--request`` and ``--semantics``."""
+def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: bool = True,
+             beliefs: bool = True) -> None:
+    """``--task``, ``--state`` (state variables, and beliefs unless ``beliefs`` is false) and, as asked,
+    ``--request`` and ``--semantics``."""
     parser.add_argument("--task", required=True, metavar="NAME", help="the task to evaluate")
     parser.add_argument("--state", action="append", default=[], metavar="KEY=VALUE",
-                        help="a state variable (e.g. uncertainty=0.3) or a belief in a world state "
-                             "(e.g. door_open=0.7); repeat for more")
+                        help=("a state variable (e.g. uncertainty=0.3) or a belief in a world state "
+                              "(e.g. door_open=0.7); repeat for more") if beliefs else
+                        "a state variable, e.g. uncertainty=0.3; repeat for more")
     if requests:
         parser.add_argument("--request", action="append", default=[], metavar="MODEL:SENSOR=SECONDS[+...]",
                             help="a sensor request: the module model and the seconds asked for each sensor, "

@@ -32,7 +32,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "cost, and the clairvoyant's action and utility. A module's requests are --request, or what "
                     "its models' 'asks' say.")
     add_files(parser)
-    add_task(parser)
+    add_task(parser, beliefs=False)
     parser.add_argument("--truth", action="append", default=[], metavar="VAR=STATE",
                         help="the true state of a world variable, e.g. mood=mood_good; repeat for more; the "
                              "others are drawn from the task's network given these")
