@@ -141,3 +141,43 @@ def test_the_fast_engine_refuses_a_joint_evpi_or_a_joint_evsi_too_large_naming_i
     # Brute force: knowing every v_i, go pays the sum of +-1 when it is positive; acting now pays 0.
     assert evpi(binary(10), None, "joint", "fast") == pytest.approx(
         sum(max(sum(1 if (c >> i) & 1 else -1 for i in range(10)), 0) for c in range(2 ** 10)) / 2 ** 10)
+
+
+def test_on_a_network_a_plan_or_a_joint_evsi_too_large_is_refused_by_the_size_of_its_beliefs():
+    from sensorplan.influence import TooLarge
+    from sensorplan.influence.engines import together_evsi
+    from sensorplan.influence.lookahead import MAX_BELIEFS, optimal_plan
+    from sensorplan.influence.limits import MAX_TABLE_ENTRIES
+
+    chain = [ChanceVariable.root("v0", ("a", "b"), np.array([0.5, 0.5]))]
+    for i in range(1, 12):  # 2^12 joint states
+        chain.append(ChanceVariable(f"v{i}", ("a", "b"), (f"v{i - 1}",), np.array([[0.9, 0.2], [0.1, 0.8]])))
+    reports = ("w", "x", "y", "z")
+    sensing = tuple(SensoryAction(f"r{i}", f"v{i}", reports, np.full((4, 2), 0.25)) for i in range(8))
+    problem = SensingProblem(tuple(chain), ("go", "stop"), {"v0": np.eye(2)}, sensing)
+    assert not problem.independent
+    with pytest.raises(TooLarge) as refused:
+        optimal_plan(problem)  # 5^8 sets of reports seen, each a belief of 2^12 entries
+    assert str(refused.value) == (f"a sensing plan to horizon 8 over the network's joint belief over r0, r1, r2, r3, "
+                                  f"r4, r5, r6, r7 needs {5 ** 8 * 2 ** 12} belief entries; the limit is "
+                                  f"{64 * MAX_BELIEFS}")
+    with pytest.raises(TooLarge) as refused:
+        together_evsi(problem, [s.name for s in sensing], "fast")  # 4^8 joint reports x 2^12 states
+    assert str(refused.value) == (f"the EVSI of requests together over r0, r1, r2, r3, r4, r5, r6, r7, ... (9 names) "
+                                  f"needs {4 ** 8 * 2 ** 12} table entries; the limit is {MAX_TABLE_ENTRIES}")
+    assert optimal_plan(problem, horizon=1).first is None  # the reports say nothing
+
+
+def test_a_finding_over_two_variables_leaves_the_papers_structure():
+    from sensorplan.influence.engines import beliefs
+    from sensorplan.influence.sensing import Finding
+
+    z = ChanceVariable.root("z", ("a", "b"), np.array([0.5, 0.5]))
+    w = ChanceVariable.root("w", ("c", "d"), np.array([0.5, 0.5]))
+    problem = SensingProblem((z, w), ("p", "q"), {"z": np.eye(2)})
+    assert problem.independent
+    same = Finding("z and w agree", ("z", "w"), np.eye(2))  # seen: z = a with w = c, or z = b with w = d
+    told = problem.with_findings(same, Finding("w is c", ("w",), np.array([1.0, 0.0])))
+    assert not told.independent
+    assert beliefs(told, "fast")["z"].tolist() == pytest.approx([1.0, 0.0])
+    assert problem.with_findings(Finding("w is c", ("w",), np.array([1.0, 0.0]))).independent

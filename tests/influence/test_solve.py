@@ -143,3 +143,28 @@ def test_solving_a_policy_too_large_is_refused_naming_the_decision_and_its_infor
     # go pays the count of a's, stay of b's: knowing all three, the majority, E max(#a, #b) = (3 * 2 + 2 * 6) / 8.
     assert solution.meu == pytest.approx(2.25)
     assert solution.policy_axes["d"] == ("x0", "x1", "x2")
+
+
+def test_an_earlier_decision_cannot_observe_what_a_later_one_influences_and_a_later_may_observe_the_earlier():
+    x = ChanceVariable("x", ("0", "1"), ("d1",), np.array([[0.9, 0.2], [0.1, 0.8]]))
+    y = ChanceVariable("y", ("0", "1"), ("d2",), np.array([[0.9, 0.2], [0.1, 0.8]]))
+    u = UtilityTable("U", ("d2", "x"), np.array([[1.0, 0.0], [0.0, 1.0]]))
+    with pytest.raises(ValueError) as refused:
+        InfluenceDiagram([x, y], [Decision("d1", ("a", "b"), ("y",)), Decision("d2", ("a", "b"))], [u])
+    assert str(refused.value) == "decision 'd1' observes 'y', which it or a later decision influences"
+    fine = InfluenceDiagram([x, y], [Decision("d1", ("a", "b")), Decision("d2", ("a", "b"), ("x",))], [u])
+    assert solve(fine).meu == pytest.approx(1.0)  # d2 sees x and matches it
+    with pytest.raises(ValueError) as refused:
+        InfluenceDiagram([x, y], [Decision("d1", ("a", "b"), ("w",)), Decision("d2", ("a", "b"))], [u])
+    assert str(refused.value) == "decision 'd1' observes unknown chance variable 'w'"
+
+
+@pytest.mark.parametrize("actions", [(), ("a", "a")])
+def test_a_decision_needs_distinct_actions_and_one_is_enough(actions):
+    with pytest.raises(ValueError) as refused:
+        Decision("d", actions)
+    assert str(refused.value) == "decision 'd': actions must be distinct and non-empty"
+    only = Decision("d", ["go"], ["z"])
+    assert only.actions == ("go",) and only.observes == ("z",)
+    table = UtilityTable("U", ["d"], [1, 2])
+    assert table.parents == ("d",) and table.table.dtype == np.float64
