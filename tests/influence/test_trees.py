@@ -137,3 +137,33 @@ def test_full_tree_branch_probabilities_are_conditionals_along_the_path():
     family = next(v for _, v, l in tree.out_edges(happy, data="label") if l == "family")
     mood = {tree.edges[e]["label"]: tree.edges[e]["probability"] for e in tree.out_edges(family)}
     assert mood["good"] == pytest.approx(0.56 / 0.59)
+
+
+def test_a_tree_built_wrong_is_refused_word_for_word_and_a_chance_branch_pays_its_cost():
+    def refused(call, *args, **kwargs):
+        with pytest.raises(ValueError) as caught:
+            call(*args, **kwargs)
+        return str(caught.value)
+
+    t = new_tree("mine")
+    assert t.graph == {"name": "mine", "root": -1}
+    root = add_decision(t, "d")
+    assert refused(add_decision, t, "again") == "the tree already has a root; give a parent"
+    assert refused(add_terminal, t, 1.0, root, branch="a", probability=0.5) == \
+        "a branch out of a decision node has no probability"
+    c = add_chance(t, "c", root)  # no branch name: the edge's label is empty
+    assert t.edges[root, c] == {"label": "", "cost": 0.0}
+    assert refused(add_terminal, t, 1.0, c, branch="x") == "a branch out of a chance node needs a probability"
+    leaf = add_terminal(t, 10.0, c, branch="x", probability=0.5, cost=1.0)
+    assert refused(add_terminal, t, 1.0, leaf, branch="y") == "a terminal node has no branches"
+    add_terminal(t, 20.0, c, branch="y", probability=0.5, cost=3.0)
+    # A chance branch's cost comes off its value before averaging: 0.5 (10 - 1) + 0.5 (20 - 3).
+    assert fold_back(t) == pytest.approx(13.0)
+    bare = new_tree()
+    add_chance(bare, "alone")
+    assert refused(fold_back, bare) == "node 0 (alone) has no branches"
+    odd = new_tree()
+    top = add_decision(odd, "d")
+    end = add_terminal(odd, 1.0, top, branch="a")
+    odd.add_edge(end, add_terminal(odd, 2.0, top, branch="b"), label="", cost=0.0)
+    assert refused(fold_back, odd) == "node 1: a terminal node has branches"
