@@ -81,3 +81,15 @@ def test_of_one_modules_sensor_alternatives_only_the_best_is_granted():
     d = decide(c, {"linestriper": 1, "stereo": 1, "sonars": 1}, 0.05)
     assert granted(d) == ["beta_est:stereo", "pinger"]
     assert d[0].reason == "alternative granted"
+
+
+@given(st.lists(st.sampled_from([0.5, 1.0, 2.0]), min_size=1, max_size=200), st.integers(1, 20))
+def test_among_many_equal_ratios_the_tokens_go_to_the_first_listed(ratios, tokens):
+    """However many ties (a sort that is not stable reorders them past a dozen), the grant rule takes
+    the best ratios first and, among equals, the first listed."""
+    got, reasons = allocate(ratios, [("s",)] * len(ratios), {"s": tokens}, 0.1)
+    assert got.dtype == bool
+    expected = sorted(range(len(ratios)), key=lambda i: (-ratios[i], i))[:tokens]
+    assert sorted(i for i, g in enumerate(got) if g) == sorted(expected)
+    assert allocate([int(2 * r) for r in ratios], [("s",)] * len(ratios), {"s": tokens}, 0.1)[0].tolist() == \
+        allocate([2 * r for r in ratios], [("s",)] * len(ratios), {"s": tokens}, 0.1)[0].tolist()

@@ -117,3 +117,29 @@ def test_the_random_tasks_reach_every_reason_of_the_grant_rule(tmp_path):
         causes |= {e.decision.cause for e in random_cycle(folder, seed)[1].evaluations}
     assert causes == {GrantReason.GRANTED, GrantReason.BELOW_DELTA, GrantReason.SENSORS_TAKEN,
                       GrantReason.ALTERNATIVE_GRANTED}
+
+
+def test_a_grant_round_values_in_the_semantics_asked_and_the_joint_rule_always_in_joint():
+    """The door library declares paper semantics; a round asked for joint values the requests over both
+    variables, and the joint rule does whatever the round is asked."""
+    from sensorplan.descriptions import Request, State, compile_task, load_library
+    from sensorplan.influence import engines
+    from sensorplan.planner.grants import GrantRule, grant_round
+
+    d = load_library("door")
+    requests = [Request("finder_sonars", {"vehicle": 100.0, "sonars": 100.0}),
+                Request("beta_est_linestriper", {"vehicle": 8.0, "sonars": 8.0, "linestriper": 8.0})]
+    c = compile_task(d, "door_traverser", State({"uncertainty": 0.18, "heading_uncertainty": 2.0}), requests)
+    modules = {label: r.model for label, r in c.requests.items()}
+    tokens = {name: s.tokens for name, s in d.sensors.items()}
+    paper = engines.valuation(c.problem, "paper").evsi.tolist()
+    joint = engines.valuation(c.problem, "joint").evsi.tolist()
+    assert paper != pytest.approx(joint)
+    assert [e.evsi for e in grant_round(c, tokens, modules)] == pytest.approx(paper)
+    assert [e.evsi for e in grant_round(c, tokens, modules, "joint")] == pytest.approx(joint)
+    for semantics in ("paper", "joint"):
+        rows = grant_round(c, tokens, modules, semantics, rule=GrantRule.JOINT)
+        assert [e.evsi for e in rows] == pytest.approx(joint)
+    rows = grant_round(c, tokens, modules)
+    assert [e.costs for e in rows] == [(100.0, 100.0), (8.0, 8.0, 8.0)]
+    assert [e.cost for e in rows] == [100.0, 8.0]  # the door task's cost rule: the dearest sensor (sec. 4.4.5)
