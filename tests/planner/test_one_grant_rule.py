@@ -143,3 +143,16 @@ def test_a_grant_round_values_in_the_semantics_asked_and_the_joint_rule_always_i
     rows = grant_round(c, tokens, modules)
     assert [e.costs for e in rows] == [(100.0, 100.0), (8.0, 8.0, 8.0)]
     assert [e.cost for e in rows] == [100.0, 8.0]  # the door task's cost rule: the dearest sensor (sec. 4.4.5)
+
+
+def test_a_cost_so_small_that_the_ratio_overflows_is_refused_naming_the_request():
+    from sensorplan.descriptions import compile_task
+    from sensorplan.descriptions.errors import DescriptionError
+    from sensorplan.planner.grants import grant_round
+
+    request = Request("perfect", {"phone": 1e-320})
+    c = compile_task(load_library("lottery"), "lottery", State(), [request])
+    with pytest.raises(DescriptionError) as refused:
+        grant_round(c, {"phone": 1}, {request.label(): "perfect"})
+    assert str(refused.value) == (f"request: {request.label()}: the ratio EVSI / cost (eq. 4.4) = 39.2 / "
+                                  f"{1e-320:g} is not a finite number; the cost is too small")
