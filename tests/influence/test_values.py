@@ -82,3 +82,15 @@ def test_evsi_batch_pads_models_with_fewer_reports():
     padded[1] = three
     batch = values.evsi_batch(PRIOR, padded, UTILITY)
     assert batch == pytest.approx([values.evsi(PRIOR, LOOSE, UTILITY), values.evsi(PRIOR, three, UTILITY)], abs=1e-12)
+
+
+def test_round_off_is_judged_against_the_utilities_own_scale_however_small():
+    """Utilities in units of 1e-15: Mr Loose is still worth 27.16 of them, not round-off."""
+    from sensorplan.influence import examples
+    from sensorplan.influence.engines import valuation
+
+    problem = examples.godfather_problem()
+    tiny = problem.__class__(problem.variables, problem.actions,
+                             {v: u * 1e-15 for v, u in problem.utilities.items()}, problem.sensing, problem.delta)
+    assert valuation(tiny).evsi.tolist() == pytest.approx([39.2e-15, 27.16e-15], rel=1e-9)
+    assert values.is_round_off(1e-28, 1e-15) and not values.is_round_off(1e-20, 1e-15)
