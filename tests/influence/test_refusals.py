@@ -181,3 +181,48 @@ def test_a_finding_over_two_variables_leaves_the_papers_structure():
     assert not told.independent
     assert beliefs(told, "fast")["z"].tolist() == pytest.approx([1.0, 0.0])
     assert problem.with_findings(Finding("w is c", ("w",), np.array([1.0, 0.0]))).independent
+
+
+def test_a_sensing_problem_built_wrong_is_refused_word_for_word():
+    z = ChanceVariable.root("z", ("a", "b"), np.array([0.5, 0.5]))
+    see = SensoryAction("see", "z", ("x", "y"), np.eye(2))
+
+    def refused(*args, **kwargs):
+        with pytest.raises(ValueError) as caught:
+            SensingProblem(*args, **kwargs)
+        return str(caught.value)
+
+    assert refused((), ("p",), {}) == "variable names must be unique and there must be at least one"
+    assert refused((z, z), ("p",), {}) == "variable names must be unique and there must be at least one"
+    assert refused((z,), (), {}) == "actuator actions must be distinct and non-empty"
+    assert refused((z,), ("p", "p"), {}) == "actuator actions must be distinct and non-empty"
+    assert refused((z,), ("p",), {"w": np.zeros((1, 2)), "v": np.zeros((1, 2))}) == \
+        "utilities for unknown variables ['v', 'w']"
+    assert refused((z,), ("p",), {}, (see, see)) == "sensory action 'see' is listed twice"
+    assert refused((z,), ("p",), {}, (SensoryAction("far", "w", ("x", "y"), np.eye(2)),)) == \
+        "'far' speaks of unknown variable 'w'"
+    problem = SensingProblem((z,), ("p",), {}, (see,))
+    with pytest.raises(KeyError) as missing:
+        problem.variable("w")
+    assert missing.value.args == ("w",)
+    with pytest.raises(KeyError) as missing:
+        problem.sensory_action("look")
+    assert missing.value.args == ("look",)
+    assert problem.utility_scale() == 0.0  # no utilities: zeros
+
+
+def test_a_network_listed_children_first_is_taken_in_its_parents_order_and_a_cycle_is_refused():
+    from sensorplan.influence.engines import beliefs
+
+    child = ChanceVariable("w", ("c", "d"), ("z",), np.array([[0.9, 0.2], [0.1, 0.8]]))
+    grandchild = ChanceVariable("v", ("e", "f"), ("w",), np.array([[1.0, 0.0], [0.0, 1.0]]))
+    root = ChanceVariable.root("z", ("a", "b"), np.array([0.25, 0.75]))
+    problem = SensingProblem((grandchild, child, root), ("p",), {})
+    p_w = [0.25 * 0.9 + 0.75 * 0.2, 0.25 * 0.1 + 0.75 * 0.8]
+    for engine in ("fast", "pgmpy"):
+        got = beliefs(problem, engine)
+        assert got["w"].tolist() == pytest.approx(p_w) and got["v"].tolist() == pytest.approx(p_w)
+    loop = ChanceVariable("z", ("a", "b"), ("v",), np.array([[0.5, 0.5], [0.5, 0.5]]))
+    with pytest.raises(ValueError) as refused:
+        SensingProblem((grandchild, child, loop), ("p",), {})
+    assert str(refused.value) == "the variables' parents make a cycle"
