@@ -90,12 +90,11 @@ def _requests(args: argparse.Namespace, descriptions: "Descriptions", task: "Tas
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.descriptions.compile import split_state
     from sensorplan.planner.control import PlannerConfig
     from sensorplan.planner.log import EventLog
     from sensorplan.sim.task_episode import run_task
     from sensorplan.sim.task_world import ImpossibleTruth
-
-    from sensorplan.descriptions.compile import split_state
 
     descriptions = load_files(args)
     task = descriptions.task(args.task)

@@ -77,14 +77,9 @@ def _unchecked(cls, **fields):
     return obj
 
 
-def _dearest(costs: tuple[float, ...]) -> float:
-    return max(costs, default=0.0)
-
-
 def _combined_costs(sensing: Sequence["SensoryAction"], rule: CostRule) -> np.ndarray:
-    """C(A_i) of each sensory action, its sensors' costs combined by ``rule``, as a read-only array."""
-    combine = sum if rule is CostRule.SUM else _dearest
-    costs = np.fromiter(map(combine, map(_COSTS, sensing)), float, len(sensing))
+    """C(A_i) of each sensory action (:func:`~sensorplan.influence.values.combined_cost`), as a read-only array."""
+    costs = np.fromiter((values.combined_cost(c, rule) for c in map(_COSTS, sensing)), float, len(sensing))
     costs.flags.writeable = False
     return costs
 
