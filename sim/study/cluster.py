@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import signal
 import sys
 import time
@@ -25,6 +26,10 @@ from .store import ResultStore
 #: Dask settings of the workers a study starts itself.
 WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
                  "distributed.admin.system-monitor.gil.enabled": False}
+
+#: The environment variable that sets a new worker process's "distributed" logger level (Dask reads
+#: ``DASK_*`` variables when the process imports it).
+WORKER_LOG_LEVEL = "DASK_LOGGING__DISTRIBUTED"
 
 #: Finished rows are written at least this often (seconds), and whenever this many are waiting.
 FLUSH_SECONDS = 1.0
@@ -113,18 +118,49 @@ def _workers_ignore_interrupts():
 
 
 @contextmanager
+def _dask_logs_quiet():
+    """Dask's own log records stay out of the study's output, in this process and in every worker it starts.
+
+    Its records while a cluster closes (a comm closed under a worker killed by
+    SIGTERM, say) come with tracebacks, and Dask restores its handlers' levels as it
+    closes, so the level is set on the logger itself; a worker started later (a
+    nanny's restart) reads it from the environment.  What goes wrong reaches the
+    study as a failed batch or a lost cluster, and is reported as such.
+    """
+    logger = logging.getLogger("distributed")
+    level, previous = logger.level, os.environ.get(WORKER_LOG_LEVEL)
+    logger.setLevel(logging.CRITICAL)
+    os.environ[WORKER_LOG_LEVEL] = "critical"
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
+        if previous is None:
+            os.environ.pop(WORKER_LOG_LEVEL, None)
+        else:
+            os.environ[WORKER_LOG_LEVEL] = previous
+
+
+@contextmanager
 def dask_client(workers: int | None, scheduler: str | None):
     """A client of a new LocalCluster with ``workers`` processes, or of the cluster at ``scheduler``."""
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
 
-    if scheduler:
-        client = Client(scheduler, timeout="10s")
-        try:
-            yield client
-        finally:
-            client.close()
-        return
+    with _dask_logs_quiet():
+        if scheduler:
+            client = Client(scheduler, timeout="10s")
+            try:
+                yield client
+            finally:
+                client.close()
+            return
+        yield from _local_client(workers)
+
+
+def _local_client(workers: int | None):
+    """A client of a new LocalCluster of ``workers`` processes (a generator for :func:`dask_client`)."""
     import dask
+    from dask.distributed import Client, LocalCluster
 
     # The workers' statistical profiler samples every thread every 10 ms and takes the GIL from the
     # episodes; a study has no use for its flame graphs.
