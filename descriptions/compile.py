@@ -430,8 +430,31 @@ class TaskCompiler:
         self._tables = BoundedCache(self.CACHE_LIMIT)
         self._costs_cache = BoundedCache(self.CACHE_LIMIT)
         self._worlds = BoundedCache(self.LAYOUT_LIMIT)
+        self._compiled = BoundedCache(self.CACHE_LIMIT)
         exprs = [*self.task.priors.values(), *self.task.conditional_priors.values()]
         self._prior_reads = tuple(sorted(frozenset().union(*(e.names for e in exprs))))
+        #: The state variables each world state's prior reads (its variable's plain or conditional priors).
+        self.prior_reads: Mapping[str, frozenset[str]] = MappingProxyType(self._reads_of_priors())
+
+    def fits(self, descriptions: Descriptions, task_name: str) -> bool:
+        """Whether this compiler is of ``task_name`` in ``descriptions``: a world may share it only then."""
+        return self.d is descriptions and self.task.name == task_name
+
+    def fits_run(self, descriptions: Descriptions, task_name: str, engine: "str | Engine",
+                 semantics: str | None) -> bool:
+        """Whether a run of ``task_name`` valued by ``engine`` in ``semantics`` (None: the task's) may share it."""
+        wanted = self.task.semantics if semantics is None else semantics
+        return self.fits(descriptions, task_name) and self.engine == engine and self.semantics == wanted
+
+    def _reads_of_priors(self) -> dict[str, frozenset[str]]:
+        out = {}
+        for variable in self.grouping.variables:
+            exprs = [self.task.priors[z] for z in variable.states if z in self.task.priors]
+            exprs += [e for key, e in self.task.conditional_priors.items() if key[0] in variable.states]
+            names = frozenset().union(*(e.names for e in exprs))
+            for z in variable.states:
+                out[z] = names
+        return out
 
     def plan(self, name: str) -> _ModelPlan:
         """Model ``name``'s table, prepared."""
@@ -446,9 +469,13 @@ class TaskCompiler:
         return found
 
     def _utilities(self, env: Mapping[str, object]) -> dict[str, np.ndarray]:
-        """U_v(a, z) of every variable in ``env``; zeros for a variable outside the task's aim."""
-        return {name: np.array([[e.evaluate_in(env) if e is not None else 0.0 for e in row] for row in rows])
-                for name, rows in self.utility_exprs.items()}
+        """U_v(a, z) of every variable in ``env`` (read-only); zeros for a variable outside the task's aim."""
+        out = {}
+        for name, rows in self.utility_exprs.items():
+            table = np.array([[e.evaluate_in(env) if e is not None else 0.0 for e in row] for row in rows])
+            table.flags.writeable = False
+            out[name] = table
+        return out
 
     def _delta(self, env: Mapping[str, object]) -> float:
         delta = self.task.delta.evaluate_in(env)
@@ -632,6 +659,18 @@ class TaskCompiler:
         return {z: float(p) for v in world for z, p in zip(v.states, marginals[v.name].tolist())}
 
     def compile(self, state: State, requests: Sequence[Request]) -> Compiled:
+        """The sensing problem of ``requests`` in ``state``; the same inputs give the same (shared,
+        read-only) result without compiling again, whichever run asks: a study's episodes revisit
+        the same few states and reports."""
+        key = (tuple(r.text for r in requests), tuple(state.variables.items()), tuple(state.beliefs.items()),
+               tuple((f.name, f.variables, f.likelihood.tobytes()) for f in state.findings))
+        found = self._compiled.get(key)
+        if found is None:
+            found = self._compile(state, requests)
+            self._compiled.put(key, found)
+        return found
+
+    def _compile(self, state: State, requests: Sequence[Request]) -> Compiled:
         task = self.task
         layout = self.layout(requests)
         world = self.world(state)

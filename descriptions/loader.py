@@ -166,7 +166,7 @@ def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
 
 
 #: The description sets shipped with the package.
-LIBRARY_SETS = ("door", "lottery", "night_door")
+LIBRARY_SETS = ("door", "factory", "lottery", "night_door")
 
 
 def library_files(kind: str) -> list[Path]:

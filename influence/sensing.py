@@ -106,6 +106,12 @@ class Finding:
                 or np.any(table > 1 + PROBABILITY_TOLERANCE):
             raise ValueError(f"finding {self.name!r}: one axis per variable, probabilities in [0, 1]")
 
+    @classmethod
+    def trusted(cls, name: str, variables: tuple[str, ...], likelihood: np.ndarray) -> "Finding":
+        """Build without checking, for a caller whose table is valid by construction (a checked
+        sensory action's row, a hard truth)."""
+        return _unchecked(cls, name=name, variables=variables, likelihood=likelihood)
+
 
 @dataclass(frozen=True)
 class SensoryAction:
@@ -154,7 +160,7 @@ class SensoryAction:
         """The evidence of ``report``: P(report | z_1, ..., z_k) as a table over the variables."""
         if report not in self.reports:
             raise ValueError(f"{report!r} is not a report of {self.name} ({', '.join(self.reports)})")
-        return Finding(f"{self.name}: {report}", self.variables, self.likelihood[self.reports.index(report)])
+        return Finding.trusted(f"{self.name}: {report}", self.variables, self.likelihood[self.reports.index(report)])
 
 
 @dataclass(frozen=True)

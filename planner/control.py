@@ -174,7 +174,8 @@ class TaskControl:
     """
 
     def __init__(self, descriptions: Descriptions, task: str, modules: Sequence[PurposiveModule], world: World,
-                 clock: Clock, log: EventLog | None = None, config: PlannerConfig = PlannerConfig()) -> None:
+                 clock: Clock, log: EventLog | None = None, config: PlannerConfig = PlannerConfig(),
+                 compiler: TaskCompiler | None = None) -> None:
         self.d = descriptions
         self.task = descriptions.task(task)
         self.modules = {m.name: m for m in modules}
@@ -195,21 +196,14 @@ class TaskControl:
         self.faulty: set[str] = set()
         self.issued: dict[int, Grant] = {}   # every grant of this task, by id
         self.reported: set[int] = set()      # grants whose report has been taken in
-        self._prior_names = self._prior_dependencies()
-        self.compiler = TaskCompiler(descriptions, task, config.engine, config.semantics)
+        # A compiler of the same task, engine and semantics may be shared by many runs (a study's
+        # episodes): what it keeps depends only on what it is given.
+        self.compiler = compiler or TaskCompiler(descriptions, task, config.engine, config.semantics)
+        if compiler is not None and not compiler.fits_run(descriptions, task, config.engine, config.semantics):
+            raise ValueError(f"the compiler given is of another task, engine or semantics than task {task}'s run")
+        self._prior_names = self.compiler.prior_reads
 
     # -- state -------------------------------------------------------------------------
-    def _prior_dependencies(self) -> dict[str, frozenset[str]]:
-        """The state variables each world state's prior reads (its plain or conditional priors)."""
-        out = {}
-        for variable in self.d.variables(self.task).variables:
-            exprs = [self.task.priors[z] for z in variable.states if z in self.task.priors]
-            exprs += [e for key, e in self.task.conditional_priors.items() if key[0] in variable.states]
-            names = frozenset().union(*(e.names for e in exprs))
-            for z in variable.states:
-                out[z] = names
-        return out
-
     def state(self) -> State:
         return State(dict(self.world.variables()), {}, self.findings)
 
@@ -413,8 +407,9 @@ class TaskControl:
         cycle.evaluations.extend(limited)
         cycle.evaluations.extend(evaluations)
         self._apply(now, cycle, compiled, owner, evaluations)
-        self.log.write(now, events.EvaluationEvent(cycle.index, cycle.delta, cycle.beliefs, cycle.state,
-                                                   [e.to_json() for e in cycle.evaluations]))
+        if self.log.writes:
+            self.log.write(now, events.EvaluationEvent(cycle.index, cycle.delta, cycle.beliefs, cycle.state,
+                                                       [e.to_json() for e in cycle.evaluations]))
         self.cycles.append(cycle)
         return cycle
 

@@ -16,22 +16,34 @@ from .events import Event, EventKind
 
 
 class EventLog:
-    """Collects events in memory and, when given a stream or path, writes them as JSON lines."""
+    """Collects events in memory and, when given a stream or path, writes them as JSON lines.
 
-    def __init__(self, sink: TextIO | str | Path | None = None) -> None:
+    ``keep=False`` keeps nothing in memory: with no sink either, events are dropped
+    as they come (a study's thousands of episodes need their rows, not their logs).
+    """
+
+    def __init__(self, sink: TextIO | str | Path | None = None, keep: bool = True) -> None:
         self.records: list[dict[str, Any]] = []
+        self.keep = keep
         self._own = isinstance(sink, (str, Path))
         self._stream: TextIO | None = (open(sink, "w", encoding="utf-8")  # noqa: SIM115 - closed by close()
                                        if isinstance(sink, (str, Path)) else sink)
 
-    def write(self, t: float, event: Event) -> dict[str, Any]:
-        """Record ``event`` at ``t`` seconds: in memory, and as one flushed JSON line."""
+    @property
+    def writes(self) -> bool:
+        """Whether an event written is kept or written anywhere (a caller may skip making a costly one)."""
+        return self.keep or self._stream is not None
+
+    def write(self, t: float, event: Event) -> None:
+        """Record ``event`` at ``t`` seconds: in memory (unless not kept), and as one flushed JSON line."""
+        if not self.writes:
+            return
         record = {"t": round(float(t), 9), "event": event.kind.value, **event.fields()}
-        self.records.append(record)
+        if self.keep:
+            self.records.append(record)
         if self._stream is not None:
             self._stream.write(json.dumps(record, allow_nan=False) + "\n")
             self._stream.flush()
-        return record
 
     def of(self, kind: EventKind | str) -> list[dict[str, Any]]:
         """The records of one kind of event, in order; an unknown kind is a ``ValueError``."""

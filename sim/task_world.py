@@ -22,11 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from sensorplan.descriptions.compile import State, TaskCompiler
+from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
-from sensorplan.influence import engines
+from sensorplan.descriptions.variables import Grouping
 from sensorplan.influence.engines import AUTO
-from sensorplan.influence.sensing import Finding, SensingProblem
+from sensorplan.influence.sensing import Finding
 from sensorplan.planner.modules import Grant, Link
 
 from .asking import LATENCY, AskingModule
@@ -38,58 +39,65 @@ class Truth:
 
     states: Mapping[str, str]
 
-    def finding(self, problem: SensingProblem, variable: str) -> Finding:
-        """The truth of ``variable`` as hard evidence on ``problem``'s variable."""
-        states = problem.variable(variable).states
-        return Finding(f"truth: {variable} = {self.states[variable]}", (variable,),
-                       np.array([float(s == self.states[variable]) for s in states]))
+    def finding(self, grouping: Grouping, variable: str) -> Finding:
+        """The truth of ``variable`` as hard evidence on the task's variable."""
+        states = grouping.variable(variable).states
+        return Finding.trusted(f"truth: {variable} = {self.states[variable]}", (variable,),
+                               np.array([float(s == self.states[variable]) for s in states]))
 
-    def findings(self, problem: SensingProblem) -> tuple[Finding, ...]:
+    def findings(self, grouping: Grouping) -> tuple[Finding, ...]:
         """Every variable's truth as hard evidence: the state in which the world truly is."""
-        return tuple(self.finding(problem, v) for v in self.states)
+        return tuple(self.finding(grouping, v) for v in self.states)
 
 
 class ImpossibleTruth(ValueError):
     """A truth the task's priors give probability zero."""
 
 
-def draw_truth(problem: SensingProblem, given: Mapping[str, str], rng: np.random.Generator,
-               engine: str = AUTO) -> Truth:
+def draw_truth(compiler: TaskCompiler, state: State, given: Mapping[str, str], rng: np.random.Generator) -> Truth:
     """Every variable's true state: ``given`` ones as they are, the rest drawn from P(rest | given).
 
     Exact for any network, one variable at a time by the chain rule: each is drawn
-    from its belief given the truth so far, which is then taken in as evidence.
-    Raises :class:`ImpossibleTruth` when the priors give ``given`` probability zero.
+    from its belief given the truth so far (the task's network in ``state``, by the
+    compiler's engine), which is then taken in as evidence.  Raises
+    :class:`ImpossibleTruth` when the priors give ``given`` probability zero.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from sensorplan.influence import examples
-    >>> problem = examples.godfather_problem()
-    >>> draw_truth(problem, {"mood": "bad"}, np.random.default_rng(0)).states
-    {'mood': 'bad'}
+    >>> from sensorplan.descriptions import load_library
+    >>> compiler = TaskCompiler(load_library("lottery"), "lottery")
+    >>> draw_truth(compiler, State(), {"mood": "mood_bad"}, np.random.default_rng(0)).states
+    {'mood': 'mood_bad'}
+    >>> sorted({draw_truth(compiler, State(), {}, np.random.default_rng(s)).states["mood"] for s in range(20)})
+    ['mood_bad', 'mood_good']
     """
+    grouping = compiler.grouping
     states: dict[str, str] = {}
     findings: list[Finding] = []
 
-    def take(variable: str, state: str) -> None:
-        states[variable] = state
-        findings.append(Truth(states).finding(problem, variable))
+    def take(variable: str, value: str) -> None:
+        states[variable] = value
+        findings.append(Truth(states).finding(grouping, variable))
 
-    for variable, state in given.items():
-        take(variable, state)
+    def beliefs() -> Mapping[str, float]:
+        return compiler.compile(State(state.variables, {}, (*state.findings, *findings)), ()).priors
+
+    beliefs()  # the state itself is checked before the truth is
+    for variable, value in given.items():
+        take(variable, value)
     if findings:
         try:
-            engines.beliefs(problem.with_findings(*findings), engine)
-        except ValueError:
+            beliefs()
+        except DescriptionError:
             raise ImpossibleTruth(_impossible(given)) from None
-    for v in problem.variables:
+    for v in grouping.variables:
         if v.name in states:
             continue
-        beliefs = engines.beliefs(problem.with_findings(*findings), engine)
-        p = np.clip(beliefs[v.name], 0.0, None)
+        now = beliefs()
+        p = np.clip([now[z] for z in v.states], 0.0, None)
         take(v.name, v.states[int(rng.choice(len(v.states), p=p / p.sum()))])
-    return Truth({v.name: states[v.name] for v in problem.variables})
+    return Truth({v.name: states[v.name] for v in grouping.variables})
 
 
 def _impossible(given: Mapping[str, str]) -> str:
@@ -105,14 +113,17 @@ class TaskWorld:
 
     def __init__(self, descriptions: Descriptions, task: str, requests: Sequence[Request],
                  state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None,
-                 seed: int = 0, engine: str = AUTO) -> None:
+                 seed: int = 0, engine: str = AUTO, compiler: TaskCompiler | None = None) -> None:
         self.state = dict(state or {})
         self.rng = np.random.default_rng(seed)
-        self.compiler = TaskCompiler(descriptions, task, engine)
-        start = self.compiler.compile(State(self.state), requests)
+        # The planner's compiler may be shared: the world's tables are the planner's (module docstring).
+        self.compiler = compiler or TaskCompiler(descriptions, task, engine)
+        if not self.compiler.fits(descriptions, task):
+            raise ValueError(f"the compiler given is of another task, engine or semantics than task {task}'s run")
+        self.compiler.layout(requests)  # the requests are checked before anything is drawn
         self.task = descriptions.task(task)
-        self.truth = draw_truth(start.problem, dict(truth or {}), self.rng, engine)
-        self._true = self.truth.findings(start.problem)
+        self.truth = draw_truth(self.compiler, State(self.state), dict(truth or {}), self.rng)
+        self._true = self.truth.findings(self.compiler.grouping)
         self.requests = tuple(requests)
         self._module_of = {r: descriptions.models[r.model].module(self.task.module_set()) for r in requests}
 

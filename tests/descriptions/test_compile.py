@@ -198,3 +198,21 @@ def test_the_beta_estimators_model_tests_the_position_and_the_heading_as_a3s_goo
     assert p_shut_open(10.5) == pytest.approx(0.95)   # MAX_LS_ANG_UNC = 10 degrees
     with pytest.raises(DescriptionError, match="needs the state variable heading_uncertainty"):
         compile_task(door, "door_traverser", State({"uncertainty": 0.1}), DOOR_REQUESTS)
+
+
+def test_the_same_inputs_compile_once_and_the_result_is_read_only(lottery):
+    compiler = TaskCompiler(lottery, "lottery")
+    loose = [Request("loose", {"phone": 1.0})]
+    first = compiler.compile(State(), loose)
+    assert compiler.compile(State(), loose) is first
+    with pytest.raises(ValueError):
+        first.problem.utilities["mood"][0, 0] = 1.0
+    # A finding equal in content, made anew, is the same input; another report or state is not.
+    happy = first.problem.sensing[0].finding("happy")
+    taken = compiler.compile(State(findings=(happy,)), ())
+    again = sensing.Finding(happy.name, ("mood",), happy.likelihood.copy())
+    assert compiler.compile(State(findings=(again,)), ()) is taken
+    angry = compiler.compile(State(findings=(first.problem.sensing[0].finding("angry"),)), ())
+    assert angry is not taken and angry.priors["mood_good"] < taken.priors["mood_good"]
+    assert compiler.compile(State({"unused": 1.0}), loose) is not first
+    assert compile_task(lottery, "lottery", State(findings=(happy,))).priors == taken.priors

@@ -158,6 +158,16 @@ def test_every_event_is_one_flushed_json_line(probe, tmp_path):
         assert kind in kinds
 
 
+def test_a_log_that_keeps_nothing_still_writes_its_lines_and_one_without_a_sink_drops_them(probe, tmp_path):
+    path = tmp_path / "events.jsonl"
+    written, dropped, kept = EventLog(path, keep=False), EventLog(keep=False), EventLog(tmp_path / "k.jsonl")
+    for log in (written, dropped, kept):
+        run(probe, [Scripted("slow", 100.0), Scripted("fast", 1.0, ask_at=(10.0,))], log=log)
+        log.close()
+    assert written.records == dropped.records == [] and kept.records
+    assert [json.loads(line) for line in path.read_text().splitlines()] == kept.records
+
+
 def test_a_run_cut_off_mid_way_leaves_a_valid_log(tmp_path):
     path = tmp_path / "door.jsonl"
 
@@ -166,10 +176,9 @@ def test_a_run_cut_off_mid_way_leaves_a_valid_log(tmp_path):
 
     class CrashingLog(EventLog):
         def write(self, t, event):
-            record = super().write(t, event)
-            if record["event"] == "report" and record["module"] == "finder":
+            super().write(t, event)
+            if event.kind == "report" and event.module == "finder":
                 raise Crash("the robot fell over")
-            return record
 
     log = CrashingLog(path)
     with pytest.raises(Crash):

@@ -8,7 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sensorplan.descriptions import Request, State, compile_task, load_library
+from sensorplan.descriptions import Request, State, compile_task, load, load_library
+from sensorplan.descriptions.compile import TaskCompiler
+from sensorplan.descriptions.loader import library_files
 from sensorplan.influence import engines
 from sensorplan.sim.task_episode import run_task
 from sensorplan.sim.task_world import ImpossibleTruth, TaskWorld, draw_truth
@@ -29,8 +31,9 @@ def test_truths_are_drawn_from_the_tasks_network_jointly():
     rng = np.random.default_rng(7)
     n = 4000
     counts: dict[tuple[str, ...], int] = {}
+    compiler = TaskCompiler(NIGHT, "night_door")
     for _ in range(n):
-        truth = draw_truth(problem, {}, rng)
+        truth = draw_truth(compiler, State(), {}, rng)
         assert list(truth.states) == names
         key = tuple(truth.states[v] for v in names)
         counts[key] = counts.get(key, 0) + 1
@@ -40,23 +43,27 @@ def test_truths_are_drawn_from_the_tasks_network_jointly():
 
 
 def test_a_given_truth_stays_and_the_rest_follows_the_network_given_it():
-    problem = compile_task(NIGHT, "night_door").problem
+    compiler = TaskCompiler(NIGHT, "night_door")
     rng = np.random.default_rng(3)
     n = 3000
-    night = [draw_truth(problem, {"time": "is_night"}, rng).states for _ in range(n)]
+    night = [draw_truth(compiler, State(), {"time": "is_night"}, rng).states for _ in range(n)]
     assert all(t["time"] == "is_night" for t in night)
     assert _within_four_sigma(sum(t["door"] == "door_open" for t in night), n, 0.2)  # P(door_open | is_night)
     # Told the door is open, the night is rarer: 0.35 * 0.2 / (0.35 * 0.2 + 0.65 * 0.75).
-    opened = [draw_truth(problem, {"door": "door_open"}, rng).states for _ in range(n)]
+    opened = [draw_truth(compiler, State(), {"door": "door_open"}, rng).states for _ in range(n)]
     assert _within_four_sigma(sum(t["time"] == "is_night" for t in opened), n, 0.07 / (0.07 + 0.4875))
 
 
 def test_a_truth_the_priors_rule_out_is_refused(tmp_path):
-    problem = compile_task(NIGHT, "night_door").problem
-    certain = problem.variables[0].__class__.root("time", ("is_night", "is_day"), np.array([1.0, 0.0]))
-    impossible = problem.__class__((certain, *problem.variables[1:]), problem.actions, problem.utilities)
-    with pytest.raises(ImpossibleTruth, match="the task's priors give the truth time=is_day probability 0"):
-        draw_truth(impossible, {"time": "is_day"}, np.random.default_rng(0))
+    files = []
+    for path in library_files("lottery"):
+        text = path.read_text().replace('P( mood_good ) = "0.7"', 'P( mood_good ) = "1.0"')
+        files.append(tmp_path / path.name)
+        files[-1].write_text(text.replace('P( mood_bad )  = "0.3"', 'P( mood_bad )  = "0.0"'))
+    compiler = TaskCompiler(load(files), "lottery")
+    with pytest.raises(ImpossibleTruth, match="the task's priors give the truth mood=mood_bad probability 0"):
+        draw_truth(compiler, State(), {"mood": "mood_bad"}, np.random.default_rng(0))
+    assert draw_truth(compiler, State(), {}, np.random.default_rng(0)).states == {"mood": "mood_good"}
 
 
 def test_a_modules_reports_are_drawn_from_its_model_at_the_truth():
@@ -130,3 +137,25 @@ def test_a_belief_in_a_utility_reads_the_truth_when_the_run_is_scored():
                    truth={"pos": "pos_cor", "door": "door_closed"})
     assert run.clairvoyant_action == "abort" and run.clairvoyant_utility == -5.0
     assert run.result.actions == ["beta_est"]
+
+
+def test_runs_sharing_one_compiler_give_what_runs_of_their_own_give_and_another_tasks_is_refused():
+    import asyncio
+
+    from sensorplan.planner.control import PlannerConfig
+    from sensorplan.sim.task_episode import task_episode
+
+    factory = load_library("factory")
+    requests = [m.default_request() for m in factory.models.values()]
+    shared = TaskCompiler(factory, "inspect_machine")
+
+    async def runs(compiler):
+        return [await task_episode(factory, "inspect_machine", requests, seed=s, compiler=compiler)
+                for s in range(12)]
+
+    alone, together = asyncio.run(runs(None)), asyncio.run(runs(shared))
+    assert [r.to_json() for r in alone] == [r.to_json() for r in together]
+    for wrong in (TaskCompiler(LOTTERY, "lottery"), TaskCompiler(factory, "inspect_machine", "pgmpy")):
+        with pytest.raises(ValueError, match="another task, engine or semantics"):
+            asyncio.run(task_episode(factory, "inspect_machine", requests, compiler=wrong,
+                                     config=PlannerConfig(engine="auto")))
