@@ -459,19 +459,19 @@ def study_scaling(repeat: int) -> None:
     design = StudyDesign("sim", (5.0, 45.0, 90.0, 135.0), (0.05, 0.18, 0.3, 0.4, 0.45), runs=10, seed=0)
     specs = design.episodes()
     files = Files.of([], False)
-    run_batch(specs[:2], "sim", files)  # pybullet imported and connected, as a worker is after its first task
+    run_batch(specs[:2], design, files)  # pybullet imported and connected, as a worker is after its first task
     times = {}
     start = time.perf_counter()
-    serial = run_batch(specs, "sim", files)
+    serial = run_batch(specs, design, files)
     times["serial loop"] = time.perf_counter() - start
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as folder, dask_client(workers, None) as client:
-            client.gather([client.submit(run_batch, specs[:2], "sim", files, workers=[w], pure=False)
+            client.gather([client.submit(run_batch, specs[:2], design, files, workers=[w], pure=False)
                            for w in client.scheduler_info()["workers"]])  # each worker warmed as above
-            store = ResultStore(folder, "sim", files.digest, [])
+            store = ResultStore(folder, design, files.digest)
             store.open()
             start = time.perf_counter()
-            run_pending(specs, "sim", files, store, client)
+            run_pending(specs, design, files, store, client)
             times[f"Dask, {workers} worker{'s' if workers > 1 else ''}"] = time.perf_counter() - start
             kept = sorted((r["beta"], r["uncertainty"], r["seed"], r["actions"]) for r in store.table().to_pylist())
         assert kept == sorted((r["beta"], r["uncertainty"], r["seed"], r["actions"]) for r in serial)

@@ -183,7 +183,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace, result) -> int:
-    design, summary, indices, ran = result.design, result.cells, result.indices, result.ran
+    from sensorplan.sim.study.summary import cells, sobol_indices
+
+    design, ran = result.design, result.ran
+    summary = cells(result.rows, design)
+    indices = sobol_indices(result.rows, design) if design.perturbations else []
     episodes = result.episodes
     if args.plot:
         from sensorplan.sim.study.plots import draw

@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 from contextlib import contextmanager
 from typing import TextIO
 
-from .design import EpisodeSpec
+from .design import Design
 from .episodes import Files, run_batch
 from .store import ResultStore
 
@@ -78,7 +78,7 @@ class Progress:
             self.stream.flush()
 
 
-def batches(pending: Sequence[EpisodeSpec], workers: int, largest: int = 32) -> list[list[EpisodeSpec]]:
+def batches(pending: Sequence, workers: int, largest: int = 32) -> list[list]:
     """The pending episodes cut into tasks: about eight per worker, at most ``largest`` episodes each.
 
     Small tasks lose little when a worker is killed; many small ones cost Dask about
@@ -178,7 +178,7 @@ def _local_client(workers: int | None):
         cluster.close()
 
 
-def run_pending(pending: Sequence[EpisodeSpec], world: str, files: Files, store: ResultStore, client,
+def run_pending(pending: Sequence, design: Design, files: Files, store: ResultStore, client,
                 progress: Progress | None = None, on_rows: Callable[[list[dict]], None] | None = None,
                 engine: str = "auto") -> int:
     """Run ``pending`` on ``client``'s cluster, writing rows to ``store`` as they come; returns how many ran.
@@ -192,7 +192,7 @@ def run_pending(pending: Sequence[EpisodeSpec], world: str, files: Files, store:
     from dask.distributed import as_completed
 
     n_workers = len(client.scheduler_info().get("workers", {})) or 1
-    tasks = batches(pending, n_workers, 4 if world == "sim" else 32)
+    tasks = batches(pending, n_workers, design.batch_size)
     buffer: list[dict] = []
     written = 0
     last = time.monotonic()
@@ -206,7 +206,7 @@ def run_pending(pending: Sequence[EpisodeSpec], world: str, files: Files, store:
         buffer.clear()
         last = time.monotonic()
 
-    futures = client.map(run_batch, tasks, world=world, files=files, engine=engine, pure=False)
+    futures = client.map(run_batch, tasks, design=design, files=files, engine=engine, pure=False)
     taken: set[str] = set()
     with _terminate_as_interrupt():
         try:

@@ -1,32 +1,24 @@
-"""One batch of a study's episodes, as a worker runs it, and the row each gives.
+"""One batch of a study's episodes, as a worker runs it.
 
 A worker loads the description files once per process, checks that it read the
-same files as the client (by their digest), and runs its episodes on the
-simulated clock.  In the pybullet world every episode builds its scene on the
-process's one DIRECT connection.
+same files as the client (by their digest), and runs its episodes as the study's
+design says (:meth:`~.design.Design.rows`), on the simulated clock.  In the
+pybullet world every episode builds its scene on the process's one DIRECT
+connection.
 """
 
 from __future__ import annotations
 
-import asyncio
 import hashlib
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 from sensorplan.descriptions.loader import Descriptions, library_files, load, load_library
-from sensorplan.planner.control import PlannerConfig
 
-from ..door import door_episode
-from ..facts import door_closed
-from .design import EpisodeSpec
-
-#: The columns every row has, in order, before one column per perturbed parameter.
-COLUMNS = ("beta", "uncertainty", "seed", "actions", "actuator_action", "right", "sensing_time", "wall_time",
-           "final_error")
-
+from .design import Design
 
 @dataclass(frozen=True)
 class Files:
@@ -68,24 +60,6 @@ def _descriptions(files: Files) -> Descriptions:
     return load(files.paths, trust=files.trust)
 
 
-def run_episode(spec: EpisodeSpec, world: str, descriptions: Descriptions, engine: str = "auto") -> dict:
-    """The row of one episode (see :data:`COLUMNS`), its settings' values under their names."""
-    started = time.perf_counter()
-    episode = asyncio.run(door_episode(spec.beta, spec.uncertainty, world, spec.seed, descriptions=descriptions,
-                                       config=PlannerConfig(settings=spec.settings, engine=engine), shared=True))
-    result = episode.result
-    row = {
-        "beta": spec.beta, "uncertainty": spec.uncertainty, "seed": spec.seed,
-        "actions": ",".join(result.actions), "actuator_action": result.actuator_action,
-        "right": result.actuator_action == ("abort" if door_closed(spec.beta) else "go"),
-        "sensing_time": float(result.sensing_time), "wall_time": time.perf_counter() - started,
-        "final_error": float(episode.final_error),
-    }
-    row.update({s.name: s.value for s in spec.settings})
-    return row
-
-
-def run_batch(specs: Sequence[EpisodeSpec], world: str, files: Files, engine: str = "auto") -> list[dict]:
+def run_batch(specs: Sequence[Any], design: Design, files: Files, engine: str = "auto") -> list[dict]:
     """Every episode of ``specs``, in order, valued by ``engine``: the task a worker is given."""
-    descriptions = _descriptions(files)
-    return [run_episode(spec, world, descriptions, engine) for spec in specs]
+    return design.rows(specs, _descriptions(files), engine)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .design import EpisodeSpec, StudyDesign, episode_key, spec_key
+from .design import Design
 from .episodes import Files
 
 
@@ -40,40 +40,38 @@ class StudyInterrupted(KeyboardInterrupt):
 
 @dataclass(frozen=True)
 class StudyResult:
-    """A study's outcome: its episodes, how many ran now, the folder's rows of it, the cells and indices."""
+    """A study's outcome: its episodes by key, how many ran now, and the folder's rows of it."""
 
-    design: StudyDesign
-    episodes: Mapping[str, EpisodeSpec]
+    design: Design
+    episodes: Mapping[str, Any]
     ran: int
     rows: list[dict[str, Any]]
-    cells: list
-    indices: list
 
     @property
     def kept_before(self) -> int:
         return len(self.episodes) - self.ran
 
 
-def run_study(design: StudyDesign, files: Files, folder: str | Path, workers: int, scheduler: str | None = None,
+def run_study(design: Design, files: Files, folder: str | Path, workers: int, scheduler: str | None = None,
               engine: str = "auto", progress: bool = True) -> StudyResult:
-    """Run ``design``'s episodes not yet kept in ``folder`` and summarise every one of them.
+    """Run ``design``'s episodes not yet kept in ``folder``; the folder's rows of the study, each once.
 
     Episodes already in the folder (a run cut off, or a study grown) are not run
-    again; each row is keyed by its world, files, cell, seed and settings, so that a
-    row counts once.  ``workers`` local processes, or the Dask cluster at
+    again; each row is keyed by the design (its world, files, inputs, seed and
+    settings), so that a row counts once.  Summing the rows up is the caller's
+    (:mod:`.summary`, :mod:`.task_study`).  ``workers`` local processes, or the Dask cluster at
     ``scheduler``, run the rest, valued by ``engine``.
     """
     from .cluster import Progress, dask_client, run_pending
     from .episodes import WorkerFiles
     from .store import ResultStore, StoreError, StudyMismatch
-    from .summary import cells, sobol_indices
 
-    store = ResultStore(folder, design.world, files.digest, design.names)
+    store = ResultStore(folder, design, files.digest)
     try:
         store.open()
     except (StudyMismatch, OSError) as exc:
         raise FolderRefused(str(exc)) from None
-    episodes = {spec_key(s, design.world, files.digest): s for s in design.episodes()}
+    episodes = {design.key(s, files.digest): s for s in design.episodes()}
     kept = store.keys()
     pending = [s for k, s in episodes.items() if k not in kept]
     ran = 0
@@ -81,7 +79,7 @@ def run_study(design: StudyDesign, files: Files, folder: str | Path, workers: in
         shown = Progress(len(episodes), len(episodes) - len(pending)) if progress else None
         try:
             with dask_client(workers, scheduler) as client:
-                ran = run_pending(pending, design.world, files, store, client, shown, engine=engine)
+                ran = run_pending(pending, design, files, store, client, shown, engine=engine)
         except KeyboardInterrupt:
             raise StudyInterrupted(len(episodes.keys() & store.keys()), len(episodes)) from None
         except WorkerFiles:
@@ -90,9 +88,5 @@ def run_study(design: StudyDesign, files: Files, folder: str | Path, workers: in
             raise FolderFull(str(exc)) from None
         except (OSError, TimeoutError) as exc:
             raise ClusterUnreachable(str(exc)) from None
-    rows = [r for r in store.table().to_pylist()
-            if episode_key(design.world, store.files_digest, r["beta"], r["uncertainty"], r["seed"],
-                           [r[n] for n in design.names]) in episodes]
-    summary = cells(rows, design)
-    indices = sobol_indices(rows, design) if design.perturbations else []
-    return StudyResult(design, episodes, ran, rows, summary, indices)
+    rows = [r for r in store.table().to_pylist() if design.row_key(r, store.files_digest) in episodes]
+    return StudyResult(design, episodes, ran, rows)

@@ -1,7 +1,7 @@
 """A study's rows as a Parquet dataset (pyarrow) that a kill cannot spoil and a re-run resumes.
 
-The folder holds ``_study.json`` (what the study is: its world, its files' digest,
-its perturbed parameters) and ``part-*.parquet`` files, each a chunk of rows
+The folder holds ``_study.json`` (what the study is, as its design says: its world,
+its files' digest, its perturbed parameters, ...) and ``part-*.parquet`` files, each a chunk of rows
 written to a hidden temporary file and renamed into place, so that a reader sees a
 chunk whole or not at all.  pyarrow's dataset reader skips the hidden files.  An
 episode's key is computed from its row's inputs, so the rows carry no extra column
@@ -16,8 +16,10 @@ import uuid
 from collections.abc import Sequence
 from pathlib import Path
 
-from .design import episode_key
-from .episodes import COLUMNS
+from .design import Design
+
+#: The pyarrow type of each kind of column.
+ARROW_TYPES = {"float": "float64", "int": "int64", "str": "string", "bool": "bool_"}
 
 META = "_study.json"
 
@@ -33,10 +35,10 @@ class StoreError(OSError):
 class ResultStore:
     """The Parquet dataset of one study in ``folder``."""
 
-    def __init__(self, folder: str | Path, world: str, files_digest: str, parameters: Sequence[str]) -> None:
+    def __init__(self, folder: str | Path, design: Design, files_digest: str) -> None:
         self.folder = Path(folder)
-        self.world, self.files_digest, self.parameters = world, files_digest, list(parameters)
-        self.meta: dict[str, object] = {"world": world, "files": files_digest, "parameters": self.parameters}
+        self.design, self.files_digest, self.parameters = design, files_digest, list(design.names)
+        self.meta: dict[str, object] = design.meta(files_digest)
 
     def open(self) -> None:
         """Make the folder, or check that the study already in it is this one."""
@@ -62,10 +64,8 @@ class ResultStore:
     def schema(self):
         import pyarrow as pa
 
-        types = {"beta": pa.float64(), "uncertainty": pa.float64(), "seed": pa.int64(), "actions": pa.string(),
-                 "actuator_action": pa.string(), "right": pa.bool_(), "sensing_time": pa.float64(),
-                 "wall_time": pa.float64(), "final_error": pa.float64()}
-        return pa.schema([(c, types[c]) for c in COLUMNS] + [(p, pa.float64()) for p in self.parameters])
+        return pa.schema([(c, getattr(pa, ARROW_TYPES[kind])()) for c, kind in self.design.columns()]
+                         + [(p, pa.float64()) for p in self.parameters])
 
     def append(self, rows: Sequence[dict]) -> None:
         """Write ``rows`` as one new part, atomically."""
@@ -100,7 +100,5 @@ class ResultStore:
 
     def keys(self) -> set[str]:
         """The keys of the episodes kept."""
-        table = self.table()
-        columns = {c: table.column(c).to_pylist() for c in ("beta", "uncertainty", "seed", *self.parameters)}
-        return {episode_key(self.world, self.files_digest, b, u, s, [columns[p][i] for p in self.parameters])
-                for i, (b, u, s) in enumerate(zip(columns["beta"], columns["uncertainty"], columns["seed"]))}
+        table = self.table().select([*self.design.key_columns, *self.parameters])
+        return {self.design.row_key(row, self.files_digest) for row in table.to_pylist()}

@@ -1,16 +1,17 @@
-"""A study's rows summed up: per cell the right-action rate with its Wilson interval and the most
+"""A study's rows summed up: per door cell the right-action rate with its Wilson interval and the most
 frequent sequence (Table 7.2's style), and with perturbed parameters their Sobol' indices (SALib)."""
 
 from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
-from .design import StudyDesign
+from .design import Design, StudyDesign, salib_problem, saltelli_sample
 
 #: The normal quantile of a two-sided 95 % interval.
 Z95 = 1.959963984540054
@@ -97,33 +98,42 @@ class Indices:
                 for n, s1, c1, st, ct in zip(self.names, self.first, self.first_conf, self.total, self.total_conf)}
 
 
-def point_outputs(rows: Sequence[dict], design: StudyDesign) -> tuple[np.ndarray, np.ndarray]:
-    """The right-action rate and the mean sensing time at every sample point, in the sample's order."""
+#: What the door study's Sobol' indices are of: each sample point's mean of these, over its episodes.
+DOOR_OUTPUTS: Mapping[str, Callable[[Mapping], float]] = MappingProxyType({
+    "right_rate": lambda row: float(bool(row["right"])),
+    "sensing_time": lambda row: float(row["sensing_time"]),
+})
+
+
+def point_outputs(rows: Sequence[dict], design: Design,
+                  outputs: Mapping[str, Callable[[Mapping], float]] = DOOR_OUTPUTS) -> dict[str, np.ndarray]:
+    """Each output's mean over the episodes of every sample point, in the sample's order."""
     names = design.names
     by_point: dict[tuple[float, ...], list[dict]] = {}
     for r in rows:
         by_point.setdefault(tuple(float(r[n]) for n in names), []).append(r)
-    right, times = [], []
-    for row in design.sample():
+    means: dict[str, list[float]] = {name: [] for name in outputs}
+    for row in saltelli_sample(design.perturbations, design.samples, design.seed):
         mine = by_point.get(tuple(float(v) for v in row), [])
         if not mine:
             raise ValueError("the study is not finished: a sample point has no episodes yet")
-        right.append(np.mean([bool(r["right"]) for r in mine]))
-        times.append(np.mean([r["sensing_time"] for r in mine]))
-    return np.array(right, dtype=float), np.array(times, dtype=float)
+        for name, value in outputs.items():
+            means[name].append(float(np.mean([value(r) for r in mine])))
+    return {name: np.array(values, dtype=float) for name, values in means.items()}
 
 
-def sobol_indices(rows: Sequence[dict], design: StudyDesign) -> list[Indices]:
-    """Sobol' indices of the right-action rate and of the sensing time (SALib, Saltelli's estimators)."""
+def sobol_indices(rows: Sequence[dict], design: Design,
+                  outputs: Mapping[str, Callable[[Mapping], float]] = DOOR_OUTPUTS) -> list[Indices]:
+    """Sobol' indices of each output's point means (SALib, Saltelli's estimators)."""
     from SALib.analyze import sobol
 
     out = []
-    for name, y in zip(("right_rate", "sensing_time"), point_outputs(rows, design)):
+    for name, y in point_outputs(rows, design, outputs).items():
         if np.allclose(y, y[0]):
             zeros = tuple(0.0 for _ in design.names)
             out.append(Indices(name, design.names, zeros, zeros, zeros, zeros))
             continue
-        s = sobol.analyze(design.salib_problem(), y, calc_second_order=False, seed=design.seed,
+        s = sobol.analyze(salib_problem(design.perturbations), y, calc_second_order=False, seed=design.seed,
                           print_to_console=False)
         out.append(Indices(name, design.names, *(tuple(float(v) for v in s[k])
                                                  for k in ("S1", "S1_conf", "ST", "ST_conf"))))
