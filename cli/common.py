@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import difflib
 import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
@@ -12,11 +13,14 @@ from sensorplan.influence import registry as engines
 from sensorplan.influence.choices import SEMANTICS
 from sensorplan.planner.grant_rules import GrantRule
 
+from sensorplan.descriptions.errors import shown
+
 from .errors import BadInput
 
 if TYPE_CHECKING:  # the maths is imported by the commands that run, not by the parser
     from sensorplan.descriptions.compile import Compiled, State
     from sensorplan.descriptions.loader import Descriptions
+    from sensorplan.descriptions.model import Task
 
 
 MAX_SEED = 2**32 - 1
@@ -160,3 +164,55 @@ def task_inputs(args: argparse.Namespace, descriptions: Descriptions) -> tuple[S
     task = descriptions.task(args.task)
     state = split_state(parse_state(args.state), descriptions, task)
     return state, [parse_request(r) for r in getattr(args, "request", [])]
+
+
+def add_truth(parser: argparse.ArgumentParser) -> None:
+    """``--truth VAR=STATE``, repeatable: world variables' true states in a model world."""
+    parser.add_argument("--truth", action="append", default=[], metavar="VAR=STATE",
+                        help="the true state of a world variable, e.g. mood=mood_good; repeat for more; the "
+                             "others are drawn from the task's network given these")
+
+
+def parse_truth(items: Sequence[str], descriptions: Descriptions, task: Task) -> dict[str, str]:
+    """``VAR=STATE`` items as the states of the task's variables, each named once, with suggestions."""
+    grouping = descriptions.variables(task)
+    states = {v.name: v.states for v in grouping.variables}
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, state = (part.strip() for part in item.partition("="))
+        if not sep or not name or not state:
+            example = next(iter(states.items()), ("VAR", ("STATE",)))
+            raise BadInput(f"--truth {shown(item)}: expected VAR=STATE, e.g. --truth {example[0]}={example[1][0]}")
+        if name not in states:
+            close = difflib.get_close_matches(name, list(states), n=1)
+            if name in grouping.by_state:
+                owner = grouping.variable_of(name).name
+                hint = f"{name} is a state of {owner}: --truth {owner}={name}"
+            elif close:
+                hint = f"did you mean {close[0]}?"
+            else:
+                hint = f"the variables are {', '.join(states)}"
+            raise BadInput(f"--truth {shown(item)}: task '{task.name}' has no variable {shown(name)}; {hint}")
+        if state not in states[name]:
+            close = difflib.get_close_matches(state, list(states[name]), n=1)
+            hint = f"did you mean {close[0]}?" if close else f"its states are {', '.join(states[name])}"
+            raise BadInput(f"--truth {shown(item)}: {shown(state)} is not a state of {name}; {hint}")
+        if name in out:
+            raise BadInput(f"--truth {name} is given twice")
+        out[name] = state
+    return out
+
+
+def task_requests(args: argparse.Namespace, descriptions: Descriptions, task: Task) -> list[Request]:
+    """``--request``s, or the task's models' declared ones; a model asked for twice is refused."""
+    if args.request:
+        requests = [parse_request(r) for r in args.request]
+    else:
+        requests = [r for m in descriptions.models_for(task) if (r := m.default_request()) is not None]
+    seen: set[str] = set()
+    for r in requests:
+        if r.model in seen:
+            raise BadInput(f"--request {r.label()}: model {r.model} is asked for twice; a module makes one "
+                           "request per model")
+        seen.add(r.model)
+    return requests

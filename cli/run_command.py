@@ -4,23 +4,16 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import difflib
 import sys
-from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
-from sensorplan.descriptions.errors import shown
 from sensorplan.planner.grant_rules import GrantRule
 
-from .common import add_engine, add_files, add_grant_rule, add_task, load_files, parse_request, parse_state, seed
+from .common import (add_engine, add_files, add_grant_rule, add_task, add_truth, load_files, parse_state, parse_truth,
+                     seed, task_requests)
 from .cycles_output import write_cycles, write_ending
 from .errors import BadInput
 from .output import print_json
 from .outputs import open_output
-
-if TYPE_CHECKING:
-    from sensorplan.descriptions.loader import Descriptions
-    from sensorplan.descriptions.model import Request, Task
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -33,60 +26,13 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "its models' 'asks' say.")
     add_files(parser)
     add_task(parser, beliefs=False)
-    parser.add_argument("--truth", action="append", default=[], metavar="VAR=STATE",
-                        help="the true state of a world variable, e.g. mood=mood_good; repeat for more; the "
-                             "others are drawn from the task's network given these")
+    add_truth(parser)
     parser.add_argument("--seed", type=seed, default=0, help="seed of the truth's and the reports' draws")
     parser.add_argument("--log", metavar="FILE", help="write every event as a JSON line to FILE")
     add_grant_rule(parser)
     add_engine(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
-
-
-def parse_truth(items: Sequence[str], descriptions: "Descriptions", task: "Task") -> dict[str, str]:
-    """``VAR=STATE`` items as the states of the task's variables, each named once, with suggestions."""
-    grouping = descriptions.variables(task)
-    states = {v.name: v.states for v in grouping.variables}
-    out: dict[str, str] = {}
-    for item in items:
-        name, sep, state = (part.strip() for part in item.partition("="))
-        if not sep or not name or not state:
-            example = next(iter(states.items()), ("VAR", ("STATE",)))
-            raise BadInput(f"--truth {shown(item)}: expected VAR=STATE, e.g. --truth {example[0]}={example[1][0]}")
-        if name not in states:
-            close = difflib.get_close_matches(name, list(states), n=1)
-            if name in grouping.by_state:
-                owner = grouping.variable_of(name).name
-                hint = f"{name} is a state of {owner}: --truth {owner}={name}"
-            elif close:
-                hint = f"did you mean {close[0]}?"
-            else:
-                hint = f"the variables are {', '.join(states)}"
-            raise BadInput(f"--truth {shown(item)}: task '{task.name}' has no variable {shown(name)}; {hint}")
-        if state not in states[name]:
-            close = difflib.get_close_matches(state, list(states[name]), n=1)
-            hint = f"did you mean {close[0]}?" if close else f"its states are {', '.join(states[name])}"
-            raise BadInput(f"--truth {shown(item)}: {shown(state)} is not a state of {name}; {hint}")
-        if name in out:
-            raise BadInput(f"--truth {name} is given twice")
-        out[name] = state
-    return out
-
-
-def _requests(args: argparse.Namespace, descriptions: "Descriptions", task: "Task") -> list["Request"]:
-    """``--request``s, or the task's models' declared ones; a model asked for twice is refused."""
-    if args.request:
-        requests = [parse_request(r) for r in args.request]
-    else:
-        requests = [r for m in descriptions.models_for(task) if (r := m.default_request()) is not None]
-    seen: set[str] = set()
-    for r in requests:
-        if r.model in seen:
-            raise BadInput(f"--request {r.label()}: model {r.model} is asked for twice; a module makes one "
-                           "request per model")
-        seen.add(r.model)
-    return requests
 
 
 def run(args: argparse.Namespace) -> int:
@@ -105,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
                        f"(fix some with --truth, or change the priors in the task)")
     state = dict(given.variables)
     truth = parse_truth(args.truth, descriptions, task)
-    requests = _requests(args, descriptions, task)
+    requests = task_requests(args, descriptions, task)
     config = PlannerConfig(semantics=args.semantics, grant_rule=GrantRule(args.grant_rule), engine=args.engine)
     with contextlib.ExitStack() as stack:
         path = stack.enter_context(open_output("--log", args.log)) if args.log else None

@@ -1,4 +1,5 @@
-"""``sensorplan study``: Monte Carlo door episodes over a grid and perturbed models, on Dask."""
+"""``sensorplan study``: Monte Carlo episodes on Dask: the door over a grid, or any task in its model world,
+over seeds and perturbed models."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ from pathlib import Path
 from sensorplan.sim.facts import check_beta
 from sensorplan.sim.worlds import WORLDS
 
-from .common import add_engine, add_files, load_files, runs, seed
+from .common import (add_engine, add_files, add_truth, load_files, parse_state, parse_truth, runs, seed,
+                     task_requests)
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, check_output_folder, open_output
@@ -23,19 +25,32 @@ MAX_WORKERS = 256
 
 def register(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "study", help="Monte Carlo door episodes over angles, uncertainties and perturbed models, on Dask",
-        description="Run the door scenario over every (beta, uncertainty) cell, RUNS seeds each (SEED, SEED+1, "
-                    "...), optionally over a Saltelli sample of perturbed parameters, on a Dask LocalCluster or an "
+        "study", help="Monte Carlo episodes on Dask: the door over angles and uncertainties, or any task (--task), "
+                      "over seeds and perturbed models",
+        description="Without --task: run the door scenario over every (beta, uncertainty) cell, RUNS seeds each "
+                    "(SEED, SEED+1, ...); prints each cell's right-action rate with its Wilson 95%% interval and "
+                    "most frequent sequence. With --task: run that task RUNS times in its model world (as "
+                    "'sensorplan run' does, seeds SEED, SEED+1, ...); prints the mean of U - Delta x cost with its "
+                    "95%% interval beside lookahead's myopic and optimal values. Either optionally over a Saltelli "
+                    "sample of perturbed parameters (with their Sobol' indices), on a Dask LocalCluster or an "
                     "existing cluster. Every episode is a row of a Parquet dataset under DIR, written as it "
-                    "finishes; running the same command again resumes. Prints each cell's right-action rate with "
-                    "its Wilson 95%% interval and most frequent sequence, and the Sobol' indices of the perturbed "
-                    "parameters.")
+                    "finishes; running the same command again resumes.")
     add_files(parser)
-    parser.add_argument("--world", choices=WORLDS, default="model")
-    parser.add_argument("--beta", required=True, metavar="LIST|START:STOP:STEP",
-                        help="door angles in degrees, e.g. 5,45,90 or 0:90:15")
-    parser.add_argument("--uncertainty", required=True, metavar="LIST",
-                        help="positional uncertainties on arrival: small, medium, large or metres, e.g. small,0.3")
+    parser.add_argument("--task", metavar="NAME", help="study this task of the files in its model world "
+                                                       "(default: the door scenario over --beta and --uncertainty)")
+    parser.add_argument("--request", action="append", default=[], metavar="MODEL:SENSOR=SECONDS[+...]",
+                        help="with --task: a module's request (default: what its models' 'asks' say); repeat")
+    add_truth(parser)
+    parser.add_argument("--state", action="append", default=[], metavar="KEY=VALUE",
+                        help="with --task: a state variable, e.g. uncertainty=0.3; repeat for more")
+    parser.add_argument("--world", choices=WORLDS, default="model",
+                        help="the door's world: its model world or the pybullet one (a task study runs in its "
+                             "model world)")
+    parser.add_argument("--beta", metavar="LIST|START:STOP:STEP",
+                        help="door angles in degrees, e.g. 5,45,90 or 0:90:15 (the door study)")
+    parser.add_argument("--uncertainty", metavar="LIST",
+                        help="positional uncertainties on arrival: small, medium, large or metres, e.g. small,0.3 "
+                             "(the door study)")
     parser.add_argument("--runs", type=runs, default=1, metavar="N", help="episodes per cell and sample point")
     parser.add_argument("--seed", type=seed, default=0, metavar="S", help="episode k of a cell uses seed S + k")
     parser.add_argument("--perturb", action="append", default=[], metavar="PARAM=LOW:HIGH",
@@ -97,13 +112,47 @@ def _perturbation(text: str) -> tuple[str, float, float]:
     return name.strip(), lo, hi
 
 
-def _design(args: argparse.Namespace, descriptions):
-    from sensorplan.descriptions.compile import State
+def _perturbations(args: argparse.Namespace, descriptions, task: str, state) -> tuple[tuple, int]:
+    """``--perturb`` and ``--samples``, checked against ``task`` in ``state``: the perturbations and K."""
     from sensorplan.planner.perturb import check_settings
+    from sensorplan.sim.study.design import MAX_SAMPLES, Perturbation
+
+    given = [_perturbation(t) for t in args.perturb]
+    if args.samples is not None and not given:
+        raise BadInput("--samples: the Saltelli samples are of perturbed parameters; add --perturb PARAM=LOW:HIGH")
+    samples = 16 if args.samples is None else args.samples
+    if given and not (2 <= samples <= MAX_SAMPLES and samples & (samples - 1) == 0):
+        raise BadInput(f"--samples {samples}: Sobol' sampling wants a power of two from 2 to {MAX_SAMPLES}, "
+                       f"e.g. {2 ** max(1, round(math.log2(max(samples, 2))))}")
+    names = check_settings(descriptions, task, state, [g[0] for g in given], [(g[1], g[2]) for g in given])
+    if len(set(names)) != len(names):
+        raise BadInput("--perturb: a parameter is named twice")
+    return tuple(Perturbation(n, lo, hi) for n, (_, lo, hi) in zip(names, given)), samples if given else 0
+
+
+def _check_size(design) -> None:
+    from sensorplan.sim.study.design import MAX_EPISODES
+
+    if design.size() > MAX_EPISODES:
+        raise BadInput(f"the study has {design.size()} episodes; at most {MAX_EPISODES} (fewer cells, runs or "
+                       "--samples)")
+
+
+def _door_design(args: argparse.Namespace, descriptions):
+    from sensorplan.descriptions.compile import State
     from sensorplan.sim.door import model_world_state, parse_uncertainty
     from sensorplan.sim.facts import TASK
-    from sensorplan.sim.study.design import MAX_EPISODES, MAX_SAMPLES, Perturbation, StudyDesign
+    from sensorplan.sim.study.design import StudyDesign
 
+    for flag, given in (("--truth", args.truth), ("--request", args.request), ("--state", args.state)):
+        if given:
+            raise BadInput(f"{flag}: is for a study of a task (--task NAME); the door study's inputs are --beta "
+                           "and --uncertainty")
+    missing = [flag for flag, value in (("--beta", args.beta), ("--uncertainty", args.uncertainty)) if value is None]
+    if missing:
+        raise BadInput(f"the door study needs {' and '.join(missing)} (e.g. --beta 5,90 --uncertainty small), or "
+                       "give --task NAME to study a task of your files")
+    descriptions.task(TASK)
     betas = _numbers(args.beta, "--beta", _finite)
     for beta in betas:
         try:
@@ -120,23 +169,34 @@ def _design(args: argparse.Namespace, descriptions):
     uncertainties = _numbers(args.uncertainty, "--uncertainty", uncertainty)
     if not all(0.0 <= u <= 100.0 for u in uncertainties):
         raise BadInput(f"--uncertainty {args.uncertainty[:80]!r}: expected 0 to 100 metres")
-    given = [_perturbation(t) for t in args.perturb]
-    if args.samples is not None and not given:
-        raise BadInput("--samples: the Saltelli samples are of perturbed parameters; add --perturb PARAM=LOW:HIGH")
-    samples = 16 if args.samples is None else args.samples
-    if given and not (2 <= samples <= MAX_SAMPLES and samples & (samples - 1) == 0):
-        raise BadInput(f"--samples {samples}: Sobol' sampling wants a power of two from 2 to {MAX_SAMPLES}, "
-                       f"e.g. {2 ** max(1, round(math.log2(max(samples, 2))))}")
-    state = State(model_world_state(uncertainties[0]))
-    names = check_settings(descriptions, TASK, state, [g[0] for g in given], [(g[1], g[2]) for g in given])
-    if len(set(names)) != len(names):
-        raise BadInput("--perturb: a parameter is named twice")
-    design = StudyDesign(args.world, tuple(betas), tuple(uncertainties), args.runs, args.seed,
-                         tuple(Perturbation(n, lo, hi) for n, (_, lo, hi) in zip(names, given)),
-                         samples if given else 0)
-    if design.size() > MAX_EPISODES:
-        raise BadInput(f"the study has {design.size()} episodes; at most {MAX_EPISODES} (fewer cells, runs or "
-                       "--samples)")
+    perturbations, samples = _perturbations(args, descriptions, TASK, State(model_world_state(uncertainties[0])))
+    design = StudyDesign(args.world, tuple(betas), tuple(uncertainties), args.runs, args.seed, perturbations, samples)
+    _check_size(design)
+    return design
+
+
+def _task_design(args: argparse.Namespace, descriptions):
+    from sensorplan.descriptions.compile import State, split_state
+    from sensorplan.sim.study.task_study import TaskStudy
+
+    for flag, value in (("--beta", args.beta), ("--uncertainty", args.uncertainty)):
+        if value is not None:
+            raise BadInput(f"{flag}: is the door study's; a study of task {args.task!r} takes --truth, --state "
+                           "and --request")
+    if args.world != "model":
+        raise BadInput(f"--world {args.world}: the pybullet world is the door's; a study of a task runs in its "
+                       "model world")
+    task = descriptions.task(args.task)
+    given = split_state(parse_state(args.state), descriptions, task)
+    if given.beliefs:
+        raise BadInput(f"--state {next(iter(given.beliefs))}: a belief in a world state; a study draws the truth "
+                       "from the task's priors (fix some with --truth, or change the priors in the task)")
+    truth = parse_truth(args.truth, descriptions, task)
+    requests = task_requests(args, descriptions, task)
+    perturbations, samples = _perturbations(args, descriptions, args.task, State(given.variables))
+    design = TaskStudy(args.task, tuple(requests), tuple(truth.items()), tuple(given.variables.items()), args.runs,
+                       args.seed, perturbations, samples)
+    _check_size(design)
     return design
 
 
@@ -155,10 +215,9 @@ def _check_where(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
     _check_where(args)
     descriptions = load_files(args)
-    from sensorplan.sim.facts import TASK
-
-    descriptions.task(TASK)
-    design = _design(args, descriptions)
+    design = _task_design(args, descriptions) if args.task is not None else _door_design(args, descriptions)
+    if args.task is not None:
+        _check_task(descriptions, design)
     from sensorplan.sim.study.episodes import Files, WorkerFiles
     from sensorplan.sim.study.runner import (ClusterUnreachable, FolderFull, FolderRefused, StudyInterrupted,
                                              run_study)
@@ -179,7 +238,100 @@ def run(args: argparse.Namespace) -> int:
     except ClusterUnreachable as exc:
         raise BadInput(f"--scheduler {args.scheduler}: cannot reach the cluster ({exc})" if args.scheduler
                        else f"the local cluster failed: {exc}") from None
+    if args.task is not None:
+        return _report_task(args, result, descriptions)
     return _report(args, result)
+
+
+def _check_task(descriptions, design) -> None:
+    """The task's start, its requests and a truth the priors rule out are checked before a cluster starts."""
+    import numpy as np
+
+    from sensorplan.descriptions.compile import State, TaskCompiler
+    from sensorplan.sim.task_world import ImpossibleTruth, draw_truth
+
+    compiler = TaskCompiler(descriptions, design.task)
+    compiler.compile(State(dict(design.state)), design.requests)
+    try:
+        draw_truth(compiler, State(dict(design.state)), dict(design.truth), np.random.default_rng(design.seed))
+    except ImpossibleTruth as exc:
+        raise BadInput(f"--truth: {exc}") from None
+
+
+def _report_task(args: argparse.Namespace, result, descriptions) -> int:
+    from sensorplan.influence.limits import TooLarge
+    from sensorplan.sim.study.summary import sobol_indices
+    from sensorplan.sim.study.task_study import TASK_OUTPUTS, lookahead_values, net_value, summarise
+
+    design, rows = result.design, result.rows
+    lookahead, why_not = None, ""
+    if design.truth:
+        why_not = "the truth is fixed (--truth), and lookahead values a plan over the task's priors"
+    else:
+        try:
+            lookahead = lookahead_values(descriptions, design, args.engine)
+        except TooLarge as exc:
+            why_not = f"too large to solve ({exc})"
+    summary = summarise(rows, lookahead)
+    indices = sobol_indices(rows, design, TASK_OUTPUTS) if design.perturbations else []
+    if args.plot:
+        from sensorplan.sim.study.plots import draw_task
+
+        with open_output("--plot", args.plot) as temporary:
+            draw_task([net_value(r) for r in rows], summary, design.task, str(temporary), indices)
+    if args.json:
+        print_json({"dir": str(args.output), "world": design.world, "task": design.task,
+                    "requests": [r.label() for r in design.requests], "truth": dict(design.truth),
+                    "episodes": len(result.episodes), "ran": result.ran, "kept_before": result.kept_before,
+                    "parameters": list(design.names), "samples": design.samples, "summary": summary.to_json(),
+                    "lookahead_not_compared": why_not or None,
+                    "sobol": {i.output: i.to_json() for i in indices} or None})
+        return 0
+    out = sys.stdout
+    truth = ", ".join(f"{v}={s}" for v, s in design.truth)
+    out.write(f"study: task {design.task} in its model world, {len(result.episodes)} episodes ({result.ran} run now, "
+              f"{result.kept_before} kept before) in {args.output}\n")
+    out.write(f"requests: {', '.join(r.label() for r in design.requests) or 'none'}; truth: "
+              + (f"{truth}, the rest drawn from the task's network" if truth else "drawn from the task's network")
+              + "\n")
+    s = summary
+    rate = f"{s.right / s.episodes:.3f}" if s.episodes else "nan"
+    out.write(format_table(
+        ("episodes", "mean U - Delta x cost", "95% interval", "sd", "mean U", "mean cost", "right", "rate",
+         "Wilson 95%", "most frequent sequence", "action", "sensing s"),
+        [(str(s.episodes), f"{s.mean:.6g}", f"[{s.low:.6g}, {s.high:.6g}]", f"{s.sd:.4g}", f"{s.utility:.6g}",
+          f"{s.sensing_cost:.4g}", str(s.right), rate, f"[{s.right_low:.3f}, {s.right_high:.3f}]",
+          f"{s.sequence.replace(',', ', ') or 'none'}  ({s.sequence_count}/{s.episodes})", s.actuator_action,
+          f"{s.sensing_time:.2f}")], right=(0, 1, 3, 4, 5, 6, 7, 11)))
+    if lookahead is not None:
+        where = "inside" if s.myopic_inside else "outside"
+        out.write(f"lookahead from the task's start (horizon {lookahead.horizon}): myopic {lookahead.myopic:.6g} "
+                  f"({where} the 95% interval), optimal {lookahead.optimal:.6g}\n")
+    else:
+        out.write(f"lookahead: not compared: {why_not}\n")
+    out.write("U - Delta x cost: the utility the action realised under the truth, less Delta times the sensing "
+              "cost (the\nobjective 'sensorplan lookahead' values a plan by); right: the action pays what the "
+              "clairvoyant's does;\nthe interval is the normal one of the mean, Wilson's for the rate\n")
+    if design.perturbations:
+        out.write("the parameters perturb the planner's model, not the world: the truth, the reports and the "
+                  "score are the task's as written\n")
+        _write_indices(out, design, indices)
+    if args.plot:
+        out.write(f"plot in {args.plot}\n")
+    return 0
+
+
+def _write_indices(out, design, indices) -> None:
+    from sensorplan.sim.study.design import sample_size
+
+    out.write(f"\nSobol' indices over {sample_size(design.perturbations, design.samples)} Saltelli points "
+              f"(K = {design.samples}), +- SALib's 95% confidence\n")
+    rows_out = []
+    for k, name in enumerate(design.names):
+        rows_out.append((name, *(f"{i.first[k]:.3f} +- {i.first_conf[k]:.3f}" for i in indices),
+                         *(f"{i.total[k]:.3f} +- {i.total_conf[k]:.3f}" for i in indices)))
+    out.write(format_table(("parameter", *(f"S1 {i.output}" for i in indices),
+                            *(f"ST {i.output}" for i in indices)), rows_out))
 
 
 def _report(args: argparse.Namespace, result) -> int:
@@ -213,14 +365,7 @@ def _report(args: argparse.Namespace, result) -> int:
     out.write("right: the actuator action was go if and only if beta >= 60; the interval is Wilson's score "
               "interval; the\nsequence is of the modules granted, in order, as in Table 7.2\n")
     if indices:
-        out.write(f"\nSobol' indices over {len(design.sample())} Saltelli points (K = {design.samples}), "
-                  "+- SALib's 95% confidence\n")
-        rows_out = []
-        for k, name in enumerate(design.names):
-            rows_out.append((name, *(f"{i.first[k]:.3f} +- {i.first_conf[k]:.3f}" for i in indices),
-                             *(f"{i.total[k]:.3f} +- {i.total_conf[k]:.3f}" for i in indices)))
-        out.write(format_table(("parameter", *(f"S1 {i.output}" for i in indices),
-                                *(f"ST {i.output}" for i in indices)), rows_out))
+        _write_indices(out, design, indices)
     if args.plot:
         out.write(f"plot in {args.plot}\n")
     return 0

@@ -1,13 +1,18 @@
-"""Pictures of a study: the right-action rate over beta x uncertainty, and the Sobol' indices."""
+"""Pictures of a study: the door's right-action rate over beta x uncertainty, a task study's values of
+U - Delta x cost beside lookahead's, and the Sobol' indices."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .design import StudyDesign
 from .summary import Cell, Indices
+
+if TYPE_CHECKING:
+    from .task_study import TaskSummary
 
 
 def draw(cells: Sequence[Cell], design: StudyDesign, path: str, indices: Sequence[Indices] = ()) -> None:
@@ -33,6 +38,39 @@ def draw(cells: Sequence[Cell], design: StudyDesign, path: str, indices: Sequenc
                 if np.isfinite(rates[i, j]):
                     ax.text(j, i, f"{rates[i, j]:.2f}", ha="center", va="center", fontsize=7)
     fig.colorbar(image, ax=ax, label="right-action rate")
+    _indices(fig, panels, indices)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def draw_task(values: Sequence[float], summary: "TaskSummary", task: str, path: str,
+              indices: Sequence[Indices] = ()) -> None:
+    """A PNG: the histogram of U - Delta x cost over the episodes, its mean and 95 % interval, lookahead's
+    myopic and optimal values when there are any, and beside it the indices."""
+    from matplotlib.figure import Figure
+
+    panels = 1 + len(indices)
+    fig = Figure(figsize=(6.0 + 4.5 * len(indices), 4.8))
+    ax = fig.add_subplot(1, panels, 1)
+    ax.hist(values, bins=min(40, max(5, len(set(values)))), color="#9ab", edgecolor="#567")
+    ax.axvline(summary.mean, color="black", label=f"mean {summary.mean:.4g}")
+    ax.axvspan(summary.low, summary.high, color="black", alpha=0.15, label="95% interval of the mean")
+    if summary.lookahead is not None:
+        ax.axvline(summary.lookahead.myopic, color="tab:blue", linestyle="--",
+                   label=f"lookahead myopic {summary.lookahead.myopic:.4g}")
+        ax.axvline(summary.lookahead.optimal, color="tab:red", linestyle=":",
+                   label=f"lookahead optimal {summary.lookahead.optimal:.4g}")
+    ax.set_xlabel("U(action, truth) - Delta x sensing cost")
+    ax.set_ylabel("episodes")
+    ax.set_title(f"task {task}, model world ({summary.episodes} episodes)")
+    ax.legend(fontsize=7)
+    _indices(fig, panels, indices)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def _indices(fig, panels: int, indices: Sequence[Indices]) -> None:
+    """One bar panel of first- and total-order indices per output, after the first panel."""
     for k, ind in enumerate(indices, start=2):
         bx = fig.add_subplot(1, panels, k)
         x = np.arange(len(ind.names))
@@ -40,8 +78,7 @@ def draw(cells: Sequence[Cell], design: StudyDesign, path: str, indices: Sequenc
         bx.bar(x + 0.2, ind.total, 0.4, yerr=ind.total_conf, label="total order ST", capsize=3)
         bx.set_xticks(x, list(ind.names), rotation=20, ha="right", fontsize=7)
         bx.set_ylim(0, max(1.0, max([*ind.total, *ind.first], default=0) * 1.15))
-        what = {"right_rate": "right-action rate", "sensing_time": "sensing time"}.get(ind.output, ind.output)
+        what = {"right_rate": "right-action rate", "sensing_time": "sensing time",
+                "net_value": "U - Delta x cost"}.get(ind.output, ind.output)
         bx.set_title(f"Sobol' indices of the {what}")
         bx.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)

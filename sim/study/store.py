@@ -49,11 +49,13 @@ class ResultStore:
                 found = json.loads(path.read_text(encoding="utf-8"))
             except (OSError, ValueError) as exc:
                 raise StudyMismatch(f"{path} cannot be read ({exc}); give a new folder") from None
+            if not isinstance(found, dict):
+                raise StudyMismatch(f"{path} is not a study's description; give a new folder")
             if found != self.meta:
-                diff = [k for k in self.meta if found.get(k) != self.meta[k]]
+                diff = [k for k in {**self.meta, **found} if found.get(k) != self.meta.get(k)]
                 raise StudyMismatch(f"{self.folder} holds another study (its {' and '.join(diff)} "
                                     f"{'differs' if len(diff) == 1 else 'differ'}); give a new folder, or the same "
-                                    "world, files and --perturb names to resume it")
+                                    "inputs (world, files, task, truth, --perturb names) to resume it")
             return
         if any(self.folder.glob("part-*.parquet")):
             raise StudyMismatch(f"{self.folder} holds rows without a {META}; give a new folder")

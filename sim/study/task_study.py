@@ -1,0 +1,263 @@
+"""A study of any task in its model world: runs of ``sensorplan run`` over seeds and perturbed models.
+
+Episode k uses seed S + k: the truth (given variables as given, the rest drawn
+from the task's network) and every report are drawn with it.  With perturbed
+parameters every point of the Saltelli sample runs the same seeds.  A setting
+changes the planner's model of the task (what it believes and prefers), never the
+world: the truth, the reports and the score are the task's as written, so that the
+study says what a planner with a mistaken number loses.
+
+Each row is scored against the truth: the utility the action realised,
+U(a, z_true), the sensing cost, Delta, and the clairvoyant's utility.  The summary
+is the mean of U - Delta * cost with its 95 % interval, the objective that
+``sensorplan lookahead`` values a plan by, beside that command's myopic and
+optimal values for the same task (sec. 4.5).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+import json
+import math
+import time
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sensorplan.descriptions.compile import TaskCompiler
+from sensorplan.descriptions.model import Request
+from sensorplan.planner.control import PlannerConfig
+from sensorplan.planner.log import EventLog
+from sensorplan.planner.perturb import Setting
+
+from ..task_episode import task_episode
+from .design import Column, Perturbation, sample_points, sample_size
+from .summary import Z95, wilson
+
+if TYPE_CHECKING:
+    from sensorplan.descriptions.loader import Descriptions
+
+#: The columns of a task study's rows, in order, before one column per perturbed parameter.
+TASK_COLUMNS: tuple[Column, ...] = (
+    ("seed", "int"), ("truth", "str"), ("actions", "str"), ("actuator_action", "str"), ("utility", "float"),
+    ("sensing_cost", "float"), ("delta", "float"), ("clairvoyant_utility", "float"), ("right", "bool"),
+    ("sensing_time", "float"), ("wall_time", "float"))
+
+
+@dataclass(frozen=True)
+class TaskEpisodeSpec:
+    """One episode of a task study: its seed and the perturbed parameters' values."""
+
+    seed: int
+    settings: tuple[Setting, ...] = ()
+
+
+@dataclass(frozen=True)
+class TaskStudy:
+    """A study of ``task`` in its model world: ``runs`` seeds from ``seed``, at every sample point.
+
+    ``requests`` are the modules' requests, ``truth`` the world variables fixed
+    (the rest are drawn), ``state`` the state variables.  The folder of a study
+    holds rows of this task, these requests, this truth and this state only.
+
+    Examples
+    --------
+    >>> from sensorplan.descriptions import load_library
+    >>> d = load_library("lottery")
+    >>> study = TaskStudy("lottery", (d.models["perfect"].default_request(),), runs=3, seed=10)
+    >>> [e.seed for e in study.episodes()], study.size()
+    ([10, 11, 12], 3)
+    >>> [(r["truth"], r["actuator_action"], r["utility"]) for r in study.rows(study.episodes()[:2], d, "auto")]
+    [('mood=mood_bad', 'L1', 50.0), ('mood=mood_good', 'L2', 106.0)]
+    """
+
+    task: str
+    requests: tuple[Request, ...]
+    truth: tuple[tuple[str, str], ...] = ()
+    state: tuple[tuple[str, float], ...] = ()
+    runs: int = 1
+    seed: int = 0
+    perturbations: tuple[Perturbation, ...] = ()
+    samples: int = 0
+
+    world = "model"
+    key_columns = ("seed",)
+    #: Episodes of a task's model world take a millisecond or so: a batch is a fraction of a second.
+    batch_size = 256
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "requests", tuple(self.requests))
+        object.__setattr__(self, "truth", tuple(dict(self.truth).items()))
+        object.__setattr__(self, "state", tuple((k, float(v)) for k, v in dict(self.state).items()))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.perturbations)
+
+    def size(self) -> int:
+        return sample_size(self.perturbations, self.samples) * self.runs
+
+    def episodes(self) -> list[TaskEpisodeSpec]:
+        """Every episode, point by point, run by run."""
+        return [TaskEpisodeSpec(self.seed + k, point)
+                for point in sample_points(self.perturbations, self.samples, self.seed) for k in range(self.runs)]
+
+    def columns(self) -> tuple[Column, ...]:
+        return TASK_COLUMNS
+
+    def meta(self, files_digest: str) -> dict[str, Any]:
+        return {"world": self.world, "task": self.task, "requests": [r.label() for r in self.requests],
+                "truth": dict(self.truth), "state": dict(self.state), "files": files_digest,
+                "parameters": list(self.names)}
+
+    def key(self, spec: TaskEpisodeSpec, files_digest: str) -> str:
+        return self._key(files_digest, spec.seed, [s.value for s in spec.settings])
+
+    def row_key(self, row: Mapping[str, Any], files_digest: str) -> str:
+        return self._key(files_digest, row["seed"], [row[n] for n in self.names])
+
+    def _key(self, files_digest: str, seed: int, values: Sequence[float]) -> str:
+        text = json.dumps([self.meta(files_digest), int(seed), [float(v).hex() for v in values]], sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def rows(self, specs: Sequence[TaskEpisodeSpec], descriptions: "Descriptions", engine: str) -> list[dict]:
+        """Run ``specs`` one after another on one event loop, with one compiler: the tables the
+        episodes share are made once."""
+        compiler = TaskCompiler(descriptions, self.task, engine)
+
+        async def run_all() -> list[dict]:
+            out = []
+            for spec in specs:
+                started = time.perf_counter()
+                run = await task_episode(descriptions, self.task, self.requests, dict(self.state), dict(self.truth),
+                                         spec.seed,
+                                         PlannerConfig(settings=spec.settings, engine=engine), EventLog(keep=False),
+                                         compiler=compiler)
+                row = {"seed": spec.seed, "truth": ",".join(f"{v}={s}" for v, s in run.truth.states.items()),
+                       "actions": ",".join(run.result.actions), "actuator_action": run.result.actuator_action,
+                       "utility": run.utility, "sensing_cost": run.sensing_cost, "delta": run.delta,
+                       "clairvoyant_utility": run.clairvoyant_utility, "right": run.right,
+                       "sensing_time": float(run.result.sensing_time), "wall_time": time.perf_counter() - started}
+                row.update({s.name: s.value for s in spec.settings})
+                out.append(row)
+            return out
+
+        return asyncio.run(run_all())
+
+
+def net_value(row: Mapping[str, Any]) -> float:
+    """U - Delta * cost of one episode: what the action realised, less the sensing at the task's rate."""
+    return float(row["utility"]) - float(row["delta"]) * float(row["sensing_cost"])
+
+
+#: What a task study's Sobol' indices are of (each sample point's mean over its episodes).
+TASK_OUTPUTS = MappingProxyType({"net_value": net_value, "right_rate": lambda row: float(bool(row["right"]))})
+
+
+@dataclass(frozen=True)
+class Lookahead:
+    """``sensorplan lookahead``'s values of the same task from its start: the planner's myopic rule's plan
+    and the optimal plan, each E[U(final action)] - Delta * E[total cost] (sec. 4.5)."""
+
+    horizon: int
+    myopic: float
+    optimal: float
+
+
+@dataclass(frozen=True)
+class TaskSummary:
+    """A task study's episodes summed up: the mean of U - Delta * cost with its 95 % interval, and more."""
+
+    episodes: int
+    mean: float
+    sd: float
+    low: float
+    high: float
+    utility: float
+    sensing_cost: float
+    right: int
+    right_low: float
+    right_high: float
+    sequence: str
+    sequence_count: int
+    actuator_action: str
+    sensing_time: float
+    lookahead: Lookahead | None = None
+
+    @property
+    def myopic_inside(self) -> bool | None:
+        """Whether lookahead's myopic value is inside the interval (None: no lookahead to compare with)."""
+        return None if self.lookahead is None else self.low <= self.lookahead.myopic <= self.high
+
+    def to_json(self) -> dict[str, Any]:
+        return {"episodes": self.episodes, "mean_net_value": self.mean, "sd": self.sd,
+                "ci_95": [self.low, self.high], "mean_utility": self.utility,
+                "mean_sensing_cost": self.sensing_cost, "right": self.right,
+                "right_rate": self.right / self.episodes if self.episodes else math.nan,
+                "wilson_95": [self.right_low, self.right_high],
+                "sequence": self.sequence.split(",") if self.sequence else [],
+                "sequence_frequency": self.sequence_count / self.episodes if self.episodes else math.nan,
+                "actuator_action": self.actuator_action, "mean_sensing_time": self.sensing_time,
+                "lookahead": None if self.lookahead is None else {
+                    "horizon": self.lookahead.horizon, "myopic": self.lookahead.myopic,
+                    "optimal": self.lookahead.optimal, "myopic_inside": self.myopic_inside}}
+
+
+def mean_interval(values: Sequence[float], z: float = Z95) -> tuple[float, float, float, float]:
+    """The mean, the sample standard deviation and the normal 95 % interval of the mean.
+
+    >>> [round(x, 4) for x in mean_interval([1.0, 2.0, 3.0, 4.0])]
+    [2.5, 1.291, 1.2348, 3.7652]
+    >>> mean_interval([5.0])
+    (5.0, nan, -inf, inf)
+    """
+    n = len(values)
+    if n == 0:
+        return math.nan, math.nan, -math.inf, math.inf
+    mean = float(np.mean(values))
+    if n == 1:
+        return mean, math.nan, -math.inf, math.inf
+    sd = float(np.std(values, ddof=1))
+    half = z * sd / math.sqrt(n)
+    return mean, sd, mean - half, mean + half
+
+
+def summarise(rows: Sequence[Mapping[str, Any]], lookahead: Lookahead | None = None) -> TaskSummary:
+    """The rows of a task study summed up; the most frequent sequence and action tie to the first in order."""
+    net = [net_value(r) for r in rows]
+    mean, sd, low, high = mean_interval(net)
+    right = sum(bool(r["right"]) for r in rows)
+    right_low, right_high = wilson(right, len(rows))
+    sequences = Counter(r["actions"] for r in rows)
+    sequence, count = min(sequences.items(), key=lambda kv: (-kv[1], kv[0]), default=("", 0))
+    actions = Counter(r["actuator_action"] for r in rows)
+    action = min(actions.items(), key=lambda kv: (-kv[1], kv[0]), default=("", 0))[0]
+
+    def average(name: str) -> float:
+        return float(np.mean([r[name] for r in rows])) if rows else math.nan
+
+    return TaskSummary(len(rows), mean, sd, low, high, average("utility"), average("sensing_cost"), right,
+                       right_low, right_high, sequence, count, action, average("sensing_time"), lookahead)
+
+
+def lookahead_values(descriptions: "Descriptions", study: TaskStudy, engine: str = "auto") -> Lookahead:
+    """Lookahead's myopic and optimal values of the study's task from its start, over all its requests.
+
+    The planner's rule is valued in the task's semantics, each request once, one at
+    a time: the planner's mean must agree with the myopic value when its requests
+    run one at a time (one token), and the optimal value bounds every plan.
+    Raises :class:`~sensorplan.influence.limits.TooLarge` when the plan has too many beliefs.
+    """
+    from sensorplan.descriptions.compile import State
+    from sensorplan.influence.lookahead import myopic_plan, optimal_plan
+
+    compiled = TaskCompiler(descriptions, study.task, engine).compile(State(dict(study.state)), study.requests)
+    problem = compiled.problem
+    horizon = len(problem.sensing)
+    return Lookahead(horizon, myopic_plan(problem, horizon, engine, problem.semantics).value,
+                     optimal_plan(problem, horizon, engine).value)
