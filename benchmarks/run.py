@@ -20,8 +20,9 @@ Three tables, medians of repeated runs:
    pybullet world, against the simulated time it covers.
 
 and more sections (``--section NAME``): start-up, hostile sizes, the general
-solver, the lookahead, pomdp_py, and the planning cycle on a task whose variables
-form a network, with either engine (``network``).
+solver, the lookahead, pomdp_py, the planning cycle on a task whose variables
+form a network, with either engine (``network``), and a model-world study of any
+task (``task-study``).
 """
 
 from __future__ import annotations
@@ -483,6 +484,50 @@ def study_scaling(repeat: int) -> None:
           f"{(one / times['serial loop'] - 1) * 100:+.1f} % (cluster start not counted; {os.cpu_count()} cpus)")
 
 
+def task_study(repeat: int) -> None:
+    """A model-world study of the factory task (three modules): episodes per second per worker."""
+    from sensorplan.descriptions.loader import library_files, load_library
+    from sensorplan.sim.study.cluster import dask_client, run_pending
+    from sensorplan.sim.study.episodes import Files, run_batch
+    from sensorplan.sim.study.store import ResultStore
+    from sensorplan.sim.study.task_study import TaskStudy
+    from sensorplan.sim.task_episode import run_task
+
+    print("\n11. task study: the factory task's model world, 3 modules (target: >= 2000 episodes/s per worker)")
+    d = load_library("factory")
+    requests = tuple(m.default_request() for m in d.models.values())
+    design = TaskStudy("inspect_machine", requests, runs=max(2000, 1000 * repeat), seed=0)
+    specs = design.episodes()
+    files = Files.of([str(p) for p in library_files("factory")], False)
+    rates = {}
+    start = time.perf_counter()
+    for spec in specs[:300]:
+        run_task(d, "inspect_machine", requests, seed=spec.seed)
+    rates["run_task, one by one"] = 300 / (time.perf_counter() - start)
+    run_batch(specs[:50], design, files)  # the worker's compiler and memo made, as after its first batch
+    start = time.perf_counter()
+    run_batch(specs, design, files)
+    rates["a worker's batch"] = len(specs) / (time.perf_counter() - start)
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as folder, dask_client(workers, None) as client:
+            client.gather([client.submit(run_batch, specs[:50], design, files, workers=[w], pure=False)
+                           for w in client.scheduler_info()["workers"]])
+            store = ResultStore(folder, design, files.digest)
+            store.open()
+            start = time.perf_counter()
+            run_pending(specs, design, files, store, client)
+            rate = len(specs) / (time.perf_counter() - start)
+            rates[f"Dask, {workers} worker{'s' if workers > 1 else ''}"] = rate
+            assert store.table().num_rows == len(specs)
+    base = rates["run_task, one by one"]
+    print(f"{'':>22} {'episodes/s':>11} {'per worker':>11} {'vs one by one':>14}")
+    for name, rate in rates.items():
+        workers = 2 if name.endswith("2 workers") else 1
+        print(f"{name:>22} {rate:>11.0f} {rate / workers:>11.0f} {rate / base:>13.1f}x")
+    print(f"({len(specs)} episodes; one by one: a compiler, a memo and an event loop per episode; "
+          f"{os.cpu_count()} cpus)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings per median")
@@ -490,7 +535,8 @@ def main() -> None:
     sections = {"cycle": lambda r: planning_cycle(r, args.quick), "network": network_cycle,
                 "descriptions": descriptions,
                 "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver,
-                "lookahead": lookahead, "pomdp": pomdp_peer, "study": study_scaling, "kilo": kilo_cycle,
+                "lookahead": lookahead, "pomdp": pomdp_peer, "study": study_scaling, "task-study": task_study,
+                "kilo": kilo_cycle,
                 "engines": engine_crossover}
     parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
     args = parser.parse_args()

@@ -29,8 +29,9 @@ from . import events
 from .beliefs import depends_on, take_in
 from .bus import BusDriver
 from .clock import Clock
-from .grants import Decision, Evaluation, GrantReason, GrantRule, grant_round
+from .grants import Decision, Evaluation, GrantReason, GrantRule
 from .log import EventLog
+from .memo import DecisionMemo
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
 from .perturb import Setting, applied
 from .progress import ProgressWatch
@@ -175,7 +176,7 @@ class TaskControl:
 
     def __init__(self, descriptions: Descriptions, task: str, modules: Sequence[PurposiveModule], world: World,
                  clock: Clock, log: EventLog | None = None, config: PlannerConfig = PlannerConfig(),
-                 compiler: TaskCompiler | None = None) -> None:
+                 compiler: TaskCompiler | None = None, memo: DecisionMemo | None = None) -> None:
         self.d = descriptions
         self.task = descriptions.task(task)
         self.modules = {m.name: m for m in modules}
@@ -202,6 +203,8 @@ class TaskControl:
         if compiler is not None and not compiler.fits_run(descriptions, task, config.engine, config.semantics):
             raise ValueError(f"the compiler given is of another task, engine or semantics than task {task}'s run")
         self._prior_names = self.compiler.prior_reads
+        # Shared with the compiler's other runs, a memo decides each round on a compiled problem once.
+        self.memo = memo or DecisionMemo()
 
     # -- state -------------------------------------------------------------------------
     def state(self) -> State:
@@ -400,10 +403,10 @@ class TaskControl:
         cycle = Cycle(len(self.cycles) + 1, now, compiled.problem.delta, dict(compiled.priors),
                       dict(self.world.variables()), engines.choose(self.config.engine, compiled.problem).name)
         tokens = {name: s.tokens - held.get(name, 0) for name, s in self.d.sensors.items()}
-        evaluations = grant_round(compiled, tokens, {label: m for label, (m, _) in owner.items()},
-                                  self.config.semantics, rule=self.config.grant_rule,
-                                  running={label for label, (_, gid) in owner.items() if gid is not None},
-                                  engine=self.config.engine)
+        evaluations = self.memo.grant_round(compiled, tokens, {label: m for label, (m, _) in owner.items()},
+                                            self.config.semantics,
+                                            {label for label, (_, gid) in owner.items() if gid is not None},
+                                            self.config.grant_rule, self.config.engine)
         cycle.evaluations.extend(limited)
         cycle.evaluations.extend(evaluations)
         self._apply(now, cycle, compiled, owner, evaluations)
@@ -448,9 +451,7 @@ class TaskControl:
             self.log.write(now, events.RepossessEvent(grant.module, grant.request.model))
         self.running.clear()
         compiled = self.compile()
-        eu = dict(zip(compiled.problem.actions, map(float, engines.action_values(compiled.problem,
-                                                                                 self.config.engine))))
-        action, _ = engines.uninformed(compiled.problem, self.config.engine)
+        action, eu = self.memo.actuator_action(compiled, self.config.engine)
         self.log.write(now, events.ActuatorActionEvent(action, eu, end.value, dict(compiled.priors)))
         for name in self.modules:
             self._tell(name, "stop", lambda m, link: m.stop(link))

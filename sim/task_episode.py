@@ -20,6 +20,7 @@ from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import Clock, SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
 from sensorplan.planner.log import EventLog
+from sensorplan.planner.memo import DecisionMemo
 
 from .task_world import TaskWorld, Truth
 
@@ -83,19 +84,21 @@ def realised_utilities(world: TaskWorld) -> tuple[dict[str, float], float]:
 async def task_episode(descriptions: Descriptions, task: str, requests: Sequence[Request],
                        state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None,
                        seed: int = 0, config: PlannerConfig = PlannerConfig(), log: EventLog | None = None,
-                       clock: Clock | None = None, compiler: TaskCompiler | None = None) -> TaskRun:
+                       clock: Clock | None = None, compiler: TaskCompiler | None = None,
+                       memo: DecisionMemo | None = None) -> TaskRun:
     """Run ``task`` once in its model world, with ``requests`` as its modules' requests.
 
     ``truth`` fixes some world variables' states (the rest are drawn from the
     task's network given them, with ``seed``); ``state`` gives the state variables.
-    ``compiler``, of the task with ``config``'s engine and semantics, may be shared
-    by many runs (a study's): the tables it keeps are then made once.
+    ``compiler``, of the task with ``config``'s engine and semantics, and ``memo``
+    may be shared by many runs (a study's): the tables, grant rounds and actions
+    they keep are then made once.
     """
     clock = clock or SimulatedClock()
     log = log or EventLog()
     compiler = compiler or TaskCompiler(descriptions, task, config.engine, config.semantics)
     world = TaskWorld(descriptions, task, requests, state, truth, seed, config.engine, compiler)
-    control = TaskControl(descriptions, task, world.modules(), world, clock, log, config, compiler)
+    control = TaskControl(descriptions, task, world.modules(), world, clock, log, config, compiler, memo)
     result = await control.run()
     utilities, delta = realised_utilities(world)
     best = max(utilities, key=lambda a: utilities[a])  # ties: the first listed

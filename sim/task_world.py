@@ -16,6 +16,8 @@ a reading of its sensors.
 
 from __future__ import annotations
 
+import bisect
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -83,21 +85,32 @@ def draw_truth(compiler: TaskCompiler, state: State, given: Mapping[str, str], r
     def beliefs() -> Mapping[str, float]:
         return compiler.compile(State(state.variables, {}, (*state.findings, *findings)), ()).priors
 
-    beliefs()  # the state itself is checked before the truth is
+    now = beliefs()  # the state itself is checked before the truth is
     for variable, value in given.items():
         take(variable, value)
     if findings:
         try:
-            beliefs()
+            now = beliefs()
         except DescriptionError:
             raise ImpossibleTruth(_impossible(given)) from None
     for v in grouping.variables:
         if v.name in states:
             continue
+        take(v.name, v.states[draw_index(rng, [now[z] for z in v.states])])
         now = beliefs()
-        p = np.clip([now[z] for z in v.states], 0.0, None)
-        take(v.name, v.states[int(rng.choice(len(v.states), p=p / p.sum()))])
     return Truth({v.name: states[v.name] for v in grouping.variables})
+
+
+def draw_index(rng: np.random.Generator, weights: Sequence[float]) -> int:
+    """An index drawn with probability proportional to ``weights`` (a negative one, round-off, as 0): one
+    uniform, by the cumulative sum.
+
+    >>> rng = np.random.default_rng(1)
+    >>> sorted({draw_index(rng, [0.0, 0.3, 0.0, 0.7]) for _ in range(100)})
+    [1, 3]
+    """
+    cumulative = list(itertools.accumulate(max(float(w), 0.0) for w in weights))
+    return min(bisect.bisect_right(cumulative, rng.random() * cumulative[-1]), len(cumulative) - 1)
 
 
 def _impossible(given: Mapping[str, str]) -> str:
@@ -152,9 +165,9 @@ class TaskWorld:
         compiled = self.compiler.compile(self.true_state(), [request])
         (action,) = compiled.problem.sensing
         column = [compiled.problem.variable(v).states.index(self.truth.states[v]) for v in action.variables]
-        p = np.clip(action.likelihood.reshape(len(action.reports), -1)[:, int(np.ravel_multi_index(
-            column, action.likelihood.shape[1:]))], 0.0, None)
-        return action.reports[int(self.rng.choice(len(action.reports), p=p / p.sum()))]
+        p = action.likelihood.reshape(len(action.reports), -1)[:, int(np.ravel_multi_index(
+            column, action.likelihood.shape[1:]))]
+        return action.reports[draw_index(self.rng, p.tolist())]
 
     def close(self) -> None:
         """Nothing to release."""

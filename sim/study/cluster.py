@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from typing import TextIO
 
 from .design import Design
-from .episodes import Files, run_batch
+from .episodes import Files, Packed, run_packed
 from .store import ResultStore
 
 #: Dask settings of the workers a study starts itself.
@@ -206,12 +206,13 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
         buffer.clear()
         last = time.monotonic()
 
-    futures = client.map(run_batch, tasks, design=design, files=files, engine=engine, pure=False)
+    futures = client.map(run_packed, [Packed.of(t) for t in tasks], design=design, files=files, engine=engine,
+                         pure=False)
     taken: set[str] = set()
     with _terminate_as_interrupt():
         try:
             for future in as_completed(futures):
-                rows = future.result()
+                rows = future.result().value()
                 taken.add(future.key)
                 buffer.extend(rows)
                 if progress is not None:
@@ -223,7 +224,7 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
             # Every batch that finished is kept, whether or not its result was taken yet.
             for future in futures:
                 if future.key not in taken and future.status == "finished":
-                    buffer.extend(future.result())
+                    buffer.extend(future.result().value())
             flush()
             client.cancel(futures)
             raise

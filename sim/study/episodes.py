@@ -10,6 +10,7 @@ connection.
 from __future__ import annotations
 
 import hashlib
+import pickle
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -63,3 +64,28 @@ def _descriptions(files: Files) -> Descriptions:
 def run_batch(specs: Sequence[Any], design: Design, files: Files, engine: str = "auto") -> list[dict]:
     """Every episode of ``specs``, in order, valued by ``engine``: the task a worker is given."""
     return design.rows(specs, _descriptions(files), engine)
+
+
+@dataclass(frozen=True)
+class Packed:
+    """A value pickled into one bytes object, as a batch's episodes go to a worker and its rows come back.
+
+    Dask serialises a list, or an object that holds one, element by element, in the
+    worker's event loop beside the next batch's work: for a model world's
+    millisecond-long episodes that costs a third of their time.  The bytes are the
+    study's own (its client's episodes, its workers' rows).
+    """
+
+    payload: bytes
+
+    @classmethod
+    def of(cls, value: object) -> "Packed":
+        return cls(pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
+
+    def value(self) -> Any:
+        return pickle.loads(self.payload)  # noqa: S301 - made by this study's client or workers
+
+
+def run_packed(specs: Packed, design: Design, files: Files, engine: str = "auto") -> Packed:
+    """:func:`run_batch` on packed episodes, its rows packed: what the cluster runs."""
+    return Packed.of(run_batch(specs.value(), design, files, engine))

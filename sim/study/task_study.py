@@ -33,6 +33,7 @@ from sensorplan.descriptions.compile import TaskCompiler
 from sensorplan.descriptions.model import Request
 from sensorplan.planner.control import PlannerConfig
 from sensorplan.planner.log import EventLog
+from sensorplan.planner.memo import DecisionMemo
 from sensorplan.planner.perturb import Setting
 
 from ..task_episode import task_episode
@@ -126,9 +127,9 @@ class TaskStudy:
         return hashlib.sha256(text.encode()).hexdigest()
 
     def rows(self, specs: Sequence[TaskEpisodeSpec], descriptions: "Descriptions", engine: str) -> list[dict]:
-        """Run ``specs`` one after another on one event loop, with one compiler: the tables the
-        episodes share are made once."""
-        compiler = TaskCompiler(descriptions, self.task, engine)
+        """Run ``specs`` one after another on one event loop, with one compiler and one memo: the tables
+        and decisions the episodes share are made once."""
+        compiler, memo = _shared(descriptions, self.task, engine)
 
         async def run_all() -> list[dict]:
             out = []
@@ -137,7 +138,7 @@ class TaskStudy:
                 run = await task_episode(descriptions, self.task, self.requests, dict(self.state), dict(self.truth),
                                          spec.seed,
                                          PlannerConfig(settings=spec.settings, engine=engine), EventLog(keep=False),
-                                         compiler=compiler)
+                                         compiler=compiler, memo=memo)
                 row = {"seed": spec.seed, "truth": ",".join(f"{v}={s}" for v, s in run.truth.states.items()),
                        "actions": ",".join(run.result.actions), "actuator_action": run.result.actuator_action,
                        "utility": run.utility, "sensing_cost": run.sensing_cost, "delta": run.delta,
@@ -148,6 +149,21 @@ class TaskStudy:
             return out
 
         return asyncio.run(run_all())
+
+
+#: A worker's compilers and memos, by the descriptions (the worker's own, loaded once), task and engine.
+_SHARED: dict[tuple[int, str, str], tuple["Descriptions", TaskCompiler, DecisionMemo]] = {}
+
+
+def _shared(descriptions: "Descriptions", task: str, engine: str) -> tuple[TaskCompiler, DecisionMemo]:
+    """The compiler and memo this process keeps for the task: a worker's batches share them."""
+    key = (id(descriptions), task, engine)
+    found = _SHARED.get(key)
+    if found is None or found[0] is not descriptions:
+        if len(_SHARED) >= 4:
+            _SHARED.pop(next(iter(_SHARED)))
+        found = _SHARED[key] = (descriptions, TaskCompiler(descriptions, task, engine), DecisionMemo())
+    return found[1], found[2]
 
 
 def net_value(row: Mapping[str, Any]) -> float:
