@@ -216,3 +216,43 @@ def task_requests(args: argparse.Namespace, descriptions: Descriptions, task: Ta
                            "request per model")
         seen.add(r.model)
     return requests
+
+
+def add_plugins(parser: argparse.ArgumentParser, world: bool = True) -> None:
+    """``--plugin FILE.py``, ``--module NAME[=PLUGIN]`` and, as asked, ``--world NAME`` (sensorplan.sim.plugins)."""
+    parser.add_argument("--plugin", action="append", default=[], metavar="FILE.py",
+                        help="a Python script whose MODULES and WORLDS dicts declare plug-ins (its code runs); "
+                             "repeat for more. Installed packages' plug-ins need no flag")
+    parser.add_argument("--module", action="append", default=[], metavar="NAME[=PLUGIN]",
+                        help="let the module plug-in PLUGIN (default: NAME) stand for the task's module NAME; "
+                             "repeat for more")
+    if world:
+        parser.add_argument("--world", default="model", metavar="NAME",
+                            help="the world plug-in to run in (default: model, the task's model world)")
+
+
+def parse_modules(items: Sequence[str], task: Task) -> dict[str, str]:
+    """``--module NAME[=PLUGIN]`` items as the task's module -> plug-in name, each module named once."""
+    out: dict[str, str] = {}
+    names = [m.text for m in task.modules]
+    for item in items:
+        name, sep, plugin = (part.strip() for part in item.partition("="))
+        plugin = plugin if sep else name
+        if not name or not plugin:
+            raise BadInput(f"--module {shown(item)}: expected NAME or NAME=PLUGIN, e.g. --module "
+                           f"{next(iter(names), 'finder')}=my_plugin")
+        if name not in task.module_set():
+            close = difflib.get_close_matches(name, names, n=1)
+            hint = f"did you mean {close[0]}?" if close else f"its modules are {', '.join(names)}"
+            raise BadInput(f"--module {shown(item)}: task '{task.name}' has no module {shown(name)}; {hint}")
+        if name in out:
+            raise BadInput(f"--module {name} is given twice")
+        out[name] = plugin
+    return out
+
+
+def plugin_files(args: argparse.Namespace) -> tuple[str, ...]:
+    """The ``--plugin`` files, resolved (a study's workers import them by the same path)."""
+    from pathlib import Path
+
+    return tuple(str(Path(p).resolve()) for p in args.plugin)

@@ -24,6 +24,7 @@ from sensorplan.influence.limits import TooLarge
 from . import (
     calibrate_command,
     check_command,
+    check_module_command,
     door_command,
     examples_command,
     export_command,
@@ -64,6 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_command.register(commands)
     calibrate_command.register(commands)
     check_command.register(commands)
+    check_module_command.register(commands)
     voi_command.register(commands)
     sensitivity_command.register(commands)
     lookahead_command.register(commands)

@@ -8,8 +8,8 @@ import sys
 
 from sensorplan.planner.grant_rules import GrantRule
 
-from .common import (add_engine, add_files, add_grant_rule, add_task, add_truth, load_files, parse_state, parse_truth,
-                     seed, task_requests)
+from .common import (add_engine, add_files, add_grant_rule, add_plugins, add_task, add_truth, load_files,
+                     parse_modules, parse_state, parse_truth, plugin_files, seed, task_requests)
 from .cycles_output import write_cycles, write_ending
 from .errors import BadInput
 from .output import print_json
@@ -31,6 +31,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--log", metavar="FILE", help="write every event as a JSON line to FILE")
     add_grant_rule(parser)
     add_engine(parser)
+    add_plugins(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -39,6 +40,8 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.descriptions.compile import split_state
     from sensorplan.planner.control import PlannerConfig
     from sensorplan.planner.log import EventLog
+    from sensorplan.sim.plugin_api import PluginFailed
+    from sensorplan.sim.plugins import PluginError, Plugins
     from sensorplan.sim.task_episode import run_task
     from sensorplan.sim.task_world import ImpossibleTruth
 
@@ -52,14 +55,23 @@ def run(args: argparse.Namespace) -> int:
     state = dict(given.variables)
     truth = parse_truth(args.truth, descriptions, task)
     requests = task_requests(args, descriptions, task)
+    chosen = parse_modules(args.module, task)
+    try:
+        plugins = Plugins.find(plugin_files(args))
+        world, modules = plugins.world_factory(args.world), plugins.module_factories(chosen)
+    except PluginError as exc:
+        raise BadInput(str(exc)) from None
     config = PlannerConfig(semantics=args.semantics, grant_rule=GrantRule(args.grant_rule), engine=args.engine)
     with contextlib.ExitStack() as stack:
         path = stack.enter_context(open_output("--log", args.log)) if args.log else None
         log = EventLog(path) if path else EventLog()
         try:
-            episode = run_task(descriptions, args.task, requests, state, truth, args.seed, config, log)
+            episode = run_task(descriptions, args.task, requests, state, truth, args.seed, config, log, world,
+                               modules)
         except ImpossibleTruth as exc:
             raise BadInput(f"--truth: {exc}") from None
+        except PluginFailed as exc:
+            raise BadInput(str(exc)) from None
         finally:
             log.close()
     if args.json:
@@ -67,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = sys.stdout
     shown_state = ", ".join(f"{k}={v:g}" for k, v in state.items())
-    out.write(f"task {args.task} in its model world, seed {args.seed}"
+    where = "its model world" if args.world == "model" else f"the world {args.world}"
+    out.write(f"task {args.task} in {where}, seed {args.seed}"
               + (f", state {shown_state}" if shown_state else "")
               + (f"; requests {', '.join(r.label() for r in requests)}" if requests else
                  "; no requests (give --request, or say 'asks' in the models)") + "\n")

@@ -4,6 +4,7 @@ over seeds and perturbed models."""
 from __future__ import annotations
 
 import argparse
+import difflib
 import math
 import os
 import re
@@ -13,8 +14,8 @@ from pathlib import Path
 from sensorplan.sim.facts import check_beta
 from sensorplan.sim.worlds import WORLDS
 
-from .common import (add_engine, add_files, add_truth, load_files, parse_state, parse_truth, runs, seed,
-                     task_requests)
+from .common import (add_engine, add_files, add_plugins, add_truth, load_files, parse_modules, parse_state,
+                     parse_truth, plugin_files, runs, seed, task_requests)
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, check_output_folder, open_output
@@ -43,9 +44,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_truth(parser)
     parser.add_argument("--state", action="append", default=[], metavar="KEY=VALUE",
                         help="with --task: a state variable, e.g. uncertainty=0.3; repeat for more")
-    parser.add_argument("--world", choices=WORLDS, default="model",
-                        help="the door's world: its model world or the pybullet one (a task study runs in its "
-                             "model world)")
+    add_plugins(parser, world=False)
+    parser.add_argument("--world", default="model", metavar="NAME",
+                        help=f"the door study's world ({' or '.join(WORLDS)}: the model world or the pybullet one), "
+                             "or a task study's world plug-in (default: model, the task's model world)")
     parser.add_argument("--beta", metavar="LIST|START:STOP:STEP",
                         help="door angles in degrees, e.g. 5,45,90 or 0:90:15 (the door study)")
     parser.add_argument("--uncertainty", metavar="LIST",
@@ -144,7 +146,12 @@ def _door_design(args: argparse.Namespace, descriptions):
     from sensorplan.sim.facts import TASK
     from sensorplan.sim.study.design import StudyDesign
 
-    for flag, given in (("--truth", args.truth), ("--request", args.request), ("--state", args.state)):
+    if args.world not in WORLDS:
+        close = difflib.get_close_matches(args.world, WORLDS, n=1)
+        raise BadInput(f"--world {args.world[:80]!r}: the door study's worlds are {' and '.join(WORLDS)}"
+                       + (f"; did you mean {close[0]}?" if close else "") + " (world plug-ins are for --task)")
+    for flag, given in (("--truth", args.truth), ("--request", args.request), ("--state", args.state),
+                        ("--module", args.module), ("--plugin", args.plugin)):
         if given:
             raise BadInput(f"{flag}: is for a study of a task (--task NAME); the door study's inputs are --beta "
                            "and --uncertainty")
@@ -177,16 +184,25 @@ def _door_design(args: argparse.Namespace, descriptions):
 
 def _task_design(args: argparse.Namespace, descriptions):
     from sensorplan.descriptions.compile import State, split_state
+    from sensorplan.sim.plugins import PluginError, Plugins
     from sensorplan.sim.study.task_study import TaskStudy
 
     for flag, value in (("--beta", args.beta), ("--uncertainty", args.uncertainty)):
         if value is not None:
             raise BadInput(f"{flag}: is the door study's; a study of task {args.task!r} takes --truth, --state "
                            "and --request")
-    if args.world != "model":
-        raise BadInput(f"--world {args.world}: the pybullet world is the door's; a study of a task runs in its "
-                       "model world")
+    if args.world == "sim":
+        raise BadInput("--world sim: the pybullet world is the door's; a study of a task runs in its model world "
+                       "or a world plug-in")
     task = descriptions.task(args.task)
+    chosen = parse_modules(args.module, task)
+    files = plugin_files(args)
+    try:
+        found = Plugins.find(files)
+        found.world_factory(args.world)
+        found.module_factories(chosen)
+    except PluginError as exc:
+        raise BadInput(str(exc)) from None
     given = split_state(parse_state(args.state), descriptions, task)
     if given.beliefs:
         raise BadInput(f"--state {next(iter(given.beliefs))}: a belief in a world state; a study draws the truth "
@@ -195,7 +211,7 @@ def _task_design(args: argparse.Namespace, descriptions):
     requests = task_requests(args, descriptions, task)
     perturbations, samples = _perturbations(args, descriptions, args.task, State(given.variables))
     design = TaskStudy(args.task, tuple(requests), tuple(truth.items()), tuple(given.variables.items()), args.runs,
-                       args.seed, perturbations, samples)
+                       args.seed, perturbations, samples, args.world, tuple(chosen.items()), files)
     _check_size(design)
     return design
 
@@ -217,7 +233,8 @@ def run(args: argparse.Namespace) -> int:
     descriptions = load_files(args)
     design = _task_design(args, descriptions) if args.task is not None else _door_design(args, descriptions)
     if args.task is not None:
-        _check_task(descriptions, design)
+        _check_task(descriptions, design, args.engine)
+    from sensorplan.sim.plugin_api import PluginFailed
     from sensorplan.sim.study.episodes import Files, WorkerFiles
     from sensorplan.sim.study.runner import (ClusterUnreachable, FolderFull, FolderRefused, StudyInterrupted,
                                              run_study)
@@ -238,24 +255,24 @@ def run(args: argparse.Namespace) -> int:
     except ClusterUnreachable as exc:
         raise BadInput(f"--scheduler {args.scheduler}: cannot reach the cluster ({exc})" if args.scheduler
                        else f"the local cluster failed: {exc}") from None
+    except PluginFailed as exc:
+        raise BadInput(f"{exc}; the episodes written before stay") from None
     if args.task is not None:
         return _report_task(args, result, descriptions)
     return _report(args, result)
 
 
-def _check_task(descriptions, design) -> None:
-    """The task's start, its requests and a truth the priors rule out are checked before a cluster starts."""
-    import numpy as np
+def _check_task(descriptions, design, engine: str) -> None:
+    """One episode run here first: the task's start, its requests, the truth and the plug-ins are checked
+    before a cluster starts."""
+    from sensorplan.sim.plugin_api import ImpossibleTruth, PluginFailed
 
-    from sensorplan.descriptions.compile import State, TaskCompiler
-    from sensorplan.sim.task_world import ImpossibleTruth, draw_truth
-
-    compiler = TaskCompiler(descriptions, design.task)
-    compiler.compile(State(dict(design.state)), design.requests)
     try:
-        draw_truth(compiler, State(dict(design.state)), dict(design.truth), np.random.default_rng(design.seed))
+        design.rows(design.episodes()[:1], descriptions, engine)
     except ImpossibleTruth as exc:
         raise BadInput(f"--truth: {exc}") from None
+    except PluginFailed as exc:
+        raise BadInput(str(exc)) from None
 
 
 def _report_task(args: argparse.Namespace, result, descriptions) -> int:

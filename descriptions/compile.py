@@ -435,6 +435,9 @@ class TaskCompiler:
         self._prior_reads = tuple(sorted(frozenset().union(*(e.names for e in exprs))))
         #: The state variables each world state's prior reads (its variable's plain or conditional priors).
         self.prior_reads: Mapping[str, frozenset[str]] = MappingProxyType(self._reads_of_priors())
+        #: The purposive module of each of the task's models (sec. 4.4.3), None for a model of no module.
+        self.module_of: Mapping[str, str | None] = MappingProxyType(
+            {m.name: m.module(self.task.module_set()) for m in descriptions.models_for(self.task)})
 
     def fits(self, descriptions: Descriptions, task_name: str) -> bool:
         """Whether this compiler is of ``task_name`` in ``descriptions``: a world may share it only then."""

@@ -17,11 +17,12 @@ from typing import Any
 from sensorplan.descriptions.compile import TaskCompiler
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
-from sensorplan.planner.clock import Clock, SimulatedClock
+from sensorplan.planner.clock import Clock
 from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.memo import DecisionMemo
 
+from .plugin_api import ModuleFactory, World, WorldFactory, WorldSetup
 from .task_world import TaskWorld, Truth
 
 
@@ -69,10 +70,10 @@ class TaskRun:
         }
 
 
-def realised_utilities(world: TaskWorld) -> tuple[dict[str, float], float]:
+def realised_utilities(compiler: TaskCompiler, world: World) -> tuple[dict[str, float], float]:
     """U(a, z_true) of every actuator action, summed over the variables, and Delta, in the world as it
     truly is (a utility that reads a belief, ``prob(z)``, reads the truth)."""
-    problem = world.compiler.compile(world.true_state(), []).problem
+    problem = compiler.compile(world.true_state(), []).problem
     truth = world.truth
     values = {}
     for k, action in enumerate(problem.actions):
@@ -85,32 +86,40 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
                        state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None,
                        seed: int = 0, config: PlannerConfig = PlannerConfig(), log: EventLog | None = None,
                        clock: Clock | None = None, compiler: TaskCompiler | None = None,
-                       memo: DecisionMemo | None = None) -> TaskRun:
-    """Run ``task`` once in its model world, with ``requests`` as its modules' requests.
+                       memo: DecisionMemo | None = None, world: WorldFactory = TaskWorld.open,
+                       modules: Mapping[str, ModuleFactory] | None = None) -> TaskRun:
+    """Run ``task`` once in the world ``world`` opens (its model world by default), with ``requests`` as
+    its modules' requests and ``modules`` as plug-ins for some of them.
 
-    ``truth`` fixes some world variables' states (the rest are drawn from the
-    task's network given them, with ``seed``); ``state`` gives the state variables.
-    ``compiler``, of the task with ``config``'s engine and semantics, and ``memo``
-    may be shared by many runs (a study's): the tables, grant rounds and actions
-    they keep are then made once.
+    ``truth`` fixes some world variables' states (the rest are the world's to draw,
+    with ``seed``); ``state`` gives the state variables; ``clock`` is the world's
+    unless given.  ``compiler``, of the task with ``config``'s engine and
+    semantics, and ``memo`` may be shared by many runs (a study's): the tables,
+    grant rounds and actions they keep are then made once.
     """
-    clock = clock or SimulatedClock()
     log = log or EventLog()
     compiler = compiler or TaskCompiler(descriptions, task, config.engine, config.semantics)
-    world = TaskWorld(descriptions, task, requests, state, truth, seed, config.engine, compiler)
-    control = TaskControl(descriptions, task, world.modules(), world, clock, log, config, compiler, memo)
-    result = await control.run()
-    utilities, delta = realised_utilities(world)
+    opened = world(WorldSetup(descriptions, task, tuple(requests), state or {}, truth or {}, seed, config.engine,
+                              compiler, modules or {}))
+    try:
+        control = TaskControl(descriptions, task, opened.modules(), opened, clock or opened.clock(), log, config,
+                              compiler, memo)
+        result = await control.run()
+        utilities, delta = realised_utilities(compiler, opened)
+        truth_of_run = opened.truth
+    finally:
+        opened.close()
     best = max(utilities, key=lambda a: utilities[a])  # ties: the first listed
     cost = sum(e.cost or 0.0 for c in result.cycles for e in c.evaluations if e.granted and not e.running)
-    return TaskRun(task, seed, world.truth, result, utilities[result.actuator_action], float(cost), best,
+    return TaskRun(task, seed, truth_of_run, result, utilities[result.actuator_action], float(cost), best,
                    utilities[best], delta, log)
 
 
 def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],
              state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None, seed: int = 0,
-             config: PlannerConfig = PlannerConfig(), log: EventLog | None = None) -> TaskRun:
-    """:func:`task_episode` on the simulated clock.
+             config: PlannerConfig = PlannerConfig(), log: EventLog | None = None,
+             world: WorldFactory = TaskWorld.open, modules: Mapping[str, ModuleFactory] | None = None) -> TaskRun:
+    """:func:`task_episode` on its own event loop, on the world's clock.
 
     Examples
     --------
@@ -124,4 +133,5 @@ def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],
     >>> run.result.actions, run.result.actuator_action, run.utility, run.clairvoyant_action, run.right
     (['perfect'], 'L2', 106.0, 'L2', True)
     """
-    return asyncio.run(task_episode(descriptions, task, requests, state, truth, seed, config, log))
+    return asyncio.run(task_episode(descriptions, task, requests, state, truth, seed, config, log, world=world,
+                                    modules=modules))

@@ -11,7 +11,9 @@ expression that reads a belief, ``prob(z)``, reads 1 for a true state and 0 for
 the others.  State variables stay as given: no model declares an effect on them.
 
 A module holds a :class:`TaskRobot`, never the world: the truth reaches it only as
-a reading of its sensors.
+a reading of its sensors.  The world is the shipped world plug-in ``model``
+(:class:`~sensorplan.sim.plugin_api.World`); module plug-ins may stand for some of
+the task's modules.
 """
 
 from __future__ import annotations
@@ -30,9 +32,11 @@ from sensorplan.descriptions.model import Request
 from sensorplan.descriptions.variables import Grouping
 from sensorplan.influence.engines import AUTO
 from sensorplan.influence.sensing import Finding
-from sensorplan.planner.modules import Grant, Link
+from sensorplan.planner.clock import Clock, SimulatedClock
+from sensorplan.planner.modules import Grant, Link, PurposiveModule
 
 from .asking import LATENCY, AskingModule
+from .plugin_api import ImpossibleTruth, ModuleContext, ModuleFactory, WorldSetup
 
 
 @dataclass(frozen=True)
@@ -50,10 +54,6 @@ class Truth:
     def findings(self, grouping: Grouping) -> tuple[Finding, ...]:
         """Every variable's truth as hard evidence: the state in which the world truly is."""
         return tuple(self.finding(grouping, v) for v in self.states)
-
-
-class ImpossibleTruth(ValueError):
-    """A truth the task's priors give probability zero."""
 
 
 def draw_truth(compiler: TaskCompiler, state: State, given: Mapping[str, str], rng: np.random.Generator) -> Truth:
@@ -119,14 +119,17 @@ def _impossible(given: Mapping[str, str]) -> str:
 
 
 class TaskWorld:
-    """The truth of a task's model world, its state variables, and its modules.
+    """The truth of a task's model world, its state variables, its clock and its modules.
 
-    Implements the planner's :class:`~sensorplan.planner.control.World`.
+    Implements :class:`~sensorplan.sim.plugin_api.World`.  ``modules`` are module
+    plug-ins for some of the task's modules, by name; the others ask for their
+    requests and report what their models draw (:class:`TaskModule`).
     """
 
     def __init__(self, descriptions: Descriptions, task: str, requests: Sequence[Request],
                  state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None,
-                 seed: int = 0, engine: str = AUTO, compiler: TaskCompiler | None = None) -> None:
+                 seed: int = 0, engine: str = AUTO, compiler: TaskCompiler | None = None,
+                 modules: Mapping[str, ModuleFactory] | None = None) -> None:
         self.state = dict(state or {})
         self.rng = np.random.default_rng(seed)
         # The planner's compiler may be shared: the world's tables are the planner's (module docstring).
@@ -138,7 +141,22 @@ class TaskWorld:
         self.truth = draw_truth(self.compiler, State(self.state), dict(truth or {}), self.rng)
         self._true = self.truth.findings(self.compiler.grouping)
         self.requests = tuple(requests)
-        self._module_of = {r: descriptions.models[r.model].module(self.task.module_set()) for r in requests}
+        self._plugins = dict(modules or {})
+        unknown = sorted(set(self._plugins) - self.task.module_set()) if self._plugins else ()
+        if unknown:
+            raise ValueError(f"task {task} has no module {unknown[0]!r} for a plug-in to stand for; its modules "
+                             f"are {', '.join(m.text for m in self.task.modules)}")
+        self._clock = SimulatedClock()
+
+    @classmethod
+    def open(cls, setup: WorldSetup) -> "TaskWorld":
+        """The model world of ``setup``'s task: the shipped world ``model``'s factory."""
+        return cls(setup.descriptions, setup.task, setup.requests, setup.state, setup.truth, setup.seed,
+                   setup.engine, setup.compiler, setup.modules)
+
+    def clock(self) -> Clock:
+        """The simulated clock: a model world's time passes as the planner waits."""
+        return self._clock
 
     # -- what the planner sees -----------------------------------------------------------
     def variables(self) -> Mapping[str, float]:
@@ -152,13 +170,20 @@ class TaskWorld:
         return State(self.state, {}, self._true)
 
     # -- the modules -----------------------------------------------------------------------
-    def modules(self) -> list["TaskModule"]:
-        """One module per module of the task that has requests, with a view of the robot only."""
+    def modules(self) -> list[PurposiveModule]:
+        """One module per module of the task that has requests or a plug-in, each with a view of the robot
+        only: the plug-in's where one is given, else a :class:`TaskModule`.
+        """
         robot = TaskRobot(self)
-        grouped: dict[str, list[Request]] = {}
+        grouped: dict[str, list[Request]] = {m.text: [] for m in self.task.modules if m.text in self._plugins}
         for r in self.requests:
-            grouped.setdefault(str(self._module_of[r]), []).append(r)
-        return [TaskModule(robot, name, tuple(requests)) for name, requests in grouped.items()]
+            grouped.setdefault(str(self.compiler.module_of[r.model]), []).append(r)
+        out: list[PurposiveModule] = []
+        for name, requests in grouped.items():
+            factory = self._plugins.get(name)
+            out.append(TaskModule(robot, name, tuple(requests)) if factory is None
+                       else factory(ModuleContext(name, tuple(requests), robot)))
+        return out
 
     def reading(self, request: Request) -> str:
         """A report drawn from ``request``'s model under the truth, in the state of now."""

@@ -36,6 +36,7 @@ from sensorplan.planner.log import EventLog
 from sensorplan.planner.memo import DecisionMemo
 from sensorplan.planner.perturb import Setting
 
+from ..plugins import Plugins
 from ..task_episode import task_episode
 from .design import Column, Perturbation, sample_points, sample_size
 from .summary import Z95, wilson
@@ -85,8 +86,12 @@ class TaskStudy:
     seed: int = 0
     perturbations: tuple[Perturbation, ...] = ()
     samples: int = 0
+    #: The world plug-in the episodes run in, the module plug-ins standing for some of the task's
+    #: modules (module, plug-in), and the ``--plugin`` files that declare them (the workers import them).
+    world: str = "model"
+    modules: tuple[tuple[str, str], ...] = ()
+    plugins: tuple[str, ...] = ()
 
-    world = "model"
     key_columns = ("seed",)
     #: Episodes of a task's model world take a millisecond or so: a batch is a fraction of a second.
     batch_size = 256
@@ -95,6 +100,8 @@ class TaskStudy:
         object.__setattr__(self, "requests", tuple(self.requests))
         object.__setattr__(self, "truth", tuple(dict(self.truth).items()))
         object.__setattr__(self, "state", tuple((k, float(v)) for k, v in dict(self.state).items()))
+        object.__setattr__(self, "modules", tuple(dict(self.modules).items()))
+        object.__setattr__(self, "plugins", tuple(self.plugins))
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -112,9 +119,12 @@ class TaskStudy:
         return TASK_COLUMNS
 
     def meta(self, files_digest: str) -> dict[str, Any]:
-        return {"world": self.world, "task": self.task, "requests": [r.label() for r in self.requests],
-                "truth": dict(self.truth), "state": dict(self.state), "files": files_digest,
-                "parameters": list(self.names)}
+        meta: dict[str, Any] = {"world": self.world, "task": self.task, "requests": [r.label() for r in self.requests],
+                                "truth": dict(self.truth), "state": dict(self.state), "files": files_digest,
+                                "parameters": list(self.names)}
+        if self.modules or self.plugins:
+            meta.update(modules=dict(self.modules), plugins=list(self.plugins))
+        return meta
 
     def key(self, spec: TaskEpisodeSpec, files_digest: str) -> str:
         return self._key(files_digest, spec.seed, [s.value for s in spec.settings])
@@ -130,6 +140,8 @@ class TaskStudy:
         """Run ``specs`` one after another on one event loop, with one compiler and one memo: the tables
         and decisions the episodes share are made once."""
         compiler, memo = _shared(descriptions, self.task, engine)
+        found = Plugins.find(self.plugins)
+        world, modules = found.world_factory(self.world), found.module_factories(dict(self.modules))
 
         async def run_all() -> list[dict]:
             out = []
@@ -138,7 +150,7 @@ class TaskStudy:
                 run = await task_episode(descriptions, self.task, self.requests, dict(self.state), dict(self.truth),
                                          spec.seed,
                                          PlannerConfig(settings=spec.settings, engine=engine), EventLog(keep=False),
-                                         compiler=compiler, memo=memo)
+                                         compiler=compiler, memo=memo, world=world, modules=modules)
                 row = {"seed": spec.seed, "truth": ",".join(f"{v}={s}" for v, s in run.truth.states.items()),
                        "actions": ",".join(run.result.actions), "actuator_action": run.result.actuator_action,
                        "utility": run.utility, "sensing_cost": run.sensing_cost, "delta": run.delta,

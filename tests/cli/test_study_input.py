@@ -37,7 +37,8 @@ def run(capsys, *argv):
     ([*GRID, "--workers", "2", "--scheduler", "tcp://h:1"], "not allowed with argument"),
     (["--beta", "0:180:0.01", "--uncertainty", "0:100:0.01", "--runs", "100"], "episodes; at most 1000000"),
     ([*GRID, "--plot", "x.svg"], "--plot x.svg: the plot is a PNG"),
-    ([*GRID, "--world", "mars"], "argument --world: invalid choice: 'mars'"),
+    ([*GRID, "--world", "mars"], "--world 'mars': the door study's worlds are model and sim"),
+    ([*GRID, "--world", "smi"], "did you mean sim?"),
     ([*GRID, "--runs", "0"], "--runs"),
 ])
 def test_bad_flags_are_usage_errors_naming_the_flag(capsys, tmp_path, argv, message):

@@ -1,0 +1,184 @@
+"""What a world and a purposive module of any task are to the system: the protocols plug-ins implement.
+
+A **world** (fig. 4.1's environment) holds the truth of a task, its state
+variables and a clock, and gives each purposive module a view of the robot, never
+the truth.  The planner (:class:`~sensorplan.planner.control.TaskControl`) sees
+its state variables and the changes a module's work makes to them; the run is
+scored against its truth.  A world is opened from a :class:`WorldSetup` by a
+:data:`WorldFactory`.
+
+A **module** is any :class:`~sensorplan.planner.modules.PurposiveModule`; a
+module plug-in is a :data:`ModuleFactory` that makes one from a
+:class:`ModuleContext`: the task's module it stands for, the requests it may make
+and the robot the world gives it.
+
+Both are found by name (:mod:`sensorplan.sim.plugins`): the shipped ones and any
+installed package's through the entry point groups ``sensorplan.worlds`` and
+``sensorplan.modules``, a script's through ``--plugin FILE.py``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any, Protocol
+
+from sensorplan.descriptions.errors import DescriptionError
+
+if TYPE_CHECKING:
+    from sensorplan.descriptions.compile import State, TaskCompiler
+    from sensorplan.descriptions.loader import Descriptions
+    from sensorplan.descriptions.model import Request
+    from sensorplan.planner.clock import Clock
+    from sensorplan.planner.modules import PurposiveModule
+
+    from .task_world import Truth
+
+
+@dataclass(frozen=True)
+class ModuleContext:
+    """What a module plug-in is made with: the task's module it stands for (``name``), the requests that
+    module may make (its models' requests, one per sensor alternative), and the robot the world gives it
+    (what the robot has: readings of its sensors, never the truth)."""
+
+    name: str
+    requests: tuple["Request", ...]
+    robot: object
+
+
+class PluginFailed(RuntimeError):
+    """A plug-in raised while it made its module or world: the plug-in's failure, named as such."""
+
+
+class ImpossibleTruth(ValueError):
+    """A truth the task's priors give probability zero: a world refuses it."""
+
+
+def first_line(exc: BaseException) -> str:
+    """The first line of an exception's message, at most 200 characters: what a user is shown of it."""
+    text = str(exc).strip().splitlines()
+    return (text[0] if text else "")[:200]
+
+
+#: Makes a purposive module for a world from its context.
+ModuleFactory = Callable[[ModuleContext], "PurposiveModule"]
+
+
+@dataclass(frozen=True)
+class WorldSetup:
+    """What a world is opened with.
+
+    ``truth`` fixes world variables' true states (the rest are the world's to
+    draw); ``state`` gives the state variables; ``modules`` are the module plug-ins
+    chosen for some of the task's modules, by the task's module name (the world
+    makes the others as it likes); ``compiler``, when given, is the planner's, to
+    share its tables.
+    """
+
+    descriptions: "Descriptions"
+    task: str
+    requests: tuple["Request", ...]
+    state: Mapping[str, float] = field(default_factory=dict)
+    truth: Mapping[str, str] = field(default_factory=dict)
+    seed: int = 0
+    engine: str = "auto"
+    compiler: "TaskCompiler | None" = None
+    modules: Mapping[str, ModuleFactory] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "requests", tuple(self.requests))
+        for name in ("state", "truth", "modules"):
+            object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+
+
+class World(Protocol):
+    """A world of any task, as the planner, its modules and the run's score see it."""
+
+    #: The true world state the run is scored against.
+    truth: "Truth"
+
+    def variables(self) -> Mapping[str, float]:
+        """The state variables the planner sees now."""
+
+    def apply(self, changes: Mapping[str, float]) -> None:
+        """What a module's work did to the state variables, delivered with its report."""
+
+    def clock(self) -> "Clock":
+        """The clock the run's planner and modules keep time by."""
+
+    def modules(self) -> Sequence["PurposiveModule"]:
+        """The purposive modules, each with its view of the robot (never the truth)."""
+
+    def true_state(self) -> "State":
+        """The state variables with the truth taken in: the world as it truly is, to score the run by."""
+
+    def close(self) -> None:
+        """Release what the world holds."""
+
+
+#: Opens a world from its setup.
+WorldFactory = Callable[[WorldSetup], World]
+
+
+class GuardedWorld:
+    """A world whose failures are named as its own: whatever one of its methods raises becomes
+    :class:`PluginFailed` naming the world, so that a broken world plug-in ends a run with a message,
+    not with the planner's traceback."""
+
+    def __init__(self, name: str, world: World) -> None:
+        self._name, self._world = name, world
+
+    def _call(self, method: str, *args: object) -> Any:
+        try:
+            return getattr(self._world, method)(*args)
+        except Exception as exc:  # noqa: BLE001 - a world plug-in's failure is reported as the plug-in's
+            raise PluginFailed(f"world plug-in {self._name!r}: {method}() raised {type(exc).__name__}: "
+                               f"{first_line(exc)}") from None
+
+    @property
+    def truth(self) -> "Truth":
+        try:
+            return self._world.truth
+        except Exception as exc:  # noqa: BLE001 - a world plug-in's failure is reported as the plug-in's
+            raise PluginFailed(f"world plug-in {self._name!r}: its truth raised {type(exc).__name__}: "
+                               f"{first_line(exc)}") from None
+
+    def variables(self) -> Mapping[str, float]:
+        return self._call("variables")
+
+    def apply(self, changes: Mapping[str, float]) -> None:
+        self._call("apply", changes)
+
+    def clock(self) -> "Clock":
+        return self._call("clock")
+
+    def modules(self) -> Sequence["PurposiveModule"]:
+        return self._call("modules")
+
+    def true_state(self) -> "State":
+        return self._call("true_state")
+
+    def close(self) -> None:
+        self._call("close")
+
+
+def open_world(name: str, factory: WorldFactory, setup: WorldSetup) -> GuardedWorld:
+    """The world ``factory`` opens for ``setup``, guarded (:class:`GuardedWorld`); a failure to open it is
+    :class:`PluginFailed` naming the world ``name``."""
+    try:
+        world = factory(setup)
+    except (PluginFailed, ImpossibleTruth, DescriptionError):
+        raise
+    except Exception as exc:  # noqa: BLE001 - a world plug-in's failure is reported as the plug-in's
+        raise PluginFailed(f"world plug-in {name!r} cannot open: {type(exc).__name__}: {first_line(exc)}") from None
+    return GuardedWorld(name, world)
+
+
+def make_module(name: str, factory: ModuleFactory, context: ModuleContext) -> "PurposiveModule":
+    """The module the plug-in ``name`` makes for ``context``; its failure is :class:`PluginFailed`."""
+    try:
+        return factory(context)
+    except Exception as exc:  # noqa: BLE001 - a module plug-in's failure is reported as the plug-in's
+        raise PluginFailed(f"module plug-in {name!r} cannot make module {context.name}: {type(exc).__name__}: "
+                           f"{first_line(exc)}") from None
