@@ -22,7 +22,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "at once, a grant left to work, rejections and stop, and check every message it sends against "
                     "the protocol and its models. Exit 0 when it conforms, 2 with every problem when it does not.")
     parser.add_argument("target", metavar="PLUGIN:NAME",
-                        help="the module plug-in and the task's module it stands for, e.g. careful_thermo:thermo")
+                        help="the module plug-in and the task's module it stands for, e.g. my_thermo:thermo")
     add_files(parser)
     add_task(parser, semantics=False, beliefs=False)
     add_plugins(parser)
@@ -36,7 +36,7 @@ def parse_target(text: str) -> tuple[str, str]:
     plugin, sep, name = (part.strip() for part in text.partition(":"))
     if not sep or not plugin or not name:
         raise BadInput(f"PLUGIN:NAME {text[:80]!r}: expected a module plug-in and the task's module it stands for, "
-                       "e.g. careful_thermo:thermo")
+                       "e.g. my_thermo:thermo")
     return plugin, name
 
 

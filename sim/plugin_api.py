@@ -65,6 +65,22 @@ def first_line(exc: BaseException) -> str:
 ModuleFactory = Callable[[ModuleContext], "PurposiveModule"]
 
 
+def modules_for(setup: "WorldSetup", module_of: Mapping[str, str | None], robot: object,
+                default: ModuleFactory) -> list["PurposiveModule"]:
+    """A world's modules: one per module of the task that has requests or a plug-in, in the order of its
+    requests, made by the plug-in chosen for it or else by ``default``, each given ``robot``.
+
+    ``module_of`` maps each requested model to its module
+    (:attr:`~sensorplan.descriptions.compile.TaskCompiler.module_of`).
+    """
+    task = setup.descriptions.task(setup.task)
+    grouped: dict[str, list["Request"]] = {m.text: [] for m in task.modules if m.text in setup.modules}
+    for r in setup.requests:
+        grouped.setdefault(str(module_of[r.model]), []).append(r)
+    return [setup.modules.get(name, default)(ModuleContext(name, tuple(requests), robot))
+            for name, requests in grouped.items()]
+
+
 @dataclass(frozen=True)
 class WorldSetup:
     """What a world is opened with.

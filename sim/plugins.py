@@ -6,7 +6,7 @@ declares them under ``[project.entry-points."sensorplan.worlds"]`` or
 never from a description file, and only when a command asks for one by name.  A
 file declares its plug-ins in two module-level dicts::
 
-    MODULES = {"careful_thermo": make_careful_thermo}   # ModuleContext -> PurposiveModule
+    MODULES = {"my_thermo": make_my_thermo}   # ModuleContext -> PurposiveModule
     WORLDS = {"drifting": open_drifting_world}          # WorldSetup -> World
 
 The shipped ones register themselves the same way (``pyproject.toml``): the world

@@ -36,7 +36,7 @@ from sensorplan.planner.clock import Clock, SimulatedClock
 from sensorplan.planner.modules import Grant, Link, PurposiveModule
 
 from .asking import LATENCY, AskingModule
-from .plugin_api import ImpossibleTruth, ModuleContext, ModuleFactory, WorldSetup
+from .plugin_api import ImpossibleTruth, ModuleFactory, WorldSetup, modules_for
 
 
 @dataclass(frozen=True)
@@ -126,33 +126,39 @@ class TaskWorld:
     requests and report what their models draw (:class:`TaskModule`).
     """
 
-    def __init__(self, descriptions: Descriptions, task: str, requests: Sequence[Request],
-                 state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None,
-                 seed: int = 0, engine: str = AUTO, compiler: TaskCompiler | None = None,
-                 modules: Mapping[str, ModuleFactory] | None = None) -> None:
-        self.state = dict(state or {})
-        self.rng = np.random.default_rng(seed)
+    def __init__(self, setup: WorldSetup) -> None:
+        task = setup.task
+        self.setup = setup
+        self.state = dict(setup.state)
+        self.rng = np.random.default_rng(setup.seed)
         # The planner's compiler may be shared: the world's tables are the planner's (module docstring).
-        self.compiler = compiler or TaskCompiler(descriptions, task, engine)
-        if not self.compiler.fits(descriptions, task):
+        self.compiler = setup.compiler or TaskCompiler(setup.descriptions, task, setup.engine)
+        if not self.compiler.fits(setup.descriptions, task):
             raise ValueError(f"the compiler given is of another task, engine or semantics than task {task}'s run")
-        self.compiler.layout(requests)  # the requests are checked before anything is drawn
-        self.task = descriptions.task(task)
-        self.truth = draw_truth(self.compiler, State(self.state), dict(truth or {}), self.rng)
-        self._true = self.truth.findings(self.compiler.grouping)
-        self.requests = tuple(requests)
-        self._plugins = dict(modules or {})
-        unknown = sorted(set(self._plugins) - self.task.module_set()) if self._plugins else ()
+        self.compiler.layout(setup.requests)  # the requests are checked before anything is drawn
+        self.task = self.compiler.task
+        unknown = sorted(set(setup.modules) - self.task.module_set()) if setup.modules else ()
         if unknown:
             raise ValueError(f"task {task} has no module {unknown[0]!r} for a plug-in to stand for; its modules "
                              f"are {', '.join(m.text for m in self.task.modules)}")
+        self.truth = draw_truth(self.compiler, State(self.state), dict(setup.truth), self.rng)
+        self._true = self.truth.findings(self.compiler.grouping)
+        self.requests = setup.requests
         self._clock = SimulatedClock()
 
     @classmethod
     def open(cls, setup: WorldSetup) -> "TaskWorld":
         """The model world of ``setup``'s task: the shipped world ``model``'s factory."""
-        return cls(setup.descriptions, setup.task, setup.requests, setup.state, setup.truth, setup.seed,
-                   setup.engine, setup.compiler, setup.modules)
+        return cls(setup)
+
+    @classmethod
+    def of(cls, descriptions: Descriptions, task: str, requests: Sequence[Request],
+           state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None, seed: int = 0,
+           engine: str = AUTO, compiler: TaskCompiler | None = None,
+           modules: Mapping[str, ModuleFactory] | None = None) -> "TaskWorld":
+        """The model world of ``task`` with these requests, state, truth given and seed."""
+        return cls(WorldSetup(descriptions, task, tuple(requests), state or {}, truth or {}, seed, engine, compiler,
+                              modules or {}))
 
     def clock(self) -> Clock:
         """The simulated clock: a model world's time passes as the planner waits."""
@@ -172,18 +178,9 @@ class TaskWorld:
     # -- the modules -----------------------------------------------------------------------
     def modules(self) -> list[PurposiveModule]:
         """One module per module of the task that has requests or a plug-in, each with a view of the robot
-        only: the plug-in's where one is given, else a :class:`TaskModule`.
-        """
-        robot = TaskRobot(self)
-        grouped: dict[str, list[Request]] = {m.text: [] for m in self.task.modules if m.text in self._plugins}
-        for r in self.requests:
-            grouped.setdefault(str(self.compiler.module_of[r.model]), []).append(r)
-        out: list[PurposiveModule] = []
-        for name, requests in grouped.items():
-            factory = self._plugins.get(name)
-            out.append(TaskModule(robot, name, tuple(requests)) if factory is None
-                       else factory(ModuleContext(name, tuple(requests), robot)))
-        return out
+        only: the plug-in's where one is given, else a :class:`TaskModule`."""
+        return modules_for(self.setup, self.compiler.module_of, TaskRobot(self),
+                           lambda c: TaskModule(c.robot, c.name, c.requests))
 
     def reading(self, request: Request) -> str:
         """A report drawn from ``request``'s model under the truth, in the state of now."""

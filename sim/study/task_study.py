@@ -139,9 +139,7 @@ class TaskStudy:
     def rows(self, specs: Sequence[TaskEpisodeSpec], descriptions: "Descriptions", engine: str) -> list[dict]:
         """Run ``specs`` one after another on one event loop, with one compiler and one memo: the tables
         and decisions the episodes share are made once."""
-        compiler, memo = _shared(descriptions, self.task, engine)
-        found = Plugins.find(self.plugins)
-        world, modules = found.world_factory(self.world), found.module_factories(dict(self.modules))
+        compiler, memo, world, modules = _shared(descriptions, self, engine)
 
         async def run_all() -> list[dict]:
             out = []
@@ -163,19 +161,23 @@ class TaskStudy:
         return asyncio.run(run_all())
 
 
-#: A worker's compilers and memos, by the descriptions (the worker's own, loaded once), task and engine.
-_SHARED: dict[tuple[int, str, str], tuple["Descriptions", TaskCompiler, DecisionMemo]] = {}
+#: What a worker keeps for a study's batches: its compiler, memo and plug-ins' factories, by the
+#: descriptions (the worker's own, loaded once), task, engine and plug-ins.
+_SHARED: dict[tuple, tuple] = {}
 
 
-def _shared(descriptions: "Descriptions", task: str, engine: str) -> tuple[TaskCompiler, DecisionMemo]:
-    """The compiler and memo this process keeps for the task: a worker's batches share them."""
-    key = (id(descriptions), task, engine)
+def _shared(descriptions: "Descriptions", study: TaskStudy, engine: str) -> tuple:
+    """The compiler, memo, world factory and module factories this process keeps for ``study``: a worker's
+    batches share them (finding the plug-ins alone takes longer than a batch's first episodes)."""
+    key = (id(descriptions), study.task, engine, study.world, study.modules, study.plugins)
     found = _SHARED.get(key)
     if found is None or found[0] is not descriptions:
         if len(_SHARED) >= 4:
             _SHARED.pop(next(iter(_SHARED)))
-        found = _SHARED[key] = (descriptions, TaskCompiler(descriptions, task, engine), DecisionMemo())
-    return found[1], found[2]
+        plugins = Plugins.find(study.plugins)
+        found = _SHARED[key] = (descriptions, TaskCompiler(descriptions, study.task, engine), DecisionMemo(),
+                                plugins.world_factory(study.world), plugins.module_factories(dict(study.modules)))
+    return found[1:]
 
 
 def net_value(row: Mapping[str, Any]) -> float:

@@ -70,7 +70,7 @@ def test_a_modules_reports_are_drawn_from_its_model_at_the_truth():
     """Mr Loose at a good mood says happy with P = 0.8 (table 2.1), at a bad one with 0.1."""
     n = 3000
     for mood, p_happy in (("mood_good", 0.8), ("mood_bad", 0.1)):
-        world = TaskWorld(LOTTERY, "lottery", [Request("loose", {"phone": 1.0})], truth={"mood": mood}, seed=5)
+        world = TaskWorld.of(LOTTERY, "lottery", [Request("loose", {"phone": 1.0})], truth={"mood": mood}, seed=5)
         happy = sum(world.reading(Request("loose", {"phone": 1.0})) == "happy" for _ in range(n))
         assert _within_four_sigma(happy, n, p_happy), mood
 
@@ -78,13 +78,13 @@ def test_a_modules_reports_are_drawn_from_its_model_at_the_truth():
 @pytest.mark.parametrize("door, pos, p_shut", [("door_open", "pos_cor", 0.05), ("door_closed", "pos_cor", 0.9),
                                                ("door_closed", "pos_wrong", 0.5)])
 def test_a_model_about_two_variables_reports_by_its_column_at_both_truths(door, pos, p_shut):
-    world = TaskWorld(NIGHT, "night_door", [BETA], truth={"door": door, "pos": pos}, seed=2)
+    world = TaskWorld.of(NIGHT, "night_door", [BETA], truth={"door": door, "pos": pos}, seed=2)
     n = 3000
     assert _within_four_sigma(sum(world.reading(BETA) == "shut" for _ in range(n)), n, p_shut)
 
 
 def test_a_module_sees_a_robot_never_the_world():
-    world = TaskWorld(LOTTERY, "lottery", [Request("perfect", {"phone": 1.0})], truth={"mood": "mood_good"})
+    world = TaskWorld.of(LOTTERY, "lottery", [Request("perfect", {"phone": 1.0})], truth={"mood": "mood_good"})
     (module,) = world.modules()
     assert module.name == "perfect" and not hasattr(module.robot, "truth")
     with pytest.raises(AttributeError):

@@ -1,0 +1,1 @@
+"""A factory floor for the inspect_machine task: a machine that wears, and a thermometer read with care."""
