@@ -111,8 +111,9 @@ class WorldSetup:
 class World(Protocol):
     """A world of any task, as the planner, its modules and the run's score see it."""
 
-    #: The true world state the run is scored against.
-    truth: "Truth"
+    @property
+    def truth(self) -> "Truth":
+        """The true world state the run is scored against."""
 
     def variables(self) -> Mapping[str, float]:
         """The state variables the planner sees now."""

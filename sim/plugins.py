@@ -32,8 +32,9 @@ from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from types import MappingProxyType, ModuleType
+from typing import cast
 
-from .plugin_api import ModuleFactory, WorldFactory, first_line, make_module, open_world
+from .plugin_api import ModuleFactory, World, WorldFactory, WorldSetup, first_line, make_module, open_world
 
 #: Plug-in files one command may name, and the size of one (a script, not a data file).
 MAX_FILES = 64
@@ -130,12 +131,17 @@ class Plugins:
 
     def world_factory(self, name: str) -> WorldFactory:
         """The world plug-in ``name``'s factory, loaded, its worlds guarded (:func:`~.plugin_api.open_world`)."""
-        return functools.partial(open_world, name, self.world(name).load())
+        loaded = cast(WorldFactory, self.world(name).load())
+
+        def guarded(setup: WorldSetup) -> World:
+            return open_world(name, loaded, setup)
+
+        return guarded
 
     def module_factories(self, chosen: Mapping[str, str]) -> dict[str, ModuleFactory]:
         """The factories of the module plug-ins ``chosen`` for the task's modules (module name -> plug-in),
         loaded, their failures named (:func:`~.plugin_api.make_module`)."""
-        return {module: functools.partial(make_module, plugin, self.module(plugin).load())
+        return {module: functools.partial(make_module, plugin, cast(ModuleFactory, self.module(plugin).load()))
                 for module, plugin in chosen.items()}
 
 
@@ -162,11 +168,16 @@ def _file_plugins(path: str) -> list[Plugin]:
         if not isinstance(table, Mapping) or not all(isinstance(k, str) and k for k in table):
             raise PluginError(f"--plugin {path}: {kind.declared_in} must be a dict of names to factories")
         for name, factory in table.items():
-            out.append(Plugin(kind, name, f"--plugin {path}", lambda factory=factory: factory))
+            out.append(Plugin(kind, name, f"--plugin {path}", _returning(factory)))
     if not declared:
         raise PluginError(f"--plugin {path}: declares no plug-ins; give it a MODULES or a WORLDS dict of names to "
                           "factories")
     return out
+
+
+def _returning(value: object) -> Callable[[], object]:
+    """A loader of what a file declared: the file has run already."""
+    return lambda: value
 
 
 def _run_file(path: str) -> ModuleType:

@@ -22,6 +22,7 @@ import bisect
 import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Protocol, cast
 
 import numpy as np
 
@@ -36,7 +37,7 @@ from sensorplan.planner.clock import Clock, SimulatedClock
 from sensorplan.planner.modules import Grant, Link, PurposiveModule
 
 from .asking import LATENCY, AskingModule
-from .plugin_api import ImpossibleTruth, ModuleFactory, WorldSetup, modules_for
+from .plugin_api import ImpossibleTruth, ModuleContext, ModuleFactory, WorldSetup, modules_for
 
 
 @dataclass(frozen=True)
@@ -179,8 +180,7 @@ class TaskWorld:
     def modules(self) -> list[PurposiveModule]:
         """One module per module of the task that has requests or a plug-in, each with a view of the robot
         only: the plug-in's where one is given, else a :class:`TaskModule`."""
-        return modules_for(self.setup, self.compiler.module_of, TaskRobot(self),
-                           lambda c: TaskModule(c.robot, c.name, c.requests))
+        return modules_for(self.setup, self.compiler.module_of, TaskRobot(self), task_module)
 
     def reading(self, request: Request) -> str:
         """A report drawn from ``request``'s model under the truth, in the state of now."""
@@ -193,6 +193,13 @@ class TaskWorld:
 
     def close(self) -> None:
         """Nothing to release."""
+
+
+class SensorReadings(Protocol):
+    """A robot whose sensors, granted for a request, give a reading: what a :class:`TaskModule` needs."""
+
+    def reading(self, request: Request) -> str:
+        """What the sensors granted to ``request`` report."""
 
 
 class TaskRobot:
@@ -215,9 +222,9 @@ class TaskModule(AskingModule):
     4.4.3) when the task starts and after every report, until it has had its grant.
     """
 
-    robot: TaskRobot
+    robot: SensorReadings
 
-    def __init__(self, robot: TaskRobot, name: str, requests: tuple[Request, ...]) -> None:
+    def __init__(self, robot: SensorReadings, name: str, requests: tuple[Request, ...]) -> None:
         super().__init__(robot)
         self._name = name
         self.requests = requests
@@ -243,3 +250,9 @@ class TaskModule(AskingModule):
         self.working = True
         self.busy_until = link.clock.now() + grant.duration
         link.report(grant, self.robot.reading(grant.request), grant.duration, {})
+
+
+def task_module(context: ModuleContext) -> TaskModule:
+    """The module a model world makes for a task's module with no plug-in: it asks for its requests and
+    reports what its robot's sensors read (the robot has :meth:`SensorReadings.reading`)."""
+    return TaskModule(cast(SensorReadings, context.robot), context.name, context.requests)

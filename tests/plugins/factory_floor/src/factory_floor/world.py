@@ -14,7 +14,7 @@ import numpy as np
 from sensorplan.descriptions.compile import State, TaskCompiler
 from sensorplan.planner.clock import SimulatedClock
 from sensorplan.sim.plugin_api import modules_for
-from sensorplan.sim.task_world import TaskModule, draw_truth
+from sensorplan.sim.task_world import draw_truth, task_module
 
 BANDS = {"machine_ok": (0.0, 0.4), "machine_worn": (0.4, 0.8), "machine_broken": (0.8, 1.0)}
 
@@ -69,8 +69,7 @@ class WearingMachine:
         return self._clock
 
     def modules(self):
-        return modules_for(self.setup, self.compiler.module_of, FloorRobot(self),
-                           lambda c: TaskModule(c.robot, c.name, c.requests))
+        return modules_for(self.setup, self.compiler.module_of, FloorRobot(self), task_module)
 
     def true_state(self):
         return State(self.state, {}, self.truth.findings(self.compiler.grouping))
