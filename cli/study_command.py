@@ -306,7 +306,8 @@ def _report_task(args: argparse.Namespace, result, descriptions) -> int:
         return 0
     out = sys.stdout
     truth = ", ".join(f"{v}={s}" for v, s in design.truth)
-    out.write(f"study: task {design.task} in its model world, {len(result.episodes)} episodes ({result.ran} run now, "
+    where = "its model world" if design.world == "model" else f"the world {design.world}"
+    out.write(f"study: task {design.task} in {where}, {len(result.episodes)} episodes ({result.ran} run now, "
               f"{result.kept_before} kept before) in {args.output}\n")
     out.write(f"requests: {', '.join(r.label() for r in design.requests) or 'none'}; truth: "
               + (f"{truth}, the rest drawn from the task's network" if truth else "drawn from the task's network")
