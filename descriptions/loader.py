@@ -80,7 +80,8 @@ def _compile_file(file: DescriptionFile, symbols: frozenset[str],
                 conditional_priors={k: compiled(v) for k, v in t.conditional_priors.items()})
         for t in file.tasks
     )
-    models = tuple(replace(m, probs={k: compiled(v) for k, v in m.probs.items()}) for m in file.models)
+    models = tuple(replace(m, probs={k: compiled(v) for k, v in m.probs.items()},
+                           effects=tuple((n, compiled(v)) for n, v in m.effects)) for m in file.models)
     return replace(file, sensors=sensors, tasks=tasks, models=models), problems
 
 

@@ -147,6 +147,9 @@ class ModuleModel:
     #: What the model's module asks for by default (``asks { sonars = 1 }``): each sensor with
     #: the seconds asked of it, in the order written.
     asks: tuple[tuple[Name, float], ...] = ()
+    #: What the module's work does to the state variables (``effects { uncertainty = "0.5 * uncertainty" }``):
+    #: each variable's value after the work, from the state variables before it, in the order written.
+    effects: tuple[tuple[Name, Expression], ...] = ()
 
     def default_request(self) -> Request | None:
         """The request the model's module makes by default (R = {Omega, t, M}, 6.3), or None when the

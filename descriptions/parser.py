@@ -373,7 +373,23 @@ class _Builder:
             probs=probs,
             where=self.at(tree.children[0]),
             asks=self.asks(fields.get("asks"), label, tree.children[0]),
+            effects=self.effects(fields.get("effects"), label),
         )
+
+    def effects(self, field: Any, model: str) -> tuple[tuple[Name, Expression], ...]:
+        """A model's ``effects { uncertainty = "0.5 * uncertainty" }``: each state variable once."""
+        if field is None:
+            return ()
+        out: dict[str, tuple[Name, Expression]] = {}
+        for effect in field.children:
+            name_tree, value = effect.children
+            variable = self.name(name_tree)
+            if variable.text in out:
+                self.problem(variable.where, f"mmodel '{model}': the effect on '{variable.text}' is given twice "
+                                             f"(first at {out[variable.text][0].where})")
+                continue
+            out[variable.text] = (variable, self.quoted(value, (variable,)))
+        return tuple(out.values())
 
     def asks(self, field: Any, model: str, head: Any) -> tuple[tuple[Name, float], ...]:
         """A model's ``asks { sonars = 1 + vehicle = 100 }``: each sensor once, for a positive number of seconds."""

@@ -39,12 +39,28 @@ def validate(files: Sequence[DescriptionFile]) -> list[Problem]:
     sensors = {s.name for f in files for s in f.sensors}
     for m in models:
         problems += _model(m, reports, states if tasks else None)
+        problems += _effects(m, {"an actuator action": actions, "a world state": states, "a report": reports})
         if sensors:
             problems += _asked_sensors(m, sensors)
     if models:
         for t in tasks:
             problems += _task_models(t, models)
     return problems
+
+
+def _effects(m: ModuleModel, symbols: dict[str, set[str]]) -> list[Problem]:
+    """A model's ``effects`` change state variables, from the state variables: not a declared name, and
+    no belief (``prob``), since a module's work changes the world, not what the planner believes of it."""
+    out = []
+    for variable, expr in m.effects:
+        taken = next((what for what, names in symbols.items() if variable.text in names), None)
+        if taken is not None:
+            out.append(Problem(variable.where, f"mmodel '{m.name}': effects: '{variable.text}' is {taken}, not a "
+                                               "state variable"))
+        if "prob" in expr.names:
+            out.append(Problem(expr.where, f"mmodel '{m.name}': the effect on '{variable.text}' reads a belief "
+                                           "(prob); an effect is computed from the state variables only"))
+    return out
 
 
 def _unique_names(files: Sequence[DescriptionFile]) -> list[Problem]:

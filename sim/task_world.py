@@ -8,7 +8,10 @@ granted, its report is drawn from its own model, P(x | z_true, state), in the st
 of that moment, and is delivered once the time asked for has passed on the clock.
 The world's tables are the planner's, evaluated in the world as it truly is: an
 expression that reads a belief, ``prob(z)``, reads 1 for a true state and 0 for
-the others.  State variables stay as given: no model declares an effect on them.
+the others.  State variables stay as given, unless a model declares an effect on
+them (``effects { uncertainty = "0.5 * uncertainty" }``): its module's work then
+changes them, from their values when it was granted, and the change arrives with
+its report.
 
 A module holds a :class:`TaskRobot`, never the world: the truth reaches it only as
 a reading of its sensors.  The world is the shipped world plug-in ``model``
@@ -142,6 +145,12 @@ class TaskWorld:
         if unknown:
             raise ValueError(f"task {task} has no module {unknown[0]!r} for a plug-in to stand for; its modules "
                              f"are {', '.join(m.text for m in self.task.modules)}")
+        for request in setup.requests:
+            for variable, _ in setup.descriptions.models[request.model].effects:
+                if variable.text not in self.state:
+                    raise DescriptionError.at(variable.where, (
+                        f"mmodel '{request.model}': an effect on '{variable.text}', which the world's state does "
+                        f"not have; give it (--state {variable.text}=VALUE)"))
         self.truth = draw_truth(self.compiler, State(self.state), dict(setup.truth), self.rng)
         self._true = self.truth.findings(self.compiler.grouping)
         self.requests = setup.requests
@@ -191,6 +200,12 @@ class TaskWorld:
             column, action.likelihood.shape[1:]))]
         return action.reports[draw_index(self.rng, p.tolist())]
 
+    def effects(self, request: Request) -> dict[str, float]:
+        """What ``request``'s model declares its work does to the state variables, from their values now."""
+        env = dict(self.state)
+        return {variable.text: float(expr.evaluate_in(env))
+                for variable, expr in self.setup.descriptions.models[request.model].effects}
+
     def close(self) -> None:
         """Nothing to release."""
 
@@ -213,6 +228,10 @@ class TaskRobot:
     def reading(self, request: Request) -> str:
         """What the sensors granted to ``request`` report (drawn from its model, P(x | z_true, state))."""
         return self._world.reading(request)
+
+    def effects(self, request: Request) -> dict[str, float]:
+        """What the work for ``request`` does to the state variables (its model's ``effects``)."""
+        return self._world.effects(request)
 
 
 class TaskModule(AskingModule):
@@ -249,7 +268,10 @@ class TaskModule(AskingModule):
     def granted(self, grant: Grant, link: Link) -> None:
         self.working = True
         self.busy_until = link.clock.now() + grant.duration
-        link.report(grant, self.robot.reading(grant.request), grant.duration, {})
+        # A robot that says nothing of effects (a world's own) has work that changes no state variable.
+        effects = getattr(self.robot, "effects", None)
+        link.report(grant, self.robot.reading(grant.request), grant.duration,
+                    effects(grant.request) if effects is not None else {})
 
 
 def task_module(context: ModuleContext) -> TaskModule:

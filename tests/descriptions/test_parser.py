@@ -178,3 +178,32 @@ def test_a_second_asks_block_is_refused():
     text = MODEL_WITH_ASKS.replace("ASKS", "sonars = 1").replace("    probs", "    asks { vehicle = 2 }\n    probs")
     with pytest.raises(DescriptionError, match=r"m.desc:10:12: mmodel .m_sonars.: a second .asks. block \(the first is at m.desc:9:12\)"):
         parse_text(text, "m.desc")
+
+
+def test_a_model_says_what_its_work_does_to_the_state_variables_in_the_order_written(tmp_path):
+    text = MODEL_WITH_ASKS.replace("ASKS", "sonars = 1").replace(
+        "    probs", '    effects { uncertainty = "0.5 * uncertainty" heading = "heading + 1" }\n    probs')
+    (tmp_path / "m.desc").write_text(text)
+    (model,) = load([tmp_path / "m.desc"]).models.values()
+    assert [(n.text, str(n.where).replace(str(tmp_path) + "/", "")) for n, _ in model.effects] == [
+        ("uncertainty", "m.desc:10:15"), ("heading", "m.desc:10:49")]
+    assert [e.evaluate_in({"uncertainty": 0.4, "heading": 2.0}) for _, e in model.effects] == [0.2, 3.0]
+    assert parse_text(MODEL_WITH_ASKS.replace("ASKS", "sonars = 1"), "m.desc").models[0].effects == ()
+
+
+@pytest.mark.parametrize("effects, message", [
+    ('u = "1" u = "2"', "m.desc:10:23: mmodel 'm_sonars': the effect on 'u' is given twice (first at m.desc:10:15)"),
+    ('x = "1"', "m.desc:10:15: mmodel 'm_sonars': effects: 'x' is a world state, not a state variable"),
+    ('a = "1"', "m.desc:10:15: mmodel 'm_sonars': effects: 'a' is a report, not a state variable"),
+    ('u = "prob(x)"', "m.desc:10:20: mmodel 'm_sonars': the effect on 'u' reads a belief (prob); an effect is "
+                      "computed from the state variables only"),
+    ('u = "__import__(\'os\')"', "m.desc:10:20: "),
+    ('u = "1 +"', "m.desc:10:20: "),
+])
+def test_a_bad_effect_is_refused_at_its_place(tmp_path, effects, message):
+    path = tmp_path / "m.desc"
+    path.write_text(MODEL_WITH_ASKS.replace("ASKS", "sonars = 1").replace(
+        "    probs", f"    effects {{ {effects} }}\n    probs"))
+    with pytest.raises(DescriptionError) as refused:
+        load([path])
+    assert str(refused.value).replace(str(tmp_path) + "/", "").startswith(message), str(refused.value)

@@ -159,3 +159,46 @@ def test_runs_sharing_one_compiler_give_what_runs_of_their_own_give_and_another_
         with pytest.raises(ValueError, match="another task, engine or semantics"):
             asyncio.run(task_episode(factory, "inspect_machine", requests, compiler=wrong,
                                      config=PlannerConfig(engine="auto")))
+
+
+def _heated_factory(tmp_path):
+    """The factory task where the accelerometer's work warms the spindle, and a warm spindle makes the
+    thermometer read hot more often at a fine machine."""
+    files = []
+    for path in library_files("factory"):
+        text = path.read_text()
+        if path.name == "probes.desc":
+            text = text.replace('    asks { arm = 2 + accelerometer = 4 }',
+                                '    asks { arm = 2 + accelerometer = 4 }\n'
+                                '    effects { spindle_temp = "spindle_temp + 5" }')
+            text = text.replace('P( runs_hot | machine_ok )      = "0.1"',
+                                'P( runs_hot | machine_ok )      = "0.1 + 0.01 * (spindle_temp - 60)"')
+            text = text.replace('P( runs_cool | machine_ok )     = "0.9"',
+                                'P( runs_cool | machine_ok )     = "0.9 - 0.01 * (spindle_temp - 60)"')
+        files.append(tmp_path / path.name)
+        files[-1].write_text(text)
+    return load(files)
+
+
+def test_a_declared_effect_changes_the_state_when_its_module_reports_and_the_tables_follow(tmp_path):
+    d = _heated_factory(tmp_path)
+    requests = [m.default_request() for m in d.models.values()]
+    run = run_task(d, "inspect_machine", requests, state={"spindle_temp": 60.0}, truth={"machine": "machine_ok"},
+                   seed=1)
+    reports = [r for c in run.result.cycles for r in c.reports]
+    by_module = {r.module: r for r in reports}
+    assert by_module["vibration"].changes == {"spindle_temp": 65.0}
+    assert all(r.changes == {} for r in reports if r.module != "vibration")
+    later = [c for c in run.result.cycles if c.index > 1]
+    assert later and all(c.state["spindle_temp"] == 65.0 for c in later)
+    world = TaskWorld.of(d, "inspect_machine", requests, {"spindle_temp": 70.0}, {"machine": "machine_ok"})
+    assert world.effects(requests[1]) == {"spindle_temp": 75.0} and world.effects(requests[0]) == {}
+
+
+def test_an_effect_on_a_state_variable_the_world_lacks_is_refused_where_it_is_declared(tmp_path):
+    from sensorplan.descriptions.errors import DescriptionError
+
+    d = _heated_factory(tmp_path)
+    with pytest.raises(DescriptionError, match=r"probes.desc:\d+:\d+: mmodel 'vibration': an effect on "
+                                               r"'spindle_temp', which the world's state does not have"):
+        TaskWorld.of(d, "inspect_machine", [m.default_request() for m in d.models.values()], {})
