@@ -173,3 +173,17 @@ def test_an_installed_entry_point_that_fails_to_import_is_named_with_its_package
     done = subprocess.run([sys.executable, "-m", "sensorplan.cli", "run", *TASK, "--json"], capture_output=True,
                           text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stderr
+
+
+def test_too_many_plug_in_files_or_a_huge_module_name_is_refused_briefly(capsys, tmp_path):
+    path = script(tmp_path, GOOD_MODULE + "MODULES = {'steady': Thermo}\n")
+    code, _, err = run(capsys, "run", *TASK, *[a for _ in range(65) for a in ("--plugin", path)])
+    assert code == 2 and "65 plug-in files; at most 64" in err
+    code, _, err = run(capsys, "run", *TASK, "--module", "thermo=" + "y" * 100_000)
+    assert code == 2 and "no module plug-in named" in err and len(err) < 1000
+    code, _, err = run(capsys, "run", *TASK, "--module", "z" * 100_000)
+    assert code == 2 and "has no module" in err and len(err) < 1000
+    code, _, err = run(capsys, "run", *TASK, "--plugin", path, "--module", "thermo=steady", "--module", "thermo")
+    assert code == 2 and "--module thermo is given twice" in err
+    code, _, err = run(capsys, "check-module", "steady:thermo", *TASK, "--plugin", path, "--world", "nowhere")
+    assert code == 2 and "no world plug-in named 'nowhere'" in err
