@@ -166,6 +166,12 @@ def task_inputs(args: argparse.Namespace, descriptions: Descriptions) -> tuple[S
     return state, [parse_request(r) for r in getattr(args, "request", [])]
 
 
+def nearest(name: str, names: Sequence[str], listing: str) -> str:
+    """A hint for an unknown ``name``: the nearest of ``names``, else all of them after ``listing``."""
+    close = difflib.get_close_matches(name, list(names), n=1)
+    return f"did you mean {close[0]}?" if close else f"{listing} {', '.join(names)}"
+
+
 def add_truth(parser: argparse.ArgumentParser) -> None:
     """``--truth VAR=STATE``, repeatable: world variables' true states in a model world."""
     parser.add_argument("--truth", action="append", default=[], metavar="VAR=STATE",
@@ -184,18 +190,14 @@ def parse_truth(items: Sequence[str], descriptions: Descriptions, task: Task) ->
             example = next(iter(states.items()), ("VAR", ("STATE",)))
             raise BadInput(f"--truth {shown(item)}: expected VAR=STATE, e.g. --truth {example[0]}={example[1][0]}")
         if name not in states:
-            close = difflib.get_close_matches(name, list(states), n=1)
             if name in grouping.by_state:
                 owner = grouping.variable_of(name).name
                 hint = f"{name} is a state of {owner}: --truth {owner}={name}"
-            elif close:
-                hint = f"did you mean {close[0]}?"
             else:
-                hint = f"the variables are {', '.join(states)}"
+                hint = nearest(name, list(states), "the variables are")
             raise BadInput(f"--truth {shown(item)}: task '{task.name}' has no variable {shown(name)}; {hint}")
         if state not in states[name]:
-            close = difflib.get_close_matches(state, list(states[name]), n=1)
-            hint = f"did you mean {close[0]}?" if close else f"its states are {', '.join(states[name])}"
+            hint = nearest(state, list(states[name]), "its states are")
             raise BadInput(f"--truth {shown(item)}: {shown(state)} is not a state of {name}; {hint}")
         if name in out:
             raise BadInput(f"--truth {name} is given twice")
@@ -242,9 +244,8 @@ def parse_modules(items: Sequence[str], task: Task) -> dict[str, str]:
             raise BadInput(f"--module {shown(item)}: expected NAME or NAME=PLUGIN, e.g. --module "
                            f"{next(iter(names), 'finder')}=my_plugin")
         if name not in task.module_set():
-            close = difflib.get_close_matches(name, names, n=1)
-            hint = f"did you mean {close[0]}?" if close else f"its modules are {', '.join(names)}"
-            raise BadInput(f"--module {shown(item)}: task '{task.name}' has no module {shown(name)}; {hint}")
+            raise BadInput(f"--module {shown(item)}: task '{task.name}' has no module {shown(name)}; "
+                           f"{nearest(name, names, 'its modules are')}")
         if name in out:
             raise BadInput(f"--module {name} is given twice")
         out[name] = plugin
