@@ -410,7 +410,7 @@ class TaskCompiler:
     LAYOUT_LIMIT = 64
 
     def __init__(self, descriptions: Descriptions, task_name: str, engine: "str | Engine" = "auto",
-                 semantics: str | None = None) -> None:
+                 semantics: str | None = None, keep: int = 0) -> None:
         self.d = descriptions
         self.task = descriptions.task(task_name)
         self.grouping = descriptions.variables(self.task)
@@ -430,7 +430,11 @@ class TaskCompiler:
         self._tables = BoundedCache(self.CACHE_LIMIT)
         self._costs_cache = BoundedCache(self.CACHE_LIMIT)
         self._worlds = BoundedCache(self.LAYOUT_LIMIT)
-        self._compiled = BoundedCache(self.CACHE_LIMIT)
+        #: Compiled problems kept whole, at most ``keep`` (0: none).  Runs that revisit the same few
+        #: states (a study's episodes) gain; a planner whose state never repeats would only fill memory,
+        #: a problem of many requests being large.
+        self.keep = keep
+        self._compiled = BoundedCache(max(keep, 1))
         exprs = [*self.task.priors.values(), *self.task.conditional_priors.values()]
         self._prior_reads = tuple(sorted(frozenset().union(*(e.names for e in exprs))))
         #: The state variables each world state's prior reads (its variable's plain or conditional priors).
@@ -662,9 +666,11 @@ class TaskCompiler:
         return {z: float(p) for v in world for z, p in zip(v.states, marginals[v.name].tolist())}
 
     def compile(self, state: State, requests: Sequence[Request]) -> Compiled:
-        """The sensing problem of ``requests`` in ``state``; the same inputs give the same (shared,
-        read-only) result without compiling again, whichever run asks: a study's episodes revisit
-        the same few states and reports."""
+        """The sensing problem of ``requests`` in ``state``.  A compiler that keeps compiled problems
+        (``keep``) gives the same (shared, read-only) result for the same inputs without compiling
+        again, whichever run asks."""
+        if not self.keep:
+            return self._compile(state, requests)
         key = (tuple(r.text for r in requests), tuple(state.variables.items()), tuple(state.beliefs.items()),
                tuple((f.name, f.variables, f.likelihood.tobytes()) for f in state.findings))
         found = self._compiled.get(key)

@@ -3,7 +3,7 @@
 A grant round (:func:`~sensorplan.planner.grants.grant_round`) and the actuator
 action at the end are pure functions of the compiled problem and of the round's
 tokens, modules and rule.  A :class:`~sensorplan.descriptions.compile.TaskCompiler`
-gives the same (read-only) compiled object for the same inputs, so runs that
+that keeps compiled problems gives the same (read-only) object for the same inputs, so runs that
 share a compiler (a study's episodes) meet the same problems again and again; a
 :class:`DecisionMemo` shared with them decides each once.  Entries hold their
 compiled object, so that the identity a key names stays that object's.
@@ -29,7 +29,7 @@ class DecisionMemo:
     >>> from sensorplan.descriptions.compile import State, TaskCompiler
     >>> from sensorplan.descriptions.loader import load_library
     >>> from sensorplan.descriptions.model import Request
-    >>> compiler = TaskCompiler(load_library("lottery"), "lottery")
+    >>> compiler = TaskCompiler(load_library("lottery"), "lottery", keep=8)
     >>> c = compiler.compile(State(), [Request("perfect", {"phone": 1.0})])
     >>> memo = DecisionMemo()
     >>> first = memo.grant_round(c, {"phone": 1}, {"perfect:phone=1": "perfect"}, None, (), GrantRule.MYOPIC, "auto")
@@ -40,8 +40,8 @@ class DecisionMemo:
     [('perfect:phone=1', 'granted')]
     """
 
-    #: Decisions kept.
-    LIMIT = 4096
+    #: Decisions kept (each holds its compiled problem).
+    LIMIT = 1024
 
     def __init__(self, limit: int = LIMIT) -> None:
         self._rounds = BoundedCache(limit)

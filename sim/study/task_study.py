@@ -161,6 +161,9 @@ class TaskStudy:
         return asyncio.run(run_all())
 
 
+#: Compiled problems a worker's compiler keeps: a task's episodes revisit a few states and reports.
+KEEP = 512
+
 #: What a worker keeps for a study's batches: its compiler, memo and plug-ins' factories, by the
 #: descriptions (the worker's own, loaded once), task, engine and plug-ins.
 _SHARED: dict[tuple, tuple] = {}
@@ -175,7 +178,8 @@ def _shared(descriptions: "Descriptions", study: TaskStudy, engine: str) -> tupl
         if len(_SHARED) >= 4:
             _SHARED.pop(next(iter(_SHARED)))
         plugins = Plugins.find(study.plugins)
-        found = _SHARED[key] = (descriptions, TaskCompiler(descriptions, study.task, engine), DecisionMemo(),
+        found = _SHARED[key] = (descriptions, TaskCompiler(descriptions, study.task, engine, keep=KEEP),
+                                DecisionMemo(),
                                 plugins.world_factory(study.world), plugins.module_factories(dict(study.modules)))
     return found[1:]
 

@@ -200,11 +200,13 @@ def test_the_beta_estimators_model_tests_the_position_and_the_heading_as_a3s_goo
         compile_task(door, "door_traverser", State({"uncertainty": 0.1}), DOOR_REQUESTS)
 
 
-def test_the_same_inputs_compile_once_and_the_result_is_read_only(lottery):
-    compiler = TaskCompiler(lottery, "lottery")
+def test_the_same_inputs_compile_once_in_a_compiler_that_keeps_and_the_result_is_read_only(lottery):
+    compiler = TaskCompiler(lottery, "lottery", keep=16)
     loose = [Request("loose", {"phone": 1.0})]
     first = compiler.compile(State(), loose)
     assert compiler.compile(State(), loose) is first
+    plain = TaskCompiler(lottery, "lottery")
+    assert plain.compile(State(), loose) is not plain.compile(State(), loose)
     with pytest.raises(ValueError):
         first.problem.utilities["mood"][0, 0] = 1.0
     # A finding equal in content, made anew, is the same input; another report or state is not.

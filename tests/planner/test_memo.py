@@ -38,7 +38,7 @@ def test_a_remembered_action_is_the_best_action_now_and_its_values_are_a_copy():
 
 
 def test_an_evicted_entry_is_decided_again():
-    compiler, memo = TaskCompiler(FACTORY, "inspect_machine"), DecisionMemo(limit=1)
+    compiler, memo = TaskCompiler(FACTORY, "inspect_machine", keep=8), DecisionMemo(limit=1)
     tokens = {name: s.tokens for name, s in FACTORY.sensors.items()}
     a = compiler.compile(State(), REQUESTS)
     b = compiler.compile(State(), REQUESTS[:2])
