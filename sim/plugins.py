@@ -148,8 +148,9 @@ class Plugins:
 def _entry_points() -> Iterable[Plugin]:
     from importlib.metadata import entry_points
 
+    declared = entry_points()  # one pass over the installed distributions, for both groups
     for kind in Kind:
-        for ep in entry_points(group=kind.group):
+        for ep in declared.select(group=kind.group):
             dist = getattr(ep, "dist", None)
             origin = f" ({dist.name})" if dist is not None else ""
             yield Plugin(kind, ep.name, f"entry point {kind.group}: {ep.name} = {ep.value}{origin}", ep.load)
