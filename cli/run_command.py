@@ -83,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
     out.write(f"task {args.task} in {where}, seed {args.seed}"
               + (f", state {shown_state}" if shown_state else "")
               + (f"; requests {', '.join(r.label() for r in requests)}" if requests else
-                 "; no requests (give --request, or say 'asks' in the models)") + "\n")
+                 "; no requests (give --request, or say 'asks' in the models)" if args.world == "model" else
+                 "; the world's modules make their own requests") + "\n")
     write_cycles(out, episode.result.cycles, lambda c: ", ".join(f"{k} = {v:.3g}" for k, v in c.state.items()))
     result = episode.result
     write_ending(out, result)
