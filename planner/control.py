@@ -261,7 +261,7 @@ class TaskControl:
             return
         if event.module in self.faulty:
             return
-        violation = request_violation(self.d, self.task, event.module, event.request)
+        violation = request_violation(self.d, self.task, event.module, event.request, self.compiler.module_of)
         if violation is not None:
             self._fault(event.module, violation)
             return

@@ -47,12 +47,19 @@ class Violation:
         return f"{self.fault.value}: {self.detail}"
 
 
-def request_violation(descriptions: Descriptions, task: Task, module: str, request: object) -> Violation | None:
-    """Why ``request`` from ``module`` breaks the protocol, or None."""
+def request_violation(descriptions: Descriptions, task: Task, module: str, request: object,
+                      module_of: Mapping[str, str | None] | None = None) -> Violation | None:
+    """Why ``request`` from ``module`` breaks the protocol, or None.
+
+    ``module_of`` may give the module of each of the task's models, made once
+    (:attr:`~sensorplan.descriptions.compile.TaskCompiler.module_of`).
+    """
     if not isinstance(request, Request):
         return Violation(Fault.BAD_REQUEST, f"{shown(request)} is not a Request")
     model = descriptions.models.get(request.model) if isinstance(request.model, str) else None
-    if model is None or model.module(task.module_set()) != module:
+    owner = None if model is None else (module_of[model.name] if module_of is not None and model.name in module_of
+                                        else model.module(task.module_set()))
+    if model is None or owner != module:
         return Violation(Fault.FOREIGN_MODEL, f"{module} asked for {shown(request.model)}")
     if not request.times:
         return Violation(Fault.BAD_REQUEST, f"{request.model}: no sensors named")

@@ -145,6 +145,7 @@ class GuardedWorld:
 
     def __init__(self, name: str, world: World) -> None:
         self._name, self._world = name, world
+        self._variables = world.variables
 
     def _call(self, method: str, *args: object) -> Any:
         try:
@@ -162,7 +163,11 @@ class GuardedWorld:
                                f"{first_line(exc)}") from None
 
     def variables(self) -> Mapping[str, float]:
-        return self._call("variables")
+        try:  # the planner asks for these a dozen times a cycle: the one call kept short
+            return self._variables()
+        except Exception as exc:  # noqa: BLE001 - a world plug-in's failure is reported as the plug-in's
+            raise PluginFailed(f"world plug-in {self._name!r}: variables() raised {type(exc).__name__}: "
+                               f"{first_line(exc)}") from None
 
     def apply(self, changes: Mapping[str, float]) -> None:
         self._call("apply", changes)
