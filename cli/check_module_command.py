@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import (add_files, add_plugins, add_task, load_files, parse_state, plugin_files, seed,
-                     task_requests)
+from .common import (add_files, add_plugins, add_task, load_files, named_plugins, parse_modules, seed,
+                     task_requests, world_state)
 from .errors import BadInput
 from .output import print_json
 
@@ -41,33 +41,24 @@ def parse_target(text: str) -> tuple[str, str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sensorplan.descriptions.compile import split_state
     from sensorplan.planner.conformance import ModuleCheckError, check_module
     from sensorplan.sim.plugin_api import PluginFailed, WorldSetup
-    from sensorplan.sim.plugins import PluginError, Plugins
-
-    from .common import parse_modules
 
     plugin, name = parse_target(args.target)
     descriptions = load_files(args)
     task = descriptions.task(args.task)
-    state = split_state(parse_state(args.state), descriptions, task)
+    state = world_state(args, descriptions, task, "check-module", truth_flag=False)
     (module_name, plugin_name), = parse_modules([f"{name}={plugin}"], task).items()
     if args.module:
         raise BadInput("--module: check-module checks one plug-in, the one PLUGIN:NAME names")
     requests = task_requests(args, descriptions, task)
-    try:
-        plugins = Plugins.find(plugin_files(args))
-        source = plugins.module(plugin_name).source
-        world_factory = plugins.world_factory(args.world)
-        factories = plugins.module_factories({module_name: plugin_name})
-    except PluginError as exc:
-        raise BadInput(str(exc)) from None
+    plugins, world_factory, factories = named_plugins(args, {module_name: plugin_name})
+    source = plugins.module(plugin_name).source
     problems: list[str] = []
     conformance = None
     world = None
     try:
-        world = world_factory(WorldSetup(descriptions, args.task, tuple(requests), state.variables, {}, args.seed,
+        world = world_factory(WorldSetup(descriptions, args.task, tuple(requests), state, {}, args.seed,
                                          modules=factories))
         made = [m for m in world.modules() if getattr(m, "name", None) == module_name]
         if not made:

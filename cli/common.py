@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 from sensorplan.descriptions.model import Request
@@ -21,6 +21,8 @@ if TYPE_CHECKING:  # the maths is imported by the commands that run, not by the 
     from sensorplan.descriptions.compile import Compiled, State
     from sensorplan.descriptions.loader import Descriptions
     from sensorplan.descriptions.model import Task
+    from sensorplan.sim.plugin_api import ModuleFactory, WorldFactory
+    from sensorplan.sim.plugins import Plugins
 
 
 MAX_SEED = 2**32 - 1
@@ -257,3 +259,30 @@ def plugin_files(args: argparse.Namespace) -> tuple[str, ...]:
     from pathlib import Path
 
     return tuple(str(Path(p).resolve()) for p in args.plugin)
+
+
+def world_state(args: argparse.Namespace, descriptions: Descriptions, task: Task, who: str,
+                truth_flag: bool = True) -> dict[str, float]:
+    """``--state`` as the world's state variables; a belief is refused, since ``who`` (the command, as the
+    message names it) draws the truth from the task's priors."""
+    from sensorplan.descriptions.compile import split_state
+
+    given = split_state(parse_state(args.state), descriptions, task)
+    if given.beliefs:
+        fix = "fix some with --truth, or change" if truth_flag else "change"
+        raise BadInput(f"--state {next(iter(given.beliefs))}: a belief in a world state; {who} draws the truth "
+                       f"from the task's priors ({fix} the priors in the task)")
+    return dict(given.variables)
+
+
+def named_plugins(args: argparse.Namespace, chosen: Mapping[str, str]) -> tuple[Plugins, WorldFactory,
+                                                                                  dict[str, ModuleFactory]]:
+    """The plug-ins installed and in ``--plugin`` files, the factory of ``--world`` and those of the module
+    plug-ins ``chosen``, loaded; a plug-in that cannot be is a usage error naming it."""
+    from sensorplan.sim.plugins import PluginError, Plugins
+
+    try:
+        plugins = Plugins.find(plugin_files(args))
+        return plugins, plugins.world_factory(args.world), plugins.module_factories(chosen)
+    except PluginError as exc:
+        raise BadInput(str(exc)) from None

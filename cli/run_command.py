@@ -9,7 +9,7 @@ import sys
 from sensorplan.planner.grant_rules import GrantRule
 
 from .common import (add_engine, add_files, add_grant_rule, add_plugins, add_task, add_truth, load_files,
-                     parse_modules, parse_state, parse_truth, plugin_files, seed, task_requests)
+                     named_plugins, parse_modules, parse_truth, seed, task_requests, world_state)
 from .cycles_output import write_cycles, write_ending
 from .errors import BadInput
 from .output import print_json
@@ -37,30 +37,18 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sensorplan.descriptions.compile import split_state
     from sensorplan.planner.control import PlannerConfig
     from sensorplan.planner.log import EventLog
     from sensorplan.sim.plugin_api import PluginFailed
-    from sensorplan.sim.plugins import PluginError, Plugins
     from sensorplan.sim.task_episode import run_task
     from sensorplan.sim.task_world import ImpossibleTruth
 
     descriptions = load_files(args)
     task = descriptions.task(args.task)
-    given = split_state(parse_state(args.state), descriptions, task)
-    if given.beliefs:
-        name = next(iter(given.beliefs))
-        raise BadInput(f"--state {name}: a belief in a world state; run draws the truth from the task's priors "
-                       f"(fix some with --truth, or change the priors in the task)")
-    state = dict(given.variables)
+    state = world_state(args, descriptions, task, "run")
     truth = parse_truth(args.truth, descriptions, task)
     requests = task_requests(args, descriptions, task)
-    chosen = parse_modules(args.module, task)
-    try:
-        plugins = Plugins.find(plugin_files(args))
-        world, modules = plugins.world_factory(args.world), plugins.module_factories(chosen)
-    except PluginError as exc:
-        raise BadInput(str(exc)) from None
+    _, world, modules = named_plugins(args, parse_modules(args.module, task))
     config = PlannerConfig(semantics=args.semantics, grant_rule=GrantRule(args.grant_rule), engine=args.engine)
     with contextlib.ExitStack() as stack:
         path = stack.enter_context(open_output("--log", args.log)) if args.log else None

@@ -14,8 +14,8 @@ from pathlib import Path
 from sensorplan.sim.facts import check_beta
 from sensorplan.sim.worlds import WORLDS
 
-from .common import (add_engine, add_files, add_plugins, add_truth, load_files, parse_modules, parse_state,
-                     parse_truth, plugin_files, runs, seed, task_requests)
+from .common import (add_engine, add_files, add_plugins, add_truth, load_files, named_plugins, parse_modules,
+                     parse_truth, plugin_files, runs, seed, task_requests, world_state)
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, check_output_folder, open_output
@@ -183,8 +183,7 @@ def _door_design(args: argparse.Namespace, descriptions):
 
 
 def _task_design(args: argparse.Namespace, descriptions):
-    from sensorplan.descriptions.compile import State, split_state
-    from sensorplan.sim.plugins import PluginError, Plugins
+    from sensorplan.descriptions.compile import State
     from sensorplan.sim.study.task_study import TaskStudy
 
     for flag, value in (("--beta", args.beta), ("--uncertainty", args.uncertainty)):
@@ -196,22 +195,13 @@ def _task_design(args: argparse.Namespace, descriptions):
                        "or a world plug-in")
     task = descriptions.task(args.task)
     chosen = parse_modules(args.module, task)
-    files = plugin_files(args)
-    try:
-        found = Plugins.find(files)
-        found.world_factory(args.world)
-        found.module_factories(chosen)
-    except PluginError as exc:
-        raise BadInput(str(exc)) from None
-    given = split_state(parse_state(args.state), descriptions, task)
-    if given.beliefs:
-        raise BadInput(f"--state {next(iter(given.beliefs))}: a belief in a world state; a study draws the truth "
-                       "from the task's priors (fix some with --truth, or change the priors in the task)")
+    named_plugins(args, chosen)  # checked here; the workers load them again
+    state = world_state(args, descriptions, task, "a study")
     truth = parse_truth(args.truth, descriptions, task)
     requests = task_requests(args, descriptions, task)
-    perturbations, samples = _perturbations(args, descriptions, args.task, State(given.variables))
-    design = TaskStudy(args.task, tuple(requests), tuple(truth.items()), tuple(given.variables.items()), args.runs,
-                       args.seed, perturbations, samples, args.world, tuple(chosen.items()), files)
+    perturbations, samples = _perturbations(args, descriptions, args.task, State(state))
+    design = TaskStudy(args.task, tuple(requests), tuple(truth.items()), tuple(state.items()), args.runs,
+                       args.seed, perturbations, samples, args.world, tuple(chosen.items()), plugin_files(args))
     _check_size(design)
     return design
 
