@@ -187,3 +187,9 @@ def test_too_many_plug_in_files_or_a_huge_module_name_is_refused_briefly(capsys,
     assert code == 2 and "--module thermo is given twice" in err
     code, _, err = run(capsys, "check-module", "steady:thermo", *TASK, "--plugin", path, "--world", "nowhere")
     assert code == 2 and "no world plug-in named 'nowhere'" in err
+
+
+def test_check_module_refuses_a_belief_in_the_state_rather_than_dropping_it(capsys):
+    code, out, err = run(capsys, "check-module", "pinger:pinger", "--task", "door_traverser", "--world", "door-model",
+                         "--state", "door_open=0.3")
+    assert code == 2 and not out and "--state door_open: a belief in a world state" in err
