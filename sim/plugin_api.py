@@ -106,6 +106,12 @@ class WorldSetup:
         object.__setattr__(self, "requests", tuple(self.requests))
         for name in ("state", "truth", "modules"):
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+        if self.modules:
+            task = self.descriptions.task(self.task)
+            unknown = sorted(set(self.modules) - task.module_set())
+            if unknown:
+                raise ValueError(f"task {self.task} has no module {unknown[0]!r} for a plug-in to stand for; its "
+                                 f"modules are {', '.join(m.text for m in task.modules)}")
 
 
 class World(Protocol):

@@ -141,10 +141,6 @@ class TaskWorld:
             raise ValueError(f"the compiler given is of another task, engine or semantics than task {task}'s run")
         self.compiler.layout(setup.requests)  # the requests are checked before anything is drawn
         self.task = self.compiler.task
-        unknown = sorted(set(setup.modules) - self.task.module_set()) if setup.modules else ()
-        if unknown:
-            raise ValueError(f"task {task} has no module {unknown[0]!r} for a plug-in to stand for; its modules "
-                             f"are {', '.join(m.text for m in self.task.modules)}")
         for request in setup.requests:
             for variable, _ in setup.descriptions.models[request.model].effects:
                 if variable.text not in self.state:
@@ -153,7 +149,6 @@ class TaskWorld:
                         f"not have; give it (--state {variable.text}=VALUE)"))
         self.truth = draw_truth(self.compiler, State(self.state), dict(setup.truth), self.rng)
         self._true = self.truth.findings(self.compiler.grouping)
-        self.requests = setup.requests
         self._clock = SimulatedClock()
 
     @classmethod
