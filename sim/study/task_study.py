@@ -17,6 +17,7 @@ optimal values for the same task (sec. 4.5).
 from __future__ import annotations
 
 import asyncio
+import functools
 import hashlib
 import json
 import math
@@ -133,7 +134,7 @@ class TaskStudy:
         return self._key(files_digest, row["seed"], [row[n] for n in self.names])
 
     def _key(self, files_digest: str, seed: int, values: Sequence[float]) -> str:
-        text = json.dumps([self.meta(files_digest), int(seed), [float(v).hex() for v in values]], sort_keys=True)
+        text = json.dumps([_identity(self, files_digest), int(seed), [float(v).hex() for v in values]])
         return hashlib.sha256(text.encode()).hexdigest()
 
     def rows(self, specs: Sequence[TaskEpisodeSpec], descriptions: "Descriptions", engine: str) -> list[dict]:
@@ -182,6 +183,12 @@ def _shared(descriptions: "Descriptions", study: TaskStudy, engine: str) -> tupl
                                 DecisionMemo(),
                                 plugins.world_factory(study.world), plugins.module_factories(dict(study.modules)))
     return found[1:]
+
+
+@functools.lru_cache(maxsize=16)
+def _identity(study: TaskStudy, files_digest: str) -> str:
+    """What the study is, as text, made once for all its episodes' keys."""
+    return json.dumps(study.meta(files_digest), sort_keys=True)
 
 
 def net_value(row: Mapping[str, Any]) -> float:
