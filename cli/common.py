@@ -286,3 +286,14 @@ def named_plugins(args: argparse.Namespace, chosen: Mapping[str, str]) -> tuple[
         return plugins, plugins.world_factory(args.world), plugins.module_factories(chosen)
     except PluginError as exc:
         raise BadInput(str(exc)) from None
+
+
+def module_plugins(args: argparse.Namespace, chosen: Mapping[str, str]) -> dict[str, ModuleFactory]:
+    """The factories of the module plug-ins ``chosen``, installed or in ``--plugin`` files, for a command
+    whose world is its own (``door``); a plug-in that cannot be loaded is a usage error naming it."""
+    from sensorplan.sim.plugins import PluginError, Plugins
+
+    try:
+        return Plugins.find(plugin_files(args)).module_factories(chosen)
+    except PluginError as exc:
+        raise BadInput(str(exc)) from None

@@ -1,4 +1,4 @@
-"""The planner's cycles as text, as ``door`` and ``run`` print them."""
+"""A run of a task as text, as ``run`` and ``door`` print it: the motions, the planner's cycles, the ending and the score."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from .output import format_table
 
 if TYPE_CHECKING:
     from sensorplan.planner.control import Cycle, TaskResult
+    from sensorplan.sim.task_episode import TaskRun
 
 #: What the cycle tables' columns mean, printed under them.
 LEGEND = """\
@@ -54,3 +55,23 @@ def write_ending(out: IO[str], result: "TaskResult") -> None:
     why = {TaskEnd.A0: "acting now beats every request", TaskEnd.TIME_LIMIT: "the task's time limit is up",
            TaskEnd.CYCLE: "the same grants came round again (cycle)"}[result.end]
     out.write(f"\n{why}: {result.actuator_action} ({eu})\n")
+
+
+def write_run(out: IO[str], run: "TaskRun", state: Callable[["Cycle"], str]) -> None:
+    """A whole run: the world's motions, every cycle, the ending, the actions and their cost, the truth, the
+    utility realised beside the clairvoyant's, and the task state machine's path when the world has one."""
+    for m in run.log.of("motion"):
+        out.write(f"{m['task']}: {m['distance']:g} m driven, uncertainty now {m['uncertainty']:.3g} m\n")
+    result = run.result
+    write_cycles(out, result.cycles, state)
+    write_ending(out, result)
+    out.write(f"actions: {', '.join(result.actions) or 'none'}; sensing time {result.sensing_time:.2f} s, "
+              f"cost {run.sensing_cost:g}\n")
+    out.write(f"truth: {', '.join(f'{v}={s}' for v, s in run.truth.states.items())}\n")
+    out.write(f"utility realised: U({result.actuator_action}) = {run.utility:.6g}; less Delta x cost: "
+              f"{run.utility - run.delta * run.sensing_cost:.6g}\n")
+    out.write(f"clairvoyant: {run.clairvoyant_action}, U = {run.clairvoyant_utility:.6g} ("
+              + ("the action taken is as good" if run.right else "better than the action taken") + ")\n")
+    if run.exit != "done" or len(run.tec_path) != 1:
+        steps = ", ".join(f"{s} -> {e}" for s, e in run.tec_path)
+        out.write(f"task state machine: {steps}; ended in {run.exit}\n")

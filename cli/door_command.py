@@ -8,13 +8,14 @@ import asyncio
 import sys
 from pathlib import Path
 
+from sensorplan.influence.choices import SEMANTICS
 from sensorplan.planner.grant_rules import GrantRule
 from sensorplan.sim.facts import UNCERTAINTY, check_beta
 from sensorplan.sim.worlds import WORLDS
 
 
-from .common import add_engine, add_grant_rule, seed
-from .cycles_output import write_cycles, write_ending
+from .common import add_engine, add_grant_rule, add_plugins, module_plugins, parse_modules, seed
+from .cycles_output import write_run
 from .errors import BadInput
 from .output import print_json
 from .outputs import open_output
@@ -25,7 +26,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
         "door", help="drive through a door: the sensor planner's cycles, grants, reports and the action",
         description="Drive from room A to the door, then run the door_traverser task with the finder, the beta "
-                    "estimator and the pinger until the robot goes through or aborts. Uncertainty levels: "
+                    "estimator and the pinger until the robot goes through or aborts: 'run' of the door library's "
+                    "task in a door world (door-model or door-sim) with its door at --beta, printed and scored "
+                    "as 'run' does. Uncertainty levels: "
                     + ", ".join(f"{k} = {v:g} m" for k, v in UNCERTAINTY.items()) + ", or a number of metres.")
     parser.add_argument("--beta", required=True, type=float, metavar="DEGREES", help="the door's angle")
     parser.add_argument("--uncertainty", required=True, metavar="small|medium|large|METRES",
@@ -38,16 +41,23 @@ def register(commands: argparse._SubParsersAction) -> None:
                         help="with --world sim: draw the scene from above at the end of the task")
     parser.add_argument("--camera", metavar="FILE.png",
                         help="with --world sim: save the robot's camera view at the end of the task")
+    parser.add_argument("--semantics", choices=SEMANTICS, default=None,
+                        help="value a report in joint or paper semantics (default: as the door library declares, "
+                             "paper)")
     add_grant_rule(parser)
     add_engine(parser)
+    add_plugins(parser, world=False)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from sensorplan.descriptions.loader import load_library
     from sensorplan.planner.control import PlannerConfig
     from sensorplan.planner.log import EventLog
     from sensorplan.sim.door import door_episode, parse_uncertainty
+    from sensorplan.sim.facts import TASK
+    from sensorplan.sim.plugin_api import PluginFailed
 
     try:
         check_beta(args.beta)
@@ -64,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
             raise BadInput(f"{option}: pictures are of the pybullet world; add --world sim")
         if Path(value).suffix.lower() != ".png" or not Path(value).parent.exists():
             raise BadInput(f"{option} {value}: give a .png file in an existing folder")
+    descriptions = load_library("door")
+    modules = module_plugins(args, parse_modules(args.module, descriptions.task(TASK)))
 
     with contextlib.ExitStack() as stack:
         # Every output is checked, and its temporary file made, before the episode runs.
@@ -84,9 +96,14 @@ def run(args: argparse.Namespace) -> int:
         log = EventLog(files["--log"]) if "--log" in files else EventLog()
         try:
             episode = asyncio.run(door_episode(args.beta, uncertainty, args.world, args.seed, log,
-                                               config=PlannerConfig(grant_rule=GrantRule(args.grant_rule),
-                                                                   engine=args.engine),
-                                               at_end=pictures if (args.snapshot or args.camera) else None))
+                                               descriptions=descriptions,
+                                               config=PlannerConfig(semantics=args.semantics,
+                                                                    grant_rule=GrantRule(args.grant_rule),
+                                                                    engine=args.engine),
+                                               at_end=pictures if (args.snapshot or args.camera) else None,
+                                               modules=modules))
+        except PluginFailed as exc:
+            raise BadInput(str(exc)) from None
         finally:
             log.close()
     if args.json:
@@ -95,13 +112,5 @@ def run(args: argparse.Namespace) -> int:
     out = sys.stdout
     out.write(f"door at beta = {episode.beta:g} deg, positional uncertainty {episode.uncertainty:g} m, "
               f"{episode.world} world\n")
-    motion = log.of("motion")
-    if motion:
-        out.write(f"go-to-door: {motion[0]['distance']:g} m driven, uncertainty now {motion[0]['uncertainty']:.3g} m\n")
-    write_cycles(out, episode.result.cycles,
-                 lambda c: f"uncertainty = {c.state.get('uncertainty', float('nan')):.3g} m")
-    result = episode.result
-    write_ending(out, result)
-    out.write(f"actions: {', '.join(result.actions) or 'none'}; sensing time {result.sensing_time:.2f} s; "
-              f"ended in {episode.exit}\n")
+    write_run(out, episode.run, lambda c: f"uncertainty = {c.state.get('uncertainty', float('nan')):.3g} m")
     return 0

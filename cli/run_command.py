@@ -10,7 +10,7 @@ from sensorplan.planner.grant_rules import GrantRule
 
 from .common import (add_engine, add_files, add_grant_rule, add_plugins, add_task, add_truth, load_files,
                      named_plugins, parse_modules, parse_truth, seed, task_requests, world_state)
-from .cycles_output import write_cycles, write_ending
+from .cycles_output import write_run
 from .errors import BadInput
 from .output import print_json
 from .outputs import open_output
@@ -73,15 +73,5 @@ def run(args: argparse.Namespace) -> int:
               + (f"; requests {', '.join(r.label() for r in requests)}" if requests else
                  "; no requests (give --request, or say 'asks' in the models)" if args.world == "model" else
                  "; the world's modules make their own requests") + "\n")
-    write_cycles(out, episode.result.cycles, lambda c: ", ".join(f"{k} = {v:.3g}" for k, v in c.state.items()))
-    result = episode.result
-    write_ending(out, result)
-    truth_text = ", ".join(f"{v}={s}" for v, s in episode.truth.states.items())
-    out.write(f"actions: {', '.join(result.actions) or 'none'}; sensing time {result.sensing_time:.2f} s, "
-              f"cost {episode.sensing_cost:g}\n")
-    out.write(f"truth: {truth_text}\n")
-    out.write(f"utility realised: U({result.actuator_action}) = {episode.utility:.6g}; less Delta x cost: "
-              f"{episode.utility - episode.delta * episode.sensing_cost:.6g}\n")
-    out.write(f"clairvoyant: {episode.clairvoyant_action}, U = {episode.clairvoyant_utility:.6g} ("
-              + ("the action taken is as good" if episode.right else "better than the action taken") + ")\n")
+    write_run(out, episode, lambda c: ", ".join(f"{k} = {v:.3g}" for k, v in c.state.items()))
     return 0

@@ -28,8 +28,10 @@ from __future__ import annotations
 
 import ast
 import difflib
+import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
+from types import CodeType
 from typing import Any
 from dataclasses import replace
 
@@ -348,6 +350,13 @@ def compile_expression(
                    compiled=(tree.body, scope))
 
 
+@functools.lru_cache(maxsize=1024)
+def _tuple_code(bodies: tuple[ast.expr, ...]) -> CodeType:
+    """The code of one tuple of checked expression bodies, compiled once for all the compilers that lay out
+    the same table (every run of a task makes one): the nodes are the key, by identity, and kept alive by it."""
+    return compile(ast.fix_missing_locations(ast.Expression(ast.Tuple(list(bodies), ast.Load()))), "<table>", "eval")
+
+
 def evaluate_group(exprs: Sequence[Expression]) -> Callable[[Mapping[str, object]], list[float]]:
     """One evaluator for several checked expressions of one file (a model's table).
 
@@ -359,8 +368,7 @@ def evaluate_group(exprs: Sequence[Expression]) -> Callable[[Mapping[str, object
     if len(namespaces) != 1:
         return lambda env: [e.evaluate_in(env) for e in exprs]
     namespace = exprs[0].compiled[1]
-    code = compile(ast.fix_missing_locations(ast.Expression(ast.Tuple([e.compiled[0] for e in exprs], ast.Load()))),
-                   "<table>", "eval")
+    code = _tuple_code(tuple(e.compiled[0] for e in exprs))
 
     def evaluate(env: Mapping[str, object]) -> list[float]:
         try:

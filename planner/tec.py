@@ -5,11 +5,13 @@ planning-level task run by the sensor planner) that ends with an event, and the
 transitions say where each event leads.  ``drive-from-room-A-to-room-B`` is
 ``go-to-door`` (a motion task) then ``traverse-door`` (the sensor planner's task),
 ending in room B when the planner's actuator action is ``go`` and aborted otherwise.
+A task with no route of its own runs in :func:`planning_only`: one state, the
+planning task, whose actuator action ends it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Awaitable, Callable, Mapping
+from collections.abc import Awaitable, Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 from .clock import Clock
@@ -17,6 +19,13 @@ from .events import TecDoneEvent, TecStateEvent, TecTaskEvent
 from .log import EventLog
 
 Task = Callable[[], Awaitable[str]]
+
+#: The most transitions one run of a machine takes: a machine that cycles for ever is refused, not run.
+MAX_STEPS = 10_000
+
+
+class MachineFault(RuntimeError):
+    """A task state machine that cannot go on: an event with no transition, or too many steps."""
 
 
 @dataclass
@@ -35,11 +44,15 @@ class TaskStateMachine:
         state = self.start
         log.write(clock.now(), TecTaskEvent(self.name))
         while state not in self.exits:
+            if len(self.path) >= MAX_STEPS:
+                raise MachineFault(f"{self.name}: {MAX_STEPS} transitions without reaching an exit")
+            if state not in self.states:
+                raise MachineFault(f"{self.name}: no task for the state {state!r}")
             log.write(clock.now(), TecStateEvent(self.name, state))
             event = await self.states[state]()
             self.path.append((state, event))
             if (state, event) not in self.transitions:
-                raise RuntimeError(f"{self.name}: no transition from {state!r} on {event!r}")
+                raise MachineFault(f"{self.name}: no transition from {state!r} on {event!r}")
             state = self.transitions[(state, event)]
         log.write(clock.now(), TecDoneEvent(self.name, state))
         return state
@@ -56,3 +69,17 @@ def drive_from_room_a_to_room_b(go_to_door: Task, traverse_door: Task) -> TaskSt
         start="go-to-door",
         exits=frozenset({"room-B", "aborted"}),
     )
+
+
+def planning_only(task: str, plan: Task, actions: Sequence[str]) -> TaskStateMachine:
+    """The machine of a task run on its own: the planning task ``task`` as its one state, ended by any of its
+    actuator actions.
+
+    Examples
+    --------
+    >>> m = planning_only("lottery", lambda: None, ["L1", "L2"])
+    >>> m.start, sorted(m.transitions.items()), sorted(m.exits)
+    ('lottery', [(('lottery', 'L1'), 'done'), (('lottery', 'L2'), 'done')], ['done'])
+    """
+    return TaskStateMachine(name=task, states={task: plan}, transitions={(task, a): "done" for a in actions},
+                            start=task, exits=frozenset({"done"}))

@@ -2,7 +2,10 @@
 
 The robot drives from room A to the door (odometry grows its positional
 uncertainty), then the sensor planner runs the ``door_traverser`` task with the
-three purposive modules until it goes through the door or aborts.  Uncertainty
+three purposive modules until it goes through the door or aborts.  A scenario is a
+run of the door task (:func:`~sensorplan.sim.task_episode.task_episode`, as
+``sensorplan run`` makes) in a door world with its door at the angle asked for
+(:class:`~sensorplan.sim.door_worlds.DoorTaskWorld`), scored like any run.  Uncertainty
 levels ``small``, ``medium`` and ``large`` are the positional uncertainty on arrival
 at the door, in metres (:data:`UNCERTAINTY`):
 
@@ -17,23 +20,23 @@ from __future__ import annotations
 
 import asyncio
 from collections import Counter
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 
 from sensorplan.descriptions.compile import check_state_value
 from sensorplan.descriptions.loader import Descriptions, load_library
 from sensorplan.descriptions.model import Request
-from sensorplan.planner.clock import Clock, SimulatedClock
-from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
-from sensorplan.planner.events import MotionEvent
+from sensorplan.planner.clock import Clock
+from sensorplan.planner.control import PlannerConfig, TaskResult
 from sensorplan.planner.log import EventLog
-from sensorplan.planner.tec import drive_from_room_a_to_room_b
 
-from .facts import APPROACH_DISTANCE, APPROACH_SPEED, TASK, UNCERTAINTY, door_closed
+from .door_worlds import DoorTaskWorld
+from .facts import TASK, UNCERTAINTY, door_closed
 from .model_world import ModelWorld
-from .worlds import open_world
+from .plugin_api import ModuleFactory
+from .task_episode import TaskRun, task_episode
 
 #: Table 7.2 as printed: type, beta, uncertainty, actions, actuator action.
 TABLE_72 = (
@@ -65,32 +68,39 @@ def parse_uncertainty(text: str) -> float:
 
 @dataclass
 class Episode:
-    """One door scenario: the door, the uncertainty, the world, the planner's task and where it ended."""
+    """One door scenario: the door, the uncertainty, the world, and the run of the door task in it."""
 
     beta: float
     uncertainty: float
     world: str
-    result: TaskResult
-    tec_path: list[tuple[str, str]]
-    exit: str
-    log: EventLog = field(repr=False)
+    run: TaskRun
     #: How far the robot truly was from where it believed, at the end (metres; the experimenter's view).
     final_error: float = float("nan")
 
+    @property
+    def result(self) -> TaskResult:
+        """The planner's task: its cycles, actions and actuator action."""
+        return self.run.result
+
+    @property
+    def tec_path(self) -> list[tuple[str, str]]:
+        """Fig. 4.2's steps: (state, event) from go-to-door to the exit."""
+        return list(self.run.tec_path)
+
+    @property
+    def exit(self) -> str:
+        """Where the drive ended: ``room-B`` or ``aborted``."""
+        return self.run.exit
+
+    @property
+    def log(self) -> EventLog:
+        return self.run.log
+
     def to_json(self) -> dict[str, Any]:
-        return {
-            "beta": self.beta,
-            "uncertainty": self.uncertainty,
-            "world": self.world,
-            "cycles": [c.to_json() for c in self.result.cycles],
-            "actions": list(self.result.actions),
-            "actuator_action": self.result.actuator_action,
-            "action_values": self.result.action_values,
-            "sensing_time": self.result.sensing_time,
-            "final_error": self.final_error,
-            "end": self.result.end,
-            "tec": [{"state": s, "event": e} for s, e in self.tec_path] + [{"state": self.exit}],
-        }
+        """``run``'s JSON of the door task (truth, utility, clairvoyant, ...) with the door's beta, uncertainty,
+        world and final error."""
+        return {"beta": self.beta, "uncertainty": self.uncertainty, "world": self.world, **self.run.to_json(),
+                "final_error": self.final_error}
 
 
 async def door_episode(
@@ -104,6 +114,7 @@ async def door_episode(
     config: PlannerConfig = PlannerConfig(),
     at_end: Callable[[Any, Sequence[Any]], None] | None = None,
     shared: bool = False,
+    modules: Mapping[str, ModuleFactory] | None = None,
 ) -> Episode:
     """One drive from room A to room B through a door at ``beta`` degrees.
 
@@ -112,6 +123,7 @@ async def door_episode(
     ``at_end`` is called with the world and its modules when the task is over,
     before the world is closed (for pictures of the pybullet scene).  ``shared``
     builds the pybullet scene on the process's one connection (a study's worker).
+    ``modules`` are module plug-ins standing for some of the three modules, by name.
 
     Examples
     --------
@@ -120,33 +132,18 @@ async def door_episode(
     >>> e.result.actions, e.result.actuator_action, e.exit
     (['pinger', 'beta_est'], 'go', 'room-B')
     """
-    clock = clock or SimulatedClock()
-    log = log or EventLog()
     descriptions = descriptions or load_library("door")
-    outcome: dict[str, TaskResult] = {}
-    truth = open_world(world, beta, uncertainty, seed, shared)
-    modules = truth.modules()
+    seen: dict[str, float] = {}
 
-    async def go_to_door() -> str:
-        await clock.sleep(APPROACH_DISTANCE / APPROACH_SPEED)
-        truth.arrive(uncertainty)
-        log.write(clock.now(), MotionEvent("go-to-door", APPROACH_DISTANCE, truth.variables()["uncertainty"]))
-        return "at-door"
-
-    async def traverse_door() -> str:
-        control = TaskControl(descriptions, TASK, modules, truth, clock, log, config)
-        outcome["result"] = await control.run()
-        return outcome["result"].actuator_action
-
-    machine = drive_from_room_a_to_room_b(go_to_door, traverse_door)
-    try:
-        exit_state = await machine.run(clock, log)
+    def ended(world: Any) -> None:  # the world task_episode opened, a DoorTaskWorld
         if at_end is not None:
-            at_end(truth, modules)
-        final_error = truth.position_error()
-    finally:
-        truth.close()
-    return Episode(beta, uncertainty, world, outcome["result"], machine.path, exit_state, log, final_error)
+            at_end(world.world, world.made)
+        seen["error"] = world.position_error()
+
+    run = await task_episode(descriptions, TASK, (), {"uncertainty": uncertainty}, None, seed, config,
+                             log or EventLog(), clock, world=DoorTaskWorld.at_beta(world, beta, shared),
+                             modules=modules, at_end=ended)
+    return Episode(beta, uncertainty, world, run, seen["error"])
 
 
 def run_door(beta: float, uncertainty: float, world: str = "model", seed: int = 0,

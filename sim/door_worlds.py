@@ -4,27 +4,32 @@ The door task's truth is physical in these worlds: the door is open when its ang
 beta is at least 60 degrees, and the position is correct (``pos_cor``) when the robot
 is truly within 10 cm of where it believes (B.5's fix).  A setup gives the door's
 state (``--truth door=door_closed``) or leaves it to the task's priors; beta is then
-drawn within that state (0 to 60 degrees, or 60 to 180), and the robot arrives with
-the ``uncertainty`` the setup gives (default: ``medium``, 18 cm).  The position's
-truth follows the robot and cannot be given.  The worlds' own modules (finder, beta
-estimator, pinger) work as in the ``door`` command; a module plug-in may stand for
-one of them, holding the same robot view.
+drawn within that state (0 to 60 degrees, or 60 to 180), unless the world is opened
+at a given angle (:meth:`DoorTaskWorld.at_beta`, as ``sensorplan door`` does).  The
+robot drives from room A to the door and arrives with the ``uncertainty`` the setup
+gives (default: ``medium``, 18 cm), then plans the door task, and goes through or
+aborts: fig. 4.2's task state machine (:meth:`DoorTaskWorld.task_machine`).  The
+position's truth follows the robot and cannot be given.  The worlds' own modules
+(finder, beta estimator, pinger) work as in the ``door`` command; a module plug-in
+may stand for one of them, holding the same robot view.
 
-``sensorplan door`` keeps its own loop (the drive from room A, fig. 4.2); these
-worlds let ``run`` and ``study --task`` plan the door task as any other.
+``sensorplan door`` is ``run`` of the door task in these worlds.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
 from sensorplan.descriptions.compile import State, TaskCompiler
 from sensorplan.planner.clock import Clock, SimulatedClock
+from sensorplan.planner.events import MotionEvent
+from sensorplan.planner.log import EventLog
 from sensorplan.planner.modules import PurposiveModule
+from sensorplan.planner.tec import Task, TaskStateMachine, drive_from_room_a_to_room_b
 
-from .facts import UNCERTAINTY, door_closed
+from .facts import APPROACH_DISTANCE, APPROACH_SPEED, UNCERTAINTY, check_beta, door_closed
 from .plugin_api import ModuleContext, WorldSetup
 from .task_world import Truth, draw_truth
 from .worlds import DoorWorld, open_world
@@ -39,7 +44,7 @@ class DoorTaskWorld:
     """A door world (:class:`~sensorplan.sim.worlds.DoorWorld`) as a world of the door task
     (:class:`~sensorplan.sim.plugin_api.World`)."""
 
-    def __init__(self, setup: WorldSetup, world: str, shared: bool = False) -> None:
+    def __init__(self, setup: WorldSetup, world: str, shared: bool = False, beta: float | None = None) -> None:
         self.setup = setup
         self.compiler = setup.compiler or TaskCompiler(setup.descriptions, setup.task, setup.engine)
         grouping = self.compiler.grouping
@@ -51,17 +56,44 @@ class DoorTaskWorld:
         if self._pos in setup.truth:
             raise ValueError(f"--truth {self._pos}: in a door world the position's truth follows the robot's "
                              "true error; give its uncertainty instead (--state uncertainty=METRES)")
-        rng = np.random.default_rng(setup.seed)
-        uncertainty = float(setup.state.get("uncertainty", UNCERTAINTY["medium"]))
+        self.uncertainty = float(setup.state.get("uncertainty", UNCERTAINTY["medium"]))
         state = setup.truth.get(self._door)
-        if state is None:  # drawn from the priors the robot arrives with
-            arriving = {"uncertainty": uncertainty, "heading_uncertainty": 2.0, **setup.state}
-            state = draw_truth(self.compiler, State(arriving), {}, rng).states[self._door]
-        low, high = BETA_RANGES[state]
-        self.beta = float(low + (high - low) * rng.random())
-        self.world: DoorWorld = open_world(world, self.beta, uncertainty, setup.seed, shared)
-        self.world.arrive(uncertainty)
+        if beta is not None:
+            given = "door_closed" if door_closed(check_beta(beta)) else "door_open"
+            if state not in (None, given):
+                raise ValueError(f"--truth {self._door}={state}: a door at {beta:g} degrees is {given}")
+        else:
+            rng = np.random.default_rng(setup.seed)
+            if state is None:  # drawn from the priors the robot arrives with
+                arriving = {"uncertainty": self.uncertainty, "heading_uncertainty": 2.0, **setup.state}
+                state = draw_truth(self.compiler, State(arriving), {}, rng).states[self._door]
+            low, high = BETA_RANGES[state]
+            beta = float(low + (high - low) * rng.random())
+        self.beta = float(beta)
+        self.world: DoorWorld = open_world(world, self.beta, self.uncertainty, setup.seed, shared)
         self._clock = SimulatedClock()
+        #: The modules made last (:meth:`modules`), for a picture of what they saw.
+        self.made: tuple[PurposiveModule, ...] = ()
+
+    @classmethod
+    def at_beta(cls, world: str, beta: float, shared: bool = False) -> Callable[[WorldSetup], "DoorTaskWorld"]:
+        """The factory of the door world ``world`` (``model`` or ``sim``) with its door at ``beta`` degrees."""
+        return lambda setup: cls(setup, world, shared, beta)
+
+    def task_machine(self, plan: Task, clock: Clock, log: EventLog) -> TaskStateMachine:
+        """Fig. 4.2: drive from room A to the door (odometry grows the positional uncertainty to the setup's),
+        then plan the door task, ending in room B when its action is ``go`` and aborted otherwise."""
+        async def go_to_door() -> str:
+            await clock.sleep(APPROACH_DISTANCE / APPROACH_SPEED)
+            self.world.arrive(self.uncertainty)
+            log.write(clock.now(), MotionEvent("go-to-door", APPROACH_DISTANCE, self.world.variables()["uncertainty"]))
+            return "at-door"
+
+        return drive_from_room_a_to_room_b(go_to_door, plan)
+
+    def position_error(self) -> float:
+        """The experimenter's view, never a module's: how far the robot truly is from where it believes, metres."""
+        return self.world.position_error()
 
     @property
     def truth(self) -> Truth:
@@ -86,6 +118,7 @@ class DoorTaskWorld:
             factory = self.setup.modules.get(module.name)
             robot = getattr(module, "robot")  # a door world's modules are AskingModules, each with its view
             out.append(module if factory is None else factory(ModuleContext(module.name, (), robot)))
+        self.made = tuple(out)
         return out
 
     def true_state(self) -> State:

@@ -5,7 +5,9 @@ variables and a clock, and gives each purposive module a view of the robot, neve
 the truth.  The planner (:class:`~sensorplan.planner.control.TaskControl`) sees
 its state variables and the changes a module's work makes to them; the run is
 scored against its truth.  A world is opened from a :class:`WorldSetup` by a
-:data:`WorldFactory`.
+:data:`WorldFactory`.  A world may also say what the robot does around the planning
+task (:class:`WithTaskMachine`): a task state machine of fig. 4.1, such as the door
+worlds' drive from room A (fig. 4.2), with the planning task as one of its states.
 
 A **module** is any :class:`~sensorplan.planner.modules.PurposiveModule`; a
 module plug-in is a :data:`ModuleFactory` that makes one from a
@@ -22,7 +24,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from sensorplan.descriptions.errors import DescriptionError
 
@@ -31,7 +33,9 @@ if TYPE_CHECKING:
     from sensorplan.descriptions.loader import Descriptions
     from sensorplan.descriptions.model import Request
     from sensorplan.planner.clock import Clock
+    from sensorplan.planner.log import EventLog
     from sensorplan.planner.modules import PurposiveModule
+    from sensorplan.planner.tec import Task, TaskStateMachine
 
     from .task_world import Truth
 
@@ -144,6 +148,27 @@ class World(Protocol):
 WorldFactory = Callable[[WorldSetup], World]
 
 
+@runtime_checkable
+class WithTaskMachine(Protocol):
+    """A world that runs the planning task inside a task state machine of its own (fig. 4.1)."""
+
+    def task_machine(self, plan: "Task", clock: "Clock", log: "EventLog") -> "TaskStateMachine":
+        """The machine to run: ``plan`` (the planner's task, whose event is its actuator action) is the task
+        of one or more of its states, and the world's own tasks (motions) are the others."""
+
+
+def task_machine(world: World, task: str, actions: Sequence[str], plan: "Task", clock: "Clock",
+                 log: "EventLog") -> "TaskStateMachine":
+    """The task state machine a run of ``task`` goes through in ``world``: the world's own
+    (:class:`WithTaskMachine`), or the planning task alone
+    (:func:`~sensorplan.planner.tec.planning_only`)."""
+    from sensorplan.planner.tec import planning_only
+
+    if isinstance(world, WithTaskMachine):
+        return world.task_machine(plan, clock, log)
+    return planning_only(task, plan, actions)
+
+
 class GuardedWorld:
     """A world whose failures are named as its own: whatever one of its methods raises becomes
     :class:`PluginFailed` naming the world, so that a broken world plug-in ends a run with a message,
@@ -191,6 +216,35 @@ class GuardedWorld:
         self._call("close")
 
 
+class GuardedMachineWorld(GuardedWorld):
+    """A guarded world with a task state machine of its own (:class:`WithTaskMachine`): the machine is
+    checked, and each of the world's own tasks in it guarded as its methods are."""
+
+    def task_machine(self, plan: "Task", clock: "Clock", log: "EventLog") -> "TaskStateMachine":
+        from sensorplan.planner.tec import TaskStateMachine
+
+        machine = self._call("task_machine", plan, clock, log)
+        if not isinstance(machine, TaskStateMachine) or plan not in machine.states.values():
+            raise PluginFailed(f"world plug-in {self._name!r}: task_machine() must return a TaskStateMachine "
+                               "with the planning task as one of its states")
+
+        def guarded(state: str, task: "Task") -> "Task":
+            async def run() -> str:
+                try:
+                    event = await task()
+                except Exception as exc:  # noqa: BLE001 - a world plug-in's failure is reported as the plug-in's
+                    raise PluginFailed(f"world plug-in {self._name!r}: its task {state!r} raised "
+                                       f"{type(exc).__name__}: {first_line(exc)}") from None
+                if not isinstance(event, str):
+                    raise PluginFailed(f"world plug-in {self._name!r}: its task {state!r} ended with "
+                                       f"{type(event).__name__}, not an event's name")
+                return event
+            return run
+
+        machine.states = {s: t if t is plan else guarded(s, t) for s, t in machine.states.items()}
+        return machine
+
+
 def open_world(name: str, factory: WorldFactory, setup: WorldSetup) -> GuardedWorld:
     """The world ``factory`` opens for ``setup``, guarded (:class:`GuardedWorld`); a failure to open it is
     :class:`PluginFailed` naming the world ``name``."""
@@ -200,7 +254,7 @@ def open_world(name: str, factory: WorldFactory, setup: WorldSetup) -> GuardedWo
         raise
     except Exception as exc:  # noqa: BLE001 - a world plug-in's failure is reported as the plug-in's
         raise PluginFailed(f"world plug-in {name!r} cannot open: {type(exc).__name__}: {first_line(exc)}") from None
-    return GuardedWorld(name, world)
+    return (GuardedMachineWorld if isinstance(world, WithTaskMachine) else GuardedWorld)(name, world)
 
 
 def make_module(name: str, factory: ModuleFactory, context: ModuleContext) -> "PurposiveModule":

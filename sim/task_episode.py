@@ -1,16 +1,18 @@
 """One run of any task in its model world: the planner's cycles, the action, and what it was worth.
 
-The planner (fig. 4.3) runs the task with the modules of
-:class:`~sensorplan.sim.task_world.TaskWorld` until acting beats every request.
-Then the run is scored against the truth: the utility the action realised,
-U(a, z_true), the sensing it cost, and the clairvoyant's action, the best under
-the truth, with its utility.
+The planner (fig. 4.3) runs the task with the world's modules (those of
+:class:`~sensorplan.sim.task_world.TaskWorld`, the model world, by default) until
+acting beats every request, inside the world's task state machine (fig. 4.1: the
+door worlds drive from room A first, fig. 4.2; a world with none runs the planning
+task alone).  Then the run is scored against the truth: the utility the action
+realised, U(a, z_true), the sensing it cost, and the clairvoyant's action, the best
+under the truth, with its utility.
 """
 
 from __future__ import annotations
 
 import asyncio
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,8 +23,9 @@ from sensorplan.planner.clock import Clock
 from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.memo import DecisionMemo
+from sensorplan.planner.tec import MachineFault
 
-from .plugin_api import ModuleFactory, World, WorldFactory, WorldSetup
+from .plugin_api import ModuleFactory, PluginFailed, World, WorldFactory, WorldSetup, task_machine
 from .task_world import TaskWorld, Truth
 
 
@@ -44,6 +47,9 @@ class TaskRun:
     #: Delta, the rate of return the task asks of sensing (eq. 4.3), at the end.
     delta: float
     log: EventLog = field(repr=False)
+    #: The task state machine's (state, event) steps, and the exit it reached (fig. 4.1).
+    tec_path: tuple[tuple[str, str], ...] = ()
+    exit: str = "done"
 
     @property
     def right(self) -> bool:
@@ -67,6 +73,7 @@ class TaskRun:
             "clairvoyant_utility": self.clairvoyant_utility,
             "right": self.right,
             "end": self.result.end,
+            "tec": [{"state": s, "event": e} for s, e in self.tec_path] + [{"state": self.exit}],
         }
 
 
@@ -87,7 +94,8 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
                        seed: int = 0, config: PlannerConfig = PlannerConfig(), log: EventLog | None = None,
                        clock: Clock | None = None, compiler: TaskCompiler | None = None,
                        memo: DecisionMemo | None = None, world: WorldFactory = TaskWorld.open,
-                       modules: Mapping[str, ModuleFactory] | None = None) -> TaskRun:
+                       modules: Mapping[str, ModuleFactory] | None = None,
+                       at_end: Callable[[World], None] | None = None) -> TaskRun:
     """Run ``task`` once in the world ``world`` opens (its model world by default), with ``requests`` as
     its modules' requests and ``modules`` as plug-ins for some of them.
 
@@ -95,24 +103,44 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
     with ``seed``); ``state`` gives the state variables; ``clock`` is the world's
     unless given.  ``compiler``, of the task with ``config``'s engine and
     semantics, and ``memo`` may be shared by many runs (a study's): the tables,
-    grant rounds and actions they keep are then made once.
+    grant rounds and actions they keep are then made once.  ``at_end`` is called
+    with the world when its task state machine has ended, before the world is closed
+    (for pictures of it).  A world whose machine plans the task more than once is
+    scored by its last plan.
     """
     log = log or EventLog()
     compiler = compiler or TaskCompiler(descriptions, task, config.engine, config.semantics)
     opened = world(WorldSetup(descriptions, task, tuple(requests), state or {}, truth or {}, seed, config.engine,
                               compiler, modules or {}))
     try:
-        control = TaskControl(descriptions, task, opened.modules(), opened, clock or opened.clock(), log, config,
-                              compiler, memo)
-        result = await control.run()
+        clock = clock or opened.clock()
+        purposive = opened.modules()
+        results: list[TaskResult] = []
+
+        async def plan() -> str:
+            control = TaskControl(descriptions, task, purposive, opened, clock, log, config, compiler, memo)
+            results.append(await control.run())
+            return results[-1].actuator_action
+
+        machine = task_machine(opened, task, compiler.actions, plan, clock, log)
+        try:
+            exit_state = await machine.run(clock, log)
+        except MachineFault as exc:
+            raise PluginFailed(f"the world's task state machine {exc}") from None
+        if not results:
+            raise PluginFailed(f"the world's task state machine {machine.name} ended in {exit_state!r} without "
+                               f"planning the task")
+        if at_end is not None:
+            at_end(opened)
         utilities, delta = realised_utilities(compiler, opened)
         truth_of_run = opened.truth
     finally:
         opened.close()
+    result = results[-1]
     best = max(utilities, key=lambda a: utilities[a])  # ties: the first listed
     cost = sum(e.cost or 0.0 for c in result.cycles for e in c.evaluations if e.granted and not e.running)
     return TaskRun(task, seed, truth_of_run, result, utilities[result.actuator_action], float(cost), best,
-                   utilities[best], delta, log)
+                   utilities[best], delta, log, tuple(machine.path), exit_state)
 
 
 def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],

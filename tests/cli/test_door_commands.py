@@ -33,6 +33,39 @@ def test_door_account_shows_requests_ratios_grants_reports_and_beliefs(capsys):
     assert out.rstrip().endswith("ended in aborted")
 
 
+def test_door_is_run_of_the_door_task_and_scored_as_run_scores(capsys):
+    code, out, _ = run(capsys, "door", "--beta", "45", "--uncertainty", "large", "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["task"] == "door_traverser" and doc["seed"] == 0
+    assert doc["truth"]["door"] == "door_closed"  # 45 degrees is below the 60 of an open door
+    assert doc["truth"]["pos"] == ("pos_cor" if doc["final_error"] < 0.10 else "pos_wrong")
+    assert doc["actuator_action"] == "abort" and doc["clairvoyant_action"] == "abort" and doc["right"]
+    assert doc["utility"] == doc["clairvoyant_utility"] == -5.0  # A.2: U(abort, door_closed) + U(abort, pos_cor)
+    assert doc["sensing_cost"] == pytest.approx(sum(r["cost"] for c in doc["cycles"] for r in c["requests"]
+                                                    if r["granted"] and not r.get("running")))
+    assert doc["tec"] == [{"state": "go-to-door", "event": "at-door"}, {"state": "traverse-door", "event": "abort"},
+                          {"state": "aborted"}]
+    code, text, _ = run(capsys, "door", "--beta", "45", "--uncertainty", "large")
+    assert "truth: door=door_closed, pos=" in text and "clairvoyant: abort, U = -5" in text
+    assert "go-to-door: 3 m driven, uncertainty now 0.4 m" in text
+
+
+def test_door_takes_module_plug_ins_and_semantics_as_run_does(capsys, tmp_path):
+    base = ["door", "--beta", "90", "--uncertainty", "medium", "--json"]
+    plain = json.loads(run(capsys, *base)[1])
+    same = json.loads(run(capsys, *base, "--module", "pinger", "--module", "finder=finder")[1])
+    assert same == plain  # the shipped plug-ins are the door world's own modules
+    joint = json.loads(run(capsys, *base, "--semantics", "joint")[1])
+    assert joint["cycles"][0]["requests"][0]["evsi"] != plain["cycles"][0]["requests"][0]["evsi"]
+    code, _, err = run(capsys, *base, "--module", "pingr")
+    assert code == 2 and "no module 'pingr'" in err and "pinger" in err
+    bad = tmp_path / "bad.py"
+    bad.write_text("def broken(context):\n    raise OSError('no sonar ring')\nMODULES = {'broken': broken}\n")
+    code, out, err = run(capsys, *base, "--plugin", str(bad), "--module", "pinger=broken")
+    assert code == 2 and out == "" and "module plug-in 'broken'" in err and "OSError: no sonar ring" in err
+    assert "Traceback" not in err
+
+
 def test_door_log_is_json_lines(capsys, tmp_path):
     log = tmp_path / "run.jsonl"
     assert run(capsys, "door", "--beta", "45", "--uncertainty", "large", "--log", str(log))[0] == 0

@@ -31,8 +31,9 @@ def test_run_json_carries_the_truth_the_score_and_every_cycle(capsys, tmp_path):
     doc = json.loads(capsys.readouterr().out)
     assert {"task", "seed", "truth", "cycles", "actions", "actuator_action", "action_values", "sensing_time",
             "sensing_cost", "utility", "delta", "clairvoyant_action", "clairvoyant_utility", "right",
-            "end"} == set(doc)
+            "end", "tec"} == set(doc)
     assert doc["truth"] == {"mood": "mood_good"} and doc["seed"] == 11 and doc["actions"] == ["loose"]
+    assert doc["tec"] == [{"state": "lottery", "event": doc["actuator_action"]}, {"state": "done"}]
     assert doc["cycles"][0]["requests"][0]["evsi"] == pytest.approx(27.16)
     assert doc["utility"] == {"L1": 50.0, "L2": 106.0}[doc["actuator_action"]]
     assert doc["clairvoyant_action"] == "L2" and doc["right"] == (doc["actuator_action"] == "L2")

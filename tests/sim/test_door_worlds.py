@@ -103,3 +103,22 @@ def test_a_run_in_the_pybullet_door_world_plans_the_door_task():
     run = asyncio.run(task_episode(DOOR, "door_traverser", (), {**STATE, "uncertainty": 0.4}, {"door": "door_open"},
                                    2, world=Plugins.find().world_factory("door-sim")))
     assert run.result.actions[0] == "finder" and run.result.actuator_action == "go"
+
+
+def test_a_door_world_at_a_given_angle_refuses_a_truth_the_angle_contradicts():
+    world = DoorTaskWorld.at_beta("model", 45.0)(setup(0, {"door": "door_closed"}))
+    assert world.beta == 45.0 and world.truth.states["door"] == "door_closed"
+    with pytest.raises(ValueError, match="--truth door=door_open: a door at 45 degrees is door_closed"):
+        DoorTaskWorld.at_beta("model", 45.0)(setup(0, {"door": "door_open"}))
+    with pytest.raises(ValueError, match="between 0 and 180"):
+        DoorTaskWorld.at_beta("model", 200.0)(setup(0))
+
+
+def test_a_door_world_drives_from_room_a_before_it_plans():
+    run = asyncio.run(task_episode(DOOR, "door_traverser", (), STATE, {"door": "door_open"}, 4,
+                                   world=open_door_model))
+    assert run.tec_path == (("go-to-door", "at-door"), ("traverse-door", run.result.actuator_action))
+    assert run.exit == ("room-B" if run.result.actuator_action == "go" else "aborted")
+    motion, = run.log.of("motion")
+    assert motion["distance"] == 3.0 and motion["uncertainty"] == 0.18
+    assert run.result.cycles[0].t > motion["t"] == 10.0  # the 3 m drive at 0.3 m/s, then the planner
