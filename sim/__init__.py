@@ -17,7 +17,7 @@ from sensorplan.influence.lazy_names import resolver
 _WHERE = {
     "TABLE_72": "door", "UNCERTAINTY": "door", "Episode": "door", "door_episode": "door", "run_door": "door",
     "table72": "door", "MODULES": "facts", "ModuleFacts": "facts", "ModelRobot": "model_world",
-    "ModelWorld": "model_world", "WORLDS": "worlds", "DoorWorld": "worlds", "open_world": "worlds",
+    "ModelWorld": "model_world", "WORLDS": "worlds", "DoorScene": "worlds", "open_world": "worlds",
 }
 
 __all__ = sorted(_WHERE, key=str)
@@ -30,4 +30,4 @@ if TYPE_CHECKING:
     from .door import TABLE_72, UNCERTAINTY, Episode, door_episode, run_door, table72
     from .facts import MODULES, ModuleFacts
     from .model_world import ModelRobot, ModelWorld
-    from .worlds import WORLDS, DoorWorld, open_world
+    from .worlds import WORLDS, DoorScene, open_world

@@ -5,7 +5,7 @@ uncertainty), then the sensor planner runs the ``door_traverser`` task with the
 three purposive modules until it goes through the door or aborts.  A scenario is a
 run of the door task (:func:`~sensorplan.sim.task_episode.task_episode`, as
 ``sensorplan run`` makes) in a door world with its door at the angle asked for
-(:class:`~sensorplan.sim.door_worlds.DoorTaskWorld`), scored like any run.  Uncertainty
+(:class:`~sensorplan.sim.door_worlds.DoorWorld`), scored like any run.  Uncertainty
 levels ``small``, ``medium`` and ``large`` are the positional uncertainty on arrival
 at the door, in metres (:data:`UNCERTAINTY`):
 
@@ -32,7 +32,7 @@ from sensorplan.planner.clock import Clock
 from sensorplan.planner.control import PlannerConfig, TaskResult
 from sensorplan.planner.log import EventLog
 
-from .door_worlds import DoorTaskWorld
+from .door_worlds import DoorWorld
 from .facts import TASK, UNCERTAINTY, door_closed
 from .model_world import ModelWorld
 from .plugin_api import ModuleFactory
@@ -135,13 +135,13 @@ async def door_episode(
     descriptions = descriptions or load_library("door")
     seen: dict[str, float] = {}
 
-    def ended(world: Any) -> None:  # the world task_episode opened, a DoorTaskWorld
+    def ended(world: Any) -> None:  # the world task_episode opened, a DoorWorld
         if at_end is not None:
-            at_end(world.world, world.made)
+            at_end(world.scene, world.made)
         seen["error"] = world.position_error()
 
     run = await task_episode(descriptions, TASK, (), {"uncertainty": uncertainty}, None, seed, config,
-                             log or EventLog(), clock, world=DoorTaskWorld.at_beta(world, beta, shared),
+                             log or EventLog(), clock, world=DoorWorld.at_beta(world, beta, shared),
                              modules=modules, at_end=ended)
     return Episode(beta, uncertainty, world, run, seen["error"])
 

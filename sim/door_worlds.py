@@ -5,10 +5,10 @@ beta is at least 60 degrees, and the position is correct (``pos_cor``) when the 
 is truly within 10 cm of where it believes (B.5's fix).  A setup gives the door's
 state (``--truth door=door_closed``) or leaves it to the task's priors; beta is then
 drawn within that state (0 to 60 degrees, or 60 to 180), unless the world is opened
-at a given angle (:meth:`DoorTaskWorld.at_beta`, as ``sensorplan door`` does).  The
+at a given angle (:meth:`DoorWorld.at_beta`, as ``sensorplan door`` does).  The
 robot drives from room A to the door and arrives with the ``uncertainty`` the setup
 gives (default: ``medium``, 18 cm), then plans the door task, and goes through or
-aborts: fig. 4.2's task state machine (:meth:`DoorTaskWorld.task_machine`).  The
+aborts: fig. 4.2's task state machine (:meth:`DoorWorld.task_machine`).  The
 position's truth follows the robot and cannot be given.  The worlds' own modules
 (finder, beta estimator, pinger) work as in the ``door`` command; a module plug-in
 may stand for one of them, holding the same robot view.
@@ -32,7 +32,7 @@ from sensorplan.planner.tec import Task, TaskStateMachine, drive_from_room_a_to_
 from .facts import APPROACH_DISTANCE, APPROACH_SPEED, UNCERTAINTY, check_beta, door_closed
 from .plugin_api import ModuleContext, WorldSetup
 from .task_world import Truth, draw_truth
-from .worlds import DoorWorld, open_world
+from .worlds import DoorScene, open_world
 
 #: The robot's position is correct when it is truly within this many metres of its belief (B.5).
 POSITION_CORRECT = 0.10
@@ -40,9 +40,9 @@ POSITION_CORRECT = 0.10
 BETA_RANGES = {"door_open": (60.0, 180.0), "door_closed": (0.0, 60.0)}
 
 
-class DoorTaskWorld:
-    """A door world (:class:`~sensorplan.sim.worlds.DoorWorld`) as a world of the door task
-    (:class:`~sensorplan.sim.plugin_api.World`)."""
+class DoorWorld:
+    """A world of the door task (:class:`~sensorplan.sim.plugin_api.World`, with a task state machine of its
+    own) on a door scene (:class:`~sensorplan.sim.worlds.DoorScene`: the model world's rules or pybullet's)."""
 
     def __init__(self, setup: WorldSetup, world: str, shared: bool = False, beta: float | None = None) -> None:
         self.setup = setup
@@ -70,13 +70,13 @@ class DoorTaskWorld:
             low, high = BETA_RANGES[state]
             beta = float(low + (high - low) * rng.random())
         self.beta = float(beta)
-        self.world: DoorWorld = open_world(world, self.beta, self.uncertainty, setup.seed, shared)
+        self.scene: DoorScene = open_world(world, self.beta, self.uncertainty, setup.seed, shared)
         self._clock = SimulatedClock()
         #: The modules made last (:meth:`modules`), for a picture of what they saw.
         self.made: tuple[PurposiveModule, ...] = ()
 
     @classmethod
-    def at_beta(cls, world: str, beta: float, shared: bool = False) -> Callable[[WorldSetup], "DoorTaskWorld"]:
+    def at_beta(cls, world: str, beta: float, shared: bool = False) -> Callable[[WorldSetup], "DoorWorld"]:
         """The factory of the door world ``world`` (``model`` or ``sim``) with its door at ``beta`` degrees."""
         return lambda setup: cls(setup, world, shared, beta)
 
@@ -85,28 +85,28 @@ class DoorTaskWorld:
         then plan the door task, ending in room B when its action is ``go`` and aborted otherwise."""
         async def go_to_door() -> str:
             await clock.sleep(APPROACH_DISTANCE / APPROACH_SPEED)
-            self.world.arrive(self.uncertainty)
-            log.write(clock.now(), MotionEvent("go-to-door", APPROACH_DISTANCE, self.world.variables()["uncertainty"]))
+            self.scene.arrive(self.uncertainty)
+            log.write(clock.now(), MotionEvent("go-to-door", APPROACH_DISTANCE, self.scene.variables()["uncertainty"]))
             return "at-door"
 
         return drive_from_room_a_to_room_b(go_to_door, plan)
 
     def position_error(self) -> float:
         """The experimenter's view, never a module's: how far the robot truly is from where it believes, metres."""
-        return self.world.position_error()
+        return self.scene.position_error()
 
     @property
     def truth(self) -> Truth:
         """The door's state by its angle, the position's by the robot's true error, now."""
-        correct = self.world.position_error() < POSITION_CORRECT
+        correct = self.scene.position_error() < POSITION_CORRECT
         return Truth({self._door: "door_closed" if door_closed(self.beta) else "door_open",
                       self._pos: "pos_cor" if correct else "pos_wrong"})
 
     def variables(self) -> Mapping[str, float]:
-        return self.world.variables()
+        return self.scene.variables()
 
     def apply(self, changes: Mapping[str, float]) -> None:
-        self.world.apply(changes)
+        self.scene.apply(changes)
 
     def clock(self) -> Clock:
         return self._clock
@@ -114,7 +114,7 @@ class DoorTaskWorld:
     def modules(self) -> Sequence[PurposiveModule]:
         """The door world's three modules; a plug-in chosen for one of them holds its robot view."""
         out: list[PurposiveModule] = []
-        for module in self.world.modules():
+        for module in self.scene.modules():
             factory = self.setup.modules.get(module.name)
             robot = getattr(module, "robot")  # a door world's modules are AskingModules, each with its view
             out.append(module if factory is None else factory(ModuleContext(module.name, (), robot)))
@@ -125,18 +125,18 @@ class DoorTaskWorld:
         return State(dict(self.variables()), {}, self.truth.findings(self.compiler.grouping))
 
     def close(self) -> None:
-        self.world.close()
+        self.scene.close()
 
 
-def open_door_model(setup: WorldSetup) -> DoorTaskWorld:
+def open_door_model(setup: WorldSetup) -> DoorWorld:
     """The world ``door-model``: the door's rule-based model world (:mod:`sensorplan.sim.model_world`)."""
-    return DoorTaskWorld(setup, "model")
+    return DoorWorld(setup, "model")
 
 
-def open_door_sim(setup: WorldSetup) -> DoorTaskWorld:
+def open_door_sim(setup: WorldSetup) -> DoorWorld:
     """The world ``door-sim``: the pybullet world (:mod:`sensorplan.sim.world`), on the process's one
     connection."""
-    return DoorTaskWorld(setup, "sim", shared=True)
+    return DoorWorld(setup, "sim", shared=True)
 
 
 def _door_module(context: ModuleContext, model: str, sim: str) -> PurposiveModule:

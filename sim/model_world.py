@@ -60,7 +60,7 @@ class DoorGeometry:
 class ModelWorld:
     """The truth of the model world, and the robot's belief about its position.
 
-    Implements :class:`~sensorplan.sim.worlds.DoorWorld`.
+    Implements :class:`~sensorplan.sim.worlds.DoorScene`.
     """
 
     beta: float

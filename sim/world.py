@@ -131,7 +131,7 @@ def _quaternion(theta: float) -> list[float]:
 class World:
     """The pybullet scene, the robot's true pose and its belief.
 
-    Implements :class:`~sensorplan.sim.worlds.DoorWorld`; its modules see it
+    Implements :class:`~sensorplan.sim.worlds.DoorScene`; its modules see it
     through a :class:`~sensorplan.sim.robot.Robot`.
     """
 

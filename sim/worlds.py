@@ -1,8 +1,11 @@
-"""The door worlds: what a door scenario needs of a world, and how to open one by name.
+"""The door scenes: the physical world a door scenario happens in, and how to open one by name.
 
-Two worlds implement :class:`DoorWorld`: the rule-based model world
+Two scenes implement :class:`DoorScene`: the rule-based model world
 (:mod:`sensorplan.sim.model_world`) and the pybullet world
-(:mod:`sensorplan.sim.world`, imported only when it is opened).
+(:mod:`sensorplan.sim.world`, imported only when it is opened).  A scene knows the
+door's angle and the robot's true pose; it is a world of the door task, with a truth,
+a clock and a task state machine, as :class:`~sensorplan.sim.door_worlds.DoorWorld`
+(``door-model``, ``door-sim``).
 """
 
 from __future__ import annotations
@@ -16,8 +19,9 @@ from sensorplan.planner.modules import PurposiveModule
 WORLDS = ("model", "sim")
 
 
-class DoorWorld(Protocol):
-    """A world with a door at angle beta and a robot before it, as the planner and the scenario use it."""
+class DoorScene(Protocol):
+    """A scene with a door at angle beta and a robot before it: its state variables, its modules, the drive's
+    arrival and the experimenter's view of the position."""
 
     def variables(self) -> Mapping[str, float]:
         """The state variables the planner sees (``uncertainty``, metres)."""
@@ -38,7 +42,7 @@ class DoorWorld(Protocol):
         """The experimenter's view, never a module's: how far the robot truly is from where it believes, metres."""
 
 
-def open_world(world: str, beta: float, uncertainty: float, seed: int = 0, shared: bool = False) -> DoorWorld:
+def open_world(world: str, beta: float, uncertainty: float, seed: int = 0, shared: bool = False) -> DoorScene:
     """The world named ``world`` with a door at ``beta`` degrees, for a robot arriving with ``uncertainty`` m.
 
     ``shared``: the pybullet world keeps one DIRECT connection for the whole process

@@ -10,7 +10,7 @@ import pytest
 from sensorplan.cli.main import main
 from sensorplan.descriptions import load_library
 from sensorplan.sim.door import UNCERTAINTY, run_door
-from sensorplan.sim.door_worlds import POSITION_CORRECT, DoorTaskWorld, open_door_model
+from sensorplan.sim.door_worlds import POSITION_CORRECT, DoorWorld, open_door_model
 from sensorplan.sim.plugin_api import WorldSetup
 from sensorplan.sim.plugins import Plugins
 from sensorplan.sim.task_episode import task_episode
@@ -28,7 +28,7 @@ def setup(seed, truth=None, uncertainty=0.18):
 def test_a_run_in_the_door_model_world_is_the_door_scenario_at_the_same_angle(uncertainty, door):
     metres = UNCERTAINTY[uncertainty]
     for seed in range(3):
-        world = DoorTaskWorld(setup(seed, {"door": door}, metres), "model")
+        world = DoorWorld(setup(seed, {"door": door}, metres), "model")
         assert (world.beta >= 60) == (door == "door_open")
         run = asyncio.run(task_episode(DOOR, "door_traverser", (), {**STATE, "uncertainty": metres},
                                        {"door": door}, seed, world=open_door_model))
@@ -41,8 +41,8 @@ def test_a_run_in_the_door_model_world_is_the_door_scenario_at_the_same_angle(un
 
 
 def test_the_truth_of_the_position_follows_the_robots_true_error():
-    world = DoorTaskWorld(setup(0, {"door": "door_open"}, 0.4), "model")
-    assert world.truth.states["pos"] == ("pos_cor" if world.world.position_error() < POSITION_CORRECT
+    world = DoorWorld(setup(0, {"door": "door_open"}, 0.4), "model")
+    assert world.truth.states["pos"] == ("pos_cor" if world.scene.position_error() < POSITION_CORRECT
                                          else "pos_wrong") == "pos_wrong"
     world.apply({"uncertainty": 0.05})  # a position fix
     assert world.truth.states["pos"] == "pos_cor"
@@ -50,7 +50,7 @@ def test_the_truth_of_the_position_follows_the_robots_true_error():
 
 def test_the_door_modules_are_module_plug_ins_of_the_robots_world():
     plugins = Plugins.find()
-    world = DoorTaskWorld(setup(1), "model")
+    world = DoorWorld(setup(1), "model")
     made = {m.name: m for m in world.modules()}
     for name in ("finder", "beta_est", "pinger"):
         assert plugins.module(name).source.startswith(f"entry point sensorplan.modules: {name} = ")
@@ -106,12 +106,12 @@ def test_a_run_in_the_pybullet_door_world_plans_the_door_task():
 
 
 def test_a_door_world_at_a_given_angle_refuses_a_truth_the_angle_contradicts():
-    world = DoorTaskWorld.at_beta("model", 45.0)(setup(0, {"door": "door_closed"}))
+    world = DoorWorld.at_beta("model", 45.0)(setup(0, {"door": "door_closed"}))
     assert world.beta == 45.0 and world.truth.states["door"] == "door_closed"
     with pytest.raises(ValueError, match="--truth door=door_open: a door at 45 degrees is door_closed"):
-        DoorTaskWorld.at_beta("model", 45.0)(setup(0, {"door": "door_open"}))
+        DoorWorld.at_beta("model", 45.0)(setup(0, {"door": "door_open"}))
     with pytest.raises(ValueError, match="between 0 and 180"):
-        DoorTaskWorld.at_beta("model", 200.0)(setup(0))
+        DoorWorld.at_beta("model", 200.0)(setup(0))
 
 
 def test_a_door_world_drives_from_room_a_before_it_plans():
