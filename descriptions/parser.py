@@ -28,6 +28,7 @@ from sensorplan.influence.choices import SEMANTICS, CostRule
 from .errors import DescriptionError, Problem, clip, shown
 from .expressions import RESERVED
 from .limits import MAX_NAME_CHARS, MAX_SECONDS, MAX_TOKENS, MESSAGE_VALUE_CHARS
+from .parser_cache import cached_parser
 from .model import (
     CodeSection,
     Declarations,
@@ -56,7 +57,7 @@ _TERMINAL_NAMES = {
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
     grammar = files("sensorplan.descriptions").joinpath("grammar.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", lexer="contextual", maybe_placeholders=False)
+    return cached_parser(grammar, parser="lalr", lexer="contextual", maybe_placeholders=False)
 
 
 def parse_text(text: str, path: str) -> DescriptionFile:

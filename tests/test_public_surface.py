@@ -33,14 +33,15 @@ def test_importing_a_package_pulls_in_no_heavy_library(name):
     assert out.strip() == ""
 
 
-@pytest.mark.parametrize("command", ["", "voi", "door", "table72", "sweep", "sensitivity", "lookahead", "tree",
-                                     "export", "study", "check", "calibrate", "examples"])
+@pytest.mark.parametrize("command", ["", "voi", "door", "run", "table72", "sweep", "sensitivity", "lookahead", "tree",
+                                     "export", "study", "check", "check-module", "calibrate", "examples"])
 def test_the_command_lines_help_loads_no_maths(command):
     argv = [command, "--help"] if command else ["--help"]
     code = ("import contextlib, io, sys\n"
             "from sensorplan.cli.main import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"
             f"    status = main({argv!r})\n"
-            "print(status, ' '.join(m for m in ('numpy', 'lark', 'pgmpy', 'networkx') if m in sys.modules))")
+            "print(status, ' '.join(m for m in ('numpy', 'lark', 'pgmpy', 'networkx', 'importlib.metadata') "
+            "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "0"
+    assert out.strip() == "0"  # importlib.metadata too: it is slow to import, and read only to find plug-ins

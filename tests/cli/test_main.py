@@ -92,3 +92,11 @@ def test_console_script_runs_as_installed():
     assert json.loads(done.stdout)["results"]
     module = subprocess.run([sys.executable, "-m", "sensorplan.cli", "--help"], capture_output=True, text=True)
     assert module.returncode == 0 and "examples" in module.stdout
+
+
+def test_version_prints_the_installed_version_on_stdout_and_exits_0(capsys):
+    from importlib.metadata import version
+
+    assert main(["--version"]) == 0
+    out, err = capsys.readouterr()
+    assert out == f"sensorplan {version('sensorplan')}\n" and err == ""
