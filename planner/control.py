@@ -266,8 +266,9 @@ class TaskControl:
             self._fault(event.module, violation)
             return
         self.pending[(event.module, event.request.model)] = event.request
-        self.log.write(self.clock.now(), events.RequestEvent(event.module, event.request.model,
-                                                              dict(event.request.times)))
+        if self.log.writes:
+            self.log.write(self.clock.now(), events.RequestEvent(event.module, event.request.model,
+                                                                  dict(event.request.times)))
 
     def _report_violation(self, event: Reported) -> Violation | None:
         issued = self.issued.get(event.grant) if isinstance(event.grant, int) else None
@@ -295,11 +296,13 @@ class TaskControl:
             return
         grant, action = self.running.pop(event.grant)
         self.world.apply(event.changes)
-        self.log.write(now, events.ReportEvent(event.module, grant.request.model, event.report,
-                                               dict(event.changes)))
+        if self.log.writes:
+            self.log.write(now, events.ReportEvent(event.module, grant.request.model, event.report,
+                                                   dict(event.changes)))
         how, spoken = self._take_in(action, event)
         after = dict(self.compile().priors)
-        self.log.write(self.clock.now(), events.BeliefUpdateEvent(spoken, how, after))
+        if self.log.writes:
+            self.log.write(self.clock.now(), events.BeliefUpdateEvent(spoken, how, after))
         if self.cycles:
             self.cycles[-1].reports.append(BeliefReport(event.module, event.report, spoken, after,
                                                         dict(event.changes)))
@@ -384,14 +387,16 @@ class TaskControl:
                 self.watch.granted(name)
                 self.order.append(name)
                 cycle.granted.append(name)
-                self.log.write(now, events.GrantEvent(name, e.request.model, dict(e.request.times), e.ratio))
+                if self.log.writes:
+                    self.log.write(now, events.GrantEvent(name, e.request.model, dict(e.request.times), e.ratio))
                 self._tell(name, "granted", lambda m, link: m.granted(grant, link))
             else:
                 self._reject(now, name, e)
 
     def _reject(self, now: float, name: str, e: Evaluation) -> None:
         self._tell(name, "rejected", lambda m, link: m.rejected(e.request, e.decision, link))
-        self.log.write(now, events.RejectEvent(name, e.request.model, e.reason))
+        if self.log.writes:
+            self.log.write(now, events.RejectEvent(name, e.request.model, e.reason))
 
     def _plan(self) -> Cycle:
         """One pass through the grant-sensor state: collect, value and decide, apply (fig. 4.3)."""
@@ -419,7 +424,8 @@ class TaskControl:
     # -- the task ----------------------------------------------------------------------
     async def run(self) -> TaskResult:
         start = self.clock.now()
-        self.log.write(start, events.TaskStartEvent(self.task.name, list(self.modules), dict(self.world.variables())))
+        if self.log.writes:
+            self.log.write(start, events.TaskStartEvent(self.task.name, list(self.modules), dict(self.world.variables())))
         for name in self.modules:
             self._tell(name, "start", lambda m, link: m.start(link))
         end = TaskEnd.A0
@@ -452,9 +458,11 @@ class TaskControl:
         self.running.clear()
         compiled = self.compile()
         action, eu = self.memo.actuator_action(compiled, self.config.engine)
-        self.log.write(now, events.ActuatorActionEvent(action, eu, end.value, dict(compiled.priors)))
+        if self.log.writes:
+            self.log.write(now, events.ActuatorActionEvent(action, eu, end.value, dict(compiled.priors)))
         for name in self.modules:
             self._tell(name, "stop", lambda m, link: m.stop(link))
             self.links[name].open = False
-        self.log.write(now, events.TaskEndEvent(self.task.name, now - start))
+        if self.log.writes:
+            self.log.write(now, events.TaskEndEvent(self.task.name, now - start))
         return TaskResult(self.task.name, action, eu, self.cycles, self.order, now - start, end)

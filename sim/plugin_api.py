@@ -21,10 +21,11 @@ installed package's through the entry point groups ``sensorplan.worlds`` and
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 from sensorplan.descriptions.errors import DescriptionError
 
@@ -148,7 +149,6 @@ class World(Protocol):
 WorldFactory = Callable[[WorldSetup], World]
 
 
-@runtime_checkable
 class WithTaskMachine(Protocol):
     """A world that runs the planning task inside a task state machine of its own (fig. 4.1)."""
 
@@ -164,9 +164,20 @@ def task_machine(world: World, task: str, actions: Sequence[str], plan: "Task", 
     (:func:`~sensorplan.planner.tec.planning_only`)."""
     from sensorplan.planner.tec import planning_only
 
-    if isinstance(world, WithTaskMachine):
-        return world.task_machine(plan, clock, log)
+    if has_task_machine(world):
+        return cast(WithTaskMachine, world).task_machine(plan, clock, log)
     return planning_only(task, plan, actions)
+
+
+def has_task_machine(world: object) -> bool:
+    """Whether ``world``'s class has a task state machine of its own (:class:`WithTaskMachine`): asked of its
+    class once, since a study asks it of every episode's world and a protocol's ``isinstance`` is slow."""
+    return _class_has_task_machine(type(world))
+
+
+@functools.lru_cache(maxsize=512)
+def _class_has_task_machine(cls: type) -> bool:
+    return callable(getattr(cls, "task_machine", None))
 
 
 class GuardedWorld:
@@ -254,7 +265,7 @@ def open_world(name: str, factory: WorldFactory, setup: WorldSetup) -> GuardedWo
         raise
     except Exception as exc:  # noqa: BLE001 - a world plug-in's failure is reported as the plug-in's
         raise PluginFailed(f"world plug-in {name!r} cannot open: {type(exc).__name__}: {first_line(exc)}") from None
-    return (GuardedMachineWorld if isinstance(world, WithTaskMachine) else GuardedWorld)(name, world)
+    return (GuardedMachineWorld if has_task_machine(world) else GuardedWorld)(name, world)
 
 
 def make_module(name: str, factory: ModuleFactory, context: ModuleContext) -> "PurposiveModule":

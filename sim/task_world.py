@@ -97,11 +97,14 @@ def draw_truth(compiler: TaskCompiler, state: State, given: Mapping[str, str], r
             now = beliefs()
         except DescriptionError:
             raise ImpossibleTruth(_impossible(given)) from None
+    drawn = False
     for v in grouping.variables:
         if v.name in states:
             continue
+        if drawn:  # the belief given the truth drawn so far
+            now = beliefs()
         take(v.name, v.states[draw_index(rng, [now[z] for z in v.states])])
-        now = beliefs()
+        drawn = True
     return Truth({v.name: states[v.name] for v in grouping.variables})
 
 

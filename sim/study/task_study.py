@@ -94,8 +94,9 @@ class TaskStudy:
     plugins: tuple[str, ...] = ()
 
     key_columns = ("seed",)
-    #: Episodes of a task's model world take a millisecond or so: a batch is a fraction of a second.
-    batch_size = 256
+    #: Episodes of a task's model world take half a millisecond or so: a batch is about half a second, long
+    #: enough that Dask's round trip per batch costs a few per cent (a 256 batch cost about 8).
+    batch_size = 1024
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "requests", tuple(self.requests))
