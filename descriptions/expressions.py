@@ -30,6 +30,7 @@ import ast
 import difflib
 import functools
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from types import CodeType
 from typing import Any
@@ -290,7 +291,10 @@ def compile_expression(
         raise DescriptionError.at(expr.where, f"the expression is {len(source)} characters long; at most "
                                               f"{MAX_EXPRESSION_CHARS} are allowed")
     try:
-        tree = ast.parse(source, mode="eval")
+        with warnings.catch_warnings():  # what Python would only warn of (0.1if ..., "\\d") is refused here
+            warnings.simplefilter("error", SyntaxWarning)
+            warnings.simplefilter("error", DeprecationWarning)
+            tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
         col = expr.where.column + max((exc.offset or 1) - 1, 0) + (len(expr.source) - len(expr.source.lstrip()))
         raise DescriptionError.at(Location(expr.where.file, expr.where.line, col),

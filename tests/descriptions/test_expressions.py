@@ -80,6 +80,20 @@ def test_expressions_cannot_reach_python_beyond_the_whitelist(source, message):
         ev(source)
 
 
+@pytest.mark.parametrize("source, message", [
+    ("0.1if 1 else 0.2", "invalid expression '0.1if 1 else 0.2': invalid decimal literal"),
+    ("1or 2", "invalid expression '1or 2': invalid decimal literal"),
+    ("0x1for 2", "invalid expression '0x1for 2': invalid hexadecimal literal"),
+])
+def test_what_python_would_only_warn_of_is_refused_at_its_place_and_nothing_is_printed(source, message):
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught, pytest.raises(DescriptionError, match=message) as error:
+        warnings.simplefilter("always")
+        ev(source)
+    assert caught == [] and str(error.value).startswith("f.desc:4:")
+
+
 def test_huge_powers_overflow_at_once_instead_of_hanging():
     with pytest.raises(DescriptionError, match="OverflowError"):
         ev("9 ** 9 ** 9")
