@@ -10,7 +10,7 @@ from sensorplan.sim.facts import MODULES as DOOR_MODULES
 
 from .common import runs, seed
 from .output import format_table, print_json
-from .outputs import open_output
+from .outputs import open_output, output_file
 
 #: The modules that can be calibrated (sensorplan.sim.calibrate.SPECS); pybullet is
 #: imported only when one is.
@@ -27,7 +27,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("module", choices=MODULES)
     parser.add_argument("--runs", type=runs, default=100, metavar="N", help="runs per uncertainty bin")
     parser.add_argument("--seed", type=seed, default=0)
-    parser.add_argument("-o", "--output", metavar="FILE.desc", help="write the calibrated module description")
+    parser.add_argument("-o", "--output", type=output_file, metavar="FILE.desc", help="write the calibrated module description")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 

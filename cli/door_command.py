@@ -18,7 +18,7 @@ from .common import add_engine, add_grant_rule, add_plugins, module_plugins, par
 from .cycles_output import write_run
 from .errors import BadInput
 from .output import print_json
-from .outputs import open_output
+from .outputs import open_output, output_file
 
 
 
@@ -36,10 +36,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--world", choices=WORLDS, default="model",
                         help="the rule-based model world (default) or the pybullet world")
     parser.add_argument("--seed", type=seed, default=0, help="seed of the world's noise")
-    parser.add_argument("--log", metavar="FILE", help="write every event as a JSON line to FILE")
-    parser.add_argument("--snapshot", metavar="FILE.png",
+    parser.add_argument("--log", type=output_file, metavar="FILE", help="write every event as a JSON line to FILE")
+    parser.add_argument("--snapshot", type=output_file, metavar="FILE.png",
                         help="with --world sim: draw the scene from above at the end of the task")
-    parser.add_argument("--camera", metavar="FILE.png",
+    parser.add_argument("--camera", type=output_file, metavar="FILE.png",
                         help="with --world sim: save the robot's camera view at the end of the task")
     parser.add_argument("--semantics", choices=SEMANTICS, default=None,
                         help="value a report in joint or paper semantics (default: as the door library declares, "

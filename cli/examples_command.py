@@ -8,6 +8,7 @@ import sys
 
 from .errors import BadInput
 from .output import format_table, print_json
+from .outputs import output_file
 from .tree_output import TREE_FORMATS, write_tree
 
 
@@ -24,7 +25,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                         help="show the folded-back decision tree of one figure of chapter 2 (2.2 to 2.7)")
     parser.add_argument("--format", choices=TREE_FORMATS, default="text",
                         help="tree output format (default: text outline)")
-    parser.add_argument("-o", "--output", metavar="FILE", help="write the tree to FILE instead of stdout")
+    parser.add_argument("-o", "--output", type=output_file, metavar="FILE", help="write the tree to FILE instead of stdout")
     parser.set_defaults(run=run)
 
 

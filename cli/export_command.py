@@ -10,7 +10,7 @@ from sensorplan.influence.diagram_io import FORMATS, SUFFIXES, diagram_text  # p
 
 from .common import add_files, add_task, compile_from_args
 from .errors import BadInput
-from .outputs import check_output, emit
+from .outputs import check_output, emit, output_file
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -23,7 +23,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_files(parser)
     add_task(parser, semantics=False)
     parser.add_argument("--format", choices=FORMATS, required=True, help="output format")
-    parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    parser.add_argument("-o", "--output", type=output_file, metavar="FILE", help="write to FILE instead of stdout")
     parser.set_defaults(run=run)
 
 

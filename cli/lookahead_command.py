@@ -8,7 +8,7 @@ from pathlib import Path
 
 from .common import add_engine, add_files, add_grant_rule, add_task, compile_from_args, horizon
 from .errors import BadInput
-from .outputs import check_output, emit, open_output
+from .outputs import check_output, emit, open_output, output_file
 
 FORMATS = ("text", "json", "png")
 
@@ -29,7 +29,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--horizon", type=horizon, default=None, metavar="K",
                         help="at most K requests in a plan (default: all the requests)")
     parser.add_argument("--format", choices=FORMATS, default="text", help="output format (default: text)")
-    parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE (a .png needs one)")
+    parser.add_argument("-o", "--output", type=output_file, metavar="FILE", help="write to FILE (a .png needs one)")
     parser.add_argument("--json", action="store_true", help="print one JSON document (the same as --format json)")
     parser.set_defaults(run=run)
 

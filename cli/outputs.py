@@ -10,6 +10,7 @@ it was.
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import os
 import stat
@@ -23,12 +24,18 @@ from sensorplan.descriptions.code import library_root
 from .errors import BadInput
 
 
+#: The subpackages of ``sensorplan``, whose folders no command writes into.
+PACKAGES = ("influence", "descriptions", "planner", "sim", "cli")
+
+
 def _refuse(flag: str, path: Path, why: str) -> BadInput:
     return BadInput(f"{flag} {str(path)[:200]}: {why}")
 
 
 def check_output(flag: str, path: str | Path) -> Path:
     """``path`` as a place a file can be written, or :class:`BadInput` naming ``flag``."""
+    if not str(path).strip():
+        raise BadInput(f"{flag} '': give a file name")
     target = Path(path)
     if target.is_dir():
         raise _refuse(flag, target, "is a directory; give a file name")
@@ -42,11 +49,33 @@ def check_output(flag: str, path: str | Path) -> Path:
 
 
 def _outside_library(flag: str, path: Path, folder: Path) -> None:
-    """:class:`BadInput` when ``folder`` is, or is inside, the shipped description library."""
-    library = library_root()
+    """:class:`BadInput` when ``folder`` is, or is inside, the installed package: its code or the shipped
+    description library."""
     resolved = folder.resolve()
+    library = library_root()
     if resolved == library or library in resolved.parents:
         raise _refuse(flag, path, "is inside the shipped description library; write somewhere else")
+    for package in package_folders():
+        if resolved == package or package in resolved.parents:
+            raise _refuse(flag, path, "is inside the installed sensorplan package; write somewhere else")
+
+
+def package_folders() -> tuple[Path, ...]:
+    """The folders of the installed package's code, one per subpackage, found without importing them."""
+    import importlib.util
+
+    out = []
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(f"sensorplan.{name}")
+        out += [Path(p).resolve() for p in (spec.submodule_search_locations or [])] if spec else []
+    return tuple(out)
+
+
+def output_file(text: str) -> str:
+    """An output file flag's value (argparse ``type``): an empty one is a usage error, never stdout."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("give a file name, not an empty one")
+    return text
 
 
 def check_output_folder(flag: str, path: str | Path) -> Path:

@@ -13,7 +13,7 @@ from .common import (add_engine, add_files, add_grant_rule, add_plugins, add_tas
 from .cycles_output import write_run
 from .errors import BadInput
 from .output import print_json
-from .outputs import open_output
+from .outputs import open_output, output_file
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -28,7 +28,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_task(parser, beliefs=False)
     add_truth(parser)
     parser.add_argument("--seed", type=seed, default=0, help="seed of the truth's and the reports' draws")
-    parser.add_argument("--log", metavar="FILE", help="write every event as a JSON line to FILE")
+    parser.add_argument("--log", type=output_file, metavar="FILE", help="write every event as a JSON line to FILE")
     add_grant_rule(parser)
     add_engine(parser)
     add_plugins(parser)

@@ -10,7 +10,7 @@ from pathlib import Path
 from .common import add_engine, add_files, add_task, compile_from_args
 from .errors import BadInput
 from .output import format_table, print_json
-from .outputs import check_output, open_output
+from .outputs import check_output, open_output, output_file
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -27,7 +27,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_engine(parser)
     parser.add_argument("--two-way", nargs=2, metavar=("P1", "P2"),
                         help="draw the regions of the best action now over two parameters (needs --plot)")
-    parser.add_argument("--plot", metavar="FILE.png", help="the tornado chart of the EVSIs, or the two-way regions")
+    parser.add_argument("--plot", type=output_file, metavar="FILE.png", help="the tornado chart of the EVSIs, or the two-way regions")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 

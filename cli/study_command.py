@@ -18,7 +18,7 @@ from .common import (add_engine, add_files, add_plugins, add_truth, load_files, 
                      parse_truth, plugin_files, runs, seed, task_requests, world_state)
 from .errors import BadInput
 from .output import format_table, print_json
-from .outputs import check_output, check_output_folder, open_output
+from .outputs import check_output, check_output_folder, open_output, output_file
 
 #: Workers a LocalCluster may have.
 MAX_WORKERS = 256
@@ -67,7 +67,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
     add_engine(parser)
     parser.add_argument("-o", "--output", required=True, metavar="DIR", help="the Parquet dataset's folder")
-    parser.add_argument("--plot", metavar="FILE.png", help="draw the right-action heatmap (and the Sobol' indices)")
+    parser.add_argument("--plot", type=output_file, metavar="FILE.png", help="draw the right-action heatmap (and the Sobol' indices)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON document")
     parser.set_defaults(run=run)
 

@@ -12,7 +12,7 @@ from sensorplan.sim.facts import TASK as DOOR_TASK
 from .common import add_engine, add_files, add_task, load_files, parse_request, parse_state
 from .errors import BadInput
 from .output import format_table, print_json
-from .outputs import check_output, open_output
+from .outputs import check_output, open_output, output_file
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -26,7 +26,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_engine(parser)
     parser.add_argument("--var", required=True, metavar="NAME", help="the state variable to sweep")
     parser.add_argument("--range", required=True, metavar="START:STOP:STEP")
-    parser.add_argument("--plot", metavar="FILE.png", help="draw the ratios and the Delta line to a PNG")
+    parser.add_argument("--plot", type=output_file, metavar="FILE.png", help="draw the ratios and the Delta line to a PNG")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .common import add_engine, add_files, add_task, compile_from_args
+from .outputs import output_file
 from .tree_output import TREE_FORMATS, write_tree
 
 
@@ -21,7 +22,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_task(parser)
     add_engine(parser)
     parser.add_argument("--format", choices=TREE_FORMATS, default="text", help="output format (default: text)")
-    parser.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    parser.add_argument("-o", "--output", type=output_file, metavar="FILE", help="write to FILE instead of stdout")
     parser.set_defaults(run=run)
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import difflib
 import keyword
 import math
+import unicodedata
 from typing import Any
 from functools import lru_cache
 from importlib.resources import files
@@ -164,10 +165,15 @@ class _Builder:
         return Name(text, self.at(token))
 
     def label(self, token: Any) -> str:
-        """A sensor's, task's or model's quoted name, without its quotes."""
+        """A sensor's, task's or model's quoted name, without its quotes; one that holds a control character
+        (a terminal escape, a bidirectional override) is a problem, since names are printed."""
         text = str(token)[1:-1]
         if len(text) > MAX_NAME_CHARS:
             self.problem(self.at(token), f"the name {shown(text)} is too long; at most {MAX_NAME_CHARS} characters")
+        unprintable = next((c for c in text if unicodedata.category(c) in ("Cc", "Cf")), None)
+        if unprintable is not None:
+            self.problem(self.at(token), f"the name {shown(text)} holds the control character "
+                                         f"U+{ord(unprintable):04X}; a name is printed, so it may hold none")
         return text
 
     def quoted(self, token: Any, head: tuple[Name, ...] = ()) -> Expression:

@@ -37,6 +37,11 @@ class Source:
     identity: tuple[int, int]
 
 
+#: The byte-order marks of UTF-8 (read past) and of UTF-16 (refused).
+UTF8_MARK = b"\xef\xbb\xbf"
+UTF16_MARKS = (b"\xff\xfe", b"\xfe\xff")
+
+
 def _kind(mode: int) -> str:
     if stat.S_ISDIR(mode):
         return "is a directory; expected a description file"
@@ -85,6 +90,10 @@ def read_source(path: str | Path) -> Source:
         raise DescriptionError.at(name, f"is over {MAX_FILE_BYTES} bytes; description files are limited to "
                                         f"{MAX_FILE_BYTES} bytes ({MAX_FILE_BYTES // 2**20} MiB)")
     data = b"".join(chunks)
+    if data.startswith(UTF16_MARKS):
+        raise DescriptionError.at(Location(name, 1, 1), "the file is UTF-16 text; save it as UTF-8")
+    if data.startswith(UTF8_MARK):  # a byte-order mark some editors write: not part of the text
+        data = data[len(UTF8_MARK):]
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
