@@ -12,5 +12,5 @@ __all__ = ["run"]
 def __getattr__(name: str) -> object:
     # Importing the package alone stays free of the commands' imports.
     if name == "run":
-        return importlib.import_module(".main", __name__).run
+        return importlib.import_module(".console", __name__).run
     raise AttributeError(f"module 'sensorplan.cli' has no attribute {name!r}")

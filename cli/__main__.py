@@ -1,5 +1,5 @@
 """``python -m sensorplan.cli``: the same as the ``sensorplan`` command."""
 
-from .main import run
+from .console import run
 
 run()

@@ -36,9 +36,10 @@ from . import (
     tree_command,
     voi_command,
 )
+from .console import interrupt, interrupted_status, terminate
 from .errors import BadInput, described
 
-EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _version() -> str:
@@ -115,21 +116,18 @@ def _refuse_unknown(parser: argparse.ArgumentParser, argv: Sequence[str]) -> Non
         command_parser.error(f"unrecognized argument {flag[:80]!r}; {hint}")
 
 
-def _interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
-
-
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (130 when interrupted)."""
+    """Run the command line; return the exit status (130 when interrupted by Ctrl-C, 143 by SIGTERM)."""
     if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         return _main(argv)
-    # Our own handler: Ctrl-C raises at once, even inside asyncio.run (which would
+    # Our own handlers: Ctrl-C and SIGTERM raise at once, even inside asyncio.run (which would
     # otherwise only cancel the task at its next real suspension).
-    previous = signal.signal(signal.SIGINT, _interrupt)
+    previous = signal.signal(signal.SIGINT, interrupt), signal.signal(signal.SIGTERM, terminate)
     try:
         return _main(argv)
     finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.signal(signal.SIGINT, previous[0])
+        signal.signal(signal.SIGTERM, previous[1])
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -151,12 +149,12 @@ def _main(argv: Sequence[str] | None) -> int:
     except TooLarge as exc:
         print(f"sensorplan {args.command}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (Terminated)
         # What the interrupt left half done (an asyncio task, a coroutine) is not news to the user.
         logging.getLogger("asyncio").setLevel(logging.CRITICAL)
         warnings.simplefilter("ignore")
         print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return interrupted_status(exc)
     except BrokenPipeError:
         # The reader went away (e.g. '| head'); what was written stays valid.
         sys.stderr.close()
@@ -170,18 +168,3 @@ def _main(argv: Sequence[str] | None) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
-
-
-def run() -> None:
-    """Console-script entry point."""
-    status = main()
-    if status == EXIT_INTERRUPTED:
-        # Stop now: what was written is flushed, and tearing the interpreter down
-        # (pybullet, pgmpy) would keep the user waiting.
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except (OSError, ValueError):
-                pass
-        os._exit(status)
-    sys.exit(status)

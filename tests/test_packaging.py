@@ -43,7 +43,7 @@ def test_wheel_installs_only_the_sensorplan_package(wheel):
         for source in (ROOT / sub).rglob("*.py"):
             assert f"sensorplan/{source.relative_to(ROOT).as_posix()}" in names, source
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
-    assert "sensorplan = sensorplan.cli.main:run" in zipfile.ZipFile(wheel).read(entry_points).decode()
+    assert "sensorplan = sensorplan.cli.console:run" in zipfile.ZipFile(wheel).read(entry_points).decode()
 
 
 @pytest.mark.slow

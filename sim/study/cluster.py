@@ -9,6 +9,7 @@ writes what is finished before it stops.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
@@ -107,7 +108,12 @@ def _raise_interrupt(signum, frame):
 
 
 def _terminate_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt while the study runs, so that a kill by a job system writes what is done."""
+    """SIGTERM raises KeyboardInterrupt while the study runs, so that a kill by a job system writes what is done;
+    a handler of the caller's that raises already (the command line's, which tells SIGTERM from Ctrl-C) is
+    kept."""
+    current = signal.getsignal(signal.SIGTERM)
+    if callable(current):
+        return contextlib.nullcontext()
     return _handled(signal.SIGTERM, _raise_interrupt)
 
 

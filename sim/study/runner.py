@@ -80,8 +80,8 @@ def run_study(design: Design, files: Files, folder: str | Path, workers: int, sc
         try:
             with dask_client(workers, scheduler) as client:
                 ran = run_pending(pending, design, files, store, client, shown, engine=engine)
-        except KeyboardInterrupt:
-            raise StudyInterrupted(len(episodes.keys() & store.keys()), len(episodes)) from None
+        except KeyboardInterrupt as exc:  # its cause says which signal it was
+            raise StudyInterrupted(len(episodes.keys() & store.keys()), len(episodes)) from exc
         except WorkerFiles:
             raise
         except StoreError as exc:

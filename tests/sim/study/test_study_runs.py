@@ -125,7 +125,7 @@ def test_ctrl_c_or_sigterm_stops_the_study_cleanly_and_leaves_the_dataset_valid(
     _wait_for_rows(folder, process)
     os.killpg(process.pid, stop)  # a terminal's Ctrl-C, or a job system's kill, reaches the whole group
     out, err = process.communicate(timeout=60)
-    assert process.returncode == 130
+    assert process.returncode == (130 if stop == signal.SIGINT else 143)
     assert "Traceback" not in err and "Warning" not in err
     assert "stopped:" in err and "run the same command again to resume" in err
     kept = int(err.split("stopped: ")[1].split(" of ")[0])

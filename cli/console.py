@@ -1,0 +1,65 @@
+"""The ``sensorplan`` console script: Ctrl-C and SIGTERM are handled from its first instruction.
+
+The handlers are installed before anything heavy is imported, so that an interrupt
+at any moment, even while the command's libraries load, ends the command with
+``interrupted`` on stderr and its exit status: 130 for SIGINT (Ctrl-C), 143 for
+SIGTERM (128 + the signal's number, as a shell reports a process it killed), never a
+traceback.  Both arrive as exceptions (:class:`KeyboardInterrupt`, and
+:class:`Terminated`, a kind of it), so that every ``finally`` on the way runs: a
+temporary output file is removed, a study writes the rows it has and stops its
+cluster.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+
+EXIT_INTERRUPTED, EXIT_TERMINATED = 130, 143
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the process is: a kind of interrupt, so that whatever cleans up after Ctrl-C
+    cleans up after it too."""
+
+
+def interrupt(signum: int, frame: object) -> None:
+    """The SIGINT handler: an interrupt now, even inside ``asyncio.run``."""
+    raise KeyboardInterrupt
+
+
+def terminate(signum: int, frame: object) -> None:
+    """The SIGTERM handler."""
+    raise Terminated
+
+
+def interrupted_status(exc: BaseException) -> int:
+    """The exit status of a command ended by ``exc`` (an interrupt, or an error raised from one)."""
+    terminated = isinstance(exc, Terminated) or isinstance(exc.__cause__, Terminated)
+    return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
+
+
+def run() -> None:
+    """Console-script entry point."""
+    signal.signal(signal.SIGINT, interrupt)
+    signal.signal(signal.SIGTERM, terminate)
+    try:
+        from .main import main
+
+        status = main()
+    except KeyboardInterrupt as exc:  # before main could catch it: while its imports load
+        print("interrupted", file=sys.stderr)
+        status = interrupted_status(exc)
+    if status in (EXIT_INTERRUPTED, EXIT_TERMINATED):
+        # Stop now: what was written is flushed, and tearing the interpreter down
+        # (pybullet, pgmpy) would keep the user waiting, or be interrupted again.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(status)
+    sys.exit(status)
