@@ -30,13 +30,13 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from sensorplan.descriptions.errors import clip, shown
 from sensorplan.descriptions.loader import Descriptions
+from sensorplan.descriptions.model import Request
 
 from .clock import SimulatedClock
 from .grants import Decision, GrantReason
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
-from .protocol import report_violation, request_violation
+from .protocol import Violation, described, module_message, plain_report, plain_request, raised_by_module
 
 #: The protocol's methods, each called with its arguments and a link.
 METHODS = ("start", "granted", "rejected", "preempted", "updated", "stop")
@@ -74,10 +74,16 @@ class _Checker:
         self.variables = dict(variables)
         self.factor, self.slack = deadline_factor, deadline_slack
         self.clock = SimulatedClock()
-        self.name = getattr(module, "name", None)
+        self.name_error = ""
+        try:
+            self.name: object = module.name
+        except BaseException as exc:  # noqa: BLE001 - a name that raises is a finding
+            if not raised_by_module(exc):
+                raise
+            self.name, self.name_error = None, f"reading its name raised {type(exc).__name__}"
         self.link = Link(self.clock, self.name if isinstance(self.name, str) else "?")
         self.problems: list[str] = []
-        self.result = Conformance(self.name if isinstance(self.name, str) else shown(self.name))
+        self.result = Conformance(self.name if isinstance(self.name, str) else described(self.name))
         self.grants: dict[int, Grant] = {}
         self.pending: list[Any] = []
         self.messages = 0
@@ -92,8 +98,10 @@ class _Checker:
         """One protocol call, ``call(module, link)``, named ``method`` in what it finds."""
         try:
             call(self.module, self.link)
-        except Exception as exc:  # noqa: BLE001 - any failure of a module is a finding
-            self.problem(f"{method}() raised {type(exc).__name__}: {clip(str(exc))}")
+        except BaseException as exc:  # noqa: BLE001 - any failure of a module is a finding
+            if not raised_by_module(exc):
+                raise
+            self.problem(f"{method}() raised {type(exc).__name__}: {module_message(exc)}")
 
     def deadline(self, grant: Grant) -> float:
         return grant.start + self.factor * grant.duration + self.slack
@@ -102,24 +110,25 @@ class _Checker:
         """Check one message from the module."""
         self.messages += 1
         if not isinstance(event, (Requested, Reported)):
-            self.problem(f"sent {shown(event)}, which is neither a request nor a report")
+            self.problem(f"sent {described(event)}, which is neither a request nor a report")
             return
-        if event.module != self.name:
-            self.problem(f"sent a message in the name of {shown(event.module)}")
+        if event.module != self.name or event.origin is not self.link.token:
+            self.problem(f"sent a message in the name of {described(event.module)}, not through its own line")
             return
         if isinstance(event, Requested):
+            request = plain_request(self.d, self.task, self.name, event.request)
             if self.stopped:
-                self.problem(f"asked for {shown(getattr(event.request, 'model', event.request))} after stop")
-            violation = request_violation(self.d, self.task, self.name, event.request)
-            if violation is not None:
-                self.problem(str(violation))
+                shown_model = described(request.model) if isinstance(request, Request) else described(event.request)
+                self.problem(f"asked for {shown_model} after stop")
+            if isinstance(request, Violation):
+                self.problem(str(request))
                 return
-            self.result.requests.append(event.request)
-            self.pending = [r for r in self.pending if r.model != event.request.model] + [event.request]
+            self.result.requests.append(request)
+            self.pending = [r for r in self.pending if r.model != request.model] + [request]
             return
-        grant = self.grants.get(event.grant) if isinstance(event.grant, int) else None
+        grant = self.grants.get(event.grant) if type(event.grant) is int else None
         if grant is None:
-            self.problem(f"reported {shown(event.report)} on grant {shown(event.grant)}, which it was not given")
+            self.problem(f"reported {described(event.report)} on grant {described(event.grant)}, which it was not given")
             return
         if event.grant in self.answered:
             self.problem(f"reported twice on grant {event.grant} ({grant.request.label()})")
@@ -128,12 +137,12 @@ class _Checker:
         if self.clock.now() > self.deadline(grant) + 1e-9:
             self.problem(f"reported on {grant.request.label()} at {self.clock.now():g} s, past its deadline "
                          f"{self.deadline(grant):g} s")
-        violation = report_violation(event.report, self.d.models[grant.request.model].report_names(),
-                                     event.changes, self.variables)
-        if violation is not None:
-            self.problem(str(violation))
+        checked = plain_report(event.report, self.d.models[grant.request.model].report_names(), event.changes,
+                               self.variables)
+        if isinstance(checked, Violation):
+            self.problem(str(checked))
             return
-        self.result.reports[event.grant] = event.report
+        self.result.reports[event.grant] = checked[0]
 
     def run_until(self, until: float, stop_at_report: int | None = None) -> None:
         """Take the module's messages until ``until`` (or the report on grant ``stop_at_report``)."""
@@ -161,8 +170,10 @@ class _Checker:
         return grant
 
     def check(self) -> Conformance:
-        if not isinstance(self.name, str) or self.name not in self.task.module_names():
-            self.problem(f"its name {shown(self.name)} is not a module of task '{self.task.name}' "
+        if self.name_error:
+            self.problem(self.name_error)
+        elif not isinstance(self.name, str) or self.name not in self.task.module_names():
+            self.problem(f"its name {described(self.name)} is not a module of task '{self.task.name}' "
                          f"({', '.join(self.task.module_names())})")
         missing = [m for m in METHODS if not callable(getattr(self.module, m, None))]
         if missing:

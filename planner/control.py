@@ -18,7 +18,7 @@ from typing import Any, Protocol
 
 from sensorplan.descriptions.compile import Compiled, State, TaskCompiler
 from sensorplan.descriptions.loader import Descriptions
-from sensorplan.descriptions.errors import clip, shown
+from sensorplan.descriptions.errors import DescriptionError, clip, shown
 from sensorplan.descriptions.limits import MESSAGE_VALUE_CHARS
 from sensorplan.descriptions.model import Request
 from sensorplan.influence import engines
@@ -35,7 +35,8 @@ from .memo import DecisionMemo
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
 from .perturb import Setting, applied
 from .progress import ProgressWatch
-from .protocol import Fault, Violation, report_violation, request_violation
+from .protocol import (Fault, Violation, described, module_message, plain_report, plain_request, plain_str,
+                       raised_by_module)
 
 
 class World(Protocol):
@@ -179,10 +180,10 @@ class TaskControl:
                  compiler: TaskCompiler | None = None, memo: DecisionMemo | None = None) -> None:
         self.d = descriptions
         self.task = descriptions.task(task)
-        self.modules = {m.name: m for m in modules}
-        self.world = world
-        self.clock = clock
         self.log = log or EventLog()
+        self.clock = clock
+        self.modules = self._named(modules)
+        self.world = world
         self.config = config
         self.watch = ProgressWatch(config.grant_limit, config.time_limit)
         self.links = {name: Link(clock, name) for name in self.modules}
@@ -234,14 +235,37 @@ class TaskControl:
                 del self.running[gid]
                 self.log.write(self.clock.now(), events.RepossessEvent(name, grant.request.model))
 
+    def _named(self, modules: Sequence[PurposiveModule]) -> dict[str, PurposiveModule]:
+        """The modules by name; one whose name cannot be read, is not a string or is taken is left out, a
+        protocol error."""
+        named: dict[str, PurposiveModule] = {}
+        for module in modules:
+            try:
+                given = module.name
+                name = given if type(given) is str else plain_str(given)
+            except BaseException as exc:  # noqa: BLE001 - a name that raises is the module's fault
+                if not raised_by_module(exc):
+                    raise
+                name, why = None, f"reading its name raised {type(exc).__name__}"
+            else:
+                why = "its name is not a string" if name is None else f"a second module named {shown(name)}"
+            if name is None or name in named:
+                self.log.write(self.clock.now(), events.ProtocolErrorEvent(
+                    "unknown", Fault.BAD_NAME.name.lower(), f"{Fault.BAD_NAME.value}: {why}"))
+                continue
+            named[name] = module
+        return named
+
     def _tell(self, name: str, method: str, call: Callable[[PurposiveModule, Link], object]) -> None:
         """Make one protocol call of module ``name`` (``call(module, link)``, named ``method`` in a fault);
-        an exception is the module's fault."""
+        anything it raises (BaseException included, but not a real interrupt) is the module's fault."""
         try:
             call(self.modules[name], self.links[name])
-        except Exception as exc:  # noqa: BLE001 - any failure of a module is a protocol error
+        except BaseException as exc:  # noqa: BLE001 - any failure of a module is a protocol error
+            if not raised_by_module(exc):
+                raise
             self._fault(name, Violation(Fault.RAISED, f"{method}() raised {type(exc).__name__}: "
-                                                      f"{clip(str(exc))}"))
+                                                      f"{module_message(exc)}"))
 
     def _deadline(self, grant: Grant) -> float:
         return grant.start + self.config.deadline_factor * grant.duration + self.config.deadline_slack
@@ -255,62 +279,86 @@ class TaskControl:
                                                                      f"{grant.start:g} s, silent at {now:g} s"))
 
     # -- events ------------------------------------------------------------------------
-    def _on_request(self, event: Requested) -> None:
-        if event.module not in self.modules:
-            self._fault(event.module, Violation(Fault.UNKNOWN_MODULE, f"a request from {shown(event.module)}"))
-            return
-        if event.module in self.faulty:
-            return
-        violation = request_violation(self.d, self.task, event.module, event.request, self.compiler.module_of)
-        if violation is not None:
-            self._fault(event.module, violation)
-            return
-        self.pending[(event.module, event.request.model)] = event.request
-        if self.log.writes:
-            self.log.write(self.clock.now(), events.RequestEvent(event.module, event.request.model,
-                                                                  dict(event.request.times)))
+    def _sender(self, event: Requested | Reported, what: str) -> str | None:
+        """The module an event is from, if it may speak: a module of the task, not cut off, through its own
+        line; otherwise the event is a fault (or ignored, from a module cut off) and None."""
+        name = event.module
+        if name not in self.modules:
+            self._fault(name, Violation(Fault.UNKNOWN_MODULE, f"a {what} from {shown(name)}"))
+            return None
+        if name in self.faulty:
+            return None
+        if event.origin is not self.links[name].token:
+            # Whoever sent it, it was not the module it names: that one is not cut off for it.
+            self._fault(None, Violation(Fault.FORGED, f"a {what} in the name of {name}, not from its own line"))
+            return None
+        return name
 
-    def _report_violation(self, event: Reported) -> Violation | None:
-        issued = self.issued.get(event.grant) if isinstance(event.grant, int) else None
+    def _on_request(self, event: Requested) -> None:
+        name = self._sender(event, "request")
+        if name is None:
+            return
+        request = plain_request(self.d, self.task, name, event.request, self.compiler.module_of)
+        if isinstance(request, Violation):
+            self._fault(name, request)
+            return
+        self.pending[(name, request.model)] = request
+        if self.log.writes:
+            self.log.write(self.clock.now(), events.RequestEvent(name, request.model, dict(request.times)))
+
+    def _checked_report(self, event: Reported) -> tuple[Grant, str, dict[str, float]] | Violation:
+        """The grant a report answers, the report and its state changes as plain copies, or why it breaks the
+        protocol."""
+        issued = self.issued.get(event.grant) if type(event.grant) is int else None
         if issued is None or issued.module != event.module:
-            return Violation(Fault.NOT_GRANTED, f"{event.module} reported on grant {shown(event.grant)}")
+            return Violation(Fault.NOT_GRANTED, f"{event.module} reported on grant {described(event.grant)}")
         if event.grant in self.reported:
             return Violation(Fault.SECOND_REPORT, f"grant {event.grant} ({issued.request.label()})")
         reports = self.d.models[issued.request.model].report_names()
-        return report_violation(event.report, reports, event.changes, self.world.variables())
+        checked = plain_report(event.report, reports, event.changes, self.world.variables())
+        return checked if isinstance(checked, Violation) else (issued, *checked)
 
     def _on_report(self, event: Reported) -> None:
         now = self.clock.now()
-        if event.module not in self.modules:
-            self._fault(event.module, Violation(Fault.UNKNOWN_MODULE, f"a report from {shown(event.module)}"))
+        name = self._sender(event, "report")
+        if name is None:
             return
-        if event.module in self.faulty:
+        checked = self._checked_report(event)
+        if isinstance(checked, Violation):
+            self._fault(name, checked)
             return
-        violation = self._report_violation(event)
-        if violation is not None:
-            self._fault(event.module, violation)
+        issued, report, changes = checked
+        self.reported.add(issued.id)
+        if issued.id not in self.running:
+            self.log.write(now, events.LateReportEvent(name, report))
             return
-        self.reported.add(event.grant)
-        if event.grant not in self.running:
-            self.log.write(now, events.LateReportEvent(event.module, event.report))
+        grant, action = self.running.pop(issued.id)
+        before, evidence = (dict(self.world.variables()) if changes else {}), self.findings
+        self.world.apply(changes)
+        try:
+            how, spoken = self._take_in(action, report, changes)
+            after = dict(self.compile().priors)
+            if changes:  # the tables the next round values must still evaluate in the new state
+                waiting = {r.text: r for r in [*self.pending.values(), *(g.request for g, _ in self.running.values())]}
+                self.compile(list(waiting.values()))
+        except (DescriptionError, ValueError, ArithmeticError) as exc:
+            # A change within its range may still leave a table the task cannot evaluate (a product that
+            # overflows, a belief that is no longer a number): the world goes back, the module is cut off.
+            self.world.apply({k: before[k] for k in changes if k in before})
+            self.findings = evidence
+            self._fault(name, Violation(Fault.BAD_CHANGE, f"{shown(changes)} leaves the task unevaluable: "
+                                                          f"{clip(str(exc))}"))
             return
-        grant, action = self.running.pop(event.grant)
-        self.world.apply(event.changes)
         if self.log.writes:
-            self.log.write(now, events.ReportEvent(event.module, grant.request.model, event.report,
-                                                   dict(event.changes)))
-        how, spoken = self._take_in(action, event)
-        after = dict(self.compile().priors)
-        if self.log.writes:
+            self.log.write(now, events.ReportEvent(name, grant.request.model, report, dict(changes)))
             self.log.write(self.clock.now(), events.BeliefUpdateEvent(spoken, how, after))
         if self.cycles:
-            self.cycles[-1].reports.append(BeliefReport(event.module, event.report, spoken, after,
-                                                        dict(event.changes)))
-        for name in self.modules:
-            if name not in self.faulty:
-                self._tell(name, "updated", lambda m, link: m.updated(link))
+            self.cycles[-1].reports.append(BeliefReport(name, report, spoken, after, dict(changes)))
+        for other in self.modules:
+            if other not in self.faulty:
+                self._tell(other, "updated", lambda m, link: m.updated(link))
 
-    def _take_in(self, action: SensoryAction, event: Reported) -> tuple[str, str]:
+    def _take_in(self, action: SensoryAction, report: str, changes: Mapping[str, float]) -> tuple[str, str]:
         """Take a report in as a finding (:func:`~sensorplan.planner.beliefs.take_in`); returns how, and the
         variables it spoke of.
 
@@ -320,8 +368,8 @@ class TaskControl:
         compiled = self.compile()
         grouping = compiled.grouping
         stale = {v.name for v in grouping.variables
-                 if any(depends_on(self._prior_names[z], event.changes) for z in v.states)}
-        after = take_in(self.findings, action, event.report, stale, compiled.problem.independent)
+                 if any(depends_on(self._prior_names[z], changes) for z in v.states)}
+        after = take_in(self.findings, action, report, stale, compiled.problem.independent)
         self.findings = after.findings
         return after.how.value, ", ".join(after.variables)
 
@@ -329,7 +377,7 @@ class TaskControl:
         if isinstance(event, Reported):
             self._on_report(event)
         else:
-            self._fault(getattr(event, "module", None), Violation(Fault.UNKNOWN_MESSAGE, shown(event)))
+            self._fault(None, Violation(Fault.UNKNOWN_MESSAGE, described(event)))
 
     # -- the grant-sensor state --------------------------------------------------------
     def _candidates(self, now: float) -> tuple[list[Request], dict[str, tuple[str, int | None]], dict[str, int],

@@ -43,10 +43,15 @@ class Grant:
 
 @dataclass(frozen=True)
 class Requested:
-    """A module asks for a set of sensors (R = {Omega, t, M}); a new request replaces its last."""
+    """A module asks for a set of sensors (R = {Omega, t, M}); a new request replaces its last.
+
+    ``origin`` is the token of the :class:`Link` that posted it: the planner takes a
+    message only in the name of the module whose link it came through.
+    """
 
     module: str
     request: Request
+    origin: object = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -57,23 +62,67 @@ class Reported:
     grant: int
     report: str
     changes: Mapping[str, float] = field(default_factory=dict)
+    origin: object = field(default=None, compare=False, repr=False)
 
 
 class Link:
-    """A module's line to the planner during one task."""
+    """A module's line to the planner during one task, bound to that module: what it posts is in its own
+    name, and it reaches neither the planner's clock nor another module's line.
+
+    A module reads the time with :meth:`now`, and speaks with :meth:`request` and
+    :meth:`report`.  Its messages carry the link's token, by which the planner knows
+    which line each came through.  In one process this keeps a module from speaking
+    for another by mistake or by a casual forgery, not from a determined one that
+    digs through the interpreter's objects.
+    """
+
+    __slots__ = ("_module", "_now", "_post", "token", "open")
 
     def __init__(self, clock: Clock, module: str) -> None:
-        self.clock = clock
-        self.module = module
+        self._module = module
+        self._now = clock.now
+        self._post = clock.post
+        #: What the planner knows this line's messages by.
+        self.token = object()
         self.open = True
 
+    @property
+    def module(self) -> str:
+        """The module this line belongs to."""
+        return self._module
+
+    def now(self) -> float:
+        """The task's time, in seconds."""
+        return self._now()
+
     def request(self, request: Request, delay: float = 0.0) -> None:
+        """Ask for ``request``'s sensors ``delay`` seconds from now."""
         if self.open:
-            self.clock.post(delay, Requested(self.module, request))
+            self._post(_delay(delay), Requested(self._module, request, self.token))
 
     def report(self, grant: Grant, report: str, delay: float, changes: Mapping[str, float] | None = None) -> None:
+        """Report on ``grant`` ``delay`` seconds from now, with the state ``changes`` the work made."""
         if self.open:
-            self.clock.post(delay, Reported(self.module, grant.id, report, dict(changes or {})))
+            self._post(_delay(delay), Reported(self._module, grant.id, report, {} if changes is None else changes,
+                                               self.token))
+
+
+def _delay(delay: object) -> float:
+    """A message's delay as the clock takes it: a number of seconds from 0 to a year; anything else is a
+    ``ValueError``, which the planner counts as the module's fault."""
+    if type(delay) is float and 0.0 <= delay <= MAX_DELAY:  # the common case
+        return delay
+    if isinstance(delay, bool) or not isinstance(delay, (int, float)):
+        raise ValueError(f"a message's delay must be a number of seconds, not {type(delay).__name__}")
+    # The number's own value, whatever a subclass says it is.
+    seconds = float.__float__(delay) if isinstance(delay, float) else float(int.__index__(delay))
+    if not 0.0 <= seconds <= MAX_DELAY:
+        raise ValueError(f"a message's delay must be from 0 to {MAX_DELAY:g} seconds, not {seconds!r}")
+    return seconds
+
+
+#: The longest a message may be delayed: a year of task time.
+MAX_DELAY = 365.0 * 24 * 3600
 
 
 class PurposiveModule(Protocol):

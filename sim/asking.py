@@ -62,7 +62,7 @@ class AskingModule:
         self._ask(link)
 
     def updated(self, link: Link) -> None:
-        if self.working and link.clock.now() >= self.busy_until:
+        if self.working and link.now() >= self.busy_until:
             self.working = False  # this module's own report has been taken in
         self._ask(link)
 
@@ -78,6 +78,6 @@ class AskingModule:
 
     def granted(self, grant: Grant, link: Link) -> None:
         self.working = True
-        self.busy_until = link.clock.now() + grant.duration
+        self.busy_until = link.now() + grant.duration
         report, changes = self.work()
         link.report(grant, report, grant.duration, changes)

@@ -22,7 +22,7 @@ installed package's through the entry point groups ``sensorplan.worlds`` and
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Protocol, cast
@@ -172,11 +172,11 @@ def task_machine(world: World, task: str, actions: Sequence[str], plan: "Task", 
 def has_task_machine(world: object) -> bool:
     """Whether ``world``'s class has a task state machine of its own (:class:`WithTaskMachine`): asked of its
     class once, since a study asks it of every episode's world and a protocol's ``isinstance`` is slow."""
-    return _class_has_task_machine(type(world))
+    return _class_has_task_machine(cast(Hashable, type(world)))
 
 
 @functools.lru_cache(maxsize=512)
-def _class_has_task_machine(cls: type) -> bool:
+def _class_has_task_machine(cls: Hashable) -> bool:
     return callable(getattr(cls, "task_machine", None))
 
 

@@ -265,7 +265,7 @@ class TaskModule(AskingModule):
 
     def granted(self, grant: Grant, link: Link) -> None:
         self.working = True
-        self.busy_until = link.clock.now() + grant.duration
+        self.busy_until = link.now() + grant.duration
         # A robot that says nothing of effects (a world's own) has work that changes no state variable.
         effects = getattr(self.robot, "effects", None)
         link.report(grant, self.robot.reading(grant.request), grant.duration,

@@ -24,9 +24,15 @@ from .design import Design
 from .episodes import Files, Packed, run_packed
 from .store import ResultStore
 
-#: Dask settings of the workers a study starts itself.
+#: Dask settings of the workers a study starts itself.  Each periodic callback of a worker's event loop
+#: takes the GIL from the episodes: its profiler and GIL monitor are off, and its event-loop tick, system
+#: monitor and memory monitor run every second or so instead of every 20-500 ms (measured: episodes ran
+#: about 6 % slower in a worker than in the client, and as fast with these).
 WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
-                 "distributed.admin.system-monitor.gil.enabled": False}
+                 "distributed.admin.system-monitor.gil.enabled": False,
+                 "distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "5s",
+                 "distributed.worker.memory.monitor-interval": "1s"}
 
 #: The environment variable that sets a new worker process's "distributed" logger level (Dask reads
 #: ``DASK_*`` variables when the process imports it).

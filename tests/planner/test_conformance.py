@@ -97,15 +97,40 @@ def test_a_pybullet_module_reaching_for_the_true_pose_or_door_angle_fails():
     ("bad_report", "a report its model does not have: 'maybe' is not one of shut, up"),
     ("bad_change", "'door_angle' is not a state variable of the world (uncertainty, heading_uncertainty)"),
     ("late", "past its deadline"),
-    ("impostor", "sent a message in the name of 'finder'"),
+    ("impostor", "sent a message in the name of 'finder', not through its own line"),
     ("junk", "which is neither a request nor a report"),
     ("flood", "sent more than 10000 messages"),
+    ("exits", "granted() raised SystemExit"),
+    ("generator_exit", "granted() raised GeneratorExit"),
+    ("nan_delay", "granted() raised ValueError: a message's delay must be from 0 to"),
+    ("huge_time", "pinger_sonars: sonars for 1e+308 seconds; expected 1e-06 to 86400"),
+    ("tiny_time", "pinger_sonars: sonars for 1e-300 seconds; expected 1e-06 to 86400"),
+    ("shifty_report", "a report its model does not have: 'maybe' is not one of shut, up"),
 ])
 def test_a_module_that_breaks_the_protocol_is_caught(broken, expected):
+    class Always(str):
+        def __eq__(self, other):
+            return True
+
+        __hash__ = str.__hash__
+
     class Broken(Pinger):
         def granted(self, grant, link):
             if broken == "raises":
                 raise RuntimeError("boom")
+            if broken == "exits":
+                raise SystemExit(0)
+            if broken == "generator_exit":
+                raise GeneratorExit
+            if broken == "nan_delay":
+                link.report(grant, "up", float("nan"))
+                return
+            if broken in ("huge_time", "tiny_time"):
+                link.request(Request("pinger_sonars", {"sonars": 1e308 if broken == "huge_time" else 1e-300}))
+                return
+            if broken == "shifty_report":
+                link.report(grant, Always("maybe"), grant.duration)
+                return
             if broken == "silent":
                 return
             if broken == "twice":
@@ -122,10 +147,10 @@ def test_a_module_that_breaks_the_protocol_is_caught(broken, expected):
                 link.report(grant, "up", 15.0)  # the deadline is 3 x 1 s + 10 s
                 return
             if broken == "impostor":
-                link.clock.post(0.1, Requested("finder", Request("finder_sonars", {"vehicle": 1.0})))
+                link._post(0.1, Requested("finder", Request("finder_sonars", {"vehicle": 1.0})))
                 return
             if broken == "junk":
-                link.clock.post(0.1, "hello")
+                link._post(0.1, "hello")
                 return
             if broken == "flood":
                 for k in range(20_000):
@@ -144,6 +169,15 @@ def test_a_module_that_breaks_the_protocol_is_caught(broken, expected):
                 link.request(Request("pinger_sonars", {"sonars": 1.0}), 1.0)
 
     assert expected in problems(Broken(robot()))
+
+
+def test_a_module_whose_name_raises_is_refused_not_crashed_on():
+    class Nameless(Pinger):
+        @property
+        def name(self):
+            raise SystemExit("no name")
+
+    assert problems(Nameless(robot())) == "reading its name raised SystemExit"
 
 
 def test_a_module_with_a_wrong_name_or_missing_methods_is_refused_before_it_runs():

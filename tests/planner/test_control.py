@@ -50,7 +50,7 @@ class Scripted:
             link.request(Request(self.name, {"arm": self.seconds}), t)
 
     def granted(self, grant, link):
-        self.events.append(("granted", link.clock.now()))
+        self.events.append(("granted", link.now()))
         if self.answer:
             report = self.reports[0] if len(self.reports) == 1 else self.reports.pop(0)
             link.report(grant, report, grant.duration)
@@ -59,14 +59,14 @@ class Scripted:
         self.events.append(("rejected", decision.reason))
 
     def preempted(self, grant, link):
-        self.events.append(("preempted", link.clock.now()))
+        self.events.append(("preempted", link.now()))
 
     def updated(self, link):
         if self.again:
             link.request(Request(self.name, {"arm": self.seconds}), 0.05)
 
     def stop(self, link):
-        self.events.append(("stop", link.clock.now()))
+        self.events.append(("stop", link.now()))
 
 
 def run(descriptions, modules, config=PlannerConfig(), log=None):

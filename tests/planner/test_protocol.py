@@ -3,6 +3,7 @@
 import asyncio
 import json
 import math
+from types import SimpleNamespace
 
 import pytest
 
@@ -90,7 +91,7 @@ def ended_normally(result, log):
 def test_a_report_for_a_request_not_granted_is_refused_and_moves_no_belief(descriptions):
     class Forger(Module):
         def start(self, link):
-            link.clock.post(0.5, Reported("bad", 999, "yes"))
+            link.report(SimpleNamespace(id=999), "yes", 0.5)
 
     result, control, log, _ = run(descriptions, [Forger("bad")])
     assert errors(log) == [("bad", "not_granted")]
@@ -104,7 +105,7 @@ def test_a_report_on_another_modules_grant_is_refused(descriptions):
             link.request(Request("bad", {"eye": 1.0}), 0.0)
 
         def granted(self, grant, link):
-            link.clock.post(0.1, Reported("bad", grant.id - 1, "no"))  # the other module's grant
+            link.report(SimpleNamespace(id=grant.id - 1), "no", 0.1)  # the other module's grant
 
     good = Module("good", seconds=5.0)
     result, control, log, _ = run(descriptions, [good, Thief("bad")])
@@ -123,7 +124,7 @@ def test_a_request_for_another_modules_model_is_refused(descriptions):
 def _asking(name, request):
     class Asker(Module):
         def start(self, link):
-            link.clock.post(0.0, Requested(name, request))
+            link.request(request, 0.0)
 
     return Asker(name)
 
@@ -144,15 +145,23 @@ def test_a_malformed_request_is_refused_and_never_reaches_the_log_as_data(descri
     ended_normally(result, log)
 
 
-def test_messages_from_an_unknown_module_are_refused(descriptions):
+def test_messages_not_through_a_modules_own_line_are_refused_and_cut_no_one_off(descriptions):
     class Impostor(Module):
         def start(self, link):
-            link.clock.post(0.0, Requested("ghost", Request("good", {"arm": 1.0})))
-            link.clock.post(0.2, Reported("ghost", 1, "yes"))
-            link.clock.post(0.1, "junk")
+            assert not hasattr(link, "clock") and not hasattr(link, "__dict__")
+            post = link._post  # what only a module that digs into its line reaches
+            post(0.0, Requested("ghost", Request("good", {"arm": 1.0})))
+            post(0.1, Requested("good", Request("good", {"arm": 1.0})))  # in the good module's name
+            post(0.2, Reported("bad", 1, "yes"))  # in its own name, but not through its line
+            post(0.3, "junk")
+            with pytest.raises(AttributeError):
+                link.module = "good"
 
-    result, control, log, _ = run(descriptions, [Impostor("bad")])
-    assert sorted(errors(log)) == [("ghost", "unknown_module"), ("ghost", "unknown_module"), ("unknown", "unknown_message")]
+    good = Module("good")
+    result, control, log, _ = run(descriptions, [Impostor("bad"), good])
+    assert sorted(errors(log)) == [("ghost", "unknown_module"), ("unknown", "forged"), ("unknown", "forged"),
+                                   ("unknown", "unknown_message")]
+    assert control.faulty == set() and [g["module"] for g in log.of("grant")] == ["good"]
     ended_normally(result, log)
 
 
@@ -167,7 +176,7 @@ def test_messages_from_an_unknown_module_are_refused(descriptions):
 def test_a_bad_report_is_refused_and_the_world_is_not_changed(descriptions, report, changes, fault):
     class Liar(Module):
         def granted(self, grant, link):
-            link.clock.post(grant.duration, Reported(self.name, grant.id, report, changes))
+            link.report(grant, report, grant.duration, changes)
 
     result, control, log, world = run(descriptions, [Liar("bad")])
     assert errors(log) == [("bad", fault)]
@@ -215,7 +224,7 @@ def test_a_module_that_raises_loses_its_tokens_and_the_task_goes_on(descriptions
 def test_a_faulty_module_gets_no_more_grants_in_the_task(descriptions):
     class Forger(Module):
         def start(self, link):
-            link.clock.post(0.0, Reported("bad", 12345, "yes"))
+            link.report(SimpleNamespace(id=12345), "yes", 0.0)
             link.request(Request("bad", {"arm": 1.0}), 0.5)
 
     result, control, log, _ = run(descriptions, [Forger("bad")])
@@ -253,3 +262,183 @@ def test_with_the_real_clock_and_no_time_limit_a_silent_module_cannot_hold_a_gra
     result, log = asyncio.run(go())
     assert [r["fault"] for r in log.of("protocol_error")] == ["no_report"]
     ended_normally(result, log)
+
+
+class Moving(World):
+    """A world whose state variable moves as modules report."""
+
+    def apply(self, changes):
+        super().apply(changes)
+        self.level = changes.get("level", self.level)
+
+
+def run_in(world, descriptions, modules):
+    log = EventLog()
+
+    async def go():
+        control = TaskControl(descriptions, "probe", modules, world, SimulatedClock(), log)
+        return await control.run(), control
+
+    result, control = asyncio.run(go())
+    for record in log.records:
+        json.dumps(record, allow_nan=False)
+    return result, control, log
+
+
+@pytest.fixture
+def python_interrupts():
+    """The command line's signal handlers, under which a real interrupt is told from a module's."""
+    import signal
+
+    from sensorplan.cli.console import interrupt, terminate
+
+    previous = signal.signal(signal.SIGINT, interrupt), signal.signal(signal.SIGTERM, terminate)
+    yield
+    signal.signal(signal.SIGINT, previous[0])
+    signal.signal(signal.SIGTERM, previous[1])
+
+
+@pytest.mark.parametrize("exc", [SystemExit(3), GeneratorExit(), KeyboardInterrupt(), MemoryError("fake"),
+                                 RecursionError("deep")])
+@pytest.mark.parametrize("method", ["start", "granted", "updated", "stop"])
+def test_anything_a_module_raises_even_a_base_exception_is_its_fault(descriptions, python_interrupts, exc, method):
+    broken = Module("bad", seconds=50.0)
+
+    def boom(*args):
+        raise exc
+
+    setattr(broken, method, boom)
+    good = Module("good", sensor="eye", seconds=2.0)
+    result, control, log, _ = run(descriptions, [broken, good])
+    ended_normally(result, log)
+    raised = [r for r in log.of("protocol_error") if r["fault"] == "raised"]
+    assert raised[0]["module"] == "bad" and f"{method}() raised {type(exc).__name__}" in raised[0]["message"]
+    assert "bad" in control.faulty and "stop" in good.events
+
+
+def test_a_real_interrupt_inside_a_module_still_stops_the_task(descriptions, python_interrupts):
+    import signal
+
+    class Interrupted(Module):
+        def granted(self, grant, link):
+            signal.raise_signal(signal.SIGINT)  # Ctrl-C arrives while the module works
+
+    with pytest.raises(KeyboardInterrupt):
+        run(descriptions, [Interrupted("bad")])
+
+
+def test_without_a_python_handler_an_interrupt_a_module_raises_is_taken_as_real(descriptions):
+    import signal
+
+    class Raiser(Module):
+        def granted(self, grant, link):
+            raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run(descriptions, [Raiser("bad")])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_a_module_whose_name_raises_is_not_a_string_or_is_taken_is_left_out(descriptions):
+    class Nameless(Module):
+        @property
+        def name(self):
+            raise RuntimeError("no name today")
+
+        @name.setter
+        def name(self, value):
+            pass
+
+    class Numbered(Module):
+        pass
+
+    numbered = Numbered("bad")
+    numbered.name = 42
+    twin = Module("good", sensor="eye")
+    good = Module("good")
+    result, control, log, _ = run(descriptions, [Nameless("bad"), numbered, good, twin])
+    assert [r["message"] for r in log.of("protocol_error")] == [
+        "a name that cannot be read, or is not a string: reading its name raised RuntimeError",
+        "a name that cannot be read, or is not a string: its name is not a string",
+        "a name that cannot be read, or is not a string: a second module named 'good'"]
+    assert list(control.modules) == ["good"] and control.modules["good"] is good
+    ended_normally(result, log)
+
+
+@pytest.mark.parametrize("seconds", [1e308, 1e-300, 86_400.5, 1e-7, True])
+def test_a_request_for_a_time_beyond_a_day_or_under_a_microsecond_is_refused(descriptions, seconds):
+    result, control, log, _ = run(descriptions, [_asking("bad", Request("bad", {"arm": seconds})), Module("good")])
+    assert errors(log) == [("bad", "bad_request")]
+    assert "expected 1e-06 to 86400" in log.of("protocol_error")[0]["message"]
+    assert [g["module"] for g in log.of("grant")] == ["good"]
+    ended_normally(result, log)
+
+
+def test_a_message_with_a_delay_that_is_not_seconds_is_the_modules_fault(descriptions):
+    for delay in (math.nan, -1.0, math.inf, 1e30, "soon", None):
+        class Late(Module):
+            def granted(self, grant, link, delay=delay):
+                link.report(grant, "yes", delay)
+
+        result, control, log, _ = run(descriptions, [Late("bad"), Module("good", sensor="eye")])
+        assert ("bad", "raised") in errors(log), delay
+        assert "delay must be" in log.of("protocol_error")[0]["message"]
+        ended_normally(result, log)
+
+
+def test_what_is_checked_is_what_is_used_copies_of_plain_types(descriptions):
+    class Always(str):
+        def __eq__(self, other):
+            return True
+
+        __hash__ = str.__hash__
+
+    class Shifty(dict):
+        """A mapping valid when first read and NaN when read again."""
+
+        reads = 0
+
+        def items(self):
+            Shifty.reads += 1
+            return [("level", 0.25 if Shifty.reads == 1 else math.nan)]
+
+    class Sneaky(Module):
+        def granted(self, grant, link):
+            link.report(grant, Always("yes"), grant.duration, Shifty())
+
+    class Liar(Module):
+        def granted(self, grant, link):
+            link.report(grant, Always("maybe"), grant.duration)
+
+    world = Moving()
+    result, control, log = run_in(world, descriptions, [Sneaky("bad"), Liar("good", sensor="eye")])
+    assert world.applied == [{"level": 0.25}] and world.level == 0.25
+    assert type(log.of("report")[0]["report"]) is str
+    assert [(r["module"], r["fault"]) for r in log.of("protocol_error")] == [("good", "unknown_report")]
+
+
+def test_a_change_in_range_that_leaves_a_table_unevaluable_is_undone_and_cut_off(tmp_path):
+    from support.probe import probe_files, write_set
+
+    reader = ('mmodel "good_level" { reports { yes no } world_states { on off }\n'
+              '    probs { P( yes | on ) = "0.9 + 0 * (level * level)" P( no | on ) = "0.1" '
+              'P( yes | off ) = "0.1" P( no | off ) = "0.9" } }\n')
+    descriptions = write_set(tmp_path, probe_files({"bad": 0.8}, modules=["good", "bad"], sensors=("arm", "eye"),
+                                                   extra_models=reader))
+
+    class Wrecker(Module):
+        def granted(self, grant, link):
+            link.report(grant, "yes", grant.duration, {"level": 1e200})  # finite, but level * level is not
+
+    good = Module("good", sensor="eye", seconds=3.0)
+    good.start = lambda link: link.request(Request("good_level", {"eye": 3.0}), 0.0)
+    world = Moving()
+    result, control, log = run_in(world, descriptions, [Wrecker("bad"), good])
+    fault, = [r for r in log.of("protocol_error") if r["module"] == "bad"]
+    assert fault["fault"] == "bad_change" and "leaves the task unevaluable" in fault["message"]
+    assert world.level == 0.5 and world.applied[:2] == [{"level": 1e200}, {"level": 0.5}]  # undone
+    assert [f.name for f in control.findings] == ["good_level:eye=3: yes"]  # and its report not taken in
+    assert result.actuator_action in ("act", "skip") and "good" in [g["module"] for g in log.of("grant")]
