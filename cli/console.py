@@ -7,7 +7,10 @@ SIGTERM (128 + the signal's number, as a shell reports a process it killed), nev
 traceback.  Both arrive as exceptions (:class:`KeyboardInterrupt`, and
 :class:`Terminated`, a kind of it), so that every ``finally`` on the way runs: a
 temporary output file is removed, a study writes the rows it has and stops its
-cluster.
+cluster.  Before its first instruction the interpreter itself is starting (some 30 ms
+on a quiet machine): a signal then is the interpreter's, unless the process was
+started with SIGINT and SIGTERM blocked, in which case it waits, pending, for the
+handlers, which unblock them.
 """
 
 from __future__ import annotations
@@ -44,6 +47,9 @@ def run() -> None:
     """Console-script entry point."""
     signal.signal(signal.SIGINT, interrupt)
     signal.signal(signal.SIGTERM, terminate)
+    # A launcher that starts the command with both signals blocked (so that none is lost or half-handled
+    # while the interpreter starts) has them delivered now, to these handlers.
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     try:
         from .main import main
 

@@ -36,7 +36,8 @@ from sensorplan.descriptions.model import Request
 from .clock import SimulatedClock
 from .grants import Decision, GrantReason
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
-from .protocol import Violation, described, module_message, plain_report, plain_request, raised_by_module
+from .protocol import (Fault, ModuleBlocked, Violation, described, module_message, plain_report, plain_request,
+                       raised_by_module)
 
 #: The protocol's methods, each called with its arguments and a link.
 METHODS = ("start", "granted", "rejected", "preempted", "updated", "stop")
@@ -101,6 +102,9 @@ class _Checker:
         except BaseException as exc:  # noqa: BLE001 - any failure of a module is a finding
             if not raised_by_module(exc):
                 raise
+            if isinstance(exc, ModuleBlocked):
+                self.problem(f"{Fault.BLOCKED.value}: {exc}")
+                return
             self.problem(f"{method}() raised {type(exc).__name__}: {module_message(exc)}")
 
     def deadline(self, grant: Grant) -> float:

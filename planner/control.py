@@ -35,7 +35,7 @@ from .memo import DecisionMemo
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
 from .perturb import Setting, applied
 from .progress import ProgressWatch
-from .protocol import (Fault, Violation, described, module_message, plain_report, plain_request, plain_str,
+from .protocol import (Fault, ModuleBlocked, Violation, described, module_message, plain_report, plain_request, plain_str,
                        raised_by_module)
 
 
@@ -264,6 +264,10 @@ class TaskControl:
         except BaseException as exc:  # noqa: BLE001 - any failure of a module is a protocol error
             if not raised_by_module(exc):
                 raise
+            if isinstance(exc, ModuleBlocked):
+                if name not in self.faulty:  # a module still stuck in a call is not told again
+                    self._fault(name, Violation(Fault.BLOCKED, str(exc)))
+                return
             self._fault(name, Violation(Fault.RAISED, f"{method}() raised {type(exc).__name__}: "
                                                       f"{module_message(exc)}"))
 

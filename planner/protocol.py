@@ -39,6 +39,12 @@ class Fault(Enum):
     NO_REPORT = "no report by its grant's deadline"
     FORGED = "a message in another module's name, or not through its own line"
     BAD_NAME = "a name that cannot be read, or is not a string"
+    BLOCKED = "a call that did not return within its deadline"
+
+
+class ModuleBlocked(TimeoutError):
+    """A call into a module that did not return within its deadline (a plug-in's, guarded by
+    :mod:`sensorplan.sim.module_guard`)."""
 
 
 @dataclass(frozen=True)

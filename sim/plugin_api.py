@@ -269,9 +269,12 @@ def open_world(name: str, factory: WorldFactory, setup: WorldSetup) -> GuardedWo
 
 
 def make_module(name: str, factory: ModuleFactory, context: ModuleContext) -> "PurposiveModule":
-    """The module the plug-in ``name`` makes for ``context``; its failure is :class:`PluginFailed`."""
+    """The module the plug-in ``name`` makes for ``context``, behind a deadline
+    (:mod:`~sensorplan.sim.module_guard`); its failure is :class:`PluginFailed`."""
+    from .module_guard import guarded
+
     try:
-        return factory(context)
+        return guarded(factory(context))
     except Exception as exc:  # noqa: BLE001 - a module plug-in's failure is reported as the plug-in's
         raise PluginFailed(f"module plug-in {name!r} cannot make module {context.name}: {type(exc).__name__}: "
                            f"{first_line(exc)}") from None

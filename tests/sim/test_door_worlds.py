@@ -58,7 +58,7 @@ def test_the_door_modules_are_module_plug_ins_of_the_robots_world():
         from sensorplan.sim.plugin_api import ModuleContext
 
         module = factory(ModuleContext(name, (), made[name].robot))
-        assert type(module) is type(made[name])
+        assert type(module).__name__ == "GuardedModule" and type(module.wrapped) is type(made[name])
 
 
 def test_run_check_module_and_study_take_the_door_worlds_by_name(capsys, tmp_path):
