@@ -9,7 +9,8 @@ import sys
 
 import pytest
 
-from sensorplan.cli.main import main
+from support.cli import run_cli as run
+from support.cli import script
 from sensorplan.descriptions.loader import library_files
 
 FACTORY = [str(p) for p in library_files("factory")]
@@ -28,19 +29,6 @@ class Thermo:
     def updated(self, link): pass
     def stop(self, link): pass
 '''
-
-
-def script(tmp_path, text, name="plug.py"):
-    path = tmp_path / name
-    path.write_text(text)
-    return str(path)
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    assert "Traceback" not in err and "Traceback" not in out
-    return code, out, err
 
 
 @pytest.mark.parametrize("text, message", [

@@ -6,7 +6,8 @@ import json
 
 import pytest
 
-from sensorplan.cli.main import main
+from support.cli import run_cli as run
+from support.cli import script
 from sensorplan.descriptions.loader import library_files
 
 TASK = [*(str(p) for p in library_files("factory")), "--task", "inspect_machine"]
@@ -33,19 +34,6 @@ class Walking(TaskWorld):
 
 WORLDS = {"walking": Walking.open}
 '''
-
-
-def script(tmp_path, text):
-    path = tmp_path / "plug.py"
-    path.write_text(text)
-    return str(path)
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    assert "Traceback" not in err and "Traceback" not in out
-    return code, out, err
 
 
 def test_a_world_runs_the_planning_task_inside_its_own_task_state_machine(capsys, tmp_path):
