@@ -170,3 +170,21 @@ def test_run_and_check_module_cut_off_a_plug_in_that_blocks(capsys, tmp_path, mo
     out, err = capsys.readouterr()
     assert code == 2 and "a call that did not return within its deadline: granted() did not return" in out + err
     assert time.monotonic() - started < 30
+
+
+def test_a_guarded_modules_thread_ends_when_the_task_tells_it_to_stop():
+    made = []
+
+    def plain(world):
+        made.append(GuardedModule(Thermo(next(m for m in world.modules() if m.name == "thermo").robot,
+                                         thermo_request())))
+        return made[-1]
+
+    threads_before = set(threading.enumerate())
+    run_with(plain)
+    (guarded,) = made
+    assert guarded._thread is None
+    for thread in set(threading.enumerate()) - threads_before:
+        if thread.name == "plug-in module":
+            thread.join(2)
+            assert not thread.is_alive()
