@@ -167,13 +167,6 @@ def _plain_request(descriptions: Descriptions, task: Task, module: str, request:
     return Request(name, times)
 
 
-def request_violation(descriptions: Descriptions, task: Task, module: str, request: object,
-                      module_of: Mapping[str, str | None] | None = None) -> Violation | None:
-    """Why ``request`` from ``module`` breaks the protocol, or None (:func:`plain_request`)."""
-    checked = plain_request(descriptions, task, module, request, module_of)
-    return checked if isinstance(checked, Violation) else None
-
-
 def plain_report(report: object, reports: Collection[str], changes: object,
                  variables: Mapping[str, float]) -> tuple[str, dict[str, float]] | Violation:
     """A report (one of ``reports``) and its state ``changes`` copied to plain types and checked: the copies,
@@ -204,13 +197,6 @@ def plain_report(report: object, reports: Collection[str], changes: object,
         except ValueError as exc:
             return Violation(Fault.BAD_CHANGE, str(exc))
     return text, copied
-
-
-def report_violation(report: object, reports: Collection[str], changes: object,
-                     variables: Mapping[str, float]) -> Violation | None:
-    """Why a report with state ``changes`` breaks the protocol, or None (:func:`plain_report`)."""
-    checked = plain_report(report, reports, changes, variables)
-    return checked if isinstance(checked, Violation) else None
 
 
 def raised_by_module(exc: BaseException) -> bool:

@@ -20,8 +20,7 @@ costs about 20 microseconds (measured; a new thread per call cost 430) and keeps
 module's objects in reach of its world; a process would cost milliseconds a call and
 a copy of the world.  A thread cannot be killed, so a module that blocks for ever
 keeps a thread and its memory until the command ends; it gets no more calls.  The
-thread ends when the task tells the module to stop, or after a minute without a
-call.
+thread ends when the task tells the module to stop.
 """
 
 from __future__ import annotations
@@ -38,8 +37,6 @@ from sensorplan.planner.protocol import ModuleBlocked, plain_number, plain_str
 
 #: How long, in wall-clock seconds, the planner waits for one call into a plug-in module.
 CALL_DEADLINE = 5.0
-#: A guarded module's thread ends after this many seconds without a call.
-IDLE_SECONDS = 60.0
 #: The most messages one call may leave (more is a flood, refused as the planner's check would).
 MAX_CALL_MESSAGES = 10_000
 
@@ -48,7 +45,7 @@ class GuardedModule:
     """A plug-in module whose every call runs on its own thread, with a deadline (module docstring)."""
 
     def __init__(self, module: object, deadline: float | None = None) -> None:
-        self._module = module
+        self._module: Any = module
         self._deadline = CALL_DEADLINE if deadline is None else deadline
         self._stuck: str | None = None
         self._lock = threading.Lock()
@@ -77,23 +74,22 @@ class GuardedModule:
         return self._name
 
     def start(self, link: Link) -> None:
-        self._call("start", lambda line: self._module.start(line), link)  # type: ignore[attr-defined]
+        self._call("start", lambda line: self._module.start(line), link)
 
     def granted(self, grant: Grant, link: Link) -> None:
-        self._call("granted", lambda line: self._module.granted(grant, line), link)  # type: ignore[attr-defined]
+        self._call("granted", lambda line: self._module.granted(grant, line), link)
 
     def rejected(self, request: Request, decision: Any, link: Link) -> None:
-        self._call("rejected", lambda line: self._module.rejected(request, decision, line),  # type: ignore[attr-defined]
-                   link)
+        self._call("rejected", lambda line: self._module.rejected(request, decision, line), link)
 
     def preempted(self, grant: Grant, link: Link) -> None:
-        self._call("preempted", lambda line: self._module.preempted(grant, line), link)  # type: ignore[attr-defined]
+        self._call("preempted", lambda line: self._module.preempted(grant, line), link)
 
     def updated(self, link: Link) -> None:
-        self._call("updated", lambda line: self._module.updated(line), link)  # type: ignore[attr-defined]
+        self._call("updated", lambda line: self._module.updated(line), link)
 
     def stop(self, link: Link) -> None:
-        self._call("stop", lambda line: self._module.stop(line), link)  # type: ignore[attr-defined]
+        self._call("stop", lambda line: self._module.stop(line), link)
 
     def _call(self, method: str, call: Callable[..., object], link: Link | None) -> Any:
         """Run ``call`` on the module's thread, wait for it at most the deadline, then hand its messages to
@@ -114,24 +110,20 @@ class GuardedModule:
                 if line is not None:
                     line.close()
                 raise ModuleBlocked(f"{method}() did not return within {self._deadline:g} s") from None
+            if method == "stop":  # the task is over: the thread ends (a later call starts another)
+                self._calls.put(None)
+                self._thread = None
             if failed:
                 raise value
             if line is not None:
                 line.deliver()
-            if method == "stop":
-                self._calls.put(None)  # the task is over: the thread ends (a later call starts another)
-                self._thread = None
             return value
 
 
 def _serve(calls: queue.SimpleQueue, answers: queue.SimpleQueue) -> None:
-    """A guarded module's thread: each call run, its value or what it raised answered, until told to end or
-    idle for a minute."""
+    """A guarded module's thread: each call run, its value or what it raised answered, until told to end."""
     while True:
-        try:
-            job = calls.get(timeout=IDLE_SECONDS)
-        except queue.Empty:
-            return
+        job = calls.get()
         if job is None:
             return
         call, line = job
