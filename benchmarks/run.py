@@ -209,8 +209,14 @@ def door_episode(repeat: int) -> None:
 
 
 def start_up(repeat: int) -> None:
-    """Whole processes, beside ``python -c pass`` measured in the same run."""
+    """Whole processes, beside ``python -c pass`` measured in the same run.
+
+    As installed: with bytecode cached, as ``pip install`` leaves it, even where the
+    environment sets ``PYTHONDONTWRITEBYTECODE`` (each command is run once first).
+    """
     import subprocess
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
     library = HERE.parent / "descriptions" / "library"
     door = [str(p) for p in sorted((library / "door").glob("*.desc"))]
@@ -228,7 +234,8 @@ def start_up(repeat: int) -> None:
     print("\n4. start-up: whole processes (limits for a quiet 2-core machine)")
     base = None
     for name, (argv, limit) in commands.items():
-        wall = median_time(lambda: subprocess.run(argv, capture_output=True, check=True), repeat)
+        subprocess.run(argv, capture_output=True, check=True, env=env)
+        wall = median_time(lambda: subprocess.run(argv, capture_output=True, check=True, env=env), repeat)
         base = base or wall
         target = f" (limit {limit:g} s)" if limit else ""
         print(f"   {name:<48} {wall:6.3f} s{target}; {wall / base:5.1f}x python -c pass")

@@ -21,8 +21,6 @@ from __future__ import annotations
 import os
 import tempfile
 import warnings
-from xml.sax.saxutils import escape
-
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # numpy and pgmpy are imported only when a diagram is written
@@ -37,6 +35,12 @@ FORMATS = BN_FORMATS + ID_FORMATS
 #: The file-name endings each format's readers accept, the first the one to use.
 SUFFIXES = {"xmlbif": (".xmlbif", ".xml"), "bif": (".bif",), "xdsl": (".xdsl",), "net": (".net",),
             "id-bifxml": (".bifxml", ".xml", ".xmlbif"), "id-net": (".net",)}
+
+
+def escape(text: str) -> str:
+    """XML character data: ``&``, ``<`` and ``>`` escaped (as ``xml.sax.saxutils.escape``, whose import
+    pulls in ``urllib`` and ``http``)."""
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
 def _number(x: float) -> str:

@@ -66,9 +66,17 @@ class Plugin:
 
     kind: Kind
     name: str
-    #: Where it is declared: an entry point (with its distribution) or a file.
-    source: str
+    #: Where it is declared: an entry point's group, name and value, or a file.
+    declared: str
     loader: Callable[[], object]
+    #: The distribution that declares it, read only for messages (reading a package's metadata is slow).
+    distribution: Callable[[], str] = str
+
+    @property
+    def source(self) -> str:
+        """Where it is declared, with the distribution of an entry point."""
+        origin = self.distribution()
+        return f"{self.declared} ({origin})" if origin else self.declared
 
     def load(self) -> object:
         """The plug-in's factory; a failure to import it is a :class:`PluginError` naming the plug-in."""
@@ -101,7 +109,7 @@ class Plugins:
         found: dict[tuple[Kind, str], Plugin] = {}
         for plugin in [*_entry_points(), *(p for f in files for p in _file_plugins(f))]:
             key = (plugin.kind, plugin.name)
-            if key in found and found[key].source != plugin.source:
+            if key in found and found[key].declared != plugin.declared:
                 raise PluginError(f"{plugin.kind} plug-in {plugin.name!r} is declared twice: by "
                                   f"{found[key].source} and by {plugin.source}")
             found[key] = plugin
@@ -151,9 +159,13 @@ def _entry_points() -> Iterable[Plugin]:
     declared = entry_points()  # one pass over the installed distributions, for both groups
     for kind in Kind:
         for ep in declared.select(group=kind.group):
-            dist = getattr(ep, "dist", None)
-            origin = f" ({dist.name})" if dist is not None else ""
-            yield Plugin(kind, ep.name, f"entry point {kind.group}: {ep.name} = {ep.value}{origin}", ep.load)
+            yield Plugin(kind, ep.name, f"entry point {kind.group}: {ep.name} = {ep.value}", ep.load,
+                         functools.partial(_distribution, ep))
+
+
+def _distribution(ep: object) -> str:
+    dist = getattr(ep, "dist", None)
+    return str(dist.name) if dist is not None else ""
 
 
 def _file_plugins(path: str) -> list[Plugin]:
