@@ -14,7 +14,7 @@ from pathlib import Path
 from sensorplan.sim.facts import check_beta
 from sensorplan.sim.worlds import WORLDS
 
-from .common import (add_engine, add_files, add_plugins, add_truth, load_files, named_plugins, parse_modules,
+from .common import (add_engine, add_files, add_plugins, add_truth, named_plugins, parse_modules,
                      parse_truth, plugin_files, runs, seed, task_requests, world_state)
 from .errors import BadInput
 from .output import format_table, print_json
@@ -67,6 +67,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
     add_engine(parser)
     parser.add_argument("-o", "--output", required=True, metavar="DIR", help="the Parquet dataset's folder")
+    parser.add_argument("--repair", action="store_true",
+                        help="move the folder's chunks that are not this study's rows (empty, cut short, another "
+                             "schema) aside to DIR/_bad and run their episodes again")
     parser.add_argument("--plot", type=output_file, metavar="FILE.png", help="draw the right-action heatmap (and the Sobol' indices)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON document")
     parser.set_defaults(run=run)
@@ -220,26 +223,26 @@ def _check_where(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     _check_where(args)
-    descriptions = load_files(args)
+    from sensorplan.sim.study.episodes import Files
+
+    files = Files.of(args.files, args.trust)  # read once: what is checked here is what the workers run
+    descriptions = files.load()
     design = _task_design(args, descriptions) if args.task is not None else _door_design(args, descriptions)
     if args.task is not None:
         _check_task(descriptions, design, args.engine)
     from sensorplan.sim.plugin_api import PluginFailed
-    from sensorplan.sim.study.episodes import Files, WorkerFiles
     from sensorplan.sim.study.runner import (ClusterUnreachable, FolderFull, FolderRefused, StudyInterrupted,
                                              run_study)
 
     try:
-        result = run_study(design, Files.of(args.files, args.trust), args.output, args.workers or os.cpu_count() or 1,
-                           args.scheduler, args.engine)
+        result = run_study(design, files, args.output, args.workers or os.cpu_count() or 1,
+                           args.scheduler, args.engine, repair=args.repair)
     except StudyInterrupted as stopped:
         print(f"\nstopped: {stopped.kept} of {stopped.total} episodes are kept in {args.output}; run the same "
               "command again to resume", file=sys.stderr)
         raise
     except FolderRefused as exc:
         raise BadInput(f"-o {args.output}: {exc}") from None
-    except WorkerFiles as exc:
-        raise BadInput(str(exc)) from None
     except FolderFull as exc:
         raise BadInput(f"-o {args.output}: {exc}; the episodes written before stay, run again to resume") from None
     except ClusterUnreachable as exc:
@@ -247,6 +250,8 @@ def run(args: argparse.Namespace) -> int:
                        else f"the local cluster failed: {exc}") from None
     except PluginFailed as exc:
         raise BadInput(f"{exc}; the episodes written before stay") from None
+    for path in result.moved:
+        print(f"moved aside: {path} (not a chunk of this study's rows); its episodes ran again", file=sys.stderr)
     if args.task is not None:
         return _report_task(args, result, descriptions)
     return _report(args, result)

@@ -8,7 +8,7 @@ has been checked, and everything wrong with the files is raised as one
 from __future__ import annotations
 
 import gc
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -17,7 +17,7 @@ from .errors import DescriptionError, Given, Problem
 from .expressions import compile_expression, namespace
 from .model import DescriptionFile, Expression, ModuleModel, Sensor, Task
 from .parser import parse_text
-from .source import read_source
+from .source import Source, read_source
 from .validate import validate
 from .variables import Grouping, group_states
 
@@ -111,21 +111,61 @@ def load(paths: Iterable[str | Path], trust: bool = False) -> Descriptions:
             gc.enable()
 
 
-def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
+def read_sources(paths: Iterable[str | Path]) -> list[Source]:
+    """Every file's text as read once (:func:`~.source.read_source`), a file named twice once; every file
+    that cannot be read is a problem, all raised together."""
+    sources, problems = _read(paths)
+    if problems:
+        raise DescriptionError(problems)
+    return sources
+
+
+def _read(paths: Iterable[str | Path]) -> tuple[list[Source], list[Problem]]:
     problems: list[Problem] = []
-    parsed: list[tuple[DescriptionFile, bool]] = []
-    paths = list(paths)
+    sources: list[Source] = []
     seen: set[tuple[int, int]] = set()
+    paths = list(paths)
     if not paths:
         raise DescriptionError.at("arguments", "no description files given")
     for path in paths:
         try:
             source = read_source(path)
-            if source.identity in seen:
-                continue  # a file named twice (overlapping shell globs) is loaded once
+        except DescriptionError as exc:
+            problems.extend(exc.problems)
+            continue
+        if source.identity not in seen:  # a file named twice (overlapping shell globs) is loaded once
             seen.add(source.identity)
+            sources.append(source)
+    return sources, problems
+
+
+def trusted_sources(sources: Sequence[Source], trust: bool) -> tuple[bool, ...]:
+    """Whether each file may run code: the shipped library's, or every one with ``trust``."""
+    return tuple(trust or is_library_source(s) for s in sources)
+
+
+def load_sources(sources: Sequence[Source], trusted: Sequence[bool]) -> Descriptions:
+    """:func:`load` of texts already read, each trusted or not as ``trusted`` says: how a study's workers
+    load the bytes its client read, without reading any file again."""
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _load_sources(sources, trusted, [])
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
+    sources, problems = _read(paths)
+    return _load_sources(sources, trusted_sources(sources, trust), problems)
+
+
+def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], problems: list[Problem]) -> Descriptions:
+    parsed: list[tuple[DescriptionFile, bool]] = []
+    for source, trusted in zip(sources, trusted_files, strict=True):
+        try:
             file = parse_text(source.text, source.path)
-            trusted = trust or is_library_source(source)
             if not trusted:
                 refuse_untrusted(file)
             parsed.append((file, trusted))

@@ -218,7 +218,9 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
         buffer.clear()
         last = time.monotonic()
 
-    futures = client.map(run_packed, [Packed.of(t) for t in tasks], design=design, files=files, engine=engine,
+    # The files' texts go to every worker once, not with every task.
+    shared = client.scatter(files, broadcast=True, hash=False)
+    futures = client.map(run_packed, [Packed.of(t) for t in tasks], design=design, files=shared, engine=engine,
                          pure=False)
     taken: set[str] = set()
     with _terminate_as_interrupt():

@@ -1,7 +1,7 @@
 """One batch of a study's episodes, as a worker runs it.
 
-A worker loads the description files once per process, checks that it read the
-same files as the client (by their digest), and runs its episodes as the study's
+A worker loads the description files' texts the client read once per process
+(never the files themselves), and runs its episodes as the study's
 design says (:meth:`~.design.Design.rows`), on the simulated clock.  In the
 pybullet world every episode builds its scene on the process's one DIRECT
 connection.
@@ -17,53 +17,59 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from sensorplan.descriptions.loader import Descriptions, library_files, load, load_library
+from sensorplan.descriptions.loader import Descriptions, library_files, load_sources, read_sources, trusted_sources
+from sensorplan.descriptions.source import Source
 
 from .design import Design
 
 @dataclass(frozen=True)
 class Files:
-    """The description files a study reads (none: the shipped door library), whether to trust them, their digest."""
+    """The description files a study reads, as its client read them (none given: the shipped door library):
+    their texts, whether each may run code, and their digest.
 
-    paths: tuple[str, ...]
-    trust: bool
+    Workers load these texts, never the files: what they run is what the client
+    read, checked and hashed, wherever they are and whatever the paths hold now.
+    """
+
+    sources: tuple[Source, ...]
+    trusted: tuple[bool, ...]
     digest: str
 
     @classmethod
     def of(cls, paths: Sequence[str], trust: bool) -> "Files":
-        chosen = [str(Path(p).resolve()) for p in paths]
-        return cls(tuple(chosen), trust, files_digest(chosen or [str(p) for p in library_files("door")]))
+        """The files read once, here; a file that cannot be read is a DescriptionError."""
+        chosen = [str(Path(p).resolve()) for p in paths] or [str(p) for p in library_files("door")]
+        sources = tuple(read_sources(chosen))
+        return cls(sources, trusted_sources(sources, trust), files_digest(sources))
+
+    @property
+    def paths(self) -> tuple[str, ...]:
+        return tuple(s.path for s in self.sources)
+
+    def load(self) -> Descriptions:
+        """The descriptions of these texts, loaded once per process."""
+        return _descriptions(self)
 
 
-def files_digest(paths: Sequence[str]) -> str:
-    """A hash of the files' bytes, in order."""
+def files_digest(sources: Sequence[Source]) -> str:
+    """A hash of the files' texts (their UTF-8 bytes), in order."""
     h = hashlib.sha256()
-    for p in paths:
-        data = Path(p).read_bytes()
+    for source in sources:
+        data = source.text.encode("utf-8")
         h.update(len(data).to_bytes(8, "big"))
         h.update(data)
     return h.hexdigest()
 
 
-class WorkerFiles(RuntimeError):
-    """A worker read other description files than the client."""
-
-
 @lru_cache(maxsize=4)
 def _descriptions(files: Files) -> Descriptions:
-    """The files as this process reads them, loaded once; refused if they are not the client's."""
-    if not files.paths:
-        return load_library("door")
-    digest = files_digest(files.paths)
-    if digest != files.digest:
-        raise WorkerFiles(f"a worker reads other description files than the study's (at {files.paths[0]}, "
-                          "...): a cluster's workers must see the same files at the same paths")
-    return load(files.paths, trust=files.trust)
+    """The files' texts loaded, once per process."""
+    return load_sources(files.sources, files.trusted)
 
 
 def run_batch(specs: Sequence[Any], design: Design, files: Files, engine: str = "auto") -> list[dict]:
     """Every episode of ``specs``, in order, valued by ``engine``: the task a worker is given."""
-    return design.rows(specs, _descriptions(files), engine)
+    return design.rows(specs, files.load(), engine)
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ name its own flag.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -46,6 +47,8 @@ class StudyResult:
     episodes: Mapping[str, Any]
     ran: int
     rows: list[dict[str, Any]]
+    #: The chunks ``repair`` moved aside, where they went.
+    moved: tuple[Path, ...] = ()
 
     @property
     def kept_before(self) -> int:
@@ -53,26 +56,39 @@ class StudyResult:
 
 
 def run_study(design: Design, files: Files, folder: str | Path, workers: int, scheduler: str | None = None,
-              engine: str = "auto", progress: bool = True) -> StudyResult:
+              engine: str = "auto", progress: bool = True, repair: bool = False) -> StudyResult:
     """Run ``design``'s episodes not yet kept in ``folder``; the folder's rows of the study, each once.
 
     Episodes already in the folder (a run cut off, or a study grown) are not run
     again; each row is keyed by the design (its world, files, inputs, seed and
-    settings), so that a row counts once.  Summing the rows up is the caller's
-    (:mod:`.summary`, :mod:`.task_study`).  ``workers`` local processes, or the Dask cluster at
-    ``scheduler``, run the rest, valued by ``engine``.
+    settings), so that a row counts once, whichever chunks hold it.  The folder is
+    the study's alone while it runs.  A chunk that is not the study's is refused,
+    or with ``repair`` moved aside and its episodes run again.  Summing the rows up
+    is the caller's (:mod:`.summary`, :mod:`.task_study`).  ``workers`` local
+    processes, or the Dask cluster at ``scheduler``, run the rest, valued by ``engine``.
     """
-    from .cluster import Progress, dask_client, run_pending
-    from .episodes import WorkerFiles
-    from .store import ResultStore, StoreError, StudyMismatch
+    from .store import ResultStore, StudyMismatch
 
     store = ResultStore(folder, design, files.digest)
-    try:
-        store.open()
-    except (StudyMismatch, OSError) as exc:
-        raise FolderRefused(str(exc)) from None
+    with ExitStack() as held:
+        try:
+            held.enter_context(store.locked())
+            store.open()
+            moved = tuple(store.repair()) if repair else ()
+            kept = store.keys()
+        except StudyMismatch as exc:
+            raise FolderRefused(str(exc)) from None
+        except OSError as exc:
+            raise FolderRefused(f"{folder}: {exc.strerror or exc}") from None
+        return _run_in(store, kept, design, files, workers, scheduler, engine, progress, moved)
+
+
+def _run_in(store, kept: set[str], design: Design, files: Files, workers: int, scheduler: str | None,
+            engine: str, progress: bool, moved: tuple[Path, ...]) -> StudyResult:
+    from .cluster import Progress, dask_client, run_pending
+    from .store import StoreError
+
     episodes = {design.key(s, files.digest): s for s in design.episodes()}
-    kept = store.keys()
     pending = [s for k, s in episodes.items() if k not in kept]
     ran = 0
     if pending:
@@ -82,11 +98,9 @@ def run_study(design: Design, files: Files, folder: str | Path, workers: int, sc
                 ran = run_pending(pending, design, files, store, client, shown, engine=engine)
         except KeyboardInterrupt as exc:  # its cause says which signal it was
             raise StudyInterrupted(len(episodes.keys() & store.keys()), len(episodes)) from exc
-        except WorkerFiles:
-            raise
         except StoreError as exc:
             raise FolderFull(str(exc)) from None
         except (OSError, TimeoutError) as exc:
             raise ClusterUnreachable(str(exc)) from None
-    rows = [r for r in store.table().to_pylist() if design.row_key(r, store.files_digest) in episodes]
-    return StudyResult(design, episodes, ran, rows)
+    rows = [r for k, r in store.rows().items() if k in episodes]
+    return StudyResult(design, episodes, ran, rows, moved)
