@@ -7,11 +7,12 @@ import argparse
 import difflib
 import math
 import os
-import re
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sensorplan.sim.facts import check_beta
+from sensorplan.sim.study.deadlines import Deadlines
 from sensorplan.sim.worlds import WORLDS
 
 from .common import (add_engine, add_files, add_plugins, add_truth, named_plugins, parse_modules,
@@ -19,6 +20,9 @@ from .common import (add_engine, add_files, add_plugins, add_truth, named_plugin
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, check_output_folder, open_output, output_file
+
+if TYPE_CHECKING:
+    from sensorplan.sim.study.scheduler import SchedulerAddress, TlsFiles
 
 #: Workers a LocalCluster may have.
 MAX_WORKERS = 256
@@ -64,7 +68,19 @@ def register(commands: argparse._SubParsersAction) -> None:
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, metavar="N",
                        help=f"processes of a new LocalCluster (default: the CPUs, {os.cpu_count()})")
-    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="an existing Dask scheduler, tcp://HOST:PORT, or tls://HOST:PORT with the --tls files")
+    cluster = parser.add_argument_group("an existing cluster's TLS files, and every wait's deadline")
+    cluster.add_argument("--tls-ca", metavar="FILE", help="the certificate authority a tls:// scheduler is checked by")
+    cluster.add_argument("--tls-cert", metavar="FILE", help="this client's certificate for a tls:// scheduler")
+    cluster.add_argument("--tls-key", metavar="FILE", help="this client's private key for a tls:// scheduler")
+    defaults = Deadlines()
+    cluster.add_argument("--connect-timeout", type=_seconds, default=defaults.connect, metavar="SECONDS",
+                         help=f"connecting to --scheduler and its handshake (default {defaults.connect:g})")
+    cluster.add_argument("--join-timeout", type=_seconds, default=defaults.join, metavar="SECONDS",
+                         help=f"a worker joining a --scheduler that has none (default {defaults.join:g})")
+    cluster.add_argument("--batch-timeout", type=_seconds, default=defaults.batch, metavar="SECONDS",
+                         help=f"the longest wait with no batch of episodes coming back (default {defaults.batch:g})")
     add_engine(parser)
     parser.add_argument("-o", "--output", required=True, metavar="DIR", help="the Parquet dataset's folder")
     parser.add_argument("--repair", action="store_true",
@@ -94,6 +110,17 @@ def _numbers(text: str, flag: str, parse=float) -> list[float]:
     if len(set(out)) != len(out):
         raise BadInput(f"{flag} {text[:80]!r}: a value is given twice")
     return out
+
+
+def _seconds(text: str) -> float:
+    """A deadline's seconds, in (0, 86400]."""
+    try:
+        seconds = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a number of seconds") from None
+    if not (math.isfinite(seconds) and 0 < seconds <= 86400):
+        raise argparse.ArgumentTypeError(f"{text[:40]!r}: give more than 0 and at most 86400 seconds")
+    return seconds
 
 
 def _finite(text: str) -> float:
@@ -212,13 +239,39 @@ def _task_design(args: argparse.Namespace, descriptions):
 def _check_where(args: argparse.Namespace) -> None:
     if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
         raise BadInput(f"--workers {args.workers}: give 1 to {MAX_WORKERS} processes")
-    if args.scheduler is not None and not re.fullmatch(r"[a-z]+://[^\s/]+:\d{1,5}", args.scheduler):
-        raise BadInput(f"--scheduler {args.scheduler[:80]!r}: expected an address such as tcp://HOST:PORT")
+    args.address, args.tls = _scheduler(args)
     check_output_folder("-o", args.output)
     if args.plot:
         if Path(args.plot).suffix.lower() != ".png":
             raise BadInput(f"--plot {args.plot}: the plot is a PNG; give a file name ending in .png")
         check_output("--plot", args.plot)
+
+
+def _scheduler(args: argparse.Namespace) -> tuple[SchedulerAddress | None, TlsFiles | None]:
+    """``--scheduler`` parsed, and the TLS files it needs: all three for tls://, none for tcp://."""
+    from sensorplan.sim.study.scheduler import BadAddress, TlsFiles, parse_address
+
+    tls_flags = {"--tls-ca": args.tls_ca, "--tls-cert": args.tls_cert, "--tls-key": args.tls_key}
+    given = [flag for flag, value in tls_flags.items() if value is not None]
+    if args.scheduler is None:
+        if given:
+            raise BadInput(f"{given[0]}: the TLS files are for a tls:// --scheduler")
+        return None, None
+    try:
+        address = parse_address(args.scheduler)
+    except BadAddress as exc:
+        raise BadInput(f"--scheduler {args.scheduler[:80]!r}: {exc}") from None
+    if address.scheme == "tcp":
+        if given:
+            raise BadInput(f"{given[0]}: the TLS files are for a tls:// scheduler; --scheduler {address.url} is tcp://")
+        return address, None
+    missing = [flag for flag in tls_flags if flag not in given]
+    if missing:
+        raise BadInput(f"--scheduler {address.url}: a tls:// scheduler needs {', '.join(missing)}")
+    for flag, value in tls_flags.items():
+        if not Path(value).is_file():
+            raise BadInput(f"{flag} {value[:120]}: no such file")
+    return address, TlsFiles(args.tls_ca, args.tls_cert, args.tls_key)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -231,12 +284,14 @@ def run(args: argparse.Namespace) -> int:
     if args.task is not None:
         _check_task(descriptions, design, args.engine)
     from sensorplan.sim.plugin_api import PluginFailed
+    from sensorplan.sim.study.deadlines import ClusterTimeout
     from sensorplan.sim.study.runner import (ClusterUnreachable, FolderFull, FolderRefused, StudyInterrupted,
                                              run_study)
 
     try:
-        result = run_study(design, files, args.output, args.workers or os.cpu_count() or 1,
-                           args.scheduler, args.engine, repair=args.repair)
+        result = run_study(design, files, args.output, args.workers or os.cpu_count() or 1, args.address,
+                           args.engine, repair=args.repair, tls=args.tls,
+                           deadlines=Deadlines(args.connect_timeout, args.join_timeout, args.batch_timeout))
     except StudyInterrupted as stopped:
         print(f"\nstopped: {stopped.kept} of {stopped.total} episodes are kept in {args.output}; run the same "
               "command again to resume", file=sys.stderr)
@@ -245,8 +300,11 @@ def run(args: argparse.Namespace) -> int:
         raise BadInput(f"-o {args.output}: {exc}") from None
     except FolderFull as exc:
         raise BadInput(f"-o {args.output}: {exc}; the episodes written before stay, run again to resume") from None
+    except ClusterTimeout as exc:
+        raise BadInput(f"--scheduler {args.address.url}: {exc}" if args.address
+                       else f"the local cluster: {exc}; the episodes written before stay") from None
     except ClusterUnreachable as exc:
-        raise BadInput(f"--scheduler {args.scheduler}: cannot reach the cluster ({exc})" if args.scheduler
+        raise BadInput(f"--scheduler {args.address.url}: cannot reach the cluster ({exc})" if args.address
                        else f"the local cluster failed: {exc}") from None
     except PluginFailed as exc:
         raise BadInput(f"{exc}; the episodes written before stay") from None

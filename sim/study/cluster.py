@@ -20,8 +20,10 @@ from collections.abc import Callable, Sequence
 from contextlib import contextmanager
 from typing import TextIO
 
+from .deadlines import ClusterTimeout, Deadlines, Waited
 from .design import Design
 from .episodes import Files, Packed, run_packed
+from .scheduler import SchedulerAddress, TlsFiles, check_scheduler
 from .store import ResultStore
 
 #: Dask settings of the workers a study starts itself.  Each periodic callback of a worker's event loop
@@ -41,6 +43,8 @@ WORKER_LOG_LEVEL = "DASK_LOGGING__DISTRIBUTED"
 #: Finished rows are written at least this often (seconds), and whenever this many are waiting.
 FLUSH_SECONDS = 1.0
 FLUSH_ROWS = 256
+#: How often the study looks for finished batches (a batch of model-world episodes takes about 0.5 s).
+POLL_SECONDS = 0.005
 
 
 class Progress:
@@ -154,14 +158,30 @@ def _dask_logs_quiet():
 
 
 @contextmanager
-def dask_client(workers: int | None, scheduler: str | None):
-    """A client of a new LocalCluster with ``workers`` processes, or of the cluster at ``scheduler``."""
+def dask_client(workers: int | None, scheduler: SchedulerAddress | None, tls: TlsFiles | None = None,
+                deadlines: Deadlines = Deadlines()):
+    """A client of a new LocalCluster with ``workers`` processes, or of the cluster at ``scheduler``, its
+    handshake checked first (:func:`~.scheduler.check_scheduler`) and a worker waited for within the
+    deadlines."""
     from dask.distributed import Client
 
     with _dask_logs_quiet():
-        if scheduler:
-            client = Client(scheduler, timeout="10s")
+        if scheduler is not None:
+            check_scheduler(scheduler, deadlines, tls)
+            security = None
+            if tls is not None:
+                from distributed.security import Security
+
+                security = Security(tls_ca_file=tls.ca, tls_client_cert=tls.cert, tls_client_key=tls.key,
+                                    require_encryption=True)
+            client = Client(scheduler.url, timeout=f"{deadlines.connect}s", security=security)
             try:
+                try:
+                    client.wait_for_workers(1, timeout=deadlines.join)
+                except TimeoutError:
+                    raise ClusterTimeout(scheduler.url, Waited.WORKER, deadlines.join,
+                                         "start one with: dask worker " + scheduler.url + "; --join-timeout sets "
+                                         "the wait") from None
                 yield client
             finally:
                 client.close()
@@ -192,17 +212,18 @@ def _local_client(workers: int | None):
 
 def run_pending(pending: Sequence, design: Design, files: Files, store: ResultStore, client,
                 progress: Progress | None = None, on_rows: Callable[[list[dict]], None] | None = None,
-                engine: str = "auto") -> int:
+                engine: str = "auto", deadlines: Deadlines = Deadlines()) -> int:
     """Run ``pending`` on ``client``'s cluster, writing rows to ``store`` as they come; returns how many ran.
 
     ``engine`` is the engine the workers' planners value with (a built-in one: a
-    worker process knows the engines its package registers).
+    worker process knows the engines its package registers).  With no batch back
+    for ``deadlines.batch`` seconds, the rows so far are written and
+    :class:`~.deadlines.ClusterTimeout` raised.
 
     On KeyboardInterrupt (Ctrl-C, or SIGTERM) the finished rows are written, the
     rest cancelled, and the interrupt raised again.
     """
-    from dask.distributed import as_completed
-
+    address = str(getattr(client, "scheduler", None) and client.scheduler.address or "the cluster")
     n_workers = len(client.scheduler_info().get("workers", {})) or 1
     tasks = batches(pending, n_workers, design.batch_size)
     buffer: list[dict] = []
@@ -225,7 +246,7 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
     taken: set[str] = set()
     with _terminate_as_interrupt():
         try:
-            for future in as_completed(futures):
+            for future in _each_within(futures, deadlines.batch, address):
                 rows = future.result().value()
                 taken.add(future.key)
                 buffer.extend(rows)
@@ -234,6 +255,10 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
                 if len(buffer) >= FLUSH_ROWS or time.monotonic() - last >= FLUSH_SECONDS:
                     flush()
             flush()
+        except ClusterTimeout:
+            flush()
+            client.cancel(futures)
+            raise
         except KeyboardInterrupt:
             # Every batch that finished is kept, whether or not its result was taken yet.
             for future in futures:
@@ -246,3 +271,21 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
             if progress is not None:
                 progress.close()
     return written
+
+
+def _each_within(futures: Sequence, seconds: float, address: str):
+    """The futures as they finish, each within ``seconds`` of the one before (:class:`ClusterTimeout` if
+    none does)."""
+    from dask.distributed import as_completed
+
+    finished = as_completed(futures)
+    last = time.monotonic()
+    while not finished.is_empty():
+        ready = finished.next_batch(block=False)
+        if ready:
+            yield from ready
+            last = time.monotonic()
+        elif time.monotonic() - last > seconds:
+            raise ClusterTimeout(address, Waited.BATCH, seconds, "--batch-timeout sets the wait")
+        else:
+            time.sleep(POLL_SECONDS)

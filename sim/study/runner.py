@@ -15,8 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .deadlines import ClusterTimeout, Deadlines
 from .design import Design
 from .episodes import Files
+from .scheduler import SchedulerAddress, TlsFiles
 
 
 class FolderRefused(ValueError):
@@ -55,8 +57,9 @@ class StudyResult:
         return len(self.episodes) - self.ran
 
 
-def run_study(design: Design, files: Files, folder: str | Path, workers: int, scheduler: str | None = None,
-              engine: str = "auto", progress: bool = True, repair: bool = False) -> StudyResult:
+def run_study(design: Design, files: Files, folder: str | Path, workers: int,
+              scheduler: SchedulerAddress | None = None, engine: str = "auto", progress: bool = True,
+              repair: bool = False, tls: TlsFiles | None = None, deadlines: Deadlines = Deadlines()) -> StudyResult:
     """Run ``design``'s episodes not yet kept in ``folder``; the folder's rows of the study, each once.
 
     Episodes already in the folder (a run cut off, or a study grown) are not run
@@ -65,7 +68,8 @@ def run_study(design: Design, files: Files, folder: str | Path, workers: int, sc
     the study's alone while it runs.  A chunk that is not the study's is refused,
     or with ``repair`` moved aside and its episodes run again.  Summing the rows up
     is the caller's (:mod:`.summary`, :mod:`.task_study`).  ``workers`` local
-    processes, or the Dask cluster at ``scheduler``, run the rest, valued by ``engine``.
+    processes, or the Dask cluster at ``scheduler`` (``tls`` for a ``tls://`` one), run the rest, valued by
+    ``engine``, each wait within ``deadlines`` (:class:`~.deadlines.ClusterTimeout`).
     """
     from .store import ResultStore, StudyMismatch
 
@@ -80,11 +84,12 @@ def run_study(design: Design, files: Files, folder: str | Path, workers: int, sc
             raise FolderRefused(str(exc)) from None
         except OSError as exc:
             raise FolderRefused(f"{folder}: {exc.strerror or exc}") from None
-        return _run_in(store, kept, design, files, workers, scheduler, engine, progress, moved)
+        return _run_in(store, kept, design, files, workers, scheduler, engine, progress, moved, tls, deadlines)
 
 
-def _run_in(store, kept: set[str], design: Design, files: Files, workers: int, scheduler: str | None,
-            engine: str, progress: bool, moved: tuple[Path, ...]) -> StudyResult:
+def _run_in(store, kept: set[str], design: Design, files: Files, workers: int, scheduler: SchedulerAddress | None,
+            engine: str, progress: bool, moved: tuple[Path, ...], tls: TlsFiles | None,
+            deadlines: Deadlines) -> StudyResult:
     from .cluster import Progress, dask_client, run_pending
     from .store import StoreError
 
@@ -94,10 +99,12 @@ def _run_in(store, kept: set[str], design: Design, files: Files, workers: int, s
     if pending:
         shown = Progress(len(episodes), len(episodes) - len(pending)) if progress else None
         try:
-            with dask_client(workers, scheduler) as client:
-                ran = run_pending(pending, design, files, store, client, shown, engine=engine)
+            with dask_client(workers, scheduler, tls, deadlines) as client:
+                ran = run_pending(pending, design, files, store, client, shown, engine=engine, deadlines=deadlines)
         except KeyboardInterrupt as exc:  # its cause says which signal it was
             raise StudyInterrupted(len(episodes.keys() & store.keys()), len(episodes)) from exc
+        except ClusterTimeout:
+            raise
         except StoreError as exc:
             raise FolderFull(str(exc)) from None
         except (OSError, TimeoutError) as exc:
