@@ -27,13 +27,20 @@ class Terminated(KeyboardInterrupt):
     cleans up after it too."""
 
 
+#: Every signal the handlers took, in order: Python drops an exception raised where it cannot be (a
+#: garbage-collector callback, a ``__del__``), and a command that ends after one still ends interrupted.
+RECEIVED: list[int] = []
+
+
 def interrupt(signum: int, frame: object) -> None:
     """The SIGINT handler: an interrupt now, even inside ``asyncio.run``."""
+    RECEIVED.append(signum)
     raise KeyboardInterrupt
 
 
 def terminate(signum: int, frame: object) -> None:
     """The SIGTERM handler."""
+    RECEIVED.append(signum)
     raise Terminated
 
 
@@ -57,6 +64,9 @@ def run() -> None:
     except KeyboardInterrupt as exc:  # before main could catch it: while its imports load
         print("interrupted", file=sys.stderr)
         status = interrupted_status(exc)
+    if RECEIVED and status not in (EXIT_INTERRUPTED, EXIT_TERMINATED):  # its interrupt was dropped
+        print("interrupted", file=sys.stderr)
+        status = EXIT_TERMINATED if RECEIVED[0] == signal.SIGTERM else EXIT_INTERRUPTED
     if status in (EXIT_INTERRUPTED, EXIT_TERMINATED):
         # Stop now: what was written is flushed, and tearing the interpreter down
         # (pybullet, pgmpy) would keep the user waiting, or be interrupted again.

@@ -15,6 +15,7 @@ import math
 import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from contextlib import contextmanager
@@ -36,6 +37,9 @@ WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
                  "distributed.admin.system-monitor.interval": "5s",
                  "distributed.worker.memory.monitor-interval": "1s"}
 
+#: The module every worker of a study's own cluster loads as it starts (it ignores Ctrl-C).
+WORKER_SETUP = "sensorplan.sim.study.worker_setup"
+
 #: The environment variable that sets a new worker process's "distributed" logger level (Dask reads
 #: ``DASK_*`` variables when the process imports it).
 WORKER_LOG_LEVEL = "DASK_LOGGING__DISTRIBUTED"
@@ -43,6 +47,8 @@ WORKER_LOG_LEVEL = "DASK_LOGGING__DISTRIBUTED"
 #: Finished rows are written at least this often (seconds), and whenever this many are waiting.
 FLUSH_SECONDS = 1.0
 FLUSH_ROWS = 256
+#: The longest a study's own cluster may take to close (its workers are then killed).
+CLOSE_SECONDS = 10.0
 #: How often the study looks for finished batches (a batch of model-world episodes takes about 0.5 s).
 POLL_SECONDS = 0.005
 
@@ -99,38 +105,105 @@ def batches(pending: Sequence, workers: int, largest: int = 32) -> list[list]:
     return [list(pending[i:i + size]) for i in range(0, len(pending), size)]
 
 
+class _Interrupts:
+    """Ctrl-C and SIGTERM while the study's episodes run: each raises KeyboardInterrupt (SIGTERM too, unless
+    the caller's handler raises its own kind), so that the rows finished are written and the cluster closed.
+
+    A handler's exception raised inside a garbage-collector callback (Dask's
+    scheduler registers one) is dropped by Python, as "unraisable", so every signal
+    is also recorded, and :meth:`check`, called from the study's own loop, raises
+    one that was dropped; the dropped one is not printed.
+    """
+
+    def __init__(self) -> None:
+        self.caught: list[int] = []
+        self.previous: dict[int, object] = {}
+        self.unraisable = sys.unraisablehook
+
+    def _unraisable(self, unraisable) -> None:
+        if not isinstance(unraisable.exc_value, KeyboardInterrupt):
+            self.unraisable(unraisable)
+
+    def __enter__(self) -> "_Interrupts":
+        sys.unraisablehook = self._unraisable
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                if signal.getsignal(s) != signal.SIG_IGN:  # a signal the caller ignores stays ignored
+                    self.previous[s] = signal.signal(s, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for s, handler in self.previous.items():
+            signal.signal(s, handler)
+        sys.unraisablehook = self.unraisable
+
+    def _handle(self, signum: int, frame: object) -> None:
+        self.caught.append(signum)
+        self._raise(signum, frame)
+
+    def _raise(self, signum: int, frame: object) -> None:
+        handler = self.previous.get(signum)
+        if callable(handler):
+            handler(signum, frame)  # the caller's own: it raises its kind of interrupt
+        raise KeyboardInterrupt
+
+    def check(self) -> None:
+        """Raise the interrupt of a signal whose handler's exception was dropped."""
+        if self.caught:
+            self._raise(self.caught.pop(0), None)
+
+
 @contextmanager
-def _handled(signum: int, handler):
-    """``handler`` for signal ``signum`` inside the block (nothing changes outside the main thread)."""
-    try:
-        previous = signal.signal(signum, handler)
-    except ValueError:  # not the main thread
+def _interrupts_deferred():
+    """While a cluster starts or stops, Ctrl-C and SIGTERM wait, and are acted on as the block ends, when the
+    cluster can be stopped whole (an interrupt half-way through starting one leaves processes behind); a
+    second one is acted on at once.  Nothing changes outside the main thread."""
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
+    caught: list[int] = []
+
+    def record(signum: int, frame: object) -> None:
+        caught.append(signum)
+        if len(caught) > 1:  # asked twice: stop now, whatever is left half-done
+            handler = previous.get(signum)
+            if callable(handler):
+                handler(signum, frame)
+            raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, record) for s in (signal.SIGINT, signal.SIGTERM)
+                if signal.getsignal(s) != signal.SIG_IGN}
     try:
         yield
     finally:
-        signal.signal(signum, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if caught:
+            first = caught[0]
+            handler = previous[first]
+            if callable(handler):
+                handler(first, None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(first)
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
-def _terminate_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt while the study runs, so that a kill by a job system writes what is done;
-    a handler of the caller's that raises already (the command line's, which tells SIGTERM from Ctrl-C) is
-    kept."""
-    current = signal.getsignal(signal.SIGTERM)
-    if callable(current):
-        return contextlib.nullcontext()
-    return _handled(signal.SIGTERM, _raise_interrupt)
-
-
-def _workers_ignore_interrupts():
-    """Start processes with SIGINT ignored: Ctrl-C reaches the whole process group, and only the client
-    should act on it (it writes what is done, then closes the cluster)."""
-    return _handled(signal.SIGINT, signal.SIG_IGN)
+@contextmanager
+def _children_silent():
+    """Processes started in the block write nothing to this one's stderr (they inherit /dev/null as
+    theirs): a worker that Ctrl-C stops as it starts, before it ignores SIGINT (:mod:`.worker_setup`),
+    prints a traceback, and what goes wrong on a worker reaches the study as a failed batch anyway."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 @contextmanager
@@ -143,14 +216,18 @@ def _dask_logs_quiet():
     nanny's restart) reads it from the environment.  What goes wrong reaches the
     study as a failed batch or a lost cluster, and is reported as such.
     """
-    logger = logging.getLogger("distributed")
-    level, previous = logger.level, os.environ.get(WORKER_LOG_LEVEL)
-    logger.setLevel(logging.CRITICAL)
+    # asyncio's logger reports the scheduler's own tasks that fail as a cluster stops ("Task exception
+    # was never retrieved"): those are Dask's too.
+    loggers = [logging.getLogger("distributed"), logging.getLogger("asyncio")]
+    levels, previous = [logger.level for logger in loggers], os.environ.get(WORKER_LOG_LEVEL)
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
     os.environ[WORKER_LOG_LEVEL] = "critical"
     try:
         yield
     finally:
-        logger.setLevel(level)
+        for logger, level in zip(loggers, levels):
+            logger.setLevel(level)
         if previous is None:
             os.environ.pop(WORKER_LOG_LEVEL, None)
         else:
@@ -194,20 +271,25 @@ def _local_client(workers: int | None):
     import dask
     from dask.distributed import Client, LocalCluster
 
-    # The workers' statistical profiler samples every thread every 10 ms and takes the GIL from the
-    # episodes; a study has no use for its flame graphs.
-    with _workers_ignore_interrupts(), dask.config.set(WORKER_CONFIG):
-        # The scheduler's HTTP server (health and metrics) on a free loopback port: no clash with
-        # another cluster's 8787, and nothing served beyond this machine.
-        cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                               silence_logs=logging.ERROR)
-    client = Client(cluster)
+    cluster = client = None
     try:
+        # The workers' statistical profiler samples every thread every 10 ms and takes the GIL from the
+        # episodes; a study has no use for its flame graphs.
+        with _interrupts_deferred(), dask.config.set(WORKER_CONFIG):
+            # The scheduler's HTTP server (health and metrics) on a free loopback port: no clash with
+            # another cluster's 8787, and nothing served beyond this machine.
+            with _children_silent():
+                cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                                       silence_logs=logging.ERROR, preload=[WORKER_SETUP])
+            client = Client(cluster)
         yield client
     finally:
-        client.close()
-        cluster.close()
+        with _interrupts_deferred():
+            if client is not None:
+                client.close(timeout=CLOSE_SECONDS)
+            if cluster is not None:
+                cluster.close(timeout=CLOSE_SECONDS)
 
 
 def run_pending(pending: Sequence, design: Design, files: Files, store: ResultStore, client,
@@ -244,10 +326,14 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
     futures = client.map(run_packed, [Packed.of(t) for t in tasks], design=design, files=shared, engine=engine,
                          pure=False)
     taken: set[str] = set()
-    with _terminate_as_interrupt():
+    with _Interrupts() as interrupts:
         try:
-            for future in _each_within(futures, deadlines.batch, address):
-                rows = future.result().value()
+            for future in _each_within(futures, deadlines.batch, address, interrupts.check):
+                try:
+                    rows = future.result().value()
+                except Exception:
+                    interrupts.check()  # a batch lost with its worker to the signal that stops the study
+                    raise
                 taken.add(future.key)
                 buffer.extend(rows)
                 if progress is not None:
@@ -263,7 +349,10 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
             # Every batch that finished is kept, whether or not its result was taken yet.
             for future in futures:
                 if future.key not in taken and future.status == "finished":
-                    buffer.extend(future.result().value())
+                    try:
+                        buffer.extend(future.result(timeout=FLUSH_SECONDS).value())
+                    except Exception:  # noqa: BLE001 - lost with its worker meanwhile: not kept, run again later
+                        continue
             flush()
             client.cancel(futures)
             raise
@@ -273,14 +362,15 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
     return written
 
 
-def _each_within(futures: Sequence, seconds: float, address: str):
+def _each_within(futures: Sequence, seconds: float, address: str, check: Callable[[], None]):
     """The futures as they finish, each within ``seconds`` of the one before (:class:`ClusterTimeout` if
-    none does)."""
+    none does); ``check`` is called between polls."""
     from dask.distributed import as_completed
 
     finished = as_completed(futures)
     last = time.monotonic()
     while not finished.is_empty():
+        check()
         ready = finished.next_batch(block=False)
         if ready:
             yield from ready

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -45,3 +46,61 @@ def test_a_signal_at_any_moment_ends_the_command_cleanly(tmp_path, stop, delay, 
     with pytest.raises(ProcessLookupError):
         os.killpg(process.pid, 0)  # nothing of the command's process group is left
 
+
+
+FACTORY = [str(p) for p in __import__("sensorplan.descriptions.loader", fromlist=["x"]).library_files("factory")]
+
+
+def _live_processes_of_group(group: int, wait: float = 3.0) -> list[str]:
+    """The processes of ``group`` that are still running after ``wait`` seconds: a worker that has ended but
+    whose parent exited first is a zombie until init reaps it, and does not count."""
+    deadline = time.monotonic() + wait
+    while True:
+        live = []
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[2]) == group and fields[0] != "Z":
+                live.append(stat.parent.name)
+        if not live or time.monotonic() > deadline:
+            return live
+        time.sleep(0.1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay", DELAYS)
+def test_a_signal_at_any_moment_of_a_study_stops_its_cluster_and_keeps_its_rows(tmp_path, delay):
+    """Ctrl-C (even delays) or SIGTERM (odd ones) to the study's whole process group, as a terminal or a job
+    system sends it: while the interpreter starts, while the cluster starts (about 1-3 s), while the episodes
+    run, and while the cluster stops."""
+    from sensorplan.sim.study.store import ResultStore
+
+    stop = signal.SIGINT if DELAYS.index(delay) % 2 == 0 else signal.SIGTERM
+    folder = tmp_path / "s"
+    process = subprocess.Popen([sys.executable, "-c", "from sensorplan.cli.console import run; run()", "study",
+                                *FACTORY, "--task", "inspect_machine", "--runs", "200000", "--workers", "1",
+                                "-o", str(folder)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                               preexec_fn=_blocked)
+    time.sleep(delay)
+    started = time.monotonic()
+    os.killpg(process.pid, stop)
+    _, err = process.communicate(timeout=60)
+    assert time.monotonic() - started < 10
+    assert process.returncode == STATUS[stop], err[-2000:]
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert lines[-1] == "interrupted" and "Traceback" not in err and "Exception ignored" not in err
+    assert all(line.startswith(("study [", "stopped: ", "interrupted")) for line in lines), err[-2000:]
+    assert _live_processes_of_group(process.pid) == []  # the workers stopped with the client
+    if folder.exists() and any(folder.glob("part-*.parquet")):  # what was written stays a valid study
+        from sensorplan.descriptions.loader import load
+        from sensorplan.sim.study.episodes import Files
+        from sensorplan.sim.study.task_study import TaskStudy
+
+        d = load(FACTORY)
+        requests = tuple(m.default_request() for m in d.models.values())
+        design = TaskStudy("inspect_machine", requests, runs=200000, seed=0)
+        store = ResultStore(folder, design, Files.of(FACTORY, False).digest)
+        assert len(store.keys()) == len(store.rows()) > 0
