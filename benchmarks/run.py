@@ -465,7 +465,7 @@ def study_scaling(repeat: int) -> None:
     print("\n10. study: 200 episodes in the pybullet world (targets: 2 workers >= 1.7x 1 worker on 2 cores; "
           "1 worker within 10 % of the serial loop)")
     design = StudyDesign("sim", (5.0, 45.0, 90.0, 135.0), (0.05, 0.18, 0.3, 0.4, 0.45), runs=10, seed=0)
-    specs = design.episodes()
+    specs = list(design.episodes())
     files = Files.of([], False)
     run_batch(specs[:2], design, files)  # pybullet imported and connected, as a worker is after its first task
     times = {}
@@ -504,7 +504,7 @@ def task_study(repeat: int) -> None:
     d = load_library("factory")
     requests = tuple(m.default_request() for m in d.models.values())
     design = TaskStudy("inspect_machine", requests, runs=max(2000, 1000 * repeat), seed=0)
-    specs = design.episodes()
+    specs = list(design.episodes())
     files = Files.of([str(p) for p in library_files("factory")], False)
     rates = {}
     start = time.perf_counter()

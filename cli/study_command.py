@@ -321,7 +321,7 @@ def _check_task(descriptions, design, engine: str) -> None:
     from sensorplan.sim.plugin_api import ImpossibleTruth, PluginFailed
 
     try:
-        design.rows(design.episodes()[:1], descriptions, engine)
+        design.rows([next(design.episodes())], descriptions, engine)
     except ImpossibleTruth as exc:
         raise BadInput(f"--truth: {exc}") from None
     except PluginFailed as exc:

@@ -10,6 +10,7 @@ writes what is finished before it stops.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import logging
 import math
 import os
@@ -17,9 +18,9 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
-from typing import TextIO
+from typing import Any, TextIO
 
 from .deadlines import ClusterTimeout, Deadlines, Waited
 from .design import Design
@@ -49,6 +50,8 @@ FLUSH_SECONDS = 1.0
 FLUSH_ROWS = 256
 #: The longest a study's own cluster may take to close (its workers are then killed).
 CLOSE_SECONDS = 10.0
+#: Batches out on the cluster per worker at a time: enough that none waits, few enough that a stop is quick.
+IN_FLIGHT_PER_WORKER = 4
 #: How often the study looks for finished batches (a batch of model-world episodes takes about 0.5 s).
 POLL_SECONDS = 0.005
 
@@ -95,14 +98,16 @@ class Progress:
             self.stream.flush()
 
 
-def batches(pending: Sequence, workers: int, largest: int = 32) -> list[list]:
-    """The pending episodes cut into tasks: about eight per worker, at most ``largest`` episodes each.
+def batch_size(count: int, workers: int, largest: int = 32) -> int:
+    """Episodes per task: ``count`` pending cut into about eight tasks per worker, at most ``largest`` each.
 
     Small tasks lose little when a worker is killed; many small ones cost Dask about
     a millisecond each, nothing beside a pybullet episode, so those go four at most.
+
+    >>> batch_size(100, 2, 32), batch_size(10_000, 1, 1024), batch_size(3, 4, 4)
+    (7, 1024, 1)
     """
-    size = max(1, min(largest, math.ceil(len(pending) / max(1, 8 * workers))))
-    return [list(pending[i:i + size]) for i in range(0, len(pending), size)]
+    return max(1, min(largest, math.ceil(count / max(1, 8 * workers))))
 
 
 class _Interrupts:
@@ -117,7 +122,7 @@ class _Interrupts:
 
     def __init__(self) -> None:
         self.caught: list[int] = []
-        self.previous: dict[int, object] = {}
+        self.previous: dict[int, Any] = {}
         self.unraisable = sys.unraisablehook
 
     def _unraisable(self, unraisable) -> None:
@@ -292,22 +297,30 @@ def _local_client(workers: int | None):
                 cluster.close(timeout=CLOSE_SECONDS)
 
 
-def run_pending(pending: Sequence, design: Design, files: Files, store: ResultStore, client,
+def run_pending(pending: Iterable, design: Design, files: Files, store: ResultStore, client,
                 progress: Progress | None = None, on_rows: Callable[[list[dict]], None] | None = None,
-                engine: str = "auto", deadlines: Deadlines = Deadlines()) -> int:
+                engine: str = "auto", deadlines: Deadlines = Deadlines(), count: int | None = None) -> int:
     """Run ``pending`` on ``client``'s cluster, writing rows to ``store`` as they come; returns how many ran.
 
-    ``engine`` is the engine the workers' planners value with (a built-in one: a
-    worker process knows the engines its package registers).  With no batch back
-    for ``deadlines.batch`` seconds, the rows so far are written and
+    ``pending`` is taken as the cluster needs it: a few batches per worker are out
+    at a time, so a study at its limit neither builds its design whole nor waits
+    for a million episodes to be sent before it can stop.  ``count`` is how many
+    there are (for the batches' size; ``pending``'s length when None).  ``engine``
+    is the engine the workers' planners value with (a built-in one: a worker
+    process knows the engines its package registers).  With no batch back for
+    ``deadlines.batch`` seconds, the rows so far are written and
     :class:`~.deadlines.ClusterTimeout` raised.
 
     On KeyboardInterrupt (Ctrl-C, or SIGTERM) the finished rows are written, the
     rest cancelled, and the interrupt raised again.
     """
+    from dask.distributed import as_completed
+
     address = str(getattr(client, "scheduler", None) and client.scheduler.address or "the cluster")
     n_workers = len(client.scheduler_info().get("workers", {})) or 1
-    tasks = batches(pending, n_workers, design.batch_size)
+    count = len(pending) if count is None else count  # type: ignore[arg-type]
+    size = batch_size(count, n_workers, design.batch_size)
+    stream = (list(b) for b in _chunks(iter(pending), size))
     buffer: list[dict] = []
     written = 0
     last = time.monotonic()
@@ -323,18 +336,27 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
 
     # The files' texts go to every worker once, not with every task.
     shared = client.scatter(files, broadcast=True, hash=False)
-    futures = client.map(run_packed, [Packed.of(t) for t in tasks], design=design, files=shared, engine=engine,
-                         pure=False)
-    taken: set[str] = set()
+    out: dict[str, Any] = {}
+    finished = as_completed()
+
+    def submit(n: int) -> None:
+        for batch in itertools.islice(stream, n):
+            future = client.submit(run_packed, Packed.of(batch), design=design, files=shared, engine=engine,
+                                   pure=False)
+            out[future.key] = future
+            finished.add(future)
+
     with _Interrupts() as interrupts:
         try:
-            for future in _each_within(futures, deadlines.batch, address, interrupts.check):
+            submit(IN_FLIGHT_PER_WORKER * n_workers)
+            for future in _each_within(finished, deadlines.batch, address, interrupts.check):
                 try:
                     rows = future.result().value()
                 except Exception:
                     interrupts.check()  # a batch lost with its worker to the signal that stops the study
                     raise
-                taken.add(future.key)
+                del out[future.key]
+                submit(1)
                 buffer.extend(rows)
                 if progress is not None:
                     progress.advance(len(rows))
@@ -343,18 +365,18 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
             flush()
         except ClusterTimeout:
             flush()
-            client.cancel(futures)
+            client.cancel(list(out.values()))
             raise
         except KeyboardInterrupt:
             # Every batch that finished is kept, whether or not its result was taken yet.
-            for future in futures:
-                if future.key not in taken and future.status == "finished":
+            for future in out.values():
+                if future.status == "finished":
                     try:
                         buffer.extend(future.result(timeout=FLUSH_SECONDS).value())
                     except Exception:  # noqa: BLE001 - lost with its worker meanwhile: not kept, run again later
                         continue
             flush()
-            client.cancel(futures)
+            client.cancel(list(out.values()))
             raise
         finally:
             if progress is not None:
@@ -362,12 +384,15 @@ def run_pending(pending: Sequence, design: Design, files: Files, store: ResultSt
     return written
 
 
-def _each_within(futures: Sequence, seconds: float, address: str, check: Callable[[], None]):
-    """The futures as they finish, each within ``seconds`` of the one before (:class:`ClusterTimeout` if
-    none does); ``check`` is called between polls."""
-    from dask.distributed import as_completed
+def _chunks(items: Iterator, size: int) -> Iterator[tuple]:
+    """``items`` in tuples of ``size`` (the last one shorter), taken as they are asked for."""
+    while chunk := tuple(itertools.islice(items, size)):
+        yield chunk
 
-    finished = as_completed(futures)
+
+def _each_within(finished, seconds: float, address: str, check: Callable[[], None]):
+    """The futures of ``finished`` (an ``as_completed`` that may grow meanwhile) as they finish, each within
+    ``seconds`` of the one before (:class:`ClusterTimeout` if none does); ``check`` is called between polls."""
     last = time.monotonic()
     while not finished.is_empty():
         check()

@@ -15,10 +15,11 @@ description files, beta, the uncertainty, the seed and the parameters' values.
 from __future__ import annotations
 
 import asyncio
+import functools
 import hashlib
 import json
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -76,8 +77,8 @@ class Design(Protocol):
     def size(self) -> int:
         """How many episodes the study has, without making them."""
 
-    def episodes(self) -> list[Any]:
-        """Every episode, in order."""
+    def episodes(self) -> Iterator[Any]:
+        """Every episode, in order, made as they are taken (a study at its limit has a million)."""
 
     def columns(self) -> tuple[Column, ...]:
         """The columns every row has, in order, before the perturbed parameters."""
@@ -145,10 +146,10 @@ class StudyDesign:
     Examples
     --------
     >>> d = StudyDesign("model", (5.0, 90.0), (0.05,), runs=3, seed=10)
-    >>> len(d.episodes()), [e.seed for e in d.episodes()][:3]
+    >>> len(list(d.episodes())), [e.seed for e in d.episodes()][:3]
     (6, [10, 11, 12])
     >>> p = StudyDesign("model", (5.0,), (0.05,), 1, 0, (Perturbation("delta", 0.01, 0.1),), samples=4)
-    >>> len(p.points()), len(p.episodes())
+    >>> len(p.points()), len(list(p.episodes()))
     (12, 12)
     """
 
@@ -187,11 +188,11 @@ class StudyDesign:
         """How many episodes the study has, without making them."""
         return sample_size(self.perturbations, self.samples) * len(self.betas) * len(self.uncertainties) * self.runs
 
-    def episodes(self) -> list[EpisodeSpec]:
+    def episodes(self) -> Iterator[EpisodeSpec]:
         """Every episode, point by point, cell by cell, run by run."""
-        return [EpisodeSpec(b, u, self.seed + k, point)
+        return (EpisodeSpec(b, u, self.seed + k, point)
                 for point in self.points() for b in self.betas for u in self.uncertainties
-                for k in range(self.runs)]
+                for k in range(self.runs))
 
     def columns(self) -> tuple[Column, ...]:
         return COLUMNS
@@ -234,9 +235,21 @@ def episode_key(world: str, files_digest: str, beta: float, uncertainty: float, 
     >>> episode_key("model", "x", 5.0, 0.05, 3, ()) == episode_key("model", "x", 5.0, 0.05, 3, ())
     True
     """
-    text = json.dumps([world, files_digest, float(beta).hex(), float(uncertainty).hex(), int(seed),
-                       [float(v).hex() for v in values]])
+    text = (f'[{quoted(world)}, {quoted(files_digest)}, "{float(beta).hex()}", "{float(uncertainty).hex()}", '
+            f'{int(seed)}, {hex_list(values)}]')
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+@functools.lru_cache(maxsize=64)
+def quoted(text: str) -> str:
+    """``text`` as a JSON string, made once: keys are hashed from JSON text (:func:`episode_key`)."""
+    return json.dumps(text)
+
+
+def hex_list(values: Sequence[float]) -> str:
+    """The JSON text of the floats' exact hex forms, as ``json.dumps`` writes the list (a key's text is
+    built directly: a million episodes' keys in a second or two, not seven)."""
+    return "[" + ", ".join(f'"{float(v).hex()}"' for v in values) + "]"
 
 
 def spec_key(spec: EpisodeSpec, world: str, files_digest: str) -> str:

@@ -9,7 +9,7 @@ name its own flag.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,10 +43,10 @@ class StudyInterrupted(KeyboardInterrupt):
 
 @dataclass(frozen=True)
 class StudyResult:
-    """A study's outcome: its episodes by key, how many ran now, and the folder's rows of it."""
+    """A study's outcome: its episodes' keys, how many ran now, and the folder's rows of it."""
 
     design: Design
-    episodes: Mapping[str, Any]
+    episodes: frozenset[str]
     ran: int
     rows: list[dict[str, Any]]
     #: The chunks ``repair`` moved aside, where they went.
@@ -93,16 +93,23 @@ def _run_in(store, kept: set[str], design: Design, files: Files, workers: int, s
     from .cluster import Progress, dask_client, run_pending
     from .store import StoreError
 
-    episodes = {design.key(s, files.digest): s for s in design.episodes()}
-    pending = [s for k, s in episodes.items() if k not in kept]
+    # The design is streamed: its keys are one pass over it, and the pending episodes another, made as the
+    # cluster takes them (a study at its limit has a million).
+    episodes: set[str] = set()
+    made = 0
+    for spec in design.episodes():
+        episodes.add(design.key(spec, files.digest))
+        made += 1
+    waiting = len(episodes - kept)
     ran = 0
-    if pending:
-        shown = Progress(len(episodes), len(episodes) - len(pending)) if progress else None
+    if waiting:
+        shown = Progress(len(episodes), len(episodes) - waiting) if progress else None
         try:
             with dask_client(workers, scheduler, tls, deadlines) as client:
-                ran = run_pending(pending, design, files, store, client, shown, engine=engine, deadlines=deadlines)
+                ran = run_pending(_pending(design, files.digest, kept, made > len(episodes)), design, files, store,
+                                  client, shown, engine=engine, deadlines=deadlines, count=waiting)
         except KeyboardInterrupt as exc:  # its cause says which signal it was
-            raise StudyInterrupted(len(episodes.keys() & store.keys()), len(episodes)) from exc
+            raise StudyInterrupted(len(episodes & store.keys()), len(episodes)) from exc
         except ClusterTimeout:
             raise
         except StoreError as exc:
@@ -110,4 +117,18 @@ def _run_in(store, kept: set[str], design: Design, files: Files, workers: int, s
         except (OSError, TimeoutError) as exc:
             raise ClusterUnreachable(str(exc)) from None
     rows = [r for k, r in store.rows().items() if k in episodes]
-    return StudyResult(design, episodes, ran, rows, moved)
+    return StudyResult(design, frozenset(episodes), ran, rows, moved)
+
+
+def _pending(design: Design, files_digest: str, kept: set[str], repeats: bool) -> Iterator[Any]:
+    """The design's episodes not kept yet, in order, each once (a design that repeats one is checked)."""
+    if not kept and not repeats:
+        yield from design.episodes()
+        return
+    taken: set[str] = set()
+    for spec in design.episodes():
+        key = design.key(spec, files_digest)
+        if key not in kept and key not in taken:
+            if repeats:
+                taken.add(key)
+            yield spec

@@ -23,7 +23,7 @@ import json
 import math
 import time
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
@@ -39,7 +39,7 @@ from sensorplan.planner.perturb import Setting
 
 from ..plugins import Plugins
 from ..task_episode import task_episode
-from .design import Column, Perturbation, sample_points, sample_size
+from .design import Column, Perturbation, hex_list, sample_points, sample_size
 from .summary import Z95, wilson
 
 if TYPE_CHECKING:
@@ -75,7 +75,7 @@ class TaskStudy:
     >>> study = TaskStudy("lottery", (d.models["perfect"].default_request(),), runs=3, seed=10)
     >>> [e.seed for e in study.episodes()], study.size()
     ([10, 11, 12], 3)
-    >>> [(r["truth"], r["actuator_action"], r["utility"]) for r in study.rows(study.episodes()[:2], d, "auto")]
+    >>> [(r["truth"], r["actuator_action"], r["utility"]) for r in study.rows(list(study.episodes())[:2], d, "auto")]
     [('mood=mood_bad', 'L1', 50.0), ('mood=mood_good', 'L2', 106.0)]
     """
 
@@ -112,10 +112,10 @@ class TaskStudy:
     def size(self) -> int:
         return sample_size(self.perturbations, self.samples) * self.runs
 
-    def episodes(self) -> list[TaskEpisodeSpec]:
-        """Every episode, point by point, run by run."""
-        return [TaskEpisodeSpec(self.seed + k, point)
-                for point in sample_points(self.perturbations, self.samples, self.seed) for k in range(self.runs)]
+    def episodes(self) -> Iterator[TaskEpisodeSpec]:
+        """Every episode, point by point, run by run, made as they are taken."""
+        return (TaskEpisodeSpec(self.seed + k, point)
+                for point in sample_points(self.perturbations, self.samples, self.seed) for k in range(self.runs))
 
     def columns(self) -> tuple[Column, ...]:
         return TASK_COLUMNS
@@ -135,7 +135,7 @@ class TaskStudy:
         return self._key(files_digest, row["seed"], [row[n] for n in self.names])
 
     def _key(self, files_digest: str, seed: int, values: Sequence[float]) -> str:
-        text = json.dumps([_identity(self, files_digest), int(seed), [float(v).hex() for v in values]])
+        text = f"[{_identity(self, files_digest)}, {int(seed)}, {hex_list(values)}]"
         return hashlib.sha256(text.encode()).hexdigest()
 
     def rows(self, specs: Sequence[TaskEpisodeSpec], descriptions: "Descriptions", engine: str) -> list[dict]:
@@ -188,8 +188,8 @@ def _shared(descriptions: "Descriptions", study: TaskStudy, engine: str) -> tupl
 
 @functools.lru_cache(maxsize=16)
 def _identity(study: TaskStudy, files_digest: str) -> str:
-    """What the study is, as text, made once for all its episodes' keys."""
-    return json.dumps(study.meta(files_digest), sort_keys=True)
+    """What the study is, as the JSON text of a string, made once for all its episodes' keys."""
+    return json.dumps(json.dumps(study.meta(files_digest), sort_keys=True))
 
 
 def net_value(row: Mapping[str, Any]) -> float:

@@ -8,7 +8,7 @@ from sensorplan.sim.study.design import Perturbation, StudyDesign, episode_key, 
 def test_episode_k_of_a_cell_uses_seed_s_plus_k_for_every_cell_and_point():
     d = StudyDesign("model", (5.0, 45.0), (0.05, 0.4), runs=4, seed=100,
                     perturbations=(Perturbation("delta", 0.01, 0.2),), samples=2)
-    episodes = d.episodes()
+    episodes = list(d.episodes())
     assert len(episodes) == d.size() == 2 * 3 * 2 * 2 * 4
     for b in (5.0, 45.0):
         for u in (0.05, 0.4):
@@ -38,7 +38,7 @@ def test_keys_differ_with_every_input_and_not_with_the_runner():
 @given(st.floats(0, 180), st.floats(0, 100), st.integers(0, 2**31), st.lists(st.floats(-1e6, 1e6), max_size=3))
 def test_a_key_is_a_function_of_the_row_values_it_is_read_back_from(beta, uncertainty, seed, values):
     d = StudyDesign("model", (beta,), (uncertainty,), 1, seed)
-    spec = d.episodes()[0]
+    spec = next(d.episodes())
     assert spec_key(spec, "model", "x") == episode_key("model", "x", float(beta), float(uncertainty), seed, [])
     assert len(episode_key("model", "x", beta, uncertainty, seed, values)) == 64
 
@@ -59,3 +59,15 @@ def test_shared_pybullet_scenes_reuse_the_processs_one_connection():
         assert own.client != second.client  # a world of its own has its own connection
     finally:
         own.close()
+
+
+@given(st.sampled_from(["model", "sim", 'a "quoted" world']), st.text(max_size=20),
+       st.floats(allow_nan=False), st.floats(allow_nan=False), st.integers(0, 2 ** 40),
+       st.lists(st.floats(allow_nan=False), max_size=4))
+def test_an_episode_key_is_the_hash_of_its_inputs_json_as_folders_written_before_hold_it(
+        world, digest, beta, uncertainty, seed, values):
+    import hashlib
+    import json
+
+    text = json.dumps([world, digest, float(beta).hex(), float(uncertainty).hex(), seed, [v.hex() for v in values]])
+    assert episode_key(world, digest, beta, uncertainty, seed, values) == hashlib.sha256(text.encode()).hexdigest()

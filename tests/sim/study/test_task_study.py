@@ -142,7 +142,7 @@ def test_a_given_truth_holds_in_every_episode_and_the_keys_name_what_decides_a_r
 def test_perturbed_points_share_their_seeds_and_change_the_planner_not_the_world():
     study = TaskStudy("inspect_machine", _requests(FACTORY), runs=5, seed=0,
                       perturbations=(Perturbation("U(run, machine_broken)", -400.0, 200.0),), samples=2)
-    specs = study.episodes()
+    specs = list(study.episodes())
     assert len(specs) == study.size() == 2 * 3 * 5
     assert [s.seed for s in specs[:5]] == [s.seed for s in specs[5:10]] == list(range(5))
     rows = study.rows(specs, FACTORY, "auto")
@@ -191,3 +191,15 @@ def test_on_random_tasks_the_planner_is_the_myopic_plan_and_its_mean_is_inside_t
         assert summary.mean == pytest.approx(lookahead.myopic)
     else:
         assert summary.myopic_inside, (case, summary.low, summary.high, lookahead)
+
+
+def test_a_task_episode_key_is_the_hash_of_the_study_seed_and_settings_json_as_folders_written_before_hold_it():
+    import hashlib
+    import json
+
+    study = TaskStudy("inspect_machine", _requests(FACTORY), runs=3, seed=5,
+                      perturbations=(Perturbation("delta", 0.5, 2.0),), samples=2)
+    for spec in list(study.episodes())[:6]:
+        identity = json.dumps(study.meta("d"), sort_keys=True)
+        text = json.dumps([identity, spec.seed, [float(s.value).hex() for s in spec.settings]])
+        assert study.key(spec, "d") == hashlib.sha256(text.encode()).hexdigest()
