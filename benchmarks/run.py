@@ -243,14 +243,23 @@ def start_up(repeat: int) -> None:
 
 def hostile(repeat: int) -> None:
     """Checking large sets, which once took minutes: linear in the files' size."""
-    from support.large_sets import many_models, many_states
+    from support.large_sets import many_models, many_states, many_unknown_states
+
+    from sensorplan.descriptions.errors import DescriptionError
+
+    def check(paths):
+        try:
+            load(paths)
+        except DescriptionError:  # each unknown state a problem, the first few with a suggestion
+            pass
 
     print("\n5. hostile sizes: check of large description sets (target < 5 s each)")
-    for name, make, n in (("10,000 world states", many_states, 10_000), ("3,000 models", many_models, 3_000)):
+    for name, make, n in (("10,000 world states", many_states, 10_000), ("3,000 models", many_models, 3_000),
+                          ("10,000 unknown states", many_unknown_states, 10_000)):
         with tempfile.TemporaryDirectory() as folder:
             paths = make(Path(folder), n)
             size = sum(p.stat().st_size for p in paths)
-            wall = median_time(lambda: load(paths), max(1, repeat // 3))
+            wall = median_time(lambda: check(paths), max(1, repeat // 3))
             print(f"   {name:<22} {size / 2**20:5.1f} MiB: {wall:6.2f} s, {size / wall / 2**20:5.2f} MiB/s")
 
 

@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import difflib
 import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
+from sensorplan.descriptions.errors import shown
 from sensorplan.descriptions.model import Request
+from sensorplan.descriptions.suggestions import nearest
 from sensorplan.influence import registry as engines
 from sensorplan.influence.choices import SEMANTICS
 from sensorplan.planner.grant_rules import GrantRule
-
-from sensorplan.descriptions.errors import shown
 
 from .errors import BadInput
 
@@ -168,10 +167,10 @@ def task_inputs(args: argparse.Namespace, descriptions: Descriptions) -> tuple[S
     return state, [parse_request(r) for r in getattr(args, "request", [])]
 
 
-def nearest(name: str, names: Sequence[str], listing: str) -> str:
+def hint_for(name: str, names: Sequence[str], listing: str) -> str:
     """A hint for an unknown ``name``: the nearest of ``names``, else all of them after ``listing``."""
-    close = difflib.get_close_matches(name, list(names), n=1)
-    return f"did you mean {close[0]}?" if close else f"{listing} {', '.join(names)}"
+    close = nearest(name, list(names))
+    return f"did you mean {close}?" if close else f"{listing} {', '.join(names)}"
 
 
 def add_truth(parser: argparse.ArgumentParser) -> None:
@@ -196,10 +195,10 @@ def parse_truth(items: Sequence[str], descriptions: Descriptions, task: Task) ->
                 owner = grouping.variable_of(name).name
                 hint = f"{name} is a state of {owner}: --truth {owner}={name}"
             else:
-                hint = nearest(name, list(states), "the variables are")
+                hint = hint_for(name, list(states), "the variables are")
             raise BadInput(f"--truth {shown(item)}: task '{task.name}' has no variable {shown(name)}; {hint}")
         if state not in states[name]:
-            hint = nearest(state, list(states[name]), "its states are")
+            hint = hint_for(state, list(states[name]), "its states are")
             raise BadInput(f"--truth {shown(item)}: {shown(state)} is not a state of {name}; {hint}")
         if name in out:
             raise BadInput(f"--truth {name} is given twice")
@@ -247,7 +246,7 @@ def parse_modules(items: Sequence[str], task: Task) -> dict[str, str]:
                            f"{next(iter(names), 'finder')}=my_plugin")
         if name not in task.module_set():
             raise BadInput(f"--module {shown(item)}: task '{task.name}' has no module {shown(name)}; "
-                           f"{nearest(name, names, 'its modules are')}")
+                           f"{hint_for(name, names, 'its modules are')}")
         if name in out:
             raise BadInput(f"--module {name} is given twice")
         out[name] = plugin

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import difflib
 import sys
+
+from sensorplan.descriptions.suggestions import nearest
 
 from .errors import BadInput
 from .output import format_table, print_json
@@ -33,8 +34,8 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.influence.examples import FIGURES, chapter2_results, figure_tree
 
     if args.tree is not None and args.tree not in FIGURES:
-        close = difflib.get_close_matches(args.tree, FIGURES, n=1, cutoff=0.5)
-        raise BadInput(f"--tree {args.tree[:40]!r}: no such figure" + (f"; did you mean {close[0]}?" if close else "")
+        close = nearest(args.tree, FIGURES, cutoff=0.5)
+        raise BadInput(f"--tree {args.tree[:40]!r}: no such figure" + (f"; did you mean {close}?" if close else "")
                        + f" (figures: {', '.join(FIGURES)})")
     if args.tree:
         write_tree(figure_tree(args.tree), args.format, args.output)

@@ -7,7 +7,6 @@ Nothing here computes; every subcommand calls the packages and prints.
 from __future__ import annotations
 
 import argparse
-import difflib
 import logging
 import os
 import signal
@@ -18,6 +17,7 @@ import warnings
 from collections.abc import Sequence
 
 from sensorplan.descriptions.errors import DescriptionError
+from sensorplan.descriptions.suggestions import nearest
 from sensorplan.influence.limits import TooLarge
 
 from . import (
@@ -111,8 +111,8 @@ def _refuse_unknown(parser: argparse.ArgumentParser, argv: Sequence[str]) -> Non
         flag = word.split("=", 1)[0]
         if any(o.startswith(flag) for o in options):
             continue
-        close = difflib.get_close_matches(flag, options, n=1, cutoff=0.6)
-        hint = f"did you mean {close[0]}?" if close else f"'{command}' takes {', '.join(options)}"
+        close = nearest(flag, options, cutoff=0.6)
+        hint = f"did you mean {close}?" if close else f"'{command}' takes {', '.join(options)}"
         command_parser.error(f"unrecognized argument {flag[:80]!r}; {hint}")
 
 

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import difflib
 import sys
 from pathlib import Path
+
+from sensorplan.descriptions.suggestions import nearest
 
 from .common import add_engine, add_files, add_task, compile_from_args
 from .errors import BadInput
@@ -56,9 +57,9 @@ def run(args: argparse.Namespace) -> int:
     names = [p.name for p in params]
     for name in args.two_way or ():
         if name not in names:
-            close = difflib.get_close_matches(name, names, n=1, cutoff=0.5)
+            close = nearest(name, names, cutoff=0.5)
             raise BadInput(f"--two-way {name[:80]!r}: no such parameter"
-                           + (f"; did you mean {close[0]!r}?" if close else f" (parameters: {', '.join(names[:12])}, ...)"))
+                           + (f"; did you mean {close!r}?" if close else f" (parameters: {', '.join(names[:12])}, ...)"))
     if args.two_way and args.two_way[0] == args.two_way[1]:
         raise BadInput(f"--two-way {args.two_way[0]!r} {args.two_way[1]!r}: give two different parameters")
     tokens = {name: s.tokens for name, s in descriptions.sensors.items()}

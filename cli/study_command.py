@@ -4,13 +4,13 @@ over seeds and perturbed models."""
 from __future__ import annotations
 
 import argparse
-import difflib
 import math
 import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sensorplan.descriptions.suggestions import nearest
 from sensorplan.sim.facts import check_beta
 from sensorplan.sim.study.deadlines import Deadlines
 from sensorplan.sim.worlds import WORLDS
@@ -177,9 +177,9 @@ def _door_design(args: argparse.Namespace, descriptions):
     from sensorplan.sim.study.design import StudyDesign
 
     if args.world not in WORLDS:
-        close = difflib.get_close_matches(args.world, WORLDS, n=1)
+        close = nearest(args.world, WORLDS)
         raise BadInput(f"--world {args.world[:80]!r}: the door study's worlds are {' and '.join(WORLDS)}"
-                       + (f"; did you mean {close[0]}?" if close else "") + " (world plug-ins are for --task)")
+                       + (f"; did you mean {close}?" if close else "") + " (world plug-ins are for --task)")
     for flag, given in (("--truth", args.truth), ("--request", args.request), ("--state", args.state),
                         ("--module", args.module), ("--plugin", args.plugin)):
         if given:

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import difflib
 import sys
 
 from typing import TYPE_CHECKING
 
 from sensorplan.descriptions.errors import listing, shown
+from sensorplan.descriptions.suggestions import nearest
 from sensorplan.planner.grant_rules import GrantRule
 
 
@@ -51,9 +51,9 @@ def _together(texts: list[str], models: list[str]) -> list[tuple[str, ...]]:
                            f"{','.join(models[:2]) or 'MODEL,MODEL'}")
         for name in names:
             if name not in models:
-                close = difflib.get_close_matches(name, models, n=1)
+                close = nearest(name, models)
                 raise BadInput(f"--together {given}: no module model {shown(name)} in the task"
-                               + (f"; did you mean {close[0]}?" if close else f" (models: {', '.join(models)})"))
+                               + (f"; did you mean {close}?" if close else f" (models: {', '.join(models)})"))
         if len(set(names)) != len(names):
             raise BadInput(f"--together {given}: a model is named twice")
         out.append(names)

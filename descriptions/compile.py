@@ -11,7 +11,6 @@ evaluation, and any problem is reported at the expression's place.
 
 from __future__ import annotations
 
-import difflib
 import itertools
 import math
 from collections import OrderedDict
@@ -32,6 +31,7 @@ from .errors import DescriptionError, Given, listing, shown
 from .expressions import RESERVED, evaluate_group
 from .loader import Descriptions
 from .model import Location, ModuleModel, Request, Task
+from .suggestions import nearest
 from .validate import SUM_TOLERANCE
 from .variables import Grouping, Variable
 
@@ -105,8 +105,8 @@ def split_state(values: Mapping[str, float], descriptions: Descriptions, task: T
                 raise DescriptionError.at(Given.STATE, str(exc)) from None
         else:
             known = sorted(variables) + sorted(states)
-            close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
-            hint = f"; did you mean {close[0]}?" if close else ""
+            close = nearest(key, known)
+            hint = f"; did you mean {close}?" if close else ""
             raise DescriptionError.at(Given.STATE, f"unknown state {shown(key)}{hint} (task '{task.name}' reads the "
                                                  f"state variables {listing(sorted(variables)) or 'none'} and has "
                                                  f"the world states {listing(sorted(states))})")
@@ -179,15 +179,15 @@ def take_report(descriptions: Descriptions, task_name: str, state: State, model_
     task = descriptions.task(task_name)
     names = [m.name for m in descriptions.models_for(task)]
     if model_name not in names:
-        close = difflib.get_close_matches(model_name, names, n=1)
+        close = nearest(model_name, names)
         raise DescriptionError.at(Given.REPORT, f"{shown(model_name)} is not a model of task '{task_name}'"
-                                                + (f"; did you mean {close[0]}?" if close else
+                                                + (f"; did you mean {close}?" if close else
                                                    f" (models: {listing(names)})"))
     reports = descriptions.models[model_name].report_names()
     if report not in reports:
-        close = difflib.get_close_matches(report, reports, n=1)
+        close = nearest(report, reports)
         raise DescriptionError.at(Given.REPORT, f"{model_name}: {shown(report)} is not one of its reports"
-                                                + (f"; did you mean {close[0]}?" if close else
+                                                + (f"; did you mean {close}?" if close else
                                                    f" ({listing(reports)})"))
     action = model_action(descriptions, compile_task(descriptions, task_name, state), model_name, state)
     after = State(state.variables, state.beliefs, (*state.findings, action.finding(report)))

@@ -27,7 +27,6 @@ is parsed and compiled once.
 from __future__ import annotations
 
 import ast
-import difflib
 import functools
 import math
 import warnings
@@ -41,6 +40,7 @@ import numpy as np
 from .errors import DescriptionError, clip, listing, shown
 from .limits import MAX_EXPRESSION_CHARS, MAX_EXPRESSION_DEPTH
 from .model import Expression, Location
+from .suggestions import nearest
 
 
 def _clip(x: float, low: float, high: float) -> float:
@@ -244,8 +244,8 @@ def _floated(node: ast.expr) -> ast.expr:
 
 
 def _suggest(name: str, known: frozenset[str] | set[str]) -> str:
-    close = difflib.get_close_matches(name, sorted(known), n=1)
-    return f" (did you mean {close[0]}?)" if close else ""
+    close = nearest(name, sorted(known))
+    return f" (did you mean {close}?)" if close else ""
 
 
 def _constant(value: float) -> Callable[[Mapping[str, object]], float]:

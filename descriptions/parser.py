@@ -13,7 +13,6 @@ given once; duplicate entries; numbers of tokens.  Everything keeps its place.
 
 from __future__ import annotations
 
-import difflib
 import keyword
 import math
 import unicodedata
@@ -42,6 +41,7 @@ from .model import (
     Task,
     VariableDeclaration,
 )
+from .suggestions import nearest
 
 _TERMINAL_NAMES = {
     "QUOTED": 'a quoted string ("...")',
@@ -347,10 +347,10 @@ class _Builder:
         text = str(token)[1:-1].strip()
         rules = [r.value for r in CostRule]
         if text not in rules:
-            close = difflib.get_close_matches(text, rules, n=1, cutoff=0.5)
+            close = nearest(text, rules, cutoff=0.5)
             self.problem(self.at(token), f"task '{task}': cost_rule {shown(text)} is not a rule; expected "
                                          f"{' or '.join(repr(r) for r in rules)}"
-                                         + (f" (did you mean {close[0]!r}?)" if close else ""))
+                                         + (f" (did you mean {close!r}?)" if close else ""))
             return CostRule.SUM
         return CostRule(text)
 
@@ -361,10 +361,10 @@ class _Builder:
         token = field.children[0]
         text = str(token)[1:-1].strip()
         if text not in SEMANTICS:
-            close = difflib.get_close_matches(text, SEMANTICS, n=1, cutoff=0.5)
+            close = nearest(text, SEMANTICS, cutoff=0.5)
             self.problem(self.at(token), f"task '{task}': semantics {shown(text)} is not a semantics; expected "
                                          f"{' or '.join(repr(r) for r in SEMANTICS)}"
-                                         + (f" (did you mean {close[0]!r}?)" if close else ""))
+                                         + (f" (did you mean {close!r}?)" if close else ""))
             return SEMANTICS[0]
         return text
 

@@ -9,13 +9,13 @@ probabilities, priors and costs in range.  Every problem is reported at its plac
 
 from __future__ import annotations
 
-import difflib
 import itertools
 import math
 from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 
 from .errors import Problem, listing
 from .model import DescriptionFile, Expression, Location, ModuleModel, Name, Sensor, Task
+from .suggestions import Suggestions
 from .variables import Grouping, Variable, group_states
 
 #: Tolerance for constant probabilities to count as summing to 1.
@@ -84,23 +84,23 @@ def _undeclared(names: Iterable[Name], declared: set[str], what: str, directive:
     ]
 
 
-def _foreign(name: Name, allowed: Collection[str], entry: str, what: str, owner: str) -> list[Problem]:
-    """A problem if the name in an entry's head is not one of its owner's (``allowed``, a set or dict)."""
+def _foreign(name: Name, allowed: Collection[str], entry: str, what: str, owner: str,
+             suggest: Suggestions) -> list[Problem]:
+    """A problem if the name in an entry's head is not one of its owner's (``allowed``, a set or dict;
+    ``suggest`` indexes them)."""
     if name.text in allowed:
         return []
-    close = difflib.get_close_matches(name.text, list(allowed), n=1) if len(allowed) <= 1000 else []
-    hint = f"; did you mean {close[0]}?" if close else ""
-    return [Problem(name.where, f"{entry}: '{name.text}' is not {what} of {owner}{hint} "
+    return [Problem(name.where, f"{entry}: '{name.text}' is not {what} of {owner}{suggest.hint(name.text)} "
                                 f"(expected one of: {listing(allowed)})")]
 
 
 def _asked_sensors(m: ModuleModel, sensors: set[str]) -> list[Problem]:
     """A model's ``asks`` names described sensors only."""
     out = []
+    suggest = Suggestions(sorted(sensors))
     for sensor, _ in m.asks:
         if sensor.text not in sensors:
-            close = difflib.get_close_matches(sensor.text, sorted(sensors), n=1)
-            hint = f"; did you mean {close[0]}?" if close else ""
+            hint = suggest.hint(sensor.text)
             out.append(Problem(sensor.where, f"mmodel '{m.name}': asks for sensor '{sensor.text}', which no file "
                                              f"describes{hint} (sensors: {listing(sorted(sensors))})"))
     return out
@@ -141,10 +141,11 @@ def _table(entries: Mapping[tuple[str, ...], Expression], spelling: str, rows: t
     """
     out: list[Problem] = []
     (own_rows, row_kind), (own_columns, column_kind) = rows, columns
+    row_names, column_names = Suggestions(own_rows), Suggestions(own_columns)
     for key, expr in entries.items():
         entry = spelling.format(*key)
-        out += _foreign(expr.head[0], own_rows, entry, row_kind, owner)
-        out += _foreign(expr.head[1], own_columns, entry, column_kind, owner)
+        out += _foreign(expr.head[0], own_rows, entry, row_kind, owner, row_names)
+        out += _foreign(expr.head[1], own_columns, entry, column_kind, owner, column_names)
     missing = [spelling.format(r, c) for r, c in cells if (r, c) not in entries]
     if missing:
         out.append(Problem(where, f"{owner}: the {kind} table is incomplete; missing {listing(missing, 40)}"))
@@ -159,8 +160,9 @@ def _task(t: Task, actions: set[str], states: set[str]) -> list[Problem]:
     out += _table(t.utilities, "U( {} , {} )", (own_actions, "an actuator action"), (own_states, "a world state"),
                   [(a, z) for a in own_actions for z in _utility_states(t)], f"task '{t.name}'", "utility",
                   t.where)[0]
+    state_names = Suggestions(own_states)
     for z, expr in t.priors.items():
-        out += _foreign(expr.head[0], own_states, f"P( {z} )", "a world state", f"task '{t.name}'")
+        out += _foreign(expr.head[0], own_states, f"P( {z} )", "a world state", f"task '{t.name}'", state_names)
         out += _in_unit_interval(expr, f"P( {z} )")
     for key, expr in t.conditional_priors.items():
         out += _in_unit_interval(expr, f"P( {key[0]} | {' , '.join(key[1:])} )")
@@ -190,11 +192,12 @@ def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[P
         out += _in_unit_interval(expr, f"P( {key[0]} | {' , '.join(key[1:])} )")
     if any(len(key) > 2 for key in m.probs):
         # Conditioned on several variables' states: checked against the task's variables.
+        report_names, state_names = Suggestions(own_reports), Suggestions(own_states)
         for key, expr in m.probs.items():
             entry = f"P( {key[0]} | {' , '.join(key[1:])} )"
-            out += _foreign(expr.head[0], own_reports, entry, "a report", f"mmodel '{m.name}'")
+            out += _foreign(expr.head[0], own_reports, entry, "a report", f"mmodel '{m.name}'", report_names)
             for name in expr.head[1:]:
-                out += _foreign(name, own_states, entry, "a world state", f"mmodel '{m.name}'")
+                out += _foreign(name, own_states, entry, "a world state", f"mmodel '{m.name}'", state_names)
         return out
     problems, complete = _table(m.probs, "P( {} | {} )", (own_reports, "a report"), (own_states, "a world state"),
                                 [(x, z) for z in own_states for x in own_reports], f"mmodel '{m.name}'",

@@ -16,13 +16,13 @@ door_closed } ... }``); then a model may testify about several of them, its
 
 from __future__ import annotations
 
-import difflib
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from .errors import Problem, listing
 from .model import Expression, ModuleModel, Name, Task
+from .suggestions import Suggestions
 
 
 @dataclass(frozen=True)
@@ -87,16 +87,16 @@ def _declared(task: Task, models: Sequence[ModuleModel]) -> Grouping:
     """The variables as the task declares them; each model must speak of whole variables."""
     problems: list[Problem] = []
     own = dict.fromkeys(task.state_names())
+    suggest = Suggestions(own)
     first: dict[str, str] = {}
     variables = []
     for declared in task.variables:
         states = []
         for z in declared.states:
             if z.text not in own:
-                close = difflib.get_close_matches(z.text, list(own), n=1)
                 problems.append(Problem(z.where, f"task '{task.name}': variable '{declared.name.text}' lists "
                                                  f"'{z.text}', which is not one of the task's world states"
-                                                 + (f"; did you mean {close[0]}?" if close else "")))
+                                                 + suggest.hint(z.text)))
             elif z.text in first:
                 problems.append(Problem(z.where, f"task '{task.name}': world state '{z.text}' is in two variables, "
                                                  f"'{first[z.text]}' and '{declared.name.text}'"))
@@ -141,7 +141,7 @@ def network_parents(task: Task, grouping: Grouping) -> tuple[dict[str, tuple[str
     problems: list[Problem] = []
     parents: dict[str, tuple[str, ...]] = {v.name: () for v in grouping.variables}
     first: dict[str, Expression] = {}
-    own = dict.fromkeys(task.state_names())
+    own = Suggestions(task.state_names())
     for key, expr in task.conditional_priors.items():
         entry = f"P( {key[0]} | {' , '.join(key[1:])} )"
         names = expr.head
@@ -188,10 +188,9 @@ def network_parents(task: Task, grouping: Grouping) -> tuple[dict[str, tuple[str
     return parents, problems
 
 
-def _not_a_state(name: Name, own: Mapping[str, None], entry: str, task: Task) -> Problem:
-    close = difflib.get_close_matches(name.text, list(own), n=1)
+def _not_a_state(name: Name, suggest: Suggestions, entry: str, task: Task) -> Problem:
     return Problem(name.where, f"{entry}: '{name.text}' is not a world state of task '{task.name}'"
-                               + (f"; did you mean {close[0]}?" if close else ""))
+                               + suggest.hint(name.text))
 
 
 def _cycle(parents: Mapping[str, tuple[str, ...]]) -> list[str]:

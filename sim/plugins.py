@@ -23,7 +23,6 @@ Examples
 
 from __future__ import annotations
 
-import difflib
 import functools
 import importlib.util
 import sys
@@ -33,6 +32,8 @@ from enum import StrEnum
 from pathlib import Path
 from types import MappingProxyType, ModuleType
 from typing import cast
+
+from sensorplan.descriptions.suggestions import nearest
 
 from .plugin_api import ModuleFactory, World, WorldFactory, WorldSetup, first_line, make_module, open_world
 
@@ -124,8 +125,8 @@ class Plugins:
         if found is not None:
             return found
         names = self.names(kind)
-        close = difflib.get_close_matches(name, names, n=1)
-        hint = (f"did you mean {close[0]}?" if close else
+        close = nearest(name, names)
+        hint = (f"did you mean {close}?" if close else
                 f"the {kind} plug-ins are {', '.join(names)}" if names else f"no {kind} plug-ins are installed")
         raise PluginError(f"no {kind} plug-in named {name[:80]!r}; {hint} (a package declares one under the entry "
                           f"point group {kind.group}; a script, in its {kind.declared_in} dict, with --plugin "

@@ -11,6 +11,15 @@ def many_states(folder: Path, q: int) -> list[Path]:
     return _write(folder, [tuple(states)], "0.5")
 
 
+def many_unknown_states(folder: Path, q: int) -> list[Path]:
+    """:func:`many_states`, with a variables block that misspells every one of its ``q`` states."""
+    paths = many_states(folder, q)
+    task = paths[1]
+    listed = " ".join(f"z{i}x" for i in range(q))
+    task.write_text(task.read_text().replace("  delta = ", f"  variables {{ v {{ {listed} }} }}\n  delta = ", 1))
+    return paths
+
+
 def many_models(folder: Path, m: int) -> list[Path]:
     """One task with ``m`` modules, each with its own model over its own two-state variable."""
     return _write(folder, [(f"v{i}_a", f"v{i}_b") for i in range(m)], "0.5")
