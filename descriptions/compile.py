@@ -24,7 +24,7 @@ from sensorplan.influence.chance import ChanceVariable
 from sensorplan.influence.engines import Engine, beliefs
 from sensorplan.influence.limits import TooLarge
 from sensorplan.influence.sensing import Finding, SensingProblem, SensoryAction
-from sensorplan.influence.values import combined_cost
+from sensorplan.influence.values import combined_cost, normalised
 from sensorplan.influence.choices import SEMANTICS
 
 from .errors import DescriptionError, Given, listing, shown
@@ -158,7 +158,7 @@ def _priors(task: Task, variables: Sequence[Variable], state: State) -> dict[str
         if any(p < -SUM_TOLERANCE for p in given.values()) or abs(total - 1.0) > SUM_TOLERANCE:
             raise DescriptionError.at(where, f"priors of variable '{var.name}' sum to {total:g} "
                                              f"({', '.join(f'{z}={p:g}' for z, p in given.items())}); expected 1")
-        out.update({z: min(max(p, 0.0), 1.0) for z, p in given.items()})
+        out.update(zip(given, normalised(np.array(list(given.values()))).tolist()))
     return out
 
 

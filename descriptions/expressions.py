@@ -162,8 +162,8 @@ def _as_float(node: ast.expr, true: float, false: float) -> ast.IfExp:
     return ast.IfExp(node, ast.Constant(true, **place), ast.Constant(false, **place), **place)
 
 
-def _prepare(tree: ast.Expression, expr: Expression,
-             callables: frozenset[str] | set[str]) -> tuple[set[str], set[str]]:
+def _prepare(tree: ast.Expression, expr: Expression, callables: frozenset[str] | set[str],
+             symbols: frozenset[str] = frozenset()) -> tuple[set[str], set[str]]:
     """Check ``tree`` and make every value it computes a float, in one pass without recursion.
 
     Refuses what the language does not allow and nesting deeper than
@@ -175,10 +175,11 @@ def _prepare(tree: ast.Expression, expr: Expression,
     """
     names: set[str] = set()
     called: set[str] = set()
-    stack: list[tuple[Any, int]] = [(tree.body, 2)]  # any node: dispatched on its type below
+    # Any node, its depth, and whether it is a call's argument: dispatched on its type below.
+    stack: list[tuple[Any, int, bool]] = [(tree.body, 2, False)]
     tree.body = _floated(tree.body)
     while stack:
-        node, depth = stack.pop()
+        node, depth, argument = stack.pop()
         if depth > MAX_EXPRESSION_DEPTH:
             raise DescriptionError.at(_place(expr.where, node), "the expression is nested more than "
                                                                 f"{MAX_EXPRESSION_DEPTH} levels deep")
@@ -187,36 +188,47 @@ def _prepare(tree: ast.Expression, expr: Expression,
             value = node.value
             if type(value) not in (int, float, bool):
                 _refuse(node, expr, callables)
-            node.value = float(value)
+            try:
+                node.value = float(value)
+            except OverflowError:
+                raise DescriptionError.at(_place(expr.where, node), f"the number ({_digits(value)}) is too large "
+                                                                    "for a float (at most about 1.8e308)") from None
+            if not math.isfinite(node.value):
+                raise DescriptionError.at(_place(expr.where, node), f"the number {shown(ast.get_source_segment(expr.source.strip(), node) or str(value))} "
+                                                                    "is not finite; write inf if infinity is meant")
             continue
         if kind is ast.Name:
             if node.id.startswith("_"):
                 _refuse(node, expr, callables)
+            if node.id in symbols and not argument:
+                raise DescriptionError.at(_place(expr.where, node), (
+                    f"{shown(node.id)} is a declared name, which stands for itself: it may only be given to a "
+                    f"function, as in prob({node.id}), not computed or compared with"))
             names.add(node.id)
             continue
         if kind is ast.BinOp:
             if type(node.op) not in _BINARY:
                 _refuse(node, expr, callables)
             node.left, node.right = _floated(node.left), _floated(node.right)
-            stack += ((node.left, depth + 1), (node.right, depth + 1))
+            stack += ((node.left, depth + 1, False), (node.right, depth + 1, False))
         elif kind is ast.UnaryOp:
             if type(node.op) not in _UNARY:
                 _refuse(node, expr, callables)
             node.operand = _floated(node.operand)
-            stack.append((node.operand, depth + 1))
+            stack.append((node.operand, depth + 1, False))
         elif kind is ast.BoolOp:
             node.values = [_floated(v) for v in node.values]
-            stack += ((v, depth + 1) for v in node.values)
+            stack += ((v, depth + 1, False) for v in node.values)
         elif kind is ast.Compare:
             if not all(type(op) in _ALLOWED_COMPARISONS for op in node.ops):
                 _refuse(node, expr, callables)
             node.left = _floated(node.left)
             node.comparators = [_floated(c) for c in node.comparators]
-            stack.append((node.left, depth + 1))
-            stack += ((c, depth + 1) for c in node.comparators)
+            stack.append((node.left, depth + 1, False))
+            stack += ((c, depth + 1, False) for c in node.comparators)
         elif kind is ast.IfExp:
             node.body, node.orelse = _floated(node.body), _floated(node.orelse)  # the test only needs truth
-            stack += ((node.test, depth + 1), (node.body, depth + 1), (node.orelse, depth + 1))
+            stack += ((node.test, depth + 1, False), (node.body, depth + 1, False), (node.orelse, depth + 1, False))
         elif kind is ast.Call:
             func = node.func
             if (type(func) is not ast.Name or node.keywords or func.id not in callables
@@ -224,10 +236,48 @@ def _prepare(tree: ast.Expression, expr: Expression,
                 _refuse(node, expr, callables)
             called.add(func.id)
             node.args = [_floated(a) for a in node.args]
-            stack += ((a, depth + 1) for a in node.args)
+            stack += ((a, depth + 1, True) for a in node.args)
         else:
             _refuse(node, expr, callables)
     return names - called, called
+
+
+def _digits(value: object) -> str:
+    """A literal too large for a float, shown short (Python will not print an int of over 4300 digits)."""
+    if isinstance(value, int):
+        return f"an integer of {int(value.bit_length() * math.log10(2)) + 1} digits"
+    return str(value)[:40]
+
+
+class NotFinite(ArithmeticError):
+    """A step of an expression gave what is not a finite float (inf, nan, a complex or a string)."""
+
+    def __init__(self, value: object, column: int, source: str) -> None:
+        super().__init__(source)
+        self.value, self.column, self.source = value, column, source
+
+
+def _step(value: object, column: int, source: str) -> float:
+    """An arithmetic step's value, which must be a finite float (the evaluator wraps every one in this)."""
+    if type(value) is float and value - value == 0.0:
+        return value
+    raise NotFinite(value, column, source)
+
+
+class _FiniteSteps(ast.NodeTransformer):
+    """Every arithmetic step ``a op b`` becomes ``_step(a op b, column, "a op b")``: an intermediate that
+    overflows, or is complex, is refused where it arises, not hidden by a later ``min`` or ``0 *``."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.expr:
+        self.generic_visit(node)
+        segment = ast.get_source_segment(self.source, node) or ""
+        where = {"lineno": node.lineno, "col_offset": node.col_offset, "end_lineno": node.end_lineno,
+                 "end_col_offset": node.end_col_offset}
+        return ast.Call(ast.Name("_step", ast.Load(), **where),
+                        [node, ast.Constant(node.col_offset, **where), ast.Constant(segment, **where)], [], **where)
 
 
 def _floated(node: ast.expr) -> ast.expr:
@@ -264,7 +314,7 @@ def namespace(symbols: frozenset[str] | set[str] = frozenset(),
     Made once per file by the loader and shared by all of that file's expressions.
     """
     own = {name: _floats(f) for name, f in (functions or {}).items()}
-    return {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **own, **{s: s for s in symbols}}
+    return {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **own, **{s: s for s in symbols}, "_step": _step}
 
 
 def compile_expression(
@@ -304,7 +354,8 @@ def compile_expression(
                                               f"{MAX_EXPRESSION_DEPTH} levels are allowed") from None
     symbols = symbols if isinstance(symbols, frozenset) else frozenset(symbols)
     callables = _CALLABLES | functions.keys() if functions else _CALLABLES
-    free, called = _prepare(tree, expr, callables)
+    free, called = _prepare(tree, expr, callables, symbols)
+    _FiniteSteps(source).visit(tree)
     variables = frozenset(n for n in free if n not in CONSTANTS and n not in symbols)
     compiled_code: list = []  # compiled on first use: checking is what loading needs
     scope = namespace(symbols, functions) if names_in is None else names_in
@@ -329,6 +380,12 @@ def compile_expression(
             raise fail(f"evaluating {shown(expr.source)} failed: NameError: {clip(str(exc))}") from None
         except DescriptionError:
             raise
+        except NotFinite as exc:
+            lead = len(expr.source) - len(expr.source.lstrip())
+            place = Location(expr.where.file, expr.where.line, expr.where.column + lead + exc.column)
+            raise DescriptionError.at(place, f"{shown(exc.source)} gives {clip(repr(exc.value))} in "
+                                             f"{shown(expr.source.strip())}; every value in an expression must "
+                                             "be a finite number") from None
         except OverflowError:
             raise fail(f"evaluating {shown(expr.source)} failed: OverflowError: a value is too large for a float") from None
         except (RecursionError, MemoryError):

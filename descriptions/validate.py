@@ -13,13 +13,16 @@ import itertools
 import math
 from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 
+from sensorplan.influence.limits import PROBABILITY_TOLERANCE
+
 from .errors import Problem, listing
 from .model import DescriptionFile, Expression, Location, ModuleModel, Name, Sensor, Task
 from .suggestions import Suggestions
 from .variables import Grouping, Variable, group_states
 
-#: Tolerance for constant probabilities to count as summing to 1.
-SUM_TOLERANCE = 1e-6
+#: Tolerance for probabilities to count as summing to 1: the influence diagrams' own, so that what ``check``
+#: accepts every command accepts.
+SUM_TOLERANCE = PROBABILITY_TOLERANCE
 
 
 def validate(files: Sequence[DescriptionFile]) -> list[Problem]:

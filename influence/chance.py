@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .values import PROBABILITY_TOLERANCE
+from .values import PROBABILITY_TOLERANCE, normalised
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,7 @@ class ChanceVariable:
                 f"variable {self.name!r}: P({self.name} | parents) does not sum to 1 "
                 f"(sums {np.unique(np.round(columns, 12)).tolist()})"
             )
+        object.__setattr__(self, "cpt", normalised(self.cpt))
 
     @classmethod
     def root(cls, name: str, states, prior) -> "ChanceVariable":

@@ -19,6 +19,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 #: Entries of one joint table (utility or probability over the variables' states and the actions).
+#: The one tolerance for a probability table's column (or a prior) to count as normalised, wherever it comes
+#: from: a description file (``check`` and every command alike) or the Python API.  Seven digits, as a user
+#: writes 1/3 as "0.3333333"; a column within it is renormalised (:func:`~.values.normalised`).
+PROBABILITY_TOLERANCE = 1e-6
+
 MAX_TABLE_ENTRIES = 2**22
 #: Nodes of one decision tree.
 MAX_TREE_NODES = 50_000

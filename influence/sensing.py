@@ -51,7 +51,7 @@ import numpy as np
 
 from . import values
 from .chance import ChanceVariable
-from .values import PROBABILITY_TOLERANCE, SEMANTICS, CostRule
+from .values import PROBABILITY_TOLERANCE, SEMANTICS, CostRule, normalised
 
 if TYPE_CHECKING:  # the diagram and pgmpy are imported only when a diagram is built
     from .diagram import InfluenceDiagram
@@ -143,8 +143,10 @@ class SensoryAction:
                              "axis per variable")
         if not np.all(np.isfinite(table)):
             raise ValueError(f"sensory action {self.name!r}: the likelihood has a NaN or infinite entry")
-        if np.any(table < 0) or not np.allclose(table.sum(axis=0), 1.0, atol=PROBABILITY_TOLERANCE, rtol=0):
+        if np.any(table < -PROBABILITY_TOLERANCE) or not np.allclose(table.sum(axis=0), 1.0,
+                                                                     atol=PROBABILITY_TOLERANCE, rtol=0):
             raise ValueError(f"sensory action {self.name!r}: every P(. | z) column must sum to 1")
+        object.__setattr__(self, "likelihood", normalised(table))
         if not all(math.isfinite(c) for c in self.costs):
             raise ValueError(f"sensory action {self.name!r}: the costs must be finite numbers")
         if any(c < 0 for c in self.costs):

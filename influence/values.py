@@ -26,9 +26,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from .choices import SEMANTICS, CostRule  # noqa: F401  (the choices the value functions take)
+from .limits import PROBABILITY_TOLERANCE  # noqa: F401 - the one tolerance, named where tables are checked
 
-#: Tolerance for a probability table column (or a prior) to count as normalised.
-PROBABILITY_TOLERANCE = 1e-9
 #: An EVSI within this fraction of the utilities' largest magnitude is round-off, and is 0.
 EVSI_TOLERANCE = 1e-12
 
@@ -182,3 +181,16 @@ def evsi_batch(
     # the machine epsilon, of either sign; below EVSI_TOLERANCE of that scale it is 0.
     scale = float(np.max(np.abs(utility), initial=0.0)) + (float(np.max(np.abs(other))) if other is not None else 0.0)
     return np.where(is_round_off(gain, scale), 0.0, gain)
+
+
+def normalised(table: np.ndarray) -> np.ndarray:
+    """``table`` (axis 0 the distribution) clipped to [0, 1] and each column divided by its sum: the one
+    renormalisation of a table whose columns sum to 1 within :data:`PROBABILITY_TOLERANCE` (the caller has
+    checked that they do).  A table already exact is returned as it is.
+
+    >>> normalised(np.array([0.3333333, 0.3333333, 0.3333333])).sum()
+    np.float64(1.0)
+    """
+    clipped = np.clip(table, 0.0, 1.0)
+    sums = clipped.sum(axis=0)
+    return table if np.array_equal(clipped, table) and np.all(sums == 1.0) else clipped / sums
