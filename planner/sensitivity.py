@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from enum import Enum
@@ -251,16 +252,19 @@ def _inside(low: float, high: float) -> tuple[float, float]:
         return high - 2.0, high - 1.0
     if math.isinf(high):
         return low + 1.0, low + 2.0
-    return low + (high - low) / 3, low + 2 * (high - low) / 3
+    third = high / 3 - low / 3  # not (high - low) / 3, which overflows for bounds near the largest floats
+    return low + third, low + 2 * third
 
 
 def _crossings(intercepts: np.ndarray, slopes: np.ndarray) -> list[float]:
-    """Where any two of the lines ``intercepts + slopes * t`` meet."""
+    """Where any two of the lines ``intercepts + slopes * t`` meet (a meeting beyond the floats is none)."""
     out = []
     for i in range(len(slopes)):
         for j in range(i + 1, len(slopes)):
             if abs(slopes[i] - slopes[j]) > 1e-15:
-                out.append(float((intercepts[j] - intercepts[i]) / (slopes[i] - slopes[j])))
+                at = (float(intercepts[j]) - float(intercepts[i])) / (float(slopes[i]) - float(slopes[j]))
+                if math.isfinite(at):
+                    out.append(at)
     return out
 
 
@@ -351,14 +355,15 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
     candidates = _clean(candidates, low, high)
     # 3. The decisions on either side of every candidate: where they differ is a threshold.
     edges = [low, *candidates, high]
-    middles = [sum(_inside(a, b)) / 2 for a, b in zip(edges, edges[1:]) if b > a]
+    middles = [x / 2 + y / 2 for x, y in (_inside(a, b) for a, b in zip(edges, edges[1:]) if b > a)]
     states = [_decisions(at(t), tokens, modules, semantics, engine) for t in middles]
     thresholds = []
     for point, before, after in zip(candidates, states, states[1:]):
         for decision in before:
             if before[decision] != after.get(decision):
                 thresholds.append(Threshold(point, decision, before[decision], after[decision]))
-    span = [parameter.value * 0.9, parameter.value * 1.1]
+    # +-10 % of the value, within the finite floats (a utility of 1.7e308 is a number, 1.1 times it is not).
+    span = [min(max(parameter.value * f, -sys.float_info.max), sys.float_info.max) for f in (0.9, 1.1)]
     if parameter.kind in (Kind.PRIOR, Kind.LIKELIHOOD):
         span = [min(max(x, 0.0), 1.0) for x in span]
     if parameter.kind in (Kind.COST, Kind.DELTA):
