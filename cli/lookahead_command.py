@@ -71,9 +71,15 @@ def run(args: argparse.Namespace) -> int:
                 "gap": best.value - myopic.value}
     if fmt == "png":
         from sensorplan.influence import render
+        from sensorplan.influence.limits import TooLarge
 
+        plan = policy_tree(best, f"optimal sensing plan of {args.task}")
+        try:
+            render.check_picture(plan)  # sized before any file is opened or anything drawn
+        except TooLarge as exc:
+            raise BadInput(f"--format png: {exc}; use --format json or text for a plan this size") from None
         with open_output("-o", args.output) as temporary:
-            render.draw(policy_tree(best, f"optimal sensing plan of {args.task}"), temporary)
+            render.draw(plan, temporary)
         return 0
     if fmt == "json":
         text = json.dumps(document, indent=2, allow_nan=False) + "\n"

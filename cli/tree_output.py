@@ -25,6 +25,13 @@ def write_tree(tree: nx.DiGraph, fmt: str, output: str | None) -> None:
         path = Path(output)
         if path.suffix.lower() != f".{fmt}":
             raise BadInput(f"-o {output}: a {fmt} picture needs a file name ending in .{fmt}")
+        from sensorplan.influence.limits import TooLarge
+
+        try:
+            render.check_picture(tree)  # sized before any file is opened or anything drawn
+        except TooLarge as exc:
+            raise BadInput(f"--format {fmt}: {exc}; use --format json, dot or graphml for a tree this size, or "
+                           "--format text") from None
         with open_output("-o", path) as temporary:
             render.draw(tree, temporary)
         return

@@ -18,15 +18,19 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-#: Entries of one joint table (utility or probability over the variables' states and the actions).
 #: The one tolerance for a probability table's column (or a prior) to count as normalised, wherever it comes
 #: from: a description file (``check`` and every command alike) or the Python API.  Seven digits, as a user
 #: writes 1/3 as "0.3333333"; a column within it is renormalised (:func:`~.values.normalised`).
 PROBABILITY_TOLERANCE = 1e-6
 
+#: Entries of one joint table (utility or probability over the variables' states and the actions).
 MAX_TABLE_ENTRIES = 2**22
 #: Nodes of one decision tree.
 MAX_TREE_NODES = 50_000
+#: A tree's picture, sized before it is drawn: pixels (a PNG that image viewers and Pillow open; measured
+#: on a 2-core machine, about 0.5 MB of memory per drawn leaf), and nodes (about 12 ms each to draw).
+MAX_PICTURE_PIXELS = 50_000_000
+MAX_PICTURE_NODES = 2_000
 
 
 class TooLarge(ValueError):
@@ -35,7 +39,8 @@ class TooLarge(ValueError):
     def __init__(self, what: str, names: Sequence[str], size: int, limit: int, unit: str,
                  kind: str = "variables") -> None:
         shown = ", ".join(names[:8]) + (f", ... ({len(names)} {kind})" if len(names) > 8 else "")
-        super().__init__(f"{what} over {shown} needs {size} {unit}; the limit is {limit}")
+        over = f" over {shown}" if names else ""
+        super().__init__(f"{what}{over} needs {size} {unit}; the limit is {limit}")
         self.what, self.names, self.size, self.limit = what, tuple(names), size, limit
 
 

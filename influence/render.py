@@ -17,11 +17,14 @@ from pathlib import Path
 
 import networkx as nx
 
+from .limits import MAX_PICTURE_NODES, MAX_PICTURE_PIXELS, TooLarge
 from .treeio import to_dot
 from .trees import CHANCE, DECISION, TERMINAL
 
 _MARK = {DECISION: "[]", CHANCE: "()", TERMINAL: "<|"}
 IMAGE_FORMATS = ("png", "svg")
+#: Pixels per inch of a drawn picture.
+DPI = 120
 
 
 def _edge_caption(edge: dict, digits: int) -> str:
@@ -118,6 +121,7 @@ def draw(tree: nx.DiGraph, path: str | Path, engine: str = "auto") -> str:
         raise ValueError(f"cannot draw to {path.name!r}: use a .png or .svg file")
     if engine not in ("auto", "dot", "matplotlib"):
         raise ValueError(f"unknown drawing engine {engine!r}")
+    check_picture(tree)
     dot = shutil.which("dot")
     if engine == "dot" and dot is None:
         raise ValueError("Graphviz's dot is not installed; use engine='matplotlib'")
@@ -186,7 +190,7 @@ def figure(tree: nx.DiGraph):
     pos = _layout(tree)
     depth = max(x for x, _ in pos.values()) + 1
     leaves = sum(1 for n in tree if tree.out_degree(n) == 0)
-    fig = Figure(figsize=(2.6 * depth + 1.5, max(2.5, 0.62 * leaves + 1.0)))
+    fig = Figure(figsize=_inches(depth, leaves))
     ax = fig.add_subplot()
     ax.set_axis_off()
     for u, v, e in tree.edges(data=True):
@@ -210,10 +214,34 @@ def figure(tree: nx.DiGraph):
     return fig
 
 
+def picture_size(tree: nx.DiGraph) -> tuple[int, int]:
+    """The width and height in pixels of ``tree``'s picture, from its layout, before anything is drawn."""
+    depth = max(x for x, _ in _layout(tree).values()) + 1
+    leaves = sum(1 for n in tree if tree.out_degree(n) == 0)
+    width, height = _inches(depth, leaves)
+    return round(width * DPI), round(height * DPI)
+
+
+def check_picture(tree: nx.DiGraph) -> None:
+    """Refuse (:class:`~.limits.TooLarge`) a picture over :data:`~.limits.MAX_PICTURE_NODES` nodes or
+    :data:`~.limits.MAX_PICTURE_PIXELS` pixels, saying so and what to use instead."""
+    nodes = tree.number_of_nodes()
+    if nodes > MAX_PICTURE_NODES:
+        raise TooLarge("the tree's picture", [], nodes, MAX_PICTURE_NODES, "nodes drawn")
+    width, height = picture_size(tree)
+    if width * height > MAX_PICTURE_PIXELS:
+        raise TooLarge(f"the tree's picture ({width} x {height} px)", [], width * height, MAX_PICTURE_PIXELS,
+                       "pixels")
+
+
+def _inches(depth: int, leaves: int) -> tuple[float, float]:
+    return 2.6 * depth + 1.5, max(2.5, 0.62 * leaves + 1.0)
+
+
 def _draw_matplotlib(tree: nx.DiGraph, path: Path) -> None:
     import matplotlib
 
     fmt = path.suffix.lstrip(".").lower()
     # SVG text stays text (searchable, selectable), not glyph outlines.
     with matplotlib.rc_context({"svg.fonttype": "none"}):
-        figure(tree).savefig(path, format=fmt, dpi=120)
+        figure(tree).savefig(path, format=fmt, dpi=DPI)

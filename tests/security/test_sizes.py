@@ -2,13 +2,14 @@
 
 import json
 import math
+import time
 
 import numpy as np
 import pytest
 
 from sensorplan.cli.main import main
 from sensorplan.influence import ChanceVariable, SensingProblem, TooLarge, myopic_tree, solve
-from sensorplan.influence.limits import MAX_TABLE_ENTRIES, MAX_TREE_NODES
+from sensorplan.influence.limits import MAX_PICTURE_NODES, MAX_TABLE_ENTRIES, MAX_TREE_NODES
 from sensorplan.influence.engines import evpi
 from support.large_sets import many_models
 
@@ -71,3 +72,43 @@ def test_solving_a_diagram_too_large_is_refused():
     diagram = InfluenceDiagram(reports, [Decision("d", ("go", "stay"), tuple(r.name for r in reports))], utilities)
     with pytest.raises(TooLarge, match="solving the influence diagram"):
         solve(diagram)
+
+
+def test_a_picture_too_large_to_draw_is_refused_before_anything_is_drawn(capsys, tmp_path):
+    """A tree of 4,000 leaves: its picture would be 1116 x 297,720 px (332 megapixels, past what Pillow opens,
+    and minutes of drawing); text, json, dot and graphml still give it at once."""
+    from sensorplan.influence import render
+    from sensorplan.influence.limits import MAX_PICTURE_NODES, MAX_PICTURE_PIXELS, TooLarge
+    from sensorplan.influence.trees import add_chance, add_decision, add_terminal, fold_back, new_tree
+
+    tree = new_tree("wide")
+    root = add_decision(tree, "d")
+    for k in range(40):
+        c = add_chance(tree, f"c{k}", root, branch=f"a{k}")
+        for j in range(100):
+            add_terminal(tree, float(j), c, branch=f"z{j}", probability=0.01)
+    fold_back(tree)
+    with pytest.raises(TooLarge, match=f"nodes drawn; the limit is {MAX_PICTURE_NODES}"):
+        render.draw(tree, tmp_path / "t.png")
+    small = new_tree("tall")
+    root = add_decision(small, "d")
+    c = add_chance(small, "c", root, branch="a")
+    for j in range(MAX_PICTURE_NODES - 10):
+        add_terminal(small, float(j), c, branch=f"z{j}", probability=1 / (MAX_PICTURE_NODES - 10))
+    width, height = render.picture_size(small)
+    assert width * height > MAX_PICTURE_PIXELS
+    with pytest.raises(TooLarge, match=r"\(\d+ x \d+ px\) needs \d+ pixels; the limit is"):
+        render.draw(small, tmp_path / "t.png")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_tree_too_large_to_draw_is_a_usage_error_naming_the_formats_that_work(capsys, tmp_path):
+    files = [str(p) for p in many_models(tmp_path, 11)]
+    argv = ["tree", *files, "--task", "t", "--state", "level=0.5", "--semantics", "joint", "--request", "m0:s0=1"]
+    started = time.monotonic()
+    assert main([*argv, "--format", "png", "-o", str(tmp_path / "t.png")]) == 2
+    err = capsys.readouterr().err
+    assert "--format png: the tree's picture needs" in err and "use --format json, dot or graphml" in err
+    assert not (tmp_path / "t.png").exists() and time.monotonic() - started < 30
+    assert main([*argv, "--format", "json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["nodes"]) > MAX_PICTURE_NODES
