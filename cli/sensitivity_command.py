@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from sensorplan.descriptions.suggestions import nearest
+from sensorplan.influence.limits import TooLarge
 
 from .common import add_engine, add_files, add_task, compile_from_args
 from .errors import BadInput
@@ -26,6 +27,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_files(parser)
     add_task(parser)
     add_engine(parser)
+    parser.add_argument("--parameter", action="append", default=[], metavar="NAME",
+                        help="analyse only this parameter (repeat for more; default: all of them)")
     parser.add_argument("--two-way", nargs=2, metavar=("P1", "P2"),
                         help="draw the regions of the best action now over two parameters (needs --plot)")
     parser.add_argument("--plot", type=output_file, metavar="FILE.png", help="the tornado chart of the EVSIs, or the two-way regions")
@@ -43,7 +46,7 @@ def _bound(x: float) -> float | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sensorplan.planner.sensitivity import one_way, parameters
+    from sensorplan.planner.sensitivity import check_analysis, one_way, parameters
 
     if args.plot is not None:
         if Path(args.plot).suffix.lower() != ".png":
@@ -55,11 +58,15 @@ def run(args: argparse.Namespace) -> int:
     task = descriptions.task(args.task)
     params = parameters(descriptions, args.task, compiled)
     names = [p.name for p in params]
-    for name in args.two_way or ():
+    for flag, name in [*(("--two-way", n) for n in args.two_way or ()), *(("--parameter", n) for n in args.parameter)]:
         if name not in names:
             close = nearest(name, names, cutoff=0.5)
-            raise BadInput(f"--two-way {name[:80]!r}: no such parameter"
+            raise BadInput(f"{flag} {name[:80]!r}: no such parameter"
                            + (f"; did you mean {close!r}?" if close else f" (parameters: {', '.join(names[:12])}, ...)"))
+    every = {p.name: p for p in params}
+    if args.parameter:
+        chosen = set(args.parameter)
+        params = [p for p in params if p.name in chosen]
     if args.two_way and args.two_way[0] == args.two_way[1]:
         raise BadInput(f"--two-way {args.two_way[0]!r} {args.two_way[1]!r}: give two different parameters")
     tokens = {name: s.tokens for name, s in descriptions.sensors.items()}
@@ -67,14 +74,18 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.influence import engines
 
     engine = engines.choose(args.engine, compiled.problem).engine
+    try:
+        check_analysis(compiled, len(params), args.semantics, engine)
+    except TooLarge as exc:
+        raise BadInput(f"{exc}; name the parameters to analyse with --parameter NAME, or give fewer "
+                       "requests") from None
     results = [one_way(descriptions, compiled, p, tokens, modules, args.semantics, engine) for p in params]
     if args.plot:
         from sensorplan.planner.sensitivity_plots import tornado, two_way
 
         with open_output("--plot", args.plot) as temporary:
             if args.two_way:
-                by_name = {p.name: p for p in params}
-                two_way(compiled, by_name[args.two_way[0]], by_name[args.two_way[1]], str(temporary))
+                two_way(compiled, every[args.two_way[0]], every[args.two_way[1]], str(temporary))
             else:
                 valued = engines.valuation(compiled.problem, args.semantics, engine)
                 now = {compiled.requests[n].model: float(e) for n, e in zip(valued.names, valued.evsi)}

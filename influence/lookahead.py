@@ -42,8 +42,9 @@ from .engines import AUTO, Engine, choose
 from .limits import check_size
 from .sensing import SensingProblem
 
-#: Beliefs a plan may visit before it is refused as too large.
-MAX_BELIEFS = 2_000_000
+#: Beliefs a plan may visit before it is refused as too large: the largest plan accepted takes about 30 s
+#: and a few hundred MB (measured on a 2-core machine: about 250 us and 1 kB a belief).
+MAX_BELIEFS = 100_000
 
 
 @dataclass(frozen=True)

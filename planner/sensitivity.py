@@ -21,6 +21,7 @@ from __future__ import annotations
 import itertools
 import math
 import sys
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from enum import Enum
@@ -290,6 +291,35 @@ def _decisions(compiled: Compiled, tokens: Mapping[str, int], modules: Mapping[s
         for e in evaluations:
             out[f"grant:{e.request.model}"] = "granted" if e.granted else "not granted"
     return out
+
+
+#: The longest a whole one-way analysis may take, by :func:`check_analysis`'s estimate.
+MAX_ANALYSIS_SECONDS = 30.0
+#: Valuations of the task one parameter's analysis makes (measured: 12 to 14, with the pieces' lines and
+#: the decisions on either side of each candidate).
+VALUATIONS_PER_PARAMETER = 14
+
+
+def check_analysis(compiled: Compiled, count: int, semantics: str | None = None,
+                   engine: "str | Engine" = AUTO, timer: Callable[[], float] = time.perf_counter) -> float:
+    """The estimated seconds of the one-way analysis of ``count`` parameters, from one valuation of the
+    task timed here; :class:`~sensorplan.influence.limits.TooLarge` over :data:`MAX_ANALYSIS_SECONDS`.
+
+    The cost of a valuation grows with the requests, their reports and (on a network) the joint belief, so
+    it is measured rather than counted: the largest analysis accepted finishes in about half a minute on
+    the machine that runs it.
+    """
+    from sensorplan.influence.limits import TooLarge
+
+    start = timer()
+    engines.valuation(compiled.problem, semantics, engine)
+    one = max(timer() - start, 1e-6)
+    estimate = count * VALUATIONS_PER_PARAMETER * one
+    if estimate > MAX_ANALYSIS_SECONDS:
+        raise TooLarge(f"the one-way analysis of {count} parameters (a valuation of the task takes "
+                       f"{one * 1e3:.3g} ms, about {VALUATIONS_PER_PARAMETER} a parameter)", [],
+                       math.ceil(estimate), math.ceil(MAX_ANALYSIS_SECONDS), "seconds")
+    return estimate
 
 
 def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter, tokens: Mapping[str, int],

@@ -157,10 +157,15 @@ def test_on_a_network_a_plan_or_a_joint_evsi_too_large_is_refused_by_the_size_of
     problem = SensingProblem(tuple(chain), ("go", "stop"), {"v0": np.eye(2)}, sensing)
     assert not problem.independent
     with pytest.raises(TooLarge) as refused:
-        optimal_plan(problem)  # 5^8 sets of reports seen, each a belief of 2^12 entries
-    assert str(refused.value) == (f"a sensing plan to horizon 8 over the network's joint belief over r0, r1, r2, r3, "
-                                  f"r4, r5, r6, r7 needs {5 ** 8 * 2 ** 12} belief entries; the limit is "
-                                  f"{64 * MAX_BELIEFS}")
+        optimal_plan(problem)  # 5^8 sets of reports seen: too many beliefs, whatever their size
+    assert str(refused.value) == (f"a sensing plan to horizon 8 over r0, r1, r2, r3, r4, r5, r6, r7 needs {5 ** 8} "
+                                  f"beliefs; the limit is {MAX_BELIEFS}")
+    six = SensingProblem(tuple(chain), ("go", "stop"), {"v0": np.eye(2)}, sensing[:6])
+    assert 5 ** 6 <= MAX_BELIEFS < 5 ** 6 * 2 ** 12 // 64
+    with pytest.raises(TooLarge) as refused:
+        optimal_plan(six)  # 5^6 sets of reports seen, few enough, but each a belief of 2^12 entries
+    assert str(refused.value) == (f"a sensing plan to horizon 6 over the network's joint belief over r0, r1, r2, r3, "
+                                  f"r4, r5 needs {5 ** 6 * 2 ** 12} belief entries; the limit is {64 * MAX_BELIEFS}")
     with pytest.raises(TooLarge) as refused:
         together_evsi(problem, [s.name for s in sensing], "fast")  # 4^8 joint reports x 2^12 states
     assert str(refused.value) == (f"the EVSI of requests together over r0, r1, r2, r3, r4, r5, r6, r7, ... (9 names) "

@@ -112,3 +112,32 @@ def test_a_tree_too_large_to_draw_is_a_usage_error_naming_the_formats_that_work(
     assert not (tmp_path / "t.png").exists() and time.monotonic() - started < 30
     assert main([*argv, "--format", "json"]) == 0
     assert len(json.loads(capsys.readouterr().out)["nodes"]) > MAX_PICTURE_NODES
+
+
+def test_a_sensitivity_analysis_is_sized_by_a_timed_valuation_before_it_starts():
+    from sensorplan.descriptions.compile import compile_task
+    from sensorplan.descriptions.loader import load_library
+    from sensorplan.planner.sensitivity import MAX_ANALYSIS_SECONDS, VALUATIONS_PER_PARAMETER, check_analysis
+
+    compiled = compile_task(load_library("factory"), "inspect_machine")
+    clock = iter([0.0, 0.01])  # a valuation that takes 10 ms
+    fits = int(MAX_ANALYSIS_SECONDS / (VALUATIONS_PER_PARAMETER * 0.01))
+    assert check_analysis(compiled, fits, timer=lambda: next(clock)) <= MAX_ANALYSIS_SECONDS
+    clock = iter([0.0, 0.01])
+    with pytest.raises(TooLarge, match=rf"of {fits + 10} parameters \(a valuation of the task takes 10 ms"):
+        check_analysis(compiled, fits + 10, timer=lambda: next(clock))
+
+
+def test_a_sensitivity_analysis_too_long_is_refused_at_once_and_named_parameters_are_analysed(capsys, tmp_path):
+    files = [str(p) for p in many_models(tmp_path, 120)]
+    argv = ["sensitivity", *files, "--task", "t", "--state", "level=0.5",
+            *(a for i in range(120) for a in ("--request", f"m{i}:s0=1"))]
+    started = time.monotonic()
+    assert main([*argv, "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "the one-way analysis of 1202 parameters" in err and "--parameter NAME" in err
+    assert time.monotonic() - started < 30
+    assert main([*argv, "--parameter", "delta", "--parameter", "P(v7_a)", "--json"]) == 0
+    assert [p["name"] for p in json.loads(capsys.readouterr().out)["parameters"]] == ["P(v7_a)", "delta"]
+    assert main([*argv, "--parameter", "P(v7_x)"]) == 2
+    assert "--parameter 'P(v7_x)': no such parameter; did you mean 'P(v7_" in capsys.readouterr().err
