@@ -37,7 +37,7 @@ from . import (
     voi_command,
 )
 from .console import interrupt, interrupted_status, terminate
-from .errors import BadInput, described
+from .errors import BadInput, described, printable
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -64,9 +64,16 @@ class _VersionAction(argparse.Action):
         parser.exit()
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser, whose usage errors quote what was typed with its control characters escaped."""
+
+    def error(self, message: str):  # type: ignore[override]
+        super().error(printable(message))
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``sensorplan`` parser with every command registered."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="sensorplan",
         description="Sensor planning with Bayesian decision analysis: which module, granted "
         "which sensors, buys the most expected utility per second of sensing?",
@@ -141,13 +148,13 @@ def _main(argv: Sequence[str] | None) -> int:
     try:
         return int(args.run(args) or EXIT_OK)
     except BadInput as exc:
-        print(f"sensorplan {args.command}: {exc}", file=sys.stderr)
+        print(printable(f"sensorplan {args.command}: {exc}"), file=sys.stderr)
         return EXIT_BAD_INPUT
     except DescriptionError as exc:
-        print(described(exc), file=sys.stderr)
+        print(printable(described(exc)), file=sys.stderr)
         return EXIT_BAD_INPUT
     except TooLarge as exc:
-        print(f"sensorplan {args.command}: {exc}", file=sys.stderr)
+        print(printable(f"sensorplan {args.command}: {exc}"), file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (Terminated)
         # What the interrupt left half done (an asyncio task, a coroutine) is not news to the user.
@@ -163,7 +170,7 @@ def _main(argv: Sequence[str] | None) -> int:
         if os.environ.get("SENSORPLAN_TRACEBACK"):
             traceback.print_exc()
         print(
-            f"sensorplan {args.command}: internal error: {type(exc).__name__}: {exc}\n"
+            printable(f"sensorplan {args.command}: internal error: {type(exc).__name__}: {exc}") + "\n"
             "(set SENSORPLAN_TRACEBACK=1 to see where)",
             file=sys.stderr,
         )
