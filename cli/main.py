@@ -15,6 +15,7 @@ import threading
 import traceback
 import warnings
 from collections.abc import Sequence
+from typing import NoReturn
 
 from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.suggestions import nearest
@@ -67,7 +68,7 @@ class _VersionAction(argparse.Action):
 class _Parser(argparse.ArgumentParser):
     """argparse's parser, whose usage errors quote what was typed with its control characters escaped."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         super().error(printable(message))
 
 

@@ -257,7 +257,7 @@ class NotFinite(ArithmeticError):
         self.value, self.column, self.source = value, column, source
 
 
-def _step(value: object, column: int, source: str) -> float:
+def _finite(value: object, column: int, source: str) -> float:
     """An arithmetic step's value, which must be a finite float (the evaluator wraps every one in this)."""
     if type(value) is float and value - value == 0.0:
         return value
@@ -265,7 +265,7 @@ def _step(value: object, column: int, source: str) -> float:
 
 
 class _FiniteSteps(ast.NodeTransformer):
-    """Every arithmetic step ``a op b`` becomes ``_step(a op b, column, "a op b")``: an intermediate that
+    """Every arithmetic step ``a op b`` becomes ``_finite(a op b, column, "a op b")``: an intermediate that
     overflows, or is complex, is refused where it arises, not hidden by a later ``min`` or ``0 *``."""
 
     def __init__(self, source: str) -> None:
@@ -274,10 +274,10 @@ class _FiniteSteps(ast.NodeTransformer):
     def visit_BinOp(self, node: ast.BinOp) -> ast.expr:
         self.generic_visit(node)
         segment = ast.get_source_segment(self.source, node) or ""
-        where = {"lineno": node.lineno, "col_offset": node.col_offset, "end_lineno": node.end_lineno,
-                 "end_col_offset": node.end_col_offset}
-        return ast.Call(ast.Name("_step", ast.Load(), **where),
-                        [node, ast.Constant(node.col_offset, **where), ast.Constant(segment, **where)], [], **where)
+        parts = [ast.Name("_finite", ast.Load()), ast.Constant(node.col_offset), ast.Constant(segment)]
+        for part in parts:
+            ast.copy_location(part, node)
+        return ast.copy_location(ast.Call(parts[0], [node, parts[1], parts[2]], []), node)
 
 
 def _floated(node: ast.expr) -> ast.expr:
@@ -314,7 +314,7 @@ def namespace(symbols: frozenset[str] | set[str] = frozenset(),
     Made once per file by the loader and shared by all of that file's expressions.
     """
     own = {name: _floats(f) for name, f in (functions or {}).items()}
-    return {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **own, **{s: s for s in symbols}, "_step": _step}
+    return {"__builtins__": {}, **CONSTANTS, **FUNCTIONS, **own, **{s: s for s in symbols}, "_finite": _finite}
 
 
 def compile_expression(

@@ -234,7 +234,7 @@ def check_picture(tree: nx.DiGraph) -> None:
                        "pixels")
 
 
-def _inches(depth: int, leaves: int) -> tuple[float, float]:
+def _inches(depth: float, leaves: int) -> tuple[float, float]:
     return 2.6 * depth + 1.5, max(2.5, 0.62 * leaves + 1.0)
 
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
@@ -36,6 +36,7 @@ from sensorplan.descriptions.model import Request
 from .clock import SimulatedClock
 from .grants import Decision, GrantReason
 from .modules import Grant, Link, PurposiveModule, Reported, Requested
+from .module_guard import CALL_DEADLINE, GuardedModule
 from .protocol import (Fault, ModuleBlocked, Violation, described, module_message, plain_report, plain_request,
                        raised_by_module)
 
@@ -179,7 +180,8 @@ class _Checker:
         elif not isinstance(self.name, str) or self.name not in self.task.module_names():
             self.problem(f"its name {described(self.name)} is not a module of task '{self.task.name}' "
                          f"({', '.join(self.task.module_names())})")
-        missing = [m for m in METHODS if not callable(getattr(self.module, m, None))]
+        inner = self.module.wrapped if isinstance(self.module, GuardedModule) else self.module
+        missing = [m for m in METHODS if not callable(getattr(inner, m, None))]
         if missing:
             self.problem(f"has no {', '.join(missing)} method{'s' if len(missing) > 1 else ''}")
         if self.problems:
@@ -223,12 +225,15 @@ class _Checker:
 
 def check_module(module: PurposiveModule, descriptions: Descriptions, task: str,
                  variables: Mapping[str, float] | None = None, deadline_factor: float = 3.0,
-                 deadline_slack: float = 10.0) -> Conformance:
+                 deadline_slack: float = 10.0, call_deadline: float = CALL_DEADLINE) -> Conformance:
     """Drive ``module`` through start, granted, preempted, rejected and stopped, and check its messages.
 
     ``variables`` are the state variables of the module's world, which its reports
     may change; the deadlines are the planner's (:class:`~sensorplan.planner.control.PlannerConfig`).
-    Raises :class:`ModuleCheckError` with every problem found.
+    Every call is made behind ``call_deadline`` seconds of wall time
+    (:class:`~.module_guard.GuardedModule`, unless the module is one already), so that
+    a module that blocks is found, not waited for.  Raises :class:`ModuleCheckError`
+    with every problem found.
 
     Examples
     --------
@@ -251,5 +256,7 @@ def check_module(module: PurposiveModule, descriptions: Descriptions, task: str,
     ...     print(error)
     module pinger: a report its model does not have: 'maybe' is not one of shut, up
     """
-    checker = _Checker(module, descriptions, task, variables or {}, deadline_factor, deadline_slack)
+    guarded = module if isinstance(module, GuardedModule) else GuardedModule(module, call_deadline)
+    checker = _Checker(cast(PurposiveModule, guarded), descriptions, task, variables or {}, deadline_factor,
+                       deadline_slack)
     return checker.check()

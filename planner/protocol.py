@@ -44,7 +44,7 @@ class Fault(Enum):
 
 class ModuleBlocked(TimeoutError):
     """A call into a module that did not return within its deadline (a plug-in's, guarded by
-    :mod:`sensorplan.sim.module_guard`)."""
+    :mod:`sensorplan.planner.module_guard`)."""
 
 
 @dataclass(frozen=True)

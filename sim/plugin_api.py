@@ -270,8 +270,8 @@ def open_world(name: str, factory: WorldFactory, setup: WorldSetup) -> GuardedWo
 
 def make_module(name: str, factory: ModuleFactory, context: ModuleContext) -> "PurposiveModule":
     """The module the plug-in ``name`` makes for ``context``, behind a deadline
-    (:mod:`~sensorplan.sim.module_guard`); its failure is :class:`PluginFailed`."""
-    from .module_guard import guarded
+    (:mod:`~sensorplan.planner.module_guard`); its failure is :class:`PluginFailed`."""
+    from sensorplan.planner.module_guard import guarded
 
     try:
         return guarded(factory(context))

@@ -97,9 +97,10 @@ def test_a_pybullet_module_reaching_for_the_true_pose_or_door_angle_fails():
     ("bad_report", "a report its model does not have: 'maybe' is not one of shut, up"),
     ("bad_change", "'door_angle' is not a state variable of the world (uncertainty, heading_uncertainty)"),
     ("late", "past its deadline"),
-    ("impostor", "sent a message in the name of 'finder', not through its own line"),
-    ("junk", "which is neither a request nor a report"),
-    ("flood", "sent more than 10000 messages"),
+    # Behind check_module's deadline a module's line is a copy with no way to post in another's name.
+    ("impostor", "granted() raised AttributeError: '_Line' object has no attribute '_post'"),
+    ("junk", "granted() raised AttributeError: '_Line' object has no attribute '_post'"),
+    ("flood", "granted() raised RuntimeError: more than 10000 messages in one call"),
     ("exits", "granted() raised SystemExit"),
     ("generator_exit", "granted() raised GeneratorExit"),
     ("nan_delay", "granted() raised ValueError: a message's delay must be from 0 to"),

@@ -19,7 +19,7 @@ from sensorplan.planner.conformance import ModuleCheckError, check_module
 from sensorplan.planner.control import TaskControl
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.modules import Reported, Requested
-from sensorplan.sim.module_guard import GuardedModule
+from sensorplan.planner.module_guard import GuardedModule
 from support.probe import probe_files
 
 
@@ -270,9 +270,10 @@ def test_the_planner_contains_a_hostile_module_and_the_task_goes_on(descriptions
 @pytest.mark.parametrize("name", KINDS)
 def test_check_module_refuses_a_hostile_module_within_its_deadline(descriptions, python_interrupts, name):
     started = time.monotonic()
+    module = KINDS[name]()  # check_module puts it behind its own deadline
     if name in HARMLESS:
-        assert check_module(hostile(name), descriptions, "probe", {"level": 0.5}).reports
+        assert check_module(module, descriptions, "probe", {"level": 0.5}, call_deadline=0.5).reports
         return
     with pytest.raises(ModuleCheckError) as refused:
-        check_module(hostile(name), descriptions, "probe", {"level": 0.5})
+        check_module(module, descriptions, "probe", {"level": 0.5}, call_deadline=0.5)
     assert refused.value.problems and time.monotonic() - started < 10

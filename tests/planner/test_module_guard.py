@@ -15,7 +15,7 @@ from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import SimulatedClock
 from sensorplan.planner.control import TaskControl
 from sensorplan.planner.log import EventLog
-from sensorplan.sim.module_guard import GuardedModule
+from sensorplan.planner.module_guard import GuardedModule
 from sensorplan.sim.task_world import TaskWorld
 
 FACTORY = [str(p) for p in library_files("factory")]
@@ -153,7 +153,7 @@ MODULES = {"stuck": Stuck}
 
 
 def test_run_and_check_module_cut_off_a_plug_in_that_blocks(capsys, tmp_path, monkeypatch):
-    from sensorplan.sim import module_guard
+    from sensorplan.planner import module_guard
 
     monkeypatch.setattr(module_guard, "CALL_DEADLINE", 0.3)
     path = tmp_path / "stuck.py"
