@@ -13,6 +13,7 @@ from sensorplan.planner.clock import RealClock, SimulatedClock
 from sensorplan.planner.control import PlannerConfig, TaskControl
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.modules import Reported, Requested
+from support.interrupts import command_line_handlers
 from support.probe import probe_files
 
 FILES = probe_files({"good": 0.9, "bad": 0.8}, sensors=("arm", "eye"))
@@ -288,14 +289,8 @@ def run_in(world, descriptions, modules):
 @pytest.fixture
 def python_interrupts():
     """The command line's signal handlers, under which a real interrupt is told from a module's."""
-    import signal
-
-    from sensorplan.cli.console import interrupt, terminate
-
-    previous = signal.signal(signal.SIGINT, interrupt), signal.signal(signal.SIGTERM, terminate)
-    yield
-    signal.signal(signal.SIGINT, previous[0])
-    signal.signal(signal.SIGTERM, previous[1])
+    with command_line_handlers():
+        yield
 
 
 @pytest.mark.parametrize("exc", [SystemExit(3), GeneratorExit(), KeyboardInterrupt(), MemoryError("fake"),

@@ -5,13 +5,11 @@ check_module refuses the hostile one within its deadline, never hanging or crash
 import asyncio
 import json
 import math
-import signal
 import time
 from collections.abc import Mapping
 
 import pytest
 
-from sensorplan.cli.console import interrupt, terminate
 from sensorplan.descriptions.loader import load
 from sensorplan.descriptions.model import Request
 from sensorplan.planner.clock import SimulatedClock
@@ -20,6 +18,7 @@ from sensorplan.planner.control import TaskControl
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.modules import Reported, Requested
 from sensorplan.planner.module_guard import GuardedModule
+from support.interrupts import command_line_handlers
 from support.probe import probe_files
 
 
@@ -231,10 +230,8 @@ def descriptions(tmp_path_factory):
 @pytest.fixture
 def python_interrupts():
     """The command line's signal handlers, under which a real interrupt is told from a module's."""
-    previous = signal.signal(signal.SIGINT, interrupt), signal.signal(signal.SIGTERM, terminate)
-    yield
-    signal.signal(signal.SIGINT, previous[0])
-    signal.signal(signal.SIGTERM, previous[1])
+    with command_line_handlers():
+        yield
 
 
 def hostile(name):
