@@ -221,3 +221,43 @@ def test_workers_run_the_texts_the_client_read_not_the_files(tmp_path):
         """)], capture_output=True, text=True, cwd=tmp_path, check=True)
     assert json.loads(out.stdout) == [{k: v for k, v in r.items() if k != "wall_time"} for r in expected]
     assert not (tmp_path / "PWNED").exists()
+
+
+@pytest.mark.slow
+def test_two_identical_studies_started_at_once_keep_each_episode_once(tmp_path):
+    folder = tmp_path / "s"
+    argv = [sys.executable, "-c", "from sensorplan.cli.console import run; run()", "study", *TASK, "--runs", "300",
+            "--workers", "1", "-o", str(folder), "--json"]
+    first, second = (subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                     for _ in range(2))
+    outcomes = [(p.wait(timeout=120), p.stdout.read(), p.stderr.read()) for p in (first, second)]
+    codes = sorted(code for code, _, _ in outcomes)
+    assert codes in ([0, 0], [0, 2]), outcomes
+    for code, out, err in outcomes:
+        if code == 2:  # it found the folder held: it named the holder and wrote nothing
+            assert "is being written by another study (process " in err
+        else:  # it ran, or found every episode kept by the other
+            doc = json.loads(out)
+            assert doc["episodes"] == 300 and doc["ran"] + doc["kept_before"] == 300
+            assert doc["summary"]["episodes"] == 300
+    d = Files.of(FACTORY, False)
+    design = TaskStudy("inspect_machine", tuple(m.default_request() for m in d.load().models.values()), runs=300)
+    store = ResultStore(folder, design, d.digest)
+    assert len(store.rows()) == 300 == store.table().num_rows  # no episode was run twice
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay", [1.0, 4.0, 12.0])
+def test_a_study_at_its_episode_limit_stops_within_two_seconds_of_ctrl_c(tmp_path, delay):
+    import signal
+    import time
+
+    process = subprocess.Popen([sys.executable, "-c", "from sensorplan.cli.console import run; run()", "study",
+                                *TASK, "--runs", "1000000", "--workers", "1", "-o", str(tmp_path / "s")],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(delay)
+    started = time.monotonic()
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130 and err.strip().splitlines()[-1] == "interrupted"
+    assert time.monotonic() - started < 2.0
