@@ -27,6 +27,7 @@ is parsed and compiled once.
 from __future__ import annotations
 
 import ast
+import copy
 import functools
 import math
 import warnings
@@ -249,6 +250,61 @@ def _digits(value: object) -> str:
     return str(value)[:40]
 
 
+#: Within this magnitude a state variable leaves a bounded expression's every step finite (FINITE_BOUND).
+READ_BOUND = 1e6
+#: An expression whose every step is bounded by this, given its reads within READ_BOUND, cannot overflow.
+FINITE_BOUND = 1e300
+#: Bounds of the functions' values whatever their arguments (the rest are bounded by their arguments).
+_BOUNDED_FUNCTIONS = {"sin": 1.0, "cos": 1.0, "erf": 1.0, "atan": 2.0, "atan2": 4.0, "asin": 2.0, "acos": 4.0,
+                      "prob": 1.0, "step": 1.0, "log": 800.0, "log10": 400.0}
+_BY_ARGUMENTS = {"abs", "min", "max", "round", "floor", "ceil", "clip", "piecewise"}
+
+
+def _magnitude(node: ast.AST, symbols: frozenset[str]) -> float:
+    """A bound on the magnitude of every value ``node`` computes, with every state variable within
+    :data:`READ_BOUND` (inf where none is known: a division by a variable, a power, a file's function)."""
+    if isinstance(node, ast.Constant):
+        return abs(float(node.value)) if isinstance(node.value, (int, float)) else math.inf
+    if isinstance(node, ast.Name):
+        return 0.0 if node.id in symbols else abs(CONSTANTS[node.id]) if node.id in CONSTANTS else READ_BOUND
+    if isinstance(node, ast.BinOp):
+        left, right, op = _magnitude(node.left, symbols), _magnitude(node.right, symbols), type(node.op)
+        if op in (ast.Add, ast.Sub):
+            return left + right
+        if op is ast.Mult:
+            return left * right
+        if op in (ast.Div, ast.FloorDiv, ast.Mod) and isinstance(node.right, ast.Constant) \
+                and isinstance(node.right.value, (int, float)) and node.right.value != 0:
+            divisor = abs(float(node.right.value))
+            return divisor if op is ast.Mod else left / divisor + 1.0
+        return math.inf
+    if isinstance(node, ast.UnaryOp):
+        return _magnitude(node.operand, symbols)
+    if isinstance(node, (ast.BoolOp, ast.IfExp, ast.Compare, ast.Call)):
+        skip = node.func if isinstance(node, ast.Call) else None
+        inner = max((_magnitude(c, symbols) for c in ast.iter_child_nodes(node)
+                     if isinstance(c, ast.expr) and c is not skip), default=0.0)
+        if inner > FINITE_BOUND:
+            return math.inf
+        if isinstance(node, ast.Compare):
+            return 1.0
+        if isinstance(node, ast.Call):
+            name = node.func.id if isinstance(node.func, ast.Name) else ""
+            if name in _BOUNDED_FUNCTIONS:
+                return _BOUNDED_FUNCTIONS[name]
+            if name in _BY_ARGUMENTS:
+                return inner + 1.0
+            if name == "sqrt":
+                return math.sqrt(inner)
+            if name == "exp":
+                return math.exp(inner) if inner < 690 else math.inf
+            if name in ("hypot", "radians", "degrees"):
+                return inner * 60.0
+            return math.inf  # tan's poles, a file's own functions
+        return inner
+    return math.inf
+
+
 class NotFinite(ArithmeticError):
     """A step of an expression gave what is not a finite float (inf, nan, a complex or a string)."""
 
@@ -355,6 +411,9 @@ def compile_expression(
     symbols = symbols if isinstance(symbols, frozenset) else frozenset(symbols)
     callables = _CALLABLES | functions.keys() if functions else _CALLABLES
     free, called = _prepare(tree, expr, callables, symbols)
+    # The body as written, and whether its every step stays finite while the state variables it reads are
+    # within READ_BOUND: then it is evaluated as it is, else with every step checked (_FiniteSteps).
+    plain = copy.deepcopy(tree.body) if _magnitude(tree.body, symbols) <= FINITE_BOUND else None
     _FiniteSteps(source).visit(tree)
     variables = frozenset(n for n in free if n not in CONSTANTS and n not in symbols)
     compiled_code: list = []  # compiled on first use: checking is what loading needs
@@ -364,12 +423,23 @@ def compile_expression(
     def fail(message: str) -> DescriptionError:
         return DescriptionError.at(expr.where, message)
 
+    reads = sorted(variables)
+
     def evaluate_in(env: Mapping[str, object]) -> float:
         """The value in ``env``: the state variables, and ``prob`` where beliefs may be read."""
         if not compiled_code:
             compiled_code.append(compile(tree, f"<{expr.where}>", "eval"))
+            compiled_code.append(None if plain is None else
+                                 compile(ast.fix_missing_locations(ast.Expression(plain)), f"<{expr.where}>", "eval"))
+        code = compiled_code[0]
+        if compiled_code[1] is not None:
+            try:
+                if all(-READ_BOUND <= env[n] <= READ_BOUND for n in reads):  # type: ignore[operator]
+                    code = compiled_code[1]
+            except (KeyError, TypeError):
+                pass
         try:
-            result = eval(compiled_code[0], scope, env)  # noqa: S307 - checked AST, no builtins
+            result = eval(code, scope, env)  # noqa: S307 - checked AST, no builtins
         except NameError as exc:
             missing = sorted(n for n in variables if n not in env)
             if missing:
@@ -408,7 +478,7 @@ def compile_expression(
         return evaluator(values if prob is None else {**values, "prob": prob})
 
     return replace(expr, evaluate=evaluate, evaluate_in=evaluator, names=frozenset(depends),
-                   compiled=(tree.body, scope))
+                   compiled=(tree.body, scope, plain, frozenset(variables)))
 
 
 @functools.lru_cache(maxsize=1024)
@@ -430,10 +500,22 @@ def evaluate_group(exprs: Sequence[Expression]) -> Callable[[Mapping[str, object
         return lambda env: [e.evaluate_in(env) for e in exprs]
     namespace = exprs[0].compiled[1]
     code = _tuple_code(tuple(e.compiled[0] for e in exprs))
+    # Where every expression is bounded, the tables are evaluated as written while what they read is within
+    # READ_BOUND: no step can then overflow, so none needs checking.
+    plain = (_tuple_code(tuple(e.compiled[2] for e in exprs))
+             if all(e.compiled[2] is not None for e in exprs) else None)
+    reads = sorted(set().union(*(e.compiled[3] for e in exprs)))
 
     def evaluate(env: Mapping[str, object]) -> list[float]:
+        chosen = code
+        if plain is not None:
+            try:
+                if all(-READ_BOUND <= env[n] <= READ_BOUND for n in reads):  # type: ignore[operator]
+                    chosen = plain
+            except (KeyError, TypeError):
+                pass
         try:
-            values = eval(code, namespace, env)  # noqa: S307 - checked ASTs, no builtins
+            values = eval(chosen, namespace, env)  # noqa: S307 - checked ASTs, no builtins
         except Exception:  # noqa: BLE001 - let each expression report its own place
             return [e.evaluate_in(env) for e in exprs]
         if set(map(type, values)) <= {float}:

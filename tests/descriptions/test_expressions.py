@@ -140,3 +140,28 @@ def test_a_group_of_one_files_expressions_evaluates_as_each_alone():
     with pytest.raises(DescriptionError) as info:  # a failure still names its own expression's place
         group({})
     assert str(info.value).startswith("m.desc:5:3: '0.2 + level' needs the state variable level")
+
+
+def test_a_variable_beyond_the_read_bound_is_evaluated_with_every_step_checked():
+    from sensorplan.descriptions.expressions import READ_BOUND
+
+    e = compile_expression(Expression("min(x * x, 1) + 0.5", Location("m.desc", 3, 9)))
+    assert e.compiled[2] is not None  # bounded: evaluated as written while x is within the bound
+    assert e.evaluate({"x": 0.5}) == 0.75 and e.evaluate({"x": READ_BOUND}) == 1.5
+    with pytest.raises(DescriptionError, match=r"m.desc:3:13: 'x \* x' gives inf"):
+        e.evaluate({"x": 1e200})  # beyond it, the step that overflows is found
+
+
+@given(st.floats(-1e6, 1e6), st.sampled_from(["0.8 - 0.1 * x", "clip(x / 3, -1, 1) * 2", "1 if x > 2 else -x",
+                                              "max(abs(x), 0.5) * 1e-3", "sqrt(abs(x)) + sin(x)"]))
+def test_an_expression_gives_the_same_value_evaluated_as_written_or_checked_step_by_step(x, source):
+    import ast
+
+    from sensorplan.descriptions.expressions import namespace
+
+    e = compile_expression(Expression(source, Location("m.desc", 1, 1)))
+    plain, checked = e.compiled[2], e.compiled[0]
+    assert plain is not None
+    values = [eval(compile(ast.fix_missing_locations(ast.Expression(body)), "<t>", "eval"), namespace(), {"x": x})
+              for body in (plain, checked)]
+    assert values[0] == values[1] == e.evaluate({"x": x})
