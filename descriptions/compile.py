@@ -158,7 +158,8 @@ def _priors(task: Task, variables: Sequence[Variable], state: State) -> dict[str
         if any(p < -SUM_TOLERANCE for p in given.values()) or abs(total - 1.0) > SUM_TOLERANCE:
             raise DescriptionError.at(where, f"priors of variable '{var.name}' sum to {total:g} "
                                              f"({', '.join(f'{z}={p:g}' for z, p in given.items())}); expected 1")
-        out.update(zip(given, normalised(np.array(list(given.values()))).tolist()))
+        clipped = [min(max(p, 0.0), 1.0) for p in given.values()]
+        out.update(zip(given, clipped if sum(clipped) == 1.0 else normalised(np.array(clipped)).tolist()))
     return out
 
 

@@ -260,6 +260,15 @@ _BOUNDED_FUNCTIONS = {"sin": 1.0, "cos": 1.0, "erf": 1.0, "atan": 2.0, "atan2": 
 _BY_ARGUMENTS = {"abs", "min", "max", "round", "floor", "ceil", "clip", "piecewise"}
 
 
+def _within(env: Mapping[str, object], reads: tuple[str, ...]) -> bool:
+    """Whether every state variable in ``reads`` is a float within :data:`READ_BOUND` in ``env``."""
+    for name in reads:
+        value = env.get(name)
+        if type(value) is not float or not -READ_BOUND <= value <= READ_BOUND:
+            return False
+    return True
+
+
 def _magnitude(node: ast.AST, symbols: frozenset[str]) -> float:
     """A bound on the magnitude of every value ``node`` computes, with every state variable within
     :data:`READ_BOUND` (inf where none is known: a division by a variable, a power, a file's function)."""
@@ -423,7 +432,7 @@ def compile_expression(
     def fail(message: str) -> DescriptionError:
         return DescriptionError.at(expr.where, message)
 
-    reads = sorted(variables)
+    reads = tuple(sorted(variables))
 
     def evaluate_in(env: Mapping[str, object]) -> float:
         """The value in ``env``: the state variables, and ``prob`` where beliefs may be read."""
@@ -431,13 +440,7 @@ def compile_expression(
             compiled_code.append(compile(tree, f"<{expr.where}>", "eval"))
             compiled_code.append(None if plain is None else
                                  compile(ast.fix_missing_locations(ast.Expression(plain)), f"<{expr.where}>", "eval"))
-        code = compiled_code[0]
-        if compiled_code[1] is not None:
-            try:
-                if all(-READ_BOUND <= env[n] <= READ_BOUND for n in reads):  # type: ignore[operator]
-                    code = compiled_code[1]
-            except (KeyError, TypeError):
-                pass
+        code = compiled_code[1] if compiled_code[1] is not None and _within(env, reads) else compiled_code[0]
         try:
             result = eval(code, scope, env)  # noqa: S307 - checked AST, no builtins
         except NameError as exc:
@@ -504,16 +507,10 @@ def evaluate_group(exprs: Sequence[Expression]) -> Callable[[Mapping[str, object
     # READ_BOUND: no step can then overflow, so none needs checking.
     plain = (_tuple_code(tuple(e.compiled[2] for e in exprs))
              if all(e.compiled[2] is not None for e in exprs) else None)
-    reads = sorted(set().union(*(e.compiled[3] for e in exprs)))
+    reads = tuple(sorted(set().union(*(e.compiled[3] for e in exprs))))
 
     def evaluate(env: Mapping[str, object]) -> list[float]:
-        chosen = code
-        if plain is not None:
-            try:
-                if all(-READ_BOUND <= env[n] <= READ_BOUND for n in reads):  # type: ignore[operator]
-                    chosen = plain
-            except (KeyError, TypeError):
-                pass
+        chosen = plain if plain is not None and _within(env, reads) else code
         try:
             values = eval(chosen, namespace, env)  # noqa: S307 - checked ASTs, no builtins
         except Exception:  # noqa: BLE001 - let each expression report its own place

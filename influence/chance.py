@@ -45,15 +45,18 @@ class ChanceVariable:
         if not np.all(np.isfinite(self.cpt)):
             raise ValueError(f"variable {self.name!r}: the {'prior' if not self.parents else 'table'} has a NaN "
                              "or infinite entry")
-        if np.any(self.cpt < -PROBABILITY_TOLERANCE):
+        low = float(self.cpt.min()) if self.cpt.size else 0.0
+        if low < -PROBABILITY_TOLERANCE:
             raise ValueError(f"variable {self.name!r}: probabilities must be >= 0")
         columns = self.cpt.sum(axis=0)
-        if not np.allclose(columns, 1.0, atol=PROBABILITY_TOLERANCE, rtol=0.0):
+        off = float(np.abs(columns - 1.0).max()) if np.size(columns) else 0.0
+        if off > PROBABILITY_TOLERANCE:
             raise ValueError(
                 f"variable {self.name!r}: P({self.name} | parents) does not sum to 1 "
                 f"(sums {np.unique(np.round(columns, 12)).tolist()})"
             )
-        object.__setattr__(self, "cpt", normalised(self.cpt))
+        if off or low < 0.0:  # within the tolerance, not exact: renormalised, once, here
+            object.__setattr__(self, "cpt", normalised(self.cpt))
 
     @classmethod
     def root(cls, name: str, states, prior) -> "ChanceVariable":
