@@ -243,7 +243,7 @@ def start_up(repeat: int) -> None:
 
 def hostile(repeat: int) -> None:
     """Checking large sets, which once took minutes: linear in the files' size."""
-    from support.large_sets import many_models, many_states, many_unknown_states
+    from support.large_sets import many_models, many_states, many_unknown_states, unknown_states_only
 
     from sensorplan.descriptions.errors import DescriptionError
 
@@ -255,7 +255,8 @@ def hostile(repeat: int) -> None:
 
     print("\n5. hostile sizes: check of large description sets (target < 5 s each)")
     for name, make, n in (("10,000 world states", many_states, 10_000), ("3,000 models", many_models, 3_000),
-                          ("10,000 unknown states", many_unknown_states, 10_000)):
+                          ("10,000 unknown states", many_unknown_states, 10_000),
+                          ("10,000 unknown only", unknown_states_only, 10_000)):
         with tempfile.TemporaryDirectory() as folder:
             paths = make(Path(folder), n)
             size = sum(p.stat().st_size for p in paths)

@@ -422,8 +422,15 @@ def compile_expression(
     free, called = _prepare(tree, expr, callables, symbols)
     # The body as written, and whether its every step stays finite while the state variables it reads are
     # within READ_BOUND: then it is evaluated as it is, else with every step checked (_FiniteSteps).
-    plain = copy.deepcopy(tree.body) if _magnitude(tree.body, symbols) <= FINITE_BOUND else None
-    _FiniteSteps(source).visit(tree)
+    bounded = _magnitude(tree.body, symbols) <= FINITE_BOUND
+    checked_trees: list[ast.Expression] = []  # made when first needed: a bounded expression rarely needs it
+
+    def checked() -> ast.Expression:
+        if not checked_trees:
+            copied = copy.deepcopy(tree)
+            _FiniteSteps(source).visit(copied)
+            checked_trees.append(ast.fix_missing_locations(copied))
+        return checked_trees[0]
     variables = frozenset(n for n in free if n not in CONSTANTS and n not in symbols)
     compiled_code: list = []  # compiled on first use: checking is what loading needs
     scope = namespace(symbols, functions) if names_in is None else names_in
@@ -436,11 +443,12 @@ def compile_expression(
 
     def evaluate_in(env: Mapping[str, object]) -> float:
         """The value in ``env``: the state variables, and ``prob`` where beliefs may be read."""
-        if not compiled_code:
-            compiled_code.append(compile(tree, f"<{expr.where}>", "eval"))
-            compiled_code.append(None if plain is None else
-                                 compile(ast.fix_missing_locations(ast.Expression(plain)), f"<{expr.where}>", "eval"))
-        code = compiled_code[1] if compiled_code[1] is not None and _within(env, reads) else compiled_code[0]
+        if bounded and _within(env, reads):
+            if not compiled_code:
+                compiled_code.append(compile(tree, f"<{expr.where}>", "eval"))
+            code = compiled_code[0]
+        else:
+            code = _checked_code(checked(), f"<{expr.where}>")
         try:
             result = eval(code, scope, env)  # noqa: S307 - checked AST, no builtins
         except NameError as exc:
@@ -481,7 +489,13 @@ def compile_expression(
         return evaluator(values if prob is None else {**values, "prob": prob})
 
     return replace(expr, evaluate=evaluate, evaluate_in=evaluator, names=frozenset(depends),
-                   compiled=(tree.body, scope, plain, frozenset(variables)))
+                   compiled=(tree.body, scope, bounded, frozenset(variables), lambda: checked().body))
+
+
+@functools.lru_cache(maxsize=4096)
+def _checked_code(tree: ast.Expression, name: str) -> CodeType:
+    """The code of one expression with its every step checked (:class:`_FiniteSteps`), compiled once."""
+    return compile(tree, name, "eval")
 
 
 @functools.lru_cache(maxsize=1024)
@@ -502,15 +516,14 @@ def evaluate_group(exprs: Sequence[Expression]) -> Callable[[Mapping[str, object
     if len(namespaces) != 1:
         return lambda env: [e.evaluate_in(env) for e in exprs]
     namespace = exprs[0].compiled[1]
-    code = _tuple_code(tuple(e.compiled[0] for e in exprs))
     # Where every expression is bounded, the tables are evaluated as written while what they read is within
-    # READ_BOUND: no step can then overflow, so none needs checking.
-    plain = (_tuple_code(tuple(e.compiled[2] for e in exprs))
-             if all(e.compiled[2] is not None for e in exprs) else None)
+    # READ_BOUND: no step can then overflow, so none needs checking.  Otherwise each step is checked.
+    plain = _tuple_code(tuple(e.compiled[0] for e in exprs)) if all(e.compiled[2] for e in exprs) else None
     reads = tuple(sorted(set().union(*(e.compiled[3] for e in exprs))))
 
     def evaluate(env: Mapping[str, object]) -> list[float]:
-        chosen = plain if plain is not None and _within(env, reads) else code
+        chosen = (plain if plain is not None and _within(env, reads)
+                  else _tuple_code(tuple(e.compiled[4]() for e in exprs)))
         try:
             values = eval(chosen, namespace, env)  # noqa: S307 - checked ASTs, no builtins
         except Exception:  # noqa: BLE001 - let each expression report its own place

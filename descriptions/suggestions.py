@@ -47,7 +47,8 @@ class Suggestions:
         self.given += 1
         # A ratio 2M / (a + b) >= c needs b within a c / (2 - c) and a (2 - c) / c: no other length can match.
         c, a = self.cutoff, len(name)
-        lengths = range(math.ceil(a * c / (2 - c)), math.floor(a * (2 - c) / c) + 1) if c > 0 else self._by_length
+        lengths = (range(math.ceil(a * c / (2 - c) - 1e-9), math.floor(a * (2 - c) / c + 1e-9) + 1) if c > 0
+                   else self._by_length)  # the 1e-9: 3 * 1.4 / 0.6 is 6.999... in floats, and 7 can match
         near = [n for length in lengths for n in self._by_length.get(length, ())]
         if len(near) > MAX_COMPARED:
             near = sorted(near, key=lambda c: (c[:1] != name[:1], abs(len(c) - len(name))))[:MAX_COMPARED]

@@ -146,7 +146,7 @@ def test_a_variable_beyond_the_read_bound_is_evaluated_with_every_step_checked()
     from sensorplan.descriptions.expressions import READ_BOUND
 
     e = compile_expression(Expression("min(x * x, 1) + 0.5", Location("m.desc", 3, 9)))
-    assert e.compiled[2] is not None  # bounded: evaluated as written while x is within the bound
+    assert e.compiled[2]  # bounded: evaluated as written while x is within the bound
     assert e.evaluate({"x": 0.5}) == 0.75 and e.evaluate({"x": READ_BOUND}) == 1.5
     with pytest.raises(DescriptionError, match=r"m.desc:3:13: 'x \* x' gives inf"):
         e.evaluate({"x": 1e200})  # beyond it, the step that overflows is found
@@ -160,8 +160,8 @@ def test_an_expression_gives_the_same_value_evaluated_as_written_or_checked_step
     from sensorplan.descriptions.expressions import namespace
 
     e = compile_expression(Expression(source, Location("m.desc", 1, 1)))
-    plain, checked = e.compiled[2], e.compiled[0]
-    assert plain is not None
+    plain, checked = e.compiled[0], e.compiled[4]()
+    assert e.compiled[2]
     values = [eval(compile(ast.fix_missing_locations(ast.Expression(body)), "<t>", "eval"), namespace(), {"x": x})
               for body in (plain, checked)]
     assert values[0] == values[1] == e.evaluate({"x": x})

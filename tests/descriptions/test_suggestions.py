@@ -33,3 +33,13 @@ def test_unknown_states_are_each_a_problem_and_the_first_few_have_a_suggestion(t
     assert len(listed) == 300
     assert sum("did you mean" in p.message for p in listed) == MAX_SUGGESTED
     assert "'z0x', which is not one of the task's world states; did you mean z0?" in listed[0].message
+
+
+def test_a_check_of_thousands_of_unknown_states_names_each_and_suggests_for_the_first_few(tmp_path):
+    from support.large_sets import unknown_states_only
+
+    with pytest.raises(DescriptionError) as raised:
+        load(unknown_states_only(tmp_path, 2000))
+    listed = [p for p in raised.value.problems if "which is not one of the task's world states" in p.message]
+    assert sum("did you mean" in p.message for p in listed) == MAX_SUGGESTED
+    assert len(raised.value.problems) >= 100  # the message lists 100, then says how many more

@@ -20,6 +20,21 @@ def many_unknown_states(folder: Path, q: int) -> list[Path]:
     return paths
 
 
+def unknown_states_only(folder: Path, q: int) -> list[Path]:
+    """A task of ``q`` world states whose variables block lists ``q`` states it does not have, and nothing
+    else to check: the cost of naming ``q`` unknown names among ``q`` known ones, each a problem."""
+    states = " ".join(f"z{i}" for i in range(q))
+    listed = " ".join(f"z{i}x" for i in range(q))
+    (folder / "task.desc").write_text(
+        f"%aa go abort\n%ws {states}\n%%\ntask \"t\" {{\n  modules {{ m0 }}\n  actuator_actions {{ go abort }}\n"
+        f"  world_states {{ {states} }}\n  variables {{ v {{ {listed} }} }}\n  delta = \"0.01\"\n"
+        f"  utilities {{ U( go , z0 ) = \"1\" }}\n}}\n")
+    (folder / "models.desc").write_text('%r x0 x1\n%%\nmmodel "m0" { reports { x0 x1 } world_states { z0 z1 } '
+                                        'probs { P( x0 | z0 ) = "1" P( x1 | z0 ) = "0" P( x0 | z1 ) = "0" '
+                                        'P( x1 | z1 ) = "1" } }\n')
+    return [folder / "task.desc", folder / "models.desc"]
+
+
 def many_models(folder: Path, m: int) -> list[Path]:
     """One task with ``m`` modules, each with its own model over its own two-state variable."""
     return _write(folder, [(f"v{i}_a", f"v{i}_b") for i in range(m)], "0.5")
