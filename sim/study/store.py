@@ -22,6 +22,7 @@ import json
 import os
 import socket
 import stat
+import time
 import uuid
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -84,7 +85,12 @@ class ResultStore:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
-                read = os.pread(fd, 200, 0).decode("utf-8", "replace").strip()
+                read = ""
+                for _ in range(10):  # the holder writes who it is just after it takes the lock
+                    read = os.pread(fd, 200, 0).decode("utf-8", "replace").strip()
+                    if read:
+                        break
+                    time.sleep(0.02)
                 holder = "".join(c if c.isprintable() else "?" for c in read) or "a process"
                 raise StudyLocked(f"{self.folder} is being written by another study ({holder}); wait for it to "
                                   "end, or give a new folder") from None

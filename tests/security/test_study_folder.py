@@ -4,6 +4,7 @@ workers running the texts the client read, not the files."""
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -234,8 +235,8 @@ def test_two_identical_studies_started_at_once_keep_each_episode_once(tmp_path):
     codes = sorted(code for code, _, _ in outcomes)
     assert codes in ([0, 0], [0, 2]), outcomes
     for code, out, err in outcomes:
-        if code == 2:  # it found the folder held: it named the holder and wrote nothing
-            assert "is being written by another study (process " in err
+        if code == 2:  # it found the folder held: it named the holder (or, taken that instant, "a process")
+            assert re.search(r"is being written by another study \((process \d+ on |a process\))", err), err
         else:  # it ran, or found every episode kept by the other
             doc = json.loads(out)
             assert doc["episodes"] == 300 and doc["ran"] + doc["kept_before"] == 300
