@@ -9,7 +9,6 @@ writes what is finished before it stops.
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import logging
 import math
