@@ -52,16 +52,16 @@ def interrupted_status(exc: BaseException) -> int:
 
 def run() -> None:
     """Console-script entry point."""
-    signal.signal(signal.SIGINT, interrupt)
-    signal.signal(signal.SIGTERM, terminate)
-    # A launcher that starts the command with both signals blocked (so that none is lost or half-handled
-    # while the interpreter starts) has them delivered now, to these handlers.
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     try:
+        signal.signal(signal.SIGINT, interrupt)
+        signal.signal(signal.SIGTERM, terminate)
+        # A launcher that starts the command with both signals blocked (so that none is lost or half-handled
+        # while the interpreter starts) has them delivered now, to these handlers, inside this ``try``.
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
         from .main import main
 
         status = main()
-    except KeyboardInterrupt as exc:  # before main could catch it: while its imports load
+    except KeyboardInterrupt as exc:  # before main could catch it: pending at the unblock, or while imports load
         print("interrupted", file=sys.stderr)
         status = interrupted_status(exc)
     if RECEIVED and status not in (EXIT_INTERRUPTED, EXIT_TERMINATED):  # its interrupt was dropped

@@ -48,6 +48,25 @@ def test_a_signal_at_any_moment_ends_the_command_cleanly(tmp_path, stop, delay, 
 
 
 
+def _blocked_and_pending(stop: int):
+    """A child that starts Python with ``stop`` blocked and already pending: it arrives at the first unblock."""
+
+    def setup() -> None:
+        _blocked()
+        os.kill(os.getpid(), stop)
+
+    return setup
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_pending_when_the_handlers_unblock_it_ends_the_command_cleanly(stop):
+    """The instant the failing study run met by chance: the signal is delivered inside the unblock itself."""
+    process = subprocess.run([sys.executable, "-c", "from sensorplan.cli.console import run; run()", "--version"],
+                             capture_output=True, text=True, timeout=60, preexec_fn=_blocked_and_pending(stop))
+    assert process.returncode == STATUS[stop], process.stderr[-2000:]
+    assert process.stderr.strip().splitlines() == ["interrupted"]
+
+
 FACTORY = [str(p) for p in __import__("sensorplan.descriptions.loader", fromlist=["x"]).library_files("factory")]
 
 
