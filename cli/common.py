@@ -7,7 +7,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
-from sensorplan.descriptions.errors import shown
+from sensorplan.descriptions.errors import Given, shown
 from sensorplan.descriptions.model import Request
 from sensorplan.descriptions.suggestions import nearest
 from sensorplan.influence import registry as engines
@@ -20,6 +20,8 @@ if TYPE_CHECKING:  # the maths is imported by the commands that run, not by the 
     from sensorplan.descriptions.compile import Compiled, State
     from sensorplan.descriptions.loader import Descriptions
     from sensorplan.descriptions.model import Task
+    from sensorplan.descriptions.variables import Grouping
+    from sensorplan.influence.sensing import Finding
     from sensorplan.sim.plugin_api import ModuleFactory, WorldFactory
     from sensorplan.sim.plugins import Plugins
 
@@ -71,6 +73,8 @@ def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: 
                         help=("a state variable (e.g. uncertainty=0.3) or a belief in a world state "
                               "(e.g. door_open=0.7); repeat for more") if beliefs else
                         "a state variable, e.g. uncertainty=0.3; repeat for more")
+    if beliefs:
+        add_evidence(parser)
     if requests:
         parser.add_argument("--request", action="append", default=[], metavar="MODEL:SENSOR=SECONDS[+...]",
                             help="a sensor request: the module model and the seconds asked for each sensor, "
@@ -80,6 +84,54 @@ def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: 
                             help="value a report in the exact diagram over all variables (joint) or over the "
                                  "variables its model speaks of (paper, fig. 4.4); default: as the task declares "
                                  "(joint unless it says semantics = \"paper\")")
+
+
+def add_evidence(parser: argparse.ArgumentParser) -> None:
+    """``--evidence VAR=STATE`` (hard) and ``--likelihood VAR=STATE:P,...`` (virtual), both repeatable."""
+    parser.add_argument("--evidence", action="append", default=[], metavar="VAR=STATE",
+                        help="hard evidence: the variable is in that state, e.g. either=yes; repeat for more")
+    parser.add_argument("--likelihood", action="append", default=[], metavar="VAR=STATE:P[,STATE:P...]",
+                        help="virtual evidence: P(e | state) for states of the variable (the others 0), e.g. "
+                             "dysp=yes:0.9,no:0.2; repeat for more")
+
+
+def parse_evidence(args: argparse.Namespace, grouping: Grouping, task: Task) -> list[tuple[Given, Finding]]:
+    """``--evidence`` and ``--likelihood`` as findings on the task's variables, each variable at most once,
+    hard evidence first, each in the order given."""
+    from sensorplan.descriptions.evidence import UnknownState, hard_evidence, virtual_evidence
+
+    out: list[tuple[Given, Finding]] = []
+    seen: dict[str, str] = {}
+    for flag, items in (("--evidence", getattr(args, "evidence", [])), ("--likelihood", getattr(args, "likelihood", []))):
+        for item in items:
+            name, sep, rest = (part.strip() for part in item.partition("="))
+            if not sep or not name or not rest:
+                first = grouping.variables[0] if grouping.variables else None
+                state = first.labels[0] if first else "STATE"
+                example = (f"{first.name if first else 'VAR'}={state}" if flag == "--evidence"
+                           else f"{first.name if first else 'VAR'}={state}:0.9")
+                raise BadInput(f"{flag} {shown(item)}: expected {'VAR=STATE' if flag == '--evidence' else 'VAR=STATE:P,...'}, "
+                               f"e.g. {flag} {example}")
+            try:
+                if flag == "--evidence":
+                    finding, given = hard_evidence(grouping, task.name, name, rest), Given.EVIDENCE
+                else:
+                    weights = []
+                    for part in rest.split(","):
+                        state, colon, number = (p.strip() for p in part.rpartition(":"))
+                        if not colon or not state:
+                            raise BadInput(f"{flag} {shown(item)}: {shown(part)} should be STATE:P, e.g. yes:0.9")
+                        weights.append((state, _number(number, f"{flag} {shown(item)}: {state}")))
+                    finding, given = virtual_evidence(grouping, task.name, name, weights), Given.LIKELIHOOD
+            except UnknownState as exc:
+                raise BadInput(f"{flag} {shown(item)}: {exc}") from None
+            variable = finding.variables[0]
+            if variable in seen:
+                raise BadInput(f"{flag} {shown(item)}: variable {variable} already has evidence ({seen[variable]}); "
+                               "give each variable's evidence once")
+            seen[variable] = f"{flag} {item}"
+            out.append((given, finding))
+    return out
 
 
 def load_files(args: argparse.Namespace) -> Descriptions:
@@ -164,6 +216,11 @@ def task_inputs(args: argparse.Namespace, descriptions: Descriptions) -> tuple[S
 
     task = descriptions.task(args.task)
     state = split_state(parse_state(args.state), descriptions, task)
+    evidence = parse_evidence(args, descriptions.variables(task), task)
+    if evidence:
+        from sensorplan.descriptions.compile import with_evidence
+
+        state = with_evidence(descriptions, task.name, state, evidence, getattr(args, "engine", engines.AUTO))
     return state, [parse_request(r) for r in getattr(args, "request", [])]
 
 

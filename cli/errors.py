@@ -6,7 +6,7 @@ from sensorplan.descriptions.errors import DescriptionError, Given
 
 #: The flag through which each input of the core (:class:`Given`) arrives.
 FLAGS = {Given.TASK: "--task", Given.STATE: "--state", Given.REQUEST: "--request", Given.REPORT: "--report",
-         Given.SEMANTICS: "--semantics"}
+         Given.SEMANTICS: "--semantics", Given.EVIDENCE: "--evidence", Given.LIKELIHOOD: "--likelihood"}
 
 
 class BadInput(Exception):

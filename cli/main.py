@@ -29,6 +29,7 @@ from . import (
     examples_command,
     export_command,
     lookahead_command,
+    query_command,
     run_command,
     sensitivity_command,
     study_command,
@@ -90,6 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     check_command.register(commands)
     check_module_command.register(commands)
     voi_command.register(commands)
+    query_command.register(commands)
     sensitivity_command.register(commands)
     lookahead_command.register(commands)
     tree_command.register(commands)
@@ -143,7 +145,11 @@ def _main(argv: Sequence[str] | None) -> int:
     words = list(sys.argv[1:] if argv is None else argv)
     try:
         _refuse_unknown(parser, words)
-        args = parser.parse_args(words)
+        args, extra = parser.parse_known_args(words)
+        if extra:  # words after the options: a command that takes them says where (``query``'s variables)
+            if not getattr(args, "trailing", None) or any(w.startswith("-") for w in extra):
+                parser.error(f"unrecognized arguments: {' '.join(extra)[:200]}")
+            setattr(args, args.trailing, [*getattr(args, args.trailing, []), *extra])
     except SystemExit as exc:  # argparse: 0 for --help/--version, 2 for usage errors
         return int(exc.code or 0)
     try:

@@ -196,6 +196,35 @@ def take_report(descriptions: Descriptions, task_name: str, state: State, model_
     return after
 
 
+def with_evidence(descriptions: Descriptions, task_name: str, state: State,
+                  evidence: Sequence[tuple[Given, Finding]], engine: "str | Engine" = "auto") -> State:
+    """``state`` with the caller's evidence taken in after its findings, each as it was given (hard,
+    :data:`Given.EVIDENCE`, or virtual, :data:`Given.LIKELIHOOD`).  Evidence of probability 0 given what
+    comes before it is refused, naming the first such item and P(e) = 0.
+
+    Examples
+    --------
+    >>> from sensorplan.descriptions.loader import load_library
+    >>> from sensorplan.descriptions.evidence import hard_evidence
+    >>> d = load_library("night_door")
+    >>> seen = hard_evidence(d.variables(d.task("night_door")), "night_door", "time", "is_night")
+    >>> after = with_evidence(d, "night_door", State(), [(Given.EVIDENCE, seen)])
+    >>> round(compile_task(d, "night_door", after).priors["door_open"], 4)
+    0.2
+    """
+    if not evidence:
+        return state
+    from sensorplan.influence.engines import finding_probabilities
+
+    problem = compile_task(descriptions, task_name, state, (), engine).problem
+    chain = finding_probabilities(problem.with_findings(*(f for _, f in evidence)), engine)
+    for (given, finding), p in zip(evidence, chain[len(state.findings):]):
+        if p <= 0.0:
+            raise DescriptionError.at(given, f"{finding.name} is impossible given the task's network and what "
+                                             "comes before it: P(e) = 0")
+    return State(state.variables, state.beliefs, (*state.findings, *(f for _, f in evidence)))
+
+
 def _likelihood_flat(model: ModuleModel, columns: Sequence[tuple[str, ...]], state: State,
                      env: Mapping[str, object],
                      evaluate: Callable[[Mapping[str, object]], list[float]] | None = None) -> list[float]:

@@ -71,6 +71,10 @@ class Given(Enum):
     REPORT = "report"
     #: The semantics asked for instead of the task's.
     SEMANTICS = "semantics"
+    #: Hard evidence on a variable (``door=door_open``).
+    EVIDENCE = "evidence"
+    #: Virtual evidence: a likelihood over a variable's states.
+    LIKELIHOOD = "likelihood"
 
 
 @dataclass(frozen=True)

@@ -27,10 +27,25 @@ from .suggestions import Suggestions
 
 @dataclass(frozen=True)
 class Variable:
-    """A world-state variable: its name and its states in the task's order."""
+    """A world-state variable: its name and its states in the task's order.
+
+    ``states`` are the states as the task knows them, unique across its variables;
+    ``labels`` are their names within the variable, as a network file or a quoted
+    state spells them (the same as ``states`` unless a name is shared by two
+    variables, when the state is known as ``VAR=STATE``).
+    """
 
     name: str
     states: tuple[str, ...]
+    labels: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.labels:
+            object.__setattr__(self, "labels", self.states)
+
+    def label(self, state: str) -> str:
+        """The name of ``state`` (one of :attr:`states`) within this variable."""
+        return self.labels[self.states.index(state)]
 
 
 @dataclass(frozen=True)

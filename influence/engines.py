@@ -45,7 +45,7 @@ from .sensing import Assessment, Semantics, SensingProblem, SensoryAction, Valua
 from .registry import AUTO, AUTO_DENSE_LIMIT, Batches, Choice, Engine, engine, names, register, unregister
 
 __all__ = ["AUTO", "AUTO_DENSE_LIMIT", "Batches", "Choice", "Engine", "action_values", "assess", "assess_all",
-           "beliefs", "choose", "engine", "evpi", "names", "posterior", "register", "report_probabilities",
+           "beliefs", "choose", "engine", "evidence_probability", "evpi", "finding_probabilities", "names", "posterior", "register", "report_probabilities",
            "report_scores", "together_evsi", "uninformed", "unregister", "valuation", "valuation_by_scores"]
 
 
@@ -79,6 +79,39 @@ def _semantics(problem: SensingProblem, semantics: str | None) -> str:
 def beliefs(problem: SensingProblem, engine: "str | Engine" = AUTO) -> dict[str, np.ndarray]:
     """P(z_v | e) of every variable, by ``engine``."""
     return choose(engine, problem).engine.beliefs(problem)
+
+
+def finding_probabilities(problem: SensingProblem, engine: "str | Engine" = AUTO) -> np.ndarray:
+    """P(f_k | f_1, ..., f_k-1) of each finding in turn, by ``engine``: the chain rule of P(e).
+
+    Each is the finding's likelihood summed against the posterior of its variables
+    given the findings before it, so that any engine that gives posteriors gives
+    P(e), and the first finding that makes the evidence impossible is the first 0.
+
+    Examples
+    --------
+    Mr Loose says "good" (table 2.1: 0.9 if good, 0.2 if bad), and the mood is 0.7 good:
+
+    >>> from sensorplan.influence import examples
+    >>> from sensorplan.influence.sensing import Finding
+    >>> p = examples.godfather_problem().with_findings(Finding("loose", ("mood",), np.array([0.9, 0.2])))
+    >>> finding_probabilities(p).round(6).tolist()
+    [0.69]
+    """
+    out = np.ones(len(problem.findings))
+    for k, finding in enumerate(problem.findings):
+        before = replace(problem, findings=problem.findings[:k], sensing=())
+        joint = posterior(before, finding.variables, engine)
+        out[k] = float(np.sum(joint * finding.likelihood))
+        if out[k] <= 0.0:
+            out[k:] = 0.0
+            break
+    return out
+
+
+def evidence_probability(problem: SensingProblem, engine: "str | Engine" = AUTO) -> float:
+    """P(e): the probability of all the problem's findings together, by ``engine`` (1 with none)."""
+    return float(np.prod(finding_probabilities(problem, engine)))
 
 
 def posterior(problem: SensingProblem, variables: Sequence[str], engine: "str | Engine" = AUTO) -> np.ndarray:

@@ -7,7 +7,8 @@ proportion, so that it still sums to 1.  Two decisions are watched: the best
 actuator action now (eq. 3.4), and the ranking and grants of the requests (eq. 4.3,
 4.4).
 
-Within one parameter every expected utility is linear in it, and an EVSI is a sum
+Within one parameter every expected utility is linear in it (given evidence e, once
+multiplied by P(e), itself linear: EU x P(e) is a sum over P(z, e)), and an EVSI is a sum
 of maxima of linear functions minus a maximum (eq. 4.2): linear between the points
 where two of those lines cross.  Those points are found by solving, not scanning.
 Between them each EVSI and each cost is linear, so the points where a ratio meets
@@ -30,7 +31,6 @@ from typing import Any
 import numpy as np
 
 from sensorplan.descriptions.compile import Compiled
-from sensorplan.descriptions.errors import DescriptionError, Given
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Location
 from sensorplan.influence import engines
@@ -116,13 +116,14 @@ def _covary(distribution: np.ndarray, index: int, t: float) -> np.ndarray:
 
 
 def _analysed(compiled: Compiled) -> SensingProblem:
-    """The compiled problem; a network with reports taken in is refused, as its beliefs are not linear in
-    a parameter (they are normalised by the reports' probability)."""
-    problem = compiled.problem
-    if problem.findings and not problem.independent:
-        raise DescriptionError.at(Given.REPORT, "the sensitivity analysis of a network is exact before any report "
-                                                "is taken in; its beliefs after reports are not linear in a parameter")
-    return problem
+    """The compiled problem, whose findings (evidence, reports) stay as they are while a parameter moves."""
+    return compiled.problem
+
+
+def _evidence_weight(problem: SensingProblem, engine: "str | Engine") -> float:
+    """P(e) of the problem's findings (1 with none): every value given the evidence, times this, is linear
+    in one parameter again, since P(z, e) is (the network's joint is linear in each of its entries)."""
+    return engines.evidence_probability(problem, engine) if problem.findings else 1.0
 
 
 def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -> list[Parameter]:
@@ -354,11 +355,20 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
         v = engines.valuation(_analysed(at(t)), semantics, engine)
         return v.evsi, v.cost
 
+    def weighted(t: float) -> tuple[np.ndarray, np.ndarray]:
+        """EVSI x P(e) and C x P(e): linear on a piece, and their ratio is the ratio of eq. 4.4."""
+        problem = _analysed(at(t))
+        v = engines.valuation(problem, semantics, engine)
+        weight = _evidence_weight(problem, engine)
+        return v.evsi * weight, v.cost * weight
+
     # 1. Where the lines of the maxima cross: the pieces on which every EVSI is linear.
     points: list[float] = []
     if parameter.kind in (Kind.PRIOR, Kind.UTILITY, Kind.LIKELIHOOD):
         def stacked(t: float) -> np.ndarray:
-            return np.concatenate([g.ravel() for g in _scores(_analysed(at(t)), semantics, engine)])
+            problem = _analysed(at(t))
+            weight = _evidence_weight(problem, engine)
+            return np.concatenate([g.ravel() for g in _scores(problem, semantics, engine)]) * weight
 
         width = len(_analysed(compiled).actions)
         intercepts, slopes = _lines(stacked, low, high)
@@ -374,8 +384,8 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
     for lo, hi in zip(edges, edges[1:]):
         if not hi > lo:
             continue
-        n0, n1 = _lines(lambda t: valued(t)[0], lo, hi)
-        d0, d1 = _lines(lambda t: valued(t)[1], lo, hi)
+        n0, n1 = _lines(lambda t: weighted(t)[0], lo, hi)
+        d0, d1 = _lines(lambda t: weighted(t)[1], lo, hi)
         e0, e1 = _lines(lambda t: np.array([delta_of(t)]), lo, hi)
         for i in range(len(n0)):
             candidates += _roots([n0[i] - e0[0] * d0[i], n1[i] - e0[0] * d1[i] - e1[0] * d0[i], -e1[0] * d1[i]])

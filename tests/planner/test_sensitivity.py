@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from sensorplan.cli.main import main
-from sensorplan.descriptions import Request, State, compile_task, library_files, load_library
+from sensorplan.descriptions import Request, State, compile_task, library_files, load_library, take_report
+from sensorplan.descriptions.evidence import virtual_evidence
 from sensorplan.planner.sensitivity import _decisions, one_way, parameters, with_parameter
 
 LOTTERY = [str(p) for p in library_files("lottery")]
@@ -45,6 +46,14 @@ CASES = [
      [Request("clock_watch", {"lights": 0.2}), Request("beta_est_linestriper", {"vehicle": 2.0, "linestriper": 2.0}),
       Request("pinger_sonars", {"sonars": 0.5})]),
 ]
+# The night door again, given virtual evidence on the door and, after it, a report of the clock watch.
+_NIGHT = load_library("night_door")
+_EVIDENCE = virtual_evidence(_NIGHT.variables(_NIGHT.task("night_door")), "night_door", "door",
+                             [("door_open", 0.7), ("door_closed", 0.4)])
+CASES.append(("night_door", "night_door",
+              take_report(_NIGHT, "night_door", State(findings=(_EVIDENCE,)), "pinger_sonars", "up"),
+              [Request("clock_watch", {"lights": 0.2}), Request("beta_est_linestriper",
+                                                                 {"vehicle": 2.0, "linestriper": 2.0})]))
 
 
 @pytest.mark.parametrize("case", range(len(CASES)))
@@ -116,11 +125,13 @@ def test_a_networks_parameters_are_its_priors_conditional_priors_utilities_and_t
     assert any(t.decision == "grant:clock_watch" for t in clock.thresholds)
 
 
-def test_a_network_with_reports_taken_in_is_refused_as_not_linear():
-    from sensorplan.descriptions import DescriptionError, take_report
-
-    d = load_library("night_door")
-    state = take_report(d, "night_door", State(), "clock_watch", "night_seen")
-    c = compile_task(d, "night_door", state)
-    with pytest.raises(DescriptionError, match="exact before any report is taken in"):
-        parameters(d, "night_door", c)
+def test_under_evidence_the_thresholds_are_exact_where_the_decisions_change():
+    """EU x P(e) is linear in one parameter, so each threshold is where the decision changes, to 1e-7."""
+    d, c, tokens, modules, params = analyse(*CASES[3])
+    clock = one_way(d, c, params["P(is_night)"], tokens, modules, "joint", "fast")
+    assert clock.thresholds
+    for t in clock.thresholds:
+        eps = 1e-7 * max(1.0, abs(t.at))
+        before = _decisions(with_parameter(c, params["P(is_night)"], t.at - eps), tokens, modules, "joint", "fast")
+        after = _decisions(with_parameter(c, params["P(is_night)"], t.at + eps), tokens, modules, "joint", "fast")
+        assert before[t.decision] != after[t.decision]
