@@ -15,9 +15,11 @@ handlers, which unblock them.
 
 from __future__ import annotations
 
+import _thread
 import os
 import signal
 import sys
+import time
 
 EXIT_INTERRUPTED, EXIT_TERMINATED = 130, 143
 
@@ -44,6 +46,23 @@ def terminate(signum: int, frame: object) -> None:
     raise Terminated
 
 
+def _send_again(signum: int) -> None:
+    time.sleep(0.01)
+    os.kill(os.getpid(), signum)
+
+
+def redeliver(unraisable: sys.UnraisableHookArgs) -> None:
+    """``sys.unraisablehook``: an interrupt a handler raised where Python cannot raise one (a weakref or
+    garbage-collector callback, such as the import system's module locks have) is dropped; the signal is
+    sent again, from a helper thread, so that it arrives where the command is.  Anything else is shown
+    as Python shows it."""
+    exc = unraisable.exc_value
+    if isinstance(exc, KeyboardInterrupt) and RECEIVED:
+        _thread.start_new_thread(_send_again, (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT,))
+        return
+    sys.__unraisablehook__(unraisable)
+
+
 def interrupted_status(exc: BaseException) -> int:
     """The exit status of a command ended by ``exc`` (an interrupt, or an error raised from one)."""
     terminated = isinstance(exc, Terminated) or isinstance(exc.__cause__, Terminated)
@@ -52,6 +71,7 @@ def interrupted_status(exc: BaseException) -> int:
 
 def run() -> None:
     """Console-script entry point."""
+    sys.unraisablehook = redeliver
     try:
         signal.signal(signal.SIGINT, interrupt)
         signal.signal(signal.SIGTERM, terminate)

@@ -67,6 +67,28 @@ def test_a_signal_pending_when_the_handlers_unblock_it_ends_the_command_cleanly(
     assert process.stderr.strip().splitlines() == ["interrupted"]
 
 
+def test_an_interrupt_python_drops_in_a_callback_is_delivered_again():
+    """A handler's KeyboardInterrupt raised inside a weakref callback (as in the import system's module locks)
+    is dropped by Python; the console script's hook sends the signal again, so it is not lost."""
+    script = ("import signal, sys, time, weakref\n"
+              "from sensorplan.cli import console\n"
+              "got = []\n"
+              "console.RECEIVED.append(signal.SIGINT)\n"
+              "signal.signal(signal.SIGINT, lambda s, f: got.append(s))\n"
+              "sys.unraisablehook = console.redeliver\n"
+              "class A: pass\n"
+              "a = A()\n"
+              "def callback(ref): raise KeyboardInterrupt\n"
+              "r = weakref.ref(a, callback)\n"
+              "del a\n"
+              "for _ in range(100):\n"
+              "    time.sleep(0.01)\n"
+              "    if got: break\n"
+              "print(got)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == f"[{int(signal.SIGINT)}]" and "Exception ignored" not in done.stderr, done.stderr
+
+
 FACTORY = [str(p) for p in __import__("sensorplan.descriptions.loader", fromlist=["x"]).library_files("factory")]
 
 
