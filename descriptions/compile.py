@@ -665,10 +665,16 @@ class TaskCompiler:
                     f"{z}: variable '{var.name}' has the parents {listing(grouping.parents[var.name])} in task "
                     f"'{task.name}''s network, so its belief follows from theirs; give beliefs of root variables "
                     "only"))
-        roots = [v for v in grouping.variables if not grouping.parents[v.name]]
+        # A network file's variable keeps the file's table, unless beliefs are given for it (a root).
+        roots = [v for v in grouping.variables if not grouping.parents[v.name]
+                 and (v.name not in task.tables or any(z in state.beliefs for z in v.states))]
         priors = _priors(task, roots, state)
+        given = {v.name for v in roots}
         world = []
         for v in grouping.variables:
+            if v.name in task.tables and v.name not in given:
+                world.append(task.tables[v.name])
+                continue
             parents = [grouping.variable(p) for p in grouping.parents[v.name]]
             table = (_conditional_table(task, v, parents, state) if parents
                      else np.array([priors[z] for z in v.states]))

@@ -17,6 +17,7 @@ from .errors import DescriptionError, Given, Problem
 from .expressions import compile_expression, namespace
 from .model import DescriptionFile, Expression, ModuleModel, Sensor, Task
 from .parser import parse_text
+from .qualified import resolve_states
 from .source import Source, read_source
 from .validate import validate
 from .variables import Grouping, group_states
@@ -171,6 +172,9 @@ def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], prob
             parsed.append((file, trusted))
         except DescriptionError as exc:
             problems.extend(exc.problems)
+    resolved, found = resolve_states([f for f, _ in parsed], [t for _, t in parsed])
+    problems += found
+    parsed = list(zip(resolved, (t for _, t in parsed)))
     declared = {n.text: n for f, _ in parsed
                 for n in (*f.declarations.actions, *f.declarations.world_states, *f.declarations.reports)}
     symbols = frozenset(declared)

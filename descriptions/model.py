@@ -11,9 +11,12 @@ from __future__ import annotations
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sensorplan.influence.choices import SEMANTICS, CostRule
+
+if TYPE_CHECKING:
+    from sensorplan.influence.chance import ChanceVariable
 
 
 @dataclass(frozen=True, order=True)
@@ -30,10 +33,16 @@ class Location:
 
 @dataclass(frozen=True)
 class Name:
-    """An identifier as written, with its place."""
+    """An identifier (or a quoted state) as written, with its place.
+
+    A state written qualified, ``VAR = STATE``, has ``text`` ``VAR=STATE`` and
+    ``variable`` ``VAR``, until the loader resolves it to the state as the task
+    knows it (:mod:`sensorplan.descriptions.qualified`).
+    """
 
     text: str
     where: Location
+    variable: str | None = field(default=None, compare=False)
 
     def __str__(self) -> str:
         return self.text
@@ -111,6 +120,11 @@ class Task:
     semantics: str = SEMANTICS[0]
     variables: tuple[VariableDeclaration, ...] = ()
     conditional_priors: Mapping[tuple[str, ...], Expression] = field(default_factory=dict)
+    #: ``network "FILE"``: the network file that supplies world variables and their tables, as written.
+    network: Expression | None = None
+    #: The network file's variables, read by the loader: each with its states as the task knows them, its
+    #: parents and its table P(z | parents).
+    tables: Mapping[str, "ChanceVariable"] = field(default_factory=dict)
     #: The module names as a set, made at construction.
     modules_set: frozenset[str] = field(init=False, repr=False, compare=False)
 

@@ -164,6 +164,42 @@ class _Builder:
             self.problem(self.at(token), f"the name {shown(text)} is too long; at most {MAX_NAME_CHARS} characters")
         return Name(text, self.at(token))
 
+    def state(self, tree: Tree) -> Name:
+        """A world state: a name, or a quoted one (``"0-3_days"``), which must be printable, hold no ``=``
+        (which qualifies a state by its variable) and not be empty."""
+        token = tree.children[0]
+        if token.type != "QUOTED":
+            return self.name(Tree("name", [token]))
+        text = str(token)[1:-1]
+        where = self.at(token)
+        if len(text) > MAX_NAME_CHARS:
+            self.problem(where, f"the state {shown(text)} is too long; at most {MAX_NAME_CHARS} characters")
+        elif not text.strip() or text != text.strip():
+            self.problem(where, f"the state {shown(text)} is empty or starts or ends with a space")
+        elif "=" in text:
+            self.problem(where, f"the state {shown(text)} holds '='; a state is qualified by its variable as "
+                                "VAR = STATE, so a state's own name may not hold one")
+        elif any(unicodedata.category(c) in ("Cc", "Cf") for c in text):
+            self.problem(where, f"the state {shown(text)} holds a control character; a state is printed, so it "
+                                "may hold none")
+        return Name(text, where)
+
+    def ref(self, tree: Tree) -> Name:
+        """A state as an entry names it: ``STATE``, ``"STATE"``, or qualified, ``VAR = STATE``."""
+        if len(tree.children) == 1:
+            return self.state(tree.children[0])
+        variable, state = tree.children
+        named = self.state(state)
+        return Name(f"{variable}={named.text}", self.at(variable), variable=str(variable))
+
+    def head(self, tree: Tree) -> Name:
+        """A name in an entry's head: an action's or report's name, or a state."""
+        if tree.data == "ref":
+            return self.ref(tree)
+        if tree.data == "state":
+            return self.state(tree)
+        return self.name(tree)
+
     def label(self, token: Any) -> str:
         """A sensor's, task's or model's quoted name, without its quotes; one that holds a control character
         (a terminal escape, a bidirectional override) is a problem, since names are printed."""
@@ -185,7 +221,7 @@ class _Builder:
         out: dict[tuple[str, ...], Expression] = {}
         for entry in block.children:
             *heads, value = entry.children
-            names = tuple(self.name(h) for h in heads)
+            names = tuple(self.head(h) for h in heads)
             key = tuple(n.text for n in names)
             if key in out:
                 self.problem(names[0].where, f"{entry_text(key, spelling)} is given twice "
@@ -195,7 +231,7 @@ class _Builder:
         return out
 
     def names(self, tree: Tree, what: str) -> tuple[Name, ...]:
-        return self._unique([self.name(c) for c in tree.children], what, "is listed twice")
+        return self._unique([self.head(c) for c in tree.children], what, "is listed twice")
 
     # -- file ------------------------------------------------------------------------
     def file(self, tree: Tree) -> DescriptionFile:
@@ -289,8 +325,10 @@ class _Builder:
 
     def task(self, tree: Tree) -> Task:
         label = self.label(tree.children[0])
-        fields = self._fields(tree, "task", label,
-                              ("modules", "actuator_actions", "world_states", "delta", "utilities"))
+        required = ("modules", "actuator_actions", "world_states", "delta", "utilities")
+        if any(child.data == "network" for child in tree.children[1:]):  # the network supplies the world states
+            required = tuple(r for r in required if r != "world_states")
+        fields = self._fields(tree, "task", label, required)
         empty: Tree[Any] = Tree("none", [])
         utilities = self.entries(fields.get("utilities", empty), "U( {} , {} )")
         priors: dict[str, Expression] = {}
@@ -314,7 +352,19 @@ class _Builder:
             semantics=self.semantics(fields.get("semantics"), label),
             variables=self.variables(fields.get("variables"), label),
             conditional_priors=conditional,
+            network=self.network(fields.get("network")),
         )
+
+    def network(self, field: Any) -> Expression | None:
+        """A task's ``network "FILE"``: kept as written, read by the loader."""
+        if field is None:
+            return None
+        token = field.children[0]
+        written = self.quoted(token)
+        if not written.source.strip():
+            self.problem(written.where, 'network "": name a network file, e.g. network "asia.bif" or '
+                                        'network "bnlearn:asia"')
+        return written
 
     def variables(self, field: Any, task: str) -> tuple[VariableDeclaration, ...]:
         """A task's ``variables { door { door_open door_closed } ... }`` block."""
@@ -323,7 +373,7 @@ class _Builder:
         out = []
         for child in field.children:
             name, *states = child.children
-            declared = VariableDeclaration(self.name(name), self._unique([self.name(z) for z in states],
+            declared = VariableDeclaration(self.name(name), self._unique([self.state(z) for z in states],
                                                                         f"task '{task}': variable state"))
             if not declared.states:
                 self.problem(declared.name.where, f"task '{task}': variable '{declared.name.text}' has no states")

@@ -54,8 +54,13 @@ def _kind(mode: int) -> str:
     return "is not a regular file; expected a description file"
 
 
-def read_source(path: str | Path) -> Source:
-    """Open ``path`` once and read it as UTF-8 text, or raise a DescriptionError saying why not."""
+def _kind_of(limit: int) -> str:
+    return "description files" if limit == MAX_FILE_BYTES else "these files"
+
+
+def read_source(path: str | Path, limit: int = MAX_FILE_BYTES) -> Source:
+    """Open ``path`` once and read it as UTF-8 text of at most ``limit`` bytes, or raise a DescriptionError
+    saying why not."""
     name = str(path)
     try:
         # O_NONBLOCK: opening a FIFO must not wait for a writer; it is refused below.
@@ -68,14 +73,14 @@ def read_source(path: str | Path) -> Source:
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
             raise DescriptionError.at(name, _kind(info.st_mode))
-        if info.st_size > MAX_FILE_BYTES:
-            raise DescriptionError.at(name, f"is {info.st_size} bytes; description files are limited to "
-                                            f"{MAX_FILE_BYTES} bytes ({MAX_FILE_BYTES // 2**20} MiB)")
+        if info.st_size > limit:
+            raise DescriptionError.at(name, f"is {info.st_size} bytes; {_kind_of(limit)} are limited to "
+                                            f"{limit} bytes ({limit // 2**20} MiB)")
         os.set_blocking(fd, True)
         chunks: list[bytes] = []
         size = 0
-        while size <= MAX_FILE_BYTES:  # a file may grow, or lie about its size (/proc)
-            chunk = os.read(fd, min(1 << 20, MAX_FILE_BYTES + 1 - size))
+        while size <= limit:  # a file may grow, or lie about its size (/proc)
+            chunk = os.read(fd, min(1 << 20, limit + 1 - size))
             if not chunk:
                 break
             chunks.append(chunk)
@@ -86,9 +91,9 @@ def read_source(path: str | Path) -> Source:
         raise DescriptionError.at(name, f"cannot be read: {exc.strerror or exc}") from None
     finally:
         os.close(fd)
-    if size > MAX_FILE_BYTES:
-        raise DescriptionError.at(name, f"is over {MAX_FILE_BYTES} bytes; description files are limited to "
-                                        f"{MAX_FILE_BYTES} bytes ({MAX_FILE_BYTES // 2**20} MiB)")
+    if size > limit:
+        raise DescriptionError.at(name, f"is over {limit} bytes; {_kind_of(limit)} are limited to "
+                                        f"{limit} bytes ({limit // 2**20} MiB)")
     data = b"".join(chunks)
     if data.startswith(UTF16_MARKS):
         raise DescriptionError.at(Location(name, 1, 1), "the file is UTF-16 text; save it as UTF-8")

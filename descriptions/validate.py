@@ -37,6 +37,8 @@ def validate(files: Sequence[DescriptionFile]) -> list[Problem]:
     for f in files:
         for s in f.sensors:
             problems += _constant_cost(s.name, s.cost)
+    # A network's states are declared by the network.
+    states |= {z for t in tasks for v in t.tables.values() for z in v.states}
     for t in tasks:
         problems += _task(t, actions, states)
     sensors = {s.name for f in files for s in f.sensors}
@@ -80,10 +82,12 @@ def _unique_names(files: Sequence[DescriptionFile]) -> list[Problem]:
     return out
 
 
-def _undeclared(names: Iterable[Name], declared: set[str], what: str, directive: str) -> list[Problem]:
+def _undeclared(names: Iterable[Name], declared: Collection[str], what: str, directive: str) -> list[Problem]:
+    """The names not declared; a state that is not an identifier (quoted, or ``VAR=STATE``) cannot be, and
+    needs not be."""
     return [
         Problem(n.where, f"{what} '{n.text}' is not declared; add it to a '{directive}' line in a preamble")
-        for n in names if n.text not in declared
+        for n in names if n.text not in declared and n.text.isidentifier()
     ]
 
 
@@ -301,6 +305,8 @@ def _testimony(m: ModuleModel, variables: Sequence[Variable]) -> list[Problem]:
 def _priors_complete(t: Task, grouping: Grouping) -> list[Problem]:
     out = []
     for variable in grouping.variables:
+        if variable.name in t.tables:  # the network file's own table, checked as it was read
+            continue
         parents = grouping.parents.get(variable.name, ())
         if parents:
             out += _conditional_complete(t, variable, [grouping.variable(p) for p in parents])

@@ -118,7 +118,9 @@ def _declared(task: Task, models: Sequence[ModuleModel]) -> Grouping:
             else:
                 first[z.text] = declared.name.text
                 states.append(z.text)
-        variables.append(Variable(declared.name.text, tuple(states)))
+        qualifier = declared.name.text + "="
+        variables.append(Variable(declared.name.text, tuple(states),
+                                  tuple(z[len(qualifier):] if z.startswith(qualifier) else z for z in states)))
     for z in task.world_states:
         if z.text not in first:
             problems.append(Problem(z.where, f"task '{task.name}': world state '{z.text}' is in no variable of "
@@ -154,7 +156,8 @@ def network_parents(task: Task, grouping: Grouping) -> tuple[dict[str, tuple[str
     not make a cycle.
     """
     problems: list[Problem] = []
-    parents: dict[str, tuple[str, ...]] = {v.name: () for v in grouping.variables}
+    parents: dict[str, tuple[str, ...]] = {v.name: task.tables[v.name].parents if v.name in task.tables else ()
+                                           for v in grouping.variables}
     first: dict[str, Expression] = {}
     own = Suggestions(task.state_names())
     for key, expr in task.conditional_priors.items():

@@ -75,8 +75,8 @@ def test_a_cycle_of_parents_is_refused_naming_it(tmp_path):
 def test_a_state_in_two_variables_is_refused_where_it_is_listed_again(tmp_path):
     found = problems(tmp_path, "night_door.desc", "pos { pos_cor pos_wrong }", "pos { pos_cor pos_wrong is_day }")
     row = line_of("night_door.desc", "pos { pos_cor pos_wrong }")
-    assert f"night_door.desc:{row}:33: task 'night_door': world state 'is_day' is in two variables, 'time' and " \
-           "'pos'" in found
+    assert found == [f"night_door.desc:{row}:33: task 'night_door': world state 'is_day' is in two variables, 'time' "
+                     "and 'pos'; a state two variables share is named VAR = STATE wherever it is used"]
 
 
 def test_an_unknown_state_in_a_variable_gets_a_suggestion(tmp_path):
