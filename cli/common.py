@@ -171,9 +171,10 @@ def parse_state(items: Sequence[str]) -> dict[str, float]:
     """``KEY=VALUE`` items as a dict of floats."""
     out: dict[str, float] = {}
     for item in items:
-        key, sep, value = item.partition("=")
+        key, sep, value = item.rpartition("=")  # a belief in a qualified state: VAR=STATE=P
         key = key.strip()
-        if not sep or not key.isidentifier():
+        if not sep or not all(part.strip() for part in key.split("=")) or key.count("=") > 1 \
+                or not key.split("=")[0].strip().isidentifier():
             raise BadInput(f"--state {item!r}: expected KEY=VALUE, e.g. --state uncertainty=0.3")
         if key in out:
             raise BadInput(f"--state {key} is given twice")
@@ -239,27 +240,23 @@ def add_truth(parser: argparse.ArgumentParser) -> None:
 
 def parse_truth(items: Sequence[str], descriptions: Descriptions, task: Task) -> dict[str, str]:
     """``VAR=STATE`` items as the states of the task's variables, each named once, with suggestions."""
+    from sensorplan.descriptions.evidence import UnknownState, state_of
+
     grouping = descriptions.variables(task)
-    states = {v.name: v.states for v in grouping.variables}
     out: dict[str, str] = {}
     for item in items:
         name, sep, state = (part.strip() for part in item.partition("="))
         if not sep or not name or not state:
-            example = next(iter(states.items()), ("VAR", ("STATE",)))
-            raise BadInput(f"--truth {shown(item)}: expected VAR=STATE, e.g. --truth {example[0]}={example[1][0]}")
-        if name not in states:
-            if name in grouping.by_state:
-                owner = grouping.variable_of(name).name
-                hint = f"{name} is a state of {owner}: --truth {owner}={name}"
-            else:
-                hint = hint_for(name, list(states), "the variables are")
-            raise BadInput(f"--truth {shown(item)}: task '{task.name}' has no variable {shown(name)}; {hint}")
-        if state not in states[name]:
-            hint = hint_for(state, list(states[name]), "its states are")
-            raise BadInput(f"--truth {shown(item)}: {shown(state)} is not a state of {name}; {hint}")
+            first = grouping.variables[0] if grouping.variables else None
+            example = f"{first.name}={first.labels[0]}" if first else "VAR=STATE"
+            raise BadInput(f"--truth {shown(item)}: expected VAR=STATE, e.g. --truth {example}")
+        try:
+            variable, k = state_of(grouping, task.name, name, state)
+        except UnknownState as exc:
+            raise BadInput(f"--truth {shown(item)}: {exc}") from None
         if name in out:
             raise BadInput(f"--truth {name} is given twice")
-        out[name] = state
+        out[name] = variable.states[k]
     return out
 
 

@@ -67,7 +67,9 @@ def write_run(out: IO[str], run: "TaskRun", state: Callable[["Cycle"], str]) -> 
     write_ending(out, result)
     out.write(f"actions: {', '.join(result.actions) or 'none'}; sensing time {result.sensing_time:.2f} s, "
               f"cost {run.sensing_cost:g}\n")
-    out.write(f"truth: {', '.join(f'{v}={s}' for v, s in run.truth.states.items())}\n")
+    from sensorplan.descriptions.variables import qualified
+
+    out.write(f"truth: {', '.join(qualified(v, s) for v, s in run.truth.states.items())}\n")
     out.write(f"utility realised: U({result.actuator_action}) = {run.utility:.6g}; less Delta x cost: "
               f"{run.utility - run.delta * run.sensing_cost:.6g}\n")
     out.write(f"clairvoyant: {run.clairvoyant_action}, U = {run.clairvoyant_utility:.6g} ("

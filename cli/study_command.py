@@ -357,8 +357,10 @@ def _report_task(args: argparse.Namespace, result, descriptions) -> int:
                     "lookahead_not_compared": why_not or None,
                     "sobol": {i.output: i.to_json() for i in indices} or None})
         return 0
+    from sensorplan.descriptions.variables import qualified
+
     out = sys.stdout
-    truth = ", ".join(f"{v}={s}" for v, s in design.truth)
+    truth = ", ".join(qualified(v, s) for v, s in design.truth)
     where = "its model world" if design.world == "model" else f"the world {design.world}"
     out.write(f"study: task {design.task} in {where}, {len(result.episodes)} episodes ({result.ran} run now, "
               f"{result.kept_before} kept before) in {args.output}\n")

@@ -90,6 +90,7 @@ def split_state(values: Mapping[str, float], descriptions: Descriptions, task: T
     """
     states = set(task.state_names())
     variables = descriptions.state_variables(task)
+    values = {_known_state(descriptions, task, key) if "=" in key else key: value for key, value in values.items()}
     for key, value in values.items():
         if key in RESERVED:
             raise DescriptionError.at(Given.STATE, f"'{key}' is a function or constant of the expression "
@@ -112,6 +113,18 @@ def split_state(values: Mapping[str, float], descriptions: Descriptions, task: T
                                                  f"the world states {listing(sorted(states))})")
     return State({k: v for k, v in values.items() if k not in states},
                  {k: v for k, v in values.items() if k in states})
+
+
+def _known_state(descriptions: Descriptions, task: Task, written: str) -> str:
+    """A state written ``VAR=STATE`` as the task knows it (its own name, or ``VAR=STATE`` when shared)."""
+    from .evidence import UnknownState, state_of
+
+    variable, _, state = written.partition("=")
+    try:
+        v, k = state_of(descriptions.variables(task), task.name, variable.strip(), state.strip())
+    except UnknownState as exc:
+        raise DescriptionError.at(Given.STATE, f"{shown(written)}: {exc}") from None
+    return v.states[k]
 
 
 @dataclass(frozen=True)

@@ -186,10 +186,11 @@ def _variables(written: str, model) -> tuple[NetworkVariable, ...]:
         states = tuple(str(s) for s in cpd.state_names[name])
         if len(set(states)) != len(states) or not states:
             raise NetworkError(f"{where}: its states {listing(states)} are not distinct")
-        bad = next((s for s in states if "=" in s or not s.strip() or s != s.strip() or not s.isprintable()), None)
+        bad = next((s for s in states if s.startswith(name + "=") or not s.strip() or s != s.strip()
+                    or not s.isprintable()), None)
         if bad is not None:
-            raise NetworkError(f"{where}: the state {shown(bad)} is empty, holds '=', a control character or a "
-                               "space at an end; rename it")
+            raise NetworkError(f"{where}: the state {shown(bad)} is empty, starts with its variable's name and '=', "
+                               "or holds a control character or a space at an end; rename it")
         parents = tuple(str(p) for p in cpd.variables[1:])
         if set(parents) != set(model.get_parents(name)):
             raise NetworkError(f"{where}: its table is conditioned on {listing(parents) or 'nothing'}, but its "

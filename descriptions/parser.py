@@ -165,8 +165,8 @@ class _Builder:
         return Name(text, self.at(token))
 
     def state(self, tree: Tree) -> Name:
-        """A world state: a name, or a quoted one (``"0-3_days"``), which must be printable, hold no ``=``
-        (which qualifies a state by its variable) and not be empty."""
+        """A world state: a name, or a quoted one (``"0-3_days"``, ``">=7.5"``), which must be printable and
+        not be empty."""
         token = tree.children[0]
         if token.type != "QUOTED":
             return self.name(Tree("name", [token]))
@@ -176,9 +176,6 @@ class _Builder:
             self.problem(where, f"the state {shown(text)} is too long; at most {MAX_NAME_CHARS} characters")
         elif not text.strip() or text != text.strip():
             self.problem(where, f"the state {shown(text)} is empty or starts or ends with a space")
-        elif "=" in text:
-            self.problem(where, f"the state {shown(text)} holds '='; a state is qualified by its variable as "
-                                "VAR = STATE, so a state's own name may not hold one")
         elif any(unicodedata.category(c) in ("Cc", "Cf") for c in text):
             self.problem(where, f"the state {shown(text)} holds a control character; a state is printed, so it "
                                 "may hold none")

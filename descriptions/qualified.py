@@ -167,8 +167,7 @@ def _task(task: Task, models: list[ModuleModel], path: str, trusted: bool,
             variables.append(VariableDeclaration(Name(v.name, where), tuple(Name(s, where) for s in states)))
             tables[v.name] = ChanceVariable(v.name, states, v.parents, v.cpt)
         listed = {z.text for z in own}
-        own += [Name(z, where) for v in network.variables for s in v.states
-                if (z := naming.known[(v.name, s)]) not in listed]
+        own += [z for d in variables for z in d.states if z.text not in listed]
         for key, expr in (*task.priors.items(), *task.conditional_priors.items()):
             child = naming.resolve(expr.head[0], [])
             for v, states in labels.items():

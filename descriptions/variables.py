@@ -80,6 +80,15 @@ class Grouping:
         return any(self.parents.values()) or any(len(vs) > 1 for vs in self.testifies.values())
 
 
+def qualified(variable: str, state: str) -> str:
+    """``VAR=STATE`` for a state of ``variable``, as the task knows it (which may be qualified already).
+
+    >>> qualified("mood", "mood_good"), qualified("asia", "asia=yes")
+    ('mood=mood_good', 'asia=yes')
+    """
+    return state if state.startswith(variable + "=") else f"{variable}={state}"
+
+
 def variable_name(states: Sequence[str]) -> str:
     """The states' common prefix without its trailing '_' (``door_open door_closed`` -> ``door``),
     or the states joined by ``_or_`` when they share none."""

@@ -121,10 +121,15 @@ class PgmpyNetwork:
         return np.transpose(factor.values, order)
 
     def marginals(self) -> dict[str, np.ndarray]:
-        """P(z_v | e) for every world variable."""
-        factors = self.inference.query([_world_node(v.name) for v in self.problem.variables],
-                                       evidence=self.evidence or None, joint=False, show_progress=False)
-        return {v.name: np.asarray(factors[_world_node(v.name)].values) for v in self.problem.variables}
+        """P(z_v | e) for every world variable, one elimination each: pgmpy's query of several variables at
+        once (``joint=False`` too) contracts their joint first, which for a network of dozens of variables
+        would not fit in memory."""
+        out = {}
+        for v in self.problem.variables:
+            factor = self.inference.query([_world_node(v.name)], evidence=self.evidence or None,
+                                          show_progress=False)
+            out[v.name] = np.asarray(factor.values)
+        return out
 
     def report_scores(self, i: int, aim: Sequence[str]) -> np.ndarray:
         """sum_v sum_z P(x_i, z_v | e) U_v(a, z_v), shape (n, p), over the variables ``aim``."""
