@@ -167,7 +167,7 @@ class _Builder:
     def state(self, tree: Tree) -> Name:
         """A world state: a name, or a quoted one (``"0-3_days"``, ``">=7.5"``), which must be printable and
         not be empty."""
-        token = tree.children[0]
+        token: Any = tree.children[0]
         if token.type != "QUOTED":
             return self.name(Tree("name", [token]))
         text = str(token)[1:-1]
@@ -322,7 +322,7 @@ class _Builder:
 
     def task(self, tree: Tree) -> Task:
         label = self.label(tree.children[0])
-        required = ("modules", "actuator_actions", "world_states", "delta", "utilities")
+        required: tuple[str, ...] = ("modules", "actuator_actions", "world_states", "delta", "utilities")
         if any(child.data == "network" for child in tree.children[1:]):  # the network supplies the world states
             required = tuple(r for r in required if r != "world_states")
         fields = self._fields(tree, "task", label, required)

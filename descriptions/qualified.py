@@ -170,10 +170,10 @@ def _task(task: Task, models: list[ModuleModel], path: str, trusted: bool,
         own += [z for d in variables for z in d.states if z.text not in listed]
         for key, expr in (*task.priors.items(), *task.conditional_priors.items()):
             child = naming.resolve(expr.head[0], [])
-            for v, states in labels.items():
-                if v in network_names and child.text in {naming.known[(v, s)] for s in states}:
+            for variable, own_names in labels.items():
+                if variable in network_names and child.text in {naming.known[(variable, s)] for s in own_names}:
                     problems.append(Problem(expr.head[0].where, f"task '{task.name}': the network gives variable "
-                                                                f"'{v}' its table; a prior for it here conflicts "
+                                                                f"'{variable}' its table; a prior for it here conflicts "
                                                                 "with the file"))
                     break
     priors = _entries({(k,): e for k, e in task.priors.items()}, 0, "P", naming, problems)
