@@ -134,6 +134,21 @@ def parse_evidence(args: argparse.Namespace, grouping: Grouping, task: Task) -> 
     return out
 
 
+def run_evidence(args: argparse.Namespace, descriptions: Descriptions, task: Task,
+                 state: Mapping[str, float]) -> tuple[Finding, ...]:
+    """``--evidence`` and ``--likelihood`` for a run: what is known before it starts, checked possible; in
+    the model world only, the one world whose truth is drawn given it."""
+    evidence = parse_evidence(args, descriptions.variables(task), task)
+    if not evidence:
+        return ()
+    if getattr(args, "world", "model") != "model":
+        raise BadInput(f"--evidence and --likelihood: the world {args.world} draws its own truth; evidence is "
+                       "taken in the model world only (--world model)")
+    from sensorplan.descriptions.compile import State, with_evidence
+
+    return with_evidence(descriptions, task.name, State(state), evidence, getattr(args, "engine", engines.AUTO)).findings
+
+
 def load_files(args: argparse.Namespace) -> Descriptions:
     """The files given, or the shipped door library when none are."""
     from sensorplan.descriptions.loader import load, load_library

@@ -51,16 +51,22 @@ def _send_again(signum: int) -> None:
     os.kill(os.getpid(), signum)
 
 
+#: How many dropped interrupts were sent again: at most one for each signal received.
+_SENT_AGAIN: list[int] = []
+
+
 def redeliver(unraisable: sys.UnraisableHookArgs) -> None:
     """``sys.unraisablehook``: an interrupt a handler raised where Python cannot raise one (a weakref or
     garbage-collector callback, such as the import system's module locks have) is dropped; the signal is
-    sent again, from a helper thread, so that it arrives where the command is.  Anything else is shown
-    as Python shows it."""
+    sent again, once, from a helper thread, so that it arrives where the command is.  Once a signal has
+    come, what objects torn down half-made by it say as they go is not shown (the command is ending,
+    interrupted); before, anything is shown as Python shows it."""
     exc = unraisable.exc_value
-    if isinstance(exc, KeyboardInterrupt) and RECEIVED:
+    if not RECEIVED:
+        sys.__unraisablehook__(unraisable)
+    elif isinstance(exc, KeyboardInterrupt) and len(_SENT_AGAIN) < len(RECEIVED):
+        _SENT_AGAIN.append(RECEIVED[-1])
         _thread.start_new_thread(_send_again, (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT,))
-        return
-    sys.__unraisablehook__(unraisable)
 
 
 def interrupted_status(exc: BaseException) -> int:

@@ -8,8 +8,9 @@ import sys
 
 from sensorplan.planner.grant_rules import GrantRule
 
-from .common import (add_engine, add_files, add_grant_rule, add_plugins, add_task, add_truth, load_files,
-                     named_plugins, parse_modules, parse_truth, seed, task_requests, world_state)
+from .common import (add_engine, add_evidence, add_files, add_grant_rule, add_plugins, add_task, add_truth,
+                     load_files, named_plugins, parse_modules, parse_truth, run_evidence, seed, task_requests,
+                     world_state)
 from .cycles_output import write_run
 from .errors import BadInput
 from .output import print_json
@@ -26,6 +27,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "its models' 'asks' say.")
     add_files(parser)
     add_task(parser, beliefs=False)
+    add_evidence(parser)
     add_truth(parser)
     parser.add_argument("--seed", type=seed, default=0, help="seed of the truth's and the reports' draws")
     parser.add_argument("--log", type=output_file, metavar="FILE", help="write every event as a JSON line to FILE")
@@ -47,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     task = descriptions.task(args.task)
     state = world_state(args, descriptions, task, "run")
     truth = parse_truth(args.truth, descriptions, task)
+    evidence = run_evidence(args, descriptions, task, state)
     requests = task_requests(args, descriptions, task)
     _, world, modules = named_plugins(args, parse_modules(args.module, task))
     config = PlannerConfig(semantics=args.semantics, grant_rule=GrantRule(args.grant_rule), engine=args.engine)
@@ -55,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         log = EventLog(path) if path else EventLog()
         try:
             episode = run_task(descriptions, args.task, requests, state, truth, args.seed, config, log, world,
-                               modules)
+                               modules, evidence)
         except ImpossibleTruth as exc:
             raise BadInput(f"--truth: {exc}") from None
         except PluginFailed as exc:

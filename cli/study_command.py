@@ -15,8 +15,8 @@ from sensorplan.sim.facts import check_beta
 from sensorplan.sim.study.deadlines import Deadlines
 from sensorplan.sim.worlds import WORLDS
 
-from .common import (add_engine, add_files, add_plugins, add_truth, named_plugins, parse_modules,
-                     parse_truth, plugin_files, runs, seed, task_requests, world_state)
+from .common import (add_engine, add_evidence, add_files, add_plugins, add_truth, named_plugins, parse_modules,
+                     parse_truth, plugin_files, run_evidence, runs, seed, task_requests, world_state)
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import check_output, check_output_folder, open_output, output_file
@@ -46,6 +46,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--request", action="append", default=[], metavar="MODEL:SENSOR=SECONDS[+...]",
                         help="with --task: a module's request (default: what its models' 'asks' say); repeat")
     add_truth(parser)
+    add_evidence(parser)
     parser.add_argument("--state", action="append", default=[], metavar="KEY=VALUE",
                         help="with --task: a state variable, e.g. uncertainty=0.3; repeat for more")
     add_plugins(parser, world=False)
@@ -228,10 +229,12 @@ def _task_design(args: argparse.Namespace, descriptions):
     named_plugins(args, chosen)  # checked here; the workers load them again
     state = world_state(args, descriptions, task, "a study")
     truth = parse_truth(args.truth, descriptions, task)
+    evidence = run_evidence(args, descriptions, task, state)
     requests = task_requests(args, descriptions, task)
     perturbations, samples = _perturbations(args, descriptions, args.task, State(state))
     design = TaskStudy(args.task, tuple(requests), tuple(truth.items()), tuple(state.items()), args.runs,
-                       args.seed, perturbations, samples, args.world, tuple(chosen.items()), plugin_files(args))
+                       args.seed, perturbations, samples, args.world, tuple(chosen.items()), plugin_files(args),
+                       tuple((f.name, f.variables[0], tuple(f.likelihood.tolist())) for f in evidence))
     _check_size(design)
     return design
 

@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     if args.engine == "auto":
         out.write(f"auto chose {report.engine}: {report.engine_reason}\n")
     if report.findings:
-        out.write(f"after the reports {listing(report.findings)}\n")
+        out.write(f"after the evidence and reports {listing(report.findings)}\n")
     beliefs = "; ".join(f"{v}" + (f" (depends on {', '.join(report.parents[v])})" if v in report.parents else "")
                         + ": " + ", ".join(f"P({z})={_g(report.priors[z])}" for z in s)
                         for v, s in report.variables.items())

@@ -51,8 +51,8 @@ def variable_of(grouping: Grouping, task: str, name: str) -> Variable:
             return v
     if name in grouping.by_state:
         owner = grouping.variable_of(name)
-        raise UnknownState(f"{shown(name)} is a state of variable {owner.name}, not a variable: write "
-                           f"{owner.name}={owner.label(name)}")
+        raise UnknownState(f"task '{task}' has no variable {shown(name)}; {shown(name)} is a state of {owner.name}: "
+                           f"write {owner.name}={owner.label(name)}")
     raise UnknownState(f"task '{task}' has no variable {shown(name)}; "
                        + _hint(name, [v.name for v in grouping.variables], "the variables are"))
 

@@ -211,7 +211,7 @@ def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], prob
 
 
 #: The description sets shipped with the package.
-LIBRARY_SETS = ("door", "factory", "lottery", "night_door")
+LIBRARY_SETS = ("clinic", "door", "factory", "lottery", "night_door")
 
 
 def library_files(kind: str) -> list[Path]:

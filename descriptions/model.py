@@ -164,6 +164,9 @@ class ModuleModel:
     #: What the module's work does to the state variables (``effects { uncertainty = "0.5 * uncertainty" }``):
     #: each variable's value after the work, from the state variables before it, in the order written.
     effects: tuple[tuple[Name, Expression], ...] = ()
+    #: ``observes { VAR }``: a perfect observation, whose reports are VAR's states, exactly; the loader
+    #: writes its reports, world states and table.
+    observes: Name | None = None
 
     def default_request(self) -> Request | None:
         """The request the model's module makes by default (R = {Omega, t, M}, 6.3), or None when the

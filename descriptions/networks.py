@@ -13,7 +13,7 @@ before it is parsed.
 
 >>> net = read_network("bnlearn:asia", ".", True)
 >>> [v.name for v in net.variables][:3], net.variables[0].states
-(['asia', 'bronc', 'dysp'], ('yes', 'no'))
+(['asia', 'smoke', 'tub'], ('yes', 'no'))
 """
 
 from __future__ import annotations

@@ -417,7 +417,15 @@ class _Builder:
 
     def mmodel(self, tree: Tree) -> ModuleModel:
         label = self.label(tree.children[0])
-        fields = self._fields(tree, "mmodel", label, ("reports", "world_states", "probs"))
+        observes = next((child for child in tree.children[1:] if child.data == "observes"), None)
+        required: tuple[str, ...] = () if observes is not None else ("reports", "world_states", "probs")
+        fields = self._fields(tree, "mmodel", label, required)
+        if observes is not None:
+            for written in ("reports", "world_states", "probs"):
+                if written in fields:
+                    self.problem(self.at(fields[written], tree.children[0]),
+                                 f"mmodel '{label}' observes a variable, which gives its reports, world states and "
+                                 f"table; remove its '{written}' block")
         empty: Tree[Any] = Tree("none", [])
         probs = self.entries(fields.get("probs", empty), "P( {} | {} )")
         return ModuleModel(
@@ -428,6 +436,7 @@ class _Builder:
             where=self.at(tree.children[0]),
             asks=self.asks(fields.get("asks"), label, tree.children[0]),
             effects=self.effects(fields.get("effects"), label),
+            observes=self.name(observes.children[0]) if observes is not None else None,
         )
 
     def effects(self, field: Any, model: str) -> tuple[tuple[Name, Expression], ...]:

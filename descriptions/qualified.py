@@ -123,6 +123,11 @@ def _task(task: Task, models: list[ModuleModel], path: str, trusted: bool,
     if task.network is not None and network is None:
         return task, models
     if not task.variables and network is None:
+        for m in models:
+            if m.observes is not None:
+                problems.append(Problem(m.observes.where, f"mmodel '{m.name}' observes '{m.observes.text}', but task "
+                                                          f"'{task.name}' declares no variables; add a variables {{ }} "
+                                                          "block or a network"))
         qualified = _qualified_in(task, models)
         if qualified is not None:
             problems.append(Problem(qualified.where, f"task '{task.name}': '{qualified.text}' names a state by its "
@@ -186,9 +191,27 @@ def _task(task: Task, models: list[ModuleModel], path: str, trusted: bool,
         conditional_priors=_entries(task.conditional_priors, 0, "P", naming, problems),
         tables=tables,
     )
-    served = [replace(m, world_states=tuple(naming.resolve(z, problems) for z in m.world_states),
+    served = [_observing(m, naming, problems) if m.observes is not None else
+              replace(m, world_states=tuple(naming.resolve(z, problems) for z in m.world_states),
                       probs=_entries(m.probs, 1, "P", naming, problems)) for m in models]
     return resolved, served
+
+
+def _observing(m: ModuleModel, naming: _Naming, problems: list[Problem]) -> ModuleModel:
+    """A model that ``observes { VAR }``: its reports are VAR's states (by their own names), exactly."""
+    assert m.observes is not None
+    variable = m.observes.text
+    if variable not in naming.labels:
+        problems.append(Problem(m.observes.where, f"mmodel '{m.name}' observes '{variable}', which is not a variable "
+                                                  f"of task '{naming.task}'" + Suggestions(naming.labels).hint(variable)))
+        return m
+    where = m.observes.where
+    labels = naming.labels[variable]
+    states = tuple(Name(naming.known[(variable, s)], where) for s in labels)
+    reports = tuple(Name(s, where) for s in labels)
+    probs: dict[tuple[str, ...], Expression] = {(x.text, z.text): Expression("1" if i == j else "0", where, head=(x, z))
+             for i, x in enumerate(reports) for j, z in enumerate(states)}
+    return replace(m, reports=reports, world_states=states, probs=probs)
 
 
 def resolve_states(files: Sequence[DescriptionFile], trusted: Sequence[bool]) -> tuple[list[DescriptionFile],

@@ -190,7 +190,8 @@ def _utility_states(t: Task) -> list[str]:
 
 
 def _model(m: ModuleModel, reports: set[str], states: set[str] | None) -> list[Problem]:
-    out = _undeclared(m.reports, reports, "report", "%r")
+    # An observation's reports are its variable's states, declared by the variable.
+    out = _undeclared(m.reports, reports, "report", "%r") if m.observes is None else []
     if states is not None:
         out += _undeclared(m.world_states, states, "world state", "%ws")
     own_reports = dict.fromkeys(m.report_names())

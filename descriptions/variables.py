@@ -89,6 +89,15 @@ def qualified(variable: str, state: str) -> str:
     return state if state.startswith(variable + "=") else f"{variable}={state}"
 
 
+def own_name(variable: str, state: str) -> str:
+    """A state of ``variable`` by its own name: ``qualified``'s inverse.
+
+    >>> own_name("asia", "asia=yes"), own_name("mood", "mood_good")
+    ('yes', 'mood_good')
+    """
+    return state[len(variable) + 1:] if state.startswith(variable + "=") else state
+
+
 def variable_name(states: Sequence[str]) -> str:
     """The states' common prefix without its trailing '_' (``door_open door_closed`` -> ``door``),
     or the states joined by ``_or_`` when they share none."""

@@ -177,7 +177,8 @@ class TaskControl:
 
     def __init__(self, descriptions: Descriptions, task: str, modules: Sequence[PurposiveModule], world: World,
                  clock: Clock, log: EventLog | None = None, config: PlannerConfig = PlannerConfig(),
-                 compiler: TaskCompiler | None = None, memo: DecisionMemo | None = None) -> None:
+                 compiler: TaskCompiler | None = None, memo: DecisionMemo | None = None,
+                 evidence: Sequence[Finding] = ()) -> None:
         self.d = descriptions
         self.task = descriptions.task(task)
         self.log = log or EventLog()
@@ -187,7 +188,8 @@ class TaskControl:
         self.config = config
         self.watch = ProgressWatch(config.grant_limit, config.time_limit)
         self.links = {name: Link(clock, name) for name in self.modules}
-        self.findings: tuple[Finding, ...] = ()   # the reports taken in, kept as evidence
+        # The evidence the task starts from, then the reports taken in, kept as evidence.
+        self.findings: tuple[Finding, ...] = tuple(evidence)
         # The latest request of each module for each of its models (one model per sensor
         # alternative, sec. 4.4.3).
         self.pending: dict[tuple[str, str], Request] = {}

@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     from sensorplan.planner.log import EventLog
     from sensorplan.planner.modules import PurposiveModule
     from sensorplan.planner.tec import Task, TaskStateMachine
+    from sensorplan.influence.sensing import Finding
 
     from .task_world import Truth
 
@@ -106,9 +107,13 @@ class WorldSetup:
     engine: str = "auto"
     compiler: "TaskCompiler | None" = None
     modules: Mapping[str, ModuleFactory] = field(default_factory=dict)
+    #: What is known of the world before the task starts (hard or virtual evidence): the truth is drawn
+    #: given it, and the planner starts from it.
+    evidence: tuple["Finding", ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "requests", tuple(self.requests))
+        object.__setattr__(self, "evidence", tuple(self.evidence))
         for name in ("state", "truth", "modules"):
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
         if self.modules:

@@ -19,6 +19,8 @@ from typing import Any
 from sensorplan.descriptions.compile import TaskCompiler
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
+from sensorplan.descriptions.variables import own_name
+from sensorplan.influence.sensing import Finding
 from sensorplan.planner.clock import Clock
 from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
 from sensorplan.planner.log import EventLog
@@ -60,7 +62,7 @@ class TaskRun:
         return {
             "task": self.task,
             "seed": self.seed,
-            "truth": dict(self.truth.states),
+            "truth": {v: own_name(v, s) for v, s in self.truth.states.items()},
             "cycles": [c.to_json() for c in self.result.cycles],
             "actions": list(self.result.actions),
             "actuator_action": self.result.actuator_action,
@@ -95,7 +97,8 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
                        clock: Clock | None = None, compiler: TaskCompiler | None = None,
                        memo: DecisionMemo | None = None, world: WorldFactory = TaskWorld.open,
                        modules: Mapping[str, ModuleFactory] | None = None,
-                       at_end: Callable[[World], None] | None = None) -> TaskRun:
+                       at_end: Callable[[World], None] | None = None,
+                       evidence: Sequence[Finding] = ()) -> TaskRun:
     """Run ``task`` once in the world ``world`` opens (its model world by default), with ``requests`` as
     its modules' requests and ``modules`` as plug-ins for some of them.
 
@@ -106,19 +109,21 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
     grant rounds and actions they keep are then made once.  ``at_end`` is called
     with the world when its task state machine has ended, before the world is closed
     (for pictures of it).  A world whose machine plans the task more than once is
-    scored by its last plan.
+    scored by its last plan.  ``evidence`` is what is known before the task starts: the
+    model world draws its truth given it, and the planner starts from it.
     """
     log = log or EventLog()
     compiler = compiler or TaskCompiler(descriptions, task, config.engine, config.semantics)
     opened = world(WorldSetup(descriptions, task, tuple(requests), state or {}, truth or {}, seed, config.engine,
-                              compiler, modules or {}))
+                              compiler, modules or {}, tuple(evidence)))
     try:
         clock = clock or opened.clock()
         purposive = opened.modules()
         results: list[TaskResult] = []
 
         async def plan() -> str:
-            control = TaskControl(descriptions, task, purposive, opened, clock, log, config, compiler, memo)
+            control = TaskControl(descriptions, task, purposive, opened, clock, log, config, compiler, memo,
+                                  evidence)
             results.append(await control.run())
             return results[-1].actuator_action
 
@@ -146,7 +151,8 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
 def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],
              state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None, seed: int = 0,
              config: PlannerConfig = PlannerConfig(), log: EventLog | None = None,
-             world: WorldFactory = TaskWorld.open, modules: Mapping[str, ModuleFactory] | None = None) -> TaskRun:
+             world: WorldFactory = TaskWorld.open, modules: Mapping[str, ModuleFactory] | None = None,
+             evidence: Sequence[Finding] = ()) -> TaskRun:
     """:func:`task_episode` on its own event loop, on the world's clock.
 
     Examples
@@ -162,4 +168,4 @@ def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],
     (['perfect'], 'L2', 106.0, 'L2', True)
     """
     return asyncio.run(task_episode(descriptions, task, requests, state, truth, seed, config, log, world=world,
-                                    modules=modules))
+                                    modules=modules, evidence=evidence))

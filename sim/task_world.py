@@ -121,7 +121,9 @@ def draw_index(rng: np.random.Generator, weights: Sequence[float]) -> int:
 
 
 def _impossible(given: Mapping[str, str]) -> str:
-    shown = ", ".join(f"{v}={s}" for v, s in given.items())
+    from sensorplan.descriptions.variables import qualified
+
+    shown = ", ".join(qualified(v, s) for v, s in given.items())
     return f"the task's priors give the truth {shown} probability 0"
 
 
@@ -150,7 +152,7 @@ class TaskWorld:
                     raise DescriptionError.at(variable.where, (
                         f"mmodel '{request.model}': an effect on '{variable.text}', which the world's state does "
                         f"not have; give it (--state {variable.text}=VALUE)"))
-        self.truth = draw_truth(self.compiler, State(self.state), dict(setup.truth), self.rng)
+        self.truth = draw_truth(self.compiler, State(self.state, {}, setup.evidence), dict(setup.truth), self.rng)
         self._true = self.truth.findings(self.compiler.grouping)
         self._clock = SimulatedClock()
 

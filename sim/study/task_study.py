@@ -32,6 +32,8 @@ import numpy as np
 
 from sensorplan.descriptions.compile import TaskCompiler
 from sensorplan.descriptions.model import Request
+from sensorplan.descriptions.variables import qualified
+from sensorplan.influence.sensing import Finding
 from sensorplan.planner.control import PlannerConfig
 from sensorplan.planner.log import EventLog
 from sensorplan.planner.memo import DecisionMemo
@@ -92,6 +94,9 @@ class TaskStudy:
     world: str = "model"
     modules: tuple[tuple[str, str], ...] = ()
     plugins: tuple[str, ...] = ()
+    #: What is known before each episode starts: (name, variable, P(e | each state)) of each hard or virtual
+    #: evidence; the truth is drawn given it and the planner starts from it.
+    evidence: tuple[tuple[str, str, tuple[float, ...]], ...] = ()
 
     key_columns = ("seed",)
     #: Episodes of a task's model world take half a millisecond or so: a batch is about half a second, long
@@ -104,6 +109,11 @@ class TaskStudy:
         object.__setattr__(self, "state", tuple((k, float(v)) for k, v in dict(self.state).items()))
         object.__setattr__(self, "modules", tuple(dict(self.modules).items()))
         object.__setattr__(self, "plugins", tuple(self.plugins))
+        object.__setattr__(self, "evidence", tuple((n, v, tuple(float(p) for p in lik)) for n, v, lik in self.evidence))
+
+    def findings(self) -> tuple[Finding, ...]:
+        """The evidence as findings."""
+        return tuple(Finding(n, (v,), np.array(lik)) for n, v, lik in self.evidence)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -126,6 +136,8 @@ class TaskStudy:
                                 "parameters": list(self.names)}
         if self.modules or self.plugins:
             meta.update(modules=dict(self.modules), plugins=list(self.plugins))
+        if self.evidence:  # a study without evidence keeps the identity it had before evidence was a field
+            meta["evidence"] = [{"name": n, "variable": v, "likelihood": list(lik)} for n, v, lik in self.evidence]
         return meta
 
     def key(self, spec: TaskEpisodeSpec, files_digest: str) -> str:
@@ -142,6 +154,7 @@ class TaskStudy:
         """Run ``specs`` one after another on one event loop, with one compiler and one memo: the tables
         and decisions the episodes share are made once."""
         compiler, memo, world, modules = _shared(descriptions, self, engine)
+        evidence = self.findings()
 
         async def run_all() -> list[dict]:
             out = []
@@ -150,8 +163,9 @@ class TaskStudy:
                 run = await task_episode(descriptions, self.task, self.requests, dict(self.state), dict(self.truth),
                                          spec.seed,
                                          PlannerConfig(settings=spec.settings, engine=engine), EventLog(keep=False),
-                                         compiler=compiler, memo=memo, world=world, modules=modules)
-                row = {"seed": spec.seed, "truth": ",".join(f"{v}={s}" for v, s in run.truth.states.items()),
+                                         compiler=compiler, memo=memo, world=world, modules=modules,
+                                         evidence=evidence)
+                row = {"seed": spec.seed, "truth": ",".join(qualified(v, s) for v, s in run.truth.states.items()),
                        "actions": ",".join(run.result.actions), "actuator_action": run.result.actuator_action,
                        "utility": run.utility, "sensing_cost": run.sensing_cost, "delta": run.delta,
                        "clairvoyant_utility": run.clairvoyant_utility, "right": run.right,
@@ -288,7 +302,8 @@ def summarise(rows: Sequence[Mapping[str, Any]], lookahead: Lookahead | None = N
 
 
 def lookahead_values(descriptions: "Descriptions", study: TaskStudy, engine: str = "auto") -> Lookahead:
-    """Lookahead's myopic and optimal values of the study's task from its start, over all its requests.
+    """Lookahead's myopic and optimal values of the study's task from its start (given its evidence), over all
+    its requests.
 
     The planner's rule is valued in the task's semantics, each request once, one at
     a time: the planner's mean must agree with the myopic value when its requests
@@ -298,7 +313,8 @@ def lookahead_values(descriptions: "Descriptions", study: TaskStudy, engine: str
     from sensorplan.descriptions.compile import State
     from sensorplan.influence.lookahead import myopic_plan, optimal_plan
 
-    compiled = TaskCompiler(descriptions, study.task, engine).compile(State(dict(study.state)), study.requests)
+    compiled = TaskCompiler(descriptions, study.task, engine).compile(State(dict(study.state), {}, study.findings()),
+                                                                      study.requests)
     problem = compiled.problem
     horizon = len(problem.sensing)
     return Lookahead(horizon, myopic_plan(problem, horizon, engine, problem.semantics).value,

@@ -46,7 +46,7 @@ def test_query_text_lists_every_state_with_its_posterior(capsys):
                                      "mean time?"),
     (["--evidence", "time=is_nite"], "'is_nite' is not a state of time; did you mean is_night?"),
     (["--evidence", "is_night"], "expected VAR=STATE, e.g. --evidence time=is_night"),
-    (["--evidence", "is_night=1"], "'is_night' is a state of variable time, not a variable: write time=is_night"),
+    (["--evidence", "is_night=1"], "has no variable 'is_night'; 'is_night' is a state of time: write time=is_night"),
     (["--evidence", "time=is_night", "--evidence", "time=is_day"], "variable time already has evidence"),
     (["--evidence", "door=door_open", "--likelihood", "door=door_closed:1"], "variable door already has evidence"),
     (["--likelihood", "door=door_open"], "'door_open' should be STATE:P"),
@@ -82,3 +82,49 @@ def test_every_valuing_command_takes_evidence(capsys, command):
 def test_an_option_after_the_variables_is_still_an_option(capsys):
     code, _, err = run(capsys, "query", *NIGHT, "--task", "night_door", "time", "--evidnce", "door=door_open")
     assert code == 2 and "--evidence" in err
+
+
+CLINIC = [str(p) for p in library_files("clinic")]
+
+
+def test_the_readmes_clinic_walkthrough_gives_its_numbers(capsys):
+    code, out, _ = run(capsys, "query", *CLINIC, "--task", "clinic", "--evidence", "xray=yes", "--evidence",
+                       "smoke=yes", "--json", "either")
+    doc = json.loads(out)
+    assert code == 0 and doc["p_evidence"] == pytest.approx(0.0758524, abs=5e-8)
+    assert doc["marginals"]["either"]["yes"] == pytest.approx(0.706456, abs=5e-7)
+    code, out, _ = run(capsys, "voi", *CLINIC, "--task", "clinic", "--request", "xray_film:xray_machine=1", "--json")
+    doc = json.loads(out)
+    # P(either) = 0.064828 and P(xray | either) = 0.98, 0.05: treat after a positive film, 80 x 0.064828 x 0.98
+    # - 20 x 0.935172 x 0.05
+    xray = next(m for m in doc["models"] if m["model"] == "xray_film")
+    assert code == 0 and xray["evsi"] == pytest.approx(80 * 0.064828 * 0.98 - 20 * 0.935172 * 0.05, abs=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_run_starts_from_the_evidence_and_its_truth_agrees_with_it(capsys, seed):
+    code, out, _ = run(capsys, "run", *CLINIC, "--task", "clinic", "--evidence", "smoke=yes", "--evidence",
+                       "xray=yes", "--seed", str(seed), "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["truth"]["smoke"] == "yes" and doc["truth"]["xray"] == "yes"
+    # P(either | xray, smoke) = 0.706456: treating (80 x 0.706 - 20 x 0.294 = 50.65) beats every request at once
+    assert doc["actions"] == [] and doc["actuator_action"] == "treat"
+    assert doc["action_values"]["treat"] == pytest.approx(80 * 0.706456 - 20 * 0.293544, abs=1e-4)
+
+
+def test_evidence_in_a_world_that_draws_its_own_truth_is_refused(capsys):
+    code, _, err = run(capsys, "run", *NIGHT, "--task", "night_door", "--world", "door", "--evidence",
+                       "time=is_night")
+    assert code == 2 and "--world model" in err
+
+
+def test_a_study_draws_its_truth_given_the_evidence_and_compares_lookahead_from_it(capsys, tmp_path):
+    import pyarrow.parquet as pq
+
+    code, out, _ = run(capsys, "study", *CLINIC, "--task", "clinic", "--evidence", "smoke=yes", "--runs", "60",
+                       "--seed", "3", "--workers", "1", "-o", str(tmp_path / "s"), "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["episodes"] == 60
+    rows = pq.read_table(tmp_path / "s").to_pylist()
+    assert len(rows) == 60 and all("smoke=yes" in r["truth"].split(",") for r in rows)
+    assert doc["summary"]["lookahead"]["myopic"] == pytest.approx(7.18318, abs=1e-5)

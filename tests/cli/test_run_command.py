@@ -56,8 +56,8 @@ def test_run_on_the_door_library_needs_its_state_and_takes_requests(capsys):
 @pytest.mark.parametrize("truth, message", [
     (["mood=mod_bad"], "--truth 'mood=mod_bad': 'mod_bad' is not a state of mood; did you mean mood_bad?"),
     (["mod=mood_bad"], "--truth 'mod=mood_bad': task 'lottery' has no variable 'mod'; did you mean mood?"),
-    (["mood_bad=x"], "--truth 'mood_bad=x': task 'lottery' has no variable 'mood_bad'; mood_bad is a state of "
-                     "mood: --truth mood=mood_bad"),
+    (["mood_bad=x"], "--truth 'mood_bad=x': task 'lottery' has no variable 'mood_bad'; 'mood_bad' is a state of "
+                     "mood: write mood=mood_bad"),
     (["weather=rain"], "--truth 'weather=rain': task 'lottery' has no variable 'weather'; the variables are mood"),
     (["mood"], "--truth 'mood': expected VAR=STATE, e.g. --truth mood=mood_good"),
     (["=mood_bad"], "--truth '=mood_bad': expected VAR=STATE, e.g. --truth mood=mood_good"),

@@ -43,7 +43,7 @@ def test_unknown_variables_and_states_are_refused_with_the_nearest_name():
         hard_evidence(GROUPING, "night_door", "tme", "is_day")
     with pytest.raises(UnknownState, match="did you mean is_day"):
         hard_evidence(GROUPING, "night_door", "time", "is_dya")
-    with pytest.raises(UnknownState, match="is a state of variable time"):
+    with pytest.raises(UnknownState, match="'is_day' is a state of time: write time=is_day"):
         hard_evidence(GROUPING, "night_door", "is_day", "is_day")
 
 

@@ -314,3 +314,42 @@ def test_reading_bnlearn_by_name_gives_parents_before_children():
         seen.add(v.name)
     with pytest.raises(NetworkError):
         read_network("bnlearn:nothing", ".", False)
+
+
+OBSERVED = '''%aa treat wait
+%%
+sensor "m" { 1 "stime" }
+task "clinic" {
+    network "bnlearn:asia"
+    modules { film }
+    actuator_actions { treat wait }
+    delta = "0.01"
+    utilities { U( treat , either = yes ) = "80"   U( treat , either = no ) = "-20"
+                U( wait , either = yes ) = "0"     U( wait , either = no ) = "0" }
+}
+mmodel "film" { observes { VARIABLE } EXTRA }
+'''
+
+
+def test_a_perfect_observation_reports_its_variables_states_exactly(tmp_path):
+    path = tmp_path / "o.desc"
+    path.write_text(OBSERVED.replace("VARIABLE", "xray").replace("EXTRA", ""))
+    d = load([path])
+    film = d.models["film"]
+    assert film.report_names() == ("yes", "no") and film.state_names() == ("xray=yes", "xray=no")
+    from sensorplan.descriptions.compile import model_action
+
+    action = model_action(d, compile_task(d, "clinic"), "film")
+    assert action.likelihood.tolist() == [[1.0, 0.0], [0.0, 1.0]]
+
+
+@pytest.mark.parametrize("variable, extra, message", [
+    ("xrya", "", "observes 'xrya', which is not a variable of task 'clinic'; did you mean xray?"),
+    ("xray", "reports { a b }", "observes a variable, which gives its reports, world states and table; remove its "
+                                "'reports' block"),
+])
+def test_a_bad_observation_is_refused_at_its_place(tmp_path, variable, extra, message):
+    path = tmp_path / "o.desc"
+    path.write_text(OBSERVED.replace("VARIABLE", variable).replace("EXTRA", extra))
+    found = problems(path)
+    assert any(message in f for f in found), found
