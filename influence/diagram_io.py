@@ -33,7 +33,7 @@ BN_FORMATS = ("xmlbif", "bif", "xdsl", "net")
 ID_FORMATS = ("id-bifxml", "id-net")
 FORMATS = BN_FORMATS + ID_FORMATS
 #: The file-name endings each format's readers accept, the first the one to use.
-SUFFIXES = {"xmlbif": (".xmlbif", ".xml"), "bif": (".bif",), "xdsl": (".xdsl",), "net": (".net",),
+SUFFIXES = {"xmlbif": (".xmlbif", ".bifxml", ".xml"), "bif": (".bif",), "xdsl": (".xdsl",), "net": (".net",),
             "id-bifxml": (".bifxml", ".xml", ".xmlbif"), "id-net": (".net",)}
 
 
@@ -51,18 +51,37 @@ def bn_text(network: ChanceNetwork, fmt: str) -> str:
     """The chance part in one of pgmpy's formats (:data:`BN_FORMATS`)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
-        from pgmpy.readwrite import BIFWriter, NETWriter, XDSLWriter, XMLBIFWriter
-    writers = {"xmlbif": XMLBIFWriter, "bif": BIFWriter, "xdsl": XDSLWriter, "net": NETWriter}
-    if fmt not in writers:
+        from pgmpy.readwrite import BIFWriter, XDSLWriter, XMLBIFWriter
+    if fmt == "net":
+        return bn_net(network)
+    writers = {"xmlbif": XMLBIFWriter, "bif": BIFWriter, "xdsl": XDSLWriter}
+    if fmt not in BN_FORMATS:
         raise ValueError(f"unknown network format {fmt!r}; expected one of {BN_FORMATS}")
     handle, path = tempfile.mkstemp(suffix=f".{fmt}")
     os.close(handle)
     try:
         writers[fmt](network.to_pgmpy()).write(path)
         with open(path, encoding="utf-8") as f:
-            return f.read()
+            text = f.read()
     finally:
         os.unlink(path)
+    return _exact_xdsl(text, _chance_only(network)) if fmt == "xdsl" else text
+
+
+def _exact_xdsl(text: str, network: ChanceNetwork) -> str:
+    """pgmpy's XDSL with every table written again to full precision (its writer keeps 16 decimal places,
+    which is fewer digits than a double has below 0.1).  XDSL lists a table with the node's own states
+    fastest and the parents in their listed order, the last fastest: ``moveaxis(cpt, 0, -1)`` flattened."""
+    import re
+
+    import numpy as np
+
+    def exact(match: re.Match) -> str:
+        table = np.moveaxis(network.variable(match.group(2)).cpt, 0, -1).ravel()
+        return match.group(1) + " ".join(_number(x) for x in table) + match.group(3)
+
+    return re.sub(r'(<cpt id="([^"]+)">(?:(?!</cpt>).)*?<probabilities>)[^<]*(</probabilities>)', exact, text,
+                  flags=re.DOTALL)
 
 
 def _decision_parents(diagram: InfluenceDiagram) -> dict[str, list[str]]:
@@ -137,23 +156,57 @@ def _nested(table: np.ndarray, indent: str) -> str:
     return "(" + ("\n" + indent + " ").join(inner) + ")"
 
 
-def to_hugin_net(diagram: InfluenceDiagram) -> str:
-    """The whole diagram in the Hugin NET language."""
+def _hugin_chance(net: ChanceNetwork, names) -> tuple[list[str], list[str]]:
+    """The Hugin NET node and potential blocks of the chance variables ``names``, every number to full
+    precision (``repr``), so that a table read back is the table written."""
     import numpy as np
 
+    nodes, potentials = [], []
+    for v in names:
+        nodes += [f"node {v}", "{", f'    label = "{v}";', f"    states = ({_quoted(net.states(v))});", "}", ""]
+        cv = net.variable(v)
+        head = f"potential ({v} | {' '.join(cv.parents)})" if cv.parents else f"potential ({v})"
+        potentials += [head, "{", f"    data = {_nested(np.moveaxis(cv.cpt, 0, -1), '           ')};", "}", ""]
+    return nodes, potentials
+
+
+def _chance_only(network: ChanceNetwork) -> ChanceNetwork:
+    """``network`` with each decision a chance variable depends on as a uniform root, as pgmpy has it."""
+    import numpy as np
+
+    from .chance import ChanceVariable
+    from .network import ChanceNetwork
+
+    used = {p for v in network.variables for p in network.parents(v)} & set(network.interventions)
+    if not used:
+        return network
+    roots = []
+    for name in network.interventions:
+        if name in used:
+            actions = network.states(name)
+            roots.append(ChanceVariable.root(name, actions, np.full(len(actions), 1.0 / len(actions))))
+    return ChanceNetwork([*roots, *(network.variable(v) for v in network.variables)])
+
+
+def bn_net(network: ChanceNetwork) -> str:
+    """The chance part in the Hugin NET language, ours rather than pgmpy's writer (which keeps 8 decimals)."""
+    network = _chance_only(network)
+    nodes, potentials = _hugin_chance(network, network.variables)
+    return "\n".join(["net", "{", "}", "", *nodes, *potentials])
+
+
+def to_hugin_net(diagram: InfluenceDiagram) -> str:
+    """The whole diagram in the Hugin NET language."""
     net = diagram.network
     lines = ["net", "{", "}", ""]
-    for v in diagram.chance_variables:
-        lines += [f"node {v}", "{", f'    label = "{v}";', f"    states = ({_quoted(net.states(v))});", "}", ""]
+    nodes, potentials = _hugin_chance(net, diagram.chance_variables)
+    lines += nodes
     for d in diagram.decisions:
         lines += [f"decision {d.name}", "{", f'    label = "{d.name}";', f"    states = ({_quoted(d.actions)});",
                   "}", ""]
     for u in diagram.utilities:
         lines += [f"utility {u.name}", "{", f'    label = "{u.name}";', "}", ""]
-    for v in diagram.chance_variables:
-        cv = net.variable(v)
-        head = f"potential ({v} | {' '.join(cv.parents)})" if cv.parents else f"potential ({v})"
-        lines += [head, "{", f"    data = {_nested(np.moveaxis(cv.cpt, 0, -1), '           ')};", "}", ""]
+    lines += potentials
     for decision, parents in _decision_parents(diagram).items():
         head = f"potential ({decision} | {' '.join(parents)})" if parents else f"potential ({decision})"
         lines += [head, "{", "}", ""]

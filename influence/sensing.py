@@ -383,16 +383,27 @@ def to_influence_diagram(problem: SensingProblem, observe: Sequence[str] = ()) -
     Chance variables: the world variables with their tables, one report variable
     per sensory action (named after it, parents: the variables it speaks of).  One
     decision, :data:`ACTUATOR`, observing the reports named in ``observe``; one
-    utility table per variable in a utility.  Findings are not drawn: the diagram
+    utility table per variable in a utility, ``U_<variable>``.  Every node's name is
+    distinct: a name taken already gets ``_`` added.  Findings are not drawn: the diagram
     is the task's before any report.
     """
     from .diagram import Decision, InfluenceDiagram, UtilityTable
 
+    taken = {v.name for v in problem.variables}
+
+    def distinct(name: str) -> str:
+        """``name``, or with ``_`` added until no other node has it: a report named like a variable, a
+        variable named ``actuator_action`` or ``U_door`` beside ``door`` still make distinct nodes."""
+        while name in taken:
+            name += "_"
+        taken.add(name)
+        return name
+
+    report = {s.name: distinct(s.name) for s in problem.sensing}
     chance = [*problem.variables]
-    chance += [ChanceVariable(s.name, s.reports, s.variables, s.likelihood) for s in problem.sensing]
-    utilities = [UtilityTable(f"U_{v.name}", (ACTUATOR, v.name), problem.utilities[v.name])
-                 for v in problem.variables if np.any(problem.utilities[v.name])]
-    if not utilities:
-        first = problem.variables[0].name
-        utilities = [UtilityTable(f"U_{first}", (ACTUATOR, first), problem.utilities[first])]
-    return InfluenceDiagram(chance, [Decision(ACTUATOR, problem.actions, tuple(observe))], utilities)
+    chance += [ChanceVariable(report[s.name], s.reports, s.variables, s.likelihood) for s in problem.sensing]
+    decision = distinct(ACTUATOR)
+    aimed = [v for v in problem.variables if np.any(problem.utilities[v.name])] or [problem.variables[0]]
+    utilities = [UtilityTable(distinct(f"U_{v.name}"), (decision, v.name), problem.utilities[v.name]) for v in aimed]
+    return InfluenceDiagram(chance, [Decision(decision, problem.actions, tuple(report.get(o, o) for o in observe))],
+                            utilities)

@@ -190,3 +190,48 @@ def test_an_unknown_network_format_is_refused_naming_the_formats():
     with pytest.raises(ValueError) as refused:
         bn_text(examples.godfather().network, "hugin")
     assert str(refused.value) == f"unknown network format 'hugin'; expected one of {BN_FORMATS}"
+
+
+def _clashing_problem():
+    """A problem whose names would clash in a diagram: a variable named like the decision, one named like
+    another's utility node, and a report named like a variable."""
+    import numpy as np
+
+    from sensorplan.influence.sensing import ChanceVariable, SensingProblem, SensoryAction
+
+    variables = (ChanceVariable.root("door", ("open", "shut"), np.array([0.6, 0.4])),
+                 ChanceVariable.root("U_door", ("hi", "lo"), np.array([0.3, 0.7])),
+                 ChanceVariable.root("actuator_action", ("p", "q"), np.array([0.5, 0.5])))
+    utilities = {"door": np.array([[10.0, -5.0], [0.0, 0.0]]), "U_door": np.array([[1.0, 0.0], [0.0, 2.0]]),
+                 "actuator_action": np.array([[0.0, 3.0], [1.0, 0.0]])}
+    sensing = (SensoryAction("door", "door", ("saw_open", "saw_shut"), np.array([[0.9, 0.2], [0.1, 0.8]])),)
+    return SensingProblem(variables=variables, actions=("go", "stay"), utilities=utilities, sensing=sensing)
+
+
+def test_names_that_would_clash_make_distinct_nodes_that_every_reader_takes(tmp_path):
+    from sensorplan.influence import solve, to_influence_diagram
+    from sensorplan.influence.diagram_io import diagram_text
+
+    diagram = to_influence_diagram(_clashing_problem(), ["door"])
+    names = [*diagram.chance_variables, *(d.name for d in diagram.decisions), *(u.name for u in diagram.utilities)]
+    assert len(set(names)) == len(names) and "door_" in names and "actuator_action_" in names
+    assert diagram.decisions[0].observes == ("door_",)
+    path = tmp_path / "clash.bifxml"
+    path.write_text(diagram_text(diagram, "id-bifxml"))
+    inference = gum.ShaferShenoyLIMIDInference(gum.loadID(str(path)))
+    inference.makeInference()
+    assert inference.MEU()["mean"] == pytest.approx(solve(diagram).meu, abs=1e-9)
+    for fmt, ending in (("xmlbif", ".bifxml"), ("bif", ".bif"), ("xdsl", ".xdsl"), ("net", ".net")):
+        target = tmp_path / f"chance{ending}"
+        target.write_text(diagram_text(diagram, fmt))
+        bn = gum.loadBN(str(target))
+        assert set(bn.names()) == set(diagram.chance_variables), fmt
+
+
+def test_xmlbif_may_be_written_as_bifxml_the_name_pyagrum_reads(tmp_path, capsys):
+    from sensorplan.descriptions.loader import library_files
+
+    path = tmp_path / "lottery.bifxml"
+    code = main(["export", *map(str, library_files("lottery")), "--task", "lottery", "--format", "xmlbif", "-o",
+                 str(path)])
+    assert code == 0 and gum.loadBN(str(path)).size() >= 1
