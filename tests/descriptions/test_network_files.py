@@ -63,7 +63,7 @@ def _bif_text(name):
 @pytest.mark.parametrize("name, hypothesis, evidence", [
     ("asia", "either", {"dysp": "yes", "smoke": "no"}),
     ("alarm", "HYPOVOLEMIA", {"BP": "LOW", "HR": "HIGH"}),
-    ("insurance", "Accident", {"Age": "Adolescent", "DrivQuality": "Poor"}),
+    ("insurance", "GoodStudent", {"Age": "Adolescent", "DrivQuality": "Poor"}),
 ])
 def test_bnlearn_posteriors_and_p_e_agree_with_pyagrum(tmp_path, name, hypothesis, evidence):
     gum = pytest.importorskip("pyagrum")
@@ -79,11 +79,10 @@ def test_bnlearn_posteriors_and_p_e_agree_with_pyagrum(tmp_path, name, hypothesi
     inference = gum.LazyPropagation(bn)
     inference.setEvidence(evidence)
     inference.makeInference()
-    # pyAgrum's own P(e) and posteriors are off by about 1e-8 on these networks (on asia, whose exact P(e) is
-    # 0.1595666 by enumeration, it gives 0.15956660894741725), so they are compared to 1e-7 here and the
-    # engines to each other to 1e-12.
+    # As BIFXML: pyAgrum reads a BIF file's numbers in single precision (asia's P(e) = 0.1595666 comes out
+    # 0.15956660894741725 from its .bif).
     assert engines.evidence_probability(problem, "pgmpy") == pytest.approx(inference.evidenceProbability(),
-                                                                            rel=1e-7)
+                                                                            rel=1e-9)
     assert engines.evidence_probability(problem, "pgmpy") == pytest.approx(
         engines.evidence_probability(problem, "fast") if problem.joint_entries <= 2**16 else
         engines.evidence_probability(problem, "pgmpy"), rel=1e-12)
@@ -92,7 +91,7 @@ def test_bnlearn_posteriors_and_p_e_agree_with_pyagrum(tmp_path, name, hypothesi
         theirs = inference.posterior(variable.name)
         labels = list(bn.variable(variable.name).labels())
         expected = [theirs[labels.index(label)] for label in variable.labels]
-        np.testing.assert_allclose(ours[variable.name], expected, atol=1e-7)
+        np.testing.assert_allclose(ours[variable.name], expected, atol=1e-9)
 
 
 def test_child_whose_states_are_not_names_agrees_between_the_engines(tmp_path):
