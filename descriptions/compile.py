@@ -467,6 +467,9 @@ class TaskCompiler:
         self.actions = self.task.action_names()
         self.utility_exprs = {v.name: [[self.task.utilities.get((a, z)) for z in v.states] for a in self.actions]
                               for v in self.grouping.variables}
+        self.joint = _joint_variables(self.task, self.grouping, {m.name for m in descriptions.models_for(self.task)})
+        self.utility_exprs.update({w.name: [[self.task.joint_utilities[(a, *combo)] for combo in combos]
+                                            for a in self.actions] for w, combos in self.joint})
         self._plans: dict[str, _ModelPlan] = {}
         self._layouts = BoundedCache(self.LAYOUT_LIMIT)
         self._group_keys: list[tuple[str, ...]] = []
@@ -693,7 +696,7 @@ class TaskCompiler:
                      else np.array([priors[z] for z in v.states]))
             world.append(ChanceVariable.root(v.name, v.states, table) if not parents
                          else ChanceVariable(v.name, v.states, tuple(p.name for p in parents), table))
-        return tuple(world)
+        return (*world, *(w for w, _ in self.joint))
 
     def _beliefs(self, world: tuple[ChanceVariable, ...], state: State) -> dict[str, float]:
         """The belief in every world state after the findings, by the compiler's engine."""
@@ -739,6 +742,34 @@ class TaskCompiler:
                                          task.cost_rule, state.findings, self.semantics, costs)
         return Compiled(problem, MappingProxyType(dict(zip(layout.labels, layout.requests))), self.grouping,
                         MappingProxyType(priors), MappingProxyType(batches) if batches is not None else None)
+
+
+def _joint_variables(task: Task, grouping: Grouping, taken: set[str]) -> tuple[tuple[ChanceVariable,
+                                                                                      list[tuple[str, ...]]], ...]:
+    """A chance variable for each joint utility of ``task`` (``U( a , z_1 , ..., z_k )``), and its parents'
+    state combinations in its states' order.
+
+    The variable is the combination of its parents' states, by a table of zeros and ones, and carries the
+    joint utility as its own: U(a, z_1, ..., z_k) is then U_w(a, w) of an ordinary (additive) utility, and
+    every engine, tree and plan values it exactly, as the influence diagram with a utility node over the k
+    variables would.
+    """
+    from .validate import joint_groups
+
+    names = {v.name for v in grouping.variables} | taken
+    out = []
+    for group in joint_groups(task, grouping):
+        name = "_".join(v.name for v in group) + "_joint"
+        while name in names:
+            name += "_"
+        names.add(name)
+        combos = list(itertools.product(*(v.states for v in group)))
+        table = np.zeros((len(combos), *(len(v.states) for v in group)))
+        for k, combo in enumerate(itertools.product(*(range(len(v.states)) for v in group))):
+            table[(k, *combo)] = 1.0
+        variable = ChanceVariable(name, tuple(",".join(c) for c in combos), tuple(v.name for v in group), table)
+        out.append((variable, combos))
+    return tuple(out)
 
 
 def _environment(task: Task, state: State, priors: Mapping[str, float]) -> dict[str, object]:

@@ -50,7 +50,8 @@ class Descriptions:
 
         ``stime`` is not among them: a cost is given it by each request.
         """
-        exprs = [task.delta, *task.utilities.values(), *task.priors.values(), *task.conditional_priors.values(),
+        exprs = [task.delta, *task.utilities.values(), *task.joint_utilities.values(), *task.priors.values(),
+                 *task.conditional_priors.values(),
                  *(e for m in self.models_for(task) for e in m.probs.values()),
                  *(s.cost for s in self.sensors.values())]
         names = frozenset().union(*(e.names for e in exprs))
@@ -77,6 +78,7 @@ def _compile_file(file: DescriptionFile, symbols: frozenset[str],
     tasks = tuple(
         replace(t, delta=compiled(t.delta),
                 utilities={k: compiled(v) for k, v in t.utilities.items()},
+                joint_utilities={k: compiled(v) for k, v in t.joint_utilities.items()},
                 priors={k: compiled(v) for k, v in t.priors.items()},
                 conditional_priors={k: compiled(v) for k, v in t.conditional_priors.items()})
         for t in file.tasks

@@ -120,6 +120,9 @@ class Task:
     semantics: str = SEMANTICS[0]
     variables: tuple[VariableDeclaration, ...] = ()
     conditional_priors: Mapping[tuple[str, ...], Expression] = field(default_factory=dict)
+    #: ``U( a , z_1 , ..., z_k ) = "..."``: a utility over several variables at once, not additive;
+    #: ``joint_utilities[(a, z_1, ..., z_k)]``, one state of each variable.
+    joint_utilities: Mapping[tuple[str, ...], Expression] = field(default_factory=dict)
     #: ``network "FILE"``: the network file that supplies world variables and their tables, as written.
     network: Expression | None = None
     #: The network file's variables, read by the loader: each with its states as the task knows them, its

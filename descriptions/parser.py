@@ -127,9 +127,11 @@ def _syntax_problem(exc: UnexpectedInput, path: str, text: str) -> Problem:
 
 
 def entry_text(key: tuple[str, ...], spelling: str) -> str:
-    """An entry as written: ``U( a , z )``, ``P( x | z )``, ``P( z | p1 , p2 )``, ``P( x | z1 , z2 )``."""
+    """An entry as written: ``U( a , z )``, ``U( a , z1 , z2 )``, ``P( x | z )``, ``P( z | p1 , p2 )``."""
     if spelling.startswith("P") and len(key) > 1:
         return f"P( {key[0]} | {' , '.join(key[1:])} )"
+    if spelling.startswith("U"):
+        return f"U( {' , '.join(key)} )"
     return spelling.format(*key)
 
 
@@ -327,7 +329,9 @@ class _Builder:
             required = tuple(r for r in required if r != "world_states")
         fields = self._fields(tree, "task", label, required)
         empty: Tree[Any] = Tree("none", [])
-        utilities = self.entries(fields.get("utilities", empty), "U( {} , {} )")
+        every = self.entries(fields.get("utilities", empty), "U( {} , {} )")
+        utilities: dict[tuple[str, ...], Expression] = {k: e for k, e in every.items() if len(k) == 2}
+        joint: dict[tuple[str, ...], Expression] = {k: e for k, e in every.items() if len(k) > 2}
         priors: dict[str, Expression] = {}
         conditional: dict[tuple[str, ...], Expression] = {}
         for key, value in self.entries(fields.get("priors", empty), "P( {} )").items():
@@ -349,6 +353,7 @@ class _Builder:
             semantics=self.semantics(fields.get("semantics"), label),
             variables=self.variables(fields.get("variables"), label),
             conditional_priors=conditional,
+            joint_utilities=joint,
             network=self.network(fields.get("network")),
         )
 

@@ -83,7 +83,7 @@ def _qualified_in(task: Task, models: Sequence[ModuleModel]) -> Name | None:
 
 def _state_names(task: Task, models: Sequence[ModuleModel]):
     yield from task.world_states
-    for expr in task.utilities.values():
+    for expr in (*task.utilities.values(), *task.joint_utilities.values()):
         yield from expr.head[1:]
     for expr in (*task.priors.values(), *task.conditional_priors.values()):
         yield from expr.head
@@ -187,6 +187,7 @@ def _task(task: Task, models: list[ModuleModel], path: str, trusted: bool,
         world_states=tuple(own),
         variables=tuple(variables),
         utilities=_entries(task.utilities, 1, "U", naming, problems),
+        joint_utilities=_entries(task.joint_utilities, 1, "U", naming, problems),
         priors={k[0]: e for k, e in priors.items()},
         conditional_priors=_entries(task.conditional_priors, 0, "P", naming, problems),
         tables=tables,

@@ -252,7 +252,59 @@ def _task_models(t: Task, models: Sequence[ModuleModel]) -> list[Problem]:
         return out + grouping.problems
     for m in mine:
         out += _testimony(m, grouping.testifies.get(m.name, ()))
-    return out + _priors_complete(t, grouping)
+    return out + _priors_complete(t, grouping) + joint_problems(t, grouping)[1]
+
+
+def joint_groups(t: Task, grouping: Grouping) -> list[tuple[Variable, ...]]:
+    """The variables of each joint utility of ``t``, in the order its entries name them, first written first."""
+    return joint_problems(t, grouping)[0]
+
+
+def joint_problems(t: Task, grouping: Grouping) -> tuple[list[tuple[Variable, ...]], list[Problem]]:
+    """The joint utilities' variable groups, and what is wrong with their entries.
+
+    An entry ``U( a , z_1 , ..., z_k )`` names one state of each of k distinct variables; the entries over
+    the same variables make one table U(a, z_1, ..., z_k), which must give every action and every
+    combination of their states.
+    """
+    out: list[Problem] = []
+    groups: dict[frozenset[str], tuple[Variable, ...]] = {}
+    given: dict[tuple[Variable, ...], set[tuple[str, ...]]] = {}
+    actions = set(t.action_names())
+    for key, expr in t.joint_utilities.items():
+        entry = f"U( {' , '.join(key)} )"
+        if key[0] not in actions:
+            out.append(Problem(expr.head[0].where, f"{entry}: '{key[0]}' is not an actuator action of task "
+                                                   f"'{t.name}' (expected one of: {listing(t.action_names())})"))
+            continue
+        variables = []
+        for name in expr.head[1:]:
+            if name.text not in grouping.by_state:
+                out.append(Problem(name.where, f"{entry}: '{name.text}' is not a world state of task '{t.name}'"
+                                               + Suggestions(grouping.by_state).hint(name.text)))
+                break
+            variables.append(grouping.by_state[name.text])
+        else:
+            if len({v.name for v in variables}) != len(variables):
+                out.append(Problem(expr.head[1].where, f"{entry}: two states of one variable; a joint utility "
+                                                       "names one state of each of its variables"))
+                continue
+            group = groups.setdefault(frozenset(v.name for v in variables), tuple(variables))
+            if [v.name for v in group] != [v.name for v in variables]:
+                out.append(Problem(expr.head[1].where, f"{entry}: name the variables in the order the first entry "
+                                                       f"over them does ({listing(v.name for v in group)})"))
+                continue
+            given.setdefault(group, set()).add(key)
+    for group, keys in given.items():
+        needed = [(a, *c) for a in t.action_names() for c in _combinations(group)]
+        missing = [k for k in needed if k not in keys]
+        if missing:
+            first = next(e for k, e in t.joint_utilities.items() if k in keys)
+            out.append(Problem(first.head[0].where, (
+                f"task '{t.name}': the joint utility over {listing(v.name for v in group)} is incomplete; it needs "
+                f"{len(needed)} entries and has {len(keys)}; missing "
+                + _first_missing(f"U( {' , '.join(k)} )" for k in missing))))
+    return list(given), out
 
 
 def _combinations(variables: Sequence[Variable]) -> Iterator[tuple[str, ...]]:

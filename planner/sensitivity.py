@@ -136,7 +136,11 @@ def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -
     problem = _analysed(compiled)
     task = descriptions.task(task_name)
     out = []
+    # A joint utility's variable (the combination of its parents' states) has no prior of the task's own.
+    grouped = {g.name for g in compiled.grouping.variables}
     for v in problem.variables:
+        if v.name not in grouped:
+            continue
         parents = [problem.variable(n) for n in v.parents]
         for combo in itertools.product(*(range(len(pv.states)) for pv in parents)):
             given = tuple(pv.states[i] for pv, i in zip(parents, combo))
@@ -148,9 +152,11 @@ def parameters(descriptions: Descriptions, task_name: str, compiled: Compiled) -
     for v in problem.variables:
         for k, a in enumerate(problem.actions):
             for j, z in enumerate(v.states):
-                expr = task.utilities.get((a, z))
+                joint = v.name not in grouped
+                expr = task.joint_utilities.get((a, *z.split(","))) if joint else task.utilities.get((a, z))
                 if expr is not None:
-                    out.append(Parameter(f"U({a}, {z})", Kind.UTILITY, float(problem.utilities[v.name][k, j]),
+                    label = f"U({a}, {', '.join(z.split(','))})" if joint else f"U({a}, {z})"
+                    out.append(Parameter(label, Kind.UTILITY, float(problem.utilities[v.name][k, j]),
                                          -math.inf, math.inf, expr.where, bool(expr.names), (v.name, a, z)))
     seen: set[str] = set()
     for s in problem.sensing:

@@ -16,6 +16,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from sensorplan.descriptions.compile import TaskCompiler
 from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
@@ -83,11 +85,14 @@ def realised_utilities(compiler: TaskCompiler, world: World) -> tuple[dict[str, 
     """U(a, z_true) of every actuator action, summed over the variables, and Delta, in the world as it
     truly is (a utility that reads a belief, ``prob(z)``, reads the truth)."""
     problem = compiler.compile(world.true_state(), []).problem
-    truth = world.truth
+    index = {v: problem.variable(v).states.index(s) for v, s in world.truth.states.items()}
+    for v in problem.variables:  # a joint utility's variable: the combination of its parents' true states
+        if v.name not in index:
+            column: tuple[Any, ...] = (slice(None), *(index[p] for p in v.parents))
+            index[v.name] = int(np.argmax(v.cpt[column]))
     values = {}
     for k, action in enumerate(problem.actions):
-        values[action] = float(sum(problem.utilities[v.name][k, v.states.index(truth.states[v.name])]
-                                   for v in problem.variables))
+        values[action] = float(sum(problem.utilities[v.name][k, index[v.name]] for v in problem.variables))
     return values, problem.delta
 
 
