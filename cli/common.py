@@ -65,10 +65,11 @@ def add_files(parser: argparse.ArgumentParser) -> None:
 
 
 def add_task(parser: argparse.ArgumentParser, requests: bool = True, semantics: bool = True,
-             beliefs: bool = True) -> None:
+             beliefs: bool = True, task_required: bool = True) -> None:
     """``--task``, ``--state`` (state variables, and beliefs unless ``beliefs`` is false) and, as asked,
-    ``--request`` and ``--semantics``."""
-    parser.add_argument("--task", required=True, metavar="NAME", help="the task to evaluate")
+    ``--request`` and ``--semantics``; ``--task`` is checked by the command when not ``task_required``."""
+    parser.add_argument("--task", required=task_required, metavar="NAME",
+                        help="the task to evaluate" + ("" if task_required else " (not with a diagram file)"))
     parser.add_argument("--state", action="append", default=[], metavar="KEY=VALUE",
                         help=("a state variable (e.g. uncertainty=0.3) or a belief in a world state "
                               "(e.g. door_open=0.7); repeat for more") if beliefs else

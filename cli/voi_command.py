@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from typing import TYPE_CHECKING
@@ -27,7 +28,12 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "each module model's EVSI and each request's cost, ratio (eq. 4.4) and grant against "
                     "Delta (eq. 4.3) and the sensors' tokens.")
     add_files(parser)
-    add_task(parser)
+    add_task(parser, task_required=False)
+    parser.add_argument("--cost", action="append", default=[], metavar="NODE=C",
+                        help="with a diagram file: the cost of observing a chance node, so that its ratio EVSI / C "
+                             "is granted or not against --delta; repeat for more")
+    parser.add_argument("--delta", type=float, default=None, metavar="D",
+                        help="with a diagram file: Delta, the ratio a costed observation must beat (eq. 4.3)")
     parser.add_argument("--together", action="append", default=[], metavar="MODEL,MODEL[,...]",
                         help="module models valued as observed together (exact, joint semantics), beside the sum "
                              "of their own values and the redundancy; repeat for more sets")
@@ -71,7 +77,95 @@ def _valued(e: Evaluation) -> tuple[float, float, float]:
     return e.evsi, e.cost, e.ratio
 
 
+#: The file-name endings of whole influence diagrams ``voi`` reads: pyAgrum's BIFXML, Hugin's NET.
+DIAGRAM_ENDINGS = (".bifxml", ".xml", ".net")
+
+
+def _diagram_run(args: argparse.Namespace) -> int:
+    """``voi FILE.bifxml|FILE.net``: EU of each option of the first decision, the EVPI, and every observable
+    chance node's EVSI, with ratios and grants for those given a --cost."""
+    from pathlib import Path
+
+    from sensorplan.descriptions.errors import DescriptionError
+    from sensorplan.descriptions.networks import MAX_NETWORK_BYTES
+    from sensorplan.descriptions.source import read_source
+    from sensorplan.influence.diagram_readers import DiagramError, read_diagram
+    from sensorplan.influence.information import diagram_value
+
+    if len(args.files) != 1:
+        raise BadInput("a diagram file is valued alone: give one .bifxml or .net file")
+    for flag, given in (("--task", args.task), ("--request", args.request), ("--state", args.state),
+                        ("--evidence", args.evidence), ("--likelihood", args.likelihood), ("--report", args.report),
+                        ("--together", args.together)):
+        if given:
+            raise BadInput(f"{flag}: is for description files; a diagram file brings its own decisions and "
+                           "utilities (give --cost NODE=C and --delta D)")
+    path = args.files[0]
+    source = read_source(path, MAX_NETWORK_BYTES)
+    try:
+        diagram = read_diagram(source.text, Path(path).suffix.lower(), path)
+    except DiagramError as exc:
+        raise DescriptionError.at(path, str(exc).removeprefix(f"{path}: ")) from None
+    costs: dict[str, float] = {}
+    for item in args.cost:
+        node, sep, value = (part.strip() for part in item.rpartition("="))
+        try:
+            cost = float(value)
+        except ValueError:
+            cost = math.nan
+        if not sep or not node or not (math.isfinite(cost) and cost > 0):
+            raise BadInput(f"--cost {shown(item)}: expected NODE=C with a cost above 0, e.g. --cost "
+                           f"{diagram.chance_variables[0]}=1")
+        if node in costs:
+            raise BadInput(f"--cost {node} is given twice")
+        costs[node] = cost
+    if args.delta is not None and not (math.isfinite(args.delta) and args.delta > 0):
+        raise BadInput(f"--delta {args.delta!r}: Delta must be a number above 0 (eq. 4.3)")
+    try:
+        value = diagram_value(diagram, costs, args.delta)
+    except ValueError as exc:
+        message = str(exc)
+        if message.startswith("--cost "):
+            node = message.split(":")[0].removeprefix("--cost ")
+            close = nearest(node, [o for o in diagram.chance_variables])
+            raise BadInput(message + (f" (did you mean {close}?)" if close else "")) from None
+        raise
+    if args.json:
+        print_json({"diagram": path, "decision": value.decision, "options": value.options, "meu": value.meu,
+                    "evpi": value.evpi, "delta": value.delta,
+                    "observations": [{"node": o.node, "evsi": o.evsi, "cost": o.cost, "ratio": o.ratio,
+                                      "granted": o.granted} for o in value.observations]})
+        return 0
+    out = sys.stdout
+    out.write(f"diagram {path}: {len(diagram.chance_variables)} chance nodes, decisions "
+              f"{', '.join(d.name for d in diagram.decisions)}; MEU = {_g(value.meu)}\n\n")
+    best = max(value.options, key=value.options.__getitem__)
+    out.write(format_table((f"{value.decision}", "EU if always chosen", ""),
+                           [(a, _g(u), "<- best" if a == best else "") for a, u in value.options.items()],
+                           right=(1,)))
+    out.write(f"the later decisions taken optimally; EVPI of every node {value.decision} could observe: "
+              f"{_g(value.evpi)}\n\n")
+    rows = [(o.node, _g(o.evsi), "" if o.cost is None else _g(o.cost), "" if o.ratio is None else _g(o.ratio),
+             "" if o.granted is None else ("yes" if o.granted else "no")) for o in value.observations]
+    out.write(format_table(("observed before " + value.decision, "EVSI", "cost", "ratio", "granted"), rows,
+                           right=(1, 2, 3)))
+    out.write("EVSI: the MEU with the node observed before the first decision, minus the MEU (eq. 4.2); ratio = "
+              "EVSI / cost (eq. 4.4), granted when it beats --delta (eq. 4.3)\n")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.files and any(f.lower().endswith(DIAGRAM_ENDINGS) for f in args.files):
+        return _diagram_run(args)
+    for flag, given in (("--cost", args.cost), ("--delta", args.delta is not None)):
+        if given:
+            raise BadInput(f"{flag}: is for a diagram file (.bifxml or .net); a task's costs are its sensors'")
+    if not args.task:
+        raise BadInput("--task NAME is required with description files (e.g. --task door_traverser)")
+    return _task_run(args)
+
+
+def _task_run(args: argparse.Namespace) -> int:
     from sensorplan.descriptions.compile import take_report
     from sensorplan.planner.voi import value_of_information
 

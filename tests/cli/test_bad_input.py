@@ -48,7 +48,7 @@ def test_door_and_voi_share_one_check_of_the_uncertainty(capsys):
     (["door", "--beta", "90", "--uncertainty", "small", "--sed", "3"], "did you mean --seed?"),
     (["sweep", "--task", "door_traverser", "--vra", "uncertainty", "--range", "0:1:0.1"], "did you mean --var?"),
     (["check", "--jsno", "x.desc"], "did you mean --json?"),
-    (["voi", "--task", "t", "--zzzz"], "'voi' takes --engine, --evidence, --grant-rule, --help, --json, --likelihood, --report, --request"),
+    (["voi", "--task", "t", "--zzzz"], "'voi' takes --cost, --delta, --engine, --evidence, --grant-rule, --help, --json, --likelihood, --report"),
 ])
 def test_a_misspelled_option_suggests_the_nearest(capsys, argv, message):
     code, _, err = run(capsys, *argv)
