@@ -21,8 +21,9 @@ Three tables, medians of repeated runs:
 
 and more sections (``--section NAME``): start-up, hostile sizes, the general
 solver, the lookahead, pomdp_py, the planning cycle on a task whose variables
-form a network, with either engine (``network``), and a model-world study of any
-task (``task-study``).
+form a network, with either engine (``network``), a model-world study of any
+task (``task-study``), and every node of the bnlearn networks valued as an
+observation beside pyAgrum (``bnlearn``).
 """
 
 from __future__ import annotations
@@ -545,6 +546,130 @@ def task_study(repeat: int) -> None:
           f"{os.cpu_count()} cpus)")
 
 
+#: The bnlearn networks of the ``bnlearn`` section, smallest first.
+BNLEARN = ("asia", "child", "insurance", "alarm", "hailfinder", "hepar2", "win95pts", "andes", "pathfinder")
+
+
+def _bnlearn_problem(name: str, rng: np.random.Generator):
+    """The network as a sensing problem: a decision of |H| actions with random utilities on one hypothesis node
+    H (the middle one in the network's order), and a perfect observation of every other node."""
+    from sensorplan.descriptions.networks import read_network
+    from sensorplan.influence.sensing import SensingProblem, SensoryAction
+
+    net = read_network(f"bnlearn:{name}", ".", True)
+    variables = tuple(ChanceVariable(v.name, v.states, v.parents, v.cpt) for v in net.variables)
+    hypothesis = variables[len(variables) // 2]
+    utility = rng.normal(0.0, 10.0, size=(hypothesis.card, hypothesis.card))
+    sensing = tuple(SensoryAction(f"see_{v.name}", v.name, v.states, np.eye(v.card)) for v in variables
+                    if v.name != hypothesis.name)
+    actions = tuple(f"a{k}" for k in range(hypothesis.card))
+    return SensingProblem(variables, actions, {hypothesis.name: utility}, sensing), hypothesis
+
+
+def _pyagrum_network(problem, folder: str):
+    import pyagrum as gum
+
+    from sensorplan.influence.diagram_io import bn_text
+
+    path = os.path.join(folder, "network.bifxml")  # BIFXML: pyAgrum reads .bif numbers in single precision
+    # States by position: pyAgrum makes names such as <7.5 and >=7.5 (child) one and the same.
+    plain = [ChanceVariable(v.name, tuple(f"s{k}" for k in range(v.card)), v.parents, v.cpt)
+             for v in problem.variables]
+    with open(path, "w") as f:
+        f.write(bn_text(ChanceNetwork(plain), "xmlbif"))
+    return gum.loadBN(path)
+
+
+def _pyagrum_hand_written(bn, problem, hypothesis) -> list[float]:
+    """Every node's EVSI from pyAgrum's LazyPropagation: one run for P(H), one per state of H for P(O | h)."""
+    import pyagrum as gum
+
+    utility = problem.utilities[hypothesis.name]
+    inference = gum.LazyPropagation(bn)
+    inference.makeInference()
+    prior = np.array(inference.posterior(hypothesis.name).toarray())
+    given: dict[str, list[np.ndarray]] = {s.variables[0]: [] for s in problem.sensing}
+    for h in range(hypothesis.card):
+        inference.setEvidence({hypothesis.name: h})
+        inference.makeInference()
+        for name in given:
+            given[name].append(np.array(inference.posterior(name).toarray()))
+    base = float(np.max(utility @ prior))
+    out = []
+    for s in problem.sensing:
+        joint = np.stack(given[s.variables[0]], axis=1) * prior[None, :]  # P(o, h)
+        out.append(float((joint @ utility.T).max(axis=1).sum()) - base)
+    return out
+
+
+def _pyagrum_limid(bn, problem, hypothesis, nodes) -> list[float]:
+    """The EVSI of observing each of ``nodes``, by building the influence diagram and re-solving it with each
+    observation arc: what pyAgrum's LIMID solver offers."""
+    import pyagrum as gum
+
+    def solved(observed: str | None) -> float:
+        diagram = gum.InfluenceDiagram()
+        for name in bn.names():
+            diagram.addChanceNode(bn.variable(name))
+        for a, b in bn.arcs():
+            diagram.addArc(bn.variable(a).name(), bn.variable(b).name())
+        for name in bn.names():
+            diagram.cpt(name).fillWith(bn.cpt(name))
+        decide = diagram.addDecisionNode(gum.LabelizedVariable("decide", "", list(problem.actions)))
+        gain = diagram.addUtilityNode(gum.LabelizedVariable("gain", "", 1))
+        diagram.addArc(decide, gain)
+        diagram.addArc(hypothesis.name, "gain")
+        if observed is not None:
+            diagram.addArc(observed, "decide")
+        table = problem.utilities[hypothesis.name]
+        for a in range(len(problem.actions)):
+            for h in range(hypothesis.card):
+                diagram.utility(gain)[{"decide": a, hypothesis.name: h}] = float(table[a, h])
+        inference = gum.ShaferShenoyLIMIDInference(diagram)
+        inference.makeInference()
+        return float(inference.MEU()["mean"])
+
+    base = solved(None)
+    return [solved(n) - base for n in nodes]
+
+
+def bnlearn_voi(repeat: int) -> None:
+    """Every node of a bnlearn network valued as an observation, for one decision on one hypothesis node."""
+    from sensorplan.influence.engines import valuation as value
+
+    rng = np.random.default_rng(0)
+    try:
+        import pyagrum  # noqa: F401
+    except ImportError:
+        pyagrum = None
+    print("\nbnlearn: the EVSI of observing every node, a decision of |H| actions with random utilities on H")
+    print(f"{'network':>11} {'nodes':>5} {'H':>14} {'|H|':>3} {'ours':>9} {'pyAgrum LP':>11} {'ratio':>6} "
+          f"{'LIMID re-solve':>15} {'x ours':>7} {'max |diff|':>10}")
+    with tempfile.TemporaryDirectory() as folder:
+        for name in BNLEARN:
+            problem, hypothesis = _bnlearn_problem(name, rng)
+            ours = median_time(lambda: value(problem, engine="fast"), repeat)
+            evsi = value(problem, engine="fast").evsi
+            row = f"{name:>11} {len(problem.variables):>5} {hypothesis.name[:14]:>14} {hypothesis.card:>3} " \
+                  f"{ours * 1e3:>7.1f}ms"
+            if pyagrum is None:
+                print(row + "  (pyAgrum not installed)")
+                continue
+            bn = _pyagrum_network(problem, folder)
+            hand = median_time(lambda: _pyagrum_hand_written(bn, problem, hypothesis), repeat)
+            theirs = np.array(_pyagrum_hand_written(bn, problem, hypothesis))
+            nodes = [s.variables[0] for s in problem.sensing]
+            started = time.perf_counter()
+            limid = _pyagrum_limid(bn, problem, hypothesis, nodes)
+            limid_time = time.perf_counter() - started
+            diff = max(float(np.max(np.abs(evsi - theirs))), float(np.max(np.abs(evsi - np.array(limid)))))
+            print(row + f" {hand * 1e3:>9.1f}ms {ours / hand:>5.2f}x {limid_time * 1e3:>13.0f}ms "
+                        f"{limid_time / ours:>6.0f}x {diff:>10.1e}")
+    print("ours: the fast engine's valuation (the junction tree built and calibrated for the |H| cases at once); "
+          "pyAgrum LP: LazyPropagation with |H| + 1 evidence runs;\nLIMID re-solve: the influence diagram solved "
+          "once and again with each observation arc (timed once); ratio = ours / pyAgrum LP")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="timings per median")
@@ -554,7 +679,7 @@ def main() -> None:
                 "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver,
                 "lookahead": lookahead, "pomdp": pomdp_peer, "study": study_scaling, "task-study": task_study,
                 "kilo": kilo_cycle,
-                "engines": engine_crossover}
+                "engines": engine_crossover, "bnlearn": bnlearn_voi}
     parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
     args = parser.parse_args()
     print(f"machine: {machine()}")

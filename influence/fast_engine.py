@@ -5,7 +5,9 @@ the belief is one marginal per variable, each the prior times the findings about
 it (eq. 2.7), and the requests about one variable are valued in one pass
 (:func:`sensorplan.influence.values.evsi_batch`, eq. 4.2 without division).  For a
 network the belief is the dense joint of :mod:`sensorplan.influence.dense`, and
-each request is one matrix product.
+each request is one matrix product; a network whose dense joint is larger than
+``auto`` would value densely has its beliefs, and (when the utility depends on one
+variable) every request's EVSI, from a junction tree (:mod:`sensorplan.influence.junction`).
 
 Examples
 --------
@@ -21,7 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import dense, values
+from . import dense, junction, values
 from .engines import Batches
 from .limits import check_size
 from .sensing import SensingProblem, Valuation
@@ -70,6 +72,22 @@ def stack_batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.nda
     return out
 
 
+def _hypothesis(problem: SensingProblem) -> str | None:
+    """The one variable the utility depends on, when there is one and every request is about one variable:
+    the case a junction tree values at network scale."""
+    aimed = [v.name for v in problem.variables if np.any(problem.utilities[v.name])]
+    if len(aimed) != 1 or any(len(s.variables) != 1 for s in problem.sensing):
+        return None
+    return aimed[0]
+
+
+def _beyond_dense(problem: SensingProblem) -> bool:
+    """Whether the network's dense belief is larger than ``auto`` would value densely."""
+    from .registry import AUTO_DENSE_LIMIT
+
+    return problem.joint_entries > AUTO_DENSE_LIMIT
+
+
 class FastEngine:
     """Exact values in numpy: marginals for the paper's structure, the dense joint for a network."""
 
@@ -79,6 +97,8 @@ class FastEngine:
     def beliefs(self, problem: SensingProblem) -> dict[str, np.ndarray]:
         if problem.independent:
             return _marginals(problem)
+        if _beyond_dense(problem):
+            return junction.marginals(junction.build(problem.variables, [f.variables for f in problem.findings]), problem.variables, problem.findings)[0]
         joint = dense.posterior(problem)
         everything = set(range(joint.ndim))
         return {v.name: joint.sum(axis=tuple(everything - {i})) for i, v in enumerate(problem.variables)}
@@ -91,6 +111,8 @@ class FastEngine:
             for n in variables:
                 out = np.multiply.outer(out, marginals[n])
             return out
+        if len(variables) == 1 and _beyond_dense(problem):
+            return self.beliefs(problem)[variables[0]]
         return dense.marginal(problem, dense.posterior(problem), variables)
 
     def action_values(self, problem: SensingProblem) -> np.ndarray:
@@ -122,7 +144,32 @@ class FastEngine:
     def valuation(self, problem: SensingProblem, semantics: str, batches: Batches | None = None) -> Valuation:
         if problem.independent:
             return self._independent_valuation(problem, semantics, batches)
+        hypothesis = _hypothesis(problem)
+        if hypothesis is not None and semantics == "joint" and _beyond_dense(problem):
+            return self._junction_valuation(problem, hypothesis)
         return self._dense_valuation(problem, semantics)
+
+    def _junction_valuation(self, problem: SensingProblem, hypothesis: str) -> Valuation:
+        """Every request's EVSI from P(O, H | e) of the variables O they speak of, all from one junction tree
+        calibrated for the |H| states of the one variable the utility depends on (:mod:`.junction`)."""
+        pairs = junction.pair_marginals(junction.build(problem.variables, [f.variables for f in problem.findings]), problem.variables, hypothesis,
+                                        problem.findings)
+        p_e = float(pairs[hypothesis].sum())
+        if not p_e > 0:
+            raise ValueError("the reports taken in are impossible together under the task's network")
+        utility = problem.utilities[hypothesis]
+        prior = pairs[hypothesis].sum(axis=0) / p_e
+        base = float(np.max(utility @ prior))
+        scale = problem.utility_scale(problem.aim(problem.sensing[0], "joint")) if problem.sensing else 0.0
+        m = len(problem.sensing)
+        evsi = np.zeros(m)
+        for i, s in enumerate(problem.sensing):
+            joint = s.likelihood @ (pairs[s.variables[0]] / p_e)  # P(x, h | e)
+            gain = float((joint @ utility.T).max(axis=1).sum()) - base
+            evsi[i] = 0.0 if values.is_round_off(gain, scale) else gain
+        baseline = np.full(m, base)
+        return Valuation(tuple(s.name for s in problem.sensing), evsi, baseline + evsi, baseline,
+                         problem.action_costs(), "joint")
 
     def _dense_valuation(self, problem: SensingProblem, semantics: str) -> Valuation:
         """Every request's EVSI on the dense joint belief, the requests about the same variables (with as
@@ -233,6 +280,16 @@ class FastEngine:
     def evpi(self, problem: SensingProblem, variables: Sequence[str]) -> float:
         if problem.independent:
             return self._independent_evpi(problem, list(variables))
+        hypothesis = _hypothesis(problem)
+        if hypothesis is not None and _beyond_dense(problem) and (hypothesis in variables or len(variables) == 1):
+            # The utility depends on H alone: knowing H is worth all that knowing anything can be.
+            pairs = junction.pair_marginals(junction.build(problem.variables, [f.variables for f in problem.findings]), problem.variables, hypothesis,
+                                            problem.findings)
+            known = hypothesis if hypothesis in variables else variables[0]
+            joint = pairs[known] / float(pairs[hypothesis].sum())  # P(known, h | e)
+            utility = problem.utilities[hypothesis]
+            informed = float((joint @ utility.T).max(axis=1).sum())
+            return informed - float(np.max(utility @ joint.sum(axis=0)))
         joint = dense.posterior(problem)
         where = dense.axes(problem)
         u = dense.utility_table(problem)

@@ -30,6 +30,7 @@ import numpy as np
 
 from . import values
 from .engines import Batches, valuation_by_scores
+from .limits import check_size
 from .sensing import Finding, SensingProblem, Valuation
 
 with warnings.catch_warnings():
@@ -202,7 +203,11 @@ class PgmpyEngine:
         net = self._net(problem)
         names = list(variables)
         everything = [v.name for v in problem.variables]
+        aimed = [v for v in everything if np.any(problem.utilities[v])]
+        if set(aimed) <= set(names):  # knowing what the utility depends on, the rest is worth nothing more
+            names = [n for n in names if n in aimed]
         shape = [len(problem.variable(n).states) for n in names]
+        check_size("the EVPI's joint belief", names, int(np.prod(shape)) * len(problem.actions))
         scores = np.zeros((int(np.prod(shape)), len(problem.actions)))
         for v in everything:
             table = problem.utilities[v]

@@ -1,0 +1,113 @@
+"""The junction tree's pair marginals and beliefs against the dense joint, pgmpy's elimination, and pyAgrum."""
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from sensorplan.descriptions.networks import read_network
+from sensorplan.influence import engines, junction
+from sensorplan.influence.chance import ChanceVariable
+from sensorplan.influence.sensing import Finding, SensingProblem, SensoryAction
+
+
+def random_variables(seed: int) -> list[ChanceVariable]:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 8))
+    out: list[ChanceVariable] = []
+    for i in range(n):
+        card = int(rng.integers(2, 4))
+        parents = [out[p].name for p in sorted(rng.choice(i, size=min(i, int(rng.integers(0, 4))), replace=False))] \
+            if i else []
+        shape = (card, *(next(v.card for v in out if v.name == p) for p in parents))
+        table = rng.gamma(0.8, size=shape)
+        out.append(ChanceVariable(f"v{i}", tuple(f"s{k}" for k in range(card)), tuple(parents),
+                                  table / table.sum(axis=0, keepdims=True)))
+    return out
+
+
+def enumerated(variables, findings):
+    """The whole joint by enumeration, times the findings."""
+    cards = [v.card for v in variables]
+    index = {v.name: k for k, v in enumerate(variables)}
+    joint = np.zeros(cards)
+    for combo in itertools.product(*(range(c) for c in cards)):
+        p = 1.0
+        for v in variables:
+            p *= v.cpt[(combo[index[v.name]], *(combo[index[q]] for q in v.parents))]
+        for f in findings:
+            p *= f.likelihood[tuple(combo[index[n]] for n in f.variables)]
+        joint[combo] = p
+    return joint, index
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10**6), st.integers(0, 10**6))
+def test_pair_marginals_and_beliefs_match_enumeration(seed, hypothesis_seed):
+    variables = random_variables(seed)
+    rng = np.random.default_rng(hypothesis_seed)
+    h = variables[int(rng.integers(len(variables)))].name
+    seen = variables[int(rng.integers(len(variables)))]
+    findings = (Finding("f", (seen.name,), rng.random(seen.card) * 0.98 + 0.01),)
+    joint, index = enumerated(variables, findings)
+    tree = junction.build(variables)
+    pairs = junction.pair_marginals(tree, variables, h, findings)
+    for v in variables:
+        keep = tuple(sorted({index[v.name], index[h]}))
+        expected = joint.sum(axis=tuple(k for k in range(joint.ndim) if k not in keep))
+        if v.name == h:
+            expected = np.diag(expected)
+        elif index[v.name] > index[h]:
+            expected = expected.T
+        np.testing.assert_allclose(pairs[v.name], expected, rtol=1e-10, atol=1e-15)
+    beliefs, p_e = junction.marginals(tree, variables, findings)
+    assert p_e == pytest.approx(joint.sum(), rel=1e-12)
+    for v in variables:
+        expected = joint.sum(axis=tuple(k for k in range(joint.ndim) if k != index[v.name])) / joint.sum()
+        np.testing.assert_allclose(beliefs[v.name], expected, rtol=1e-10, atol=1e-15)
+
+
+def test_every_tree_has_the_running_intersection_property():
+    for name in ("alarm", "hailfinder", "andes", "pathfinder"):
+        variables = [ChanceVariable(v.name, v.states, v.parents, v.cpt)
+                     for v in read_network(f"bnlearn:{name}", ".", True).variables]
+        tree = junction.build(variables)
+        for v in variables:  # the cliques holding a variable are connected in the tree
+            holding = {k for k, c in enumerate(tree.cliques) if v.name in c}
+            start = next(iter(holding))
+            reached, stack = {start}, [start]
+            while stack:
+                for k in tree.neighbours[stack.pop()]:
+                    if k in holding and k not in reached:
+                        reached.add(k)
+                        stack.append(k)
+            assert reached == holding, (name, v.name)
+
+
+@pytest.mark.parametrize("name", ["alarm", "hepar2"])
+def test_the_fast_engine_values_a_large_network_as_pgmpys_elimination_does(name):
+    rng = np.random.default_rng(1)
+    variables = tuple(ChanceVariable(v.name, v.states, v.parents, v.cpt)
+                      for v in read_network(f"bnlearn:{name}", ".", True).variables)
+    hypothesis = variables[len(variables) // 2]
+    utility = rng.normal(0, 10, size=(3, hypothesis.card))
+    chosen = [variables[k] for k in rng.choice(len(variables), size=6, replace=False) if variables[k] is not hypothesis]
+    sensing = tuple(SensoryAction(f"see_{v.name}", v.name, v.states, np.eye(v.card)) for v in chosen)
+    evidence = Finding("e", (variables[0].name,), np.linspace(0.2, 1.0, variables[0].card))
+    problem = SensingProblem(variables, ("a", "b", "c"), {hypothesis.name: utility}, sensing, findings=(evidence,))
+    fast, pgmpy = engines.valuation(problem, engine="fast"), engines.valuation(problem, engine="pgmpy")
+    np.testing.assert_allclose(fast.evsi, pgmpy.evsi, atol=1e-9)
+    assert engines.evpi(problem, engine="fast") == pytest.approx(engines.evpi(problem, engine="pgmpy"), abs=1e-9)
+    for v, p in engines.beliefs(problem, "fast").items():
+        np.testing.assert_allclose(p, engines.beliefs(problem, "pgmpy")[v], atol=1e-12)
+
+
+def test_a_finding_about_variables_no_family_joins_is_held_by_one_clique():
+    variables = random_variables(3)
+    a, b = variables[0], variables[-1]
+    finding = Finding("both", (a.name, b.name), np.full((a.card, b.card), 0.5))
+    tree = junction.build(variables, [finding.variables])
+    beliefs, p_e = junction.marginals(tree, variables, (finding,))
+    joint, _ = enumerated(variables, (finding,))
+    assert p_e == pytest.approx(joint.sum(), rel=1e-12)
