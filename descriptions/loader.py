@@ -8,14 +8,16 @@ has been checked, and everything wrong with the files is raised as one
 from __future__ import annotations
 
 import gc
-from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 from pathlib import Path
 
 from .code import is_library_source, refuse_untrusted, run_code
 from .errors import DescriptionError, Given, Problem
 from .expressions import compile_expression, namespace
 from .model import DescriptionFile, Expression, ModuleModel, Sensor, Task
+from .networks import NetworkText
 from .parser import parse_text
 from .qualified import resolve_states
 from .source import Source, read_source
@@ -33,6 +35,8 @@ class Descriptions:
     models: dict[str, ModuleModel]
     #: The names of the functions the trusted files define.
     functions: frozenset[str] = frozenset()
+    #: The network files the tasks name, as read: (description file, network as written) -> its text.
+    networks: Mapping[tuple[str, str], NetworkText] = field(default_factory=dict)
 
     def task(self, name: str) -> Task:
         if name not in self.tasks:
@@ -147,13 +151,15 @@ def trusted_sources(sources: Sequence[Source], trust: bool) -> tuple[bool, ...]:
     return tuple(trust or is_library_source(s) for s in sources)
 
 
-def load_sources(sources: Sequence[Source], trusted: Sequence[bool]) -> Descriptions:
-    """:func:`load` of texts already read, each trusted or not as ``trusted`` says: how a study's workers
-    load the bytes its client read, without reading any file again."""
+def load_sources(sources: Sequence[Source], trusted: Sequence[bool],
+                 networks: Mapping[tuple[str, str], NetworkText] | None = None) -> Descriptions:
+    """:func:`load` of texts already read, each trusted or not as ``trusted`` says, with the network files
+    ``networks`` holds as read (:attr:`Descriptions.networks`): how a study's workers load the bytes its
+    client read, without reading any file again."""
     collecting = gc.isenabled()
     gc.disable()
     try:
-        return _load_sources(sources, trusted, [])
+        return _load_sources(sources, trusted, [], dict(networks or {}))
     finally:
         if collecting:
             gc.enable()
@@ -161,10 +167,11 @@ def load_sources(sources: Sequence[Source], trusted: Sequence[bool]) -> Descript
 
 def _load(paths: Iterable[str | Path], trust: bool) -> Descriptions:
     sources, problems = _read(paths)
-    return _load_sources(sources, trusted_sources(sources, trust), problems)
+    return _load_sources(sources, trusted_sources(sources, trust), problems, {})
 
 
-def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], problems: list[Problem]) -> Descriptions:
+def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], problems: list[Problem],
+                  networks: dict[tuple[str, str], NetworkText]) -> Descriptions:
     parsed: list[tuple[DescriptionFile, bool]] = []
     for source, trusted in zip(sources, trusted_files, strict=True):
         try:
@@ -174,7 +181,7 @@ def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], prob
             parsed.append((file, trusted))
         except DescriptionError as exc:
             problems.extend(exc.problems)
-    resolved, found = resolve_states([f for f, _ in parsed], [t for _, t in parsed])
+    resolved, found = resolve_states([f for f, _ in parsed], [t for _, t in parsed], networks)
     problems += found
     parsed = list(zip(resolved, (t for _, t in parsed)))
     declared = {n.text: n for f, _ in parsed
@@ -209,6 +216,7 @@ def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], prob
         tasks={t.name: t for f in files for t in f.tasks},
         models={m.name: m for f in files for m in f.models},
         functions=frozenset(defined),
+        networks=MappingProxyType(networks),
     )
 
 

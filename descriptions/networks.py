@@ -122,8 +122,16 @@ def _file(written: str, folder: Path, trusted: bool) -> tuple[str, str]:
     return text, ending
 
 
-def read_network(written: str, folder: str | Path, trusted: bool) -> Network:
-    """The network ``written`` names (a path relative to ``folder``, or ``bnlearn:NAME``), read and checked.
+@dataclass(frozen=True)
+class NetworkText:
+    """A network file as read once: its text and the format its name's ending says."""
+
+    text: str
+    ending: str
+
+
+def network_text(written: str, folder: str | Path, trusted: bool) -> NetworkText:
+    """The text of the network ``written`` names (a path relative to ``folder``, or ``bnlearn:NAME``).
 
     ``trusted``: whether the description file that names it may read files outside its folder.
     A :class:`NetworkError` says what is wrong.
@@ -135,8 +143,17 @@ def read_network(written: str, folder: str | Path, trusted: bool) -> Network:
     if len(text) > MAX_NETWORK_BYTES:
         raise NetworkError(f"{shown(written)} is over {MAX_NETWORK_BYTES} bytes; network files are limited to "
                            f"{MAX_NETWORK_BYTES // 2**20} MiB")
-    model = _parsed(written, text, ending)
-    return Network(written, _variables(written, model))
+    return NetworkText(text, ending)
+
+
+def parse_network(written: str, read: NetworkText) -> Network:
+    """The network of a text read (:func:`network_text`), parsed with pgmpy's reader and checked."""
+    return Network(written, _variables(written, _parsed(written, read.text, read.ending)))
+
+
+def read_network(written: str, folder: str | Path, trusted: bool) -> Network:
+    """The network ``written`` names, read (:func:`network_text`) and parsed (:func:`parse_network`)."""
+    return parse_network(written, network_text(written, folder, trusted))
 
 
 def _parsed(written: str, text: str, ending: str):

@@ -24,7 +24,7 @@ from sensorplan.influence.chance import ChanceVariable
 
 from .errors import Problem, listing
 from .model import DescriptionFile, Expression, Location, ModuleModel, Name, Task, VariableDeclaration
-from .networks import Network, NetworkError, read_network
+from .networks import Network, NetworkError, NetworkText, network_text, parse_network
 from .suggestions import Suggestions
 
 
@@ -108,18 +108,25 @@ def _entries(entries: Mapping[tuple[str, ...], Expression], skip: int, letter: s
     return out
 
 
-def _network(task: Task, path: str, trusted: bool, problems: list[Problem]) -> Network | None:
+def _network(task: Task, path: str, trusted: bool, problems: list[Problem],
+             texts: dict[tuple[str, str], NetworkText]) -> Network | None:
+    """The task's network: from ``texts`` when it was read before (a study's worker loads what its client
+    read), else read now and kept there."""
     assert task.network is not None
+    written = task.network.source.strip()
     try:
-        return read_network(task.network.source.strip(), Path(path).parent, trusted)
+        key = (path, written)
+        if key not in texts:
+            texts[key] = network_text(written, Path(path).parent, trusted)
+        return parse_network(written, texts[key])
     except NetworkError as exc:
         problems.append(Problem(task.network.where, f"task '{task.name}': network {exc}"))
         return None
 
 
-def _task(task: Task, models: list[ModuleModel], path: str, trusted: bool,
-          problems: list[Problem]) -> tuple[Task, list[ModuleModel]]:
-    network = _network(task, path, trusted, problems) if task.network is not None else None
+def _task(task: Task, models: list[ModuleModel], path: str, trusted: bool, problems: list[Problem],
+          texts: dict[tuple[str, str], NetworkText]) -> tuple[Task, list[ModuleModel]]:
+    network = _network(task, path, trusted, problems, texts) if task.network is not None else None
     if task.network is not None and network is None:
         return task, models
     if not task.variables and network is None:
@@ -215,12 +222,16 @@ def _observing(m: ModuleModel, naming: _Naming, problems: list[Problem]) -> Modu
     return replace(m, reports=reports, world_states=states, probs=probs)
 
 
-def resolve_states(files: Sequence[DescriptionFile], trusted: Sequence[bool]) -> tuple[list[DescriptionFile],
-                                                                                       list[Problem]]:
+def resolve_states(files: Sequence[DescriptionFile], trusted: Sequence[bool],
+                   texts: dict[tuple[str, str], NetworkText] | None = None) -> tuple[list[DescriptionFile],
+                                                                                    list[Problem]]:
     """The files with every task's network read and every state named as its task knows it.
 
-    A model is resolved by the first task (in file order) whose modules it serves.
+    ``texts`` holds the network texts by (description file, network as written): those given are used, not
+    read again, and those read are added.  A model is resolved by the first task (in file order) whose
+    modules it serves.
     """
+    texts = {} if texts is None else texts
     problems: list[Problem] = []
     models = {m.name: m for f in files for m in f.models}
     new_models: dict[str, ModuleModel] = {}
@@ -228,7 +239,7 @@ def resolve_states(files: Sequence[DescriptionFile], trusted: Sequence[bool]) ->
     for f, trust in zip(files, trusted):
         for t in f.tasks:
             mine = [m for m in models.values() if m.module(t.module_set()) is not None and m.name not in new_models]
-            task, served = _task(t, mine, f.path, trust, problems)
+            task, served = _task(t, mine, f.path, trust, problems, texts)
             new_tasks[(f.path, t.name)] = task
             new_models.update((m.name, m) for m in served if m is not models[m.name])
     out = [replace(f, tasks=tuple(new_tasks[(f.path, t.name)] for t in f.tasks),

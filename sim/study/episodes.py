@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from sensorplan.descriptions.loader import Descriptions, library_files, load_sources, read_sources, trusted_sources
+from sensorplan.descriptions.networks import NetworkText
 from sensorplan.descriptions.source import Source
 
 from .design import Design
@@ -34,13 +35,21 @@ class Files:
     sources: tuple[Source, ...]
     trusted: tuple[bool, ...]
     digest: str
+    #: The network files the tasks name, as the client read them ((file, network) -> text), sorted.
+    networks: tuple[tuple[tuple[str, str], NetworkText], ...] = ()
 
     @classmethod
     def of(cls, paths: Sequence[str], trust: bool) -> "Files":
-        """The files read once, here; a file that cannot be read is a DescriptionError."""
+        """The files read once, here, and loaded once to read the networks they name; a file that cannot be
+        read is a DescriptionError.  The digest covers the networks' texts too."""
         chosen = [str(Path(p).resolve()) for p in paths] or [str(p) for p in library_files("door")]
         sources = tuple(read_sources(chosen))
-        return cls(sources, trusted_sources(sources, trust), files_digest(sources))
+        trusted = trusted_sources(sources, trust)
+        named = any("network" in s.text for s in sources)  # only a task that names a network file has one
+        networks = tuple(sorted(load_sources(sources, trusted).networks.items())) if named else ()
+        digest = files_digest(sources) if not networks else files_digest(
+            (*sources, *(Source(f"{path} {written}", text.text, (0, 0)) for (path, written), text in networks)))
+        return cls(sources, trusted, digest, networks)
 
     @property
     def paths(self) -> tuple[str, ...]:
@@ -64,7 +73,7 @@ def files_digest(sources: Sequence[Source]) -> str:
 @lru_cache(maxsize=4)
 def _descriptions(files: Files) -> Descriptions:
     """The files' texts loaded, once per process."""
-    return load_sources(files.sources, files.trusted)
+    return load_sources(files.sources, files.trusted, dict(files.networks))
 
 
 def run_batch(specs: Sequence[Any], design: Design, files: Files, engine: str = "auto") -> list[dict]:

@@ -104,7 +104,7 @@ def test_child_whose_states_are_not_names_agrees_between_the_engines(tmp_path):
     from sensorplan.influence.limits import TooLarge
 
     with pytest.raises(TooLarge, match="needs 1007769600 table entries"):  # sized first, refused with its size
-        engines.beliefs(problem, "fast")
+        engines.posterior(problem, ["Disease", "Age"], "fast")  # the dense joint; its beliefs come from a tree
     from pgmpy.inference import VariableElimination
     from pgmpy.utils import get_example_model
 
@@ -115,9 +115,10 @@ def test_child_whose_states_are_not_names_agrees_between_the_engines(tmp_path):
                                             show_progress=False)
     names = list(hard.state_names["Disease"])
     soft = np.array([{"Lung": 0.9, "TGA": 0.3, "Fallot": 0.1}.get(n, 0.0) for n in names]) * hard.values
-    ours = engines.beliefs(problem, "pgmpy")["Disease"]
     labels = [v for v in grouping.variables if v.name == "Disease"][0].labels
-    np.testing.assert_allclose(ours, [soft[names.index(label)] / soft.sum() for label in labels], atol=1e-12)
+    for engine in ("pgmpy", "fast"):
+        ours = engines.beliefs(problem, engine)["Disease"]
+        np.testing.assert_allclose(ours, [soft[names.index(label)] / soft.sum() for label in labels], atol=1e-12)
 
 
 def test_asia_by_enumeration_to_every_digit(tmp_path):
