@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
                  f"{len(f.models)} model{'s' * (len(f.models) != 1)}" if f.models else ""]
         print(f"{f.path}: ok ({', '.join(p for p in parts if p)})")
     for t in d.tasks.values():
-        groups = "; ".join(f"{v.name} = {{{', '.join(v.states)}}}" for v in d.variables(t).variables)
+        groups = "; ".join(f"{v.name} = {{{', '.join(v.labels)}}}" for v in d.variables(t).variables)
         print(f"task {t.name}: variables {groups}; cost rule {t.cost_rule.value}")
     for note in notes:
         print(f"note: {note}", file=sys.stderr)

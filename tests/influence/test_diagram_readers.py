@@ -149,3 +149,18 @@ def test_voi_on_a_broken_diagram_file_names_the_file(tmp_path, capsys):
     assert main(["voi", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(str(path)) and "not well-formed" in err and "Traceback" not in err
+
+
+def test_voi_refuses_a_diagram_file_that_is_a_fifo_or_too_large(tmp_path, capsys):
+    import os
+
+    from sensorplan.cli.main import main
+    from sensorplan.descriptions.networks import MAX_NETWORK_BYTES
+
+    os.mkfifo(tmp_path / "pipe.bifxml")
+    assert main(["voi", str(tmp_path / "pipe.bifxml")]) == 2
+    assert "FIFO" in capsys.readouterr().err
+    with open(tmp_path / "huge.net", "wb") as f:
+        f.truncate(MAX_NETWORK_BYTES + 1)
+    assert main(["voi", str(tmp_path / "huge.net")]) == 2
+    assert "limited to" in capsys.readouterr().err
