@@ -27,6 +27,19 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.set_defaults(run=run)
 
 
+def _own_names(problem):
+    """``problem`` with every state by its own name (``yes``, not ``smoke=yes``), as the tools that read the
+    export name them: a state is qualified only within a task, where two variables share a name."""
+    from dataclasses import replace
+
+    from sensorplan.descriptions.variables import own_name
+    from sensorplan.influence.chance import ChanceVariable
+
+    variables = tuple(ChanceVariable(v.name, tuple(own_name(v.name, z) for z in v.states), v.parents, v.cpt)
+                      for v in problem.variables)
+    return replace(problem, variables=variables)
+
+
 def run(args: argparse.Namespace) -> int:
     from sensorplan.descriptions.compile import model_action
     from sensorplan.influence.sensing import to_influence_diagram
@@ -41,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     descriptions, compiled, state, requests = compile_from_args(args)
     task = descriptions.task(args.task)
     reports = tuple(model_action(descriptions, compiled, m.name, state) for m in descriptions.models_for(task))
-    problem = compiled.problem.with_sensing(reports)
+    problem = _own_names(compiled.problem.with_sensing(reports))
     observed = list(dict.fromkeys(r.model for r in requests))
     diagram = to_influence_diagram(problem, observed)
     text = diagram_text(diagram, args.format, name=args.task)

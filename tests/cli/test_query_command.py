@@ -128,3 +128,19 @@ def test_a_study_draws_its_truth_given_the_evidence_and_compares_lookahead_from_
     rows = pq.read_table(tmp_path / "s").to_pylist()
     assert len(rows) == 60 and all("smoke=yes" in r["truth"].split(",") for r in rows)
     assert doc["summary"]["lookahead"]["myopic"] == pytest.approx(7.18318, abs=1e-5)
+
+
+def test_a_network_task_exports_its_states_by_their_own_names_and_pyagrum_solves_it_as_we_value_it(capsys, tmp_path):
+    gum = pytest.importorskip("pyagrum")
+    path = tmp_path / "clinic.bif"
+    assert run(capsys, "export", *CLINIC, "--task", "clinic", "--format", "bif", "-o", str(path))[0] == 0
+    assert "{ yes, no }" in path.read_text() and "asia=yes" not in path.read_text()
+    whole = tmp_path / "clinic.bifxml"
+    assert run(capsys, "export", *CLINIC, "--task", "clinic", "--request", "xray_film:xray_machine=1", "--format",
+               "id-bifxml", "-o", str(whole))[0] == 0
+    inference = gum.ShaferShenoyLIMIDInference(gum.loadID(str(whole)))
+    inference.makeInference()
+    code, out, _ = run(capsys, "voi", *CLINIC, "--task", "clinic", "--request", "xray_film:xray_machine=1", "--json")
+    doc = json.loads(out)
+    xray = next(m for m in doc["models"] if m["model"] == "xray_film")
+    assert inference.MEU()["mean"] == pytest.approx(doc["eu_uninformed"] + xray["evsi"], abs=1e-9)
