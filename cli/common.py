@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 from sensorplan.descriptions.errors import Given, shown
 from sensorplan.descriptions.model import Request
-from sensorplan.descriptions.suggestions import nearest
+from sensorplan.descriptions.suggestions import hint_for
 from sensorplan.influence import registry as engines
 from sensorplan.influence.choices import SEMANTICS
 from sensorplan.planner.grant_rules import GrantRule
@@ -239,12 +239,6 @@ def task_inputs(args: argparse.Namespace, descriptions: Descriptions) -> tuple[S
 
         state = with_evidence(descriptions, task.name, state, evidence, getattr(args, "engine", engines.AUTO))
     return state, [parse_request(r) for r in getattr(args, "request", [])]
-
-
-def hint_for(name: str, names: Sequence[str], listing: str) -> str:
-    """A hint for an unknown ``name``: the nearest of ``names``, else all of them after ``listing``."""
-    close = nearest(name, list(names))
-    return f"did you mean {close}?" if close else f"{listing} {', '.join(names)}"
 
 
 def add_truth(parser: argparse.ArgumentParser) -> None:

@@ -6,8 +6,9 @@ import argparse
 import os
 
 from sensorplan.descriptions.errors import shown
+from sensorplan.descriptions.suggestions import hint_for
 
-from .common import add_engine, add_evidence, add_files, hint_for, load_files, parse_evidence, parse_state
+from .common import add_engine, add_evidence, add_files, load_files, parse_evidence, parse_state
 from .errors import BadInput
 from .output import format_table, print_json
 
@@ -44,7 +45,7 @@ def _files_and_variables(items: list[str]) -> tuple[list[str], list[str]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sensorplan.descriptions.compile import compile_task, split_state
+    from sensorplan.descriptions.compile import compile_task, evidence_probability, split_state
     from sensorplan.influence import engines
 
     args.files, asked = _files_and_variables(args.files)
@@ -65,19 +66,13 @@ def run(args: argparse.Namespace) -> int:
         raise BadInput("a variable is named twice")
     state = split_state(parse_state(args.state), descriptions, task)
     evidence = parse_evidence(args, grouping, task)
-    bare = compile_task(descriptions, task.name, state, (), args.engine).problem
-    problem = bare.with_findings(*(f for _, f in evidence))
-    chain = engines.finding_probabilities(problem, args.engine)
-    for (given, finding), p in zip(evidence, chain[len(bare.findings):]):
-        if p <= 0.0:
-            flag = "--evidence" if given.value == "evidence" else "--likelihood"
-            raise BadInput(f"{flag} {finding.name}: impossible given the task's network and the evidence before "
-                           "it (P(e) = 0)")
+    p_e = evidence_probability(descriptions, task.name, state, evidence, args.engine)
+    problem = compile_task(descriptions, task.name, state, (), args.engine).problem.with_findings(
+        *(f for _, f in evidence))
     chosen = engines.choose(args.engine, problem)
     marginals = engines.beliefs(problem, chosen.engine)
     shown_names = asked or names
     by_name = {v.name: v for v in grouping.variables}
-    p_e = float(chain[len(bare.findings):].prod())
     if args.json:
         print_json({
             "task": task.name,

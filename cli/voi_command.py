@@ -90,7 +90,7 @@ def _diagram_run(args: argparse.Namespace) -> int:
     from sensorplan.descriptions.networks import MAX_NETWORK_BYTES
     from sensorplan.descriptions.source import read_source
     from sensorplan.influence.diagram_readers import DiagramError, read_diagram
-    from sensorplan.influence.information import diagram_value
+    from sensorplan.influence.information import diagram_value, observable
 
     if len(args.files) != 1:
         raise BadInput("a diagram file is valued alone: give one .bifxml or .net file")
@@ -121,15 +121,14 @@ def _diagram_run(args: argparse.Namespace) -> int:
         costs[node] = cost
     if args.delta is not None and not (math.isfinite(args.delta) and args.delta > 0):
         raise BadInput(f"--delta {args.delta!r}: Delta must be a number above 0 (eq. 4.3)")
-    try:
-        value = diagram_value(diagram, costs, args.delta)
-    except ValueError as exc:
-        message = str(exc)
-        if message.startswith("--cost "):
-            node = message.split(":")[0].removeprefix("--cost ")
-            close = nearest(node, [o for o in diagram.chance_variables])
-            raise BadInput(message + (f" (did you mean {close}?)" if close else "")) from None
-        raise
+    nodes = observable(diagram)
+    for node in costs:
+        if node not in nodes:
+            close = nearest(node, diagram.chance_variables)
+            raise BadInput(f"--cost {node}: not a chance node the first decision ({diagram.decisions[0].name}) could "
+                           f"observe; those are {', '.join(nodes) or 'none'}"
+                           + (f" (did you mean {close}?)" if close else ""))
+    value = diagram_value(diagram, costs, args.delta)
     if args.json:
         print_json({"diagram": path, "decision": value.decision, "options": value.options, "meu": value.meu,
                     "evpi": value.evpi, "delta": value.delta,

@@ -227,15 +227,23 @@ def with_evidence(descriptions: Descriptions, task_name: str, state: State,
     """
     if not evidence:
         return state
+    evidence_probability(descriptions, task_name, state, evidence, engine)
+    return State(state.variables, state.beliefs, (*state.findings, *(f for _, f in evidence)))
+
+
+def evidence_probability(descriptions: Descriptions, task_name: str, state: State,
+                         evidence: Sequence[tuple[Given, Finding]], engine: "str | Engine" = "auto") -> float:
+    """P(e) of the caller's evidence given ``state`` (its findings taken in first), by the chain rule through
+    ``engine``; evidence that is impossible is refused as :func:`with_evidence` says."""
     from sensorplan.influence.engines import finding_probabilities
 
     problem = compile_task(descriptions, task_name, state, (), engine).problem
-    chain = finding_probabilities(problem.with_findings(*(f for _, f in evidence)), engine)
-    for (given, finding), p in zip(evidence, chain[len(state.findings):]):
+    chain = finding_probabilities(problem.with_findings(*(f for _, f in evidence)), engine)[len(state.findings):]
+    for (given, finding), p in zip(evidence, chain):
         if p <= 0.0:
             raise DescriptionError.at(given, f"{finding.name} is impossible given the task's network and what "
                                              "comes before it: P(e) = 0")
-    return State(state.variables, state.beliefs, (*state.findings, *(f for _, f in evidence)))
+    return float(chain.prod())
 
 
 def _likelihood_flat(model: ModuleModel, columns: Sequence[tuple[str, ...]], state: State,

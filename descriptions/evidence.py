@@ -29,18 +29,12 @@ import numpy as np
 from sensorplan.influence.sensing import Finding
 
 from .errors import shown
-from .suggestions import nearest
+from .suggestions import hint_for
 from .variables import Grouping, Variable
 
 
 class UnknownState(ValueError):
     """A variable or state the task does not have; the message holds the nearest names."""
-
-
-def _hint(name: str, names: Sequence[str], what: str) -> str:
-    close = nearest(name, list(names))
-    return f"did you mean {close}?" if close else f"{what} {', '.join(names[:20])}" + (" ..." if len(names) > 20
-                                                                                          else "")
 
 
 def variable_of(grouping: Grouping, task: str, name: str) -> Variable:
@@ -54,7 +48,7 @@ def variable_of(grouping: Grouping, task: str, name: str) -> Variable:
         raise UnknownState(f"task '{task}' has no variable {shown(name)}; {shown(name)} is a state of {owner.name}: "
                            f"write {owner.name}={owner.label(name)}")
     raise UnknownState(f"task '{task}' has no variable {shown(name)}; "
-                       + _hint(name, [v.name for v in grouping.variables], "the variables are"))
+                       + hint_for(name, [v.name for v in grouping.variables], "the variables are"))
 
 
 def state_of(grouping: Grouping, task: str, variable: str, state: str) -> tuple[Variable, int]:
@@ -64,7 +58,7 @@ def state_of(grouping: Grouping, task: str, variable: str, state: str) -> tuple[
     for k, (label, identity) in enumerate(zip(v.labels, v.states)):
         if state in (label, identity):
             return v, k
-    raise UnknownState(f"{shown(state)} is not a state of {v.name}; " + _hint(state, list(v.labels), "its states are"))
+    raise UnknownState(f"{shown(state)} is not a state of {v.name}; " + hint_for(state, list(v.labels), "its states are"))
 
 
 def hard_evidence(grouping: Grouping, task: str, variable: str, state: str) -> Finding:

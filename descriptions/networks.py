@@ -29,7 +29,7 @@ import numpy as np
 
 from sensorplan.influence.limits import PROBABILITY_TOLERANCE
 
-from .errors import clip, listing, shown
+from .errors import DescriptionError, clip, listing, shown
 from .source import read_source
 from .suggestions import nearest
 
@@ -103,7 +103,6 @@ def _file(written: str, folder: Path, trusted: bool) -> tuple[str, str]:
     if ending not in FORMATS:
         raise NetworkError(f"{shown(written)}: the format is known by the file name's ending; expected one of "
                            f"{', '.join(FORMATS)} (optionally .gz)")
-    from .errors import DescriptionError
 
     try:
         if compressed:
@@ -222,12 +221,12 @@ def _variables(written: str, model) -> tuple[NetworkVariable, ...]:
             raise NetworkError(f"{where}: its table has {values.size} entries; {len(states)} states times the "
                                f"parents' combinations make {math.prod(shape)}")
         table = values.reshape(shape)
-        _check_table(where, table, states, parents, cpds)
+        _check_table(where, name, table, parents, cpds)
         out.append(NetworkVariable(name, states, parents, table))
     return tuple(out)
 
 
-def _check_table(where: str, table: np.ndarray, states: tuple[str, ...], parents: tuple[str, ...], cpds) -> None:
+def _check_table(where: str, name: str, table: np.ndarray, parents: tuple[str, ...], cpds) -> None:
     if not np.all(np.isfinite(table)) or table.min() < -PROBABILITY_TOLERANCE:
         raise NetworkError(f"{where}: its table holds a negative, NaN or infinite entry")
     sums = table.sum(axis=0)
@@ -237,5 +236,5 @@ def _check_table(where: str, table: np.ndarray, states: tuple[str, ...], parents
         given = ", ".join(f"{p}={cpds[p].state_names[p][k]}" for p, k in zip(parents, column))
         total = float(sums[column]) if column else float(sums)
         what = "is missing" if total == 0.0 else f"sums to {total:.10g}"
-        raise NetworkError(f"{where}: P({where.rsplit(' ', 1)[-1].strip(chr(39))}" + (f" | {given}" if given else "")
+        raise NetworkError(f"{where}: P({name}" + (f" | {given}" if given else "")
                            + f") {what}; each column of a table must sum to 1")

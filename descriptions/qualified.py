@@ -39,6 +39,8 @@ class _Naming:
     known: Mapping[tuple[str, str], str]
     #: own name -> the variables that have a state of that name.
     owners: Mapping[str, tuple[str, ...]]
+    #: state's name in the task -> its variable.
+    variable_of: Mapping[str, str]
 
     @classmethod
     def of(cls, task: str, labels: Mapping[str, tuple[str, ...]]) -> "_Naming":
@@ -48,7 +50,8 @@ class _Naming:
         for v, states in labels.items():
             for s in states:
                 owners.setdefault(s, []).append(v)
-        return cls(task, labels, known, {s: tuple(vs) for s, vs in owners.items()})
+        return cls(task, labels, known, {s: tuple(vs) for s, vs in owners.items()},
+                   {name: v for (v, _), name in known.items()})
 
     def resolve(self, name: Name, problems: list[Problem]) -> Name:
         """``name`` as the task knows the state it names; a problem when it cannot be."""
@@ -66,7 +69,7 @@ class _Naming:
                 return name
             return Name(self.known[(variable, state)], name.where)
         owners = self.owners.get(name.text, ())
-        if len(owners) > 1 and name.text not in self.known.values():
+        if len(owners) > 1 and name.text not in self.variable_of:
             problems.append(Problem(name.where, f"task '{self.task}': '{name.text}' is a state of {len(owners)} "
                                                 f"variables ({listing(owners)}); name it with its variable, e.g. "
                                                 f"{owners[0]} = {name.text}"))
@@ -180,14 +183,12 @@ def _task(task: Task, models: list[ModuleModel], path: str, trusted: bool, probl
             tables[v.name] = ChanceVariable(v.name, states, v.parents, v.cpt)
         listed = {z.text for z in own}
         own += [z for d in variables for z in d.states if z.text not in listed]
-        for key, expr in (*task.priors.items(), *task.conditional_priors.items()):
-            child = naming.resolve(expr.head[0], [])
-            for variable, own_names in labels.items():
-                if variable in network_names and child.text in {naming.known[(variable, s)] for s in own_names}:
-                    problems.append(Problem(expr.head[0].where, f"task '{task.name}': the network gives variable "
-                                                                f"'{variable}' its table; a prior for it here conflicts "
-                                                                "with the file"))
-                    break
+        for expr in (*task.priors.values(), *task.conditional_priors.values()):
+            variable = naming.variable_of.get(naming.resolve(expr.head[0], []).text)
+            if variable in network_names:
+                problems.append(Problem(expr.head[0].where, f"task '{task.name}': the network gives variable "
+                                                            f"'{variable}' its table; a prior for it here conflicts "
+                                                            "with the file"))
     priors = _entries({(k,): e for k, e in task.priors.items()}, 0, "P", naming, problems)
     resolved = replace(
         task,

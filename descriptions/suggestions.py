@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 #: Suggestions one check gives, at most.
 MAX_SUGGESTED = 20
@@ -68,3 +68,15 @@ def nearest(name: str, known: Iterable[str], cutoff: float = 0.6) -> str | None:
     '--task'
     """
     return Suggestions(known, cutoff).nearest(name)
+
+
+def hint_for(name: str, names: Sequence[str], what: str) -> str:
+    """A hint for an unknown ``name``: the nearest of ``names``, else the first 20 of them after ``what``.
+
+    >>> hint_for("mod", ["mood"], "the variables are"), hint_for("x", ["mood"], "the variables are")
+    ('did you mean mood?', 'the variables are mood')
+    """
+    close = nearest(name, list(names))
+    if close:
+        return f"did you mean {close}?"
+    return f"{what} {', '.join(names[:20])}" + (" ..." if len(names) > 20 else "")

@@ -151,8 +151,8 @@ def diagram_value(diagram: InfluenceDiagram, costs: dict[str, float] | None = No
     nodes = observable(diagram)
     unknown = sorted(set(costs) - set(nodes))
     if unknown:
-        raise ValueError(f"--cost {unknown[0]}: not a chance node the first decision ({first.name}) could observe; "
-                         f"those are {', '.join(nodes) or 'none'}")
+        raise ValueError(f"a cost for {unknown[0]}, which is not a chance node the first decision ({first.name}) "
+                         f"could observe; those are {', '.join(nodes) or 'none'}")
     base = meu(diagram)
     options = {a: meu(with_action(diagram, first.name, a)) for a in first.actions}
     observations = []
