@@ -88,6 +88,29 @@ def _beyond_dense(problem: SensingProblem) -> bool:
     return problem.joint_entries > AUTO_DENSE_LIMIT
 
 
+def _pairs(problem: SensingProblem, hypothesis: str) -> dict[str, np.ndarray]:
+    """P(O, H | e) of every variable O, shape (|O|, |H|): from the dense joint, or beyond it from a junction
+    tree calibrated for every state of H."""
+    if _beyond_dense(problem):
+        tree = junction.build(problem.variables, [f.variables for f in problem.findings])
+        pairs = junction.pair_marginals(tree, problem.variables, hypothesis, problem.findings)
+        p_e = float(pairs[hypothesis].sum())
+        if not p_e > 0:
+            raise ValueError("the reports taken in are impossible together under the task's network")
+        return {n: p / p_e for n, p in pairs.items()}
+    joint = dense.posterior(problem)
+    where = dense.axes(problem)
+    h = where[hypothesis]
+    out = {}
+    for name, axis in where.items():
+        if axis == h:
+            out[name] = np.diag(joint.sum(axis=tuple(k for k in range(joint.ndim) if k != h)))
+            continue
+        pair = joint.sum(axis=tuple(k for k in range(joint.ndim) if k != h and k != axis))
+        out[name] = pair if axis < h else pair.T
+    return out
+
+
 class FastEngine:
     """Exact values in numpy: marginals for the paper's structure, the dense joint for a network."""
 
@@ -98,7 +121,8 @@ class FastEngine:
         if problem.independent:
             return _marginals(problem)
         if _beyond_dense(problem):
-            return junction.marginals(junction.build(problem.variables, [f.variables for f in problem.findings]), problem.variables, problem.findings)[0]
+            tree = junction.build(problem.variables, [f.variables for f in problem.findings])
+            return junction.marginals(tree, problem.variables, problem.findings)[0]
         joint = dense.posterior(problem)
         everything = set(range(joint.ndim))
         return {v.name: joint.sum(axis=tuple(everything - {i})) for i, v in enumerate(problem.variables)}
@@ -145,28 +169,30 @@ class FastEngine:
         if problem.independent:
             return self._independent_valuation(problem, semantics, batches)
         hypothesis = _hypothesis(problem)
-        if hypothesis is not None and semantics == "joint" and _beyond_dense(problem):
-            return self._junction_valuation(problem, hypothesis)
+        if hypothesis is not None and semantics == "joint":
+            return self._pair_valuation(problem, hypothesis)
         return self._dense_valuation(problem, semantics)
 
-    def _junction_valuation(self, problem: SensingProblem, hypothesis: str) -> Valuation:
-        """Every request's EVSI from P(O, H | e) of the variables O they speak of, all from one junction tree
-        calibrated for the |H| states of the one variable the utility depends on (:mod:`.junction`)."""
-        pairs = junction.pair_marginals(junction.build(problem.variables, [f.variables for f in problem.findings]), problem.variables, hypothesis,
-                                        problem.findings)
-        p_e = float(pairs[hypothesis].sum())
-        if not p_e > 0:
-            raise ValueError("the reports taken in are impossible together under the task's network")
+    def _pair_valuation(self, problem: SensingProblem, hypothesis: str) -> Valuation:
+        """Every request's EVSI from P(O, H | e) of the variable O it speaks of, H the one variable the
+        utility depends on: sum_x max_a sum_h P(x | o) P(o, h | e) U(a, h) (eq. 4.2).  The pairs come from
+        the dense joint, or beyond it from one junction tree calibrated for every state of H
+        (:mod:`.junction`); the requests with tables of one shape are valued in one product."""
+        pairs = _pairs(problem, hypothesis)
         utility = problem.utilities[hypothesis]
-        prior = pairs[hypothesis].sum(axis=0) / p_e
+        prior = pairs[hypothesis].sum(axis=0)
         base = float(np.max(utility @ prior))
-        scale = problem.utility_scale(problem.aim(problem.sensing[0], "joint")) if problem.sensing else 0.0
+        scale = float(np.max(np.abs(utility)))
         m = len(problem.sensing)
         evsi = np.zeros(m)
+        by_shape: dict[tuple[int, ...], list[int]] = {}
         for i, s in enumerate(problem.sensing):
-            joint = s.likelihood @ (pairs[s.variables[0]] / p_e)  # P(x, h | e)
-            gain = float((joint @ utility.T).max(axis=1).sum()) - base
-            evsi[i] = 0.0 if values.is_round_off(gain, scale) else gain
+            by_shape.setdefault(s.likelihood.shape, []).append(i)
+        for index in by_shape.values():
+            likelihoods = np.stack([problem.sensing[i].likelihood for i in index])
+            joint = likelihoods @ np.stack([pairs[problem.sensing[i].variables[0]] for i in index])  # P(x, h | e)
+            gains = (joint @ utility.T).max(axis=2).sum(axis=1) - base
+            evsi[index] = np.where(values.is_round_off(gains, scale), 0.0, gains)
         baseline = np.full(m, base)
         return Valuation(tuple(s.name for s in problem.sensing), evsi, baseline + evsi, baseline,
                          problem.action_costs(), "joint")
@@ -283,10 +309,9 @@ class FastEngine:
         hypothesis = _hypothesis(problem)
         if hypothesis is not None and _beyond_dense(problem) and (hypothesis in variables or len(variables) == 1):
             # The utility depends on H alone: knowing H is worth all that knowing anything can be.
-            pairs = junction.pair_marginals(junction.build(problem.variables, [f.variables for f in problem.findings]), problem.variables, hypothesis,
-                                            problem.findings)
+            pairs = _pairs(problem, hypothesis)
             known = hypothesis if hypothesis in variables else variables[0]
-            joint = pairs[known] / float(pairs[hypothesis].sum())  # P(known, h | e)
+            joint = pairs[known]  # P(known, h | e)
             utility = problem.utilities[hypothesis]
             informed = float((joint @ utility.T).max(axis=1).sum())
             return informed - float(np.max(utility @ joint.sum(axis=0)))

@@ -1,17 +1,20 @@
-"""A junction tree of a network's variables, calibrated for several evidence cases at once.
+"""A junction tree of a network's variables, calibrated once for every state of a hypothesis.
 
 The value of observing any node O before a decision whose utility depends on one
 hypothesis variable H needs only P(O, H | e) (sec. 3.3, eq. 4.2 with a report about
-O): sum_x max_a sum_h P(x | o) P(o, h | e) U(a, h).  Fixing H to each of its
-states is |H| evidence cases; calibrated together, as a leading batch axis of
-every clique's table, one collect and one distribute pass give P(C, H = h, e) for
-every clique C and every h, and so P(O, H, e) for every node O at once.
+O): sum_x max_a sum_h P(x | o) P(o, h | e) U(a, h).  Rooted at a clique that holds
+H, one collect pass (no H axis: nothing below the root depends on H's state) and
+one distribute pass whose messages keep H as an axis give P(C, H, e) for every
+clique C, and so P(O, H, e) for every node O at once.  This is the |H| evidence
+cases H = h calibrated as one batch, without the cases' diagonal in the cliques
+that hold H.
 
 The tree is built the usual way: the moral graph, an elimination order that adds
-the least fill-in (ties: the smallest clique), the cliques of that order, and a
-spanning tree of the cliques of maximal separators.  Each table P(v | parents)
-and each finding's likelihood is multiplied into one clique that holds its
-variables.  Messages are Shafer-Shenoy's, so that no table is divided.
+the least fill-in (ties: the smallest clique), the maximal cliques of that order,
+and a spanning tree of the cliques of maximal separators.  Each table P(v | parents) and each finding's
+likelihood is multiplied into one clique that holds its variables.  Messages are
+Shafer-Shenoy's, so that no table is divided, and each is one ``numpy.einsum``
+over its clique's table and the messages into it.
 
 >>> import numpy as np
 >>> from sensorplan.influence.chance import ChanceVariable
@@ -24,8 +27,9 @@ variables.  Messages are Shafer-Shenoy's, so that no table is divided.
 
 from __future__ import annotations
 
+import heapq
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,61 +41,106 @@ from .sensing import Finding
 
 @dataclass(frozen=True)
 class JunctionTree:
-    """Cliques (variable names), the tree's edges, and the clique each table and finding goes into."""
+    """Cliques (variable names, in the network's order), the tree's edges, and where each table goes."""
 
     cliques: tuple[tuple[str, ...], ...]
     #: Each clique's neighbours in the tree.
     neighbours: tuple[tuple[int, ...], ...]
-    #: variable -> the clique its table P(v | parents) is multiplied into.
+    #: variable -> a clique that holds its family, which its table P(v | parents) is multiplied into.
     home: Mapping[str, int]
     #: variable -> the smallest clique that holds it, for its marginals.
     holder: Mapping[str, int]
 
 
-def _elimination_cliques(variables: Sequence[ChanceVariable],
-                         together: Sequence[Sequence[str]]) -> list[tuple[str, ...]]:
-    cards = {v.name: v.card for v in variables}
-    graph: dict[str, set[str]] = {v.name: set() for v in variables}
-    # Moralise: a variable with its parents, and the parents with each other; so too each set of variables
-    # a finding is about, so that one clique holds it.
-    for family in [[v.name, *v.parents] for v in variables] + [list(t) for t in together]:
-        for a in family:
-            graph[a].update(b for b in family if b != a)
-    cliques: list[tuple[str, ...]] = []
+def _bits(mask: int) -> Iterator[int]:
+    """The positions of the set bits of ``mask``, lowest first."""
+    while mask:
+        low = mask & -mask
+        yield low.bit_length() - 1
+        mask ^= low
 
-    def cost(n: str) -> tuple[int, int, str]:
-        near = graph[n]
-        fill = sum(1 for a in near for b in near if a < b and b not in graph[a])
-        return fill, math.prod(cards[m] for m in near) * cards[n], n
 
-    costs = {n: cost(n) for n in graph}
-    while costs:
-        chosen = min(costs, key=costs.__getitem__)
-        near = graph.pop(chosen)
-        for a in near:
-            graph[a].discard(chosen)
-            graph[a].update(near - {a})
-        clique = tuple(sorted(near | {chosen}))
-        if not any(set(clique) <= set(c) for c in cliques):
-            cliques = [c for c in cliques if not set(c) <= set(clique)] + [clique]
-        del costs[chosen]
-        # Only the eliminated node's neighbours, and theirs, can have a new cost.
-        for n in {m for a in near for m in graph[a]} | near:
-            costs[n] = cost(n)
-    return cliques
+def _eliminated(cards: Sequence[int], adjacent: list[int]) -> tuple[list[int], list[int]]:
+    """The elimination order of least fill-in (ties: the smallest clique, then the first variable), and each
+    variable's clique when it is eliminated, as bit masks over the variables."""
+    def cost(v: int) -> tuple[int, int, int]:
+        near = adjacent[v]
+        fill, weight = 0, cards[v]
+        for a in _bits(near):
+            fill += (near & ~adjacent[a]).bit_count() - 1
+            weight *= cards[a]
+        return fill // 2, weight, v
+
+    current = [cost(v) for v in range(len(cards))]
+    heap = list(current)
+    heapq.heapify(heap)
+    order: list[int] = []
+    cliques = [0] * len(cards)
+    gone = 0
+    while heap:
+        entry = heapq.heappop(heap)
+        v = entry[2]
+        if gone >> v & 1 or current[v] != entry:
+            continue
+        near = adjacent[v]
+        cliques[v] = near | 1 << v
+        order.append(v)
+        gone |= 1 << v
+        touched = near
+        for a in _bits(near):
+            adjacent[a] = (adjacent[a] | near) & ~(1 << a) & ~(1 << v)
+        for a in _bits(near):
+            touched |= adjacent[a]
+        # A neighbour's neighbourhood changed; a node beside two of them may have lost fill-in.
+        for u in _bits(touched & ~gone):
+            if near >> u & 1 or (adjacent[u] & near).bit_count() >= 2:
+                new = cost(u)
+                if new != current[u]:
+                    current[u] = new
+                    heapq.heappush(heap, new)
+    return order, cliques
 
 
 def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]] = ()) -> JunctionTree:
     """The junction tree of ``variables`` (a network: every parent among them), with each set of variables in
     ``together`` (what a finding speaks of) inside one clique."""
-    cliques = _elimination_cliques(variables, together)
-    sets = [set(c) for c in cliques]
-    # Kruskal's algorithm on separator sizes: a spanning tree of maximal separators is a junction tree
-    # (pieces of the network that share no variable are joined by empty separators).
-    neighbours: list[list[int]] = [[] for _ in cliques]
-    pairs = sorted(((len(sets[i] & sets[j]), i, j) for i in range(len(cliques)) for j in range(i + 1, len(cliques))),
-                   key=lambda p: (-p[0], p[1], p[2]))
-    root = list(range(len(cliques)))
+    names = [v.name for v in variables]
+    index = {n: i for i, n in enumerate(names)}
+    cards = [v.card for v in variables]
+    adjacent = [0] * len(names)
+    # Moralise: a variable with its parents, and the parents with each other; so too each set of variables
+    # a finding is about, so that one clique holds it.
+    for family in [[v.name, *v.parents] for v in variables] + [list(t) for t in together]:
+        mask = 0
+        for n in family:
+            mask |= 1 << index[n]
+        for n in family:
+            adjacent[index[n]] |= mask & ~(1 << index[n])
+    order, masks = _eliminated(cards, adjacent)
+    position = {v: k for k, v in enumerate(order)}
+    # A variable's clique is not maximal exactly when it is the clique of a variable eliminated just before
+    # it, less that variable (the elimination tree: each clique's parent is its first-eliminated neighbour).
+    inside = set()
+    for v in order:
+        rest = masks[v] & ~(1 << v)
+        if rest:
+            parent = min(_bits(rest), key=position.__getitem__)
+            if masks[parent] & ~rest == 0:
+                inside.add(parent)
+    kept = [masks[v] for v in order if v not in inside]
+    sizes = [math.prod(cards[a] for a in _bits(m)) for m in kept]
+    holding: list[list[int]] = [[] for _ in names]
+    for k, m in enumerate(kept):
+        for a in _bits(m):
+            holding[a].append(k)
+    # Kruskal's algorithm on separator sizes: a spanning tree of maximal separators is a junction tree.  Of
+    # equal separators the smaller cliques are joined first, so that a large clique has few neighbours
+    # (a clique's messages cost its size times its neighbours); pieces that share no variable are joined
+    # by empty separators last.
+    pairs = {(i, j) for ks in holding for x, i in enumerate(ks) for j in ks[x + 1:]}
+    ranked = sorted(((-(kept[i] & kept[j]).bit_count(), sizes[i] + sizes[j], i, j) for i, j in pairs))
+    ranked += [(0, sizes[0] + sizes[j], 0, j) for j in range(1, len(kept))]
+    root = list(range(len(kept)))
 
     def find(k: int) -> int:
         while root[k] != k:
@@ -99,88 +148,88 @@ def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]]
             k = root[k]
         return k
 
-    for _, i, j in pairs:
+    neighbours: list[list[int]] = [[] for _ in kept]
+    for _, _, i, j in ranked:
         a, b = find(i), find(j)
         if a != b:
             root[a] = b
             neighbours[i].append(j)
             neighbours[j].append(i)
-    cards = {v.name: v.card for v in variables}
-
-    def size(k: int) -> int:
-        return math.prod(cards[n] for n in cliques[k])
-
-    home, holder = {}, {}
+    home = {}
     for v in variables:
-        family = {v.name, *v.parents}
-        home[v.name] = min((k for k, s in enumerate(sets) if family <= s), key=size)
-        holder[v.name] = min((k for k, s in enumerate(sets) if v.name in s), key=size)
-    return JunctionTree(tuple(cliques), tuple(tuple(n) for n in neighbours), home, holder)
+        family = 0
+        for n in (v.name, *v.parents):
+            family |= 1 << index[n]
+        home[v.name] = min((k for k in holding[index[v.name]] if family & ~kept[k] == 0), key=sizes.__getitem__)
+    holder = {n: min(holding[i], key=sizes.__getitem__) for i, n in enumerate(names)}
+    return JunctionTree(tuple(tuple(names[a] for a in _bits(m)) for m in kept),
+                        tuple(tuple(sorted(n)) for n in neighbours), home, holder)
 
 
-def _aligned(table: np.ndarray, names: Sequence[str], target: Sequence[str]) -> np.ndarray:
-    """``table`` over ``names`` as an array that broadcasts against one over ``target`` (a superset)."""
-    order = sorted(range(len(names)), key=lambda k: target.index(names[k]))
-    moved = np.transpose(table, order) if order != list(range(len(names))) else table
-    shape = [1] * len(target)
-    for k in order:
-        shape[target.index(names[k])] = table.shape[k]
-    return moved.reshape(shape)
+def _contract(operands: Sequence[tuple[np.ndarray, Sequence[int]]], out: Sequence[int]) -> np.ndarray:
+    """The product of the tables (each over the variables numbered in its labels) summed down to ``out``."""
+    local: dict[int, int] = {}
+    args: list[object] = []
+    for table, labels in operands:
+        args.append(table)
+        args.append([local.setdefault(label, len(local)) for label in labels])
+    args.append([local[label] for label in out])
+    return np.einsum(*args)
 
 
-def _summed(table: np.ndarray, names: Sequence[str], keep: Sequence[str]) -> np.ndarray:
-    """``table`` over ``names`` summed down to ``keep``, its axes in ``keep``'s order."""
-    axes = tuple(k for k, n in enumerate(names) if n not in keep)
-    reduced = table.sum(axis=axes) if axes else table
-    left = [n for n in names if n in keep]
-    return np.transpose(reduced, [left.index(n) for n in keep]) if left != list(keep) else reduced
+@dataclass(frozen=True)
+class Calibration:
+    """A calibrated tree: each clique's table and the messages into it, from which any clique's belief
+    P(C [, H], e) is one contraction (:meth:`belief`)."""
 
+    tree: JunctionTree
+    #: Each clique's variables, as numbers (positions in the network's order).
+    labels: tuple[tuple[int, ...], ...]
+    potentials: tuple[np.ndarray, ...]
+    #: (from, to) -> the message and its labels.
+    messages: Mapping[tuple[int, int], tuple[np.ndarray, tuple[int, ...]]]
+    #: The hypothesis's number, or None.
+    hypothesis: int | None
 
-def _potentials(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str | None,
-                findings: Sequence[Finding]) -> list[np.ndarray]:
-    """Each clique's table, with the batch axis first: the product of its tables, its findings, and (for
-    the clique of the hypothesis) the indicator of each batch's state."""
-    by_name = {v.name: v for v in variables}
-    batch = by_name[hypothesis].card if hypothesis is not None else 1
-    out = [np.ones((batch, *(by_name[n].card for n in clique))) for clique in tree.cliques]
-    for v in variables:
-        k = tree.home[v.name]
-        out[k] = out[k] * _aligned(v.cpt, (v.name, *v.parents), ("#", *tree.cliques[k]))
-    for f in findings:
-        into = min((k for k, c in enumerate(tree.cliques) if set(f.variables) <= set(c)), default=None)
-        if into is None:
-            raise ValueError(f"the finding {f.name} is about {', '.join(f.variables)}, which no clique holds")
-        out[into] = out[into] * _aligned(f.likelihood, f.variables, ("#", *tree.cliques[into]))
-    if hypothesis is not None:
-        k = tree.holder[hypothesis]
-        out[k] = out[k] * _aligned(np.eye(batch), ("#", hypothesis), ("#", *tree.cliques[k]))
-    return out
+    def belief(self, clique: int, keep: Sequence[int] | None = None) -> np.ndarray:
+        """P(C, e) (with H as a last axis when the clique lacks it), or summed down to ``keep``."""
+        labels = self.labels[clique]
+        h = self.hypothesis
+        full = (*labels, h) if h is not None and h not in labels else labels
+        operands = [(self.potentials[clique], labels)]
+        operands += [self.messages[(k, clique)] for k in self.tree.neighbours[clique]]
+        return _contract(operands, full if keep is None else keep)
 
 
 def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str | None = None,
-               findings: Sequence[Finding] = ()) -> list[np.ndarray]:
-    """Each clique's belief P(C, [H = h,] e), batch axis first (one case without a hypothesis)."""
-    cards = {v.name: v.card for v in variables}
-    batch = cards[hypothesis] if hypothesis is not None else 1
-    largest = max(math.prod(cards[n] for n in c) for c in tree.cliques) * batch
-    check_size("the junction tree's largest clique", ["batch", *max(tree.cliques, key=len)], largest)
-    potentials = _potentials(tree, variables, hypothesis, findings)
-    axes = [("#", *c) for c in tree.cliques]
-    messages: dict[tuple[int, int], np.ndarray] = {}
-
-    def separator(i: int, j: int) -> tuple[str, ...]:
-        return ("#", *(n for n in tree.cliques[i] if n in tree.cliques[j]))
-
-    def product(i: int, without: int) -> np.ndarray:
-        table = potentials[i]
-        for k in tree.neighbours[i]:
-            if k != without:
-                table = table * _aligned(messages[(k, i)], separator(k, i), axes[i])
-        return table
-
-    stack = [(0, -1)]
-    seen = {0}
+               findings: Sequence[Finding] = ()) -> Calibration:
+    """The tree calibrated for the network times ``findings``: with a ``hypothesis``, for each of its states."""
+    index = {v.name: i for i, v in enumerate(variables)}
+    cards = [v.card for v in variables]
+    h = index[hypothesis] if hypothesis is not None else None
+    labels = tuple(tuple(index[n] for n in c) for c in tree.cliques)
+    sizes = [math.prod(cards[a] for a in c) * (cards[h] if h is not None and h not in c else 1) for c in labels]
+    largest = max(range(len(labels)), key=sizes.__getitem__)
+    check_size("the junction tree's largest clique", [*tree.cliques[largest], *([hypothesis] if h else [])],
+               sizes[largest])
+    factors: list[list[tuple[np.ndarray, tuple[int, ...]]]] = [[] for _ in labels]
+    for v in variables:
+        factors[tree.home[v.name]].append((v.cpt, (index[v.name], *(index[p] for p in v.parents))))
+    sets = [set(c) for c in labels]
+    for f in findings:
+        wanted = {index[n] for n in f.variables}
+        into = min((k for k, s in enumerate(sets) if wanted <= s), key=sizes.__getitem__, default=None)
+        if into is None:
+            raise ValueError(f"the finding {f.name} is about {', '.join(f.variables)}, which no clique holds")
+        factors[into].append((f.likelihood, tuple(index[n] for n in f.variables)))
+    potentials = []
+    for k, c in enumerate(labels):
+        covered = {a for _, ls in factors[k] for a in ls}
+        ones = [(np.ones(cards[a]), (a,)) for a in c if a not in covered]
+        potentials.append(_contract(factors[k] + ones, c))
+    root = tree.holder[hypothesis] if hypothesis is not None else 0
     visit: list[tuple[int, int]] = []
+    stack, seen = [(root, -1)], {root}
     while stack:
         node, parent = stack.pop()
         visit.append((node, parent))
@@ -188,34 +237,57 @@ def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothes
             if k not in seen:
                 seen.add(k)
                 stack.append((k, node))
+    messages: dict[tuple[int, int], tuple[np.ndarray, tuple[int, ...]]] = {}
+
+    def send(i: int, j: int, out: tuple[int, ...]) -> None:
+        operands = [(potentials[i], labels[i])] + [messages[(k, i)] for k in tree.neighbours[i] if k != j]
+        messages[(i, j)] = (_contract(operands, out), out)
+
     order = [(n, p) for n, p in reversed(visit) if p >= 0]  # (child, parent), children first
-    for child, parent in order:  # collect
-        messages[(child, parent)] = _summed(product(child, parent), axes[child], separator(child, parent))
-    for child, parent in reversed(order):  # distribute
-        messages[(parent, child)] = _summed(product(parent, child), axes[parent], separator(parent, child))
-    return [product(i, -1) for i in range(len(tree.cliques))]
+    for child, parent in order:  # collect: below the root nothing depends on H's state
+        send(child, parent, tuple(a for a in labels[child] if a in sets[parent]))
+    for child, parent in reversed(order):  # distribute: each message keeps H
+        out = tuple(a for a in labels[parent] if a in sets[child])
+        send(parent, child, out + (h,) if h is not None and h not in out else out)
+    return Calibration(tree, labels, tuple(potentials), messages, h)
+
+
+def _held(calibration: Calibration, variables: Sequence[ChanceVariable],
+          keep: Callable[[int], tuple[int, ...]]) -> dict[str, np.ndarray]:
+    """Each variable's table summed from its holder's belief down to ``keep(its number)``."""
+    by_clique: dict[int, list[int]] = {}
+    for i, v in enumerate(variables):
+        by_clique.setdefault(calibration.tree.holder[v.name], []).append(i)
+    out = {}
+    for k, members in by_clique.items():
+        if len(members) == 1:
+            out[variables[members[0]].name] = calibration.belief(k, keep(members[0]))
+            continue
+        labels = calibration.labels[k]
+        h = calibration.hypothesis
+        full = (*labels, h) if h is not None and h not in labels else labels
+        belief = calibration.belief(k)
+        for i in members:
+            out[variables[i].name] = _contract([(belief, full)], keep(i))
+    return out
 
 
 def pair_marginals(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str,
                    findings: Sequence[Finding]) -> dict[str, np.ndarray]:
-    """P(O, H, e) of every variable O, shape (|O|, |H|), from one calibration of |H| cases."""
-    beliefs = calibrated(tree, variables, hypothesis, findings)
-    out = {}
-    for v in variables:
-        k = tree.holder[v.name]
-        out[v.name] = _summed(beliefs[k], ("#", *tree.cliques[k]), ("#", v.name)).T
+    """P(O, H, e) of every variable O, shape (|O|, |H|), from one calibration (P(H, H, e) is diagonal)."""
+    calibration = calibrated(tree, variables, hypothesis, findings)
+    h = calibration.hypothesis
+    assert h is not None
+    out = _held(calibration, variables, lambda i: (i,) if i == h else (i, h))
+    out[hypothesis] = np.diag(out[hypothesis])
     return out
 
 
 def marginals(tree: JunctionTree, variables: Sequence[ChanceVariable],
               findings: Sequence[Finding]) -> tuple[dict[str, np.ndarray], float]:
     """P(v | e) of every variable and P(e), from one calibration."""
-    beliefs = calibrated(tree, variables, None, findings)
-    p_e = float(beliefs[0].sum())
+    out = _held(calibrated(tree, variables, None, findings), variables, lambda i: (i,))
+    p_e = float(out[variables[0].name].sum())
     if not p_e > 0:
         raise ValueError("the reports taken in are impossible together under the task's network")
-    out = {}
-    for v in variables:
-        k = tree.holder[v.name]
-        out[v.name] = _summed(beliefs[k], ("#", *tree.cliques[k]), ("#", v.name))[0] / p_e
-    return out, p_e
+    return {n: p / p_e for n, p in out.items()}, p_e
