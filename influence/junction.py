@@ -31,6 +31,7 @@ import heapq
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -156,11 +157,12 @@ def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]]
             neighbours[i].append(j)
             neighbours[j].append(i)
     home = {}
-    for v in variables:
-        family = 0
-        for n in (v.name, *v.parents):
-            family |= 1 << index[n]
-        home[v.name] = min((k for k in holding[index[v.name]] if family & ~kept[k] == 0), key=sizes.__getitem__)
+    for variable in variables:
+        wanted = 0
+        for n in (variable.name, *variable.parents):
+            wanted |= 1 << index[n]
+        home[variable.name] = min((k for k in holding[index[variable.name]] if wanted & ~kept[k] == 0),
+                                  key=sizes.__getitem__)
     holder = {n: min(holding[i], key=sizes.__getitem__) for i, n in enumerate(names)}
     return JunctionTree(tuple(tuple(names[a] for a in _bits(m)) for m in kept),
                         tuple(tuple(sorted(n)) for n in neighbours), home, holder)
@@ -169,7 +171,7 @@ def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]]
 def _contract(operands: Sequence[tuple[np.ndarray, Sequence[int]]], out: Sequence[int]) -> np.ndarray:
     """The product of the tables (each over the variables numbered in its labels) summed down to ``out``."""
     local: dict[int, int] = {}
-    args: list[object] = []
+    args: list[Any] = []
     for table, labels in operands:
         args.append(table)
         args.append([local.setdefault(label, len(local)) for label in labels])
@@ -210,7 +212,8 @@ def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothes
     labels = tuple(tuple(index[n] for n in c) for c in tree.cliques)
     sizes = [math.prod(cards[a] for a in c) * (cards[h] if h is not None and h not in c else 1) for c in labels]
     largest = max(range(len(labels)), key=sizes.__getitem__)
-    check_size("the junction tree's largest clique", [*tree.cliques[largest], *([hypothesis] if h else [])],
+    check_size("the junction tree's largest clique",
+               [*tree.cliques[largest], *([hypothesis] if hypothesis is not None else [])],
                sizes[largest])
     factors: list[list[tuple[np.ndarray, tuple[int, ...]]]] = [[] for _ in labels]
     for v in variables:
