@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -56,16 +57,25 @@ def spread(problem: SensingProblem, table: np.ndarray, variables: Sequence[str])
     return moved.reshape(shape)
 
 
+def network_product(problem: SensingProblem, order: Sequence[int] | None = None) -> np.ndarray:
+    """P(Z): the product of the network's tables in one contraction, axes in variable order or in ``order``
+    (positions in it); it sums to 1."""
+    check_dense(problem)
+    where = axes(problem)
+    operands: list[Any] = []
+    for v in problem.variables:
+        operands += [v.cpt, [where[v.name], *(where[q] for q in v.parents)]]
+    return np.einsum(*operands, list(range(len(where))) if order is None else list(order))
+
+
 def posterior(problem: SensingProblem) -> np.ndarray:
     """P(Z | e): the joint belief over the variables given the findings, axes in variable order.
 
-    Built one factor at a time and renormalised at each finding, so that hundreds
-    of reports never underflow to 0.  Findings impossible together are a ``ValueError``.
+    The network's product (:func:`network_product`) times each finding in turn,
+    renormalised after each, so that hundreds of reports never underflow to 0.
+    Findings impossible together are a ``ValueError``.
     """
-    check_dense(problem)
-    joint = np.ones([len(v.states) for v in problem.variables])
-    for v in problem.variables:
-        joint = joint * spread(problem, v.cpt, (v.name, *v.parents))
+    joint = network_product(problem)
     for f in problem.findings:
         joint = joint * spread(problem, f.likelihood, f.variables)
         total = float(joint.sum())

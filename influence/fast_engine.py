@@ -75,7 +75,7 @@ def stack_batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.nda
 def _hypothesis(problem: SensingProblem) -> str | None:
     """The one variable the utility depends on, when there is one and every request is about one variable:
     the case a junction tree values at network scale."""
-    aimed = [v.name for v in problem.variables if np.any(problem.utilities[v.name])]
+    aimed = [name for name, table in problem.utilities.items() if table.any()]
     if len(aimed) != 1 or any(len(s.variables) != 1 for s in problem.sensing):
         return None
     return aimed[0]
@@ -98,16 +98,17 @@ def _pairs(problem: SensingProblem, hypothesis: str) -> dict[str, np.ndarray]:
         if not p_e > 0:
             raise ValueError("the reports taken in are impossible together under the task's network")
         return {n: p / p_e for n, p in pairs.items()}
-    joint = dense.posterior(problem)
-    where = dense.axes(problem)
-    h = where[hypothesis]
-    out = {}
-    for name, axis in where.items():
-        if axis == h:
-            out[name] = np.diag(joint.sum(axis=tuple(k for k in range(joint.ndim) if k != h)))
-            continue
-        pair = joint.sum(axis=tuple(k for k in range(joint.ndim) if k != h and k != axis))
-        out[name] = pair if axis < h else pair.T
+    h = next(k for k, v in enumerate(problem.variables) if v.name == hypothesis)
+    # The joint with H's axis last, so that summing all but one other axis leaves (|O|, |H|) in order.
+    if problem.findings:
+        joint = np.ascontiguousarray(np.moveaxis(dense.posterior(problem), h, -1))
+    else:
+        joint = dense.network_product(problem, [k for k in range(len(problem.variables)) if k != h] + [h])
+    others = [v.name for k, v in enumerate(problem.variables) if k != h]
+    last = joint.ndim - 1
+    out = {hypothesis: np.diag(np.add.reduce(joint, axis=tuple(range(last))))}
+    for axis, name in enumerate(others):
+        out[name] = np.add.reduce(joint, axis=tuple(k for k in range(last) if k != axis))
     return out
 
 
@@ -180,19 +181,19 @@ class FastEngine:
         (:mod:`.junction`); the requests with tables of one shape are valued in one product."""
         pairs = _pairs(problem, hypothesis)
         utility = problem.utilities[hypothesis]
-        prior = pairs[hypothesis].sum(axis=0)
-        base = float(np.max(utility @ prior))
-        scale = float(np.max(np.abs(utility)))
+        base = float((utility @ pairs[hypothesis].sum(axis=0)).max())
+        scale = float(np.abs(utility).max())
         m = len(problem.sensing)
         evsi = np.zeros(m)
         by_shape: dict[tuple[int, ...], list[int]] = {}
         for i, s in enumerate(problem.sensing):
             by_shape.setdefault(s.likelihood.shape, []).append(i)
         for index in by_shape.values():
-            likelihoods = np.stack([problem.sensing[i].likelihood for i in index])
-            joint = likelihoods @ np.stack([pairs[problem.sensing[i].variables[0]] for i in index])  # P(x, h | e)
-            gains = (joint @ utility.T).max(axis=2).sum(axis=1) - base
-            evsi[index] = np.where(values.is_round_off(gains, scale), 0.0, gains)
+            likelihoods = np.array([problem.sensing[i].likelihood for i in index])
+            joint = likelihoods @ np.array([pairs[problem.sensing[i].variables[0]] for i in index])  # P(x, h | e)
+            gains = np.add.reduce(np.maximum.reduce(joint @ utility.T, axis=2), axis=1) - base
+            gains[values.is_round_off(gains, scale)] = 0.0
+            evsi[index] = gains
         baseline = np.full(m, base)
         return Valuation(tuple(s.name for s in problem.sensing), evsi, baseline + evsi, baseline,
                          problem.action_costs(), "joint")

@@ -63,38 +63,41 @@ def _bits(mask: int) -> Iterator[int]:
 
 def _eliminated(cards: Sequence[int], adjacent: list[int]) -> tuple[list[int], list[int]]:
     """The elimination order of least fill-in (ties: the smallest clique, then the first variable), and each
-    variable's clique when it is eliminated, as bit masks over the variables."""
+    variable's clique when it is eliminated, as bit masks over the variables.  ``adjacent`` is the moral
+    graph as each variable's neighbours' mask; each neighbourhood is kept as a set too, to walk it."""
+    near_sets = [set(_bits(m)) for m in adjacent]
+
     def cost(v: int) -> tuple[int, int, int]:
-        near = adjacent[v]
-        fill, weight = 0, cards[v]
-        for a in _bits(near):
-            fill += (near & ~adjacent[a]).bit_count() - 1
-            weight *= cards[a]
-        return fill // 2, weight, v
+        near, mask = near_sets[v], adjacent[v]
+        fill = sum((mask & ~adjacent[a]).bit_count() for a in near) - len(near)
+        return fill // 2, cards[v] * math.prod([cards[a] for a in near]), v
 
     current = [cost(v) for v in range(len(cards))]
     heap = list(current)
     heapq.heapify(heap)
     order: list[int] = []
     cliques = [0] * len(cards)
-    gone = 0
+    gone: set[int] = set()
     while heap:
         entry = heapq.heappop(heap)
         v = entry[2]
-        if gone >> v & 1 or current[v] != entry:
+        if v in gone or current[v] != entry:
             continue
-        near = adjacent[v]
-        cliques[v] = near | 1 << v
+        near, mask = near_sets[v], adjacent[v]
+        cliques[v] = mask | 1 << v
         order.append(v)
-        gone |= 1 << v
-        touched = near
-        for a in _bits(near):
-            adjacent[a] = (adjacent[a] | near) & ~(1 << a) & ~(1 << v)
-        for a in _bits(near):
-            touched |= adjacent[a]
+        gone.add(v)
+        touched = set(near)
+        for a in near:
+            others = near_sets[a]
+            others |= near
+            others.discard(a)
+            others.discard(v)
+            adjacent[a] = (adjacent[a] | mask) & ~(1 << a) & ~(1 << v)
+            touched |= others
         # A neighbour's neighbourhood changed; a node beside two of them may have lost fill-in.
-        for u in _bits(touched & ~gone):
-            if near >> u & 1 or (adjacent[u] & near).bit_count() >= 2:
+        for u in touched - gone:
+            if u in near or (adjacent[u] & mask).bit_count() >= 2:
                 new = cost(u)
                 if new != current[u]:
                     current[u] = new
@@ -168,39 +171,46 @@ def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]]
                         tuple(tuple(sorted(n)) for n in neighbours), home, holder)
 
 
-def _contract(operands: Sequence[tuple[np.ndarray, Sequence[int]]], out: Sequence[int]) -> np.ndarray:
-    """The product of the tables (each over the variables numbered in its labels) summed down to ``out``."""
-    local: dict[int, int] = {}
-    args: list[Any] = []
-    for table, labels in operands:
-        args.append(table)
-        args.append([local.setdefault(label, len(local)) for label in labels])
-    args.append([local[label] for label in out])
-    return np.einsum(*args)
+#: A clique's tables are multiplied once into one table when it has at least this many entries; a smaller
+#: clique's tables join each of its contractions instead (fewer calls, where the calls cost the most).
+POTENTIAL_ENTRIES = 1024
 
 
 @dataclass(frozen=True)
 class Calibration:
-    """A calibrated tree: each clique's table and the messages into it, from which any clique's belief
-    P(C [, H], e) is one contraction (:meth:`belief`)."""
+    """A calibrated tree: each clique's tables and the messages into it, from which any clique's belief
+    P(C [, H], e) is one contraction (:meth:`belief`).
+
+    Each clique numbers its scope's variables from 0 for ``numpy.einsum`` (:attr:`local`); its tables and
+    the messages into it are kept with their labels in that numbering, ready to contract.
+    """
 
     tree: JunctionTree
-    #: Each clique's variables, as numbers (positions in the network's order).
-    labels: tuple[tuple[int, ...], ...]
-    potentials: tuple[np.ndarray, ...]
-    #: (from, to) -> the message and its labels.
-    messages: Mapping[tuple[int, int], tuple[np.ndarray, tuple[int, ...]]]
+    #: Each clique's variables (and H when it lacks it, for the beliefs), as numbers: positions in the
+    #: network's order.
+    scopes: tuple[tuple[int, ...], ...]
+    #: Each clique's numbering of its scope's variables from 0.
+    local: tuple[Mapping[int, int], ...]
+    #: Each clique's tables, table and labels in turn: their product is its potential.
+    factors: tuple[tuple[Any, ...], ...]
+    #: (from, to) -> the message and its labels in the receiver's numbering.
+    messages: Mapping[tuple[int, int], tuple[np.ndarray, list[int]]]
     #: The hypothesis's number, or None.
     hypothesis: int | None
 
+    def contract(self, clique: int, without: int, out: Sequence[int]) -> np.ndarray:
+        """The clique's tables times the messages into it (but from ``without``), summed down to ``out``
+        (numbers in the network's order)."""
+        args = list(self.factors[clique])
+        for k in self.tree.neighbours[clique]:
+            if k != without:
+                args += self.messages[(k, clique)]
+        local = self.local[clique]
+        return np.einsum(*args, [local[a] for a in out])
+
     def belief(self, clique: int, keep: Sequence[int] | None = None) -> np.ndarray:
         """P(C, e) (with H as a last axis when the clique lacks it), or summed down to ``keep``."""
-        labels = self.labels[clique]
-        h = self.hypothesis
-        full = (*labels, h) if h is not None and h not in labels else labels
-        operands = [(self.potentials[clique], labels)]
-        operands += [self.messages[(k, clique)] for k in self.tree.neighbours[clique]]
-        return _contract(operands, full if keep is None else keep)
+        return self.contract(clique, -1, self.scopes[clique] if keep is None else keep)
 
 
 def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str | None = None,
@@ -209,27 +219,33 @@ def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothes
     index = {v.name: i for i, v in enumerate(variables)}
     cards = [v.card for v in variables]
     h = index[hypothesis] if hypothesis is not None else None
-    labels = tuple(tuple(index[n] for n in c) for c in tree.cliques)
-    sizes = [math.prod(cards[a] for a in c) * (cards[h] if h is not None and h not in c else 1) for c in labels]
-    largest = max(range(len(labels)), key=sizes.__getitem__)
-    check_size("the junction tree's largest clique",
-               [*tree.cliques[largest], *([hypothesis] if hypothesis is not None else [])],
+    labels = [tuple(index[n] for n in c) for c in tree.cliques]
+    scopes = tuple(c + (h,) if h is not None and h not in c else c for c in labels)
+    sizes = [math.prod(cards[a] for a in c) for c in scopes]
+    largest = max(range(len(scopes)), key=sizes.__getitem__)
+    check_size("the junction tree's largest clique", [variables[a].name for a in scopes[largest]],
                sizes[largest])
-    factors: list[list[tuple[np.ndarray, tuple[int, ...]]]] = [[] for _ in labels]
+    tables: list[list[tuple[np.ndarray, tuple[int, ...]]]] = [[] for _ in labels]
     for v in variables:
-        factors[tree.home[v.name]].append((v.cpt, (index[v.name], *(index[p] for p in v.parents))))
+        tables[tree.home[v.name]].append((v.cpt, (index[v.name], *(index[p] for p in v.parents))))
     sets = [set(c) for c in labels]
     for f in findings:
         wanted = {index[n] for n in f.variables}
         into = min((k for k, s in enumerate(sets) if wanted <= s), key=sizes.__getitem__, default=None)
         if into is None:
             raise ValueError(f"the finding {f.name} is about {', '.join(f.variables)}, which no clique holds")
-        factors[into].append((f.likelihood, tuple(index[n] for n in f.variables)))
-    potentials = []
+        tables[into].append((f.likelihood, tuple(index[n] for n in f.variables)))
+    local = tuple({a: k for k, a in enumerate(c)} for c in scopes)
+    factors = []
     for k, c in enumerate(labels):
-        covered = {a for _, ls in factors[k] for a in ls}
-        ones = [(np.ones(cards[a]), (a,)) for a in c if a not in covered]
-        potentials.append(_contract(factors[k] + ones, c))
+        covered = {a for _, ls in tables[k] for a in ls}
+        tables[k] += [(np.ones(cards[a]), (a,)) for a in c if a not in covered]
+        args: list[Any] = []
+        for table, ls in tables[k]:
+            args += [table, [local[k][a] for a in ls]]
+        if len(tables[k]) > 1 and sizes[k] >= POTENTIAL_ENTRIES:
+            args = [np.einsum(*args, [local[k][a] for a in c]), [local[k][a] for a in c]]
+        factors.append(tuple(args))
     root = tree.holder[hypothesis] if hypothesis is not None else 0
     visit: list[tuple[int, int]] = []
     stack, seen = [(root, -1)], {root}
@@ -240,19 +256,18 @@ def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothes
             if k not in seen:
                 seen.add(k)
                 stack.append((k, node))
-    messages: dict[tuple[int, int], tuple[np.ndarray, tuple[int, ...]]] = {}
-
-    def send(i: int, j: int, out: tuple[int, ...]) -> None:
-        operands = [(potentials[i], labels[i])] + [messages[(k, i)] for k in tree.neighbours[i] if k != j]
-        messages[(i, j)] = (_contract(operands, out), out)
-
+    messages: dict[tuple[int, int], tuple[np.ndarray, list[int]]] = {}
+    calibration = Calibration(tree, scopes, local, tuple(factors), messages, h)
     order = [(n, p) for n, p in reversed(visit) if p >= 0]  # (child, parent), children first
     for child, parent in order:  # collect: below the root nothing depends on H's state
-        send(child, parent, tuple(a for a in labels[child] if a in sets[parent]))
+        out = [a for a in labels[child] if a in sets[parent]]
+        messages[(child, parent)] = (calibration.contract(child, parent, out), [local[parent][a] for a in out])
     for child, parent in reversed(order):  # distribute: each message keeps H
-        out = tuple(a for a in labels[parent] if a in sets[child])
-        send(parent, child, out + (h,) if h is not None and h not in out else out)
-    return Calibration(tree, labels, tuple(potentials), messages, h)
+        out = [a for a in labels[parent] if a in sets[child]]
+        if h is not None and h not in out:
+            out.append(h)
+        messages[(parent, child)] = (calibration.contract(parent, child, out), [local[child][a] for a in out])
+    return calibration
 
 
 def _held(calibration: Calibration, variables: Sequence[ChanceVariable],
@@ -266,12 +281,11 @@ def _held(calibration: Calibration, variables: Sequence[ChanceVariable],
         if len(members) == 1:
             out[variables[members[0]].name] = calibration.belief(k, keep(members[0]))
             continue
-        labels = calibration.labels[k]
-        h = calibration.hypothesis
-        full = (*labels, h) if h is not None and h not in labels else labels
         belief = calibration.belief(k)
+        local = calibration.local[k]
+        scope = [local[a] for a in calibration.scopes[k]]
         for i in members:
-            out[variables[i].name] = _contract([(belief, full)], keep(i))
+            out[variables[i].name] = np.einsum(belief, scope, [local[a] for a in keep(i)])
     return out
 
 
