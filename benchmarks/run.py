@@ -68,6 +68,15 @@ def median_time(fn, repeat: int, inner: int = 1) -> float:
     return statistics.median(times)
 
 
+def steady_time(fn, repeat: int, least: float = 0.02) -> float:
+    """Median seconds of ``fn()``, each timing of enough calls to last ``least`` seconds: one call of a
+    sub-millisecond function is timed mostly by cold caches and the clock."""
+    start = time.perf_counter()
+    fn()
+    once = time.perf_counter() - start
+    return median_time(fn, repeat, max(1, int(least / max(once, 1e-9))))
+
+
 def machine() -> str:
     cpus = os.cpu_count()
     return (f"{platform.machine()} {platform.processor() or ''} {cpus} cpus, Python {platform.python_version()}, "
@@ -648,7 +657,7 @@ def bnlearn_voi(repeat: int) -> None:
     with tempfile.TemporaryDirectory() as folder:
         for name in BNLEARN:
             problem, hypothesis = _bnlearn_problem(name, rng)
-            ours = median_time(lambda: value(problem, engine="fast"), repeat)
+            ours = steady_time(lambda: value(problem, engine="fast"), repeat)
             evsi = value(problem, engine="fast").evsi
             row = f"{name:>11} {len(problem.variables):>5} {hypothesis.name[:14]:>14} {hypothesis.card:>3} " \
                   f"{ours * 1e3:>7.1f}ms"
@@ -656,7 +665,7 @@ def bnlearn_voi(repeat: int) -> None:
                 print(row + "  (pyAgrum not installed)")
                 continue
             bn = _pyagrum_network(problem, folder)
-            hand = median_time(lambda: _pyagrum_hand_written(bn, problem, hypothesis), repeat)
+            hand = steady_time(lambda: _pyagrum_hand_written(bn, problem, hypothesis), repeat)
             theirs = np.array(_pyagrum_hand_written(bn, problem, hypothesis))
             nodes = [s.variables[0] for s in problem.sensing]
             started = time.perf_counter()
@@ -665,9 +674,10 @@ def bnlearn_voi(repeat: int) -> None:
             diff = max(float(np.max(np.abs(evsi - theirs))), float(np.max(np.abs(evsi - np.array(limid)))))
             print(row + f" {hand * 1e3:>9.1f}ms {ours / hand:>5.2f}x {limid_time * 1e3:>13.0f}ms "
                         f"{limid_time / ours:>6.0f}x {diff:>10.1e}")
-    print("ours: the fast engine's valuation (the junction tree built and calibrated for the |H| cases at once); "
-          "pyAgrum LP: LazyPropagation with |H| + 1 evidence runs;\nLIMID re-solve: the influence diagram solved "
-          "once and again with each observation arc (timed once); ratio = ours / pyAgrum LP")
+    print("ours: the fast engine's valuation (the dense joint up to 2**16 entries, else the junction tree built "
+          "and calibrated for the |H| cases at once); pyAgrum LP: LazyPropagation with |H| + 1 evidence runs "
+          "(both: medians of timings of at least 20 ms);\nLIMID re-solve: the influence diagram solved once and "
+          "again with each observation arc (timed once); ratio = ours / pyAgrum LP")
 
 
 def main() -> None:

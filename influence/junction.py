@@ -153,12 +153,16 @@ def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]]
         return k
 
     neighbours: list[list[int]] = [[] for _ in kept]
+    edges = 0
     for _, _, i, j in ranked:
+        if edges == len(kept) - 1:
+            break
         a, b = find(i), find(j)
         if a != b:
             root[a] = b
             neighbours[i].append(j)
             neighbours[j].append(i)
+            edges += 1
     home = {}
     for variable in variables:
         wanted = 0
