@@ -6,8 +6,10 @@ it (eq. 2.7), and the requests about one variable are valued in one pass
 (:func:`sensorplan.influence.values.evsi_batch`, eq. 4.2 without division).  For a
 network the belief is the dense joint of :mod:`sensorplan.influence.dense`, and
 each request is one matrix product; a network whose dense joint is larger than
-``auto`` would value densely has its beliefs, and (when the utility depends on one
-variable) every request's EVSI, from a junction tree (:mod:`sensorplan.influence.junction`).
+``auto`` would value densely has its beliefs from a junction tree
+(:mod:`sensorplan.influence.junction`).  When the utility depends on one variable H,
+every request's EVSI comes from the pairs P(O, H | e) of the variables O it speaks
+of: summed from the dense joint, or beyond it from one calibration of the tree.
 
 Examples
 --------
