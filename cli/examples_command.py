@@ -9,8 +9,7 @@ from sensorplan.descriptions.suggestions import nearest
 
 from .errors import BadInput
 from .output import format_table, print_json
-from .outputs import output_file
-from .tree_output import TREE_FORMATS, write_tree
+from .tree_output import add_tree_output, write_tree
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -24,9 +23,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.add_argument("--tree", metavar="FIG",
                         help="show the folded-back decision tree of one figure of chapter 2 (2.2 to 2.7)")
-    parser.add_argument("--format", choices=TREE_FORMATS, default="text",
-                        help="tree output format (default: text outline)")
-    parser.add_argument("-o", "--output", type=output_file, metavar="FILE", help="write the tree to FILE instead of stdout")
+    add_tree_output(parser)
     parser.set_defaults(run=run)
 
 
@@ -38,8 +35,12 @@ def run(args: argparse.Namespace) -> int:
         raise BadInput(f"--tree {args.tree[:40]!r}: no such figure" + (f"; did you mean {close}?" if close else "")
                        + f" (figures: {', '.join(FIGURES)})")
     if args.tree:
-        write_tree(figure_tree(args.tree), args.format, args.output)
+        write_tree(figure_tree(args.tree), args.format, args.output, args.depth, args.collapse_below)
         return 0
+    for flag, given in (("--format", args.format != "text"), ("-o", args.output), ("--depth", args.depth),
+                        ("--collapse-below", args.collapse_below is not None)):
+        if given:
+            raise BadInput(f"{flag} applies to one figure's tree: add --tree FIG (figures: {', '.join(FIGURES)})")
     results = chapter2_results()
     if args.json:
         print_json({"results": [

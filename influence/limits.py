@@ -31,6 +31,8 @@ MAX_TREE_NODES = 50_000
 #: on a 2-core machine, about 0.5 MB of memory per drawn leaf), and nodes (about 12 ms each to draw).
 MAX_PICTURE_PIXELS = 50_000_000
 MAX_PICTURE_NODES = 2_000
+#: Nodes of a tree's interactive page (``--format html``): the page holds them all, laid out in the browser.
+MAX_PAGE_NODES = 5_000
 
 
 class TooLarge(ValueError):

@@ -53,6 +53,11 @@ def legend(tree: nx.DiGraph) -> str:
         "  ()  a chance node: its EU is the mean of its branches weighted by their p (eq. 2.3)",
         "  ->  a leaf: U is its utility, p*U what it adds to the EU above it",
     ]
+    if tree.graph.get("folded"):
+        lines += [
+            "  ~>  a folded leaf: it stands for a subtree, or for merged branches, and its U is their EU, so",
+            f"  every EU above it is exact ({tree.graph['folded']}; --depth and --collapse-below set it)",
+        ]
     root = tree.nodes[tree.graph["root"]]
     if root.get("rule") == "ratio":
         lines += [
@@ -96,6 +101,8 @@ def outline(tree: nx.DiGraph) -> str:
             data = tree.nodes[child]
             if data["kind"] == TERMINAL:
                 u = data["utility"]
+                if data.get("folded"):
+                    branch += f"  ~> {data['label']}"
                 if "probability" in e:
                     branch += f"  -> U={u:.6g}  p*U={e['probability'] * u + 0.0:.6g}"
                 else:
@@ -203,23 +210,66 @@ def figure(tree: nx.DiGraph):
     for node, data in tree.nodes(data=True):
         x, y = pos[node]
         marker, face = markers.get(data["kind"], ("o", "white"))
+        face = "#d9d9d9" if data.get("folded") else face
         ax.scatter([x], [y], marker=marker, s=160, c=face, edgecolors="black", zorder=2)
         if data["kind"] == TERMINAL:
-            ax.text(x + 0.08, y, f"{data['utility']:.4g}", fontsize=7, va="center", ha="left", gid="node")
+            text = f"{data['utility']:.4g}"
+            if data.get("folded"):
+                text = f"EU={text}  " + "\n".join(_wrapped(str(data["label"])))
+            ax.text(x + 0.08, y, text, fontsize=7, va="center", ha="left", gid="node",
+                    style="italic" if data.get("folded") else "normal")
         else:
             caption = data["label"] + (f"  EU={data['value']:.4g}" if "value" in data else "")
             ax.text(x - 0.1, y + 0.06, caption, fontsize=7, va="bottom", ha="right", gid="node")
     ax.set_xlim(-0.8, depth - 0.2)
+    if tree.graph.get("folded"):
+        ax.set_title(f"{tree.graph['folded']} (italic leaves: their EU; --depth, --collapse-below)", fontsize=8,
+                     loc="left", gid="caption")
     fig.tight_layout()
     return fig
+
+
+#: The long side, in pixels, that a tree's picture is folded to fit by default (:func:`fitted`): about 2000,
+#: so that chapter 2's largest figures (2.6, 2.7: 2052 px wide) are drawn whole.
+FIT_PIXELS = 2100
+
+
+def _pixels(depth: float, leaves: int) -> tuple[int, int]:
+    width, height = _inches(depth, leaves)
+    return round(width * DPI), round(height * DPI)
+
+
+def fitted(tree: nx.DiGraph, long_side: int = FIT_PIXELS) -> nx.DiGraph:
+    """``tree`` folded as little as lets its picture's long side be at most ``long_side`` pixels: every
+    level with ever more chance branches merged, then a level less (:mod:`.tree_folding`); the tree itself
+    when it fits, and the most folded when nothing does.
+
+    >>> from sensorplan.influence import examples, fold_back
+    >>> t = examples.two_lotteries_tree(); _ = fold_back(t)
+    >>> fitted(t) is t, fitted(t, long_side=300).graph.get("folded")
+    (True, 'folded below depth 1: 4 of 7 nodes not shown')
+    """
+    from .tree_folding import candidates, fold, levels, shown
+
+    deepest = levels(tree)
+    last: tuple[int | None, float] = (None, 0.0)
+    for depth, threshold in candidates(tree):
+        last = (depth, threshold)
+        if _pixels(min(deepest, depth or deepest) + 1, 1)[0] > long_side:
+            continue  # too wide at this depth whatever is merged: no need to count its leaves
+        leaves, drawn = shown(tree, depth, threshold)
+        if max(_pixels(drawn + 1, leaves)) <= long_side:
+            break
+    if last == (None, 0.0):
+        return tree
+    return fold(tree, *last)
 
 
 def picture_size(tree: nx.DiGraph) -> tuple[int, int]:
     """The width and height in pixels of ``tree``'s picture, from its layout, before anything is drawn."""
     depth = max(x for x, _ in _layout(tree).values()) + 1
     leaves = sum(1 for n in tree if tree.out_degree(n) == 0)
-    width, height = _inches(depth, leaves)
-    return round(width * DPI), round(height * DPI)
+    return _pixels(depth, leaves)
 
 
 def check_picture(tree: nx.DiGraph) -> None:

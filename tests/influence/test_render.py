@@ -66,13 +66,14 @@ def _door_tree():
                                     requests).problem)
 
 
-@pytest.mark.parametrize("which", ["2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "door"])
+@pytest.mark.parametrize("which", ["2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "door", "door folded"])
 def test_no_text_of_a_tree_picture_overlaps_another(which):
     import itertools
 
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    tree = _door_tree() if which == "door" else figure_tree(which)
+    tree = render.fitted(_door_tree()) if which == "door folded" else _door_tree() if which == "door" \
+        else figure_tree(which)
     fig = render.figure(tree)
     FigureCanvasAgg(fig).draw()
     renderer = fig.canvas.get_renderer()

@@ -102,13 +102,21 @@ def test_a_picture_too_large_to_draw_is_refused_before_anything_is_drawn(capsys,
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_tree_too_large_to_draw_is_a_usage_error_naming_the_formats_that_work(capsys, tmp_path):
+def test_a_tree_too_large_to_draw_is_folded_to_fit_or_refused_naming_the_flags_and_formats_that_work(capsys,
+                                                                                                  tmp_path):
+    from PIL import Image
+
     files = [str(p) for p in many_models(tmp_path, 11)]
     argv = ["tree", *files, "--task", "t", "--state", "level=0.5", "--semantics", "joint", "--request", "m0:s0=1"]
     started = time.monotonic()
-    assert main([*argv, "--format", "png", "-o", str(tmp_path / "t.png")]) == 2
+    assert main([*argv, "--format", "png", "-o", str(tmp_path / "fitted.png")]) == 0
+    assert max(Image.open(tmp_path / "fitted.png").size) <= 2100 and time.monotonic() - started < 60
+    capsys.readouterr()
+    started = time.monotonic()
+    assert main([*argv, "--collapse-below", "0", "--format", "png", "-o", str(tmp_path / "t.png")]) == 2
     err = capsys.readouterr().err
-    assert "--format png: the tree's picture needs" in err and "use --format json, dot or graphml" in err
+    assert "--format png: the tree's picture needs" in err and "fold it with --depth K or --collapse-below P" in err
+    assert "--format json, dot, graphml or html" in err
     assert not (tmp_path / "t.png").exists() and time.monotonic() - started < 30
     assert main([*argv, "--format", "json"]) == 0
     assert len(json.loads(capsys.readouterr().out)["nodes"]) > MAX_PICTURE_NODES
