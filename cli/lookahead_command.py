@@ -8,9 +8,12 @@ from pathlib import Path
 
 from .common import add_engine, add_files, add_grant_rule, add_task, compile_from_args, horizon
 from .errors import BadInput
-from .outputs import check_output, emit, open_output, output_file
+from .outputs import check_output, emit, output_file
+from .tree_output import write_tree
 
-FORMATS = ("text", "json", "png")
+FORMATS = ("text", "json", "png", "svg", "html")
+#: The formats that draw both plans in one tree (:func:`sensorplan.influence.lookahead.plans_tree`).
+PICTURES = ("png", "svg", "html")
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -28,8 +31,11 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_engine(parser)
     parser.add_argument("--horizon", type=horizon, default=None, metavar="K",
                         help="at most K requests in a plan (default: all the requests)")
-    parser.add_argument("--format", choices=FORMATS, default="text", help="output format (default: text)")
-    parser.add_argument("-o", "--output", type=output_file, metavar="FILE", help="write to FILE (a .png needs one)")
+    parser.add_argument("--format", choices=FORMATS, default="text",
+                        help="output format (default: text); png, svg and html draw the optimal and the myopic plan "
+                             "side by side, an action or request at every node, and need -o FILE")
+    parser.add_argument("-o", "--output", type=output_file, metavar="FILE",
+                        help="write to FILE (a png, svg or html needs one)")
     parser.add_argument("--json", action="store_true", help="print one JSON document (the same as --format json)")
     parser.set_defaults(run=run)
 
@@ -46,13 +52,13 @@ def _outline(node, depth: int = 0) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sensorplan.influence.lookahead import myopic_plan, optimal_plan, policy_tree
+    from sensorplan.influence.lookahead import myopic_plan, optimal_plan
     from sensorplan.planner.grants import GrantRule
 
     fmt = "json" if args.json else args.format
-    if fmt == "png":
-        if not args.output or Path(args.output).suffix.lower() != ".png":
-            raise BadInput("--format png draws the optimal plan: give -o FILE.png")
+    if fmt in PICTURES:
+        if not args.output or Path(args.output).suffix.lower() != f".{fmt}":
+            raise BadInput(f"--format {fmt} draws the optimal and the myopic plan: give -o FILE.{fmt}")
     if args.output:
         check_output("-o", args.output)
     _, compiled, _, requests = compile_from_args(args)
@@ -67,19 +73,12 @@ def run(args: argparse.Namespace) -> int:
     model = {label: r.model for label, r in compiled.requests.items()}
     document = {"horizon": horizon, "engine": args.engine, "semantics": semantics, "grant_rule": rule.value,
                 "optimal": {"value": best.value, "first": best.first, "tree": best.tree.to_json()},
-                "myopic": {"value": myopic.value, "first": myopic.first},
+                "myopic": {"value": myopic.value, "first": myopic.first, "tree": myopic.tree.to_json()},
                 "gap": best.value - myopic.value}
-    if fmt == "png":
-        from sensorplan.influence import render
-        from sensorplan.influence.limits import TooLarge
+    if fmt in PICTURES:
+        from sensorplan.influence.lookahead import plans_tree
 
-        plan = policy_tree(best, f"optimal sensing plan of {args.task}")
-        try:
-            render.check_picture(plan)  # sized before any file is opened or anything drawn
-        except TooLarge as exc:
-            raise BadInput(f"--format png: {exc}; use --format json or text for a plan this size") from None
-        with open_output("-o", args.output) as temporary:
-            render.draw(plan, temporary)
+        write_tree(plans_tree(best, myopic, f"sensing plans of {args.task}"), fmt, args.output)
         return 0
     if fmt == "json":
         text = json.dumps(document, indent=2, allow_nan=False) + "\n"

@@ -35,6 +35,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 
 from . import values
@@ -59,9 +61,10 @@ class PlanNode:
     reports: tuple[tuple[str, float, PlanNode], ...] = field(default=())
 
     def to_json(self) -> dict:
+        """The step as JSON, labelled as the plan's pictures label it (``act ACTION``, ``sense REQUEST``)."""
         if self.sense is None:
-            return {"act": self.action, "value": self.value}
-        return {"sense": self.sense, "value": self.value, "cost": self.cost,
+            return {"act": self.action, "label": f"act {self.action}", "value": self.value}
+        return {"sense": self.sense, "label": f"sense {self.sense}", "value": self.value, "cost": self.cost,
                 "reports": [{"report": x, "probability": p, "then": n.to_json()} for x, p, n in self.reports]}
 
 
@@ -164,23 +167,43 @@ class _Planner:
 
 
 def policy_tree(plan: Plan, name: str = "optimal sensing plan"):
-    """The plan as a decision tree (networkx): a sensing step is a chance node over its reports,
-    an act a leaf with its value; every node carries its value, for the pictures of
-    :mod:`sensorplan.influence.render`."""
-    from .trees import add_chance, add_terminal, new_tree
+    """The plan as a decision tree (networkx): a sensing step is a chance node ``sense REQUEST`` over its
+    reports, an act a leaf ``act ACTION`` with its value.  Each report's branch carries the step's charge
+    Delta * C (the mean of what follows less the step's value) as its cost, so that folding back gives
+    every node its value under the plan's objective.
+    Nodes carry ``request`` or ``action``, for the pictures of :mod:`sensorplan.influence.render`."""
+    from .trees import add_chance, add_terminal, fold_back, new_tree
 
     tree = new_tree(name)
 
-    def grow(node: PlanNode, parent: int | None, branch: str | None, probability: float | None) -> None:
+    def grow(node: PlanNode, parent: int | None, branch: str | None, probability: float | None,
+             charge: float) -> None:
         if node.sense is None:
-            add_terminal(tree, node.value, parent, branch=branch, probability=probability, label=f"{node.action}")
+            leaf = add_terminal(tree, node.value, parent, branch=branch, probability=probability,
+                                label=f"act {node.action}", cost=charge)
+            tree.nodes[leaf]["action"] = str(node.action)
             return
-        here = add_chance(tree, f"sense {node.sense}", parent, branch=branch, probability=probability)
-        tree.nodes[here]["value"] = node.value
+        here = add_chance(tree, f"sense {node.sense}", parent, branch=branch, probability=probability, cost=charge)
+        tree.nodes[here]["request"] = node.sense
+        charge = math.fsum(p * then.value for _, p, then in node.reports) - node.value
         for report, p, then in node.reports:
-            grow(then, here, report, p)
+            grow(then, here, report, p, charge)
 
-    grow(plan.tree, None, None, None)
+    grow(plan.tree, None, None, None, 0.0)
+    fold_back(tree)
+    return tree
+
+
+def plans_tree(optimal: Plan, myopic: Plan, name: str = "sensing plans"):
+    """The optimal plan and the myopic one as the two branches of one decision (each a :func:`policy_tree`),
+    titled with both values and the gap, so that one picture shows them side by side in the same style."""
+    from .trees import compose
+
+    tree = compose("plan", {"optimal": policy_tree(optimal), "myopic": policy_tree(myopic)})
+    gap = optimal.value - myopic.value
+    tree.graph["name"] = name
+    tree.graph["title"] = (f"{name}: optimal {optimal.value:.6g}, myopic {myopic.value:.6g}, gap {gap:.6g} "
+                           "(value: E[U(final action)] - Delta * E[total cost])")
     return tree
 
 

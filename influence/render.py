@@ -161,6 +161,8 @@ def _layout(tree: nx.DiGraph) -> dict[int, tuple[float, float]]:
 
 #: Characters per line of a branch's caption in a picture: it must end before the child's node.
 CAPTION_WIDTH = 26
+#: Characters per line of a node's label (a plan's ``sense REQUEST`` is long): it must start after its parent.
+NODE_WIDTH = 34
 
 
 def _wrapped(text: str, width: int = CAPTION_WIDTH) -> list[str]:
@@ -214,17 +216,22 @@ def figure(tree: nx.DiGraph):
         ax.scatter([x], [y], marker=marker, s=160, c=face, edgecolors="black", zorder=2)
         if data["kind"] == TERMINAL:
             text = f"{data['utility']:.4g}"
+            if "action" in data:  # a plan's act: what to do, and its value
+                text = f"act {data['action']}  {text}"
             if data.get("folded"):
                 text = f"EU={text}  " + "\n".join(_wrapped(str(data["label"])))
             ax.text(x + 0.08, y, text, fontsize=7, va="center", ha="left", gid="node",
                     style="italic" if data.get("folded") else "normal")
         else:
-            caption = data["label"] + (f"  EU={data['value']:.4g}" if "value" in data else "")
+            caption = "\n".join(_wrapped(str(data["label"]), NODE_WIDTH)) + (
+                f"  EU={data['value']:.4g}" if "value" in data else "")
             ax.text(x - 0.1, y + 0.06, caption, fontsize=7, va="bottom", ha="right", gid="node")
     ax.set_xlim(-0.8, depth - 0.2)
+    title = [str(tree.graph["title"])] if tree.graph.get("title") else []
     if tree.graph.get("folded"):
-        ax.set_title(f"{tree.graph['folded']} (italic leaves: their EU; --depth, --collapse-below)", fontsize=8,
-                     loc="left", gid="caption")
+        title.append(f"{tree.graph['folded']} (italic leaves: their EU; --depth, --collapse-below)")
+    if title:
+        ax.set_title("\n".join(title), fontsize=8, loc="left", gid="caption")
     fig.tight_layout()
     return fig
 

@@ -159,7 +159,8 @@ def _payload(tree: nx.DiGraph) -> dict:
         value = data.get("value")
         label = str(data["label"])
         if kind == TERMINAL:
-            label = (label + "\n" if data.get("folded") else "") + f"U={_number(data.get('utility'))}"
+            named = data.get("folded") or "action" in data  # a folded leaf, a plan's act: say what it is
+            label = (label + "\n" if named else "") + f"U={_number(data.get('utility'))}"
         elif value is not None:
             label += f"\nEU={_number(value)}"
         title = [f"{ {DECISION: 'decision', CHANCE: 'chance node', TERMINAL: 'leaf'}.get(kind, kind)}: {data['label']}"]
@@ -218,6 +219,7 @@ def page(tree: nx.DiGraph) -> str:
         f"<style>{_inline(_library('vis-network.css'), 'style')}{_STYLE}</style>",
         "</head><body>",
         f"<header><h1>{html.escape(name)}</h1>",
+        f'<p id="title">{html.escape(str(tree.graph["title"]))}</p>' if tree.graph.get("title") else "",
         f'<p id="root-eu">EU at the root: {html.escape(_number(root_value))}</p>',
         f'<p id="folded-note">{html.escape(str(folded))}</p>' if folded else "",
         '<p id="status"></p>',

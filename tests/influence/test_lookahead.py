@@ -76,11 +76,12 @@ def test_a_plan_reads_as_json_and_as_a_tree_with_every_step_named():
     best = optimal_plan(two_weak_sensors())
     after_b = 0.58 * (5 * 0.49 / 0.58 - 4)
     doc = best.tree.to_json()
-    assert set(doc) == {"sense", "value", "cost", "reports"} and (doc["sense"], doc["cost"]) == ("a", 0.01)
+    assert set(doc) == {"sense", "label", "value", "cost", "reports"} and (doc["sense"], doc["cost"]) == ("a", 0.01)
+    assert doc["label"] == "sense a"
     assert [r["report"] for r in doc["reports"]] == ["yes", "no"]
     assert [r["probability"] for r in doc["reports"]] == pytest.approx([0.5, 0.5])
     yes, no = (r["then"] for r in doc["reports"])
-    assert no == {"act": "stay", "value": 0.0}
+    assert no == {"act": "stay", "label": "act stay", "value": 0.0}
     assert yes["sense"] == "b" and yes["value"] == pytest.approx(after_b - 0.01)
     assert [r["then"]["act"] for r in yes["reports"]] == ["go", "stay"]
     tree = policy_tree(best)
@@ -89,7 +90,7 @@ def test_a_plan_reads_as_json_and_as_a_tree_with_every_step_named():
     root = tree.graph["root"]
     assert tree.nodes[root]["label"] == "sense a" and tree.nodes[root]["value"] == pytest.approx(best.value)
     labels = {tree.edges[e]["label"]: tree.nodes[e[1]]["label"] for e in tree.out_edges(root)}
-    assert labels == {"yes": "sense b", "no": "stay"}
+    assert labels == {"yes": "sense b", "no": "act stay"}
     assert all(tree.edges[e]["probability"] == pytest.approx(0.5) for e in tree.out_edges(root))
     after = next(e[1] for e in tree.out_edges(root) if tree.edges[e]["label"] == "yes")
     assert tree.nodes[after]["value"] == pytest.approx(after_b - 0.01)
@@ -243,3 +244,26 @@ def test_the_myopic_plan_ranks_requests_in_the_semantics_asked_or_the_problems_o
     assert myopic_plan(joint).value == pytest.approx(25.0)
     assert myopic_plan(paper).value == pytest.approx(25.0 - 0.1 * 1.0)
     assert optimal_plan(paper).value == pytest.approx(25.0) and optimal_plan(paper).first is None
+
+
+def test_the_lookahead_command_draws_both_plans_in_every_picture_format_and_its_json_labels_both(tmp_path, capsys):
+    import json
+
+    from sensorplan.cli.main import main
+
+    desc = tmp_path / "twoweak.desc"
+    desc.write_text(TWO_WEAK)
+    argv = ["lookahead", str(desc), "--task", "probe", "--request", "a:left=1", "--request", "b:right=1"]
+    svg = tmp_path / "plans.svg"
+    assert main([*argv, "--format", "svg", "-o", str(svg)]) == 0
+    text = svg.read_text()
+    assert "act stay" in text and "sense a:left=1" in text and "myopic" in text and "gap 0.05" in text
+    page = tmp_path / "plans.html"
+    assert main([*argv, "--format", "html", "-o", str(page)]) == 0 and "gap 0.05" in page.read_text()
+    assert main([*argv, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["myopic"]["tree"] == {"act": "stay", "label": "act stay", "value": 0.0}
+    assert doc["optimal"]["tree"]["label"] == "sense a:left=1"
+    for fmt in ("svg", "html"):
+        assert main([*argv, "--format", fmt, "-o", str(tmp_path / "plans.png")]) == 2
+        assert f"give -o FILE.{fmt}" in capsys.readouterr().err

@@ -66,14 +66,25 @@ def _door_tree():
                                     requests).problem)
 
 
-@pytest.mark.parametrize("which", ["2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "door", "door folded"])
+def _plans_tree():
+    from sensorplan.descriptions import Request, State, compile_task, load_library
+    from sensorplan.influence.lookahead import myopic_plan, optimal_plan, plans_tree
+
+    requests = [Request("pinger_sonars", {"sonars": 1}), Request("finder_sonars", {"vehicle": 100, "sonars": 100}),
+                Request("beta_est_linestriper", {"vehicle": 8, "sonars": 8, "linestriper": 8})]
+    problem = compile_task(load_library("door"), "door_traverser",
+                           State({"uncertainty": 0.18, "heading_uncertainty": 2.0}), requests).problem
+    return plans_tree(optimal_plan(problem), myopic_plan(problem), "plans")
+
+
+@pytest.mark.parametrize("which", ["2.2", "2.3", "2.4", "2.5", "2.6", "2.7", "door", "door folded", "plans"])
 def test_no_text_of_a_tree_picture_overlaps_another(which):
     import itertools
 
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    tree = render.fitted(_door_tree()) if which == "door folded" else _door_tree() if which == "door" \
-        else figure_tree(which)
+    makers = {"door": _door_tree, "door folded": lambda: render.fitted(_door_tree()), "plans": _plans_tree}
+    tree = makers[which]() if which in makers else figure_tree(which)
     fig = render.figure(tree)
     FigureCanvasAgg(fig).draw()
     renderer = fig.canvas.get_renderer()
@@ -211,3 +222,33 @@ def test_a_tree_picture_draws_the_chosen_branches_bold_the_others_grey_and_every
     leaves = sum(tree.out_degree(n) == 0 for n in tree)
     depth = max(x for x, _ in position.values()) + 1  # five columns: NN, L1, NN again, L3, the leaves
     assert depth == 5 and (width, height) == pytest.approx((2.6 * depth + 1.5, 0.62 * leaves + 1.0))
+
+
+def caption(fig):
+    from matplotlib.text import Text
+
+    return next(a for a in fig.axes[0].get_children() if isinstance(a, Text) and a.get_gid() == "caption")
+
+
+@pytest.mark.parametrize("which", ["plans", "door folded"])
+def test_a_pictures_title_lies_inside_the_picture(which):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    tree = _plans_tree() if which == "plans" else render.fitted(_door_tree())
+    fig = render.figure(tree)
+    FigureCanvasAgg(fig).draw()
+    renderer = fig.canvas.get_renderer()
+    title = caption(fig)
+    box, frame = title.get_window_extent(renderer), fig.bbox
+    assert title.get_text() and box.x0 >= frame.x0 and box.x1 <= frame.x1 and box.y1 <= frame.y1
+
+
+def test_a_plans_picture_names_the_action_or_request_at_every_node_and_titles_the_gap():
+    tree = _plans_tree()
+    fig = render.figure(tree)
+    texts = [t.get_text() for t in fig.axes[0].texts if t.get_gid() == "node"]
+    leaves = [n for n in tree if tree.out_degree(n) == 0]
+    assert sum(t.startswith("act ") for t in texts) == len(leaves)
+    inner = [d for n, d in tree.nodes(data=True) if tree.out_degree(n) and n != tree.graph["root"]]
+    assert all(d["label"].startswith("sense ") for d in inner if d["kind"] == "chance")
+    assert "gap" in caption(fig).get_text() and "optimal" in caption(fig).get_text()
