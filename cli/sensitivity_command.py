@@ -98,7 +98,9 @@ def run(args: argparse.Namespace) -> int:
              "range": [_bound(x) for x in r.stable()], "act_now_range": [_bound(x) for x in r.stable("act_now")],
              "thresholds": [{"at": t.at, "decision": t.decision, "from": t.before, "to": t.after}
                             for t in r.thresholds],
-             "evsi": {m: list(v) for m, v in r.evsi.items()}} for r in results]})
+             "evsi": {m: list(v) for m, v in r.evsi.items()},
+             "evsi_swing": {m: {"least": w.least, "most": w.most, "monotone": w.monotone}
+                            for m, w in r.swing.items()}} for r in results]})
         return 0
     rows = []
     for r in results:

@@ -37,6 +37,7 @@ from sensorplan.influence import engines
 from sensorplan.influence.chance import ChanceVariable
 from sensorplan.influence.engines import AUTO, Engine
 from sensorplan.influence.sensing import SensingProblem
+from sensorplan.influence.values import EVSI_TOLERANCE
 
 from .grants import grant_round
 
@@ -87,12 +88,30 @@ class Threshold:
 
 
 @dataclass(frozen=True)
+class Swing:
+    """A model's EVSI as one parameter moves over its value -10 % .. +10 %: its least and most there, and
+    whether it is monotone.  Exact: on each piece between the crossings of the lines of the maxima the
+    EVSI times P(e) is linear, and P(e) too, so the EVSI is monotone on each piece and its extremes are at
+    the range's ends or at crossings inside it, where it is valued."""
+
+    least: float
+    most: float
+    monotone: bool
+
+    def change(self, now: float) -> float:
+        """The largest move of the EVSI from ``now`` (its value in the task as given) over the range."""
+        return max(abs(self.most - now), abs(self.least - now))
+
+
+@dataclass(frozen=True)
 class Sensitivity:
-    """A parameter, its thresholds, and each model's EVSI at the parameter's value -10 % and +10 %."""
+    """A parameter, its thresholds, and each model's EVSI at the parameter's value -10 % and +10 %, and its
+    swing over that range."""
 
     parameter: Parameter
     thresholds: list[Threshold]
     evsi: dict[str, tuple[float, float]]
+    swing: dict[str, Swing]
 
     def stable(self, decision: str | None = None) -> tuple[float, float]:
         """The range around the parameter's value over which ``decision`` (default: every one) stays the same."""
@@ -303,8 +322,9 @@ def _decisions(compiled: Compiled, tokens: Mapping[str, int], modules: Mapping[s
 #: The longest a whole one-way analysis may take, by :func:`check_analysis`'s estimate.
 MAX_ANALYSIS_SECONDS = 30.0
 #: Valuations of the task one parameter's analysis makes (measured: 12 to 14, with the pieces' lines and
-#: the decisions on either side of each candidate).
-VALUATIONS_PER_PARAMETER = 14
+#: the decisions on either side of each candidate, and one more for each crossing inside -10 % .. +10 %,
+#: where the EVSIs' swing is valued).
+VALUATIONS_PER_PARAMETER = 16
 
 
 def check_analysis(compiled: Compiled, count: int, semantics: str | None = None,
@@ -414,10 +434,20 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
         span = [min(max(x, 0.0), 1.0) for x in span]
     if parameter.kind in (Kind.COST, Kind.DELTA):
         span = [max(x, 1e-12) for x in span]
-    evsi_low, evsi_high = valued(min(span))[0], valued(max(span))[0]
+    inside = [t for t in points if min(span) < t < max(span)] if parameter.kind not in (Kind.COST, Kind.DELTA) else []
+    along = np.array([valued(t)[0] for t in [min(span), *inside, max(span)]])  # costs and Delta move no EVSI
     names = [a.name for a in _analysed(compiled).sensing]
-    evsi = {compiled.requests[n].model: (float(evsi_low[i]), float(evsi_high[i])) for i, n in enumerate(names)}
-    return Sensitivity(parameter, thresholds, evsi)
+    evsi = {compiled.requests[n].model: (float(along[0, i]), float(along[-1, i])) for i, n in enumerate(names)}
+    swing = {compiled.requests[n].model: _swing(along[:, i]) for i, n in enumerate(names)}
+    return Sensitivity(parameter, thresholds, evsi, swing)
+
+
+def _swing(values: np.ndarray) -> Swing:
+    """The swing of an EVSI valued at the ends of a range and at the crossings inside it, in order."""
+    steps = np.diff(values)
+    tolerance = EVSI_TOLERANCE * max(1.0, float(np.max(np.abs(values))))
+    monotone = bool(np.all(steps >= -tolerance) or np.all(steps <= tolerance))
+    return Swing(float(values.min()), float(values.max()), monotone)
 
 
 def _roots(coefficients: Sequence[float]) -> list[float]:

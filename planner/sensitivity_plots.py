@@ -9,36 +9,83 @@ import numpy as np
 from sensorplan.descriptions.compile import Compiled
 from sensorplan.influence import engines
 
-from .sensitivity import Parameter, Sensitivity, with_parameter
+from sensorplan.influence.values import EVSI_TOLERANCE
+
+from .sensitivity import Kind, Parameter, Sensitivity, with_parameter
 
 #: Points per side of the two-way picture's grid (a picture, so a grid is fine).
 GRID = 121
 
 
-def tornado(results: Sequence[Sensitivity], now: Mapping[str, float], path: str, shown: int = 12) -> None:
-    """One tornado per model: its EVSI at each parameter's -10 % and +10 %, widest effect on top.
+#: Parameters of these kinds cannot move an EVSI (eq. 4.2 has no cost and no Delta), so a tornado leaves
+#: them out.
+NO_EVSI_KINDS = (Kind.COST, Kind.DELTA)
 
-    The bars start at the model's EVSI ``now``, in the task as given.
+
+def tornado(results: Sequence[Sensitivity], now: Mapping[str, float], path: str, shown: int = 12) -> None:
+    """Write :func:`tornado_figure` to ``path``."""
+    tornado_figure(results, now, shown).savefig(path, dpi=110)
+
+
+def tornado_figure(results: Sequence[Sensitivity], now: Mapping[str, float], shown: int = 12):
+    """One tornado per model: its EVSI at each parameter's -10 % and +10 %, the parameter that moves it most
+    over the range on top.
+
+    Each row's bars start at the model's EVSI ``now``, in the task as given, and go to its EVSI at -10 %
+    (orange) and +10 % (blue); a black line spans its least and most over the range (:class:`Swing`), so
+    a parameter that moves the EVSI most inside the range is ranked and drawn as it moves it, and ``*``
+    marks it as not monotone.  Costs and Delta, which cannot move an EVSI, are left out, and so is every
+    parameter that does not move a panel's EVSI; each panel says how many.  A panel whose EVSI is 0
+    throughout is one line.
     """
     from matplotlib.figure import Figure
 
     models = sorted({m for r in results for m in r.evsi})
-    fig = Figure(figsize=(8, max(2.5, 0.32 * shown + 1.2) * max(len(models), 1)))
-    for k, model in enumerate(models or ["(no requests)"]):
-        ax = fig.add_subplot(max(len(models), 1), 1, k + 1)
-        rows = [(r.parameter.name, *r.evsi[model]) for r in results if model in r.evsi]
-        rows.sort(key=lambda row: abs(row[2] - row[1]))
-        rows = [row for row in rows if abs(row[2] - row[1]) > 0][-shown:] or rows[-shown:]
+    movers = [r for r in results if r.parameter.kind not in NO_EVSI_KINDS]
+    fixed = len(results) - len(movers)
+    panels = []
+    for model in models:
         base = now.get(model, 0.0)
-        for y, (name, low, high) in enumerate(rows):
+        scale = max(1.0, abs(base), *(max(abs(r.swing[model].least), abs(r.swing[model].most))
+                                      for r in movers if model in r.swing))
+        rows = [r for r in movers if model in r.swing and r.swing[model].change(base) > EVSI_TOLERANCE * scale]
+        rows.sort(key=lambda r: r.swing[model].change(base))
+        panels.append((model, base, rows[-shown:], len(movers) - len(rows[-shown:])))
+    heights = [0.9 if not rows else 0.34 * len(rows) + 1.5 for _, _, rows, _ in panels] or [1.0]
+    fig = Figure(figsize=(9, sum(heights) + 0.4))
+    grid = fig.add_gridspec(len(heights), 1, height_ratios=heights)
+    for k, (model, base, rows, left_out) in enumerate(panels or [("(no requests)", 0.0, [], 0)]):
+        ax = fig.add_subplot(grid[k])
+        kinds = f"{fixed} costs and Delta (no EVSI depends on them)" if fixed else ""
+        others = f"{left_out} that do not move it" if left_out else ""
+        omitted = ", ".join(x for x in (kinds, others) if x)
+        if not rows:
+            ax.set_axis_off()
+            zero = base == 0.0 and all(r.swing[model].most == 0.0 and r.swing[model].least == 0.0
+                                       for r in movers if model in r.swing)
+            text = (f"EVSI of {model} is 0 for every parameter over -10 % .. +10 %" if zero else
+                    f"EVSI of {model} = {base:.4g}: no parameter moves it over -10 % .. +10 %")
+            ax.text(0.0, 0.5, text + (f"\n(left out: {omitted})" if omitted else ""), fontsize=9, va="center",
+                    ha="left", transform=ax.transAxes)
+            continue
+        for y, r in enumerate(rows):
+            low, high = r.evsi[model]
+            swing = r.swing[model]
             for value, colour, offset in ((low, "tab:orange", -0.2), (high, "tab:blue", 0.2)):
                 ax.barh(y + offset, value - base, left=base, height=0.4, color=colour, alpha=0.85)
-        ax.set_yticks(range(len(rows)), [name for name, _, _ in rows], fontsize=8)
+            ax.plot([swing.least, swing.most], [y, y], color="black", linewidth=1.2)
+        labels = [r.parameter.name + ("" if r.swing[model].monotone else " *") for r in rows]
+        ax.set_yticks(range(len(rows)), labels, fontsize=8)
         ax.axvline(base, color="k", linewidth=0.8)
-        ax.set_title(f"EVSI of {model}: each parameter at -10 % (orange) and +10 % (blue)", fontsize=9)
-        ax.set_xlabel("EVSI")
+        ax.set_title(f"EVSI of {model} (now {base:.4g}): each parameter at -10 % (orange) and +10 % (blue),\n"
+                     "black: from its least to its most over the range", fontsize=8.5, loc="left")
+        notes = ["* not monotone: the EVSI peaks or dips inside the range"] if not all(
+            r.swing[model].monotone for r in rows) else []
+        if omitted:
+            notes.append(f"left out: {omitted}")
+        ax.set_xlabel("\n".join(["EVSI", *notes]), fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    return fig
 
 
 def two_way(compiled: Compiled, first: Parameter, second: Parameter, path: str) -> None:
