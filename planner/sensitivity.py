@@ -450,6 +450,39 @@ def _swing(values: np.ndarray) -> Swing:
     return Swing(float(values.min()), float(values.max()), monotone)
 
 
+def best_action_intervals(compiled: Compiled, parameter: Parameter, low: float, high: float,
+                          engine: "str | Engine" = AUTO) -> list[tuple[float, float, str]]:
+    """The best actuator action now (eq. 3.4) along ``parameter`` over [low, high], exactly: the intervals
+    ``(start, end, action)`` in order, each action's EU times P(e) being a line in one parameter, so that the
+    best changes only where two lines cross (ties go to the first action, as the Bayes rule's).
+
+    Examples
+    --------
+    >>> from sensorplan.descriptions import compile_task, load_library
+    >>> d = load_library("lottery")
+    >>> c = compile_task(d, "lottery")
+    >>> good = next(p for p in parameters(d, "lottery", c) if p.name == "P(mood_good)")
+    >>> [(round(a, 7), round(b, 7), action) for a, b, action in best_action_intervals(c, good, 0.0, 1.0)]
+    [(0.0, 0.7142857, 'L1'), (0.7142857, 1.0, 'L2')]
+    """
+    def weighted(t: float) -> np.ndarray:
+        problem = _analysed(with_parameter(compiled, parameter, t))
+        return engines.action_values(problem, engine) * _evidence_weight(problem, engine)
+
+    intercepts, slopes = _lines(weighted, low, high)
+    edges = [low, *_clean(_crossings(intercepts, slopes), low, high), high]
+    actions = _analysed(compiled).actions
+    out: list[tuple[float, float, str]] = []
+    for a, b in zip(edges, edges[1:]):
+        middle = a / 2 + b / 2
+        best = actions[int(np.argmax(intercepts + slopes * middle))]
+        if out and out[-1][2] == best:
+            out[-1] = (out[-1][0], b, best)
+        else:
+            out.append((a, b, best))
+    return out
+
+
 def _roots(coefficients: Sequence[float]) -> list[float]:
     """The real roots of c0 + c1 t + c2 t^2 (none when it is 0 everywhere)."""
     c0, c1, c2 = (float(c) for c in coefficients)

@@ -8,14 +8,11 @@ import numpy as np
 
 from sensorplan.descriptions.compile import Compiled
 from sensorplan.influence import engines
+from sensorplan.influence.engines import Engine
 
 from sensorplan.influence.values import EVSI_TOLERANCE
 
-from .sensitivity import Kind, Parameter, Sensitivity, with_parameter
-
-#: Points per side of the two-way picture's grid (a picture, so a grid is fine).
-GRID = 121
-
+from .sensitivity import Kind, Parameter, Sensitivity, best_action_intervals, with_parameter
 
 #: Parameters of these kinds cannot move an EVSI (eq. 4.2 has no cost and no Delta), so a tornado leaves
 #: them out.
@@ -88,39 +85,92 @@ def tornado_figure(results: Sequence[Sensitivity], now: Mapping[str, float], sho
     return fig
 
 
+def _span(p: Parameter) -> tuple[float, float]:
+    """The range a two-way picture shows of ``p``: +-50 % of its value (at least +-0.5), within its domain;
+    a probability's whole [0, 1]."""
+    low, high = (0.0, 1.0) if p.high == 1.0 else (p.value - 0.5 * max(abs(p.value), 1.0),
+                                                  p.value + 0.5 * max(abs(p.value), 1.0))
+    return (max(low, p.low) if np.isfinite(p.low) else low), (min(high, p.high) if np.isfinite(p.high) else high)
+
+
+def regions(compiled: Compiled, first: Parameter, second: Parameter,
+            engine: "str | Engine" = "auto") -> dict[str, list[np.ndarray]]:
+    """Each actuator action's regions of being best now, over ``first`` (x) and ``second`` (y), as polygons
+    (arrays of (x, y) vertices).
+
+    In each of :data:`COLUMNS` columns of x the action's interval of y is exact
+    (:func:`~.sensitivity.best_action_intervals`); an action is best over one interval of a column at most
+    (the upper envelope of lines), so its columns in a row make one polygon: along its lower ends and back
+    along its upper ends, closed beside its first and last column at the border there nearest it.
+    """
+    x_low, x_high = _span(first)
+    y_low, y_high = _span(second)
+    xs = np.linspace(x_low, x_high, COLUMNS)
+    solved = [best_action_intervals(with_parameter(compiled, first, float(x)), second, y_low, y_high, engine)
+              for x in xs]
+    columns = [{action: (a, b) for a, b, action in column} for column in solved]
+    edges = [[a for a, _, _ in column] + [y_high] for column in solved]
+
+    def pinch(k: int, interval: tuple[float, float]) -> list[tuple[float, float]]:
+        """Where a region that ends beside column ``k`` closes: the border of column ``k`` nearest it."""
+        if not 0 <= k < len(xs):
+            return []
+        middle = interval[0] / 2 + interval[1] / 2
+        return [(xs[k], min(edges[k], key=lambda y: abs(y - middle)))]
+
+    out: dict[str, list[np.ndarray]] = {}
+    for action in compiled.problem.actions:
+        run: list[int] = []
+        for j in range(len(xs) + 1):
+            if j < len(xs) and action in columns[j]:
+                run.append(j)
+                continue
+            if run:
+                first_k, last_k = run[0], run[-1]
+                lower = [*pinch(first_k - 1, columns[first_k][action]), *((xs[k], columns[k][action][0]) for k in run),
+                         *pinch(last_k + 1, columns[last_k][action])]
+                upper = [(xs[k], columns[k][action][1]) for k in reversed(run)]
+                out.setdefault(action, []).append(np.array(lower + upper))
+                run = []
+    return out
+
+
+#: Columns of x in which a two-way picture's regions are solved exactly along y.
+COLUMNS = 201
+
+
 def two_way(compiled: Compiled, first: Parameter, second: Parameter, path: str) -> None:
-    """The best actuator action now over a grid of two parameters, each over +-50 % (or its domain)."""
-    from matplotlib.colors import ListedColormap
+    """The best actuator action now over two parameters, each over +-50 % (or its domain), as vector regions
+    (:func:`regions`), each labelled with its action."""
+    two_way_figure(compiled, first, second).savefig(path, dpi=110)
+
+
+def two_way_figure(compiled: Compiled, first: Parameter, second: Parameter):
+    """The figure of :func:`two_way`."""
     from matplotlib.figure import Figure
+    from matplotlib.patches import Polygon
 
-    def span(p: Parameter) -> np.ndarray:
-        low, high = (0.0, 1.0) if p.high == 1.0 else (p.value - 0.5 * max(abs(p.value), 1.0),
-                                                      p.value + 0.5 * max(abs(p.value), 1.0))
-        return np.linspace(max(low, p.low if np.isfinite(p.low) else low) + 1e-9,
-                           min(high, p.high if np.isfinite(p.high) else high) - 1e-9, GRID)
-
-    xs, ys = span(first), span(second)
-    actions = compiled.problem.actions
-    best = np.zeros((len(ys), len(xs)), dtype=int)
-    for i, y in enumerate(ys):
-        for j, x in enumerate(xs):
-            problem = with_parameter(with_parameter(compiled, first, x), second, y).problem
-            best[i, j] = actions.index(engines.uninformed(problem)[0])
-    fig = Figure(figsize=(6, 5))
+    fig = Figure(figsize=(6.5, 5))
     ax = fig.add_subplot()
-    colours = ListedColormap(["#cfe0f5", "#f5e3c8", "#d5f0d0", "#f0d0e0"][: max(len(actions), 1)])
-    ax.imshow(best, origin="lower", extent=(xs[0], xs[-1], ys[0], ys[-1]), aspect="auto", cmap=colours,
-              vmin=0, vmax=max(len(actions) - 1, 1))
-    ax.contour(xs, ys, best, levels=np.arange(len(actions)) + 0.5, colors="k", linewidths=1.0)
-    for k, a in enumerate(actions):
-        where = np.argwhere(best == k)
-        if len(where):
-            i, j = where[len(where) // 2]
-            ax.text(xs[j], ys[i], a, ha="center", va="center", fontsize=10)
+    colours = ["#cfe0f5", "#f5e3c8", "#d5f0d0", "#f0d0e0", "#e8e8b0", "#d8d0f0"]
+    actions = compiled.problem.actions
+    for action, shapes in regions(compiled, first, second).items():
+        colour = colours[actions.index(action) % len(colours)]
+        for shape in shapes:
+            ax.add_patch(Polygon(shape, closed=True, facecolor=colour, edgecolor="black", linewidth=1.0,
+                                 gid=f"region:{action}"))
+            middle = shape[len(shape) // 4]  # a lower vertex a quarter of the way along the run
+            top = shape[len(shape) - 1 - len(shape) // 4]
+            ax.text(float(middle[0]), float(middle[1] / 2 + top[1] / 2), action, ha="center", va="center",
+                    fontsize=10, gid="label")
+    x_low, x_high = _span(first)
+    y_low, y_high = _span(second)
+    ax.set_xlim(x_low, x_high)
+    ax.set_ylim(y_low, y_high)
     ax.plot([first.value], [second.value], "k*", markersize=10, label="the task as given")
     ax.set_xlabel(first.name)
     ax.set_ylabel(second.name)
-    ax.set_title("the best actuator action now (eq. 3.4)")
+    ax.set_title("the best actuator action now (eq. 3.4); borders solved exactly", fontsize=10)
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    return fig

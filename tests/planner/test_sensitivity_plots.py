@@ -111,3 +111,35 @@ def test_the_json_gives_each_evsis_swing(capsys):
     swing = good["evsi_swing"]["loose"]
     assert swing["monotone"] is False and swing["most"] > 27.16 > max(good["evsi"]["loose"])
     assert swing["least"] == pytest.approx(min(good["evsi"]["loose"]))
+
+
+def shoelace(shape):
+    x, y = shape[:, 0], shape[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def test_the_two_way_regions_tile_the_picture_and_their_borders_are_where_the_actions_tie():
+    from sensorplan.planner.sensitivity_plots import _span, regions
+
+    c, params, _, _ = lottery()
+    first, second = params["P(mood_good)"], params["U(L2, mood_good)"]
+    found = regions(c, first, second)
+    assert set(found) == {"L1", "L2"} and all(len(shapes) == 1 for shapes in found.values())
+    (x0, x1), (y0, y1) = _span(first), _span(second)
+    assert sum(shoelace(s) for shapes in found.values() for s in shapes) == pytest.approx((x1 - x0) * (y1 - y0))
+    border = [(x, y) for x, y in found["L2"][0] if y0 < y < y1]
+    assert len(border) > 50
+    for x, y in border:
+        values = engines.action_values(with_parameter(with_parameter(c, first, x), second, y).problem)
+        assert values[0] == pytest.approx(values[1], abs=1e-9)
+
+
+def test_the_two_way_picture_is_vector_polygons_each_labelled_with_its_action():
+    from sensorplan.planner.sensitivity_plots import two_way_figure
+
+    c, params, _, _ = lottery()
+    fig = two_way_figure(c, params["P(mood_good)"], params["U(L2, mood_good)"])
+    (ax,) = fig.axes
+    assert ax.get_images() == []
+    assert sorted(p.get_gid() for p in ax.patches) == ["region:L1", "region:L2"]
+    assert sorted(t.get_text() for t in ax.texts if t.get_gid() == "label") == ["L1", "L2"]
