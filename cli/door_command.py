@@ -83,15 +83,17 @@ def run(args: argparse.Namespace) -> int:
                  for flag, value in (("--log", args.log), ("--snapshot", args.snapshot), ("--camera", args.camera))
                  if value}
 
-        def pictures(world, modules) -> None:
+        drawn = {}
+
+        def pictures(world, modules) -> None:  # drawn while the world is open, titled once the run is scored
             from sensorplan.sim.modules.purposive import SimFinder
-            from sensorplan.sim.pictures import camera_image, snapshot
+            from sensorplan.sim.pictures import camera_figure, scene_figure
 
             if "--snapshot" in files:
                 finder = next(m for m in modules if isinstance(m, SimFinder))
-                snapshot(world, files["--snapshot"], door_map=finder.door_map)
+                drawn["--snapshot"] = scene_figure(world, door_map=finder.door_map)
             if "--camera" in files:
-                camera_image(world, files["--camera"])
+                drawn["--camera"] = camera_figure(world)
 
         log = EventLog(files["--log"]) if "--log" in files else EventLog()
         try:
@@ -106,6 +108,15 @@ def run(args: argparse.Namespace) -> int:
             raise BadInput(str(exc)) from None
         finally:
             log.close()
+        if "--snapshot" in drawn:
+            from sensorplan.sim.pictures import scene_title
+
+            title = scene_title(args.beta, uncertainty, episode.result.actions, episode.result.actuator_action,
+                                episode.exit)
+            drawn["--snapshot"].axes[0].set_title(title, fontsize=8.5, loc="left")
+            drawn["--snapshot"].tight_layout()
+        for flag, figure in drawn.items():
+            figure.savefig(files[flag], dpi=110 if flag == "--snapshot" else 100)
     if args.json:
         print_json(episode.to_json())
         return 0

@@ -52,3 +52,35 @@ def test_the_snapshot_draws_the_path_driven_and_the_finders_map(tmp_path):
         snapshot(w, plain)
     assert path.stat().st_size > plain.stat().st_size  # the map is drawn under the scene
     assert math.isfinite(float(np.linalg.norm(w.trail[-1][0] - w.trail[-1][1])))
+
+
+def test_the_scene_has_a_legend_for_every_mark_a_title_and_a_frame_that_holds_the_whole_drive():
+    from sensorplan.sim.pictures import MARGIN, scene_figure
+
+    with World.at_door(60.0, 0.1, seed=2) as w:
+        w.follow([])
+        far = (np.array([0.3, -4.2, 0.0]), np.array([0.5, -4.0, 0.0]))
+        w.trail.insert(0, far)  # a drive that started 4 m from the wall
+        fig = scene_figure(w, title="beta = 60 deg: pinger -> go; ended in room-B")
+    (ax,) = fig.axes
+    labels = {t.get_text() for t in ax.get_legend().get_texts()}
+    assert {"sonar cones to their echoes (faint: none)", "robot (truth)", "robot (belief)", "2-sigma uncertainty",
+            "door, beta = 60 deg", "start (truth)", "path (truth)", "path (belief)"} <= labels
+    assert ax.get_title(loc="left") == "beta = 60 deg: pinger -> go; ended in room-B"
+    low, high = ax.get_ylim()
+    assert low <= -4.2 - MARGIN + 1e-9 and high >= 1.5
+
+
+def test_the_camera_picture_reads_the_leaf_and_says_beta_as_read_beside_the_truth():
+    from sensorplan.sim.pictures import camera_figure, leaf_as_read
+
+    with World.at_door(30.0, 0.02, seed=1) as w:
+        w.follow([])
+        leaf = leaf_as_read(w)
+        fig = camera_figure(w)
+    assert leaf is not None and abs(leaf.beta - 30.0) < 8.0
+    heading = fig.texts[0].get_text()
+    assert f"beta as read {leaf.beta:.0f} deg" in heading and "true beta 30 deg" in heading
+    (ax,) = fig.axes
+    assert {t.get_text() for t in ax.get_legend().get_texts()} == {"stripe hits (three light planes)",
+                                                                   "door leaf as read (C.3)"}
