@@ -94,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
     used = engines.choose(args.engine, compile_task(descriptions, args.task, base).problem).name
     if args.plot:
         with open_output("--plot", args.plot) as temporary:
-            plot(result, args.var, args.task, str(temporary), {"uncertainty": "m", "beta": "deg"})
+            plot(result, args.var, args.task, str(temporary), {"uncertainty": "m", "beta": "deg"},
+                 belief=args.var in task.state_names())
     if args.json:
         print_json({"task": args.task, "var": args.var, "engine": used, "delta": result[0].delta if result else None,
                     "points": [{"value": p.value, "delta": p.delta, "ratios": p.ratios} for p in result]})

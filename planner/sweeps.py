@@ -100,8 +100,10 @@ def sweep(
     return out
 
 
-def plot(points: Sequence[SweepPoint], var: str, task: str, path: str, units: Mapping[str, str] | None = None) -> None:
-    """A PNG of each module's ratio against the variable, with the Delta line."""
+def plot(points: Sequence[SweepPoint], var: str, task: str, path: str, units: Mapping[str, str] | None = None,
+         belief: bool = False) -> None:
+    """A PNG of each module's ratio against the variable, with the Delta line; a world state swept (``belief``)
+    is labelled as the probability it is, ``P(var)``."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7.5, 4.2))
@@ -112,9 +114,10 @@ def plot(points: Sequence[SweepPoint], var: str, task: str, path: str, units: Ma
         ax.plot(xs, [p.ratios.get(m, np.nan) for p in points], label=m, linewidth=1.8)
     ax.plot(xs, [p.delta for p in points], "k--", linewidth=1.0, label="Delta, the rate acting now is scored at (eq. 4.3)")
     unit = (units or {}).get(var, "")
-    ax.set_xlabel(f"{var}{f' [{unit}]' if unit else ''}")
+    name = f"P({var})" if belief else var
+    ax.set_xlabel(f"{name}{f' [{unit}]' if unit else ''}")
     ax.set_ylabel("EU(A_i) = EVSI / cost (eq. 4.4)")
-    ax.set_title(f"{task}: ratio of each module's request against {var}")
+    ax.set_title(f"{task}: ratio of each module's request against {name}")
     finite = [r for p in points for r in p.ratios.values() if np.isfinite(r)] + [points[0].delta]
     ax.set_ylim(0, max(finite) * 1.1 if finite else 1)
     ax.legend(loc="upper right", fontsize=8)
