@@ -102,8 +102,14 @@ def sweep(
 
 def plot(points: Sequence[SweepPoint], var: str, task: str, path: str, units: Mapping[str, str] | None = None,
          belief: bool = False) -> None:
-    """A PNG of each module's ratio against the variable, with the Delta line; a world state swept (``belief``)
-    is labelled as the probability it is, ``P(var)``."""
+    """A PNG of :func:`figure`."""
+    figure(points, var, task, units, belief).savefig(path, dpi=120)
+
+
+def figure(points: Sequence[SweepPoint], var: str, task: str, units: Mapping[str, str] | None = None,
+           belief: bool = False):
+    """Each module's ratio against the variable, with the Delta line; a world state swept (``belief``) is
+    labelled as the probability it is, ``P(var)``."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7.5, 4.2))
@@ -123,4 +129,4 @@ def plot(points: Sequence[SweepPoint], var: str, task: str, path: str, units: Ma
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    return fig
