@@ -108,7 +108,8 @@ def scene_figure(world: World, ring: SonarRing = SonarRing(), striper: LineStrip
         points = np.vstack(lit)
         ax.scatter(points[:, 0], points[:, 1], s=2, color="tab:green", label="stripe hits (line striper)")
     if world.trail:
-        ax.scatter(*world.trail[0][0][:2], marker="o", s=30, color="tab:orange", edgecolors="k", zorder=3,
+        start = world.trail[0][0]
+        ax.scatter([start[0]], [start[1]], marker="o", s=30, color="tab:orange", edgecolors="k", zorder=3,
                    label="start (truth)")
     # The frame: the default view, grown to hold the path, the robot and the door.
     drawn = [np.array([-2.0, -2.5]), np.array([2.0, 1.5]), tip, np.asarray(world.pose[:2]),
