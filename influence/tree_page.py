@@ -4,7 +4,7 @@ The page holds everything it needs: the drawing library, vis-network (as the
 ``pyvis`` package ships it, laid out by vis-network's hierarchical layout, left
 to right as the paper draws its trees), the tree's numbers as JSON, and a short
 script.  A content security policy forbids every fetch, so the page works with no
-network.  Clicking a node folds its subtree or unfolds it; hovering shows the
+network.  It opens at a readable scale, its root at the left.  Clicking a node folds its subtree or unfolds it; hovering shows the
 branch's P, the leaf's U and the node's EU; the chosen branches are bold, and
 each node's numbers are a row of the table below the drawing (``#node-N``), which
 a click selects.  Large trees open folded to a few hundred nodes.
@@ -51,6 +51,7 @@ _SCRIPT = r"""
   const children = new Map(data.nodes.map(n => [n.id, []]));
   data.nodes.forEach(n => { if (n.parent !== null) children.get(n.parent).push(n.id); });
   const folded = new Set();
+  const READABLE = 0.8;  // the least scale a page opens at
   const shape = {decision: "box", chance: "ellipse", terminal: "text"};
   const fill = {decision: "#cfe0f5", chance: "#f5e3c8", terminal: "#ffffff"};
   const nodes = new vis.DataSet(data.nodes.map(n => ({
@@ -66,7 +67,7 @@ _SCRIPT = r"""
     layout: {hierarchical: {direction: "LR", sortMethod: "directed", levelSeparation: 260, nodeSpacing: 70}},
     physics: false,
     interaction: {hover: true, tooltipDelay: 80},
-    edges: {font: {size: 11, align: "middle"}, smooth: false},
+    edges: {font: {size: 11, align: "horizontal"}, smooth: false},
     nodes: {font: {size: 13}},
   });
   function hiddenNodes() {
@@ -134,6 +135,13 @@ _SCRIPT = r"""
   }
   if (openLevel !== null) data.nodes.forEach(n => { if (n.level === openLevel && children.get(n.id).length) folded.add(n.id); });
   refresh();
+  // A wide tree fitted whole is too small to read: open it at a readable scale, its root at the left.
+  network.once("afterDrawing", function () {
+    if (network.getScale() < READABLE) {
+      const root = network.getPositions([data.root])[data.root];
+      network.moveTo({position: root, scale: READABLE, offset: {x: 120 - container.clientWidth / 2, y: 0}});
+    }
+  });
   window.sensorplanTree = {
     toggle: toggle, network: network,
     position: id => network.canvasToDOM(network.getPositions([id])[id]),
