@@ -88,8 +88,14 @@ def write_tree(tree: nx.DiGraph, fmt: str, output: str | None, fold_depth: int |
         return
     if fmt == "html":
         from sensorplan.influence import tree_page
+        from sensorplan.influence.limits import TooLarge
 
-        emit(tree_page.page(shown), output)
+        try:
+            text = tree_page.page(shown)
+        except TooLarge as exc:
+            raise BadInput(f"--format html: {exc}; fold it with --depth K or --collapse-below P, or use "
+                           "--format json, dot or graphml for a tree this size") from None
+        emit(text, output)
         return
     text = render.outline(shown) + "\n" + render.legend(shown) if fmt == "text" else treeio.serialise(shown, fmt)
     emit(text, output)

@@ -149,3 +149,14 @@ def test_a_sensitivity_analysis_too_long_is_refused_at_once_and_named_parameters
     assert [p["name"] for p in json.loads(capsys.readouterr().out)["parameters"]] == ["P(v7_a)", "delta"]
     assert main([*argv, "--parameter", "P(v7_x)"]) == 2
     assert "--parameter 'P(v7_x)': no such parameter; did you mean 'P(v7_" in capsys.readouterr().err
+
+
+def test_a_tree_too_large_for_its_page_is_refused_naming_the_folding_flags_and_nothing_is_written(capsys, tmp_path):
+    files = [str(p) for p in many_models(tmp_path, 11)]
+    argv = ["tree", *files, "--task", "t", "--state", "level=0.5", "--semantics", "joint", "--request", "m0:s0=1"]
+    page = tmp_path / "t.html"
+    assert main([*argv, "--format", "html", "-o", str(page)]) == 2
+    err = capsys.readouterr().err
+    assert "--format html: the tree's page needs" in err and "fold it with --depth K or --collapse-below P" in err
+    assert not page.exists()
+    assert main([*argv, "--depth", "2", "--format", "html", "-o", str(page)]) == 0 and page.exists()
