@@ -71,18 +71,29 @@ def make(picture: Picture, out: Path, folder: Path) -> int:
     return main([a.replace("{out}", str(out)).replace("{folder}", str(folder)) for a in picture.argv])
 
 
-def photograph(page: Path, out: Path, width: int = 1200, height: int = 800) -> None:
-    """A screenshot of ``page`` in the system's headless Chromium (Selenium drives it)."""
+#: Chromium's flags for a headless run on a closed network (its own background fetches would be refused).
+CHROMIUM_FLAGS = ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--host-resolver-rules=MAP * ~NOTFOUND", "--hide-scrollbars")
+
+
+def chromium(width: int = 1400, height: int = 1000):
+    """The system's headless Chromium, driven by Selenium through the system's ChromeDriver."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
     options = webdriver.ChromeOptions()
     options.binary_location = shutil.which("chromium") or "chromium"
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 f"--window-size={width},{height}", "--hide-scrollbars"):
+    for flag in (*CHROMIUM_FLAGS, f"--window-size={width},{height}"):
         options.add_argument(flag)
     driver = webdriver.Chrome(service=Service(shutil.which("chromedriver") or "chromedriver"), options=options)
+    driver.set_page_load_timeout(60)
+    return driver
+
+
+def photograph(page: Path, out: Path, width: int = 1200, height: int = 800) -> None:
+    """A screenshot of ``page`` in the system's headless Chromium."""
+    driver = chromium(width, height)
     try:
         driver.get(page.as_uri())
         driver.execute_script("return !!window.sensorplanTree")
