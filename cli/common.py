@@ -29,6 +29,8 @@ if TYPE_CHECKING:  # the maths is imported by the commands that run, not by the 
 MAX_SEED = 2**32 - 1
 MAX_RUNS = 1_000_000
 MAX_HORIZON = 1000
+#: Levels a tree may be folded to at most (``--depth``).
+MAX_DEPTH = 1000
 
 
 def _whole_number(text: str, low: int, high: int, what: str) -> int:
@@ -54,6 +56,23 @@ def runs(text: str) -> int:
 def horizon(text: str) -> int:
     """An argparse type: a plan's horizon, from 0 to :data:`MAX_HORIZON` requests."""
     return _whole_number(text, 0, MAX_HORIZON, f"a horizon from 0 to {MAX_HORIZON} requests")
+
+
+def depth(text: str) -> int:
+    """An argparse type: the depth a tree is folded below, from 1 to :data:`MAX_DEPTH` levels."""
+    return _whole_number(text, 1, MAX_DEPTH, f"a depth from 1 to {MAX_DEPTH} levels below the root")
+
+
+def collapse_below(text: str) -> float:
+    """An argparse type: the probability below which a chance node's branches merge, in [0, 1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a number; give a probability in [0, 1), "
+                                         "such as 0.05") from None
+    if not (math.isfinite(value) and 0.0 <= value < 1.0):
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a probability in [0, 1); give one such as 0.05")
+    return value
 
 
 def add_files(parser: argparse.ArgumentParser) -> None:

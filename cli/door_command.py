@@ -109,12 +109,10 @@ def run(args: argparse.Namespace) -> int:
         finally:
             log.close()
         if "--snapshot" in drawn:
-            from sensorplan.sim.pictures import scene_title
+            from sensorplan.sim.pictures import scene_title, title_scene
 
-            title = scene_title(args.beta, uncertainty, episode.result.actions, episode.result.actuator_action,
-                                episode.exit)
-            drawn["--snapshot"].axes[0].set_title(title, fontsize=8.5, loc="left")
-            drawn["--snapshot"].tight_layout()
+            title_scene(drawn["--snapshot"], scene_title(args.beta, uncertainty, episode.result.actions,
+                                                         episode.result.actuator_action, episode.exit))
         for flag, figure in drawn.items():
             figure.savefig(files[flag], dpi=110 if flag == "--snapshot" else 100)
     if args.json:

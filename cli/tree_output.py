@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 from typing import TYPE_CHECKING
 
-from .common import _whole_number
+from .common import collapse_below, depth
 from .errors import BadInput
 from .outputs import emit, open_output, output_file
 
@@ -16,25 +15,6 @@ if TYPE_CHECKING:
     import networkx as nx
 
 TREE_FORMATS = ("text", "dot", "svg", "png", "json", "graphml", "html")
-#: Levels a tree may be folded to at most (``--depth``).
-MAX_DEPTH = 1000
-
-
-def depth(text: str) -> int:
-    """An argparse type: the depth a tree is folded below, from 1 to :data:`MAX_DEPTH` levels."""
-    return _whole_number(text, 1, MAX_DEPTH, f"a depth from 1 to {MAX_DEPTH} levels below the root")
-
-
-def collapse_below(text: str) -> float:
-    """An argparse type: the probability below which a chance node's branches merge, in [0, 1)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a number; give a probability in [0, 1), "
-                                         "such as 0.05") from None
-    if not (math.isfinite(value) and 0.0 <= value < 1.0):
-        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a probability in [0, 1); give one such as 0.05")
-    return value
 
 
 def add_tree_output(parser: argparse.ArgumentParser, what: str = "tree") -> None:
@@ -67,7 +47,6 @@ def write_tree(tree: nx.DiGraph, fmt: str, output: str | None, fold_depth: int |
     """Print ``tree`` or write it to ``output``, folded as asked; pictures and pages need an output file."""
     from sensorplan.influence import render, treeio
 
-    shown = folded(tree, fmt, fold_depth, threshold)
     if fmt in (*render.IMAGE_FORMATS, "html"):
         if not output:
             raise BadInput(f"--format {fmt} {'writes a page' if fmt == 'html' else 'draws a picture'}: give a "
@@ -75,27 +54,26 @@ def write_tree(tree: nx.DiGraph, fmt: str, output: str | None, fold_depth: int |
         path = Path(output)
         if path.suffix.lower() != f".{fmt}":
             raise BadInput(f"-o {output}: a {fmt} file needs a name ending in .{fmt}")
-    if fmt in render.IMAGE_FORMATS:
-        from sensorplan.influence.limits import TooLarge
+    shown = folded(tree, fmt, fold_depth, threshold)
+    from sensorplan.influence.limits import TooLarge
 
-        try:
+    try:
+        if fmt in render.IMAGE_FORMATS:
             render.check_picture(shown)  # sized before any file is opened or anything drawn
-        except TooLarge as exc:
-            raise BadInput(f"--format {fmt}: {exc}; fold it with --depth K or --collapse-below P, or use "
-                           "--format json, dot, graphml or html for a tree this size") from None
+        elif fmt == "html":
+            from sensorplan.influence import tree_page
+
+            page = tree_page.page(shown)
+    except TooLarge as exc:
+        others = "json, dot or graphml" if fmt == "html" else "json, dot, graphml or html"
+        raise BadInput(f"--format {fmt}: {exc}; fold it with --depth K or --collapse-below P, or use "
+                       f"--format {others} for a tree this size") from None
+    if fmt in render.IMAGE_FORMATS:
         with open_output("-o", path) as temporary:
             render.draw(shown, temporary)
         return
     if fmt == "html":
-        from sensorplan.influence import tree_page
-        from sensorplan.influence.limits import TooLarge
-
-        try:
-            text = tree_page.page(shown)
-        except TooLarge as exc:
-            raise BadInput(f"--format html: {exc}; fold it with --depth K or --collapse-below P, or use "
-                           "--format json, dot or graphml for a tree this size") from None
-        emit(text, output)
+        emit(page, output)
         return
     text = render.outline(shown) + "\n" + render.legend(shown) if fmt == "text" else treeio.serialise(shown, fmt)
     emit(text, output)

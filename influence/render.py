@@ -260,7 +260,7 @@ def fitted(tree: nx.DiGraph, long_side: int = FIT_PIXELS) -> nx.DiGraph:
 
     deepest = levels(tree)
     last: tuple[int | None, float] = (None, 0.0)
-    for depth, threshold in candidates(tree):
+    for depth, threshold in candidates(deepest):
         last = (depth, threshold)
         if _pixels(min(deepest, depth or deepest) + 1, 1)[0] > long_side:
             continue  # too wide at this depth whatever is merged: no need to count its leaves

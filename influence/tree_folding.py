@@ -168,10 +168,10 @@ def shown(tree: nx.DiGraph, depth: int | None, collapse_below: float) -> tuple[i
     return count(tree.graph["root"], 0)
 
 
-def candidates(tree: nx.DiGraph, thresholds: tuple[float, ...] = (0.0, 0.05, 0.1, 0.2)) -> Iterator[
+def candidates(deepest: int, thresholds: tuple[float, ...] = (0.0, 0.05, 0.1, 0.2)) -> Iterator[
         tuple[int | None, float]]:
-    """Foldings from the least to the most: every level with ever more branches merged, then a level less."""
-    deepest = levels(tree)
+    """Foldings of a tree ``deepest`` levels deep (:func:`levels`) from the least to the most: every level
+    with ever more branches merged, then a level less."""
     for depth in [None, *range(deepest - 1, 0, -1)]:
         for threshold in thresholds:
             yield depth, threshold

@@ -53,6 +53,11 @@ class Kind(Enum):
     DELTA = "delta"
 
 
+#: Parameters of these kinds cannot move an EVSI (eq. 4.2 has no cost and no Delta): their swing is not
+#: valued inside the range, and a tornado leaves them out.
+NO_EVSI_KINDS = (Kind.COST, Kind.DELTA)
+
+
 @dataclass(frozen=True)
 class Parameter:
     """One number of the compiled task: what it is, its value, its domain and where it was written.
@@ -434,8 +439,8 @@ def one_way(descriptions: Descriptions, compiled: Compiled, parameter: Parameter
         span = [min(max(x, 0.0), 1.0) for x in span]
     if parameter.kind in (Kind.COST, Kind.DELTA):
         span = [max(x, 1e-12) for x in span]
-    inside = [t for t in points if min(span) < t < max(span)] if parameter.kind not in (Kind.COST, Kind.DELTA) else []
-    along = np.array([valued(t)[0] for t in [min(span), *inside, max(span)]])  # costs and Delta move no EVSI
+    inside = [t for t in points if min(span) < t < max(span)] if parameter.kind not in NO_EVSI_KINDS else []
+    along = np.array([valued(t)[0] for t in [min(span), *inside, max(span)]])
     names = [a.name for a in _analysed(compiled).sensing]
     evsi = {compiled.requests[n].model: (float(along[0, i]), float(along[-1, i])) for i, n in enumerate(names)}
     swing = {compiled.requests[n].model: _swing(along[:, i]) for i, n in enumerate(names)}

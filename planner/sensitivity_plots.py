@@ -12,12 +12,7 @@ from sensorplan.influence.engines import Engine
 
 from sensorplan.influence.values import EVSI_TOLERANCE
 
-from .sensitivity import Kind, Parameter, Sensitivity, best_action_intervals, with_parameter
-
-#: Parameters of these kinds cannot move an EVSI (eq. 4.2 has no cost and no Delta), so a tornado leaves
-#: them out.
-NO_EVSI_KINDS = (Kind.COST, Kind.DELTA)
-
+from .sensitivity import NO_EVSI_KINDS, Parameter, Sensitivity, best_action_intervals, with_parameter
 
 def tornado(results: Sequence[Sensitivity], now: Mapping[str, float], path: str, shown: int = 12) -> None:
     """Write :func:`tornado_figure` to ``path``."""

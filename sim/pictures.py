@@ -42,6 +42,12 @@ def scene_title(beta: float, uncertainty: float, actions: list[str], actuator_ac
             f"{' -> '.join([*actions, actuator_action])}; ended in {ended}")
 
 
+def title_scene(fig, title: str) -> None:
+    """Put ``title`` (:func:`scene_title`) over a :func:`scene_figure`, which may be drawn before it is known."""
+    fig.axes[0].set_title(title, fontsize=8.5, loc="left")
+    fig.tight_layout()
+
+
 #: Metres of the scene around everything drawn (the wall, the door, the path, the robot).
 MARGIN = 0.4
 
@@ -115,14 +121,15 @@ def scene_figure(world: World, ring: SonarRing = SonarRing(), striper: LineStrip
     drawn = [np.array([-2.0, -2.5]), np.array([2.0, 1.5]), tip, np.asarray(world.pose[:2]),
              np.asarray(world.belief.mean[:2])] + [np.asarray(p[:2]) for pair in world.trail for p in pair]
     low, high = np.min(drawn, axis=0) - MARGIN, np.max(drawn, axis=0) + MARGIN
-    ax.set_xlim(min(low[0], -2.0), max(high[0], 2.0))
-    ax.set_ylim(min(low[1], -2.5), max(high[1], 1.5))
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1])
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m] (room A below the wall, room B above)")
-    if title:
-        ax.set_title(title, fontsize=8.5, loc="left")
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, borderaxespad=0.0)
-    fig.tight_layout()
+    if title:
+        title_scene(fig, title)
+    else:
+        fig.tight_layout()
     return fig
 
 
