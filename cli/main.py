@@ -38,7 +38,7 @@ from . import (
     tree_command,
     voi_command,
 )
-from .console import interrupt, interrupted_status, terminate
+from .console import interrupt, interrupted_status, taken, terminate
 from .errors import BadInput, described, printable
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
@@ -164,6 +164,7 @@ def _main(argv: Sequence[str] | None) -> int:
         print(printable(f"sensorplan {args.command}: {exc}"), file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (Terminated)
+        taken()
         # What the interrupt left half done (an asyncio task, a coroutine) is not news to the user.
         logging.getLogger("asyncio").setLevel(logging.CRITICAL)
         warnings.simplefilter("ignore")

@@ -145,3 +145,90 @@ def test_a_signal_at_any_moment_of_a_study_stops_its_cluster_and_keeps_its_rows(
         design = TaskStudy("inspect_machine", requests, runs=200000, seed=0)
         store = ResultStore(folder, design, Files.of(FACTORY, False).digest)
         assert len(store.keys()) == len(store.rows()) > 0
+
+
+def _console_with(main_body: str, *settings: str) -> subprocess.Popen:
+    """The console script around a ``main`` of ``main_body``, which calls ``ready()`` where the signal is to
+    come; the console's ``settings`` (``NAME = value``) changed before it runs."""
+    script = ("import sys, time\n"
+              "from sensorplan.cli import console, main as cli_main\n"
+              + "".join(f"console.{s}\n" for s in settings)
+              + "def ready():\n"
+              "    print('ready', flush=True)\n"
+              "def main():\n"
+              + "".join(f"    {line}\n" for line in main_body.splitlines())
+              + "cli_main.main = main\n"
+              "console.run()\n")
+    process = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)
+    assert process.stdout is not None and process.stdout.readline() == "ready\n"
+    return process
+
+
+SWALLOWS_ONCE = """try:
+    ready()
+    time.sleep(60)
+except BaseException:
+    pass  # a library that catches everything
+time.sleep(60)  # and carries on as if nothing had happened
+return 0"""
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupt_a_library_swallows_is_raised_again_within_seconds(stop):
+    process = _console_with(SWALLOWS_ONCE)
+    started = time.monotonic()
+    process.send_signal(stop)
+    _, err = process.communicate(timeout=30)
+    assert time.monotonic() - started < 5
+    assert process.returncode == STATUS[stop], err
+    assert err.strip().splitlines() == ["interrupted"]
+
+
+def test_the_cleanup_an_interrupt_runs_in_its_handler_is_left_to_finish():
+    process = _console_with("""try:
+    ready()
+    time.sleep(60)
+except KeyboardInterrupt:
+    time.sleep(3.5)  # three rechecks come and go meanwhile
+    print('cleaned', file=sys.stderr, flush=True)
+    raise""")
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 143, err
+    assert err.strip().splitlines() == ["cleaned", "interrupted"]
+
+
+def test_a_command_that_swallows_every_interrupt_still_ends_at_the_hard_limit():
+    process = _console_with("""while True:
+    try:
+        ready()
+        time.sleep(60)
+    except BaseException:
+        pass""", "HARD_SECONDS = 2.5")
+    started = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 130, err
+    assert 2.5 <= time.monotonic() - started < 6
+    assert err.strip().splitlines() == ["interrupted"]
+
+
+def test_a_lost_interrupt_goes_once_to_a_handler_that_holds_signals_back():
+    """While a cluster starts, signals are held back and acted on as it ends; a lost one joins them."""
+    process = _console_with("""import signal
+from sensorplan.sim.study.cluster import _interrupts_deferred
+try:
+    ready()
+    time.sleep(60)
+except BaseException:
+    pass
+with _interrupts_deferred():
+    time.sleep(3.5)
+    print('started whole', file=sys.stderr, flush=True)
+time.sleep(60)
+return 0""")
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 143, err
+    assert err.strip().splitlines() == ["started whole", "interrupted"]
