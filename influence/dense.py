@@ -68,6 +68,28 @@ def network_product(problem: SensingProblem, order: Sequence[int] | None = None)
     return np.einsum(*operands, list(range(len(where))) if order is None else list(order))
 
 
+def axis_marginals(joint: np.ndarray) -> list[np.ndarray]:
+    """The table of each axis but the last with the last: ``out[k][i, j]`` is the sum of the entries of
+    ``joint`` with axis k at i and the last axis at j.
+
+    Summed off one leading axis at a time, each axis's table is read off on the way, so the work is about
+    twice the joint's size whatever the number of axes (summing all but two axes for each axis in turn
+    costs the joint's size once per axis).
+
+    >>> import numpy as np
+    >>> joint = np.arange(24.0).reshape(2, 3, 4)
+    >>> [t.tolist() for t in axis_marginals(joint)]
+    [[[12.0, 15.0, 18.0, 21.0], [48.0, 51.0, 54.0, 57.0]], [[12.0, 14.0, 16.0, 18.0], [20.0, 22.0, 24.0, 26.0], [28.0, 30.0, 32.0, 34.0]]]
+    """
+    last = joint.shape[-1]
+    rest = np.ascontiguousarray(joint).reshape(-1)
+    out = []
+    for n in joint.shape[:-1]:
+        out.append(np.add.reduce(rest.reshape(n, -1, last), axis=1))
+        rest = np.add.reduce(rest.reshape(n, -1), axis=0)
+    return out
+
+
 def posterior(problem: SensingProblem) -> np.ndarray:
     """P(Z | e): the joint belief over the variables given the findings, axes in variable order.
 

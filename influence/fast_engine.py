@@ -77,7 +77,7 @@ def stack_batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.nda
 def _hypothesis(problem: SensingProblem) -> str | None:
     """The one variable the utility depends on, when there is one and every request is about one variable:
     the case a junction tree values at network scale."""
-    aimed = [name for name, table in problem.utilities.items() if table.any()]
+    aimed = [name for name, table in problem.utilities.items() if np.count_nonzero(table)]
     if len(aimed) != 1 or any(len(s.variables) != 1 for s in problem.sensing):
         return None
     return aimed[0]
@@ -90,16 +90,16 @@ def _beyond_dense(problem: SensingProblem) -> bool:
     return problem.joint_entries > AUTO_DENSE_LIMIT
 
 
-def _pairs(problem: SensingProblem, hypothesis: str) -> dict[str, np.ndarray]:
-    """P(O, H | e) of every variable O, shape (|O|, |H|): from the dense joint, or beyond it from a junction
-    tree calibrated for every state of H."""
+def _pairs(problem: SensingProblem, hypothesis: str) -> tuple[dict[str, np.ndarray], float]:
+    """P(O, H, e) of every variable O, shape (|O|, |H|), and P(e) (what to divide a value by to have it
+    given e): from the dense joint, or beyond it from a junction tree calibrated for every state of H."""
     if _beyond_dense(problem):
         tree = junction.build(problem.variables, [f.variables for f in problem.findings])
         pairs = junction.pair_marginals(tree, problem.variables, hypothesis, problem.findings)
         p_e = float(pairs[hypothesis].sum())
         if not p_e > 0:
             raise ValueError("the reports taken in are impossible together under the task's network")
-        return {n: p / p_e for n, p in pairs.items()}
+        return pairs, p_e
     h = next(k for k, v in enumerate(problem.variables) if v.name == hypothesis)
     # The joint with H's axis last, so that summing all but one other axis leaves (|O|, |H|) in order.
     if problem.findings:
@@ -107,11 +107,9 @@ def _pairs(problem: SensingProblem, hypothesis: str) -> dict[str, np.ndarray]:
     else:
         joint = dense.network_product(problem, [k for k in range(len(problem.variables)) if k != h] + [h])
     others = [v.name for k, v in enumerate(problem.variables) if k != h]
-    last = joint.ndim - 1
-    out = {hypothesis: np.diag(np.add.reduce(joint, axis=tuple(range(last))))}
-    for axis, name in enumerate(others):
-        out[name] = np.add.reduce(joint, axis=tuple(k for k in range(last) if k != axis))
-    return out
+    out = dict(zip(others, dense.axis_marginals(joint)))
+    out[hypothesis] = np.diag(np.add.reduce(joint.reshape(-1, joint.shape[-1]), axis=0))
+    return out, 1.0
 
 
 class FastEngine:
@@ -127,8 +125,8 @@ class FastEngine:
             tree = junction.build(problem.variables, [f.variables for f in problem.findings])
             return junction.marginals(tree, problem.variables, problem.findings)[0]
         joint = dense.posterior(problem)
-        everything = set(range(joint.ndim))
-        return {v.name: joint.sum(axis=tuple(everything - {i})) for i, v in enumerate(problem.variables)}
+        tables = dense.axis_marginals(joint[..., None])
+        return {v.name: t[:, 0] for v, t in zip(problem.variables, tables)}
 
     def posterior(self, problem: SensingProblem, variables: Sequence[str]) -> np.ndarray:
         if problem.independent:
@@ -181,9 +179,9 @@ class FastEngine:
         utility depends on: sum_x max_a sum_h P(x | o) P(o, h | e) U(a, h) (eq. 4.2).  The pairs come from
         the dense joint, or beyond it from one junction tree calibrated for every state of H
         (:mod:`.junction`); the requests with tables of one shape are valued in one product."""
-        pairs = _pairs(problem, hypothesis)
+        pairs, p_e = _pairs(problem, hypothesis)
         utility = problem.utilities[hypothesis]
-        base = float((utility @ pairs[hypothesis].sum(axis=0)).max())
+        base = float((utility @ pairs[hypothesis].sum(axis=0)).max()) / p_e
         scale = float(np.abs(utility).max())
         m = len(problem.sensing)
         evsi = np.zeros(m)
@@ -193,7 +191,7 @@ class FastEngine:
         for index in by_shape.values():
             likelihoods = np.array([problem.sensing[i].likelihood for i in index])
             joint = likelihoods @ np.array([pairs[problem.sensing[i].variables[0]] for i in index])  # P(x, h | e)
-            gains = np.add.reduce(np.maximum.reduce(joint @ utility.T, axis=2), axis=1) - base
+            gains = np.add.reduce(np.maximum.reduce(joint @ utility.T, axis=2), axis=1) / p_e - base
             gains[values.is_round_off(gains, scale)] = 0.0
             evsi[index] = gains
         baseline = np.full(m, base)
@@ -312,12 +310,12 @@ class FastEngine:
         hypothesis = _hypothesis(problem)
         if hypothesis is not None and _beyond_dense(problem) and (hypothesis in variables or len(variables) == 1):
             # The utility depends on H alone: knowing H is worth all that knowing anything can be.
-            pairs = _pairs(problem, hypothesis)
+            pairs, p_e = _pairs(problem, hypothesis)
             known = hypothesis if hypothesis in variables else variables[0]
-            joint = pairs[known]  # P(known, h | e)
+            joint = pairs[known]  # P(known, h, e)
             utility = problem.utilities[hypothesis]
             informed = float((joint @ utility.T).max(axis=1).sum())
-            return informed - float(np.max(utility @ joint.sum(axis=0)))
+            return (informed - float(np.max(utility @ joint.sum(axis=0)))) / p_e
         joint = dense.posterior(problem)
         where = dense.axes(problem)
         u = dense.utility_table(problem)

@@ -61,48 +61,53 @@ def _bits(mask: int) -> Iterator[int]:
         mask ^= low
 
 
-def _eliminated(cards: Sequence[int], adjacent: list[int]) -> tuple[list[int], list[int]]:
+def _eliminated(cards: Sequence[int], adjacent: list[int]) -> tuple[list[int], list[int], list[list[int]]]:
     """The elimination order of least fill-in (ties: the smallest clique, then the first variable), and each
-    variable's clique when it is eliminated, as bit masks over the variables.  ``adjacent`` is the moral
-    graph as each variable's neighbours' mask; each neighbourhood is kept as a set too, to walk it."""
+    variable's clique when it is eliminated, as a bit mask over the variables and as their numbers in
+    order.  ``adjacent`` is the moral graph as each variable's neighbours' mask; each neighbourhood is kept
+    as a set too, to walk it."""
     near_sets = [set(_bits(m)) for m in adjacent]
 
     def cost(v: int) -> tuple[int, int, int]:
-        near, mask = near_sets[v], adjacent[v]
-        fill = sum((mask & ~adjacent[a]).bit_count() for a in near) - len(near)
-        return fill // 2, cards[v] * math.prod([cards[a] for a in near]), v
+        mask, fill, weight = adjacent[v], 0, cards[v]
+        for a in near_sets[v]:
+            fill += (mask & ~adjacent[a]).bit_count() - 1  # a is in its own neighbours' mask, not its own
+            weight *= cards[a]
+        return fill // 2, weight, v
 
     current = [cost(v) for v in range(len(cards))]
     heap = list(current)
     heapq.heapify(heap)
     order: list[int] = []
     cliques = [0] * len(cards)
-    gone: set[int] = set()
+    members: list[list[int]] = [[] for _ in cards]
+    gone = 0
     while heap:
         entry = heapq.heappop(heap)
         v = entry[2]
-        if v in gone or current[v] != entry:
+        if gone >> v & 1 or current[v] != entry:
             continue
         near, mask = near_sets[v], adjacent[v]
         cliques[v] = mask | 1 << v
+        members[v] = sorted((*near, v))
         order.append(v)
-        gone.add(v)
-        touched = set(near)
+        gone |= 1 << v
+        touched = mask
         for a in near:
             others = near_sets[a]
             others |= near
             others.discard(a)
             others.discard(v)
-            adjacent[a] = (adjacent[a] | mask) & ~(1 << a) & ~(1 << v)
-            touched |= others
+            adjacent[a] = (adjacent[a] | mask) & ~(1 << a | 1 << v)
+            touched |= adjacent[a]
         # A neighbour's neighbourhood changed; a node beside two of them may have lost fill-in.
-        for u in touched - gone:
-            if u in near or (adjacent[u] & mask).bit_count() >= 2:
+        for u in _bits(touched & ~gone):
+            if mask >> u & 1 or (adjacent[u] & mask).bit_count() >= 2:
                 new = cost(u)
                 if new != current[u]:
                     current[u] = new
                     heapq.heappush(heap, new)
-    return order, cliques
+    return order, cliques, members
 
 
 def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]] = ()) -> JunctionTree:
@@ -120,22 +125,24 @@ def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]]
             mask |= 1 << index[n]
         for n in family:
             adjacent[index[n]] |= mask & ~(1 << index[n])
-    order, masks = _eliminated(cards, adjacent)
-    position = {v: k for k, v in enumerate(order)}
+    order, masks, members = _eliminated(cards, adjacent)
+    position = [0] * len(order)
+    for k, v in enumerate(order):
+        position[v] = k
     # A variable's clique is not maximal exactly when it is the clique of a variable eliminated just before
     # it, less that variable (the elimination tree: each clique's parent is its first-eliminated neighbour).
     inside = set()
     for v in order:
-        rest = masks[v] & ~(1 << v)
-        if rest:
-            parent = min(_bits(rest), key=position.__getitem__)
-            if masks[parent] & ~rest == 0:
+        if len(members[v]) > 1:
+            parent = min((a for a in members[v] if a != v), key=position.__getitem__)
+            if masks[parent] & ~masks[v] == 0:
                 inside.add(parent)
-    kept = [masks[v] for v in order if v not in inside]
-    sizes = [math.prod(cards[a] for a in _bits(m)) for m in kept]
+    chosen = [v for v in order if v not in inside]
+    kept = [masks[v] for v in chosen]
+    sizes = [math.prod([cards[a] for a in members[v]]) for v in chosen]
     holding: list[list[int]] = [[] for _ in names]
-    for k, m in enumerate(kept):
-        for a in _bits(m):
+    for k, v in enumerate(chosen):
+        for a in members[v]:
             holding[a].append(k)
     # Kruskal's algorithm on separator sizes: a spanning tree of maximal separators is a junction tree.  Of
     # equal separators the smaller cliques are joined first, so that a large clique has few neighbours
@@ -171,7 +178,7 @@ def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]]
         home[variable.name] = min((k for k in holding[index[variable.name]] if wanted & ~kept[k] == 0),
                                   key=sizes.__getitem__)
     holder = {n: min(holding[i], key=sizes.__getitem__) for i, n in enumerate(names)}
-    return JunctionTree(tuple(tuple(names[a] for a in _bits(m)) for m in kept),
+    return JunctionTree(tuple(tuple(names[a] for a in members[v]) for v in chosen),
                         tuple(tuple(sorted(n)) for n in neighbours), home, holder)
 
 
