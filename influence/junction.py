@@ -39,6 +39,11 @@ from .chance import ChanceVariable
 from .limits import check_size
 from .sensing import Finding
 
+try:  # numpy's own contraction, without ``numpy.einsum``'s checks of its arguments (a third of a message's time)
+    from numpy._core.multiarray import c_einsum as _einsum
+except ImportError:  # pragma: no cover - another numpy's layout: the public function, which calls it
+    _einsum = np.einsum
+
 
 @dataclass(frozen=True)
 class JunctionTree:
@@ -217,7 +222,7 @@ class Calibration:
             if k != without:
                 args += self.messages[(k, clique)]
         local = self.local[clique]
-        return np.einsum(*args, [local[a] for a in out])
+        return _einsum(*args, [local[a] for a in out])
 
     def belief(self, clique: int, keep: Sequence[int] | None = None) -> np.ndarray:
         """P(C, e) (with H as a last axis when the clique lacks it), or summed down to ``keep``."""
@@ -255,7 +260,7 @@ def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothes
         for table, ls in tables[k]:
             args += [table, [local[k][a] for a in ls]]
         if len(tables[k]) > 1 and sizes[k] >= POTENTIAL_ENTRIES:
-            args = [np.einsum(*args, [local[k][a] for a in c]), [local[k][a] for a in c]]
+            args = [_einsum(*args, [local[k][a] for a in c]), [local[k][a] for a in c]]
         factors.append(tuple(args))
     root = tree.holder[hypothesis] if hypothesis is not None else 0
     visit: list[tuple[int, int]] = []
@@ -296,7 +301,7 @@ def _held(calibration: Calibration, variables: Sequence[ChanceVariable],
         local = calibration.local[k]
         scope = [local[a] for a in calibration.scopes[k]]
         for i in members:
-            out[variables[i].name] = np.einsum(belief, scope, [local[a] for a in keep(i)])
+            out[variables[i].name] = _einsum(belief, scope, [local[a] for a in keep(i)])
     return out
 
 
