@@ -17,7 +17,8 @@ Two engines come registered, each imported only when it answers:
     (:mod:`sensorplan.influence.pgmpy_engine`).
 
 ``auto`` is not an engine but a rule: the fastest exact engine for the problem's
-size (:data:`AUTO_DENSE_LIMIT`), and it says which it chose and why.
+size (:data:`AUTO_DENSE_LIMIT`), or beyond it the fastest for each question
+(``fast+pgmpy``), and it says which it chose and why.
 
 Examples
 --------
@@ -53,7 +54,9 @@ def choose(name: "str | Engine", problem: SensingProblem) -> Choice:
     """The engine that answers for ``problem``: the one named, or ``auto``'s choice, with the reason.
 
     ``auto`` takes ``fast`` for the paper's structure and for a network whose dense
-    belief has at most :data:`AUTO_DENSE_LIMIT` entries, and ``pgmpy`` beyond.
+    belief has at most :data:`AUTO_DENSE_LIMIT` entries; beyond, each question goes
+    to the fast engine's junction tree where it answers, and to ``pgmpy`` elsewhere
+    (:class:`~sensorplan.influence.network_scale.NetworkScale`).
     """
     if not isinstance(name, str):
         return Choice(name, "given")
@@ -65,8 +68,11 @@ def choose(name: "str | Engine", problem: SensingProblem) -> Choice:
     if entries <= AUTO_DENSE_LIMIT:
         return Choice(engine("fast"), f"a network whose dense belief has {entries} entries "
                                       f"(at most {AUTO_DENSE_LIMIT})")
-    return Choice(engine("pgmpy"), f"a network whose dense belief would have {entries} entries "
-                                   f"(over {AUTO_DENSE_LIMIT})")
+    from .network_scale import NetworkScale
+
+    return Choice(NetworkScale(), f"a network whose dense belief would have {entries} entries "
+                                  f"(over {AUTO_DENSE_LIMIT}): the fast engine's junction tree for the "
+                                  "beliefs and the value of observing a hypothesis, pgmpy for the rest")
 
 
 def _semantics(problem: SensingProblem, semantics: str | None) -> str:

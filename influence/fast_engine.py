@@ -90,6 +90,19 @@ def _beyond_dense(problem: SensingProblem) -> bool:
     return problem.joint_entries > AUTO_DENSE_LIMIT
 
 
+def values_at_network_scale(problem: SensingProblem, semantics: str) -> bool:
+    """Whether :meth:`FastEngine.valuation` values ``problem`` beyond the dense limit: a utility on one
+    hypothesis H, each request about one variable, in ``joint`` semantics (a junction tree, at any size)."""
+    return semantics == "joint" and _hypothesis(problem) is not None
+
+
+def evpi_at_network_scale(problem: SensingProblem, variables: Sequence[str]) -> bool:
+    """Whether :meth:`FastEngine.evpi` answers for ``variables`` beyond the dense limit: a utility on one
+    hypothesis H, and knowing H, or one variable."""
+    hypothesis = _hypothesis(problem)
+    return hypothesis is not None and (hypothesis in variables or len(variables) == 1)
+
+
 def _pairs(problem: SensingProblem, hypothesis: str) -> tuple[dict[str, np.ndarray], float]:
     """P(O, H, e) of every variable O, shape (|O|, |H|), and P(e) (what to divide a value by to have it
     given e): from the dense joint, or beyond it from a junction tree calibrated for every state of H."""
@@ -307,9 +320,10 @@ class FastEngine:
     def evpi(self, problem: SensingProblem, variables: Sequence[str]) -> float:
         if problem.independent:
             return self._independent_evpi(problem, list(variables))
-        hypothesis = _hypothesis(problem)
-        if hypothesis is not None and _beyond_dense(problem) and (hypothesis in variables or len(variables) == 1):
+        if _beyond_dense(problem) and evpi_at_network_scale(problem, variables):
             # The utility depends on H alone: knowing H is worth all that knowing anything can be.
+            hypothesis = _hypothesis(problem)
+            assert hypothesis is not None
             pairs, p_e = _pairs(problem, hypothesis)
             known = hypothesis if hypothesis in variables else variables[0]
             joint = pairs[known]  # P(known, h, e)

@@ -23,7 +23,8 @@ if TYPE_CHECKING:
 Batches: TypeAlias = "Mapping[str, tuple[np.ndarray, np.ndarray]]"
 
 #: ``auto`` picks ``fast`` for a network while its dense joint belief has at most
-#: this many entries, and ``pgmpy`` beyond.  Measured by ``benchmarks/run.py
+#: this many entries, and beyond, the fast engine's junction tree where it answers and
+#: ``pgmpy`` for the rest.  Measured by ``benchmarks/run.py
 #: --section engines`` on chains of binary variables with 10 requests: the dense
 #: belief is 3.8x faster at 2**16 entries, even at 2**18, and 3x slower at 2**20.
 AUTO_DENSE_LIMIT = 2**16

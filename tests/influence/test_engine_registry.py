@@ -92,12 +92,12 @@ def _chain(n: int) -> SensingProblem:
     return SensingProblem((first, *rest), ("go", "stay"), {"v0": np.array([[1.0, -1.0], [0.0, 0.0]])}, (report,))
 
 
-def test_auto_takes_fast_while_the_dense_belief_is_small_and_pgmpy_beyond_and_says_why():
+def test_auto_takes_fast_while_the_dense_belief_is_small_and_the_junction_tree_and_pgmpy_beyond_and_says_why():
     small, large = _chain(16), _chain(17)
     assert small.joint_entries == engines.AUTO_DENSE_LIMIT
     assert engines.choose("auto", small).name == "fast"
     chosen = engines.choose("auto", large)
-    assert chosen.name == "pgmpy" and "131072 entries" in chosen.reason
+    assert chosen.name == "fast+pgmpy" and "131072 entries" in chosen.reason
     assert engines.valuation(large).evsi == pytest.approx(engines.valuation(large, engine="fast").evsi, abs=1e-12)
 
 
