@@ -15,7 +15,7 @@ import threading
 import traceback
 import warnings
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from sensorplan.descriptions.errors import DescriptionError
 from sensorplan.descriptions.suggestions import nearest
@@ -67,7 +67,13 @@ class _VersionAction(argparse.Action):
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse's parser, whose usage errors quote what was typed with its control characters escaped."""
+    """argparse's parser, whose usage errors quote what was typed with its control characters escaped, and
+    which takes an option only as spelled in full (a script's ``--dep`` would change meaning the day a
+    second option begins so)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         super().error(printable(message))
@@ -119,10 +125,13 @@ def _refuse_unknown(parser: argparse.ArgumentParser, argv: Sequence[str]) -> Non
         if not word.startswith("--"):
             continue
         flag = word.split("=", 1)[0]
-        if any(o.startswith(flag) for o in options):
+        if flag in options:
             continue
-        close = nearest(flag, options, cutoff=0.6)
+        begun = [o for o in options if o.startswith(flag)]
+        close = begun[0] if len(begun) == 1 else nearest(flag, options, cutoff=0.6)
         hint = f"did you mean {close}?" if close else f"'{command}' takes {', '.join(options)}"
+        if begun:
+            hint += " (an option is spelled in full)"
         command_parser.error(f"unrecognized argument {flag[:80]!r}; {hint}")
 
 

@@ -18,6 +18,7 @@ before it is parsed.
 
 from __future__ import annotations
 
+import functools
 import gzip
 import math
 import re
@@ -155,6 +156,25 @@ def read_network(written: str, folder: str | Path, trusted: bool) -> Network:
     return parse_network(written, network_text(written, folder, trusted))
 
 
+@functools.cache
+def _bif_reader() -> type:
+    """pgmpy's BIF reader with its grammar built once a process rather than once a file: the grammar is
+    the same for every file, and building it (pyparsing's words over every Unicode letter) takes about a
+    second, ten times what reading alarm takes."""
+    from pgmpy.readwrite import BIFReader
+
+    variable, probability = BIFReader.get_variable_grammar(None), BIFReader.get_probability_grammar(None)
+
+    class Reader(BIFReader):
+        def get_variable_grammar(self):  # type: ignore[no-untyped-def]
+            return variable
+
+        def get_probability_grammar(self):  # type: ignore[no-untyped-def]
+            return probability
+
+    return Reader
+
+
 def _parsed(written: str, text: str, ending: str):
     reader = FORMATS[ending]
     if reader != "BIFReader" and re.search(r"<!\s*(DOCTYPE|ENTITY)", text[:1 << 16], re.IGNORECASE):
@@ -171,7 +191,8 @@ def _parsed(written: str, text: str, ending: str):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            model = getattr(readwrite, reader)(string=text).get_model()
+            kind = _bif_reader() if reader == "BIFReader" else getattr(readwrite, reader)
+            model = kind(string=text).get_model()
     except (RecursionError, MemoryError):
         raise NetworkError(f"{shown(written)} is too deeply nested or too large to read as {reader[:-6]}") from None
     except Exception as exc:  # a reader's own failure on a malformed file, of whatever kind

@@ -74,10 +74,15 @@ def stack_batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.nda
     return out
 
 
+def _aimed(problem: SensingProblem) -> list[str]:
+    """The variables with a utility other than 0."""
+    return [name for name, table in problem.utilities.items() if np.count_nonzero(table)]
+
+
 def _hypothesis(problem: SensingProblem) -> str | None:
     """The one variable the utility depends on, when there is one and every request is about one variable:
     the case a junction tree values at network scale."""
-    aimed = [name for name, table in problem.utilities.items() if np.count_nonzero(table)]
+    aimed = _aimed(problem)
     if len(aimed) != 1 or any(len(s.variables) != 1 for s in problem.sensing):
         return None
     return aimed[0]
@@ -90,15 +95,19 @@ def _beyond_dense(problem: SensingProblem) -> bool:
     return problem.joint_entries > AUTO_DENSE_LIMIT
 
 
-def values_at_network_scale(problem: SensingProblem, semantics: str) -> bool:
+def values_at_network_scale(problem: SensingProblem) -> bool:
     """Whether :meth:`FastEngine.valuation` values ``problem`` beyond the dense limit: a utility on one
-    hypothesis H, each request about one variable, in ``joint`` semantics (a junction tree, at any size)."""
-    return semantics == "joint" and _hypothesis(problem) is not None
+    hypothesis H and each request about one variable (a junction tree, at any size).  In ``paper``
+    semantics a report about H is valued as in ``joint``, and one about another variable, whose own
+    utilities are 0, is worth 0."""
+    return _hypothesis(problem) is not None
 
 
 def evpi_at_network_scale(problem: SensingProblem, variables: Sequence[str]) -> bool:
-    """Whether :meth:`FastEngine.evpi` answers for ``variables`` beyond the dense limit: a utility on one
-    hypothesis H, and knowing H, or one variable."""
+    """Whether :meth:`FastEngine.evpi` answers for ``variables`` beyond the dense limit: no utility at all
+    (knowing is worth 0), or a utility on one hypothesis H, and knowing H, or one variable."""
+    if not _aimed(problem):
+        return True
     hypothesis = _hypothesis(problem)
     return hypothesis is not None and (hypothesis in variables or len(variables) == 1)
 
@@ -183,15 +192,17 @@ class FastEngine:
         if problem.independent:
             return self._independent_valuation(problem, semantics, batches)
         hypothesis = _hypothesis(problem)
-        if hypothesis is not None and semantics == "joint":
-            return self._pair_valuation(problem, hypothesis)
+        if hypothesis is not None and (semantics == "joint" or _beyond_dense(problem)):
+            return self._pair_valuation(problem, hypothesis, semantics)
         return self._dense_valuation(problem, semantics)
 
-    def _pair_valuation(self, problem: SensingProblem, hypothesis: str) -> Valuation:
+    def _pair_valuation(self, problem: SensingProblem, hypothesis: str, semantics: str) -> Valuation:
         """Every request's EVSI from P(O, H | e) of the variable O it speaks of, H the one variable the
         utility depends on: sum_x max_a sum_h P(x | o) P(o, h | e) U(a, h) (eq. 4.2).  The pairs come from
         the dense joint, or beyond it from one junction tree calibrated for every state of H
-        (:mod:`.junction`); the requests with tables of one shape are valued in one product."""
+        (:mod:`.junction`); the requests with tables of one shape are valued in one product.  In
+        ``paper`` semantics a request about another variable than H aims at that variable's utilities,
+        all 0: its EVSI and baseline are 0."""
         pairs, p_e = _pairs(problem, hypothesis)
         utility = problem.utilities[hypothesis]
         base = float((utility @ pairs[hypothesis].sum(axis=0)).max()) / p_e
@@ -200,7 +211,8 @@ class FastEngine:
         evsi = np.zeros(m)
         by_shape: dict[tuple[int, ...], list[int]] = {}
         for i, s in enumerate(problem.sensing):
-            by_shape.setdefault(s.likelihood.shape, []).append(i)
+            if semantics == "joint" or s.variables[0] == hypothesis:
+                by_shape.setdefault(s.likelihood.shape, []).append(i)
         for index in by_shape.values():
             likelihoods = np.array([problem.sensing[i].likelihood for i in index])
             joint = likelihoods @ np.array([pairs[problem.sensing[i].variables[0]] for i in index])  # P(x, h | e)
@@ -208,8 +220,10 @@ class FastEngine:
             gains[values.is_round_off(gains, scale)] = 0.0
             evsi[index] = gains
         baseline = np.full(m, base)
+        if semantics != "joint":
+            baseline[[s.variables[0] != hypothesis for s in problem.sensing]] = 0.0
         return Valuation(tuple(s.name for s in problem.sensing), evsi, baseline + evsi, baseline,
-                         problem.action_costs(), "joint")
+                         problem.action_costs(), semantics)
 
     def _dense_valuation(self, problem: SensingProblem, semantics: str) -> Valuation:
         """Every request's EVSI on the dense joint belief, the requests about the same variables (with as
@@ -321,6 +335,8 @@ class FastEngine:
         if problem.independent:
             return self._independent_evpi(problem, list(variables))
         if _beyond_dense(problem) and evpi_at_network_scale(problem, variables):
+            if not _aimed(problem):
+                return 0.0
             # The utility depends on H alone: knowing H is worth all that knowing anything can be.
             hypothesis = _hypothesis(problem)
             assert hypothesis is not None

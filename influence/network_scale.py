@@ -3,8 +3,8 @@
 Beyond :data:`~sensorplan.influence.registry.AUTO_DENSE_LIMIT` entries the ``fast``
 engine has no dense joint, but its junction tree (:mod:`.junction`) still gives
 every variable's posterior, EU(a) of every action, and, for a utility on one
-hypothesis H, the value of observing any variable and the EVPI (one calibration for
-all of them, sec. 3.3, eq. 4.2).  Everything else (a report's probabilities and
+hypothesis H, the value of observing any variable and the EVPI, in either semantics
+(one calibration for all of them, sec. 3.3, eq. 4.2).  Everything else (a report's probabilities and
 scores, requests together, a utility on several variables) goes to ``pgmpy``, which
 is imported only when one such question comes.  Both are exact, so the answers are
 the same as either engine's alone.
@@ -17,8 +17,11 @@ Examples
 ...     ChanceVariable(f"v{i}", ("a", "b"), (f"v{i - 1}",), np.array([[0.9, 0.2], [0.1, 0.8]])) for i in range(1, 17)]
 >>> see = SensoryAction("see", ("v16",), ("a", "b"), np.eye(2))
 >>> problem = SensingProblem(tuple(chain), ("go", "stay"), {"v0": np.array([[1.0, -1.0], [0.0, 0.0]])}, (see,))
+>>> from sensorplan.influence.engines import engine
 >>> NetworkScale().valuation(problem, "joint").evsi.round(6).tolist()
-[0.0]
+[0.001662]
+>>> engine("pgmpy").valuation(problem, "joint").evsi.round(6).tolist()
+[0.001662]
 """
 
 from __future__ import annotations
@@ -62,7 +65,7 @@ class NetworkScale:
         return self._pgmpy().report_scores(problem, action, semantics)
 
     def valuation(self, problem: SensingProblem, semantics: str, batches: Batches | None = None) -> Valuation:
-        if fast_engine.values_at_network_scale(problem, semantics):
+        if fast_engine.values_at_network_scale(problem):
             return self.fast.valuation(problem, semantics, batches)
         return self._pgmpy().valuation(problem, semantics, batches)
 

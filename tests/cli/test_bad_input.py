@@ -56,6 +56,18 @@ def test_a_misspelled_option_suggests_the_nearest(capsys, argv, message):
 
 
 @pytest.mark.parametrize("argv, message", [
+    (["tree", "--task", "t", "--dept", "2"], "unrecognized argument '--dept'; did you mean --depth? (an option is spelled in full)"),
+    (["voi", "--ta", "door_traverser"], "unrecognized argument '--ta'; did you mean --task? (an option is spelled in full)"),
+    (["voi", "--task=door_traverser", "--eng=fast"], "unrecognized argument '--eng'; did you mean --engine?"),
+    (["study", "--task", "t", "--r", "3"], "unrecognized argument '--r'"),
+])
+def test_an_option_cut_short_is_refused_with_its_full_spelling(capsys, argv, message):
+    """An abbreviation's meaning would change the day a second option begins the same way."""
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and message in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("argv, message", [
     (["door", "--beta", "90", "--uncertainty", "small", "--world", "sim", "--seed", "-1"],
      "argument --seed: -1 is out of range; give a seed from 0 to 4294967295"),
     (["table72", "--seed", "x"], "argument --seed: 'x' is not a whole number"),

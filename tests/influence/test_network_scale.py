@@ -56,15 +56,19 @@ def test_every_question_answers_as_pgmpy_alone_does(utility_on, semantics):
                                                                         abs=1e-10)
     for variables in (["v0"], ["v12"], ["v0", "v12"], [v.name for v in problem.variables]):
         assert routed.evpi(problem, variables) == pytest.approx(pgmpy.evpi(problem, variables), abs=1e-10)
+    for variables in (None, ["v0"], ["v12"], ["v3", "v8"]):
+        assert engines.evpi(problem, variables, semantics, routed) == pytest.approx(
+            engines.evpi(problem, variables, semantics, pgmpy), abs=1e-10)
 
 
-def test_the_value_of_observations_on_one_hypothesis_never_loads_pgmpy():
+def test_the_value_of_observations_on_one_hypothesis_never_loads_pgmpy_in_either_semantics():
     script = ("import sys\n"
               "sys.path.insert(0, 'tests/influence')\n"
               "from test_network_scale import _network\n"
               "from sensorplan.influence import engines\n"
               "p = _network(24)\n"
               "engines.valuation(p, 'joint'); engines.beliefs(p); engines.evpi(p, semantics='joint')\n"
+              "engines.valuation(p, 'paper'); engines.evpi(p, semantics='paper'); engines.evpi(p, ['v5'], 'paper')\n"
               "engines.action_values(p); engines.posterior(p, ['v3'])\n"
               "print(any(m == 'pgmpy' or m.startswith('pgmpy.') for m in sys.modules))\n")
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)

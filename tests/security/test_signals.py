@@ -165,6 +165,22 @@ def _console_with(main_body: str, *settings: str) -> subprocess.Popen:
     return process
 
 
+@pytest.fixture
+def console():
+    """:func:`_console_with`, each process started killed at the end if a failing test left it running."""
+    started: list[subprocess.Popen] = []
+
+    def start(main_body: str, *settings: str) -> subprocess.Popen:
+        started.append(_console_with(main_body, *settings))
+        return started[-1]
+
+    yield start
+    for process in started:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.communicate()
+
+
 SWALLOWS_ONCE = """try:
     ready()
     time.sleep(60)
@@ -175,8 +191,8 @@ return 0"""
 
 
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_an_interrupt_a_library_swallows_is_raised_again_within_seconds(stop):
-    process = _console_with(SWALLOWS_ONCE)
+def test_an_interrupt_a_library_swallows_is_raised_again_within_seconds(console, stop):
+    process = console(SWALLOWS_ONCE)
     started = time.monotonic()
     process.send_signal(stop)
     _, err = process.communicate(timeout=30)
@@ -185,8 +201,8 @@ def test_an_interrupt_a_library_swallows_is_raised_again_within_seconds(stop):
     assert err.strip().splitlines() == ["interrupted"]
 
 
-def test_the_cleanup_an_interrupt_runs_in_its_handler_is_left_to_finish():
-    process = _console_with("""try:
+def test_the_cleanup_an_interrupt_runs_in_its_handler_is_left_to_finish(console):
+    process = console("""try:
     ready()
     time.sleep(60)
 except KeyboardInterrupt:
@@ -199,8 +215,8 @@ except KeyboardInterrupt:
     assert err.strip().splitlines() == ["cleaned", "interrupted"]
 
 
-def test_a_command_that_swallows_every_interrupt_still_ends_at_the_hard_limit():
-    process = _console_with("""while True:
+def test_a_command_that_swallows_every_interrupt_still_ends_at_the_hard_limit(console):
+    process = console("""while True:
     try:
         ready()
         time.sleep(60)
@@ -214,9 +230,9 @@ def test_a_command_that_swallows_every_interrupt_still_ends_at_the_hard_limit():
     assert err.strip().splitlines() == ["interrupted"]
 
 
-def test_a_lost_interrupt_goes_once_to_a_handler_that_holds_signals_back():
+def test_a_lost_interrupt_goes_once_to_a_handler_that_holds_signals_back(console):
     """While a cluster starts, signals are held back and acted on as it ends; a lost one joins them."""
-    process = _console_with("""import signal
+    process = console("""import signal
 from sensorplan.sim.study.cluster import _interrupts_deferred
 try:
     ready()

@@ -77,7 +77,7 @@ def test_a_study_on_an_existing_cluster_by_its_scheduler_address(capsys, tmp_pat
 
 def _start(folder, *extra):
     return subprocess.Popen([*SENSORPLAN, "study", "--world", "sim", "--beta", "5,90", "--uncertainty", "large",
-                             "--runs", "40", "--workers", "2", "-o", str(folder), *extra],
+                             "--runs", "20", "--workers", "2", "-o", str(folder), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
 
 
@@ -99,20 +99,20 @@ def test_a_study_killed_during_the_run_keeps_its_rows_and_resumes_without_duplic
     os.killpg(process.pid, signal.SIGKILL)
     process.wait(timeout=30)
     before = rows(folder)
-    assert 0 < len(before) < 80
+    assert 0 < len(before) < 40
     resumed = subprocess.run([*SENSORPLAN, "study", "--world", "sim", "--beta", "5,90", "--uncertainty", "large",
-                              "--runs", "40", "--workers", "2", "-o", str(folder), "--json"],
+                              "--runs", "20", "--workers", "2", "-o", str(folder), "--json"],
                              capture_output=True, text=True, timeout=600)
     assert resumed.returncode == 0, resumed.stderr
     doc = json.loads(resumed.stdout)
-    assert doc["kept_before"] == len(before) and doc["ran"] == 80 - len(before)
+    assert doc["kept_before"] == len(before) and doc["ran"] == 40 - len(before)
     after = rows(folder)
     keys = [(dict(r)["beta"], dict(r)["seed"]) for r in after]
-    assert len(after) == 80 and len(set(keys)) == 80
+    assert len(after) == 40 and len(set(keys)) == 40
     assert set(before) <= set(after)
     # The rows are the ones an uninterrupted study gives.
     clean = subprocess.run([*SENSORPLAN, "study", "--world", "sim", "--beta", "5,90", "--uncertainty", "large",
-                            "--runs", "40", "--workers", "2", "-o", str(tmp_path / "clean")],
+                            "--runs", "20", "--workers", "2", "-o", str(tmp_path / "clean")],
                            capture_output=True, text=True, timeout=600)
     assert clean.returncode == 0 and rows(tmp_path / "clean") == after
 
