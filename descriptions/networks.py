@@ -166,10 +166,10 @@ def _bif_reader() -> type:
     variable, probability = BIFReader.get_variable_grammar(None), BIFReader.get_probability_grammar(None)
 
     class Reader(BIFReader):
-        def get_variable_grammar(self):  # type: ignore[no-untyped-def]
+        def get_variable_grammar(self):
             return variable
 
-        def get_probability_grammar(self):  # type: ignore[no-untyped-def]
+        def get_probability_grammar(self):
             return probability
 
     return Reader
