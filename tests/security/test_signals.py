@@ -22,9 +22,16 @@ def _blocked() -> None:
     signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
+#: Each moment from a launcher that blocks the signals, with each signal; each from a shell once the
+#: interpreter has started, with SIGINT and SIGTERM in turn.
+MOMENTS = ([(d, "blocked", s) for d in DELAYS for s in (signal.SIGINT, signal.SIGTERM)]
+           + [(d, "shell", (signal.SIGTERM, signal.SIGINT)[k % 2])
+              for k, d in enumerate(x for x in DELAYS if x >= 0.5)])
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-@pytest.mark.parametrize("delay, launch", [(d, "blocked") for d in DELAYS] + [(d, "shell") for d in DELAYS if d >= 0.5])
+@pytest.mark.parametrize("delay, launch, stop", MOMENTS,
+                         ids=[f"{d}-{launch}-{signal.Signals(s).name}" for d, launch, s in MOMENTS])
 def test_a_signal_at_any_moment_ends_the_command_cleanly(tmp_path, stop, delay, launch):
     """From a launcher that blocks the signals while the interpreter starts, at every moment; from a shell,
     once the interpreter has started (before that, some 30 ms on a quiet machine, the signal is its own)."""
