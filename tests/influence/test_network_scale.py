@@ -19,7 +19,7 @@ def _network(n: int = 17, utility_on: tuple[str, ...] = ("v0",)) -> SensingProbl
     rng = np.random.default_rng(n)
     variables = [ChanceVariable.root("v0", ("a", "b"), np.array([0.3, 0.7]))]
     for i in range(1, n):
-        parents = (f"v{i - 1}",) if i % 3 else (f"v{i - 1}", f"v{i // 2}") if i // 2 != i - 1 else (f"v{i - 1}",)
+        parents = (f"v{i - 1}",) if i % 3 or i // 2 == i - 1 else (f"v{i - 1}", f"v{i // 2}")
         table = rng.dirichlet([1.0, 1.0], size=[2] * len(parents))
         variables.append(ChanceVariable(f"v{i}", ("a", "b"), parents, np.moveaxis(table, -1, 0)))
     sensing = tuple(SensoryAction(f"r{i}", (f"v{i}",), ("x", "y", "z"),

@@ -15,6 +15,7 @@ from sensorplan.influence import fold_back, render, tree_page
 from sensorplan.influence.examples import figure_tree
 from sensorplan.influence.limits import MAX_PAGE_NODES, TooLarge
 from sensorplan.influence.trees import add_chance, add_decision, add_terminal, new_tree
+from support.wide_trees import wide_tree
 
 CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
 
@@ -165,13 +166,7 @@ def test_in_chromium_the_page_loads_offline_shows_the_root_eu_and_a_click_folds_
 
 
 def test_in_chromium_a_large_tree_opens_folded_to_a_few_hundred_nodes(browser, tmp_path):
-    tree = new_tree("wide")
-    root = add_decision(tree, "root")
-    for a in range(30):
-        chance = add_chance(tree, f"c{a}", root, branch=f"a{a}")
-        for s in range(20):
-            add_terminal(tree, float(s), chance, branch=f"s{s}", probability=0.05)
-    fold_back(tree)
+    tree = wide_tree(30, 20)
     path = tmp_path / "wide.html"
     path.write_text(tree_page.page(tree), encoding="utf-8")
     browser.get(path.as_uri())

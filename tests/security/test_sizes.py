@@ -12,6 +12,7 @@ from sensorplan.influence import ChanceVariable, SensingProblem, TooLarge, myopi
 from sensorplan.influence.limits import MAX_PICTURE_NODES, MAX_TABLE_ENTRIES, MAX_TREE_NODES
 from sensorplan.influence.engines import evpi
 from support.large_sets import many_models
+from support.wide_trees import wide_tree
 
 
 def _binary_problem(k: int) -> SensingProblem:
@@ -79,15 +80,9 @@ def test_a_picture_too_large_to_draw_is_refused_before_anything_is_drawn(capsys,
     and minutes of drawing); text, json, dot and graphml still give it at once."""
     from sensorplan.influence import render
     from sensorplan.influence.limits import MAX_PICTURE_NODES, MAX_PICTURE_PIXELS, TooLarge
-    from sensorplan.influence.trees import add_chance, add_decision, add_terminal, fold_back, new_tree
+    from sensorplan.influence.trees import add_chance, add_decision, add_terminal, new_tree
 
-    tree = new_tree("wide")
-    root = add_decision(tree, "d")
-    for k in range(40):
-        c = add_chance(tree, f"c{k}", root, branch=f"a{k}")
-        for j in range(100):
-            add_terminal(tree, float(j), c, branch=f"z{j}", probability=0.01)
-    fold_back(tree)
+    tree = wide_tree(40, 100)
     with pytest.raises(TooLarge, match=f"nodes drawn; the limit is {MAX_PICTURE_NODES}"):
         render.draw(tree, tmp_path / "t.png")
     small = new_tree("tall")
