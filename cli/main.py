@@ -114,12 +114,20 @@ def _refuse_unknown(parser: argparse.ArgumentParser, argv: Sequence[str]) -> Non
     missing ``--task``.
     """
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    command = next((word for word in argv if not word.startswith("-")), None)
+    words = list(argv)
+    command = next((word for word in words if not word.startswith("-")), None)
+    before = words[:words.index(command)] if command is not None else words
+    _refuse_unknown_options(parser, "sensorplan", before)
     if command not in sub.choices:
         return
-    command_parser = sub.choices[command]
-    options = sorted({o for a in command_parser._actions for o in a.option_strings})
-    for word in argv[list(argv).index(command) + 1:]:
+    _refuse_unknown_options(sub.choices[command], f"'{command}'", words[words.index(command) + 1:])
+
+
+def _refuse_unknown_options(parser: argparse.ArgumentParser, named: str, words: Sequence[str]) -> None:
+    """A usage error for the first of ``words`` (up to ``--``) that is not one of ``parser``'s options in
+    full."""
+    options = sorted({o for a in parser._actions for o in a.option_strings})
+    for word in words:
         if word == "--":
             return
         if not word.startswith("--"):
@@ -129,10 +137,10 @@ def _refuse_unknown(parser: argparse.ArgumentParser, argv: Sequence[str]) -> Non
             continue
         begun = [o for o in options if o.startswith(flag)]
         close = begun[0] if len(begun) == 1 else nearest(flag, options, cutoff=0.6)
-        hint = f"did you mean {close}?" if close else f"'{command}' takes {', '.join(options)}"
+        hint = f"did you mean {close}?" if close else f"{named} takes {', '.join(options)}"
         if begun:
             hint += " (an option is spelled in full)"
-        command_parser.error(f"unrecognized argument {flag[:80]!r}; {hint}")
+        parser.error(f"unrecognized argument {flag[:80]!r}; {hint}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -60,6 +60,8 @@ def test_a_misspelled_option_suggests_the_nearest(capsys, argv, message):
     (["voi", "--ta", "door_traverser"], "unrecognized argument '--ta'; did you mean --task? (an option is spelled in full)"),
     (["voi", "--task=door_traverser", "--eng=fast"], "unrecognized argument '--eng'; did you mean --engine?"),
     (["study", "--task", "t", "--r", "3"], "unrecognized argument '--r'"),
+    (["--vers"], "unrecognized argument '--vers'; did you mean --version? (an option is spelled in full)"),
+    (["--verbose", "voi"], "unrecognized argument '--verbose'; did you mean --version?"),
 ])
 def test_an_option_cut_short_is_refused_with_its_full_spelling(capsys, argv, message):
     """An abbreviation's meaning would change the day a second option begins the same way."""
