@@ -25,7 +25,7 @@ from .errors import BadInput
 
 
 #: The subpackages of ``sensorplan``, whose folders no command writes into.
-PACKAGES = ("influence", "descriptions", "planner", "sim", "cli")
+PACKAGES = ("influence", "descriptions", "planner", "learning", "sim", "cli")
 
 
 def _refuse(flag: str, path: Path, why: str) -> BadInput:

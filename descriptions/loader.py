@@ -20,7 +20,7 @@ from .model import DescriptionFile, Expression, ModuleModel, Sensor, Task
 from .networks import NetworkText
 from .parser import parse_text
 from .qualified import resolve_states
-from .source import Source, read_source
+from .source import Source, descriptions_digest, read_source
 from .validate import validate
 from .variables import Grouping, group_states
 
@@ -37,6 +37,9 @@ class Descriptions:
     functions: frozenset[str] = frozenset()
     #: The network files the tasks name, as read: (description file, network as written) -> its text.
     networks: Mapping[tuple[str, str], NetworkText] = field(default_factory=dict)
+    #: What these files are (:func:`~sensorplan.descriptions.source.descriptions_digest`): a study's rows
+    #: and a run's log carry it.
+    digest: str = ""
 
     def task(self, name: str) -> Task:
         if name not in self.tasks:
@@ -217,6 +220,7 @@ def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], prob
         models={m.name: m for f in files for m in f.models},
         functions=frozenset(defined),
         networks=MappingProxyType(networks),
+        digest=descriptions_digest(sources, networks),
     )
 
 

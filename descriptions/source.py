@@ -18,14 +18,20 @@ files are read (a FIFO would hang and a device never ends), and never more than
 from __future__ import annotations
 
 import errno
+import hashlib
 import os
 import stat
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import DescriptionError
 from .limits import MAX_FILE_BYTES
 from .model import Location
+
+if TYPE_CHECKING:
+    from .networks import NetworkText
 
 
 @dataclass(frozen=True)
@@ -35,6 +41,26 @@ class Source:
     path: str
     text: str
     identity: tuple[int, int]
+
+
+def texts_digest(sources: Sequence[Source]) -> str:
+    """A hash of the files' texts (their UTF-8 bytes), in order."""
+    h = hashlib.sha256()
+    for source in sources:
+        data = source.text.encode("utf-8")
+        h.update(len(data).to_bytes(8, "big"))
+        h.update(data)
+    return h.hexdigest()
+
+
+def descriptions_digest(sources: Sequence[Source], networks: Mapping[tuple[str, str], "NetworkText"]) -> str:
+    """What a set of description files is: the hash of their texts and of the network files they name
+    (each as ``(file, network as written)`` -> its text), in order.  A study's rows and a run's log carry
+    it, so that what is learned from them is learned for the same files."""
+    if not networks:
+        return texts_digest(sources)
+    return texts_digest((*sources, *(Source(f"{path} {written}", text.text, (0, 0))
+                                     for (path, written), text in sorted(networks.items()))))
 
 
 #: The byte-order marks of UTF-8 (read past) and of UTF-16 (refused).

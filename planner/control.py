@@ -115,6 +115,9 @@ class BeliefReport:
     variable: str
     beliefs: dict[str, float]
     changes: dict[str, float]
+    #: The model the report is of, and the state variables when it was granted: what it was drawn in.
+    model: str = ""
+    state: dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -194,6 +197,8 @@ class TaskControl:
         # alternative, sec. 4.4.3).
         self.pending: dict[tuple[str, str], Request] = {}
         self.running: dict[int, tuple[Grant, SensoryAction]] = {}
+        #: The state variables when each grant was made: the state its report speaks in.
+        self.granted_state: dict[int, dict[str, float]] = {}
         self.cycles: list[Cycle] = []
         self.order: list[str] = []
         #: Modules that broke the protocol: their tokens are taken back and they get no more grants.
@@ -339,6 +344,7 @@ class TaskControl:
             self.log.write(now, events.LateReportEvent(name, report))
             return
         grant, action = self.running.pop(issued.id)
+        granted_in = dict(self.granted_state.pop(issued.id, {}))
         before, evidence = (dict(self.world.variables()) if changes else {}), self.findings
         self.world.apply(changes)
         try:
@@ -356,10 +362,11 @@ class TaskControl:
                                                           f"{clip(str(exc))}"))
             return
         if self.log.writes:
-            self.log.write(now, events.ReportEvent(name, grant.request.model, report, dict(changes)))
+            self.log.write(now, events.ReportEvent(name, grant.request.model, report, dict(changes), granted_in))
             self.log.write(self.clock.now(), events.BeliefUpdateEvent(spoken, how, after))
         if self.cycles:
-            self.cycles[-1].reports.append(BeliefReport(name, report, spoken, after, dict(changes)))
+            self.cycles[-1].reports.append(BeliefReport(name, report, spoken, after, dict(changes),
+                                                        grant.request.model, granted_in))
         for other in self.modules:
             if other not in self.faulty:
                 self._tell(other, "updated", lambda m, link: m.updated(link))
@@ -438,6 +445,7 @@ class TaskControl:
                 grant = Grant(name, e.request, now)
                 self.running[grant.id] = (grant, compiled.problem.sensory_action(label))
                 self.issued[grant.id] = grant
+                self.granted_state[grant.id] = cycle.state
                 self.watch.granted(name)
                 self.order.append(name)
                 cycle.granted.append(name)

@@ -35,6 +35,7 @@ class EventKind(StrEnum):
     TEC_STATE = "tec_state"
     TEC_DONE = "tec_done"
     MOTION = "motion"
+    OUTCOME = "outcome"
 
 
 @dataclass(frozen=True)
@@ -104,11 +105,14 @@ class PreemptEvent(Event):
 
 @dataclass(frozen=True)
 class ReportEvent(Event):
+    """A report taken in; ``state`` is the state variables when it was granted, what it was made in."""
+
     kind = EventKind.REPORT
     module: str
     model: str
     report: str
     changes: dict[str, float]
+    state: dict[str, float]
 
 
 @dataclass(frozen=True)
@@ -183,3 +187,18 @@ class MotionEvent(Event):
     task: str
     distance: float
     uncertainty: float
+
+
+@dataclass(frozen=True)
+class OutcomeEvent(Event):
+    """How a run ended, written last: the task, the description files' digest
+    (:attr:`~sensorplan.descriptions.loader.Descriptions.digest`), the action and the utility it realised,
+    and the truth where the world knows it (a simulation's; a robot's log has none).  What is learned from
+    a log (``sensorplan learn --log``) is learned from these."""
+
+    kind = EventKind.OUTCOME
+    task: str
+    files: str
+    actuator_action: str
+    utility: float
+    truth: dict[str, str]

@@ -23,6 +23,7 @@ from sensorplan.descriptions.loader import Descriptions
 from sensorplan.descriptions.model import Request
 from sensorplan.descriptions.variables import own_name
 from sensorplan.influence.sensing import Finding
+from sensorplan.planner import events
 from sensorplan.planner.clock import Clock
 from sensorplan.planner.control import PlannerConfig, TaskControl, TaskResult
 from sensorplan.planner.log import EventLog
@@ -147,6 +148,10 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
     finally:
         opened.close()
     result = results[-1]
+    if log.writes:
+        log.write(clock.now(), events.OutcomeEvent(task, descriptions.digest, result.actuator_action,
+                                                   utilities[result.actuator_action],
+                                                   {v: own_name(v, s) for v, s in truth_of_run.states.items()}))
     best = max(utilities, key=lambda a: utilities[a])  # ties: the first listed
     cost = sum(e.cost or 0.0 for c in result.cycles for e in c.evaluations if e.granted and not e.running)
     return TaskRun(task, seed, truth_of_run, result, utilities[result.actuator_action], float(cost), best,

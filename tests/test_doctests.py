@@ -7,7 +7,7 @@ import pkgutil
 
 import pytest
 
-PACKAGES = ("influence", "descriptions", "planner", "sim", "cli")
+PACKAGES = ("influence", "descriptions", "planner", "learning", "sim", "cli")
 
 
 def modules():

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SUBPACKAGES = ("influence", "descriptions", "planner", "sim", "cli")
+SUBPACKAGES = ("influence", "descriptions", "planner", "learning", "sim", "cli")
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-PACKAGES = ["sensorplan.influence", "sensorplan.descriptions", "sensorplan.planner", "sensorplan.sim",
+PACKAGES = ["sensorplan.influence", "sensorplan.descriptions", "sensorplan.planner", "sensorplan.learning",
+            "sensorplan.sim",
             "sensorplan.sim.modules", "sensorplan.sim.study", "sensorplan.cli"]
 
 
@@ -25,7 +26,7 @@ def test_the_lazy_influence_package_has_a_home_for_every_public_name():
 
 
 @pytest.mark.parametrize("name", ["sensorplan.influence", "sensorplan.descriptions", "sensorplan.planner",
-                                  "sensorplan.sim", "sensorplan.sim.study", "sensorplan.cli", "sensorplan.cli.main"])
+                                  "sensorplan.learning", "sensorplan.sim", "sensorplan.sim.study", "sensorplan.cli", "sensorplan.cli.main"])
 def test_importing_a_package_pulls_in_no_heavy_library(name):
     code = (f"import sys, {name}; "
             "print(' '.join(m for m in ('pgmpy', 'matplotlib', 'pybullet', 'networkx', 'pandas', 'dask', 'distributed', 'pyarrow', 'SALib') if m in sys.modules))")

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("influence", "descriptions", "planner", "sim", "cli")
+PACKAGES = ("influence", "descriptions", "planner", "learning", "sim", "cli")
 
 
 @pytest.mark.slow

@@ -24,7 +24,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 STAGE = ROOT / "build" / "mutation"
-PACKAGES = ("influence", "descriptions", "planner", "sim", "cli")
+PACKAGES = ("influence", "descriptions", "planner", "learning", "sim", "cli")
 
 CONFIG = """\
 [tool.mutmut]

@@ -9,7 +9,6 @@ connection.
 
 from __future__ import annotations
 
-import hashlib
 import pickle
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -19,7 +18,7 @@ from typing import Any
 
 from sensorplan.descriptions.loader import Descriptions, library_files, load_sources, read_sources, trusted_sources
 from sensorplan.descriptions.networks import NetworkText
-from sensorplan.descriptions.source import Source
+from sensorplan.descriptions.source import Source, descriptions_digest
 
 from .design import Design
 
@@ -47,9 +46,7 @@ class Files:
         trusted = trusted_sources(sources, trust)
         named = any("network" in s.text for s in sources)  # only a task that names a network file has one
         networks = tuple(sorted(load_sources(sources, trusted).networks.items())) if named else ()
-        digest = files_digest(sources) if not networks else files_digest(
-            (*sources, *(Source(f"{path} {written}", text.text, (0, 0)) for (path, written), text in networks)))
-        return cls(sources, trusted, digest, networks)
+        return cls(sources, trusted, descriptions_digest(sources, dict(networks)), networks)
 
     @property
     def paths(self) -> tuple[str, ...]:
@@ -58,16 +55,6 @@ class Files:
     def load(self) -> Descriptions:
         """The descriptions of these texts, loaded once per process."""
         return _descriptions(self)
-
-
-def files_digest(sources: Sequence[Source]) -> str:
-    """A hash of the files' texts (their UTF-8 bytes), in order."""
-    h = hashlib.sha256()
-    for source in sources:
-        data = source.text.encode("utf-8")
-        h.update(len(data).to_bytes(8, "big"))
-        h.update(data)
-    return h.hexdigest()
 
 
 @lru_cache(maxsize=4)

@@ -30,8 +30,24 @@ from pathlib import Path
 
 from .design import Design
 
-#: The pyarrow type of each kind of column.
-ARROW_TYPES = {"float": "float64", "int": "int64", "str": "string", "bool": "bool_"}
+#: The pyarrow type of each kind of column; ``reports`` is a run's reports in order, each its model, its
+#: report and the state variables when it was granted (:data:`sensorplan.learning.samples.REPORT_FIELDS`).
+ARROW_TYPES = {"float": "float64", "int": "int64", "str": "string", "bool": "bool_", "reports": "reports"}
+
+#: Columns that chunks written before them lack: such a chunk is read with the column missing (null), so that
+#: a study's earlier rows stay valid and resume.
+LATER_COLUMNS = frozenset({"reports"})
+
+
+def arrow_type(kind: str):
+    """The pyarrow type of a column of ``kind``."""
+    import pyarrow as pa
+
+    if kind == "reports":
+        from sensorplan.learning.samples import reports_type
+
+        return reports_type()
+    return getattr(pa, ARROW_TYPES[kind])()
 
 META = "_study.json"
 LOCK = "_study.lock"
@@ -129,7 +145,7 @@ class ResultStore:
     def schema(self):
         import pyarrow as pa
 
-        return pa.schema([(c, getattr(pa, ARROW_TYPES[kind])()) for c, kind in self.design.columns()]
+        return pa.schema([(c, arrow_type(kind)) for c, kind in self.design.columns()]
                          + [(p, pa.float64()) for p in self.parameters])
 
     def append(self, rows: Sequence[dict]) -> None:
@@ -168,6 +184,11 @@ class ResultStore:
         except (pa.ArrowException, OSError, ValueError) as exc:
             raise BadChunk(path, f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'unreadable'}"
                                  [:200]) from None
+        later = [n for n in schema.names if n in LATER_COLUMNS and n not in table.schema.names]
+        if later and set(table.schema.names) | set(later) == set(schema.names):
+            for name in later:
+                table = table.append_column(schema.field(name), pa.nulls(len(table), schema.field(name).type))
+            table = table.select(schema.names)
         if table.schema.names != schema.names:
             missing = [n for n in schema.names if n not in table.schema.names]
             extra = [n for n in table.schema.names if n not in schema.names]

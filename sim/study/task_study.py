@@ -33,6 +33,7 @@ import numpy as np
 from sensorplan.descriptions.compile import TaskCompiler
 from sensorplan.descriptions.model import Request
 from sensorplan.descriptions.variables import qualified
+from sensorplan.learning.samples import report_records
 from sensorplan.influence.sensing import Finding
 from sensorplan.planner.control import PlannerConfig
 from sensorplan.planner.log import EventLog
@@ -51,7 +52,7 @@ if TYPE_CHECKING:
 TASK_COLUMNS: tuple[Column, ...] = (
     ("seed", "int"), ("truth", "str"), ("actions", "str"), ("actuator_action", "str"), ("utility", "float"),
     ("sensing_cost", "float"), ("delta", "float"), ("clairvoyant_utility", "float"), ("right", "bool"),
-    ("sensing_time", "float"), ("wall_time", "float"))
+    ("sensing_time", "float"), ("wall_time", "float"), ("reports", "reports"))
 
 
 @dataclass(frozen=True)
@@ -169,7 +170,8 @@ class TaskStudy:
                        "actions": ",".join(run.result.actions), "actuator_action": run.result.actuator_action,
                        "utility": run.utility, "sensing_cost": run.sensing_cost, "delta": run.delta,
                        "clairvoyant_utility": run.clairvoyant_utility, "right": run.right,
-                       "sensing_time": float(run.result.sensing_time), "wall_time": time.perf_counter() - started}
+                       "sensing_time": float(run.result.sensing_time), "wall_time": time.perf_counter() - started,
+                       "reports": report_records(run.result)}
                 row.update({s.name: s.value for s in spec.settings})
                 out.append(row)
             return out

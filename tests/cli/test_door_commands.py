@@ -70,7 +70,7 @@ def test_door_log_is_json_lines(capsys, tmp_path):
     log = tmp_path / "run.jsonl"
     assert run(capsys, "door", "--beta", "45", "--uncertainty", "large", "--log", str(log))[0] == 0
     events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
-    assert events[0] == "tec_task" and "actuator_action" in events and events[-1] == "tec_done"
+    assert events[0] == "tec_task" and "actuator_action" in events and events[-2:] == ["tec_done", "outcome"]
 
 
 def test_door_accepts_metres(capsys):

@@ -79,7 +79,7 @@ def test_a_log_is_replaced_only_when_complete(tmp_path, capsys):
     log.write_text("old\n")
     assert run(capsys, "door", "--beta", "90", "--uncertainty", "small", "--log", str(log))[0] == 0
     lines = log.read_text().splitlines()
-    assert lines[0].startswith('{"t": 0') and '"tec_done"' in lines[-1]
+    assert lines[0].startswith('{"t": 0') and '"tec_done"' in lines[-2] and '"outcome"' in lines[-1]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.jsonl"]
 
 

@@ -32,7 +32,7 @@ def test_a_task_study_on_two_workers_keeps_its_rows_resumes_and_sums_up_beside_l
         "inspect_machine", "model", 300, 300, 0)
     table = ds.dataset(str(folder), format="parquet").to_table()
     assert table.column_names == ["seed", "truth", "actions", "actuator_action", "utility", "sensing_cost", "delta",
-                                  "clairvoyant_utility", "right", "sensing_time", "wall_time"]
+                                  "clairvoyant_utility", "right", "sensing_time", "wall_time", "reports"]
     assert table.num_rows == 300 and sorted(table.column("seed").to_pylist()) == list(range(1200000, 1200300))
     summary = doc["summary"]
     net = [u - d * c for u, d, c in zip(*(table.column(n).to_pylist() for n in ("utility", "delta",

@@ -49,7 +49,8 @@ def test_a_world_runs_the_planning_task_inside_its_own_task_state_machine(capsys
     events = [json.loads(line) for line in log.read_text().splitlines()]
     states = [e["state"] for e in events if e["event"] == "tec_state"]
     assert states == ["walk-there", "inspect", "walk-back"]
-    assert events[-1]["event"] == "tec_done" and events[-1]["exit"] == "done"
+    assert events[-2]["event"] == "tec_done" and events[-2]["exit"] == "done"
+    assert events[-1]["event"] == "outcome" and events[-1]["actuator_action"] == action
     # The same run in the model world plans alike: the motions change nothing the planner sees.
     code, plain, _ = run(capsys, "run", *TASK, "--seed", "3", "--json")
     plain = json.loads(plain)

@@ -65,7 +65,7 @@ def test_an_empty_output_path_is_a_usage_error_never_stdout(capsys, argv, flag, 
 
 def test_no_command_writes_into_the_installed_package(capsys):
     folders = package_folders()
-    assert {f.name for f in folders} >= {"influence", "descriptions", "planner", "sim", "cli"}
+    assert {f.name for f in folders} >= {"influence", "descriptions", "planner", "learning", "sim", "cli"}
     for folder in folders:
         target = folder / "overwritten.py"
         code, out, err = run(capsys, "export", "--task", "door_traverser", "--format", "bif", "-o", str(target))

@@ -47,7 +47,7 @@ def test_the_workers_load_the_network_text_the_client_read_and_the_digest_covers
 
 def test_files_without_a_network_keep_the_digest_of_their_texts(tmp_path):
     from sensorplan.descriptions.loader import library_files
-    from sensorplan.sim.study.episodes import files_digest
+    from sensorplan.descriptions.source import texts_digest
 
     files = Files.of([str(p) for p in library_files("lottery")], False)
-    assert files.networks == () and files.digest == files_digest(files.sources)
+    assert files.networks == () and files.digest == texts_digest(files.sources)
