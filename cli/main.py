@@ -28,6 +28,7 @@ from . import (
     door_command,
     examples_command,
     export_command,
+    learn_command,
     lookahead_command,
     query_command,
     run_command,
@@ -94,6 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     table72_command.register(commands)
     sweep_command.register(commands)
     calibrate_command.register(commands)
+    learn_command.register(commands)
     check_command.register(commands)
     check_module_command.register(commands)
     voi_command.register(commands)

@@ -3,7 +3,7 @@
 :mod:`.samples` holds what is learned from (a task's runs: reports and outcomes,
 in pyarrow columns); :mod:`.logs` reads them from event logs; :mod:`.bins` bins a
 state variable; :mod:`.estimate` turns counts into tables with pgmpy's estimators;
-:mod:`.em` gives expected counts when the truth is hidden; :mod:`.learn` does it
+:mod:`.em` gives expected counts when the truth is hidden; :mod:`.learner` does it
 all for a task; :mod:`.written` writes what was learned as a module description
 file.  Nothing heavy is imported with the package.
 """
@@ -12,8 +12,8 @@ from typing import TYPE_CHECKING
 
 from sensorplan.influence.lazy_names import resolver
 
-_WHERE = {"Bins": "bins", "Learned": "learn", "LearnError": "learn", "Method": "estimate", "Runs": "samples",
-          "learn": "learn"}
+_WHERE = {"Bins": "bins", "Learned": "learner", "LearnError": "learner", "Method": "estimate", "Runs": "samples",
+          "learn": "learner"}
 
 __all__ = sorted(_WHERE, key=str)
 
@@ -22,5 +22,5 @@ __getattr__, __dir__ = resolver(__name__, _WHERE)
 if TYPE_CHECKING:
     from .bins import Bins
     from .estimate import Method
-    from .learn import Learned, LearnError, learn
+    from .learner import Learned, LearnError, learn
     from .samples import Runs

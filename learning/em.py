@@ -16,7 +16,7 @@ Each iteration (Dempster, Laird and Rubin's EM for a latent class model):
   table), and P(z) from the mean posterior.
 
 It stops when no table entry moves by more than
-:data:`~.learn.EM_TOLERANCE`.  The log-likelihood never falls; a test holds it.
+:data:`~.learner.EM_TOLERANCE`.  The log-likelihood never falls; a test holds it.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from .bins import Bins
 from .samples import Runs
 
 if TYPE_CHECKING:
-    from .learn import ModelShape, _Coded
+    from .learner import ModelShape, _Coded
 
 #: A log-probability for probability 0, finite so that a report type a pattern lacks contributes 0 x it.
 LOG_ZERO = -1e4
@@ -59,7 +59,7 @@ def _world(compiler: TaskCompiler, state: dict[str, float]) -> tuple[list[str], 
     from sensorplan.influence import dense
     from sensorplan.influence.limits import check_size
 
-    from .learn import EM_JOINT_LIMIT, LearnError
+    from .learner import EM_JOINT_LIMIT, LearnError
 
     problem = compiler.compile(State(state), []).problem
     names = [v.name for v in compiler.grouping.variables]
@@ -103,7 +103,7 @@ def _utilities(problem: Any, names: Sequence[str], cards: Sequence[int]) -> np.n
 def expected_counts(compiler: TaskCompiler, runs: Runs, shapes: Sequence["ModelShape"], coded: Sequence["_Coded"],
                     bins: Sequence[Bins], starts: Sequence[np.ndarray], outcome: bool = True) -> Fit:
     """EM from ``starts`` (each model's table, its cells' shape); see the module's text."""
-    from .learn import EM_ITERATIONS, EM_TOLERANCE
+    from .learner import EM_ITERATIONS, EM_TOLERANCE
 
     means = {n: float(np.nanmean(np.concatenate([c.state[n] for c in coded])))
              for n in (coded[0].state if coded else {}) if any(np.any(~np.isnan(c.state[n])) for c in coded)}
