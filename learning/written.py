@@ -63,7 +63,7 @@ def _comment(model: LearnedModel, x: int, z: tuple[int, ...]) -> list[str]:
         cell = (*z, *combo)
         where = " and ".join(b.label(k) for b, k in zip(model.bins, combo))
         head = f"{where}: " if where else ""
-        n, total = e.counts[(x, *cell)], e.counts[(slice(None), *cell)].sum()
+        n, total = e.counts[(x, *cell)], e.counts.sum(axis=0)[cell]
         if e.empty[cell]:
             lines.append(f"# {head}no data: the prior kept")
             continue
