@@ -68,6 +68,8 @@ def _runs(sources: list[str]):
     from sensorplan.sim.study.runs import study_runs
     from sensorplan.sim.study.store import StudyMismatch
 
+    if any(not s.strip() for s in sources):
+        raise BadInput("--from '': give a task study's folder, or logs written by 'sensorplan run --log'")
     folders = [s for s in sources if Path(s).is_dir()]
     if folders and len(sources) > 1:
         raise BadInput(f"--from: give one study folder, or logs; not {folders[0]} with other paths")

@@ -57,7 +57,6 @@ class Fit:
 def _world(compiler: TaskCompiler, state: dict[str, float]) -> tuple[list[str], list[int], np.ndarray, Any]:
     """The world variables, their sizes, P(z) over their joint (axes in that order), and the problem."""
     from sensorplan.influence import dense
-    from sensorplan.influence.limits import check_size
 
     from .learner import EM_JOINT_LIMIT, LearnError
 
@@ -68,7 +67,6 @@ def _world(compiler: TaskCompiler, state: dict[str, float]) -> tuple[list[str], 
     if size > EM_JOINT_LIMIT:
         raise LearnError(f"--method em keeps each run's belief over the joint of the task's world variables, "
                          f"{size} entries, more than {EM_JOINT_LIMIT}; learn with the truth (mle, bayes)")
-    check_size("the world variables' joint", names, size)
     joint = dense.posterior(problem) if problem.findings else dense.network_product(problem)
     axes = [v.name for v in problem.variables]
     summed = joint.sum(axis=tuple(k for k, n in enumerate(axes) if n not in names))
@@ -120,8 +118,9 @@ def expected_counts(compiler: TaskCompiler, runs: Runs, shapes: Sequence["ModelS
     run_ids = np.concatenate([c.run for c in coded]) if coded else np.zeros(0, np.int64)
     type_ids = np.concatenate([off + c.report * n_bins + (np.ravel_multi_index(c.bins.T, bin_cells) if bins else 0)
                                for off, c in zip(offsets, coded)]) if coded else np.zeros(0, np.int64)
-    # What each run's outcome leaves possible.
-    evidence = np.ones((n_runs, joint), dtype=bool)
+    # What each run's outcome leaves possible: one of a few masks over the joint (0: anything), by number.
+    masks = [np.ones(joint, dtype=bool)]
+    leaves = np.zeros(n_runs, dtype=np.int64)
     unmatched = 0
     if outcome:
         utilities = _utilities(problem, names, cards)
@@ -129,21 +128,20 @@ def expected_counts(compiler: TaskCompiler, runs: Runs, shapes: Sequence["ModelS
         realised = runs.outcomes.column("utility").to_numpy(zero_copy_only=False)
         known = {a: k for k, a in enumerate(problem.actions)}
         for (action, u), where in _groups(list(zip(actions, realised.tolist()))).items():
-            if action not in known or not math.isfinite(u):
-                unmatched += len(where)
-                continue
-            row = utilities[known[action]]
-            match = np.abs(row - u) <= 1e-9 * max(1.0, abs(u))
+            match = (np.abs(utilities[known[action]] - u) <= 1e-9 * max(1.0, abs(u))
+                     if action in known and math.isfinite(u) else np.zeros(joint, dtype=bool))
             if not np.any(match):
                 unmatched += len(where)
                 continue
-            evidence[where] &= match[None, :]
-    # Patterns: runs with the same report counts and the same evidence.
-    counts = np.zeros((n_runs, types))
-    np.add.at(counts, (run_ids, type_ids), 1.0)
-    keyed = np.concatenate([counts, evidence.astype(float)], axis=1)
-    unique, inverse, multiplicity = np.unique(keyed, axis=0, return_inverse=True, return_counts=True)
-    reports_of, possible = unique[:, :types], unique[:, types:] > 0
+            leaves[where] = len(masks)
+            masks.append(match)
+    # Patterns: runs with the same report counts and the same outcome.
+    counts = np.zeros((n_runs, types + 1), dtype=np.int32)
+    np.add.at(counts, (run_ids, type_ids), 1)
+    counts[:, types] = leaves
+    unique, multiplicity = np.unique(counts, axis=0, return_counts=True)
+    reports_of = unique[:, :types].astype(float)
+    possible = np.array(masks)[unique[:, types]]
     weight = multiplicity.astype(float)
     tables = [np.array(t, dtype=float) for t in starts]
     prior = prior_z.reshape(-1).copy()

@@ -23,7 +23,7 @@ import numpy as np
 
 from sensorplan.descriptions.compile import State, TaskCompiler
 from sensorplan.descriptions.model import Request
-from sensorplan.descriptions.suggestions import nearest
+from sensorplan.descriptions.suggestions import Suggestions
 from sensorplan.descriptions.variables import own_name
 
 from .bins import Bins
@@ -48,8 +48,7 @@ class LearnError(ValueError):
 
 def did_you_mean(name: str, known: Sequence[str]) -> str:
     """``"; did you mean NAME?"`` for the nearest of ``known``, or ``""``."""
-    close = nearest(name, list(known))
-    return f"; did you mean {close}?" if close else ""
+    return Suggestions(known).hint(name)
 
 
 @dataclass(frozen=True)
@@ -71,7 +70,7 @@ class LearnedModel:
     bins: tuple[Bins, ...]
     estimate: Estimate
     prior: np.ndarray
-    #: The mean of each state variable over the model's reports in each bin cell (where its prior was read).
+    #: How many reports of the model the runs hold.
     reports: int
 
 
@@ -131,7 +130,7 @@ def learned_models(descriptions: "Descriptions", task: str, runs: Runs, wanted: 
             raise LearnError(f"--model: task {task} has no model {name!r}{did_you_mean(name, of_task)}")
         if descriptions.models[name].observes is not None:
             raise LearnError(f"--model: {name} is a perfect observation (observes {{ ... }}); it is not learned")
-    chosen = list(wanted) or [m for m in of_task if m in seen and descriptions.models[m].observes is None]
+    chosen = list(dict.fromkeys(wanted)) or [m for m in of_task if m in seen and descriptions.models[m].observes is None]
     if not chosen:
         raise LearnError(f"{runs.source}: no report of a model of task {task} to learn from")
     return chosen

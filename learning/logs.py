@@ -63,7 +63,9 @@ def log_runs(paths: Sequence[str | Path]) -> Runs:
         path = Path(given)
         pending: list[dict[str, Any]] = []
         with _open(path) as f:
-            for number, raw in enumerate(f, start=1):
+            number = 0
+            while raw := f.readline(LINE_LIMIT + 1):  # never more of a line than the limit in memory
+                number += 1
                 where = f"{path}:{number}:1"
                 if len(raw) > LINE_LIMIT:
                     raise LearnError(f"{where}: a line of over {LINE_LIMIT} bytes is not a log's")

@@ -20,10 +20,6 @@ if TYPE_CHECKING:
 
     from sensorplan.planner.control import TaskResult
 
-#: The fields of one report in a study's ``reports`` column, in order.
-REPORT_FIELDS = ("model", "report", "state")
-
-
 def reports_type() -> "pa.DataType":
     """The pyarrow type of a run's reports: a list of (model, report, state variables when granted)."""
     import pyarrow as pa

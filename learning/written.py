@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import itertools
 import json
-from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from .learner import Learned, LearnedModel, LearnError
@@ -147,7 +146,10 @@ def module_file(descriptions: "Descriptions", learned: Learned) -> tuple[str, st
     spans = []
     for model in learned.models:
         where = descriptions.models[model.shape.model].where
-        start = offsets[where.line - 1] + where.column - 1
+        start = offsets[where.line - 1] + where.column - 1 if where.line <= len(lines) else len(text)
+        if not text.startswith(f'"{model.shape.model}"', start):
+            raise LearnError(f"{path} changed since it was read (model {model.shape.model} is no longer at {where}); "
+                             "run learn again")
         spans.append((*_block(text, start, "probs"), model))
     for begin, end, model in sorted(spans, key=lambda t: t[0], reverse=True):
         line_start = text.rfind("\n", 0, begin) + 1
@@ -156,8 +158,3 @@ def module_file(descriptions: "Descriptions", learned: Learned) -> tuple[str, st
                   f"({model.reports} reports of {model.shape.model})\n{indent}")
         text = text[:begin] + header + probs_block(model, indent) + text[end:]
     return path, text
-
-
-def learned_models_text(models: Sequence[LearnedModel]) -> str:
-    """The learned models' names, for messages."""
-    return ", ".join(m.shape.model for m in models)

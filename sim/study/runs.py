@@ -9,13 +9,12 @@ rows, or rows written before reports were kept, are refused by name.
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
 from sensorplan.learning.samples import Runs
 
-from .store import BAD, META, LATER_COLUMNS, StudyMismatch, _regular
+from .store import LATER_COLUMNS, META, StudyMismatch, _regular, read_meta
 
 #: The columns a task study's rows need for learning.
 NEEDED = ("seed", "truth", "actuator_action", "utility", "reports")
@@ -27,8 +26,8 @@ _NEXT = re.compile(r",(?=[A-Za-z_][A-Za-z0-9_]*=)")
 def _truth(text: str) -> list[tuple[str, str]]:
     """``door=door_open,pos=pos_cor`` as (variable, state by its own name) pairs.
 
-    >>> _truth("mood=mood_good"), _truth('Age="0-3_days",smoke=yes')
-    ([('mood', 'mood_good')], [('Age', '"0-3_days"'), ('smoke', 'yes')])
+    >>> _truth("mood=mood_good"), _truth("Age=0-3_days,smoke=yes")
+    ([('mood', 'mood_good')], [('Age', '0-3_days'), ('smoke', 'yes')])
     """
     if not text:
         return []
@@ -42,20 +41,16 @@ def study_runs(folder: str | Path) -> Runs:
     import pyarrow.parquet as pq
 
     folder = Path(folder)
-    meta_path = folder / META
-    if not _regular(meta_path):
-        raise StudyMismatch(f"{folder}: no study here (no regular file {META})")
-    try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise StudyMismatch(f"{meta_path} cannot be read ({exc})") from None
-    if not isinstance(meta, dict) or not isinstance(meta.get("task"), str):
+    if not (folder / META).exists():
+        raise StudyMismatch(f"{folder}: no study here (no {META})")
+    meta = read_meta(folder, "give a task study's folder")
+    if not isinstance(meta.get("task"), str):
         raise StudyMismatch(f"{folder}: a door study's rows, not a task study's (no task in {META}); run "
                             "'sensorplan study --task NAME' to learn from")
     parameters = [str(p) for p in meta.get("parameters") or []]
     tables = []
     for path in sorted(folder.glob("part-*.parquet")):
-        if path.parent.name == BAD or not _regular(path):
+        if not _regular(path):
             continue
         try:
             table = pq.read_table(path)
@@ -75,7 +70,8 @@ def study_runs(folder: str | Path) -> Runs:
     keys = ["seed", *parameters]
     rows = rows.append_column("_at", pa.array(range(rows.num_rows), pa.int64()))
     first = rows.group_by(keys, use_threads=False).aggregate([("_at", "min")]).column("_at_min")
-    rows = rows.take(pc.sort_indices(first)).drop_columns(["_at"])
+    # Each key's first row, in the chunks' order.
+    rows = rows.take(pc.take(first, pc.sort_indices(first))).drop_columns(["_at"])
     if rows.column("reports").null_count:
         raise StudyMismatch(f"{folder}: rows written before the reports were kept (reports missing); run the "
                             "study again in a new folder to learn from it")

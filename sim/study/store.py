@@ -30,9 +30,9 @@ from pathlib import Path
 
 from .design import Design
 
-#: The pyarrow type of each kind of column; ``reports`` is a run's reports in order, each its model, its
-#: report and the state variables when it was granted (:data:`sensorplan.learning.samples.REPORT_FIELDS`).
-ARROW_TYPES = {"float": "float64", "int": "int64", "str": "string", "bool": "bool_", "reports": "reports"}
+#: The pyarrow type of each kind of column but ``reports``: a run's reports in order, each its model, its
+#: report and the state variables when it was granted (:func:`sensorplan.learning.samples.reports_type`).
+ARROW_TYPES = {"float": "float64", "int": "int64", "str": "string", "bool": "bool_"}
 
 #: Columns that chunks written before them lack: such a chunk is read with the column missing (null), so that
 #: a study's earlier rows stay valid and resume.
@@ -122,14 +122,7 @@ class ResultStore:
         self.folder.mkdir(exist_ok=True)
         path = self.folder / META
         if path.exists() or path.is_symlink():
-            if not _regular(path):
-                raise StudyMismatch(f"{path} is not a regular file; give a new folder")
-            try:
-                found = json.loads(path.read_text(encoding="utf-8"))
-            except (OSError, ValueError) as exc:
-                raise StudyMismatch(f"{path} cannot be read ({exc}); give a new folder") from None
-            if not isinstance(found, dict):
-                raise StudyMismatch(f"{path} is not a study's description; give a new folder")
+            found = read_meta(self.folder, "give a new folder")
             if found != self.meta:
                 diff = [k for k in {**self.meta, **found} if found.get(k) != self.meta.get(k)]
                 raise StudyMismatch(f"{self.folder} holds another study (its {' and '.join(diff)} "
@@ -239,6 +232,21 @@ class ResultStore:
                 os.replace(path, target)
                 moved.append(target)
         return moved
+
+
+def read_meta(folder: Path, then: str) -> dict:
+    """What the study in ``folder`` is (its ``_study.json``); one that cannot be read is a
+    :class:`StudyMismatch` ending with ``then``, what to do instead."""
+    path = folder / META
+    if not _regular(path):
+        raise StudyMismatch(f"{path} is not a regular file; {then}")
+    try:
+        found = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise StudyMismatch(f"{path} cannot be read ({exc}); {then}") from None
+    if not isinstance(found, dict):
+        raise StudyMismatch(f"{path} is not a study's description; {then}")
+    return found
 
 
 def _regular(path: Path) -> bool:

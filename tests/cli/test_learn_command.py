@@ -154,6 +154,8 @@ def test_a_huge_line_a_fifo_and_a_missing_path_are_refused(capsys, tmp_path):
 
 
 def test_a_folder_that_is_no_task_study_is_refused(capsys, tmp_path):
+    code, _, err = run(capsys, "learn", *TASK, "--from", "")
+    assert code == 2 and "--from '': give a task study's folder" in err
     code, _, err = run(capsys, "learn", *TASK, "--from", str(tmp_path))
     assert code == 2 and "no study here" in err
     (tmp_path / "_study.json").write_text(json.dumps({"world": "door-model", "files": "x", "parameters": []}))

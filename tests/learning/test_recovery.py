@@ -161,21 +161,22 @@ def test_em_never_lowers_the_likelihood(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_study_of_the_model_world_gives_back_the_files_tables_and_em_with_the_outcome_agrees_with_the_truth():
+def test_a_study_of_the_model_world_gives_back_the_files_tables_and_em_with_the_outcome_agrees_with_the_truth(
+        tmp_path):
+    from sensorplan.sim.study.runs import study_runs
+    from sensorplan.sim.study.store import ResultStore
     from sensorplan.sim.study.task_study import TaskStudy
 
     d = load(FACTORY)
     requests = tuple(d.models[m].default_request() for m in ("thermo", "vibration", "inspector"))
     study = TaskStudy("inspect_machine", requests, runs=3000, seed=7)
     rows = study.rows(list(study.episodes()), d, "auto")
-    import pyarrow as pa
-
-    from sensorplan.sim.study.runs import NEEDED, _truth  # noqa: F401 - the reader's own parse is under test below
-
-    outcomes = runs_table([{"run": k, "actuator_action": r["actuator_action"], "utility": r["utility"],
-                            "truth": dict(_truth(r["truth"]))} for k, r in enumerate(rows)])
-    reports = reports_table([{"run": k, **rep} for k, r in enumerate(rows) for rep in r["reports"]])
-    runs = Runs("inspect_machine", d.digest, "study", reports, outcomes)
+    store = ResultStore(tmp_path / "s", study, d.digest)
+    store.open()
+    store.append(rows)
+    store.append(rows[:500])  # a resumed study's chunk that holds rows again: each counts once
+    runs = study_runs(tmp_path / "s")
+    assert runs.count == 3000 and runs.reports.num_rows == sum(len(r["reports"]) for r in rows)
     mle = learn(d, "inspect_machine", runs, Method.MLE)
     inside = total = 0
     for m in mle.models:
@@ -184,8 +185,7 @@ def test_a_study_of_the_model_world_gives_back_the_files_tables_and_em_with_the_
         inside += int(ok[:, seen].sum())
         total += int(seen.sum() * ok.shape[0])
     assert total > 0 and inside >= 0.85 * total, (inside, total)
-    # Without the truth, from the reports and what each outcome revealed, EM comes within a few counts of it.
+    # Without the truth, from the reports and what each outcome revealed, EM comes within 0.03 of it.
     em_fit = learn(d, "inspect_machine", runs, Method.EM)
     for a, b in zip(mle.models, em_fit.models):
         assert np.allclose(a.estimate.table, b.estimate.table, atol=0.03)
-    assert isinstance(reports, pa.Table)
