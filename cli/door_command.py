@@ -16,6 +16,7 @@ from sensorplan.sim.worlds import WORLDS
 
 from .common import add_engine, add_grant_rule, add_plugins, module_plugins, parse_modules, seed
 from .cycles_output import write_run
+from .lifelong_options import add_lifelong, learned_after, learning_json, lifelong_from_args, write_learning
 from .errors import BadInput
 from .output import print_json
 from .outputs import open_output, output_file
@@ -47,6 +48,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_grant_rule(parser)
     add_engine(parser)
     add_plugins(parser, world=False)
+    add_lifelong(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -55,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.descriptions.loader import load_library
     from sensorplan.planner.control import PlannerConfig
     from sensorplan.planner.log import EventLog
-    from sensorplan.sim.door import door_episode, parse_uncertainty
+    from sensorplan.sim.door import door_episode, model_world_state, parse_uncertainty
     from sensorplan.sim.facts import TASK
     from sensorplan.sim.plugin_api import PluginFailed
 
@@ -76,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
             raise BadInput(f"{option} {value}: give a .png file in an existing folder")
     descriptions = load_library("door")
     modules = module_plugins(args, parse_modules(args.module, descriptions.task(TASK)))
+    lifelong = lifelong_from_args(args, descriptions, TASK, model_world_state(uncertainty))
 
     with contextlib.ExitStack() as stack:
         # Every output is checked, and its temporary file made, before the episode runs.
@@ -103,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
                                                                     grant_rule=GrantRule(args.grant_rule),
                                                                     engine=args.engine),
                                                at_end=pictures if (args.snapshot or args.camera) else None,
-                                               modules=modules))
+                                               modules=modules, lifelong=lifelong))
         except PluginFailed as exc:
             raise BadInput(str(exc)) from None
         finally:
@@ -115,11 +118,16 @@ def run(args: argparse.Namespace) -> int:
                                                          episode.result.actuator_action, episode.exit))
         for flag, figure in drawn.items():
             figure.savefig(files[flag], dpi=110 if flag == "--snapshot" else 100)
+    lifelong = learned_after(descriptions, args, lifelong, episode.run)
     if args.json:
-        print_json(episode.to_json())
+        document = episode.to_json()
+        if args.learn:
+            document["learning"] = learning_json(lifelong)
+        print_json(document)
         return 0
     out = sys.stdout
     out.write(f"door at beta = {episode.beta:g} deg, positional uncertainty {episode.uncertainty:g} m, "
               f"{episode.world} world\n")
     write_run(out, episode.run, lambda c: f"uncertainty = {c.state.get('uncertainty', float('nan')):.3g} m")
+    write_learning(out, lifelong, [args.learn_state] if args.learn_state else [])
     return 0

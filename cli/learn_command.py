@@ -9,30 +9,12 @@ import sys
 from pathlib import Path
 
 from .common import add_files, load_files
+from .lifelong_options import bins, strength
 from .errors import BadInput
 from .output import format_table, print_json
 from .outputs import open_output, output_file
 
 METHODS = ("mle", "bayes", "em")
-
-
-def _strength(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: give an equivalent sample size > 0")
-    return value
-
-
-def _bins(text: str):
-    from sensorplan.learning.bins import Bins
-
-    try:
-        return Bins.parse(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -51,9 +33,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--method", choices=METHODS, default="mle",
                         help="mle (the default), bayes (a Dirichlet prior on the current table) or em (the truth "
                              "hidden)")
-    parser.add_argument("--prior-strength", type=_strength, default=None, metavar="K",
+    parser.add_argument("--prior-strength", type=strength, default=None, metavar="K",
                         help="bayes: the prior's equivalent sample size (default 10)")
-    parser.add_argument("--bins", type=_bins, action="append", default=[], metavar="VAR=EDGES",
+    parser.add_argument("--bins", type=bins, action="append", default=[], metavar="VAR=EDGES",
                         help="learn a table per bin of a state variable, e.g. uncertainty=0.2,0.6; repeat for more")
     parser.add_argument("--model", action="append", default=[], metavar="NAME",
                         help="learn this model (default: every model of the task that reported); repeat")

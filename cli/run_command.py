@@ -12,6 +12,7 @@ from .common import (add_engine, add_evidence, add_files, add_grant_rule, add_pl
                      load_files, named_plugins, parse_modules, parse_truth, run_evidence, seed, task_requests,
                      world_state)
 from .cycles_output import write_run
+from .lifelong_options import add_lifelong, learned_after, learning_json, lifelong_from_args, write_learning
 from .errors import BadInput
 from .output import print_json
 from .outputs import open_output, output_file
@@ -34,6 +35,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_grant_rule(parser)
     add_engine(parser)
     add_plugins(parser)
+    add_lifelong(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -52,21 +54,26 @@ def run(args: argparse.Namespace) -> int:
     evidence = run_evidence(args, descriptions, task, state)
     requests = task_requests(args, descriptions, task)
     _, world, modules = named_plugins(args, parse_modules(args.module, task))
+    lifelong = lifelong_from_args(args, descriptions, args.task, state)
     config = PlannerConfig(semantics=args.semantics, grant_rule=GrantRule(args.grant_rule), engine=args.engine)
     with contextlib.ExitStack() as stack:
         path = stack.enter_context(open_output("--log", args.log)) if args.log else None
         log = EventLog(path) if path else EventLog()
         try:
             episode = run_task(descriptions, args.task, requests, state, truth, args.seed, config, log, world,
-                               modules, evidence)
+                               modules, evidence, lifelong)
         except ImpossibleTruth as exc:
             raise BadInput(f"--truth: {exc}") from None
         except PluginFailed as exc:
             raise BadInput(str(exc)) from None
         finally:
             log.close()
+    lifelong = learned_after(descriptions, args, lifelong, episode, evidence)
     if args.json:
-        print_json(episode.to_json())
+        document = episode.to_json()
+        if args.learn:
+            document["learning"] = learning_json(lifelong)
+        print_json(document)
         return 0
     out = sys.stdout
     shown_state = ", ".join(f"{k}={v:g}" for k, v in state.items())
@@ -77,4 +84,5 @@ def run(args: argparse.Namespace) -> int:
                  "; no requests (give --request, or say 'asks' in the models)" if args.world == "model" else
                  "; the world's modules make their own requests") + "\n")
     write_run(out, episode, lambda c: ", ".join(f"{k} = {v:.3g}" for k, v in c.state.items()))
+    write_learning(out, lifelong, [args.learn_state] if args.learn_state else [])
     return 0

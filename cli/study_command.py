@@ -18,6 +18,7 @@ from sensorplan.sim.worlds import WORLDS
 from .common import (add_engine, add_evidence, add_files, add_plugins, add_truth, named_plugins, parse_modules,
                      parse_truth, plugin_files, run_evidence, runs, seed, task_requests, world_state)
 from .errors import BadInput
+from .lifelong_options import add_lifelong, lifelong_from_args
 from .output import format_table, print_json
 from .outputs import check_output, check_output_folder, open_output, output_file
 
@@ -83,6 +84,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     cluster.add_argument("--batch-timeout", type=_seconds, default=defaults.batch, metavar="SECONDS",
                          help=f"the longest wait with no batch of episodes coming back (default {defaults.batch:g})")
     add_engine(parser)
+    add_lifelong(parser, study=True)
+    parser.add_argument("--last", type=runs, default=None, metavar="N",
+                        help="with --task: also sum up the last N episodes of each sample point (a robot that "
+                             "learns, or whose sensors wear, is judged by how it ends)")
     parser.add_argument("-o", "--output", required=True, metavar="DIR", help="the Parquet dataset's folder")
     parser.add_argument("--repair", action="store_true",
                         help="move the folder's chunks that are not this study's rows (empty, cut short, another "
@@ -182,7 +187,9 @@ def _door_design(args: argparse.Namespace, descriptions):
         raise BadInput(f"--world {args.world[:80]!r}: the door study's worlds are {' and '.join(WORLDS)}"
                        + (f"; did you mean {close}?" if close else "") + " (world plug-ins are for --task)")
     for flag, given in (("--truth", args.truth), ("--request", args.request), ("--state", args.state),
-                        ("--module", args.module), ("--plugin", args.plugin)):
+                        ("--module", args.module), ("--plugin", args.plugin), ("--learn", args.learn),
+                        ("--wear", args.wear), ("--oracle", args.oracle), ("--last", args.last),
+                        ("--forget", args.forget), ("--prior-strength", args.prior_strength), ("--bins", args.bins)):
         if given:
             raise BadInput(f"{flag}: is for a study of a task (--task NAME); the door study's inputs are --beta "
                            "and --uncertainty")
@@ -232,9 +239,24 @@ def _task_design(args: argparse.Namespace, descriptions):
     evidence = run_evidence(args, descriptions, task, state)
     requests = task_requests(args, descriptions, task)
     perturbations, samples = _perturbations(args, descriptions, args.task, State(state))
+    lifelong = lifelong_from_args(args, descriptions, args.task, state)  # checked here: bins, models, wear
+    learning = None
+    if args.learn:
+        from sensorplan.learning.online import STRENGTH
+        from sensorplan.sim.study.task_study import Learning
+
+        for flag, given in (("--scheduler", args.scheduler), ("--workers", args.workers)):
+            if given is not None:
+                raise BadInput(f"{flag}: a learning study's episodes each learn from the ones before, so they run "
+                               "in order in this process; drop the flag")
+        learning = Learning(args.prior_strength or STRENGTH, 1.0 if args.forget is None else args.forget,
+                            tuple(args.bins))
+    if args.last is not None and args.last > args.runs:
+        raise BadInput(f"--last {args.last}: more than the {args.runs} episodes of each point (--runs)")
     design = TaskStudy(args.task, tuple(requests), tuple(truth.items()), tuple(state.items()), args.runs,
                        args.seed, perturbations, samples, args.world, tuple(chosen.items()), plugin_files(args),
-                       tuple((f.name, f.variables[0], tuple(f.likelihood.tolist())) for f in evidence))
+                       tuple((f.name, f.variables[0], tuple(f.likelihood.tolist())) for f in evidence),
+                       learning, lifelong.wear, lifelong.oracle)
     _check_size(design)
     return design
 
@@ -340,12 +362,18 @@ def _report_task(args: argparse.Namespace, result, descriptions) -> int:
     lookahead, why_not = None, ""
     if design.truth:
         why_not = "the truth is fixed (--truth), and lookahead values a plan over the task's priors"
+    elif design.wear or design.learning:
+        why_not = ("the sensors wear (--wear), and lookahead values the files' tables" if design.wear else
+                   "the planner learns its tables (--learn), and lookahead values the files'")
     else:
         try:
             lookahead = lookahead_values(descriptions, design, args.engine)
         except TooLarge as exc:
             why_not = f"too large to solve ({exc})"
     summary = summarise(rows, lookahead)
+    last = None
+    if args.last is not None:
+        last = summarise([r for r in rows if r["seed"] >= design.seed + design.runs - args.last])
     indices = sobol_indices(rows, design, TASK_OUTPUTS) if design.perturbations else []
     if args.plot:
         from sensorplan.sim.study.plots import draw_task
@@ -357,6 +385,12 @@ def _report_task(args: argparse.Namespace, result, descriptions) -> int:
                     "requests": [r.label() for r in design.requests], "truth": dict(design.truth),
                     "episodes": len(result.episodes), "ran": result.ran, "kept_before": result.kept_before,
                     "parameters": list(design.names), "samples": design.samples, "summary": summary.to_json(),
+                    **({"last": {"episodes": args.last, "summary": last.to_json()}} if last is not None else {}),
+                    **({"learning": {"prior_strength": design.learning.strength, "forget": design.learning.forget,
+                                     "bins": [{"variable": b.variable, "edges": list(b.edges)}
+                                              for b in design.learning.bins]}} if design.learning else {}),
+                    **({"wear": {w.model: w.rate for w in design.wear}, "oracle": design.oracle}
+                       if design.wear else {}),
                     "lookahead_not_compared": why_not or None,
                     "sobol": {i.output: i.to_json() for i in indices} or None})
         return 0
@@ -370,15 +404,29 @@ def _report_task(args: argparse.Namespace, result, descriptions) -> int:
     out.write(f"requests: {', '.join(r.label() for r in design.requests) or 'none'}; truth: "
               + (f"{truth}, the rest drawn from the task's network" if truth else "drawn from the task's network")
               + "\n")
-    s = summary
-    rate = f"{s.right / s.episodes:.3f}" if s.episodes else "nan"
+    if design.learning or design.wear:
+        worn = ", ".join(f"{w.model} by {w.rate:g} per episode" for w in design.wear)
+        out.write((f"learning while working: forget {design.learning.forget:g}, prior strength "
+                   f"{design.learning.strength:g}" if design.learning else
+                   "planning with the worn tables as they truly are (oracle)" if design.oracle else
+                   "planning with the files' tables")
+                  + (f"; sensors wearing: {worn}" if worn else "") + "\n")
+    shown = [("all", summary)] + ([(f"last {args.last}", last)] if last is not None else [])
+    table = []
+    for label, s in shown:
+        rate = f"{s.right / s.episodes:.3f}" if s.episodes else "nan"
+        table.append(((label,) if last is not None else ()) + (
+            str(s.episodes), f"{s.mean:.6g}", f"[{s.low:.6g}, {s.high:.6g}]", f"{s.sd:.4g}", f"{s.utility:.6g}",
+            f"{s.sensing_cost:.4g}", str(s.right), rate, f"[{s.right_low:.3f}, {s.right_high:.3f}]",
+            f"{s.sequence.replace(',', ', ') or 'none'}  ({s.sequence_count}/{s.episodes})", s.actuator_action,
+            f"{s.sensing_time:.2f}"))
+    lead = 1 if last is not None else 0
     out.write(format_table(
-        ("episodes", "mean U - Delta x cost", "95% interval", "sd", "mean U", "mean cost", "right", "rate",
-         "Wilson 95%", "most frequent sequence", "action", "sensing s"),
-        [(str(s.episodes), f"{s.mean:.6g}", f"[{s.low:.6g}, {s.high:.6g}]", f"{s.sd:.4g}", f"{s.utility:.6g}",
-          f"{s.sensing_cost:.4g}", str(s.right), rate, f"[{s.right_low:.3f}, {s.right_high:.3f}]",
-          f"{s.sequence.replace(',', ', ') or 'none'}  ({s.sequence_count}/{s.episodes})", s.actuator_action,
-          f"{s.sensing_time:.2f}")], right=(0, 1, 3, 4, 5, 6, 7, 11)))
+        (("of",) if last is not None else ()) + (
+            "episodes", "mean U - Delta x cost", "95% interval", "sd", "mean U", "mean cost", "right", "rate",
+            "Wilson 95%", "most frequent sequence", "action", "sensing s"),
+        table, right=tuple(lead + k for k in (0, 1, 3, 4, 5, 6, 7, 11))))
+    s = summary
     if lookahead is not None:
         where = "inside" if s.myopic_inside else "outside"
         out.write(f"lookahead from the task's start (horizon {lookahead.horizon}): myopic {lookahead.myopic:.6g} "

@@ -56,8 +56,6 @@ class Fit:
 
 def _world(compiler: TaskCompiler, state: dict[str, float]) -> tuple[list[str], list[int], np.ndarray, Any]:
     """The world variables, their sizes, P(z) over their joint (axes in that order), and the problem."""
-    from sensorplan.influence import dense
-
     from .learner import EM_JOINT_LIMIT, LearnError
 
     problem = compiler.compile(State(state), []).problem
@@ -67,11 +65,19 @@ def _world(compiler: TaskCompiler, state: dict[str, float]) -> tuple[list[str], 
     if size > EM_JOINT_LIMIT:
         raise LearnError(f"--method em keeps each run's belief over the joint of the task's world variables, "
                          f"{size} entries, more than {EM_JOINT_LIMIT}; learn with the truth (mle, bayes)")
+    return names, cards, world_prior(problem, names), problem
+
+
+def world_prior(problem: Any, names: Sequence[str]) -> np.ndarray:
+    """P(z) over the joint of the world variables ``names`` (axes in that order), given the problem's
+    findings."""
+    from sensorplan.influence import dense
+
     joint = dense.posterior(problem) if problem.findings else dense.network_product(problem)
     axes = [v.name for v in problem.variables]
     summed = joint.sum(axis=tuple(k for k, n in enumerate(axes) if n not in names))
     kept = [n for n in axes if n in names]
-    return names, cards, np.transpose(summed, [kept.index(n) for n in names]), problem
+    return np.transpose(summed, [kept.index(n) for n in names])
 
 
 def _utilities(problem: Any, names: Sequence[str], cards: Sequence[int]) -> np.ndarray:

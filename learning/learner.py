@@ -29,6 +29,7 @@ from sensorplan.descriptions.variables import own_name
 from .bins import Bins
 from .estimate import Estimate, Method, estimate
 from .samples import Runs
+from .tables import ModelTable
 
 if TYPE_CHECKING:
     from sensorplan.descriptions.loader import Descriptions
@@ -72,6 +73,11 @@ class LearnedModel:
     prior: np.ndarray
     #: How many reports of the model the runs hold.
     reports: int
+
+    @property
+    def table(self) -> ModelTable:
+        """The learned table, as the planner is given it."""
+        return ModelTable(self.shape, self.bins, self.estimate.table)
 
 
 @dataclass(frozen=True)

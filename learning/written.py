@@ -16,6 +16,7 @@ import json
 from typing import TYPE_CHECKING
 
 from .learner import Learned, LearnedModel, LearnError
+from .tables import entry_source
 
 if TYPE_CHECKING:
     from sensorplan.descriptions.loader import Descriptions
@@ -31,28 +32,6 @@ def state_text(state: str) -> str:
     if not sep:
         return state if state.isidentifier() else json.dumps(state)
     return f"{variable} = {own if own.isidentifier() else json.dumps(own)}"
-
-
-def number(p: float) -> str:
-    """A probability in full (``repr``): read back, it is the same float."""
-    return repr(float(p))
-
-
-def _expression(model: LearnedModel, x: int, z: tuple[int, ...]) -> str:
-    """The entry P(x | z) over the bins, as nested conditionals (the last bin of each variable is the else)."""
-    bins = model.bins
-    table = model.estimate.table
-
-    def over(level: int, chosen: tuple[int, ...]) -> str:
-        if level == len(bins):
-            return number(table[(x, *z, *chosen)])
-        b = bins[level]
-        text = over(level + 1, (*chosen, b.count - 1))
-        for k in range(b.count - 2, -1, -1):
-            text = f"{over(level + 1, (*chosen, k))} if {b.variable} <= {b.edges[k]!r} else ({text})"
-        return text
-
-    return over(0, ())
 
 
 def _comment(model: LearnedModel, x: int, z: tuple[int, ...]) -> list[str]:
@@ -79,7 +58,7 @@ def probs_block(model: LearnedModel, indent: str = "    ") -> str:
         given = " , ".join(state_text(states[k]) for states, k in zip(s.states, z))
         for x, report in enumerate(s.reports):
             lines += [f"{indent}{line}" for line in _comment(model, x, z)]
-            lines.append(f'{indent}P( {report} | {given} ) = "{_expression(model, x, z)}"')
+            lines.append(f'{indent}P( {report} | {given} ) = "{entry_source(model.table, x, z)}"')
     lines.append("}")
     return f"\n{indent}".join(lines)
 

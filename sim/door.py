@@ -34,6 +34,7 @@ from sensorplan.planner.log import EventLog
 
 from .door_worlds import DoorWorld
 from .facts import TASK, UNCERTAINTY, door_closed
+from .lifelong import Lifelong
 from .model_world import ModelWorld
 from .plugin_api import ModuleFactory
 from .task_episode import TaskRun, task_episode
@@ -115,6 +116,7 @@ async def door_episode(
     at_end: Callable[[Any, Sequence[Any]], None] | None = None,
     shared: bool = False,
     modules: Mapping[str, ModuleFactory] | None = None,
+    lifelong: Lifelong = Lifelong(),
 ) -> Episode:
     """One drive from room A to room B through a door at ``beta`` degrees.
 
@@ -124,6 +126,8 @@ async def door_episode(
     before the world is closed (for pictures of the pybullet scene).  ``shared``
     builds the pybullet scene on the process's one connection (a study's worker).
     ``modules`` are module plug-ins standing for some of the three modules, by name.
+    ``lifelong`` is what the robot brings from the episodes before (its learned
+    tables, its worn sensors).
 
     Examples
     --------
@@ -142,7 +146,7 @@ async def door_episode(
 
     run = await task_episode(descriptions, TASK, (), {"uncertainty": uncertainty}, None, seed, config,
                              log or EventLog(), clock, world=DoorWorld.at_beta(world, beta, shared),
-                             modules=modules, at_end=ended)
+                             modules=modules, at_end=ended, lifelong=lifelong)
     return Episode(beta, uncertainty, world, run, seen["error"])
 
 

@@ -32,6 +32,8 @@ from sensorplan.planner.tec import MachineFault
 
 from .plugin_api import ModuleFactory, PluginFailed, World, WorldFactory, WorldSetup, task_machine
 from .task_world import TaskWorld, Truth
+from .lifelong import Lifelong
+from .wear import worn, wear_rng
 
 
 @dataclass
@@ -104,7 +106,7 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
                        memo: DecisionMemo | None = None, world: WorldFactory = TaskWorld.open,
                        modules: Mapping[str, ModuleFactory] | None = None,
                        at_end: Callable[[World], None] | None = None,
-                       evidence: Sequence[Finding] = ()) -> TaskRun:
+                       evidence: Sequence[Finding] = (), lifelong: Lifelong = Lifelong()) -> TaskRun:
     """Run ``task`` once in the world ``world`` opens (its model world by default), with ``requests`` as
     its modules' requests and ``modules`` as plug-ins for some of them.
 
@@ -117,19 +119,31 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
     (for pictures of it).  A world whose machine plans the task more than once is
     scored by its last plan.  ``evidence`` is what is known before the task starts: the
     model world draws its truth given it, and the planner starts from it.
+
+    ``lifelong`` is what the robot brings from its episodes before (:mod:`.lifelong`):
+    its worn sensors wear its reports, and where it plans with tables of its own
+    (learned, sec. 9.2, or an oracle's) ``compiler`` and ``memo`` are the world's
+    alone.
     """
     log = log or EventLog()
     compiler = compiler or TaskCompiler(descriptions, task, config.engine, config.semantics)
+    planning = compiler
+    believed = lifelong.believed(descriptions)
+    if believed is not None:
+        planning = TaskCompiler(believed, task, config.engine, config.semantics)
+        memo = None
     opened = world(WorldSetup(descriptions, task, tuple(requests), state or {}, truth or {}, seed, config.engine,
                               compiler, modules or {}, tuple(evidence)))
     try:
         clock = clock or opened.clock()
         purposive = opened.modules()
+        if lifelong.wear:
+            purposive = worn(purposive, descriptions, lifelong.wear, lifelong.age, wear_rng(seed))
         results: list[TaskResult] = []
 
         async def plan() -> str:
-            control = TaskControl(descriptions, task, purposive, opened, clock, log, config, compiler, memo,
-                                  evidence)
+            control = TaskControl(believed or descriptions, task, purposive, opened, clock, log, config, planning,
+                                  memo, evidence)
             results.append(await control.run())
             return results[-1].actuator_action
 
@@ -162,7 +176,7 @@ def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],
              state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None, seed: int = 0,
              config: PlannerConfig = PlannerConfig(), log: EventLog | None = None,
              world: WorldFactory = TaskWorld.open, modules: Mapping[str, ModuleFactory] | None = None,
-             evidence: Sequence[Finding] = ()) -> TaskRun:
+             evidence: Sequence[Finding] = (), lifelong: Lifelong = Lifelong()) -> TaskRun:
     """:func:`task_episode` on its own event loop, on the world's clock.
 
     Examples
@@ -178,4 +192,4 @@ def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],
     (['perfect'], 'L2', 106.0, 'L2', True)
     """
     return asyncio.run(task_episode(descriptions, task, requests, state, truth, seed, config, log, world=world,
-                                    modules=modules, evidence=evidence))
+                                    modules=modules, evidence=evidence, lifelong=lifelong))

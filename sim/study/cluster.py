@@ -109,7 +109,7 @@ def batch_size(count: int, workers: int, largest: int = 32) -> int:
     return max(1, min(largest, math.ceil(count / max(1, 8 * workers))))
 
 
-class _Interrupts:
+class Interrupts:
     """Ctrl-C and SIGTERM while the study's episodes run: each raises KeyboardInterrupt (SIGTERM too, unless
     the caller's handler raises its own kind), so that the rows finished are written and the cluster closed.
 
@@ -128,7 +128,7 @@ class _Interrupts:
         if not isinstance(unraisable.exc_value, KeyboardInterrupt):
             self.unraisable(unraisable)
 
-    def __enter__(self) -> "_Interrupts":
+    def __enter__(self) -> "Interrupts":
         sys.unraisablehook = self._unraisable
         if threading.current_thread() is threading.main_thread():
             for s in (signal.SIGINT, signal.SIGTERM):
@@ -345,7 +345,7 @@ def run_pending(pending: Iterable, design: Design, files: Files, store: ResultSt
             out[future.key] = future
             finished.add(future)
 
-    with _Interrupts() as interrupts:
+    with Interrupts() as interrupts:
         try:
             submit(IN_FLIGHT_PER_WORKER * n_workers)
             for future in _each_within(finished, deadlines.batch, address, interrupts.check):

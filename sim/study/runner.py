@@ -102,7 +102,15 @@ def _run_in(store, kept: set[str], design: Design, files: Files, workers: int, s
         made += 1
     waiting = len(episodes - kept)
     ran = 0
-    if waiting:
+    if waiting and getattr(design, "sequential", False):
+        try:
+            ran = _run_chain(store, kept, design, files, engine, Progress(len(episodes), len(episodes) - waiting)
+                             if progress else None)
+        except KeyboardInterrupt as exc:
+            raise StudyInterrupted(len(episodes & store.keys()), len(episodes)) from exc
+        except StoreError as exc:
+            raise FolderFull(str(exc)) from None
+    elif waiting:
         shown = Progress(len(episodes), len(episodes) - waiting) if progress else None
         try:
             with dask_client(workers, scheduler, tls, deadlines) as client:
@@ -118,6 +126,38 @@ def _run_in(store, kept: set[str], design: Design, files: Files, workers: int, s
             raise ClusterUnreachable(str(exc)) from None
     rows = [r for k, r in store.rows().items() if k in episodes]
     return StudyResult(design, frozenset(episodes), ran, rows, moved)
+
+
+#: Rows a learning study's chain writes at a time: what an interruption may cost.
+CHAIN_CHUNK = 256
+
+
+def _run_chain(store, kept: set[str], design: Design, files: Files, engine: str, progress) -> int:
+    """A sequential design's episodes in order in this process (each learns from the ones before), the
+    kept ones learned from again as their rows say; the rows written every :data:`CHAIN_CHUNK` and when
+    stopped.  Returns how many ran."""
+    from .cluster import Interrupts
+
+    descriptions = files.load()
+    rows = {k: r for k, r in store.rows().items() if k in kept} if kept else {}
+    buffer: list[dict] = []
+    ran = 0
+    with Interrupts() as interrupts:
+        try:
+            for row in design.chain(descriptions, engine, rows, files.digest):  # type: ignore[attr-defined]
+                buffer.append(row)
+                ran += 1
+                if progress is not None:
+                    progress.advance(1)
+                if len(buffer) >= CHAIN_CHUNK:
+                    store.append(buffer)
+                    buffer.clear()
+                interrupts.check()
+        finally:
+            store.append(buffer)
+            if progress is not None:
+                progress.close()
+    return ran
 
 
 def _pending(design: Design, files_digest: str, kept: set[str], repeats: bool) -> Iterator[Any]:

@@ -33,6 +33,8 @@ import numpy as np
 from sensorplan.descriptions.compile import TaskCompiler
 from sensorplan.descriptions.model import Request
 from sensorplan.descriptions.variables import qualified
+from sensorplan.learning.bins import Bins
+from sensorplan.learning.online import STRENGTH
 from sensorplan.learning.samples import report_records
 from sensorplan.influence.sensing import Finding
 from sensorplan.planner.control import PlannerConfig
@@ -40,13 +42,25 @@ from sensorplan.planner.log import EventLog
 from sensorplan.planner.memo import DecisionMemo
 from sensorplan.planner.perturb import Setting
 
+from ..lifelong import Lifelong
 from ..plugins import Plugins
-from ..task_episode import task_episode
+from ..task_episode import TaskRun, task_episode
+from ..wear import Wear
 from .design import Column, Perturbation, hex_list, sample_points, sample_size
 from .summary import Z95, wilson
 
 if TYPE_CHECKING:
     from sensorplan.descriptions.loader import Descriptions
+
+
+@dataclass(frozen=True)
+class Learning:
+    """How a learning study's robot learns (``--learn``): the starting tables' weight, the forgetting, and
+    the bins of the state variables its tables read."""
+
+    strength: float = STRENGTH
+    forget: float = 1.0
+    bins: tuple[Bins, ...] = ()
 
 #: The columns of a task study's rows, in order, before one column per perturbed parameter.
 TASK_COLUMNS: tuple[Column, ...] = (
@@ -98,6 +112,13 @@ class TaskStudy:
     #: What is known before each episode starts: (name, variable, P(e | each state)) of each hard or virtual
     #: evidence; the truth is drawn given it and the planner starts from it.
     evidence: tuple[tuple[str, str, tuple[float, ...]], ...] = ()
+    #: Learning while working (``--learn``): the episodes of each sample point are then one robot's, in order,
+    #: each planned with what the ones before taught it (:meth:`chain`).
+    learning: Learning | None = None
+    #: Worn models (``--wear``): episode k of a point wears them at age k.
+    wear: tuple[Wear, ...] = ()
+    #: Plan with the worn tables as they truly are (``--oracle``).
+    oracle: bool = False
 
     key_columns = ("seed",)
     #: Episodes of a task's model world take half a millisecond or so: a batch is about half a second, long
@@ -111,6 +132,19 @@ class TaskStudy:
         object.__setattr__(self, "modules", tuple(dict(self.modules).items()))
         object.__setattr__(self, "plugins", tuple(self.plugins))
         object.__setattr__(self, "evidence", tuple((n, v, tuple(float(p) for p in lik)) for n, v, lik in self.evidence))
+        object.__setattr__(self, "wear", tuple(self.wear))
+        if self.oracle and self.learning is not None:
+            raise ValueError("an oracle knows the true tables; it does not learn them")
+
+    @property
+    def sequential(self) -> bool:
+        """Whether each episode depends on the ones before (a learning robot's): they run in order, in one
+        process (:meth:`chain`), not as independent batches."""
+        return self.learning is not None
+
+    def age(self, spec: TaskEpisodeSpec) -> int:
+        """The robot's age at ``spec``: the episodes of its sample point before it."""
+        return spec.seed - self.seed
 
     def findings(self) -> tuple[Finding, ...]:
         """The evidence as findings."""
@@ -139,6 +173,13 @@ class TaskStudy:
             meta.update(modules=dict(self.modules), plugins=list(self.plugins))
         if self.evidence:  # a study without evidence keeps the identity it had before evidence was a field
             meta["evidence"] = [{"name": n, "variable": v, "likelihood": list(lik)} for n, v, lik in self.evidence]
+        if self.learning is not None:
+            meta["learning"] = {"prior_strength": self.learning.strength, "forget": self.learning.forget,
+                                "bins": [{"variable": b.variable, "edges": list(b.edges)} for b in self.learning.bins]}
+        if self.wear:
+            meta["wear"] = {w.model: w.rate for w in self.wear}
+        if self.oracle:
+            meta["oracle"] = True
         return meta
 
     def key(self, spec: TaskEpisodeSpec, files_digest: str) -> str:
@@ -153,30 +194,64 @@ class TaskStudy:
 
     def rows(self, specs: Sequence[TaskEpisodeSpec], descriptions: "Descriptions", engine: str) -> list[dict]:
         """Run ``specs`` one after another on one event loop, with one compiler and one memo: the tables
-        and decisions the episodes share are made once."""
-        compiler, memo, world, modules = _shared(descriptions, self, engine)
-        evidence = self.findings()
+        and decisions the episodes share are made once.  A learning study's episodes are :meth:`chain`'s."""
+        if self.sequential:
+            return list(self.chain(descriptions, engine, {}, "", specs))
 
         async def run_all() -> list[dict]:
-            out = []
-            for spec in specs:
-                started = time.perf_counter()
-                run = await task_episode(descriptions, self.task, self.requests, dict(self.state), dict(self.truth),
-                                         spec.seed,
-                                         PlannerConfig(settings=spec.settings, engine=engine), EventLog(keep=False),
-                                         compiler=compiler, memo=memo, world=world, modules=modules,
-                                         evidence=evidence)
-                row = {"seed": spec.seed, "truth": ",".join(qualified(v, s) for v, s in run.truth.states.items()),
-                       "actions": ",".join(run.result.actions), "actuator_action": run.result.actuator_action,
-                       "utility": run.utility, "sensing_cost": run.sensing_cost, "delta": run.delta,
-                       "clairvoyant_utility": run.clairvoyant_utility, "right": run.right,
-                       "sensing_time": float(run.result.sensing_time), "wall_time": time.perf_counter() - started,
-                       "reports": report_records(run.result)}
-                row.update({s.name: s.value for s in spec.settings})
-                out.append(row)
-            return out
+            return [(await self._episode(descriptions, engine, spec, Lifelong(None, self.wear, self.age(spec),
+                                                                              self.oracle)))[0]
+                    for spec in specs]
 
         return asyncio.run(run_all())
+
+    async def _episode(self, descriptions: "Descriptions", engine: str, spec: TaskEpisodeSpec,
+                       lifelong: Lifelong) -> tuple[dict, TaskRun]:
+        compiler, memo, world, modules = _shared(descriptions, self, engine)
+        started = time.perf_counter()
+        run = await task_episode(descriptions, self.task, self.requests, dict(self.state), dict(self.truth),
+                                 spec.seed, PlannerConfig(settings=spec.settings, engine=engine), EventLog(keep=False),
+                                 compiler=compiler, memo=memo, world=world, modules=modules,
+                                 evidence=self.findings(), lifelong=lifelong)
+        row = {"seed": spec.seed, "truth": ",".join(qualified(v, s) for v, s in run.truth.states.items()),
+               "actions": ",".join(run.result.actions), "actuator_action": run.result.actuator_action,
+               "utility": run.utility, "sensing_cost": run.sensing_cost, "delta": run.delta,
+               "clairvoyant_utility": run.clairvoyant_utility, "right": run.right,
+               "sensing_time": float(run.result.sensing_time), "wall_time": time.perf_counter() - started,
+               "reports": report_records(run.result)}
+        row.update({s.name: s.value for s in spec.settings})
+        return row, run
+
+    def chain(self, descriptions: "Descriptions", engine: str, kept: Mapping[str, Mapping[str, Any]],
+              files_digest: str, specs: Sequence[TaskEpisodeSpec] | None = None) -> Iterator[dict]:
+        """A learning study's episodes in order, each sample point one robot from the files' tables: an
+        episode whose row is ``kept`` (by its key) is learned from again as its row says, the others run;
+        yields the rows of those that ran.  ``specs`` (default: every episode) must start a point's chain."""
+        from sensorplan.learning.online import Observed, observed, start
+
+        if self.learning is None:
+            raise ValueError("the study does not learn")
+        setup = self.learning
+        compiler, _, _, _ = _shared(descriptions, self, engine)
+        evidence = self.findings()
+        fresh = start(descriptions, self.task, dict(self.state), setup.strength, setup.forget, setup.bins)
+        tracking = fresh
+        loop = asyncio.new_event_loop()
+        try:
+            for spec in specs if specs is not None else self.episodes():
+                if self.age(spec) == 0:
+                    tracking = fresh
+                row = kept.get(self.key(spec, files_digest)) if kept else None
+                if row is not None:
+                    seen = Observed.of_row(row)
+                else:
+                    lifelong = Lifelong(tracking, self.wear, self.age(spec))
+                    row, run = loop.run_until_complete(self._episode(descriptions, engine, spec, lifelong))
+                    seen = Observed.of(run.result, run.utility)
+                    yield row
+                tracking = observed(tracking, compiler, seen, evidence)
+        finally:
+            loop.close()
 
 
 #: Compiled problems a worker's compiler keeps: a task's episodes revisit a few states and reports.
