@@ -18,9 +18,9 @@ counts; the counts then weigh about 1 / (1 - LAMBDA) of the latest reports, and 
 tables follow a sensor that wears.  LAMBDA = 1 forgets nothing.
 
 The world variables are taken to stay as they are through an episode, as the
-model of one planning task does (sec. 4.4).  A cell whose table would give a report
-probability 0 after data arrived is smoothed as :mod:`.estimate` does (Jeffreys),
-since that report would later be impossible evidence.
+model of one planning task does (sec. 4.4).  A cell with data in which a report's
+count has faded below half a report is smoothed as :mod:`.estimate` smooths a zero
+(Jeffreys), since that report would otherwise become all but impossible evidence.
 """
 
 from __future__ import annotations
@@ -82,10 +82,11 @@ class Tracked:
 
     @property
     def table(self) -> ModelTable:
-        """The posterior mean, a cell with data and a 0 smoothed (Jeffreys)."""
+        """The posterior mean; a cell with data where a report has less than half a report's count is
+        smoothed (Jeffreys)."""
         total = self.counts.sum(axis=0)
         values = self.counts / total[None]
-        smoothed = np.any(values <= 0, axis=0) & (self.seen > 0)
+        smoothed = np.any(self.counts < 0.5, axis=0) & (self.seen > 0)
         if np.any(smoothed):
             jeffreys = (self.counts + 0.5) / (total + 0.5 * self.counts.shape[0])[None]
             values = np.where(smoothed[None], jeffreys, values)

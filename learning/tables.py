@@ -47,7 +47,9 @@ def entry_source(table: ModelTable, x: int, z: tuple[int, ...]) -> str:
         b = bins[level]
         text = over(level + 1, (*chosen, b.count - 1))
         for k in range(b.count - 2, -1, -1):
-            text = f"{over(level + 1, (*chosen, k))} if {b.variable} <= {b.edges[k]!r} else ({text})"
+            inner = over(level + 1, (*chosen, k))
+            inner = inner if level + 1 == len(bins) else f"({inner})"  # a conditional inside one is bracketed
+            text = f"{inner} if {b.variable} <= {b.edges[k]!r} else ({text})"
         return text
 
     return over(0, ())

@@ -120,9 +120,10 @@ def _read(path: Path) -> str:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
     except OSError as exc:
         raise LearnError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise LearnError(f"{path}: not a regular file")
     with os.fdopen(fd, "rb") as f:
-        if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
-            raise LearnError(f"{path}: not a regular file")
         data = f.read(SIZE_LIMIT + 1)
     if len(data) > SIZE_LIMIT:
         raise LearnError(f"{path}: larger than {SIZE_LIMIT >> 20} MB; not a learning state file")
