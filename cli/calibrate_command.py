@@ -19,15 +19,17 @@ MODULES = tuple(sorted(m.name for m in DOOR_MODULES))
 
 def register(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
-        "calibrate", help="estimate a module's P(report | world state, uncertainty) in the pybullet world",
-        description="Run a module many times in the pybullet world over door angles and start errors, estimate "
-                    "P(report | world state, uncertainty bin) with pgmpy's maximum-likelihood estimator, show it "
-                    "beside the shipped model (modules.desc: tables B.1, C.1, D.1, read at each bin's middle), and "
-                    "optionally write it as a module description.")
+        "calibrate", help="learn a module's P(report | world state, uncertainty) from runs in the pybullet world",
+        description="Run a module many times in the pybullet world over door angles and start errors, and learn "
+                    "P(report | world state, uncertainty bin) from those runs as 'sensorplan learn' learns any "
+                    "task's (pgmpy's maximum-likelihood estimator, each entry with its 95%% interval), beside the "
+                    "shipped model (modules.desc: tables B.1, C.1, D.1, read at each bin's middle); optionally "
+                    "write the door library's modules.desc with the learned table in place of the model's.")
     parser.add_argument("module", choices=MODULES)
     parser.add_argument("--runs", type=runs, default=100, metavar="N", help="runs per uncertainty bin")
     parser.add_argument("--seed", type=seed, default=0)
-    parser.add_argument("-o", "--output", type=output_file, metavar="FILE.desc", help="write the calibrated module description")
+    parser.add_argument("-o", "--output", type=output_file, metavar="FILE.desc",
+                        help="write the door library's modules.desc with the learned table in place of the model's")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -36,24 +38,31 @@ def run(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         # The output is checked, and its temporary file made, before the long calibration.
         temporary = stack.enter_context(open_output("-o", args.output)) if args.output else None
-        from sensorplan.sim.calibrate import calibrate, description
+        from sensorplan.descriptions.loader import load_library
+        from sensorplan.learning.written import module_file
+        from sensorplan.sim.calibrate import calibrate
 
         cal = calibrate(args.module, args.runs, args.seed)
         if temporary is not None:
-            temporary.write_text(description(cal), encoding="utf-8")
+            _, text = module_file(load_library("door"), cal.learned)
+            temporary.write_text(text, encoding="utf-8")
     first = cal.spec.reports[0]
     edges = [f"<= {b:g} m" for b in cal.spec.bins]
     if args.json:
         print_json({"module": args.module, "model": cal.spec.model, "report": first, "runs": args.runs,
-                    "rows": [{"bin": edges[b], "state": z, "samples": n, "p": p, "paper": q}
-                             for b, z, n, p, q in cal.rows()],
+                    "method": cal.learned.method.value,
+                    "rows": [{"bin": edges[r.bin], "state": r.state, "samples": r.runs, "p": r.seen,
+                              "paper": r.shipped, "ci_95": None if r.interval is None else list(r.interval),
+                              "learned": r.learned} for r in cal.rows()],
                     "angles": [{"beta": beta, "samples": n, "p": p} for beta, n, p in cal.angle_rows()]})
         return 0
-    rows = [(edges[b], z, n, "-" if p is None else f"{p:.3f}", "-" if q is None else f"{q:.3g}",
-             "" if p is None or q is None else f"{p - q:+.3f}") for b, z, n, p, q in cal.rows()]
-    sys.stdout.write(f"{cal.spec.model}: P({first} | world state, uncertainty) from {len(cal.samples)} runs\n")
-    sys.stdout.write(format_table(("uncertainty", "world state", "runs", "sim", "shipped", "sim - shipped"), rows,
-                                  right=(2, 3, 4, 5)))
+    rows = [(edges[r.bin], r.state, r.runs, "-" if r.seen is None else f"{r.seen:.3f}",
+             "-" if r.interval is None else f"[{r.interval[0]:.3f}, {r.interval[1]:.3f}]",
+             "-" if r.shipped is None else f"{r.shipped:.3g}",
+             "" if r.seen is None or r.shipped is None else f"{r.seen - r.shipped:+.3f}") for r in cal.rows()]
+    sys.stdout.write(f"{cal.spec.model}: P({first} | world state, uncertainty) learned from {len(cal.samples)} runs\n")
+    sys.stdout.write(format_table(("uncertainty", "world state", "runs", "sim", "95% interval", "shipped",
+                                   "sim - shipped"), rows, right=(2, 3, 5, 6)))
     if cal.at_angles:
         state = cal.spec.states[0]
         sys.stdout.write(f"\nP({first} | {state}) at the closed doors of Table 7.2, uncertainty {edges[0]}:\n")
@@ -62,5 +71,6 @@ def run(args: argparse.Namespace) -> int:
                                         f"{cal.shipped[(state, 0)]:.3g}") for beta, n, p in cal.angle_rows()],
                                       right=(1, 2, 3)))
     if args.output:
-        sys.stdout.write(f"written to {args.output}\n")
+        sys.stdout.write(f"written to {args.output}: the door library's modules.desc with {cal.spec.model}'s table "
+                         "learned (a report never seen smoothed, Jeffreys); its code runs with --trust\n")
     return 0

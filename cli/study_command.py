@@ -85,6 +85,11 @@ def register(commands: argparse._SubParsersAction) -> None:
                          help=f"the longest wait with no batch of episodes coming back (default {defaults.batch:g})")
     add_engine(parser)
     add_lifelong(parser, study=True)
+    parser.add_argument("--planners", type=_planners, default=None, metavar="LIST",
+                        help="with --task: compare planners on the same episodes, each in its own folder DIR/NAME: "
+                             "fixed (the files' tables), learning (learns while it works, with --forget, "
+                             "--prior-strength and --bins), oracle (knows the worn tables, with --wear); e.g. "
+                             "fixed,learning,oracle")
     parser.add_argument("--last", type=runs, default=None, metavar="N",
                         help="with --task: also sum up the last N episodes of each sample point (a robot that "
                              "learns, or whose sensors wear, is judged by how it ends)")
@@ -116,6 +121,22 @@ def _numbers(text: str, flag: str, parse=float) -> list[float]:
     if len(set(out)) != len(out):
         raise BadInput(f"{flag} {text[:80]!r}: a value is given twice")
     return out
+
+
+#: The planners ``--planners`` compares.
+PLANNERS = ("fixed", "learning", "oracle")
+
+
+def _planners(text: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(","))
+    for name in names:
+        if name not in PLANNERS:
+            close = nearest(name, PLANNERS)
+            raise argparse.ArgumentTypeError(f"{name[:40]!r} is not a planner ({', '.join(PLANNERS)})"
+                                             + (f"; did you mean {close}?" if close else ""))
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"{text[:80]!r}: a planner is named twice")
+    return names
 
 
 def _seconds(text: str) -> float:
@@ -189,6 +210,7 @@ def _door_design(args: argparse.Namespace, descriptions):
     for flag, given in (("--truth", args.truth), ("--request", args.request), ("--state", args.state),
                         ("--module", args.module), ("--plugin", args.plugin), ("--learn", args.learn),
                         ("--wear", args.wear), ("--oracle", args.oracle), ("--last", args.last),
+                        ("--planners", args.planners),
                         ("--forget", args.forget), ("--prior-strength", args.prior_strength), ("--bins", args.bins)):
         if given:
             raise BadInput(f"{flag}: is for a study of a task (--task NAME); the door study's inputs are --beta "
@@ -239,9 +261,18 @@ def _task_design(args: argparse.Namespace, descriptions):
     evidence = run_evidence(args, descriptions, task, state)
     requests = task_requests(args, descriptions, task)
     perturbations, samples = _perturbations(args, descriptions, args.task, State(state))
-    lifelong = lifelong_from_args(args, descriptions, args.task, state)  # checked here: bins, models, wear
+    planners = args.planners or ()
+    if planners:
+        for flag, given in (("--learn", args.learn), ("--oracle", args.oracle)):
+            if given:
+                raise BadInput(f"{flag}: --planners names the planners to compare; drop {flag}")
+        if "oracle" in planners and not args.wear:
+            raise BadInput("--planners: the oracle knows the worn tables; add --wear MODEL:RATE")
+    learns = args.learn or "learning" in planners
+    checked = argparse.Namespace(**{**vars(args), "learn": learns}) if planners else args
+    lifelong = lifelong_from_args(checked, descriptions, args.task, state)  # checked here: bins, models, wear
     learning = None
-    if args.learn:
+    if learns:
         from sensorplan.learning.online import STRENGTH
         from sensorplan.sim.study.task_study import Learning
 
@@ -258,6 +289,12 @@ def _task_design(args: argparse.Namespace, descriptions):
                        tuple((f.name, f.variables[0], tuple(f.likelihood.tolist())) for f in evidence),
                        learning, lifelong.wear, lifelong.oracle)
     _check_size(design)
+    if planners:
+        from dataclasses import replace
+
+        arms = {"fixed": replace(design, learning=None), "learning": design, "oracle": replace(design, learning=None,
+                                                                                               oracle=True)}
+        return {name: arms[name] for name in planners}
     return design
 
 
@@ -306,25 +343,41 @@ def run(args: argparse.Namespace) -> int:
     files = Files.of(args.files, args.trust)  # read once: what is checked here is what the workers run
     descriptions = files.load()
     design = _task_design(args, descriptions) if args.task is not None else _door_design(args, descriptions)
+    if isinstance(design, dict):
+        check_output_folder("-o", args.output)
+        Path(args.output).mkdir(exist_ok=True)
+        results = {}
+        for name, arm in design.items():
+            _check_task(descriptions, arm, args.engine)
+            results[name] = _run(args, arm, files, str(Path(args.output) / name))
+        return _report_planners(args, results, descriptions)
     if args.task is not None:
         _check_task(descriptions, design, args.engine)
+    result = _run(args, design, files, args.output)
+    if args.task is not None:
+        return _report_task(args, result, descriptions)
+    return _report(args, result)
+
+
+def _run(args: argparse.Namespace, design, files, output: str):
+    """One study run into the folder ``output``, each failure said in terms of the flags."""
     from sensorplan.sim.plugin_api import PluginFailed
     from sensorplan.sim.study.deadlines import ClusterTimeout
     from sensorplan.sim.study.runner import (ClusterUnreachable, FolderFull, FolderRefused, StudyInterrupted,
                                              run_study)
 
     try:
-        result = run_study(design, files, args.output, args.workers or os.cpu_count() or 1, args.address,
+        result = run_study(design, files, output, args.workers or os.cpu_count() or 1, args.address,
                            args.engine, repair=args.repair, tls=args.tls,
                            deadlines=Deadlines(args.connect_timeout, args.join_timeout, args.batch_timeout))
     except StudyInterrupted as stopped:
-        print(f"\nstopped: {stopped.kept} of {stopped.total} episodes are kept in {args.output}; run the same "
+        print(f"\nstopped: {stopped.kept} of {stopped.total} episodes are kept in {output}; run the same "
               "command again to resume", file=sys.stderr)
         raise
     except FolderRefused as exc:
-        raise BadInput(f"-o {args.output}: {exc}") from None
+        raise BadInput(f"-o {output}: {exc}") from None
     except FolderFull as exc:
-        raise BadInput(f"-o {args.output}: {exc}; the episodes written before stay, run again to resume") from None
+        raise BadInput(f"-o {output}: {exc}; the episodes written before stay, run again to resume") from None
     except ClusterTimeout as exc:
         raise BadInput(f"--scheduler {args.address.url}: {exc}" if args.address
                        else f"the local cluster: {exc}; the episodes written before stay") from None
@@ -335,9 +388,7 @@ def run(args: argparse.Namespace) -> int:
         raise BadInput(f"{exc}; the episodes written before stay") from None
     for path in result.moved:
         print(f"moved aside: {path} (not a chunk of this study's rows); its episodes ran again", file=sys.stderr)
-    if args.task is not None:
-        return _report_task(args, result, descriptions)
-    return _report(args, result)
+    return result
 
 
 def _check_task(descriptions, design, engine: str) -> None:
@@ -440,6 +491,63 @@ def _report_task(args: argparse.Namespace, result, descriptions) -> int:
         out.write("the parameters perturb the planner's model, not the world: the truth, the reports and the "
                   "score are the task's as written\n")
         _write_indices(out, design, indices)
+    if args.plot:
+        out.write(f"plot in {args.plot}\n")
+    return 0
+
+
+def _report_planners(args: argparse.Namespace, results, descriptions) -> int:
+    """Each planner's episodes summed up, all and the last ``--last``, one row each; ``--plot`` draws each one's
+    right-action rate over the episodes."""
+    from sensorplan.sim.study.task_study import summarise
+
+    summaries = {}
+    for name, result in results.items():
+        rows = sorted(result.rows, key=lambda r: r["seed"])
+        design = result.design
+        tail = ([r for r in rows if r["seed"] >= design.seed + design.runs - args.last]
+                if args.last is not None else None)
+        summaries[name] = (rows, summarise(rows), summarise(tail) if tail is not None else None)
+    design = next(iter(results.values())).design
+    if args.plot:
+        from sensorplan.sim.study.plots import draw_over_episodes
+
+        with open_output("--plot", args.plot) as temporary:
+            draw_over_episodes({n: [bool(r["right"]) for r in rows] for n, (rows, _, _) in summaries.items()},
+                               design, str(temporary))
+    if args.json:
+        print_json({"dir": str(args.output), "world": design.world, "task": design.task,
+                    "requests": [r.label() for r in design.requests], "truth": dict(design.truth),
+                    "wear": {w.model: w.rate for w in design.wear},
+                    "learning": None if "learning" not in results else {
+                        "prior_strength": results["learning"].design.learning.strength,
+                        "forget": results["learning"].design.learning.forget,
+                        "bins": [{"variable": b.variable, "edges": list(b.edges)}
+                                 for b in results["learning"].design.learning.bins]},
+                    "planners": [{"planner": name, "dir": str(Path(args.output) / name),
+                                  "episodes": len(results[name].episodes), "ran": results[name].ran,
+                                  "kept_before": results[name].kept_before, "summary": whole.to_json(),
+                                  "last": None if last is None else {"episodes": args.last,
+                                                                     "summary": last.to_json()}}
+                                 for name, (_, whole, last) in summaries.items()]})
+        return 0
+    out = sys.stdout
+    worn = ", ".join(f"{w.model} by {w.rate:g} per episode" for w in design.wear) or "none"
+    out.write(f"study: task {design.task}, {len(summaries)} planners on the same {design.size()} episodes each, in "
+              f"{args.output}/NAME; sensors wearing: {worn}\n")
+    table = []
+    for name, (rows, whole, last) in summaries.items():
+        for label, s in (("all", whole), *((((f"last {args.last}", last),) if last is not None else ()))):
+            rate = f"{s.right / s.episodes:.3f}" if s.episodes else "nan"
+            table.append((name, label, str(s.episodes), f"{s.mean:.6g}", f"[{s.low:.6g}, {s.high:.6g}]", str(s.right),
+                          rate, f"[{s.right_low:.3f}, {s.right_high:.3f}]",
+                          f"{s.sequence.replace(',', ', ') or 'none'}  ({s.sequence_count}/{s.episodes})",
+                          f"{s.sensing_time:.2f}"))
+    out.write(format_table(("planner", "of", "episodes", "mean U - Delta x cost", "95% interval", "right", "rate",
+                            "Wilson 95%", "most frequent sequence", "sensing s"), table, right=(2, 3, 5, 6, 9)))
+    out.write("fixed: plans with the files' tables; learning: learns them while it works, from its reports and "
+              "outcomes, never the truth;\noracle: plans with the worn tables as they truly are. The planners see "
+              "the same truths episode by episode\n")
     if args.plot:
         out.write(f"plot in {args.plot}\n")
     return 0

@@ -1,20 +1,23 @@
-"""Calibration of the module models in the pybullet world (sec. 9.1-9.2).
+"""Calibration of the module models in the pybullet world (sec. 9.1-9.2): ``learn`` on runs it makes itself.
 
-A module is run many times over door angles and start errors; each run gives its
-report, the world state it reported on (the truth: the door closed when beta < 60
-degrees; the position correct after the finder when its error is under 10 cm) and
-the uncertainty bin it ran in.  P(report | world state, bin) is then estimated by
-pgmpy's maximum-likelihood parameter estimator, printed beside the shipped model
-(``modules.desc``: tables B.1, C.1, D.1, read at each bin's middle), and can be
-written as a module description file.
+A module is run many times over door angles and start errors; each run is one
+report of its model, made in the state of its run (the uncertainty, and the
+arrival's heading uncertainty), whose truth the simulator knows: the door closed
+when beta < 60 degrees, the position correct after the finder when its error is
+under 10 cm.  The runs are handed to :func:`~sensorplan.learning.learner.learn`
+as any task's runs are, and learned by maximum likelihood per uncertainty bin,
+each entry with its 95 % interval; beside it stands the shipped model
+(``modules.desc``: tables B.1, C.1, D.1, read at each bin's middle).  Written out,
+it is the door library's ``modules.desc`` with the learned table in place of the
+model's, as ``sensorplan learn -o`` writes any.
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +31,11 @@ from .asking import AskingModule
 from .modules.purposive import SimBetaEstimator, SimFinder, SimPinger
 from .robot import Robot
 from .world import HEADING_SIGMA, UNCERTAINTY_SIGMAS, World
+
+if TYPE_CHECKING:
+    from sensorplan.learning.bins import Bins
+    from sensorplan.learning.learner import Learned, LearnedModel
+    from sensorplan.learning.samples import Runs
 
 
 @dataclass(frozen=True)
@@ -126,16 +134,21 @@ SPECS = {
 
 @dataclass
 class Calibration:
-    """A module's calibration: the runs, the estimated table, and the shipped model's beside it."""
+    """A module's calibration: the runs, what ``learn`` made of them, and the shipped model's table beside it."""
 
     module: str
     spec: Spec
+    #: Each run's (report, true state, uncertainty bin), and the same with the uncertainty itself.
     samples: list[tuple[str, str, int]]
-    table: dict[tuple[str, int], float]       # P(first report | state, bin)
-    counts: dict[tuple[str, int], int]
+    runs: list[tuple[str, str, float]]
+    learned: "Learned"
     shipped: dict[tuple[str, int], float]     # the shipped model's P(first report | state) per bin
     #: At each of the spec's door angles: (runs, runs with the first report), in the first bin.
     at_angles: dict[float, tuple[int, int]] = field(default_factory=dict)
+
+    @property
+    def model(self) -> "LearnedModel":
+        return self.learned.models[0]
 
     def angle_rows(self) -> list[tuple[str, int, float | None]]:
         """``(beta, runs, P(first report))`` at each angle, then over all of them ("tried")."""
@@ -147,13 +160,35 @@ class Calibration:
             rows.append(("tried", n, k / n if n else None))
         return rows
 
-    def rows(self) -> list[tuple[int, str, int, float | None, float | None]]:
-        """``(bin, state, runs, estimated, shipped)`` for every bin and state."""
+    def rows(self) -> list["CalibrationRow"]:
+        """The first report's row for every bin and state."""
+        m = self.model
+        states = m.shape.states[0]
         out = []
         for b in range(len(self.spec.bins)):
             for z in self.spec.states:
-                out.append((b, z, self.counts.get((z, b), 0), self.table.get((z, b)), self.shipped.get((z, b))))
+                cell = (states.index(z), b)
+                n = int(m.estimate.counts[(slice(None), *cell)].sum())
+                seen = float(m.estimate.counts[(0, *cell)]) / n if n else None
+                interval = (float(m.estimate.low[(0, *cell)]), float(m.estimate.high[(0, *cell)])) if n else None
+                out.append(CalibrationRow(b, z, n, seen, self.shipped.get((z, b)), interval,
+                                          float(m.estimate.table[(0, *cell)])))
         return out
+
+
+@dataclass(frozen=True)
+class CalibrationRow:
+    """P(first report | state, bin): how often the runs gave it, its 95 % interval and the learned table's value
+    (smoothed where a report was never seen), beside the shipped model's."""
+
+    bin: int
+    state: str
+    runs: int
+    #: The share of the runs with the first report (None: no run in this state and bin).
+    seen: float | None
+    shipped: float | None
+    interval: tuple[float, float] | None
+    learned: float
 
 
 def _bin_edges(spec: Spec) -> list[tuple[float, float]]:
@@ -164,17 +199,52 @@ def _bin_edges(spec: Spec) -> list[tuple[float, float]]:
     return edges
 
 
+def calibration_bins(spec: Spec) -> "Bins":
+    """The uncertainty's bins ``learn`` is given: the spec's inner edges (a spec of one bin keeps its edge, and
+    the bin above it, where the module never ran, keeps the shipped table)."""
+    from sensorplan.learning.bins import Bins
+
+    return Bins("uncertainty", spec.bins[:-1] or spec.bins)
+
+
+def runs_of(spec: Spec, samples: Sequence[tuple[str, str, float]]) -> "Runs":
+    """The calibration's samples (report, true state, uncertainty) as runs of the door task, one report each."""
+    from sensorplan.descriptions.variables import own_name
+    from sensorplan.learning.samples import Runs, reports_table, runs_table
+
+    descriptions = load_library("door")
+    variable = descriptions.variables(descriptions.task(TASK)).variable_of(spec.states[0]).name
+    reports = reports_table([{"run": k, "model": spec.model, "report": x,
+                              "state": {"uncertainty": u, "heading_uncertainty": ARRIVAL_HEADING}}
+                             for k, (x, _, u) in enumerate(samples)])
+    outcomes = runs_table([{"run": k, "actuator_action": "", "utility": math.nan,
+                            "truth": {variable: own_name(variable, z)}} for k, (_, z, _) in enumerate(samples)])
+    return Runs(TASK, descriptions.digest, f"calibrate {spec.facts.name}", reports, outcomes)
+
+
 def calibrate(module: str, runs: int, seed: int = 0, progress: Callable[[int], None] | None = None) -> Calibration:
-    """Run ``module`` ``runs`` times per uncertainty bin and estimate its table with pgmpy."""
+    """Run ``module`` ``runs`` times per uncertainty bin in the pybullet world and learn its table from them.
+
+    Examples
+    --------
+    >>> cal = calibrate("pinger", runs=4, seed=1)
+    >>> cal.model.shape.model, cal.learned.method.value, cal.model.bins[0].label(0)
+    ('pinger_sonars', 'mle', 'uncertainty <= 0.2')
+    """
+    from sensorplan.learning.estimate import Method
+    from sensorplan.learning.learner import learn
+
     spec = SPECS[module]
     rng = np.random.default_rng(seed)
-    samples: list[tuple[str, str, int]] = []
+    samples: list[tuple[str, str, float]] = []
+    binned: list[tuple[str, str, int]] = []
     for b, (low, high) in enumerate(_bin_edges(spec)):
         for k in range(runs):
             uncertainty = float(rng.uniform(low, high))
             outcome = spec.run(rng, uncertainty, int(rng.integers(1 << 30)))
             if outcome is not None:
-                samples.append((outcome[0], outcome[1], b))
+                samples.append((outcome[0], outcome[1], uncertainty))
+                binned.append((outcome[0], outcome[1], b))
             if progress:
                 progress(len(samples))
     at_angles = {}
@@ -187,60 +257,6 @@ def calibrate(module: str, runs: int, seed: int = 0, progress: Callable[[int], N
                 n += 1
                 k += outcome[0] == spec.reports[0]
         at_angles[beta] = (n, k)
-    table, counts = _estimate(spec, samples)
-    return Calibration(module, spec, samples, table, counts, shipped_table(spec), at_angles)
-
-
-def _estimate(spec: Spec, samples: Sequence[tuple[str, str, int]]):
-    """P(report | state, bin) by pgmpy's maximum-likelihood estimator."""
-    import pandas as pd
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        from pgmpy.estimators import MaximumLikelihoodEstimator
-        from pgmpy.models import DiscreteBayesianNetwork
-
-    counts: dict[tuple[str, int], int] = {}
-    for _, z, b in samples:
-        counts[(z, b)] = counts.get((z, b), 0) + 1
-    if not samples:
-        return {}, counts
-    data = pd.DataFrame(samples, columns=["report", "state", "bin"]).astype(str)
-    model = DiscreteBayesianNetwork([("state", "report"), ("bin", "report")])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        cpd = MaximumLikelihoodEstimator(model, data).estimate_cpd("report")
-    names = cpd.state_names
-    table = {}
-    first = spec.reports[0]
-    for z in spec.states:
-        for b in range(len(spec.bins)):
-            if counts.get((z, b)) and first in names["report"]:
-                index = {"report": names["report"].index(first), "state": names["state"].index(z),
-                         "bin": names["bin"].index(str(b))}
-                order = [index[v] for v in cpd.variables]
-                table[(z, b)] = float(cpd.values[tuple(order)])
-            elif counts.get((z, b)):
-                table[(z, b)] = 0.0
-    return table, counts
-
-
-def description(cal: Calibration) -> str:
-    """A module description file for the calibrated model (uncertainty bins as conditionals)."""
-    spec = cal.spec
-    first, second = spec.reports
-    lines = [f"# {spec.model} calibrated in the pybullet world: {len(cal.samples)} runs by `sensorplan calibrate "
-             f"{cal.module}`.", f"%r {first} {second}", "%%", "", f'mmodel "{spec.model}" {{',
-             f"    reports {{ {first} {second} }}", f"    world_states {{ {' '.join(spec.states)} }}", "    probs {"]
-    for z in spec.states:
-        values = [cal.table.get((z, b)) for b in range(len(spec.bins))]
-        known = [v for v in values if v is not None]
-        fallback = known[-1] if known else 0.5
-        values = [round(v if v is not None else fallback, 4) for v in values]
-        expr = f"{values[-1]}"
-        for b in range(len(spec.bins) - 2, -1, -1):
-            expr = f"{values[b]} if uncertainty <= {spec.bins[b]} else ({expr})"
-        lines.append(f'        P( {first} | {z} ) = "{expr}"')
-        lines.append(f'        P( {second} | {z} ) = "1 - ({expr})"')
-    lines += ["    }", "}", ""]
-    return "\n".join(lines)
+    learned = learn(load_library("door"), TASK, runs_of(spec, samples), Method.MLE, bins=[calibration_bins(spec)],
+                    models=[spec.model])
+    return Calibration(module, spec, binned, samples, learned, shipped_table(spec), at_angles)

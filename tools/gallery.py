@@ -19,6 +19,7 @@ DOOR = ["--task", "door_traverser", "--state", "uncertainty=0.18", "--state", "h
         "--request", "pinger_sonars:sonars=1", "--request", "finder_sonars:vehicle=100+sonars=100",
         "--request", "beta_est_linestriper:vehicle=8+sonars=8+linestriper=8"]
 LOTTERY = [str(p) for p in sorted((LIBRARY / "lottery").glob("*.desc"))]
+FACTORY = [str(p) for p in sorted((LIBRARY / "factory").glob("*.desc"))]
 CLINIC = [str(LIBRARY / "clinic" / "clinic.desc"), "--task", "clinic", "--request", "xray_film:xray_machine=1",
           "--request", "interview_nurse:nurse=5"]
 
@@ -52,6 +53,10 @@ GALLERY = (
     Picture("study-heatmap.png", "a Monte Carlo study's right-action rate per cell",
             ("study", "--world", "model", "--beta", "5,45,90", "--uncertainty", "small,large", "--runs", "4",
              "--seed", "1", "--workers", "1", "-o", "{folder}/study", "--plot", "{out}")),
+    Picture("wear-factory.png", "a probe that wears out: the right-action rate of three planners over 1000 episodes",
+            ("study", *FACTORY, "--task", "inspect_machine", "--runs", "1000", "--wear", "vibration:0.001",
+             "--planners", "fixed,learning,oracle", "--forget", "0.98", "--last", "200", "-o", "{folder}/wear",
+             "--plot", "{out}")),
     Picture("scene-door.png", "the pybullet scene from above, titled with what happened",
             ("door", "--world", "sim", "--beta", "30", "--uncertainty", "small", "--seed", "1", "--snapshot",
              "{out}")),

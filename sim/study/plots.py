@@ -3,7 +3,7 @@ U - Delta x cost beside lookahead's, and the Sobol' indices."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -12,7 +12,7 @@ from .design import StudyDesign
 from .summary import Cell, Indices
 
 if TYPE_CHECKING:
-    from .task_study import TaskSummary
+    from .task_study import TaskStudy, TaskSummary
 
 
 def draw(cells: Sequence[Cell], design: StudyDesign, path: str, indices: Sequence[Indices] = ()) -> None:
@@ -82,3 +82,39 @@ def _indices(fig, panels: int, indices: Sequence[Indices]) -> None:
                 "net_value": "U - Delta x cost"}.get(ind.output, ind.output)
         bx.set_title(f"Sobol' indices of the {what}")
         bx.legend(fontsize=7)
+
+
+def draw_over_episodes(right: Mapping[str, Sequence[bool]], design: "TaskStudy", path: str) -> None:
+    """A PNG: each planner's right-action rate over the episodes (a moving mean over a window of about a
+    twentieth of them), and the share of each worn model's reports that carry no information."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8.0, 4.6))
+    ax = fig.add_subplot(1, 1, 1)
+    n = max((len(v) for v in right.values()), default=0)
+    window = max(5, n // 20)
+    colours = {"fixed": "tab:red", "learning": "tab:blue", "oracle": "black"}
+    for name, flags in right.items():
+        values = np.asarray(flags, dtype=float)
+        if len(values) < window:
+            continue
+        mean = np.convolve(values, np.ones(window) / window, mode="valid")
+        ax.plot(np.arange(window - 1, len(values)), mean, label=name, color=colours.get(name),
+                linestyle="--" if name == "oracle" else "-", linewidth=1.6)
+    ax.set_ylim(0.0, 1.0)
+    ax.set_xlabel("episode")
+    ax.set_ylabel(f"right-action rate (moving mean of {window})")
+    if design.wear:
+        worn = ax.twinx()
+        ages = np.arange(n)
+        for w in design.wear:
+            worn.plot(ages, np.minimum(1.0, w.rate * ages), color="grey", linestyle=":", linewidth=1.2,
+                      label=f"{w.model} worn")
+        worn.set_ylim(0.0, 1.0)
+        worn.set_ylabel("share of worn reports", color="grey")
+        worn.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="lower left", fontsize=8)
+    worn_text = ", ".join(f"{w.model} wearing {w.rate:g}/episode" for w in design.wear)
+    ax.set_title(f"task {design.task}: {', '.join(right)}" + (f" ({worn_text})" if worn_text else ""), fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)

@@ -135,3 +135,41 @@ def test_a_study_refuses_what_a_learning_chain_cannot_do(capsys, tmp_path, extra
 def test_the_door_grid_study_refuses_learning_and_wear_naming_the_task_study(capsys, tmp_path, flag):
     code, out, err = run(capsys, "study", "--beta", "90", "--uncertainty", "small", "-o", str(tmp_path / "d"), *flag)
     assert code == 2 and f"{flag[0]}: is for a study of a task (--task NAME)" in err
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--planners", "fixed,lerning"], "--planners: 'lerning' is not a planner (fixed, learning, oracle); did you mean "
+                                      "learning?"),
+    (["--planners", "fixed,fixed"], "--planners: 'fixed,fixed': a planner is named twice"),
+    (["--planners", "fixed,oracle"], "--planners: the oracle knows the worn tables; add --wear MODEL:RATE"),
+    (["--planners", "fixed,learning", "--learn"], "--learn: --planners names the planners to compare; drop --learn"),
+    (["--planners", "fixed", "--forget", "0.9"], "--forget: is for learning while working; add --learn"),
+])
+def test_a_bad_comparison_of_planners_is_refused_by_name(capsys, tmp_path, extra, message):
+    code, out, err = run(capsys, "study", *FACTORY, "--task", "inspect_machine", "--runs", "10", "-o",
+                         str(tmp_path / "d"), *extra)
+    assert code == 2 and message in err, err
+    assert not (tmp_path / "d").exists()
+
+
+def test_planners_compared_run_in_folders_of_their_own_on_the_same_truths(capsys, tmp_path):
+    folder = tmp_path / "cmp"
+    code, out, err = run(capsys, "study", *FACTORY, "--task", "inspect_machine", "--runs", "40", "--wear",
+                         "vibration:0.05", "--planners", "oracle,fixed,learning", "--forget", "0.9", "--last", "10",
+                         "-o", str(folder), "--plot", str(tmp_path / "p.png"), "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert [p["planner"] for p in doc["planners"]] == ["oracle", "fixed", "learning"]
+    assert doc["learning"]["forget"] == 0.9 and doc["wear"] == {"vibration": 0.05}
+    for p in doc["planners"]:
+        assert p["dir"] == str(folder / p["planner"]) and (folder / p["planner"] / "_study.json").exists()
+        assert (p["episodes"], p["ran"], p["last"]["episodes"], p["last"]["summary"]["episodes"]) == (40, 40, 10, 10)
+    assert (tmp_path / "p.png").stat().st_size > 10_000
+    again = [*FACTORY, "--task", "inspect_machine", "--runs", "40", "--wear", "vibration:0.05", "--planners",
+             "oracle,fixed,learning", "--forget", "0.9", "-o", str(folder)]
+    code, out, err = run(capsys, "study", *again)
+    assert code == 0 and "oracle    all" in out and "fixed     all" in out and "learning  all" in out
+    code, out, err = run(capsys, "study", *again, "--json")
+    kept = json.loads(out)["planners"]
+    assert [(p["ran"], p["kept_before"]) for p in kept] == [(0, 40)] * 3  # each planner's rows kept, none run again
+    assert [p["summary"] for p in kept] == [p["summary"] for p in doc["planners"]]

@@ -12,34 +12,51 @@ from sensorplan.sim.calibrate import calibrate
 
 def test_pinger_calibration_never_says_shut_for_an_open_door():
     cal = calibrate("pinger", runs=30, seed=3)
-    rows = {(b, z): (n, p) for b, z, n, p, _ in cal.rows()}
-    n_open, p_open = rows[(0, "door_open")]
-    assert n_open > 0 and p_open == 0.0          # D.3: an open door is never pinged shut
-    assert 0.0 < rows[(0, "door_closed")][1] < 1.0  # only the nearly square doors answer
+    rows = {(r.bin, r.state): r for r in cal.rows()}
+    door_open = rows[(0, "door_open")]
+    assert door_open.runs > 0 and door_open.seen == 0.0          # D.3: an open door is never pinged shut
+    assert door_open.learned == 0.5 / (door_open.runs + 1)        # learned, a report never seen is smoothed
+    closed = rows[(0, "door_closed")]
+    assert 0.0 < closed.seen < 1.0 and closed.learned == closed.seen  # only the nearly square doors answer
+    assert closed.interval[0] < closed.seen < closed.interval[1]
+
+
+def test_calibration_is_learn_on_the_runs_it_makes_itself():
+    from sensorplan.descriptions import load_library
+    from sensorplan.learning.learner import learn
+    from sensorplan.sim.calibrate import SPECS, calibration_bins, runs_of
+
+    cal = calibrate("finder", runs=8, seed=4)
+    samples = [(x, z, u) for x, z, u in cal.runs]
+    again = learn(load_library("door"), "door_traverser", runs_of(SPECS["finder"], samples), "mle",
+                  bins=[calibration_bins(SPECS["finder"])], models=["finder_sonars"])
+    assert (again.models[0].estimate.table == cal.model.estimate.table).all()
+    assert cal.model.reports == len(samples) == sum(r.runs for r in cal.rows())
 
 
 def test_calibrated_beta_estimator_is_reliable_close_and_a_description_the_planner_uses(tmp_path, capsys):
-    out = tmp_path / "beta.desc"
+    out = tmp_path / "modules.desc"
     assert main(["calibrate", "beta_est", "--runs", "30", "--seed", "5", "-o", str(out), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    near = {r["state"]: r["p"] for r in doc["rows"] if r["bin"] == "<= 0.2 m"}
-    assert near["door_closed"] > 0.8 and near["door_open"] < 0.3
-    # The written model replaces the shipped one beside the task, sensors and other models.
+    near = {r["state"]: r for r in doc["rows"] if r["bin"] == "<= 0.2 m"}
+    assert near["door_closed"]["p"] > 0.8 and near["door_open"]["p"] < 0.3
+    low, high = near["door_closed"]["ci_95"]  # a uniform prior's interval: below 1 even when every run said shut
+    assert 0.8 < low < near["door_closed"]["p"] and high > 0.95
+    # The written file is the door library's modules.desc with the learned table: it stands in for it.
     door = library_root() / "door"
-    others = tmp_path / "others.desc"
-    others.write_text('%r shut up pos_ok pos_bad\n%%\n' + '''
-mmodel "finder_sonars" { reports { pos_ok pos_bad } world_states { pos_cor pos_wrong }
-    probs { P( pos_ok | pos_cor ) = "0.85" P( pos_bad | pos_cor ) = "0.15"
-            P( pos_ok | pos_wrong ) = "0.1" P( pos_bad | pos_wrong ) = "0.9" } }
-mmodel "pinger_sonars" { reports { shut up } world_states { door_closed door_open }
-    probs { P( shut | door_closed ) = "0.4" P( up | door_closed ) = "0.6"
-            P( shut | door_open ) = "0" P( up | door_open ) = "1" } }
-''')
-    d = load([door / "door_traverser.desc", door / "sensors.desc", others, out])
+    assert main(["check", "--trust", str(door / "door_traverser.desc"), str(door / "sensors.desc"), str(out)]) == 0
+    capsys.readouterr()
+    d = load([door / "door_traverser.desc", door / "sensors.desc", out], trust=True)
     c = compile_task(d, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}),
                      [Request("beta_est_linestriper", {"vehicle": 8, "sonars": 8, "linestriper": 8})])
-    # P(shut | door_closed), rounded to 4 decimals in the file
-    assert abs(c.problem.sensing[0].likelihood[0, 1] - near["door_closed"]) < 1e-4
+    assert c.problem.sensing[0].likelihood[0, 1] == near["door_closed"]["learned"]  # P(shut | door_closed)
+    # The other models are the shipped ones, as written.
+    shipped = compile_task(load([door / f for f in ("door_traverser.desc", "sensors.desc", "modules.desc")]),
+                           "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}),
+                           [Request("pinger_sonars", {"sonars": 1})])
+    ours = compile_task(d, "door_traverser", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}),
+                        [Request("pinger_sonars", {"sonars": 1})])
+    assert (shipped.problem.sensing[0].likelihood == ours.problem.sensing[0].likelihood).all()
 
 
 def test_the_command_line_lists_every_calibratable_module():
