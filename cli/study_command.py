@@ -407,7 +407,7 @@ def _check_task(descriptions, design, engine: str) -> None:
 def _report_task(args: argparse.Namespace, result, descriptions) -> int:
     from sensorplan.influence.limits import TooLarge
     from sensorplan.sim.study.summary import sobol_indices
-    from sensorplan.sim.study.task_study import TASK_OUTPUTS, lookahead_values, net_value, summarise
+    from sensorplan.sim.study.task_study import TASK_OUTPUTS, lookahead_values, net_values, summarise
 
     design, rows = result.design, result.rows
     lookahead, why_not = None, ""
@@ -424,13 +424,13 @@ def _report_task(args: argparse.Namespace, result, descriptions) -> int:
     summary = summarise(rows, lookahead)
     last = None
     if args.last is not None:
-        last = summarise([r for r in rows if r["seed"] >= design.seed + design.runs - args.last])
+        last = summarise(_last(rows, design, args.last))
     indices = sobol_indices(rows, design, TASK_OUTPUTS) if design.perturbations else []
     if args.plot:
         from sensorplan.sim.study.plots import draw_task
 
         with open_output("--plot", args.plot) as temporary:
-            draw_task([net_value(r) for r in rows], summary, design.task, str(temporary), indices)
+            draw_task(net_values(rows), summary, design.task, str(temporary), indices)
     if args.json:
         print_json({"dir": str(args.output), "world": design.world, "task": design.task,
                     "requests": [r.label() for r in design.requests], "truth": dict(design.truth),
@@ -496,6 +496,13 @@ def _report_task(args: argparse.Namespace, result, descriptions) -> int:
     return 0
 
 
+def _last(rows, design, last: int):
+    """The rows of each sample point's last ``last`` episodes (by seed)."""
+    import pyarrow.compute as pc
+
+    return rows.filter(pc.greater_equal(rows.column("seed"), design.seed + design.runs - last))
+
+
 def _report_planners(args: argparse.Namespace, results, descriptions) -> int:
     """Each planner's episodes summed up, all and the last ``--last``, one row each; ``--plot`` draws each one's
     right-action rate over the episodes."""
@@ -503,17 +510,15 @@ def _report_planners(args: argparse.Namespace, results, descriptions) -> int:
 
     summaries = {}
     for name, result in results.items():
-        rows = sorted(result.rows, key=lambda r: r["seed"])
-        design = result.design
-        tail = ([r for r in rows if r["seed"] >= design.seed + design.runs - args.last]
-                if args.last is not None else None)
+        rows = result.rows.sort_by("seed")
+        tail = _last(rows, result.design, args.last) if args.last is not None else None
         summaries[name] = (rows, summarise(rows), summarise(tail) if tail is not None else None)
     design = next(iter(results.values())).design
     if args.plot:
         from sensorplan.sim.study.plots import draw_over_episodes
 
         with open_output("--plot", args.plot) as temporary:
-            draw_over_episodes({n: [bool(r["right"]) for r in rows] for n, (rows, _, _) in summaries.items()},
+            draw_over_episodes({n: rows.column("right").to_pylist() for n, (rows, _, _) in summaries.items()},
                                design, str(temporary))
     if args.json:
         print_json({"dir": str(args.output), "world": design.world, "task": design.task,

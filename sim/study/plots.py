@@ -43,7 +43,7 @@ def draw(cells: Sequence[Cell], design: StudyDesign, path: str, indices: Sequenc
     fig.savefig(path, dpi=110)
 
 
-def draw_task(values: Sequence[float], summary: "TaskSummary", task: str, path: str,
+def draw_task(values: "Sequence[float] | np.ndarray", summary: "TaskSummary", task: str, path: str,
               indices: Sequence[Indices] = ()) -> None:
     """A PNG: the histogram of U - Delta x cost over the episodes, its mean and 95 % interval, lookahead's
     myopic and optimal values when there are any, and beside it the indices."""

@@ -43,12 +43,13 @@ class StudyInterrupted(KeyboardInterrupt):
 
 @dataclass(frozen=True)
 class StudyResult:
-    """A study's outcome: its episodes' keys, how many ran now, and the folder's rows of it."""
+    """A study's outcome: its episodes' keys, how many ran now, and the folder's rows of it (a pyarrow table,
+    each episode once)."""
 
     design: Design
     episodes: frozenset[str]
     ran: int
-    rows: list[dict[str, Any]]
+    rows: Any
     #: The chunks ``repair`` moved aside, where they went.
     moved: tuple[Path, ...] = ()
 
@@ -124,8 +125,7 @@ def _run_in(store, kept: set[str], design: Design, files: Files, workers: int, s
             raise FolderFull(str(exc)) from None
         except (OSError, TimeoutError) as exc:
             raise ClusterUnreachable(str(exc)) from None
-    rows = [r for k, r in store.rows().items() if k in episodes]
-    return StudyResult(design, frozenset(episodes), ran, rows, moved)
+    return StudyResult(design, frozenset(episodes), ran, store.kept(episodes), moved)
 
 
 #: Rows a learning study's chain writes at a time: what an interruption may cost.

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from sensorplan.learning.samples import Runs
 
-from .store import LATER_COLUMNS, META, StudyMismatch, _regular, read_meta
+from .store import LATER_COLUMNS, META, StudyMismatch, _regular, first_rows, read_meta
 
 #: The columns a task study's rows need for learning.
 NEEDED = ("seed", "truth", "actuator_action", "utility", "reports")
@@ -67,11 +67,7 @@ def study_runs(folder: str | Path) -> Runs:
     if not tables:
         raise StudyMismatch(f"{folder}: the study keeps no rows yet")
     rows = pa.concat_tables(tables, promote_options="permissive")
-    keys = ["seed", *parameters]
-    rows = rows.append_column("_at", pa.array(range(rows.num_rows), pa.int64()))
-    first = rows.group_by(keys, use_threads=False).aggregate([("_at", "min")]).column("_at_min")
-    # Each key's first row, in the chunks' order.
-    rows = rows.take(pc.take(first, pc.sort_indices(first))).drop_columns(["_at"])
+    rows = first_rows(rows, ["seed", *parameters])
     if rows.column("reports").null_count:
         raise StudyMismatch(f"{folder}: rows written before the reports were kept (reports missing); run the "
                             "study again in a new folder to learn from it")

@@ -207,6 +207,16 @@ class ResultStore:
             return self.schema().empty_table()
         return pa.concat_tables([self._read(p) for p in parts])
 
+    def kept(self, episodes: "set[str] | frozenset[str]"):
+        """The rows kept of ``episodes`` (by key), each once (the first chunk's, by name, where two hold it), as
+        one pyarrow table in the chunks' order: what a summary reads, in columns."""
+        import pyarrow as pa
+
+        table = first_rows(self.table(), [*self.design.key_columns, *self.parameters])
+        keys = table.select([*self.design.key_columns, *self.parameters]).to_pylist()
+        mine = pa.array([self.design.row_key(k, self.files_digest) in episodes for k in keys], pa.bool_())
+        return table.filter(mine)
+
     def rows(self) -> dict[str, dict]:
         """Every episode kept, by key, each once (the first chunk's, by name, where two hold it)."""
         kept: dict[str, dict] = {}
@@ -255,3 +265,16 @@ def _regular(path: Path) -> bool:
         return stat.S_ISREG(os.lstat(path).st_mode)
     except OSError:
         return False
+
+
+def first_rows(table, keys: Sequence[str]):
+    """Each combination of ``keys``' first row, in the table's order: a row that two chunks hold (a resumed
+    study) counts once.  Grouped in columns."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    if table.num_rows == 0:
+        return table
+    at = table.append_column("_at", pa.array(range(table.num_rows), pa.int64()))
+    first = at.group_by(list(keys), use_threads=False).aggregate([("_at", "min")]).column("_at_min")
+    return table.take(pc.take(first, pc.sort_indices(first)))

@@ -1,17 +1,57 @@
 """A study's rows summed up: per door cell the right-action rate with its Wilson interval and the most
-frequent sequence (Table 7.2's style), and with perturbed parameters their Sobol' indices (SALib)."""
+frequent sequence (Table 7.2's style), and with perturbed parameters their Sobol' indices (SALib).
+
+The rows are a pyarrow table, grouped and counted in columns (a study at its limit
+has a million rows); a list of rows is taken as one at the boundary.
+"""
 
 from __future__ import annotations
 
 import math
-from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .design import Design, StudyDesign, salib_problem, saltelli_sample
+
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+#: Rows as a summary takes them: a pyarrow table, or (at the boundary) a sequence of rows.
+Rows = Any
+
+
+def rows_table(rows: Rows) -> "pa.Table":
+    """``rows`` as a pyarrow table (a table as it is; a sequence of row mappings made one)."""
+    import pyarrow as pa
+
+    if isinstance(rows, pa.Table):
+        return rows
+    return pa.Table.from_pylist(list(rows))
+
+
+def most_frequent(table: "pa.Table", keys: Sequence[str], column: str) -> dict[tuple, tuple[str, int]]:
+    """For each combination of ``keys``, the most frequent value of ``column`` and its count; ties go to the
+    first in sorted order, so that a summary does not depend on the rows' order.
+
+    >>> import pyarrow as pa
+    >>> t = pa.table({"cell": [1, 1, 1, 2], "actions": ["b", "a", "b", "c"]})
+    >>> most_frequent(t, ["cell"], "actions")
+    {(1,): ('b', 2), (2,): ('c', 1)}
+    """
+    if table.num_rows == 0:
+        return {}
+    counts = table.group_by([*keys, column], use_threads=False).aggregate([([], "count_all")])
+    out: dict[tuple, tuple[str, int]] = {}
+    for row in counts.to_pylist():  # one per distinct (cell, value): few
+        key, value, n = tuple(row[k] for k in keys), row[column], row["count_all"]
+        best = out.get(key)
+        if best is None or (-n, value) < (-best[1], best[0]):
+            out[key] = (value, n)
+    return out
 
 #: The normal quantile of a two-sided 95 % interval.
 Z95 = 1.959963984540054
@@ -61,24 +101,31 @@ class Cell:
                 "mean_sensing_time": self.sensing_time}
 
 
-def cells(rows: Sequence[dict], design: StudyDesign) -> list[Cell]:
-    """Every cell of the design, in its order, from the rows that belong to it."""
-    by_cell: dict[tuple[float, float], list[dict]] = {}
-    for r in rows:
-        by_cell.setdefault((r["beta"], r["uncertainty"]), []).append(r)
+def cells(rows: Rows, design: StudyDesign) -> list[Cell]:
+    """Every cell of the design, in its order, from the rows that belong to it (grouped in columns)."""
+    import pyarrow.compute as pc
+
+    table = rows_table(rows)
+    keys = ["beta", "uncertainty"]
+    found: dict[tuple, dict] = {}
+    sequences: dict[tuple, tuple[str, int]] = {}
+    actions: dict[tuple, tuple[str, int]] = {}
+    if table.num_rows:
+        table = table.append_column("_right", pc.cast(table.column("right"), "int64"))
+        grouped = table.group_by(keys, use_threads=False).aggregate(
+            [("_right", "sum"), ([], "count_all"), ("sensing_time", "mean")])
+        found = {(r["beta"], r["uncertainty"]): r for r in grouped.to_pylist()}
+        sequences = most_frequent(table, keys, "actions")
+        actions = most_frequent(table, keys, "actuator_action")
     out = []
     for b in design.betas:
         for u in design.uncertainties:
-            mine = by_cell.get((b, u), [])
-            right = sum(bool(r["right"]) for r in mine)
-            sequences = Counter(r["actions"] for r in mine)
-            actions = Counter(r["actuator_action"] for r in mine)
-            # The most frequent, ties to the first in sorted order, so the summary does not depend on row order.
-            sequence, count = min(sequences.items(), key=lambda kv: (-kv[1], kv[0]), default=("", 0))
-            action = min(actions.items(), key=lambda kv: (-kv[1], kv[0]), default=("", 0))[0]
-            low, high = wilson(right, len(mine))
-            time_mean = float(np.mean([r["sensing_time"] for r in mine])) if mine else math.nan
-            out.append(Cell(b, u, len(mine), right, low, high, sequence, count, action, time_mean))
+            row = found.get((b, u))
+            n, right = (int(row["count_all"]), int(row["_right_sum"])) if row else (0, 0)
+            sequence, count = sequences.get((b, u), ("", 0))
+            low, high = wilson(right, n)
+            out.append(Cell(b, u, n, right, low, high, sequence, count, actions.get((b, u), ("", 0))[0],
+                            float(row["sensing_time_mean"]) if row else math.nan))
     return out
 
 
@@ -98,32 +145,45 @@ class Indices:
                 for n, s1, c1, st, ct in zip(self.names, self.first, self.first_conf, self.total, self.total_conf)}
 
 
+def column_floats(name: str) -> Callable[["pa.Table"], np.ndarray]:
+    """The column ``name`` of a table of rows, as floats (a bool as 0 or 1)."""
+    def values(table: "pa.Table") -> np.ndarray:
+        return np.asarray(table.column(name).to_numpy(zero_copy_only=False), dtype=float)
+
+    return values
+
+
 #: What the door study's Sobol' indices are of: each sample point's mean of these, over its episodes.
-DOOR_OUTPUTS: Mapping[str, Callable[[Mapping], float]] = MappingProxyType({
-    "right_rate": lambda row: float(bool(row["right"])),
-    "sensing_time": lambda row: float(row["sensing_time"]),
+DOOR_OUTPUTS: Mapping[str, Callable[["pa.Table"], np.ndarray]] = MappingProxyType({
+    "right_rate": column_floats("right"),
+    "sensing_time": column_floats("sensing_time"),
 })
 
 
-def point_outputs(rows: Sequence[dict], design: Design,
-                  outputs: Mapping[str, Callable[[Mapping], float]] = DOOR_OUTPUTS) -> dict[str, np.ndarray]:
-    """Each output's mean over the episodes of every sample point, in the sample's order."""
-    names = design.names
-    by_point: dict[tuple[float, ...], list[dict]] = {}
-    for r in rows:
-        by_point.setdefault(tuple(float(r[n]) for n in names), []).append(r)
-    means: dict[str, list[float]] = {name: [] for name in outputs}
-    for row in saltelli_sample(design.perturbations, design.samples, design.seed):
-        mine = by_point.get(tuple(float(v) for v in row), [])
-        if not mine:
+def point_outputs(rows: Rows, design: Design,
+                  outputs: Mapping[str, Callable[["pa.Table"], np.ndarray]] = DOOR_OUTPUTS) -> dict[str, np.ndarray]:
+    """Each output's mean over the episodes of every sample point, in the sample's order (grouped in columns)."""
+    import pyarrow as pa
+
+    table = rows_table(rows)
+    names = list(design.names)
+    columns = {f"_{k}": pa.array(f(table), pa.float64()) for k, f in enumerate(outputs.values())}
+    means = pa.table({**{n: pa.array(np.asarray(table.column(n).to_numpy(zero_copy_only=False), dtype=float))
+                         for n in names}, **columns}).group_by(names, use_threads=False).aggregate(
+        [(c, "mean") for c in columns]).to_pylist() if table.num_rows else []
+    by_point = {tuple(float(r[n]) for n in names): r for r in means}
+    out: dict[str, list[float]] = {name: [] for name in outputs}
+    for point in saltelli_sample(design.perturbations, design.samples, design.seed):
+        found = by_point.get(tuple(float(v) for v in point))
+        if found is None:
             raise ValueError("the study is not finished: a sample point has no episodes yet")
-        for name, value in outputs.items():
-            means[name].append(float(np.mean([value(r) for r in mine])))
-    return {name: np.array(values, dtype=float) for name, values in means.items()}
+        for k, name in enumerate(outputs):
+            out[name].append(float(found[f"_{k}_mean"]))
+    return {name: np.array(values, dtype=float) for name, values in out.items()}
 
 
-def sobol_indices(rows: Sequence[dict], design: Design,
-                  outputs: Mapping[str, Callable[[Mapping], float]] = DOOR_OUTPUTS) -> list[Indices]:
+def sobol_indices(rows: Rows, design: Design,
+                  outputs: Mapping[str, Callable[["pa.Table"], np.ndarray]] = DOOR_OUTPUTS) -> list[Indices]:
     """Sobol' indices of each output's point means (SALib, Saltelli's estimators)."""
     from SALib.analyze import sobol
 

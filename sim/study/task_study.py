@@ -22,7 +22,6 @@ import hashlib
 import json
 import math
 import time
-from collections import Counter
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -47,7 +46,7 @@ from ..plugins import Plugins
 from ..task_episode import TaskRun, task_episode
 from ..wear import Wear
 from .design import Column, Perturbation, hex_list, sample_points, sample_size
-from .summary import Z95, wilson
+from .summary import Z95, column_floats, most_frequent, rows_table, wilson
 
 if TYPE_CHECKING:
     from sensorplan.descriptions.loader import Descriptions
@@ -288,8 +287,18 @@ def net_value(row: Mapping[str, Any]) -> float:
     return float(row["utility"]) - float(row["delta"]) * float(row["sensing_cost"])
 
 
+def net_values(rows: Any) -> np.ndarray:
+    """U - Delta * cost of every episode of ``rows`` (a table, or a sequence of rows), in columns."""
+    table = rows_table(rows)
+    if table.num_rows == 0:
+        return np.zeros(0)
+    utility, delta, cost = (np.asarray(table.column(c).to_numpy(zero_copy_only=False), dtype=float)
+                            for c in ("utility", "delta", "sensing_cost"))
+    return utility - delta * cost
+
+
 #: What a task study's Sobol' indices are of (each sample point's mean over its episodes).
-TASK_OUTPUTS = MappingProxyType({"net_value": net_value, "right_rate": lambda row: float(bool(row["right"]))})
+TASK_OUTPUTS = MappingProxyType({"net_value": net_values, "right_rate": column_floats("right")})
 
 
 @dataclass(frozen=True)
@@ -341,7 +350,7 @@ class TaskSummary:
                     "optimal": self.lookahead.optimal, "myopic_inside": self.myopic_inside}}
 
 
-def mean_interval(values: Sequence[float], z: float = Z95) -> tuple[float, float, float, float]:
+def mean_interval(values: Sequence[float] | np.ndarray, z: float = Z95) -> tuple[float, float, float, float]:
     """The mean, the sample standard deviation and the normal 95 % interval of the mean.
 
     >>> [round(x, 4) for x in mean_interval([1.0, 2.0, 3.0, 4.0])]
@@ -360,21 +369,22 @@ def mean_interval(values: Sequence[float], z: float = Z95) -> tuple[float, float
     return mean, sd, mean - half, mean + half
 
 
-def summarise(rows: Sequence[Mapping[str, Any]], lookahead: Lookahead | None = None) -> TaskSummary:
-    """The rows of a task study summed up; the most frequent sequence and action tie to the first in order."""
-    net = [net_value(r) for r in rows]
+def summarise(rows: Any, lookahead: Lookahead | None = None) -> TaskSummary:
+    """The rows of a task study (a table, or a sequence of rows) summed up in columns; the most frequent
+    sequence and action tie to the first in sorted order."""
+    table = rows_table(rows)
+    net = net_values(table)
     mean, sd, low, high = mean_interval(net)
-    right = sum(bool(r["right"]) for r in rows)
-    right_low, right_high = wilson(right, len(rows))
-    sequences = Counter(r["actions"] for r in rows)
-    sequence, count = min(sequences.items(), key=lambda kv: (-kv[1], kv[0]), default=("", 0))
-    actions = Counter(r["actuator_action"] for r in rows)
-    action = min(actions.items(), key=lambda kv: (-kv[1], kv[0]), default=("", 0))[0]
+    n = table.num_rows
+    right = int(column_floats("right")(table).sum()) if n else 0
+    right_low, right_high = wilson(right, n)
+    sequence, count = most_frequent(table, [], "actions").get((), ("", 0))
+    action = most_frequent(table, [], "actuator_action").get((), ("", 0))[0]
 
     def average(name: str) -> float:
-        return float(np.mean([r[name] for r in rows])) if rows else math.nan
+        return float(np.mean(column_floats(name)(table))) if n else math.nan
 
-    return TaskSummary(len(rows), mean, sd, low, high, average("utility"), average("sensing_cost"), right,
+    return TaskSummary(n, mean, sd, low, high, average("utility"), average("sensing_cost"), right,
                        right_low, right_high, sequence, count, action, average("sensing_time"), lookahead)
 
 

@@ -40,3 +40,53 @@ def test_cells_give_the_most_frequent_sequence_ties_to_the_first_in_order():
     (cell,) = cells(rows, design)
     assert (cell.episodes, cell.right, cell.sequence, cell.sequence_count) == (4, 3, "pinger", 2)
     assert cell.sensing_time == 2.0 and (cell.low, cell.high) == wilson(3, 4)
+
+
+_ROW = st.fixed_dictionaries({
+    "beta": st.sampled_from([5.0, 45.0, 90.0]), "uncertainty": st.sampled_from([0.05, 0.4]),
+    "right": st.booleans(), "actions": st.sampled_from(["", "pinger", "pinger,beta_est", "finder"]),
+    "actuator_action": st.sampled_from(["go", "abort"]), "sensing_time": st.floats(0, 200)})
+
+
+def _by_hand(rows, b, u):
+    """The cell as one would count it row by row."""
+    from collections import Counter
+
+    mine = [r for r in rows if (r["beta"], r["uncertainty"]) == (b, u)]
+    sequences = Counter(r["actions"] for r in mine)
+    actions = Counter(r["actuator_action"] for r in mine)
+    sequence, count = min(sequences.items(), key=lambda kv: (-kv[1], kv[0]), default=("", 0))
+    action = min(actions.items(), key=lambda kv: (-kv[1], kv[0]), default=("", 0))[0]
+    times = [r["sensing_time"] for r in mine]
+    return (len(mine), sum(r["right"] for r in mine), sequence, count, action,
+            sum(times) / len(times) if times else None)
+
+
+@given(st.lists(_ROW, max_size=60))
+def test_cells_grouped_in_columns_are_what_counting_row_by_row_gives(rows):
+    design = StudyDesign("model", (5.0, 45.0, 90.0), (0.05, 0.4), 1, 0)
+    for cell in cells(rows, design):
+        n, right, sequence, count, action, time = _by_hand(rows, cell.beta, cell.uncertainty)
+        assert (cell.episodes, cell.right, cell.sequence, cell.sequence_count, cell.actuator_action) == \
+            (n, right, sequence, count, action)
+        assert (math.isnan(cell.sensing_time) if time is None else cell.sensing_time == pytest.approx(time))
+
+
+@given(st.lists(st.fixed_dictionaries({
+    "utility": st.floats(-200, 200), "delta": st.sampled_from([0.5, 1.0, 2.0]), "sensing_cost": st.floats(0, 50),
+    "right": st.booleans(), "actions": st.sampled_from(["", "a", "a,b"]), "actuator_action": st.sampled_from(["x", "y"]),
+    "sensing_time": st.floats(0, 10)}), max_size=40))
+def test_a_task_summary_in_columns_is_what_counting_row_by_row_gives(rows):
+    from collections import Counter
+
+    from sensorplan.sim.study.task_study import net_value, summarise
+
+    s = summarise(rows)
+    net = [net_value(r) for r in rows]
+    assert s.episodes == len(rows) and s.right == sum(r["right"] for r in rows)
+    if rows:
+        assert s.mean == pytest.approx(sum(net) / len(net), abs=1e-9)
+        sequences = Counter(r["actions"] for r in rows)
+        assert (s.sequence, s.sequence_count) == min(sequences.items(), key=lambda kv: (-kv[1], kv[0]))
+    else:
+        assert math.isnan(s.mean) and s.sequence == ""
