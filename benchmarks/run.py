@@ -22,8 +22,9 @@ Three tables, medians of repeated runs:
 and more sections (``--section NAME``): start-up, hostile sizes, the general
 solver, the lookahead, pomdp_py, the planning cycle on a task whose variables
 form a network, with either engine (``network``), a model-world study of any
-task (``task-study``), and every node of the bnlearn networks valued as an
-observation beside pyAgrum (``bnlearn``).
+task (``task-study``), every node of the bnlearn networks valued as an
+observation beside pyAgrum (``bnlearn``), and learning from a million study rows
+(``learn``).
 """
 
 from __future__ import annotations
@@ -555,6 +556,122 @@ def task_study(repeat: int) -> None:
           f"{os.cpu_count()} cpus)")
 
 
+def _million_row_study(folder: Path, runs: int, seed: int = 0) -> dict[str, np.ndarray]:
+    """A factory study folder of ``runs`` rows whose reports are drawn, in columns, from known tables (each run
+    one report of each probe under a drawn truth); the true tables, by model.  Written as the study writes
+    (its ``_study.json`` and Parquet chunks of its schema), without running the episodes."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from sensorplan.descriptions.loader import library_files
+    from sensorplan.learning.samples import reports_type
+    from sensorplan.sim.study.episodes import Files
+    from sensorplan.sim.study.store import ResultStore
+    from sensorplan.sim.study.task_study import TaskStudy
+
+    d = load_library("factory")
+    files = Files.of([str(p) for p in library_files("factory")], False)
+    design = TaskStudy("inspect_machine", tuple(m.default_request() for m in d.models.values()), runs=runs, seed=seed)
+    store = ResultStore(folder, design, files.digest)
+    store.open()
+    schema = store.schema()
+    rng = np.random.default_rng(seed)
+    states = ("machine_ok", "machine_worn", "machine_broken")
+    truths = {"thermo": np.array([[0.2, 0.6, 0.85], [0.8, 0.4, 0.15]]),
+              "vibration": np.array([[0.7, 0.25, 0.1], [0.2, 0.5, 0.3], [0.1, 0.25, 0.6]]),
+              "inspector": np.array([[0.9, 0.8, 0.35], [0.1, 0.2, 0.65]])}
+    names = {m: np.array(d.models[m].report_names(), dtype=object) for m in truths}
+    chunk = 100_000
+    for start in range(0, runs, chunk):
+        n = min(chunk, runs - start)
+        z = rng.choice(3, size=n, p=[0.6, 0.3, 0.1])
+        models, reports = [], []
+        for m, table in truths.items():
+            cumulative = np.cumsum(table[:, z], axis=0)
+            x = (rng.random(n)[None, :] > cumulative).sum(axis=0)
+            models.append(np.full(n, m, dtype=object))
+            reports.append(names[m][x])
+        flat_model = np.stack(models, axis=1).reshape(-1)
+        flat_report = np.stack(reports, axis=1).reshape(-1)
+        empty_state = pa.array([[]] * (3 * n), pa.map_(pa.string(), pa.float64()))
+        structs = pa.StructArray.from_arrays([pa.array(flat_model, pa.string()), pa.array(flat_report, pa.string()),
+                                              empty_state], fields=list(reports_type().value_type))
+        listed = pa.ListArray.from_arrays(pa.array(np.arange(0, 3 * n + 1, 3), pa.int32()), structs)
+        utility = np.choose(z, [100.0, 40.0, -200.0])
+        columns = {"seed": pa.array(np.arange(start, start + n) + seed, pa.int64()),
+                   "truth": pa.array(np.array([f"machine={s}" for s in states], dtype=object)[z], pa.string()),
+                   "actions": pa.array(np.full(n, "thermo,vibration,inspector", dtype=object), pa.string()),
+                   "actuator_action": pa.array(np.full(n, "run", dtype=object), pa.string()),
+                   "utility": pa.array(utility), "sensing_cost": pa.array(np.full(n, 6.5)),
+                   "delta": pa.array(np.ones(n)), "clairvoyant_utility": pa.array(np.choose(z, [100.0, 80.0, 50.0])),
+                   "right": pa.array(z == 0), "sensing_time": pa.array(np.full(n, 7.0)),
+                   "wall_time": pa.array(np.zeros(n)), "reports": listed}
+        pq.write_table(pa.table(columns, schema=schema), folder / f"part-{start:09d}.parquet")
+    return truths
+
+
+def _measured(argv: list[str]) -> tuple[float, float, str]:
+    """A command's wall seconds, its peak resident memory in GB, and its output (one process of its own)."""
+    import subprocess
+
+    # VmHWM, the peak of this process's own memory map: ru_maxrss would count the parent's, copied at fork.
+    code = ("import re, sys, time; from sensorplan.cli.main import main; t = time.perf_counter(); "
+            "c = main(sys.argv[1:]); hwm = re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()); "
+            "print('__TIME__', time.perf_counter() - t, hwm.group(1), file=sys.stderr); sys.exit(c)")
+    done = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, check=True)
+    _, seconds, kilobytes = done.stderr.strip().splitlines()[-1].split()
+    return float(seconds), float(kilobytes) / 2**20, done.stdout
+
+
+def learning(repeat: int) -> None:
+    """Learning from a million study rows, read with pyarrow: each method's time and peak memory, beside
+    pyarrow reading the rows and Python holding them as dicts; the study summary grouped in columns, beside
+    the same summary from the rows as dicts."""
+    import json
+
+    import pyarrow.dataset as ds
+
+    from sensorplan.descriptions.loader import library_files
+    from sensorplan.sim.study.task_study import net_value, summarise
+
+    runs = 1_000_000
+    print(f"\n14. learning from {runs:,} study rows (target: < 30 s and < 2 GB each)")
+    with tempfile.TemporaryDirectory() as folder:
+        truths = _million_row_study(Path(folder), runs)
+        files = [str(p) for p in library_files("factory")]
+        start = time.perf_counter()
+        table = ds.dataset(folder, format="parquet").to_table()
+        read = time.perf_counter() - start
+        start = time.perf_counter()
+        as_dicts = table.to_pylist()
+        dicts = time.perf_counter() - start
+        print(f"{'':>24} {'seconds':>8} {'peak GB':>8} {'vs reading':>11} {'max error':>10}")
+        print(f"{'pyarrow reads the rows':>24} {read:>8.2f} {'':>8} {1.0:>10.1f}x")
+        print(f"{'the rows as Python dicts':>24} {dicts:>8.2f} {'':>8} {dicts / read:>10.1f}x")
+        for method in ("mle", "bayes", "em"):
+            seconds, gigabytes, out = _measured(["learn", *files, "--task", "inspect_machine", "--from", folder,
+                                                 "--method", method, "--json"])
+            doc = json.loads(out)
+            error = max(abs(e["p"] - truths[m["model"]][m["reports"].index(e["report"]),
+                                                        ("machine_ok", "machine_worn",
+                                                         "machine_broken").index(e["states"]["machine"])])
+                        for m in doc["models"] for e in m["entries"])
+            print(f"{'learn --method ' + method:>24} {seconds:>8.2f} {gigabytes:>8.2f} {seconds / read:>10.1f}x "
+                  f"{error:>10.4f}")
+        start = time.perf_counter()
+        summary = summarise(table)
+        grouped = time.perf_counter() - start
+        start = time.perf_counter()
+        by_rows = float(np.mean([net_value(r) for r in as_dicts]))
+        by_rows_time = time.perf_counter() - start + dicts
+        assert abs(by_rows - summary.mean) < 1e-9
+        print(f"{'summary, in columns':>24} {grouped:>8.2f} {'':>8} {grouped / read:>10.1f}x")
+        print(f"{'summary, from dicts':>24} {by_rows_time:>8.2f} {'':>8} {by_rows_time / read:>10.1f}x  "
+              f"(columns {by_rows_time / grouped:.0f}x faster)")
+    print("(max error: the largest |learned - true| over every entry; em learns without the truth, from the "
+          "reports and the outcomes)")
+
+
 #: The bnlearn networks of the ``bnlearn`` section, smallest first.
 BNLEARN = ("asia", "child", "insurance", "alarm", "hailfinder", "hepar2", "win95pts", "andes", "pathfinder")
 
@@ -689,7 +806,7 @@ def main() -> None:
                 "door": door_episode, "start-up": start_up, "hostile": hostile, "solver": general_solver,
                 "lookahead": lookahead, "pomdp": pomdp_peer, "study": study_scaling, "task-study": task_study,
                 "kilo": kilo_cycle,
-                "engines": engine_crossover, "bnlearn": bnlearn_voi}
+                "engines": engine_crossover, "bnlearn": bnlearn_voi, "learn": learning}
     parser.add_argument("--section", action="append", choices=sections, help="run only these sections")
     args = parser.parse_args()
     print(f"machine: {machine()}")
