@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from sensorplan.descriptions.variables import qualified
+from sensorplan.learning.samples import report_records
 from sensorplan.planner.control import PlannerConfig
 from sensorplan.planner.perturb import Setting
 
@@ -126,7 +128,8 @@ def sample_size(perturbations: Sequence[Perturbation], samples: int) -> int:
 #: The columns of a door study's rows, in order, before one column per perturbed parameter.
 COLUMNS: tuple[Column, ...] = (
     ("beta", "float"), ("uncertainty", "float"), ("seed", "int"), ("actions", "str"), ("actuator_action", "str"),
-    ("right", "bool"), ("sensing_time", "float"), ("wall_time", "float"), ("final_error", "float"))
+    ("right", "bool"), ("sensing_time", "float"), ("wall_time", "float"), ("final_error", "float"),
+    ("truth", "str"), ("utility", "float"), ("reports", "reports"))
 
 
 @dataclass(frozen=True)
@@ -223,6 +226,8 @@ def run_episode(spec: EpisodeSpec, world: str, descriptions: "Descriptions", eng
         "right": result.actuator_action == ("abort" if door_closed(spec.beta) else "go"),
         "sensing_time": float(result.sensing_time), "wall_time": time.perf_counter() - started,
         "final_error": float(episode.final_error),
+        "truth": ",".join(qualified(v, z) for v, z in episode.run.truth.states.items()),
+        "utility": episode.run.utility, "reports": report_records(result),
     }
     row.update({s.name: s.value for s in spec.settings})
     return row

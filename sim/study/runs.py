@@ -3,8 +3,8 @@
 The folder's ``_study.json`` says the task and the description files' digest; its
 chunks are read with pyarrow, each row once (a row two chunks hold, after a resumed
 study, counts once), and the ``reports`` column is flattened to one row per report
-without a Python object per row.  Only a task study has the columns: a door study's
-rows, or rows written before reports were kept, are refused by name.
+without a Python object per row.  A door study's rows are runs of the door task;
+rows written before reports were kept are refused by name.
 """
 
 from __future__ import annotations
@@ -14,6 +14,8 @@ from pathlib import Path
 
 from sensorplan.learning.samples import Runs
 
+from ..facts import TASK
+from ..worlds import WORLDS
 from .store import LATER_COLUMNS, META, StudyMismatch, _regular, first_rows, read_meta
 
 #: The columns a task study's rows need for learning.
@@ -44,10 +46,13 @@ def study_runs(folder: str | Path) -> Runs:
     if not (folder / META).exists():
         raise StudyMismatch(f"{folder}: no study here (no {META})")
     meta = read_meta(folder, "give a task study's folder")
-    if not isinstance(meta.get("task"), str):
-        raise StudyMismatch(f"{folder}: a door study's rows, not a task study's (no task in {META}); run "
-                            "'sensorplan study --task NAME' to learn from")
+    task = meta.get("task")
+    if task is None and meta.get("world") in WORLDS:
+        task = TASK  # a door study's rows are runs of the door task
+    if not isinstance(task, str):
+        raise StudyMismatch(f"{folder}: {META} names no task whose runs these are")
     parameters = [str(p) for p in meta.get("parameters") or []]
+    keys = ["seed", *parameters] if "task" in meta else ["beta", "uncertainty", "seed", *parameters]
     tables = []
     for path in sorted(folder.glob("part-*.parquet")):
         if not _regular(path):
@@ -57,17 +62,17 @@ def study_runs(folder: str | Path) -> Runs:
         except (pa.ArrowException, OSError, ValueError) as exc:
             raise StudyMismatch(f"{path} cannot be read ({type(exc).__name__}); run the study again with "
                                 "--repair") from None
-        missing = [c for c in (*NEEDED, *parameters) if c not in table.schema.names]
+        missing = [c for c in (*NEEDED, *keys) if c not in table.schema.names]
         if missing and set(missing) <= LATER_COLUMNS:
             raise StudyMismatch(f"{path}: rows written before the reports were kept (no column 'reports'); "
                                 "run the study again in a new folder to learn from it")
         if missing:
             raise StudyMismatch(f"{path} is not a chunk of a task study's rows (no column {missing[0]!r})")
-        tables.append(table.select([*NEEDED, *parameters]))
+        tables.append(table.select(list(dict.fromkeys([*NEEDED, *keys]))))
     if not tables:
         raise StudyMismatch(f"{folder}: the study keeps no rows yet")
     rows = pa.concat_tables(tables, promote_options="permissive")
-    rows = first_rows(rows, ["seed", *parameters])
+    rows = first_rows(rows, keys)
     if rows.column("reports").null_count:
         raise StudyMismatch(f"{folder}: rows written before the reports were kept (reports missing); run the "
                             "study again in a new folder to learn from it")
@@ -81,4 +86,4 @@ def study_runs(folder: str | Path) -> Runs:
     flat = pc.list_flatten(reports)
     table = pa.table({"run": pc.take(runs, pc.list_parent_indices(reports)), "model": flat.field("model"),
                       "report": flat.field("report"), "state": flat.field("state")})
-    return Runs(str(meta["task"]), str(meta.get("files", "")), str(folder), table, outcomes)
+    return Runs(task, str(meta.get("files", "")), str(folder), table, outcomes)

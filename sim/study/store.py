@@ -36,7 +36,7 @@ ARROW_TYPES = {"float": "float64", "int": "int64", "str": "string", "bool": "boo
 
 #: Columns that chunks written before them lack: such a chunk is read with the column missing (null), so that
 #: a study's earlier rows stay valid and resume.
-LATER_COLUMNS = frozenset({"reports"})
+LATER_COLUMNS = frozenset({"reports", "truth", "utility"})
 
 
 def arrow_type(kind: str):

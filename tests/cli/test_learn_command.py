@@ -160,4 +160,26 @@ def test_a_folder_that_is_no_task_study_is_refused(capsys, tmp_path):
     assert code == 2 and "no study here" in err
     (tmp_path / "_study.json").write_text(json.dumps({"world": "door-model", "files": "x", "parameters": []}))
     code, _, err = run(capsys, "learn", *TASK, "--from", str(tmp_path))
-    assert code == 2 and "a door study's rows" in err
+    assert code == 2 and "names no task whose runs these are" in err
+
+
+@pytest.mark.slow
+def test_a_door_study_s_rows_are_runs_of_the_door_task_to_learn_from(capsys, tmp_path):
+    folder = tmp_path / "door"
+    assert main(["study", "--beta", "5,90", "--uncertainty", "small,large", "--runs", "15", "--workers", "1",
+                 "-o", str(folder), "--json"]) == 0
+    capsys.readouterr()
+    code, out, err = run(capsys, "learn", "--task", "door_traverser", "--from", str(folder), "--bins",
+                         "uncertainty=0.2", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["runs"] == 60
+    learned = {m["model"]: m for m in doc["models"]}
+    assert "beta_est_linestriper" in learned and "pinger_sonars" in learned
+    # The model world's pinger never says shut for an open door: learned, that zero is smoothed, and said so.
+    pinger = learned["pinger_sonars"]
+    shut_open = [e for e in pinger["entries"] if e["report"] == "shut" and e["states"]["door"] == "door_open"
+                 and e["bins"]["uncertainty"] == "uncertainty <= 0.2"]
+    assert shut_open[0]["count"] == 0 and shut_open[0]["smoothed"] and shut_open[0]["cell_count"] > 0
+    code, _, err = run(capsys, "learn", *TASK, "--from", str(folder))
+    assert code == 2 and "these are runs of task door_traverser, not inspect_machine" in err

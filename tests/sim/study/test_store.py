@@ -29,7 +29,7 @@ def test_rows_come_back_with_their_keys_and_pyarrow_reads_the_folder(tmp_path):
     table = ds.dataset(str(tmp_path / "s"), format="parquet").to_table()
     assert table.num_rows == 3
     assert table.column_names == ["beta", "uncertainty", "seed", "actions", "actuator_action", "right",
-                                  "sensing_time", "wall_time", "final_error", "delta"]
+                                  "sensing_time", "wall_time", "final_error", "truth", "utility", "reports", "delta"]
 
 
 def test_a_chunk_half_written_when_killed_is_not_read(tmp_path):

@@ -17,7 +17,7 @@ from sensorplan.cli.main import main
 from sensorplan.sim.door import UNCERTAINTY, run_door
 
 COLUMNS = ["beta", "uncertainty", "seed", "actions", "actuator_action", "right", "sensing_time", "wall_time",
-           "final_error"]
+           "final_error", "truth", "utility", "reports"]
 SENSORPLAN = [sys.executable, "-m", "sensorplan.cli"]
 
 
@@ -30,7 +30,8 @@ def study(capsys, *argv):
 
 def rows(folder, drop=("wall_time",)):
     table = ds.dataset(str(folder), format="parquet").to_table()
-    return sorted(tuple((k, v) for k, v in r.items() if k not in drop) for r in table.to_pylist())
+    return sorted(tuple((k, json.dumps(v, sort_keys=True) if k == "reports" else v) for k, v in r.items()
+                        if k not in drop) for r in table.to_pylist())
 
 
 def test_a_small_study_on_a_two_worker_local_cluster_keeps_one_row_per_episode(capsys, tmp_path):
