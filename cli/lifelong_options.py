@@ -28,15 +28,20 @@ if TYPE_CHECKING:
 MAX_AGE = 10**9
 
 
-def strength(text: str) -> float:
-    """An equivalent sample size > 0 (``--prior-strength``)."""
+def _number(text: str, ok, expected: str) -> float:
+    """A number that ``ok`` accepts; anything else an ``ArgumentTypeError`` saying ``expected``."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a number") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text[:40]!r}: give an equivalent sample size > 0")
+    if not (math.isfinite(value) and ok(value)):
+        raise argparse.ArgumentTypeError(f"{text[:40]!r}: {expected}")
     return value
+
+
+def strength(text: str) -> float:
+    """An equivalent sample size > 0 (``--prior-strength``)."""
+    return _number(text, lambda v: v > 0, "give an equivalent sample size > 0")
 
 
 def bins(text: str) -> "Bins":
@@ -51,14 +56,8 @@ def bins(text: str) -> "Bins":
 
 def forget(text: str) -> float:
     """LAMBDA in (0, 1] (``--forget``)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a number") from None
-    if not (math.isfinite(value) and 0.0 < value <= 1.0):
-        raise argparse.ArgumentTypeError(f"{text[:40]!r}: give a number in (0, 1] (1 forgets nothing; 0.98 weighs "
-                                         "about the last 50 reports)")
-    return value
+    return _number(text, lambda v: 0.0 < v <= 1.0,
+                   "give a number in (0, 1] (1 forgets nothing; 0.98 weighs about the last 50 reports)")
 
 
 def wear(text: str) -> "Wear":

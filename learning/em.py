@@ -54,17 +54,19 @@ class Fit:
     log_likelihood: tuple[float, ...]
 
 
-def _world(compiler: TaskCompiler, state: dict[str, float]) -> tuple[list[str], list[int], np.ndarray, Any]:
-    """The world variables, their sizes, P(z) over their joint (axes in that order), and the problem."""
+def world_joint(compiler: TaskCompiler, state: State, who: str) -> tuple[list[str], list[int], np.ndarray, Any]:
+    """The world variables, their sizes, P(z) over their joint in ``state`` (axes in that order), and the
+    problem; a joint over :data:`~.learner.EM_JOINT_LIMIT` entries is a :class:`~.learner.LearnError` that
+    begins with ``who``."""
     from .learner import EM_JOINT_LIMIT, LearnError
 
-    problem = compiler.compile(State(state), []).problem
     names = [v.name for v in compiler.grouping.variables]
     cards = [len(v.states) for v in compiler.grouping.variables]
     size = math.prod(cards)
     if size > EM_JOINT_LIMIT:
-        raise LearnError(f"--method em keeps each run's belief over the joint of the task's world variables, "
-                         f"{size} entries, more than {EM_JOINT_LIMIT}; learn with the truth (mle, bayes)")
+        raise LearnError(f"{who} keeps a belief over the joint of the task's world variables, {size} entries, "
+                         f"more than {EM_JOINT_LIMIT}")
+    problem = compiler.compile(state, []).problem
     return names, cards, world_prior(problem, names), problem
 
 
@@ -111,7 +113,8 @@ def expected_counts(compiler: TaskCompiler, runs: Runs, shapes: Sequence["ModelS
 
     means = {n: float(np.nanmean(np.concatenate([c.state[n] for c in coded])))
              for n in (coded[0].state if coded else {}) if any(np.any(~np.isnan(c.state[n])) for c in coded)}
-    names, cards, prior_z, problem = _world(compiler, means)
+    names, cards, prior_z, problem = world_joint(compiler, State(means),
+                                                 "--method em (learn with the truth instead: mle, bayes)")
     joint = math.prod(cards)
     n_runs = runs.count
     # Each report type k = (model, report, bin cell), and each run's count of each.

@@ -20,21 +20,11 @@ from pathlib import Path
 from typing import Any
 
 from .learner import LearnError
+from .reading import open_regular
 from .samples import Runs, reports_table, runs_table
 
 #: The longest line a log may have (bytes): a run's events are short; a longer line is not a log's.
 LINE_LIMIT = 1 << 20
-
-
-def _open(path: Path):
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
-    except OSError as exc:
-        raise LearnError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    if not stat.S_ISREG(os.fstat(fd).st_mode):
-        os.close(fd)
-        raise LearnError(f"{path}: not a regular file; give a log that 'sensorplan run --log' wrote")
-    return os.fdopen(fd, "rb")
 
 
 def _text(where: str, record: dict, name: str) -> str:
@@ -62,7 +52,7 @@ def log_runs(paths: Sequence[str | Path]) -> Runs:
     for given in paths:
         path = Path(given)
         pending: list[dict[str, Any]] = []
-        with _open(path) as f:
+        with open_regular(path, "a log that 'sensorplan run --log' wrote") as f:
             number = 0
             while raw := f.readline(LINE_LIMIT + 1):  # never more of a line than the limit in memory
                 number += 1

@@ -202,20 +202,13 @@ def observed(tracking: Tracking, compiler: TaskCompiler, seen: Observed, evidenc
     >>> after.episodes, (after.models[0].counts - t.models[0].counts).round(6).tolist()
     (1, [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
     """
-    from .em import _utilities, world_prior
+    from .em import _utilities, world_joint
 
     if not seen.reports:
         return replace(tracking, episodes=tracking.episodes + 1)
-    problem = compiler.compile(State(dict(seen.reports[0][2]), {}, tuple(evidence)), []).problem
-    names = [v.name for v in compiler.grouping.variables]
-    cards = [len(v.states) for v in compiler.grouping.variables]
-    size = math.prod(cards)
-    from .learner import EM_JOINT_LIMIT
-
-    if size > EM_JOINT_LIMIT:
-        raise LearnError(f"--learn keeps each episode's belief over the joint of the task's world variables, "
-                         f"{size} entries, more than {EM_JOINT_LIMIT}")
-    prior = world_prior(problem, names).reshape(-1)
+    names, cards, joint, problem = world_joint(compiler, State(dict(seen.reports[0][2]), {}, tuple(evidence)),
+                                               "--learn")
+    prior = joint.reshape(-1)
     with np.errstate(divide="ignore"):
         log_post = np.log(prior)
     tracked = {m.shape.model: m for m in tracking.models}

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import stat
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -24,6 +22,7 @@ import numpy as np
 from .bins import Bins
 from .learner import LearnError, ModelShape
 from .online import Tracked, Tracking, check_forget
+from .reading import open_regular
 
 if TYPE_CHECKING:
     from sensorplan.descriptions.loader import Descriptions
@@ -116,14 +115,7 @@ def read_tracking(path: str | Path, descriptions: "Descriptions", task: str, exp
 
 
 def _read(path: Path) -> str:
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
-    except OSError as exc:
-        raise LearnError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    if not stat.S_ISREG(os.fstat(fd).st_mode):
-        os.close(fd)
-        raise LearnError(f"{path}: not a regular file")
-    with os.fdopen(fd, "rb") as f:
+    with open_regular(path, "a learning state file that --learn-state wrote") as f:
         data = f.read(SIZE_LIMIT + 1)
     if len(data) > SIZE_LIMIT:
         raise LearnError(f"{path}: larger than {SIZE_LIMIT >> 20} MB; not a learning state file")
