@@ -95,10 +95,11 @@ def add_lifelong(parser: argparse.ArgumentParser, study: bool = False) -> None:
     group.add_argument("--bins", type=bins, action="append", default=[], metavar="VAR=EDGES",
                        help="with --learn: a table per bin of a state variable the tables read, e.g. "
                             "uncertainty=0.2,0.6; repeat for more")
-    if not study:
-        group.add_argument("--learn-state", type=output_file, metavar="FILE",
-                           help="with --learn: start from the counts in FILE (if it exists) and write them back "
-                                "after the run")
+    group.add_argument("--learn-state", type=output_file, metavar="FILE",
+                       help="with --learn: write what the robot learned to FILE when the study ends (its last "
+                            "sample point's robot), for 'run --learn-state' to go on from" if study else
+                            "with --learn: start from the counts in FILE (if it exists) and write them back after "
+                            "the run")
     group.add_argument("--wear", type=wear, action="append", default=[], metavar="MODEL:RATE",
                        help="the model's sensors wear: after e episodes a share min(1, RATE x e) of its reports "
                             "carry no information; repeat for more")
@@ -126,9 +127,10 @@ def _check_flags(args: argparse.Namespace) -> None:
 
 
 def lifelong_from_args(args: argparse.Namespace, descriptions: "Descriptions", task: str,
-                       state: dict[str, float]) -> "Lifelong":
-    """The robot the options describe: its learning (from ``--learn-state`` when that file exists), its
-    worn models and its age; ``state`` is the run's state (the starting tables are read in it)."""
+                       state: dict[str, float], study: bool = False) -> "Lifelong":
+    """The robot the options describe: its learning (for a run, from ``--learn-state`` when that file exists;
+    a study's robots start from the files' tables, and the file is only written), its worn models and its
+    age; ``state`` is the run's state (the starting tables are read in it)."""
     from sensorplan.learning.learner import LearnError
     from sensorplan.learning.online import start
     from sensorplan.sim.lifelong import Lifelong
@@ -147,7 +149,7 @@ def lifelong_from_args(args: argparse.Namespace, descriptions: "Descriptions", t
             path = getattr(args, "learn_state", None)
             if path is not None:
                 check_output("--learn-state", path)
-                if Path(path).exists():
+                if Path(path).exists() and not study:
                     tracking = _read(path, descriptions, task, tracking, args)
         except LearnError as exc:
             raise BadInput(str(exc)) from None
@@ -183,12 +185,19 @@ def learned_after(descriptions: "Descriptions", args: argparse.Namespace, lifelo
         after = lifelong.after(TaskCompiler(descriptions, run.task), run, evidence)
     except LearnError as exc:
         raise BadInput(str(exc)) from None
+    if after.tracking is not None:
+        save_tracking(args, after.tracking)
+    return after
+
+
+def save_tracking(args: argparse.Namespace, tracking) -> None:
+    """``--learn-state``'s file written with ``tracking``, whole then renamed into place (nothing when not
+    asked)."""
     path = getattr(args, "learn_state", None)
-    if path is not None and after.tracking is not None:
+    if path is not None:
         from sensorplan.learning.tracking_file import tracking_text
 
-        emit(tracking_text(after.tracking), path, "--learn-state")
-    return after
+        emit(tracking_text(tracking), path, "--learn-state")
 
 
 def learning_json(lifelong: "Lifelong") -> dict | None:

@@ -18,7 +18,7 @@ from sensorplan.sim.worlds import WORLDS
 from .common import (add_engine, add_evidence, add_files, add_plugins, add_truth, named_plugins, parse_modules,
                      parse_truth, plugin_files, run_evidence, runs, seed, task_requests, world_state)
 from .errors import BadInput
-from .lifelong_options import add_lifelong, lifelong_from_args
+from .lifelong_options import add_lifelong, lifelong_from_args, save_tracking
 from .output import format_table, print_json
 from .outputs import check_output, check_output_folder, open_output, output_file
 
@@ -211,7 +211,8 @@ def _door_design(args: argparse.Namespace, descriptions):
                         ("--module", args.module), ("--plugin", args.plugin), ("--learn", args.learn),
                         ("--wear", args.wear), ("--oracle", args.oracle), ("--last", args.last),
                         ("--planners", args.planners),
-                        ("--forget", args.forget), ("--prior-strength", args.prior_strength), ("--bins", args.bins)):
+                        ("--forget", args.forget), ("--prior-strength", args.prior_strength), ("--bins", args.bins),
+                        ("--learn-state", args.learn_state)):
         if given:
             raise BadInput(f"{flag}: is for a study of a task (--task NAME); the door study's inputs are --beta "
                            "and --uncertainty")
@@ -270,7 +271,7 @@ def _task_design(args: argparse.Namespace, descriptions):
             raise BadInput("--planners: the oracle knows the worn tables; add --wear MODEL:RATE")
     learns = args.learn or "learning" in planners
     checked = argparse.Namespace(**{**vars(args), "learn": learns}) if planners else args
-    lifelong = lifelong_from_args(checked, descriptions, args.task, state)  # checked here: bins, models, wear
+    lifelong = lifelong_from_args(checked, descriptions, args.task, state, study=True)  # bins, models, wear
     learning = None
     if learns:
         from sensorplan.learning.online import STRENGTH
@@ -350,13 +351,22 @@ def run(args: argparse.Namespace) -> int:
         for name, arm in design.items():
             _check_task(descriptions, arm, args.engine)
             results[name] = _run(args, arm, files, str(Path(args.output) / name))
+        if "learning" in results:
+            _save_learned(args, results["learning"], descriptions, files)
         return _report_planners(args, results, descriptions)
     if args.task is not None:
         _check_task(descriptions, design, args.engine)
     result = _run(args, design, files, args.output)
     if args.task is not None:
+        _save_learned(args, result, descriptions, files)
         return _report_task(args, result, descriptions)
     return _report(args, result)
+
+
+def _save_learned(args: argparse.Namespace, result, descriptions, files) -> None:
+    """``--learn-state``: what the learning study's last robot learned, written when the study has ended."""
+    if args.learn_state is not None and result.design.learning is not None:
+        save_tracking(args, result.design.learned(descriptions, args.engine, result.rows, files.digest))
 
 
 def _run(args: argparse.Namespace, design, files, output: str):

@@ -50,6 +50,7 @@ from .summary import Z95, column_floats, most_frequent, rows_table, wilson
 
 if TYPE_CHECKING:
     from sensorplan.descriptions.loader import Descriptions
+    from sensorplan.learning.online import Tracking
 
 
 @dataclass(frozen=True)
@@ -251,6 +252,24 @@ class TaskStudy:
                 tracking = observed(tracking, compiler, seen, evidence)
         finally:
             loop.close()
+
+
+    def learned(self, descriptions: "Descriptions", engine: str, rows: Any, files_digest: str) -> "Tracking":
+        """What the last sample point's robot has learned by the end of ``rows`` (a learning study's, every
+        episode of that point kept): its chain learned again from the rows, in order."""
+        from sensorplan.learning.online import Observed, observed, start
+
+        if self.learning is None:
+            raise ValueError("the study does not learn")
+        setup = self.learning
+        compiler, _, _, _ = _shared(descriptions, self, engine)
+        by_key = {self.row_key(r, files_digest): r for r in rows_table(rows).to_pylist()}
+        tracking = start(descriptions, self.task, dict(self.state), setup.strength, setup.forget, setup.bins)
+        last = sample_points(self.perturbations, self.samples, self.seed)[-1]
+        for k in range(self.runs):
+            row = by_key[self.key(TaskEpisodeSpec(self.seed + k, last), files_digest)]
+            tracking = observed(tracking, compiler, Observed.of_row(row), self.findings())
+        return tracking
 
 
 #: Compiled problems a worker's compiler keeps: a task's episodes revisit a few states and reports.

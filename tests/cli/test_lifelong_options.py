@@ -173,3 +173,35 @@ def test_planners_compared_run_in_folders_of_their_own_on_the_same_truths(capsys
     kept = json.loads(out)["planners"]
     assert [(p["ran"], p["kept_before"]) for p in kept] == [(0, 40)] * 3  # each planner's rows kept, none run again
     assert [p["summary"] for p in kept] == [p["summary"] for p in doc["planners"]]
+
+
+def test_a_learning_study_writes_what_its_robot_learned_for_a_run_to_go_on_from(capsys, tmp_path):
+    import numpy as np
+
+    from sensorplan.descriptions import load_library
+    from sensorplan.descriptions.compile import TaskCompiler
+    from sensorplan.learning.online import Observed, observed, start
+    from sensorplan.sim.lifelong import Lifelong
+    from sensorplan.sim.task_episode import run_task
+    from sensorplan.sim.wear import Wear
+
+    state = tmp_path / "robot.json"
+    code, out, err = run(capsys, "study", *FACTORY, "--task", "inspect_machine", "--runs", "30", "--learn",
+                         "--forget", "0.9", "--wear", "thermo:0.02", "--learn-state", str(state), "-o",
+                         str(tmp_path / "d"))
+    assert code == 0, err
+    saved = json.loads(state.read_text())
+    # The same robot, episode by episode, by hand.
+    d = load_library("factory")
+    requests = [m.default_request() for m in d.models.values()]
+    tracking = start(d, "inspect_machine", {}, 10.0, 0.9)
+    compiler = TaskCompiler(d, "inspect_machine")
+    for k in range(30):
+        episode = run_task(d, "inspect_machine", requests, seed=k,
+                           lifelong=Lifelong(tracking, (Wear("thermo", 0.02),), k))
+        tracking = observed(tracking, compiler, Observed.of(episode.result, episode.utility))
+    assert saved["episodes"] == 30
+    for m, by_hand in zip(saved["models"], tracking.models):
+        np.testing.assert_allclose(m["counts"], by_hand.counts, rtol=1e-12)
+    code, out, err = run(capsys, *TASK, "--learn", "--learn-state", str(state), "--seed", "30")
+    assert code == 0 and "from 31 episodes (forget 0.9" in out
