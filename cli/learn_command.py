@@ -69,6 +69,12 @@ def run(args: argparse.Namespace) -> int:
     names = [b.variable for b in args.bins]
     if len(set(names)) != len(names):
         raise BadInput(f"--bins: {next(n for n in names if names.count(n) > 1)} is binned twice; give its edges once")
+    from sensorplan.learning.bins import check_bins
+
+    try:
+        check_bins(args.bins)
+    except ValueError as exc:
+        raise BadInput(f"--bins: {exc}") from None
     descriptions = load_files(args)
     descriptions.task(args.task)
     with contextlib.ExitStack() as stack:

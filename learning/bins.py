@@ -10,9 +10,14 @@ infinity), as the written table reads it: ``a if uncertainty <= 0.2 else (...)``
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+#: The most bin cells (the product of every binned variable's bins) a table is learned over: each cell's prior
+#: table is read from the files, one compilation each.
+MAX_CELLS = 4096
 
 
 @dataclass(frozen=True)
@@ -77,3 +82,11 @@ class Bins:
         if k == len(self.edges):
             return self.edges[-1]
         return (self.edges[k - 1] + self.edges[k]) / 2
+
+
+def check_bins(bins: "Sequence[Bins]") -> None:
+    """At most :data:`MAX_CELLS` cells over all the binned variables; a ``ValueError`` says how many."""
+    cells = math.prod(b.count for b in bins)
+    if cells > MAX_CELLS:
+        raise ValueError(f"{cells} bin cells over {', '.join(b.variable for b in bins)}; at most {MAX_CELLS} (fewer "
+                         "edges)")

@@ -26,7 +26,7 @@ from sensorplan.descriptions.model import Request
 from sensorplan.descriptions.suggestions import Suggestions
 from sensorplan.descriptions.variables import own_name
 
-from .bins import Bins
+from .bins import Bins, check_bins
 from .estimate import Estimate, Method, estimate
 from .samples import Runs
 from .tables import ModelTable
@@ -254,6 +254,10 @@ def learn(descriptions: "Descriptions", task: str, runs: Runs, method: Method | 
     ([[0.955, 0.0], [0.045, 1.0]], [True, False], [False, True])
     """
     method = Method(method)
+    try:
+        check_bins(bins)
+    except ValueError as exc:
+        raise LearnError(f"--bins: {exc}") from None
     if method is Method.BAYES and not strength > 0:
         raise LearnError(f"--prior-strength: {strength:g} is not > 0")
     check_runs(descriptions, task, runs)

@@ -36,7 +36,7 @@ import numpy as np
 from sensorplan.descriptions.compile import State, TaskCompiler
 from sensorplan.influence.sensing import Finding
 
-from .bins import Bins
+from .bins import Bins, check_bins
 from .learner import LearnError, ModelShape, _shapes, current_table
 from .tables import ModelTable
 
@@ -148,6 +148,10 @@ def start(descriptions: "Descriptions", task: str, state: Mapping[str, float], s
     if not strength > 0:
         raise LearnError(f"--prior-strength: {strength:g} is not > 0")
     check_forget(forget)
+    try:
+        check_bins(bins)
+    except ValueError as exc:
+        raise LearnError(f"--bins: {exc}") from None
     binned = {b.variable for b in bins}
     if len(binned) != len(bins):
         raise LearnError("--bins: a state variable is binned twice")

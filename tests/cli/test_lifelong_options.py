@@ -205,3 +205,14 @@ def test_a_learning_study_writes_what_its_robot_learned_for_a_run_to_go_on_from(
         np.testing.assert_allclose(m["counts"], by_hand.counts, rtol=1e-12)
     code, out, err = run(capsys, *TASK, "--learn", "--learn-state", str(state), "--seed", "30")
     assert code == 0 and "from 31 episodes (forget 0.9" in out
+
+
+@pytest.mark.parametrize("command", [["run", *FACTORY, "--task", "inspect_machine", "--learn"],
+                                     ["learn", *FACTORY, "--task", "inspect_machine", "--from", "nothing.jsonl"]])
+def test_bins_past_the_limit_are_refused_before_any_table_is_read(capsys, tmp_path, monkeypatch, command):
+    monkeypatch.chdir(tmp_path)
+    edges = ",".join(str(k) for k in range(5000))
+    start = __import__("time").perf_counter()
+    code, out, err = run(capsys, *command, "--bins", f"x={edges}")
+    assert code == 2 and "bin cells over x; at most 4096" in err
+    assert __import__("time").perf_counter() - start < 30
