@@ -182,12 +182,52 @@ def test_the_planner_reads_the_learned_tables_exactly_in_every_bin():
 
 def test_the_state_file_gives_back_the_same_counts_to_the_last_bit(tmp_path):
     rng = np.random.default_rng(2)
-    t = start(FACTORY, TASK, {}, 7.5, 0.93)
+    t = start(FACTORY, TASK, {}, 0.5, 0.93)
     for _ in range(30):
         t = observed(t, COMPILER, _episode(rng, np.array([[0.2, 0.6, 0.8], [0.8, 0.4, 0.2]]), reveal=False))
     path = tmp_path / "state.json"
     path.write_text(tracking_text(t))
     back = read_tracking(path, FACTORY, TASK, [m.shape for m in t.models], ())
-    assert (back.episodes, back.strength, back.forget) == (30, 7.5, 0.93)
+    assert (back.task, back.files, back.episodes, back.strength, back.forget) == (TASK, FACTORY.digest, 30, 0.5, 0.93)
     for a, b in zip(t.models, back.models):
         assert np.array_equal(a.counts, b.counts) and np.array_equal(a.seen, b.seen)
+
+
+def test_a_report_is_learned_in_its_grant_s_bin_under_the_prior_of_that_state_and_the_evidence():
+    from sensorplan.influence.sensing import Finding
+
+    door = load_library("door")
+    bins = (Bins.parse("uncertainty=0.1,0.3"), Bins.parse("heading_uncertainty=2"))
+    t = start(door, "door_traverser", {}, bins=bins)
+    compiler = TaskCompiler(door, "door_traverser")
+    state = {"uncertainty": 0.4, "heading_uncertainty": 1.5}  # the third uncertainty bin, the first heading bin
+    evidence = (Finding("seen", ("pos",), np.array([0.5, 1.0])),)
+    shown = Observed((("nobody", "anything", state), ("finder_sonars", "pos_ok", state)), "nothing", math.nan)
+    after = observed(t, compiler, shown, evidence)
+    beliefs = compiler.compile(State(state), ()).priors
+    finder = t.models[0]
+    prior = np.array([beliefs[z] for z in finder.shape.states[0]])
+    post = prior * np.array([0.5, 1.0]) * finder.table.values[0, :, 2, 0]
+    post /= post.sum()
+    added = after.models[0].counts - finder.counts
+    np.testing.assert_allclose(added[0, :, 2, 0], post, atol=1e-12)
+    assert np.count_nonzero(added) == 2  # that cell's column, nowhere else
+    np.testing.assert_allclose(after.models[0].seen[:, 2, 0], post, atol=1e-12)
+
+
+@pytest.mark.parametrize("report", ["shut", "up"])
+def test_a_report_about_two_variables_of_a_network_adds_their_joint_posterior_on_the_table_s_axes(report):
+    night = load_library("night_door")
+    compiler = TaskCompiler(night, "night_door")
+    t = start(night, "night_door", {}, strength=10.0)
+    model = next(m for m in t.models if len(m.shape.variables) == 2)
+    after = observed(t, compiler, Observed(((model.shape.model, report, {}),), "nothing", math.nan))
+    added = next(m for m in after.models if m.shape.model == model.shape.model).counts - model.counts
+    x = model.shape.reports.index(report)
+    assert added[x].sum() == pytest.approx(1.0) and not np.any(np.delete(added, x, axis=0))
+    # Each variable's share is its posterior given the report, as the planner's own belief update has it.
+    action = compiler.compile(State(), [Request(model.shape.model, {"linestriper": 1.0})]).problem.sensing[0]
+    beliefs = compiler.compile(State({}, {}, (action.finding(report),)), ()).priors
+    for axis, (variable, states) in enumerate(zip(model.shape.variables, model.shape.states)):
+        marginal = added[x].sum(axis=1 - axis)
+        np.testing.assert_allclose(marginal, [beliefs[z] for z in states], atol=1e-12)
