@@ -2,32 +2,61 @@
 that knows the true current tables; and a learning study that resumes as if it had never stopped."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from sensorplan.cli.main import main
-from sensorplan.descriptions import load_library
 from sensorplan.descriptions.loader import library_files
-from sensorplan.sim.study.task_study import Learning, TaskStudy, net_value, summarise
-from sensorplan.sim.wear import Wear
+from sensorplan.sim.study.task_study import net_value, summarise
 
-FACTORY = load_library("factory")
-REQUESTS = tuple(m.default_request() for m in FACTORY.models.values())
-#: The vibration probe, the sharpest look, wears out over the thousand episodes.
-WEAR = (Wear("vibration", 0.001),)
-EPISODES, LAST = 1000, 200
-
-
-def _arm(**kwargs):
-    study = TaskStudy("inspect_machine", REQUESTS, runs=EPISODES, seed=0, wear=WEAR, **kwargs)
-    rows = study.rows(list(study.episodes()), FACTORY, "auto")
-    return sorted(rows, key=lambda r: r["seed"])
+ROOT = Path(__file__).resolve().parents[3]
+#: The README's command of this study, run as written there (its files and outputs put in place): the
+#: vibration probe, the sharpest look, wears out over a thousand episodes.
+COMMAND = ("study descriptions/library/factory/*.desc --task inspect_machine --runs 1000 --wear vibration:0.001 "
+           "--planners fixed,learning,oracle --forget 0.98 --last 200 -o wear --plot wear.png")
 
 
 @pytest.fixture(scope="module")
-def arms():
-    return {"fixed": _arm(), "learning": _arm(learning=Learning(forget=0.98)), "oracle": _arm(oracle=True)}
+def study(tmp_path_factory):
+    """The README's study, run once: what it printed, and each planner's rows in seed order."""
+    import contextlib
+    import io
+
+    import pyarrow.dataset as ds
+
+    folder = tmp_path_factory.mktemp("wear")
+    words = COMMAND.split()
+    argv = [words[0], *(str(p) for p in library_files("factory")), *words[2:]]
+    argv[argv.index("-o") + 1] = str(folder / "wear")
+    argv[argv.index("--plot") + 1] = str(folder / "wear.png")
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(argv) == 0
+    rows = {name: sorted(ds.dataset(str(folder / "wear" / name), format="parquet").to_table().to_pylist(),
+                         key=lambda r: r["seed"]) for name in ("fixed", "learning", "oracle")}
+    return out.getvalue(), rows
+
+
+@pytest.fixture(scope="module")
+def arms(study):
+    return study[1]
+
+
+#: The episodes the planners are judged by: the last 200.
+LAST = 200
+
+
+@pytest.mark.slow
+def test_the_readme_shows_what_the_study_prints(study):
+    readme = (ROOT / "README.md").read_text()
+    assert f"sensorplan {COMMAND}" in readme
+    shown = readme.split(f"sensorplan {COMMAND}", 1)[1].split("```", 3)[2]
+    lines = [line for line in shown.splitlines() if line.strip()]
+    assert len(lines) == 8
+    for line in lines:
+        assert line in study[0], line
 
 
 @pytest.mark.slow
