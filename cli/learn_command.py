@@ -129,6 +129,10 @@ def _document(learned, args) -> dict:
         notes.append(f"{smoothed} cell(s) would give a report probability 0 and are smoothed to (n + 1/2) / (N + |X|/2)")
     if learned.method.value == "mle":
         notes.append("the intervals are those of a uniform prior")
+    if learned.perfect:
+        one = len(learned.perfect) == 1
+        notes.append(f"{', '.join(learned.perfect)} observe{'s' if one else ''} a variable perfectly "
+                     f"(observes {{ ... }}) and {'is' if one else 'are'} not learned")
     if learned.unmatched:
         notes.append(f"{learned.unmatched} runs' utility matched no world state; their outcome was not used")
     if learned.iterations is not None and not learned.converged:

@@ -94,6 +94,8 @@ class Learned:
     converged: bool = True
     #: Runs whose outcome matched no state of the world (EM did not use their outcome).
     unmatched: int = 0
+    #: The perfect observations (``observes { VAR }``) that reported in the runs and were not learned.
+    perfect: tuple[str, ...] = ()
 
 
 def _shapes(compiler: TaskCompiler, descriptions: "Descriptions", names: Sequence[str]) -> list[ModelShape]:
@@ -123,10 +125,8 @@ def current_table(compiler: TaskCompiler, descriptions: "Descriptions", shape: M
 def learned_models(descriptions: "Descriptions", task: str, runs: Runs, wanted: Sequence[str] = ()) -> list[str]:
     """The models to learn: ``wanted``, or every model of the task that reported in ``runs`` (a perfect
     observation, ``observes { VAR }``, is not learned).  Unknown names are a :class:`LearnError`."""
-    import pyarrow.compute as pc
-
     of_task = [m.name for m in descriptions.models_for(descriptions.task(task))]
-    seen = [str(m) for m in pc.unique(runs.reports.column("model")).to_pylist()] if runs.reports.num_rows else []
+    seen = _reported(runs)
     for name in seen:
         if name not in of_task:
             raise LearnError(f"{runs.source}: the runs have reports of model {name!r}, which task {task} of these "
@@ -138,8 +138,18 @@ def learned_models(descriptions: "Descriptions", task: str, runs: Runs, wanted: 
             raise LearnError(f"--model: {name} is a perfect observation (observes {{ ... }}); it is not learned")
     chosen = list(dict.fromkeys(wanted)) or [m for m in of_task if m in seen and descriptions.models[m].observes is None]
     if not chosen:
-        raise LearnError(f"{runs.source}: no report of a model of task {task} to learn from")
+        perfect = [m for m in seen if descriptions.models[m].observes is not None]
+        also = (f" (the runs' reports are of {', '.join(perfect)}, which observe{'s' if len(perfect) == 1 else ''} "
+                "a variable perfectly and is not learned)" if perfect else "")
+        raise LearnError(f"{runs.source}: no report of a model of task {task} to learn from{also}")
     return chosen
+
+
+def _reported(runs: Runs) -> list[str]:
+    """The models that reported in ``runs``, in the order first seen."""
+    import pyarrow.compute as pc
+
+    return [str(m) for m in pc.unique(runs.reports.column("model")).to_pylist()] if runs.reports.num_rows else []
 
 
 def check_runs(descriptions: "Descriptions", task: str, runs: Runs) -> None:
@@ -288,4 +298,6 @@ def learn(descriptions: "Descriptions", task: str, runs: Runs, method: Method | 
         iterations, converged, unmatched = None, True, 0
     out = tuple(LearnedModel(s, tuple(bins), estimate(n, p, method, strength), p, len(c.run))
                 for s, c, n, p in zip(shapes, coded, counts, priors))
-    return Learned(task, method, float(strength), runs.count, out, iterations, converged, unmatched)
+    perfect = tuple(m for m in _reported(runs) if m in descriptions.models and m not in names
+                    and descriptions.models[m].observes is not None)
+    return Learned(task, method, float(strength), runs.count, out, iterations, converged, unmatched, perfect)

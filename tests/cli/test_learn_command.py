@@ -183,3 +183,27 @@ def test_a_door_study_s_rows_are_runs_of_the_door_task_to_learn_from(capsys, tmp
     assert shut_open[0]["count"] == 0 and shut_open[0]["smoothed"] and shut_open[0]["cell_count"] > 0
     code, _, err = run(capsys, "learn", *TASK, "--from", str(folder))
     assert code == 2 and "these are runs of task door_traverser, not inspect_machine" in err
+
+
+def test_a_perfect_observation_that_reported_is_not_learned_and_the_output_says_so(capsys, tmp_path):
+    from sensorplan.descriptions.loader import load
+    from sensorplan.learning.learner import learn
+    from sensorplan.learning.samples import Runs, reports_table, runs_table
+
+    clinic = [str(p) for p in library_files("clinic")]
+    folder = tmp_path / "clinic"
+    # The nurse's interview is never worth its cost here: the runs hold the X-ray's reports alone.
+    assert main(["study", *clinic, "--task", "clinic", "--request", "xray_film:xray_machine=1", "--request",
+                 "interview_nurse:nurse=5", "--runs", "20", "--workers", "1", "-o", str(folder), "--json"]) == 0
+    capsys.readouterr()
+    code, out, err = run(capsys, "learn", *clinic, "--task", "clinic", "--from", str(folder))
+    assert code == 2
+    assert "no report of a model of task clinic to learn from (the runs' reports are of xray_film, which " \
+           "observes a variable perfectly and is not learned)" in err
+    d = load(clinic)
+    reports = reports_table([{"run": 0, "model": "xray_film", "report": "xray=yes", "state": {}},
+                             {"run": 0, "model": "interview_nurse", "report": "breathless", "state": {}}])
+    outcomes = runs_table([{"run": 0, "actuator_action": "treat", "utility": 80.0,
+                            "truth": {"dysp": "yes", "xray": "yes"}}])
+    learned = learn(d, "clinic", Runs("clinic", d.digest, "by hand", reports, outcomes))
+    assert [m.shape.model for m in learned.models] == ["interview_nurse"] and learned.perfect == ("xray_film",)
