@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
              "-" if r.interval is None else f"[{r.interval[0]:.3f}, {r.interval[1]:.3f}]",
              "-" if r.shipped is None else f"{r.shipped:.3g}",
              "" if r.seen is None or r.shipped is None else f"{r.seen - r.shipped:+.3f}") for r in cal.rows()]
-    sys.stdout.write(f"{cal.spec.model}: P({first} | world state, uncertainty) learned from {len(cal.samples)} runs\n")
+    sys.stdout.write(f"{cal.spec.model}: P({first} | world state, uncertainty) learned from {len(cal.runs)} runs\n")
     sys.stdout.write(format_table(("uncertainty", "world state", "runs", "sim", "95% interval", "shipped",
                                    "sim - shipped"), rows, right=(2, 3, 5, 6)))
     if cal.at_angles:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import math
 import sys
 from pathlib import Path
 
@@ -118,7 +117,7 @@ def _document(learned, args) -> dict:
                         "count": float(e.counts[at]), "cell_count": float(e.counts[(slice(None), *cell)].sum()),
                         "prior": float(m.prior[at]), "empty": bool(e.empty[cell]), "smoothed": bool(e.smoothed[cell])})
         models.append({"model": s.model, "reports": list(s.reports), "variables": list(s.variables),
-                       "bins": [{"variable": b.variable, "edges": list(b.edges)} for b in m.bins],
+                       "bins": [b.to_json() for b in m.bins],
                        "report_count": m.reports, "entries": entries})
     notes = []
     empty = sum(int(m.estimate.empty.sum()) for m in learned.models)

@@ -206,10 +206,7 @@ def learning_json(lifelong: "Lifelong") -> dict | None:
         return None
     t = lifelong.tracking
     return {"episodes": t.episodes, "forget": t.forget, "prior_strength": t.strength,
-            "models": [{"model": m.shape.model, "reports": list(m.shape.reports), "variables": list(m.shape.variables),
-                        "states": [list(s) for s in m.shape.states],
-                        "bins": [{"variable": b.variable, "edges": list(b.edges)} for b in m.bins],
-                        "table": m.table.values.tolist()} for m in t.models]}
+            "models": [{**m.axes(), "table": m.table.values.tolist()} for m in t.models]}
 
 
 def write_learning(out, lifelong: "Lifelong", saved: Sequence[str] = ()) -> None:

@@ -447,9 +447,7 @@ def _report_task(args: argparse.Namespace, result, descriptions) -> int:
                     "episodes": len(result.episodes), "ran": result.ran, "kept_before": result.kept_before,
                     "parameters": list(design.names), "samples": design.samples, "summary": summary.to_json(),
                     **({"last": {"episodes": args.last, "summary": last.to_json()}} if last is not None else {}),
-                    **({"learning": {"prior_strength": design.learning.strength, "forget": design.learning.forget,
-                                     "bins": [{"variable": b.variable, "edges": list(b.edges)}
-                                              for b in design.learning.bins]}} if design.learning else {}),
+                    **({"learning": design.learning.to_json()} if design.learning else {}),
                     **({"wear": {w.model: w.rate for w in design.wear}, "oracle": design.oracle}
                        if design.wear else {}),
                     "lookahead_not_compared": why_not or None,
@@ -534,11 +532,7 @@ def _report_planners(args: argparse.Namespace, results, descriptions) -> int:
         print_json({"dir": str(args.output), "world": design.world, "task": design.task,
                     "requests": [r.label() for r in design.requests], "truth": dict(design.truth),
                     "wear": {w.model: w.rate for w in design.wear},
-                    "learning": None if "learning" not in results else {
-                        "prior_strength": results["learning"].design.learning.strength,
-                        "forget": results["learning"].design.learning.forget,
-                        "bins": [{"variable": b.variable, "edges": list(b.edges)}
-                                 for b in results["learning"].design.learning.bins]},
+                    "learning": results["learning"].design.learning.to_json() if "learning" in results else None,
                     "planners": [{"planner": name, "dir": str(Path(args.output) / name),
                                   "episodes": len(results[name].episodes), "ran": results[name].ran,
                                   "kept_before": results[name].kept_before, "summary": whole.to_json(),

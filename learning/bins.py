@@ -59,6 +59,10 @@ class Bins:
                 raise ValueError(f"{name}: {part.strip()!r} is not a number") from None
         return cls(name, tuple(edges))
 
+    def to_json(self) -> dict:
+        """The bins as a study's description and a learning state file keep them."""
+        return {"variable": self.variable, "edges": list(self.edges)}
+
     @property
     def count(self) -> int:
         return len(self.edges) + 1

@@ -82,7 +82,7 @@ def world_prior(problem: Any, names: Sequence[str]) -> np.ndarray:
     return np.transpose(summed, [kept.index(n) for n in names])
 
 
-def _utilities(problem: Any, names: Sequence[str], cards: Sequence[int]) -> np.ndarray:
+def utilities_over(problem: Any, names: Sequence[str], cards: Sequence[int]) -> np.ndarray:
     """U(a, z) of every action over the joint of the world variables, (actions, joint): each variable's
     utility, and a joint utility's through its deterministic table."""
     out = np.zeros((len(problem.actions), *cards))
@@ -132,7 +132,7 @@ def expected_counts(compiler: TaskCompiler, runs: Runs, shapes: Sequence["ModelS
     leaves = np.zeros(n_runs, dtype=np.int64)
     unmatched = 0
     if outcome:
-        utilities = _utilities(problem, names, cards)
+        utilities = utilities_over(problem, names, cards)
         actions = runs.outcomes.column("actuator_action").to_pylist()
         realised = runs.outcomes.column("utility").to_numpy(zero_copy_only=False)
         known = {a: k for k, a in enumerate(problem.actions)}
@@ -158,7 +158,7 @@ def expected_counts(compiler: TaskCompiler, runs: Runs, shapes: Sequence["ModelS
     converged = False
     iterations = 0
     for iterations in range(1, EM_ITERATIONS + 1):
-        log_l = np.concatenate([_type_logs(s, t, names, cards, bins) for s, t in zip(shapes, tables)]) \
+        log_l = np.concatenate([_type_logs(s, t, names, cards) for s, t in zip(shapes, tables)]) \
             if types else np.zeros((0, joint))
         with np.errstate(divide="ignore"):
             log_post = np.where(possible, np.log(prior)[None, :], -np.inf) + reports_of @ log_l
@@ -169,7 +169,7 @@ def expected_counts(compiler: TaskCompiler, runs: Runs, shapes: Sequence["ModelS
         history.append(float(np.sum(weight * (np.log(np.maximum(total[:, 0], 1e-300)) + top[:, 0]))))
         post = post / np.maximum(total, 1e-300)
         expected = (reports_of * weight[:, None]).T @ post  # (types, joint)
-        new_counts = [_model_counts(s, e, names, cards, bins, n_bins)
+        new_counts = [model_counts(s, e, names, cards, bins, n_bins)
                       for s, e in zip(shapes, np.split(expected, offsets[1:]) if types else [])]
         new_tables = []
         for t, n in zip(tables, new_counts):
@@ -192,9 +192,9 @@ def _groups(keys: Sequence[Any]) -> dict[Any, np.ndarray]:
     return {key: np.array(v) for key, v in out.items()}
 
 
-def _type_logs(shape: "ModelShape", table: np.ndarray, names: Sequence[str], cards: Sequence[int],
-               bins: Sequence[Bins]) -> np.ndarray:
-    """log P_m(x | z_m, b) of each report type of the model (report, then bin cell) over the world's joint."""
+def type_probabilities(shape: "ModelShape", table: np.ndarray, names: Sequence[str], cards: Sequence[int]) -> np.ndarray:
+    """P_m(x | z_m, b) of each report type of the model (report, then bin cell: row ``x * cells + b``) over the
+    world's joint, flattened."""
     n_x = len(shape.reports)
     local = table.reshape(n_x, *(len(s) for s in shape.states), -1)  # bins flattened last
     out = np.empty((n_x, local.shape[-1], *cards))
@@ -207,12 +207,17 @@ def _type_logs(shape: "ModelShape", table: np.ndarray, names: Sequence[str], car
                 view[axis] = values.shape[k]
             moved = np.transpose(values, np.argsort(order)) if order else values
             out[x, b] = np.broadcast_to(moved.reshape(view), cards)
+    return out.reshape(n_x * local.shape[-1], -1)
+
+
+def _type_logs(shape: "ModelShape", table: np.ndarray, names: Sequence[str], cards: Sequence[int]) -> np.ndarray:
+    """log :func:`type_probabilities`, a probability 0 as :data:`LOG_ZERO`."""
     with np.errstate(divide="ignore"):
-        logs = np.log(out.reshape(n_x * local.shape[-1], -1))
+        logs = np.log(type_probabilities(shape, table, names, cards))
     return np.maximum(logs, LOG_ZERO)
 
 
-def _model_counts(shape: "ModelShape", expected: np.ndarray, names: Sequence[str], cards: Sequence[int],
+def model_counts(shape: "ModelShape", expected: np.ndarray, names: Sequence[str], cards: Sequence[int],
                   bins: Sequence[Bins], n_bins: int) -> np.ndarray:
     """The model's expected counts n[x, z_m, bins] from each report type's expected count over the joint."""
     n_x = len(shape.reports)

@@ -37,7 +37,7 @@ from sensorplan.descriptions.compile import State, TaskCompiler
 from sensorplan.influence.sensing import Finding
 
 from .bins import Bins, check_bins
-from .learner import LearnError, ModelShape, _shapes, current_table
+from .learner import LearnError, ModelShape, _shapes, current_table, did_you_mean
 from .tables import ModelTable
 
 if TYPE_CHECKING:
@@ -59,9 +59,11 @@ class Observed:
 
     @classmethod
     def of(cls, result: "TaskResult", utility: float) -> "Observed":
-        """What a run of the planner showed."""
-        return cls(tuple((r.model, r.report, dict(r.state)) for c in result.cycles for r in c.reports),
-                   result.actuator_action, float(utility))
+        """What a run of the planner showed: its reports as a study's row keeps them."""
+        from .samples import report_records
+
+        return cls.of_row({"reports": report_records(result), "actuator_action": result.actuator_action,
+                           "utility": utility})
 
     @classmethod
     def of_row(cls, row: Mapping[str, Any]) -> "Observed":
@@ -79,6 +81,11 @@ class Tracked:
     bins: tuple[Bins, ...]
     counts: np.ndarray
     seen: np.ndarray
+
+    def axes(self) -> dict:
+        """The table's axes as JSON: the model, its reports, the variables and their states, the bins."""
+        return {"model": self.shape.model, "reports": list(self.shape.reports), "variables": list(self.shape.variables),
+                "states": [list(s) for s in self.shape.states], "bins": [b.to_json() for b in self.bins]}
 
     @property
     def table(self) -> ModelTable:
@@ -158,8 +165,6 @@ def start(descriptions: "Descriptions", task: str, state: Mapping[str, float], s
     known = sorted(descriptions.state_variables(descriptions.task(task)))
     for b in bins:
         if b.variable not in known:
-            from .learner import did_you_mean
-
             raise LearnError(f"--bins: task {task} has no state variable {b.variable!r} (state variables: "
                              f"{', '.join(known) or 'none'}){did_you_mean(b.variable, known)}")
     names = [m.name for m in descriptions.models_for(descriptions.task(task)) if m.observes is None]
@@ -206,32 +211,34 @@ def observed(tracking: Tracking, compiler: TaskCompiler, seen: Observed, evidenc
     >>> after.episodes, (after.models[0].counts - t.models[0].counts).round(6).tolist()
     (1, [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
     """
-    from .em import _utilities, world_joint
+    from .em import model_counts, type_probabilities, utilities_over, world_joint
 
     if not seen.reports:
         return replace(tracking, episodes=tracking.episodes + 1)
     names, cards, joint, problem = world_joint(compiler, State(dict(seen.reports[0][2]), {}, tuple(evidence)),
                                                "--learn")
-    prior = joint.reshape(-1)
     with np.errstate(divide="ignore"):
-        log_post = np.log(prior)
-    tracked = {m.shape.model: m for m in tracking.models}
-    tables = {m.shape.model: m.table.values for m in tracking.models}
-    cells: list[tuple[int, int, tuple[int, ...]]] = []  # (model index, report index, bin cell) per tracked report
+        log_post = np.log(joint.reshape(-1))
     index = {m.shape.model: k for k, m in enumerate(tracking.models)}
+    types: dict[int, np.ndarray] = {}  # each tracked model's P(x | z_m, b) over the joint, by report type
+    cells: list[tuple[int, int]] = []  # (model index, report type) per tracked report
     for model, report, state in seen.reports:
-        if model not in tables:
+        if model not in index:
             continue  # an untracked model's report: its table is the files', read at its grant's state
-        m = tracked[model]
+        k = index[model]
+        m = tracking.models[k]
         if report not in m.shape.reports:
             raise LearnError(f"model {model} reported {report!r}, which it does not have")
-        x = m.shape.reports.index(report)
-        combo = tuple(int(b.index(np.array([state.get(b.variable, math.nan)]))[0]) for b in m.bins)
-        log_post = log_post + _log_report(tables[model], m.shape, names, cards, x, combo)
-        cells.append((index[model], x, combo))
-    utilities = _utilities(problem, names, cards)
+        combo = [int(b.index(np.array([state.get(b.variable, math.nan)]))[0]) for b in m.bins]
+        row = m.shape.reports.index(report) * math.prod(b.count for b in m.bins) + (
+            int(np.ravel_multi_index(combo, [b.count for b in m.bins])) if m.bins else 0)
+        if k not in types:
+            types[k] = type_probabilities(m.shape, m.table.values, names, cards)
+        with np.errstate(divide="ignore"):
+            log_post = log_post + np.log(types[k][row])
+        cells.append((k, row))
     if seen.action in problem.actions and math.isfinite(seen.utility):
-        u = utilities[problem.actions.index(seen.action)]
+        u = utilities_over(problem, names, cards)[problem.actions.index(seen.action)]
         match = np.abs(u - seen.utility) <= 1e-9 * max(1.0, abs(seen.utility))
         if np.any(match & np.isfinite(log_post)):
             log_post = np.where(match, log_post, -np.inf)
@@ -239,34 +246,14 @@ def observed(tracking: Tracking, compiler: TaskCompiler, seen: Observed, evidenc
     if not cells or not np.isfinite(top):
         return replace(tracking, episodes=tracking.episodes + 1)
     post = np.exp(log_post - top)
-    post = (post / post.sum()).reshape(cards)
-    counts = [np.zeros_like(m.counts) for m in tracking.models]
-    weight = [np.zeros_like(m.seen) for m in tracking.models]
-    for k, x, combo in cells:
-        m = tracking.models[k]
-        order = [names.index(v) for v in m.shape.variables]
-        marginal = post.sum(axis=tuple(a for a in range(len(names)) if a not in order))
-        kept = sorted(order)  # the remaining axes are in the world's order; the table's in the model's
-        marginal = np.transpose(marginal, [kept.index(a) for a in order])
-        entry: tuple[Any, ...] = (x, Ellipsis, *combo)
-        column: tuple[Any, ...] = (Ellipsis, *combo)
-        counts[k][entry] += marginal
-        weight[k][column] += marginal
+    post = post / post.sum()
+    expected = [np.zeros((len(types[k]) if k in types else 0, post.size)) for k in range(len(tracking.models))]
+    for k, row in cells:
+        expected[k][row] += post
+    counts = [model_counts(m.shape, e, names, cards, m.bins, math.prod(b.count for b in m.bins))
+              if len(e) else np.zeros_like(m.counts) for m, e in zip(tracking.models, expected)]
+    weight = [n.sum(axis=0) for n in counts]
     models = tuple(replace(m, counts=m.counts * tracking.forget ** w[None] + n,
                            seen=m.seen * tracking.forget ** w + w)
                    for m, n, w in zip(tracking.models, counts, weight))
     return replace(tracking, episodes=tracking.episodes + 1, models=models)
-
-
-def _log_report(table: np.ndarray, shape: ModelShape, names: Sequence[str], cards: Sequence[int], x: int,
-                combo: tuple[int, ...]) -> np.ndarray:
-    """log P(x | z_m, bin cell) over the world's joint, flattened."""
-    entry: tuple[Any, ...] = (x, Ellipsis, *combo)
-    values = table[entry]
-    order = [names.index(v) for v in shape.variables]
-    view = [1] * len(names)
-    for k, axis in enumerate(order):
-        view[axis] = values.shape[k]
-    moved = np.transpose(values, np.argsort(order)) if order else values
-    with np.errstate(divide="ignore"):
-        return np.log(np.broadcast_to(moved.reshape(view), cards)).reshape(-1)

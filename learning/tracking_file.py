@@ -39,10 +39,7 @@ def tracking_text(tracking: Tracking) -> str:
     return json.dumps({
         "kind": KIND, "version": VERSION, "task": tracking.task, "files": tracking.files,
         "prior_strength": tracking.strength, "forget": tracking.forget, "episodes": tracking.episodes,
-        "models": [{"model": m.shape.model, "reports": list(m.shape.reports), "variables": list(m.shape.variables),
-                    "states": [list(s) for s in m.shape.states],
-                    "bins": [{"variable": b.variable, "edges": list(b.edges)} for b in m.bins],
-                    "counts": m.counts.tolist(), "seen": m.seen.tolist()} for m in tracking.models],
+        "models": [{**m.axes(), "counts": m.counts.tolist(), "seen": m.seen.tolist()} for m in tracking.models],
     }, indent=1) + "\n"
 
 
@@ -148,7 +145,7 @@ def _tracked(where: str, entry: Any, shape: ModelShape, bins: tuple[Bins, ...]) 
     if axes != (list(shape.reports), list(shape.variables), [list(s) for s in shape.states]):
         raise LearnError(f"{where}: its reports, variables or states are not the model's in these files")
     given = entry.get("bins")
-    if given != [{"variable": b.variable, "edges": list(b.edges)} for b in bins]:
+    if given != [b.to_json() for b in bins]:
         shown = ", ".join(f"{b.get('variable')}={','.join(map(str, b.get('edges', [])))}" for b in given
                           if isinstance(b, dict)) if isinstance(given, list) else "?"
         raise LearnError(f"{where}: learned with --bins {shown or 'none'}; give the same --bins")

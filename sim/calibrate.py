@@ -138,8 +138,7 @@ class Calibration:
 
     module: str
     spec: Spec
-    #: Each run's (report, true state, uncertainty bin), and the same with the uncertainty itself.
-    samples: list[tuple[str, str, int]]
+    #: Each run's report, the true state and the uncertainty it ran at.
     runs: list[tuple[str, str, float]]
     learned: "Learned"
     shipped: dict[tuple[str, int], float]     # the shipped model's P(first report | state) per bin
@@ -237,14 +236,12 @@ def calibrate(module: str, runs: int, seed: int = 0, progress: Callable[[int], N
     spec = SPECS[module]
     rng = np.random.default_rng(seed)
     samples: list[tuple[str, str, float]] = []
-    binned: list[tuple[str, str, int]] = []
-    for b, (low, high) in enumerate(_bin_edges(spec)):
+    for low, high in _bin_edges(spec):
         for k in range(runs):
             uncertainty = float(rng.uniform(low, high))
             outcome = spec.run(rng, uncertainty, int(rng.integers(1 << 30)))
             if outcome is not None:
                 samples.append((outcome[0], outcome[1], uncertainty))
-                binned.append((outcome[0], outcome[1], b))
             if progress:
                 progress(len(samples))
     at_angles = {}
@@ -259,4 +256,4 @@ def calibrate(module: str, runs: int, seed: int = 0, progress: Callable[[int], N
         at_angles[beta] = (n, k)
     learned = learn(load_library("door"), TASK, runs_of(spec, samples), Method.MLE, bins=[calibration_bins(spec)],
                     models=[spec.model])
-    return Calibration(module, spec, binned, samples, learned, shipped_table(spec), at_angles)
+    return Calibration(module, spec, samples, learned, shipped_table(spec), at_angles)

@@ -22,7 +22,7 @@ import hashlib
 import json
 import math
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
@@ -43,7 +43,7 @@ from sensorplan.planner.perturb import Setting
 
 from ..lifelong import Lifelong
 from ..plugins import Plugins
-from ..task_episode import TaskRun, task_episode
+from ..task_episode import task_episode
 from ..wear import Wear
 from .design import Column, Perturbation, hex_list, sample_points, sample_size
 from .summary import Z95, column_floats, most_frequent, rows_table, wilson
@@ -61,6 +61,9 @@ class Learning:
     strength: float = STRENGTH
     forget: float = 1.0
     bins: tuple[Bins, ...] = ()
+
+    def to_json(self) -> dict:
+        return {"prior_strength": self.strength, "forget": self.forget, "bins": [b.to_json() for b in self.bins]}
 
 #: The columns of a task study's rows, in order, before one column per perturbed parameter.
 TASK_COLUMNS: tuple[Column, ...] = (
@@ -174,8 +177,7 @@ class TaskStudy:
         if self.evidence:  # a study without evidence keeps the identity it had before evidence was a field
             meta["evidence"] = [{"name": n, "variable": v, "likelihood": list(lik)} for n, v, lik in self.evidence]
         if self.learning is not None:
-            meta["learning"] = {"prior_strength": self.learning.strength, "forget": self.learning.forget,
-                                "bins": [{"variable": b.variable, "edges": list(b.edges)} for b in self.learning.bins]}
+            meta["learning"] = self.learning.to_json()
         if self.wear:
             meta["wear"] = {w.model: w.rate for w in self.wear}
         if self.oracle:
@@ -197,22 +199,24 @@ class TaskStudy:
         and decisions the episodes share are made once.  A learning study's episodes are :meth:`chain`'s."""
         if self.sequential:
             return list(self.chain(descriptions, engine, {}, "", specs))
+        shared, evidence = _shared(descriptions, self, engine), self.findings()
 
         async def run_all() -> list[dict]:
-            return [(await self._episode(descriptions, engine, spec, Lifelong(None, self.wear, self.age(spec),
-                                                                              self.oracle)))[0]
+            return [await self._episode(descriptions, engine, spec, Lifelong(None, self.wear, self.age(spec),
+                                                                             self.oracle), shared, evidence)
                     for spec in specs]
 
         return asyncio.run(run_all())
 
-    async def _episode(self, descriptions: "Descriptions", engine: str, spec: TaskEpisodeSpec,
-                       lifelong: Lifelong) -> tuple[dict, TaskRun]:
-        compiler, memo, world, modules = _shared(descriptions, self, engine)
+    async def _episode(self, descriptions: "Descriptions", engine: str, spec: TaskEpisodeSpec, lifelong: Lifelong,
+                       shared: tuple, evidence: tuple[Finding, ...]) -> dict:
+        """The row of one episode, with this process's compiler, memo and plug-ins (``shared``)."""
+        compiler, memo, world, modules = shared
         started = time.perf_counter()
         run = await task_episode(descriptions, self.task, self.requests, dict(self.state), dict(self.truth),
                                  spec.seed, PlannerConfig(settings=spec.settings, engine=engine), EventLog(keep=False),
                                  compiler=compiler, memo=memo, world=world, modules=modules,
-                                 evidence=self.findings(), lifelong=lifelong)
+                                 evidence=evidence, lifelong=lifelong)
         row = {"seed": spec.seed, "truth": ",".join(qualified(v, s) for v, s in run.truth.states.items()),
                "actions": ",".join(run.result.actions), "actuator_action": run.result.actuator_action,
                "utility": run.utility, "sensing_cost": run.sensing_cost, "delta": run.delta,
@@ -220,55 +224,58 @@ class TaskStudy:
                "sensing_time": float(run.result.sensing_time), "wall_time": time.perf_counter() - started,
                "reports": report_records(run.result)}
         row.update({s.name: s.value for s in spec.settings})
-        return row, run
+        return row
 
-    def chain(self, descriptions: "Descriptions", engine: str, kept: Mapping[str, Mapping[str, Any]],
-              files_digest: str, specs: Sequence[TaskEpisodeSpec] | None = None) -> Iterator[dict]:
-        """A learning study's episodes in order, each sample point one robot from the files' tables: an
-        episode whose row is ``kept`` (by its key) is learned from again as its row says, the others run;
-        yields the rows of those that ran.  ``specs`` (default: every episode) must start a point's chain."""
+    def _lived(self, descriptions: "Descriptions", engine: str, kept: Mapping[str, Mapping[str, Any]],
+               files_digest: str, specs: Iterable[TaskEpisodeSpec]) -> Iterator[tuple[dict | None, "Tracking"]]:
+        """A learning study's robots, episode by episode in order (each sample point one robot from the files'
+        tables): an episode whose row is ``kept`` (by its key) is learned from again as its row says, the
+        others run.  Yields the row of each that ran (None for a kept one) and what the robot knows after it."""
         from sensorplan.learning.online import Observed, observed, start
 
         if self.learning is None:
             raise ValueError("the study does not learn")
         setup = self.learning
-        compiler, _, _, _ = _shared(descriptions, self, engine)
-        evidence = self.findings()
+        shared, evidence = _shared(descriptions, self, engine), self.findings()
         fresh = start(descriptions, self.task, dict(self.state), setup.strength, setup.forget, setup.bins)
         tracking = fresh
         loop = asyncio.new_event_loop()
         try:
-            for spec in specs if specs is not None else self.episodes():
+            for spec in specs:
                 if self.age(spec) == 0:
                     tracking = fresh
                 row = kept.get(self.key(spec, files_digest)) if kept else None
-                if row is not None:
-                    seen = Observed.of_row(row)
-                else:
+                ran = None
+                if row is None:
                     lifelong = Lifelong(tracking, self.wear, self.age(spec))
-                    row, run = loop.run_until_complete(self._episode(descriptions, engine, spec, lifelong))
-                    seen = Observed.of(run.result, run.utility)
-                    yield row
-                tracking = observed(tracking, compiler, seen, evidence)
+                    row = ran = loop.run_until_complete(self._episode(descriptions, engine, spec, lifelong, shared,
+                                                                      evidence))
+                tracking = observed(tracking, shared[0], Observed.of_row(row), evidence)
+                yield ran, tracking
         finally:
             loop.close()
 
+    def chain(self, descriptions: "Descriptions", engine: str, kept: Mapping[str, Mapping[str, Any]],
+              files_digest: str, specs: Sequence[TaskEpisodeSpec] | None = None) -> Iterator[dict]:
+        """A learning study's episodes in order (:meth:`_lived`), the kept ones learned from again as their
+        rows say; yields the rows of those that ran.  ``specs`` (default: every episode) must start a point's
+        chain."""
+        for ran, _ in self._lived(descriptions, engine, kept, files_digest,
+                                  specs if specs is not None else self.episodes()):
+            if ran is not None:
+                yield ran
 
     def learned(self, descriptions: "Descriptions", engine: str, rows: Any, files_digest: str) -> "Tracking":
         """What the last sample point's robot has learned by the end of ``rows`` (a learning study's, every
         episode of that point kept): its chain learned again from the rows, in order."""
-        from sensorplan.learning.online import Observed, observed, start
-
-        if self.learning is None:
-            raise ValueError("the study does not learn")
-        setup = self.learning
-        compiler, _, _, _ = _shared(descriptions, self, engine)
-        by_key = {self.row_key(r, files_digest): r for r in rows_table(rows).to_pylist()}
-        tracking = start(descriptions, self.task, dict(self.state), setup.strength, setup.forget, setup.bins)
         last = sample_points(self.perturbations, self.samples, self.seed)[-1]
-        for k in range(self.runs):
-            row = by_key[self.key(TaskEpisodeSpec(self.seed + k, last), files_digest)]
-            tracking = observed(tracking, compiler, Observed.of_row(row), self.findings())
+        kept = {self.row_key(r, files_digest): r for r in rows_table(rows).to_pylist()}
+        specs = [TaskEpisodeSpec(self.seed + k, last) for k in range(self.runs)]
+        tracking = None
+        for _, tracking in self._lived(descriptions, engine, kept, files_digest, specs):
+            pass
+        if tracking is None:
+            raise ValueError("the study has no episodes")
         return tracking
 
 
