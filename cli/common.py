@@ -22,7 +22,7 @@ if TYPE_CHECKING:  # the maths is imported by the commands that run, not by the 
     from sensorplan.descriptions.model import Task
     from sensorplan.descriptions.variables import Grouping
     from sensorplan.influence.sensing import Finding
-    from sensorplan.sim.plugin_api import ModuleFactory, WorldFactory
+    from sensorplan.sim.plugin_api import ModuleFactory, WorldFactory, WorldSpec
     from sensorplan.sim.plugins import Plugins
 
 
@@ -169,11 +169,21 @@ def run_evidence(args: argparse.Namespace, descriptions: Descriptions, task: Tas
     return with_evidence(descriptions, task.name, State(state), evidence, getattr(args, "engine", engines.AUTO)).findings
 
 
-def load_files(args: argparse.Namespace) -> Descriptions:
-    """The files given, or the shipped door library when none are."""
+def load_files(args: argparse.Namespace, library: str | None = None) -> Descriptions:
+    """The files given, or else the shipped set ``library`` (default: the door library)."""
     from sensorplan.descriptions.loader import load, load_library
 
-    return load(args.files, trust=args.trust) if args.files else load_library("door")
+    return load(args.files, trust=args.trust) if args.files else load_library(library or "door")
+
+
+def world_spec_of(args: argparse.Namespace) -> "WorldSpec":
+    """What the ``--world`` plug-in declares of itself: its options, and its own description set and task."""
+    from sensorplan.sim.plugins import PluginError, Plugins
+
+    try:
+        return Plugins.find(plugin_files(args)).world_spec(args.world)
+    except PluginError as exc:
+        raise BadInput(str(exc)) from None
 
 
 def add_grant_rule(parser: argparse.ArgumentParser) -> None:

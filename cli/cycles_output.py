@@ -59,21 +59,43 @@ def write_ending(out: IO[str], result: "TaskResult") -> None:
 
 def write_run(out: IO[str], run: "TaskRun", state: Callable[["Cycle"], str]) -> None:
     """A whole run: the world's motions, every cycle, the ending, the actions and their cost, the truth, the
-    utility realised beside the clairvoyant's, and the task state machine's path when the world has one."""
-    for m in run.log.of("motion"):
-        out.write(f"{m['task']}: {m['distance']:g} m driven, uncertainty now {m['uncertainty']:.3g} m\n")
+    utility realised beside the clairvoyant's, and the task state machine's path when the world has one.  A
+    machine that planned more than once (a corridor's doors) is written plan by plan, each after the motions
+    that led to it, and then summed up."""
+    motions = run.log.of("motion")
+    plans = run.plans or (run,)
+    shown = 0
+    for k, plan in enumerate(plans, 1):
+        if len(plans) > 1:
+            out.write(f"\n=== plan {k} of {len(plans)} ===\n")
+        begins = plan.result.cycles[0].t if plan.result.cycles else float("inf")
+        while shown < len(motions) and (motions[shown]["t"] <= begins or k == len(plans)):
+            m = motions[shown]
+            out.write(f"{m['task']}: {m['distance']:g} m driven, uncertainty now {m['uncertainty']:.3g} m\n")
+            shown += 1
+        _write_plan(out, plan, state)
+    if len(plans) > 1:
+        right = sum(p.right for p in plans)
+        worth = sum(p.utility - p.delta * p.sensing_cost for p in plans)
+        time = sum(p.result.sensing_time for p in plans)
+        out.write(f"\n{len(plans)} plans: the clairvoyant's action in {right}; sensing time {time:.2f} s; "
+                  f"utility less Delta x cost, summed: {worth:.6g}\n")
+    if run.exit != "done" or len(run.tec_path) != 1:
+        steps = ", ".join(f"{s} -> {e}" for s, e in run.tec_path)
+        out.write(f"task state machine: {steps}; ended in {run.exit}\n")
+
+
+def _write_plan(out: IO[str], run: "TaskRun", state: Callable[["Cycle"], str]) -> None:
+    """One plan: its cycles, its ending, the actions and their cost, the truth and the utility realised."""
+    from sensorplan.descriptions.variables import qualified
+
     result = run.result
     write_cycles(out, result.cycles, state)
     write_ending(out, result)
     out.write(f"actions: {', '.join(result.actions) or 'none'}; sensing time {result.sensing_time:.2f} s, "
               f"cost {run.sensing_cost:g}\n")
-    from sensorplan.descriptions.variables import qualified
-
     out.write(f"truth: {', '.join(qualified(v, s) for v, s in run.truth.states.items())}\n")
     out.write(f"utility realised: U({result.actuator_action}) = {run.utility:.6g}; less Delta x cost: "
               f"{run.utility - run.delta * run.sensing_cost:.6g}\n")
     out.write(f"clairvoyant: {run.clairvoyant_action}, U = {run.clairvoyant_utility:.6g} ("
               + ("the action taken is as good" if run.right else "better than the action taken") + ")\n")
-    if run.exit != "done" or len(run.tec_path) != 1:
-        steps = ", ".join(f"{s} -> {e}" for s, e in run.tec_path)
-        out.write(f"task state machine: {steps}; ended in {run.exit}\n")

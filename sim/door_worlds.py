@@ -18,6 +18,7 @@ may stand for one of them, holding the same robot view.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
@@ -29,8 +30,8 @@ from sensorplan.planner.log import EventLog
 from sensorplan.planner.modules import PurposiveModule
 from sensorplan.planner.tec import Task, TaskStateMachine, drive_from_room_a_to_room_b
 
-from .facts import APPROACH_DISTANCE, APPROACH_SPEED, UNCERTAINTY, check_beta, door_closed
-from .plugin_api import ModuleContext, WorldSetup
+from .facts import APPROACH_DISTANCE, APPROACH_SPEED, TASK, UNCERTAINTY, check_beta, door_closed
+from .plugin_api import ModuleContext, ModuleFactory, PluginFailed, WorldSetup, check_registration, world_plugin
 from .task_world import Truth, draw_truth
 from .worlds import DoorScene, open_world
 
@@ -112,12 +113,21 @@ class DoorWorld:
         return self._clock
 
     def modules(self) -> Sequence[PurposiveModule]:
-        """The door world's three modules; a plug-in chosen for one of them holds its robot view."""
+        """The task's modules, in its order: the scene's own (finder, beta estimator, pinger), or the module
+        plug-in chosen for one, or, for a module the scene has not, the installed module plug-in of its name
+        (the bag's camera, lidar and touch probe).  Each holds the scene's robot view; each plug-in is
+        checked as it registers (:func:`~sensorplan.sim.plugin_api.check_registration`)."""
+        own = {m.name: m for m in self.scene.modules()}
+        robot = getattr(next(iter(own.values())), "robot")  # a door scene's modules are AskingModules
         out: list[PurposiveModule] = []
-        for module in self.scene.modules():
-            factory = self.setup.modules.get(module.name)
-            robot = getattr(module, "robot")  # a door world's modules are AskingModules, each with its view
-            out.append(module if factory is None else factory(ModuleContext(module.name, (), robot)))
+        for name in (m.text for m in self.setup.descriptions.task(self.setup.task).modules):
+            factory = self.setup.modules.get(name) or (None if name in own else installed_module(name))
+            if factory is None:
+                out.append(own[name])
+                continue
+            module = factory(ModuleContext(name, (), robot))
+            check_registration(module, name, self.setup)
+            out.append(module)
         self.made = tuple(out)
         return out
 
@@ -128,11 +138,27 @@ class DoorWorld:
         self.scene.close()
 
 
+@functools.lru_cache(maxsize=64)
+def installed_module(name: str) -> ModuleFactory:
+    """The installed module plug-in ``name`` (an entry point of ``sensorplan.modules``), for a task's module a
+    door scene does not make; :class:`PluginFailed` when there is none, naming the module.  Looked up once
+    per process: a study's worker opens a world per episode, and the installed packages do not change."""
+    from .plugins import PluginError, Plugins
+
+    try:
+        return Plugins.find().module_factories({name: name})[name]
+    except PluginError as exc:
+        raise PluginFailed(f"the task's module {name} is not one of the door scene's (finder, beta_est, pinger), "
+                           f"and no module plug-in stands for it: {exc}") from None
+
+
+@world_plugin(library="door", task=TASK)
 def open_door_model(setup: WorldSetup) -> DoorWorld:
     """The world ``door-model``: the door's rule-based model world (:mod:`sensorplan.sim.model_world`)."""
     return DoorWorld(setup, "model")
 
 
+@world_plugin(library="door", task=TASK)
 def open_door_sim(setup: WorldSetup) -> DoorWorld:
     """The world ``door-sim``: the pybullet world (:mod:`sensorplan.sim.world`), on the process's one
     connection."""

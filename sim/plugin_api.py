@@ -83,8 +83,47 @@ def modules_for(setup: "WorldSetup", module_of: Mapping[str, str | None], robot:
     grouped: dict[str, list["Request"]] = {m.text: [] for m in task.modules if m.text in setup.modules}
     for r in setup.requests:
         grouped.setdefault(str(module_of[r.model]), []).append(r)
-    return [setup.modules.get(name, default)(ModuleContext(name, tuple(requests), robot))
+    made = [setup.modules.get(name, default)(ModuleContext(name, tuple(requests), robot))
             for name, requests in grouped.items()]
+    for module, name in zip(made, grouped):
+        if name in setup.modules:
+            check_registration(module, name, setup)
+    return made
+
+
+def check_registration(module: "PurposiveModule", name: str, setup: "WorldSetup") -> None:
+    """Refuse, naming both, a module plug-in standing for the task's module ``name`` whose declared model
+    (a :class:`~sensorplan.sim.facts.ModuleFacts`, as the door modules declare theirs) asks for a sensor the
+    world does not have, or names world states the task lacks; :class:`PluginFailed` when it does.
+
+    The world's sensors are those of its description files.  Only a declaration is read (never a
+    property of the plug-in's code), so that the check runs none of it; a module that declares nothing
+    is checked by the planner as it asks.
+    """
+    import inspect
+
+    from .facts import ModuleFacts
+
+    inner = getattr(module, "wrapped", module)
+    facts = inspect.getattr_static(inner, "facts", None)
+    if not isinstance(facts, ModuleFacts):
+        return
+    d = setup.descriptions
+    who = f"the module plug-in standing for {name}"
+    missing = [s for s in facts.times if s not in d.sensors]
+    if missing:
+        raise PluginFailed(f"{who}: its model {facts.model} asks for sensor {missing[0]!r}, which the world does "
+                           f"not have (its sensors: {', '.join(sorted(d.sensors))})")
+    model = d.models.get(facts.model)
+    if model is None:
+        raise PluginFailed(f"{who}: its model {facts.model!r} is not in the description files (models: "
+                           f"{', '.join(sorted(d.models))})")
+    task = d.task(setup.task)
+    states = set(d.variables(task).by_state)
+    lacking = [z for z in model.state_names() if z not in states]
+    if lacking:
+        raise PluginFailed(f"{who}: its model {facts.model} names world state {lacking[0]!r}, which task "
+                           f"{setup.task} lacks (its states: {', '.join(sorted(states))})")
 
 
 @dataclass(frozen=True)
@@ -110,11 +149,13 @@ class WorldSetup:
     #: What is known of the world before the task starts (hard or virtual evidence): the truth is drawn
     #: given it, and the planner starts from it.
     evidence: tuple["Finding", ...] = ()
+    #: The world's own options (``--doors 5``), each one its plug-in declares (:class:`WorldSpec`).
+    options: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "requests", tuple(self.requests))
         object.__setattr__(self, "evidence", tuple(self.evidence))
-        for name in ("state", "truth", "modules"):
+        for name in ("state", "truth", "modules", "options"):
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
         if self.modules:
             task = self.descriptions.task(self.task)
@@ -152,6 +193,43 @@ class World(Protocol):
 
 #: Opens a world from its setup.
 WorldFactory = Callable[[WorldSetup], World]
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """What a world plug-in says of itself beyond opening worlds: the options it takes (``doors``), and the
+    shipped description set and task it runs when a command names none."""
+
+    options: frozenset[str] = frozenset()
+    library: str | None = None
+    task: str | None = None
+
+
+def world_plugin(options: Sequence[str] = (), library: str | None = None,
+                 task: str | None = None) -> Callable[[WorldFactory], WorldFactory]:
+    """Declare a world factory's :class:`WorldSpec`: a decorator.
+
+    Examples
+    --------
+    >>> @world_plugin(options=["doors"])
+    ... def open_hall(setup):
+    ...     raise NotImplementedError
+    >>> sorted(world_spec(open_hall).options)
+    ['doors']
+    """
+    spec = WorldSpec(frozenset(options), library, task)
+
+    def declare(factory: WorldFactory) -> WorldFactory:
+        setattr(factory, "world_spec", spec)
+        return factory
+
+    return declare
+
+
+def world_spec(factory: object) -> WorldSpec:
+    """The :class:`WorldSpec` a world factory declares; a factory that declares none takes no options."""
+    spec = getattr(factory, "world_spec", None)
+    return spec if isinstance(spec, WorldSpec) else WorldSpec()
 
 
 class WithTaskMachine(Protocol):
@@ -197,6 +275,8 @@ class GuardedWorld:
     def _call(self, method: str, *args: object) -> Any:
         try:
             return getattr(self._world, method)(*args)
+        except PluginFailed:
+            raise  # a plug-in of the world's (a module) named already
         except Exception as exc:  # noqa: BLE001 - a world plug-in's failure is reported as the plug-in's
             raise PluginFailed(f"world plug-in {self._name!r}: {method}() raised {type(exc).__name__}: "
                                f"{first_line(exc)}") from None

@@ -35,7 +35,8 @@ from typing import cast
 
 from sensorplan.descriptions.suggestions import nearest
 
-from .plugin_api import ModuleFactory, World, WorldFactory, WorldSetup, first_line, make_module, open_world
+from .plugin_api import (ModuleFactory, PluginFailed, World, WorldFactory, WorldSetup, WorldSpec, first_line,
+                         make_module, open_world, world_spec)
 
 #: Plug-in files one command may name, and the size of one (a script, not a data file).
 MAX_FILES = 64
@@ -141,11 +142,20 @@ class Plugins:
     def world_factory(self, name: str) -> WorldFactory:
         """The world plug-in ``name``'s factory, loaded, its worlds guarded (:func:`~.plugin_api.open_world`)."""
         loaded = cast(WorldFactory, self.world(name).load())
+        takes = world_spec(loaded).options
 
         def guarded(setup: WorldSetup) -> World:
+            unknown = sorted(set(setup.options) - takes)
+            if unknown:
+                raise PluginFailed(f"--{unknown[0]}: the world {name!r} takes no {unknown[0]}"
+                                   + (f" (its options: {', '.join(sorted(takes))})" if takes else ""))
             return open_world(name, loaded, setup)
 
         return guarded
+
+    def world_spec(self, name: str) -> WorldSpec:
+        """What the world plug-in ``name`` declares of itself (:class:`~.plugin_api.WorldSpec`), loaded."""
+        return world_spec(self.world(name).load())
 
     def module_factories(self, chosen: Mapping[str, str]) -> dict[str, ModuleFactory]:
         """The factories of the module plug-ins ``chosen`` for the task's modules (module name -> plug-in),

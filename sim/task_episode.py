@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import asyncio
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -57,6 +57,9 @@ class TaskRun:
     #: The task state machine's (state, event) steps, and the exit it reached (fig. 4.1).
     tec_path: tuple[tuple[str, str], ...] = ()
     exit: str = "done"
+    #: Every plan of a machine that plans the task more than once (a corridor's doors), each scored when
+    #: it ended, the last as the run itself is; empty for a machine that plans once.
+    plans: tuple["TaskRun", ...] = ()
 
     @property
     def right(self) -> bool:
@@ -81,6 +84,8 @@ class TaskRun:
             "right": self.right,
             "end": self.result.end,
             "tec": [{"state": s, "event": e} for s, e in self.tec_path] + [{"state": self.exit}],
+            **({"plans": [{k: v for k, v in p.to_json().items() if k not in ("task", "seed", "tec")}
+                          for p in self.plans]} if self.plans else {}),
         }
 
 
@@ -106,7 +111,8 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
                        memo: DecisionMemo | None = None, world: WorldFactory = TaskWorld.open,
                        modules: Mapping[str, ModuleFactory] | None = None,
                        at_end: Callable[[World], None] | None = None,
-                       evidence: Sequence[Finding] = (), lifelong: Lifelong = Lifelong()) -> TaskRun:
+                       evidence: Sequence[Finding] = (), lifelong: Lifelong = Lifelong(),
+                       options: Mapping[str, float] | None = None) -> TaskRun:
     """Run ``task`` once in the world ``world`` opens (its model world by default), with ``requests`` as
     its modules' requests and ``modules`` as plug-ins for some of them.
 
@@ -116,9 +122,11 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
     semantics, and ``memo`` may be shared by many runs (a study's): the tables,
     grant rounds and actions they keep are then made once.  ``at_end`` is called
     with the world when its task state machine has ended, before the world is closed
-    (for pictures of it).  A world whose machine plans the task more than once is
-    scored by its last plan.  ``evidence`` is what is known before the task starts: the
-    model world draws its truth given it, and the planner starts from it.
+    (for pictures of it).  A world whose machine plans the task more than once (a
+    corridor of doors) is scored by its last plan, and each plan by itself in
+    :attr:`TaskRun.plans`; each plan meets the world's modules afresh.  ``evidence`` is what is known before the task starts: the
+    model world draws its truth given it, and the planner starts from it.  ``options`` are the world's
+    own (``doors``: :class:`~sensorplan.sim.plugin_api.WorldSpec`).
 
     ``lifelong`` is what the robot brings from its episodes before (:mod:`.lifelong`):
     its worn sensors wear its reports, and where it plans with tables of its own
@@ -133,50 +141,57 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
         planning = TaskCompiler(believed, task, config.engine, config.semantics)
         memo = None
     opened = world(WorldSetup(descriptions, task, tuple(requests), state or {}, truth or {}, seed, config.engine,
-                              compiler, modules or {}, tuple(evidence)))
+                              compiler, modules or {}, tuple(evidence), options or {}))
     try:
         clock = clock or opened.clock()
-        purposive = opened.modules()
-        if lifelong.wear:
-            purposive = worn(purposive, descriptions, lifelong.wear, lifelong.age, wear_rng(seed))
-        results: list[TaskResult] = []
+        plans: list[TaskRun] = []
 
         async def plan() -> str:
+            purposive = opened.modules()  # a machine that plans again meets its modules afresh
+            if lifelong.wear:
+                purposive = worn(purposive, descriptions, lifelong.wear, lifelong.age, wear_rng(seed + len(plans)))
             control = TaskControl(believed or descriptions, task, purposive, opened, clock, log, config, planning,
                                   memo, evidence)
-            results.append(await control.run())
-            return results[-1].actuator_action
+            result = await control.run()
+            plans.append(scored(task, seed, compiler, opened, result, log))
+            return result.actuator_action
 
         machine = task_machine(opened, task, compiler.actions, plan, clock, log)
         try:
             exit_state = await machine.run(clock, log)
         except MachineFault as exc:
             raise PluginFailed(f"the world's task state machine {exc}") from None
-        if not results:
+        if not plans:
             raise PluginFailed(f"the world's task state machine {machine.name} ended in {exit_state!r} without "
                                f"planning the task")
         if at_end is not None:
             at_end(opened)
-        utilities, delta = realised_utilities(compiler, opened)
-        truth_of_run = opened.truth
     finally:
         opened.close()
-    result = results[-1]
+    last = plans[-1]
     if log.writes:
-        log.write(clock.now(), events.OutcomeEvent(task, descriptions.digest, result.actuator_action,
-                                                   utilities[result.actuator_action],
-                                                   {v: own_name(v, s) for v, s in truth_of_run.states.items()}))
+        log.write(clock.now(), events.OutcomeEvent(task, descriptions.digest, last.result.actuator_action,
+                                                   last.utility,
+                                                   {v: own_name(v, s) for v, s in last.truth.states.items()}))
+    return replace(last, tec_path=tuple(machine.path), exit=exit_state, plans=tuple(plans) if len(plans) > 1 else ())
+
+
+def scored(task: str, seed: int, compiler: TaskCompiler, world: World, result: TaskResult, log: EventLog) -> TaskRun:
+    """A plan that has just ended, scored against the world's truth as it is now: the utility its action
+    realised, the sensing it paid for, and the clairvoyant's action and utility."""
+    utilities, delta = realised_utilities(compiler, world)
     best = max(utilities, key=lambda a: utilities[a])  # ties: the first listed
     cost = sum(e.cost or 0.0 for c in result.cycles for e in c.evaluations if e.granted and not e.running)
-    return TaskRun(task, seed, truth_of_run, result, utilities[result.actuator_action], float(cost), best,
-                   utilities[best], delta, log, tuple(machine.path), exit_state)
+    return TaskRun(task, seed, world.truth, result, utilities[result.actuator_action], float(cost), best,
+                   utilities[best], delta, log)
 
 
 def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],
              state: Mapping[str, float] | None = None, truth: Mapping[str, str] | None = None, seed: int = 0,
              config: PlannerConfig = PlannerConfig(), log: EventLog | None = None,
              world: WorldFactory = TaskWorld.open, modules: Mapping[str, ModuleFactory] | None = None,
-             evidence: Sequence[Finding] = (), lifelong: Lifelong = Lifelong()) -> TaskRun:
+             evidence: Sequence[Finding] = (), lifelong: Lifelong = Lifelong(),
+             options: Mapping[str, float] | None = None) -> TaskRun:
     """:func:`task_episode` on its own event loop, on the world's clock.
 
     Examples
@@ -192,4 +207,4 @@ def run_task(descriptions: Descriptions, task: str, requests: Sequence[Request],
     (['perfect'], 'L2', 106.0, 'L2', True)
     """
     return asyncio.run(task_episode(descriptions, task, requests, state, truth, seed, config, log, world=world,
-                                    modules=modules, evidence=evidence, lifelong=lifelong))
+                                    modules=modules, evidence=evidence, lifelong=lifelong, options=options))

@@ -113,7 +113,7 @@ def test_a_run_starts_from_the_evidence_and_its_truth_agrees_with_it(capsys, see
 
 
 def test_evidence_in_a_world_that_draws_its_own_truth_is_refused(capsys):
-    code, _, err = run(capsys, "run", *NIGHT, "--task", "night_door", "--world", "door", "--evidence",
+    code, _, err = run(capsys, "run", *NIGHT, "--task", "night_door", "--world", "door-model", "--evidence",
                        "time=is_night")
     assert code == 2 and "--world model" in err
 
