@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import sys
 
+from sensorplan.sim.bag.facts import BAG
 from sensorplan.sim.facts import MODULES as DOOR_MODULES
 
 from .common import runs, seed
@@ -14,7 +15,7 @@ from .outputs import open_output, output_file
 
 #: The modules that can be calibrated (sensorplan.sim.calibrate.SPECS); pybullet is
 #: imported only when one is.
-MODULES = tuple(sorted(m.name for m in DOOR_MODULES))
+MODULES = tuple(sorted(m.name for m in (*DOOR_MODULES, *BAG)))
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -24,12 +25,14 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "P(report | world state, uncertainty bin) from those runs as 'sensorplan learn' learns any "
                     "task's (pgmpy's maximum-likelihood estimator, each entry with its 95%% interval), beside the "
                     "shipped model (modules.desc: tables B.1, C.1, D.1, read at each bin's middle); optionally "
-                    "write the door library's modules.desc with the learned table in place of the model's.")
+                    "write the file that holds the module's model (the door library's modules.desc, or the bag's "
+                    "bag_modules.desc) with the learned table in place of the model's.")
     parser.add_argument("module", choices=MODULES)
     parser.add_argument("--runs", type=runs, default=100, metavar="N", help="runs per uncertainty bin")
     parser.add_argument("--seed", type=seed, default=0)
     parser.add_argument("-o", "--output", type=output_file, metavar="FILE.desc",
-                        help="write the door library's modules.desc with the learned table in place of the model's")
+                        help="write the file that holds the module's model with the learned table in place of the "
+                             "model's")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
 
@@ -44,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
 
         cal = calibrate(args.module, args.runs, args.seed)
         if temporary is not None:
-            _, text = module_file(load_library("door"), cal.learned)
+            _, text = module_file(load_library(cal.spec.library), cal.learned)
             temporary.write_text(text, encoding="utf-8")
     first = cal.spec.reports[0]
     edges = [f"<= {b:g} m" for b in cal.spec.bins]
@@ -71,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
                                         f"{cal.shipped[(state, 0)]:.3g}") for beta, n, p in cal.angle_rows()],
                                       right=(1, 2, 3)))
     if args.output:
-        sys.stdout.write(f"written to {args.output}: the door library's modules.desc with {cal.spec.model}'s table "
-                         "learned (a report never seen smoothed, Jeffreys); its code runs with --trust\n")
+        door = cal.spec.library == "door"
+        kept = "the door library's modules.desc" if door else "the bag's bag_modules.desc"
+        sys.stdout.write(f"written to {args.output}: {kept} with {cal.spec.model}'s table learned (a report never "
+                         "seen smoothed, Jeffreys)" + ("; its code runs with --trust" if door else "") + "\n")
     return 0

@@ -225,7 +225,10 @@ def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], prob
 
 
 #: The description sets shipped with the package.
-LIBRARY_SETS = ("clinic", "door", "factory", "lottery", "night_door")
+LIBRARY_SETS = ("clinic", "door", "door_bag", "factory", "lottery", "night_door")
+#: Sets that are another set's files with their own beside them: the door task's bag of tricks is the door
+#: library's sensors and models, and more.
+LIBRARY_BASES = {"door_bag": "door"}
 
 
 def library_files(kind: str) -> list[Path]:
@@ -234,7 +237,8 @@ def library_files(kind: str) -> list[Path]:
 
     if kind not in LIBRARY_SETS:
         raise ValueError(f"no shipped description set {kind!r}; expected one of {', '.join(LIBRARY_SETS)}")
-    return sorted((library_root() / kind).glob("*.desc"))
+    base = library_files(LIBRARY_BASES[kind]) if kind in LIBRARY_BASES else []
+    return base + sorted((library_root() / kind).glob("*.desc"))
 
 
 def load_library(kind: str) -> Descriptions:

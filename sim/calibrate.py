@@ -9,11 +9,13 @@ as any task's runs are, and learned by maximum likelihood per uncertainty bin,
 each entry with its 95 % interval; beside it stands the shipped model
 (``modules.desc``: tables B.1, C.1, D.1, read at each bin's middle).  Written out,
 it is the door library's ``modules.desc`` with the learned table in place of the
-model's, as ``sensorplan learn -o`` writes any.
+model's, as ``sensorplan learn -o`` writes any.  The bag's modules (camera, lidar,
+touch) are calibrated the same way, against the ``door_bag`` set's models.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -25,7 +27,12 @@ from sensorplan.descriptions.compile import State, compile_task
 from sensorplan.descriptions.loader import load_library
 from sensorplan.descriptions.model import Request
 
+from .bag.camera import CameraDoorDetector
+from .bag.facts import CAMERA, LIBRARY as BAG_LIBRARY, LIDAR, TASK as BAG_TASK, TOUCH
+from .bag.lidar import LaserScanner
+from .bag.touch import TouchProbe
 from .door import TABLE_72
+from .door_worlds import BETA_RANGES
 from .facts import BETA_EST, FINDER, PINGER, TASK, ModuleFacts, door_closed
 from .asking import AskingModule
 from .modules.purposive import SimBetaEstimator, SimFinder, SimPinger
@@ -49,6 +56,9 @@ class Spec:
     run: Callable[..., tuple[str, str] | None]  # (rng, uncertainty, seed, beta=None) -> (report, state)
     #: Door angles (degrees) also run on their own: the closed doors Table 7.2 tried.
     angles: tuple[float, ...] = ()
+    #: The description set the module's model is in, and the task it serves there.
+    library: str = "door"
+    task: str = TASK
 
     @property
     def model(self) -> str:
@@ -68,12 +78,12 @@ def shipped_table(spec: Spec) -> dict[tuple[str, int], float]:
 
     The heading uncertainty is the arrival's, as in every calibration run.
     """
-    descriptions = load_library("door")
+    descriptions = load_library(spec.library)
     request = Request(spec.model, spec.facts.times)
     first = spec.reports[0]
     table = {}
     for b, middle in enumerate(spec.middles()):
-        compiled = compile_task(descriptions, TASK, State({"uncertainty": middle, "heading_uncertainty": ARRIVAL_HEADING}),
+        compiled = compile_task(descriptions, spec.task, State({"uncertainty": middle, "heading_uncertainty": ARRIVAL_HEADING}),
                                 [request])
         action = compiled.problem.sensing[0]
         states = compiled.grouping.variable_of(spec.states[0]).states  # the likelihood's columns
@@ -124,11 +134,30 @@ def _run_finder(rng, uncertainty, seed, beta=None):
     return report, ("pos_cor" if error < POSITION_CORRECT else "pos_wrong")
 
 
+def _run_bag(cls, rng, uncertainty, seed, beta=None):
+    """A bag module's run at a door drawn as the door worlds draw one: shut or open at even odds, beta
+    uniform in the state's range."""
+    if beta is None:
+        low, high = BETA_RANGES["door_closed" if rng.random() < 0.5 else "door_open"]
+        beta = float(rng.uniform(low, high))
+    with World.at_door(beta, uncertainty, seed) as w:
+        report = _granted_work(cls(Robot(w)), w)
+    return report, ("door_closed" if door_closed(beta) else "door_open")
+
+
+def _bag_spec(facts: ModuleFacts, cls: type, bins: tuple[float, ...]) -> Spec:
+    return Spec(facts, ("shut", "up"), ("door_closed", "door_open"), bins, functools.partial(_run_bag, cls),
+                library=BAG_LIBRARY, task=BAG_TASK)
+
+
 SPECS = {
     PINGER.name: Spec(PINGER, ("shut", "up"), ("door_closed", "door_open"), (0.2,), _run_pinger,
                       angles=tuple(dict.fromkeys(float(beta) for _, beta, _, _, action in TABLE_72 if action == "abort"))),
     BETA_EST.name: Spec(BETA_EST, ("shut", "up"), ("door_closed", "door_open"), (0.2, 0.6), _run_beta),
     FINDER.name: Spec(FINDER, ("pos_ok", "pos_bad"), ("pos_cor", "pos_wrong"), (0.5, 1.0), _run_finder),
+    CAMERA.name: _bag_spec(CAMERA, CameraDoorDetector, (0.1, 0.2, 0.3, 0.45, 0.8)),
+    LIDAR.name: _bag_spec(LIDAR, LaserScanner, (0.2, 0.45, 0.8)),
+    TOUCH.name: _bag_spec(TOUCH, TouchProbe, (0.2, 0.45, 0.8)),
 }
 
 
@@ -211,14 +240,14 @@ def runs_of(spec: Spec, samples: Sequence[tuple[str, str, float]]) -> "Runs":
     from sensorplan.descriptions.variables import own_name
     from sensorplan.learning.samples import Runs, reports_table, runs_table
 
-    descriptions = load_library("door")
-    variable = descriptions.variables(descriptions.task(TASK)).variable_of(spec.states[0]).name
+    descriptions = load_library(spec.library)
+    variable = descriptions.variables(descriptions.task(spec.task)).variable_of(spec.states[0]).name
     reports = reports_table([{"run": k, "model": spec.model, "report": x,
                               "state": {"uncertainty": u, "heading_uncertainty": ARRIVAL_HEADING}}
                              for k, (x, _, u) in enumerate(samples)])
     outcomes = runs_table([{"run": k, "actuator_action": "", "utility": math.nan,
                             "truth": {variable: own_name(variable, z)}} for k, (_, z, _) in enumerate(samples)])
-    return Runs(TASK, descriptions.digest, f"calibrate {spec.facts.name}", reports, outcomes)
+    return Runs(spec.task, descriptions.digest, f"calibrate {spec.facts.name}", reports, outcomes)
 
 
 def calibrate(module: str, runs: int, seed: int = 0, progress: Callable[[int], None] | None = None) -> Calibration:
@@ -254,6 +283,6 @@ def calibrate(module: str, runs: int, seed: int = 0, progress: Callable[[int], N
                 n += 1
                 k += outcome[0] == spec.reports[0]
         at_angles[beta] = (n, k)
-    learned = learn(load_library("door"), TASK, runs_of(spec, samples), Method.MLE, bins=[calibration_bins(spec)],
+    learned = learn(load_library(spec.library), spec.task, runs_of(spec, samples), Method.MLE, bins=[calibration_bins(spec)],
                     models=[spec.model])
     return Calibration(module, spec, samples, learned, shipped_table(spec), at_angles)

@@ -4,15 +4,28 @@ A :class:`Robot` stands between a purposive module and the :class:`~sensorplan.s
 Through it a module reads its sonars and its line striper, drives by set-points,
 reads and corrects the pose belief, and knows the doorway's model and its own
 dimensions.  The true pose and the door's angle are not there: a module that
-reaches for them fails.
+reaches for them fails.  A sensor of its own (a plug-in's) is read through
+:meth:`Robot.read`: the sensor meets the world, the module only its reading.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from typing import Protocol, TypeVar
+
 from .sensors import LineStriper, SonarRing
 from .world import DoorwaySpec, PoseBelief, RobotSpec, SetPoint, World
+
+Reading = TypeVar("Reading", covariant=True)
+
+
+class WorldSensor(Protocol[Reading]):
+    """A simulated sensor of the pybullet world: it reads the scene (ray casts, a rendered image, contact) and
+    gives what the real sensor would, noise and all."""
+
+    def read(self, world: World) -> Reading:
+        """One reading, taken now from the robot's true pose."""
 
 
 class Robot:
@@ -66,3 +79,7 @@ class Robot:
     def stripe_image(self, striper: LineStriper) -> list[np.ndarray]:
         """The pixels the line striper's planes light, per plane (C.2)."""
         return striper.image(self._world)
+
+    def read(self, sensor: WorldSensor[Reading]) -> Reading:
+        """A reading of any other sensor of the robot's (a plug-in's camera, scanner or probe)."""
+        return sensor.read(self._world)

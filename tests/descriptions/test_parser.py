@@ -45,13 +45,13 @@ static float Pbetaest(ws)
 
 
 def test_every_library_file_parses():
-    assert {p.parent.name for p in LIBRARY_FILES} == {"clinic", "door", "factory", "lottery", "night_door"}
+    assert {p.parent.name for p in LIBRARY_FILES} == {"clinic", "door", "door_bag", "factory", "lottery", "night_door"}
     for path in LIBRARY_FILES:
         f = parse_text(path.read_text(), str(path))
         assert f.sensors or f.tasks or f.models
 
 
-@pytest.mark.parametrize("kind", ["clinic", "door", "factory", "lottery"])
+@pytest.mark.parametrize("kind", ["clinic", "door", "door_bag", "factory", "lottery"])
 def test_every_library_set_validates(kind):
     d = load_library(kind)
     assert d.tasks and d.models and d.sensors

@@ -5,7 +5,7 @@ import json
 from sensorplan.cli.main import main
 from sensorplan.descriptions.code import library_root
 from sensorplan.descriptions.compile import State, compile_task
-from sensorplan.descriptions.loader import load
+from sensorplan.descriptions.loader import library_files, load
 from sensorplan.descriptions.model import Request
 from sensorplan.sim.calibrate import calibrate
 
@@ -84,3 +84,24 @@ def test_the_pinger_is_also_calibrated_at_the_closed_doors_table_7_2_tried(capsy
     assert angles["5"]["p"] > 0.8          # square to the sonars: the door answers (D.3)
     assert angles["45"]["p"] == 0.0        # beyond 15 degrees a closed door is silent
     assert angles["tried"]["samples"] == angles["5"]["samples"] + angles["45"]["samples"]
+
+
+def test_a_bag_module_is_calibrated_as_the_papers_are_and_written_into_the_bags_file(tmp_path, capsys):
+    out = tmp_path / "bag_modules.desc"
+    assert main(["calibrate", "lidar", "--runs", "12", "--seed", "2", "-o", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["model"] == "lidar_scanner" and [r["bin"] for r in doc["rows"]][::2] == ["<= 0.2 m", "<= 0.45 m",
+                                                                                       "<= 0.8 m"]
+    near = {r["state"]: r for r in doc["rows"] if r["bin"] == "<= 0.2 m"}
+    assert near["door_closed"]["p"] == 1.0 and near["door_open"]["p"] <= 0.2  # the scan finds the posts itself
+    # The file is the bag's bag_modules.desc with the scanner's table learned; it needs no --trust.
+    bag = library_root() / "door_bag"
+    files = [p for p in library_files("door_bag") if p.name != "bag_modules.desc"] + [out]
+    assert main(["check", "--trust", *map(str, files)]) == 0
+    assert "# learned by sensorplan learn --method mle" in out.read_text()
+    capsys.readouterr()
+    d = load(files, trust=True)
+    c = compile_task(d, "door_bag", State({"uncertainty": 0.1, "heading_uncertainty": 2.0}),
+                     [Request("lidar_scanner", {"lidar": 1, "sonars": 1})])
+    assert c.problem.sensing[0].likelihood[0, 1] == near["door_closed"]["learned"]  # P(shut | door_closed)
+    assert (bag / "bag_modules.desc").read_text().count("mmodel") == out.read_text().count("mmodel") == 3
