@@ -10,7 +10,7 @@ from sensorplan.planner.grant_rules import GrantRule
 
 from .common import (add_engine, add_evidence, add_files, add_grant_rule, add_plugins, add_task, add_truth,
                      load_files, named_plugins, parse_modules, parse_truth, run_evidence, seed, task_requests,
-                     world_state)
+                     world_spec_of, world_state)
 from .cycles_output import write_run
 from .lifelong_options import add_lifelong, learned_after, learning_json, lifelong_from_args, write_learning
 from .errors import BadInput
@@ -27,7 +27,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "cost, and the clairvoyant's action and utility. A module's requests are --request, or what "
                     "its models' 'asks' say.")
     add_files(parser)
-    add_task(parser, beliefs=False)
+    add_task(parser, beliefs=False, task_required=False)
     add_evidence(parser)
     add_truth(parser)
     parser.add_argument("--seed", type=seed, default=0, help="seed of the truth's and the reports' draws")
@@ -35,9 +35,26 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_grant_rule(parser)
     add_engine(parser)
     add_plugins(parser)
+    parser.add_argument("--doors", type=doors, metavar="N",
+                        help=f"doors in a row, for a world that has them (corridor; 1 to {MAX_DOORS})")
     add_lifelong(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.set_defaults(run=run)
+
+
+#: Doors a corridor may have (sensorplan.sim.corridor.MAX_DOORS, without importing pybullet's world).
+MAX_DOORS = 100
+
+
+def doors(text: str) -> int:
+    """``--doors``: a whole number of doors, 1 to :data:`MAX_DOORS`."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:40]!r} is not a whole number of doors, e.g. --doors 5") from None
+    if not 1 <= value <= MAX_DOORS:
+        raise argparse.ArgumentTypeError(f"{value} doors: a corridor has 1 to {MAX_DOORS}")
+    return value
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,7 +64,12 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.sim.task_episode import run_task
     from sensorplan.sim.task_world import ImpossibleTruth
 
-    descriptions = load_files(args)
+    spec = world_spec_of(args)
+    if args.task is None:
+        if spec.task is None:
+            raise BadInput(f"--task is required: the world {args.world} runs no task of its own; give --task NAME")
+        args.task = spec.task
+    descriptions = load_files(args, spec.library)
     task = descriptions.task(args.task)
     state = world_state(args, descriptions, task, "run")
     truth = parse_truth(args.truth, descriptions, task)
@@ -61,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         log = EventLog(path) if path else EventLog()
         try:
             episode = run_task(descriptions, args.task, requests, state, truth, args.seed, config, log, world,
-                               modules, evidence, lifelong)
+                               modules, evidence, lifelong, {} if args.doors is None else {"doors": args.doors})
         except ImpossibleTruth as exc:
             raise BadInput(f"--truth: {exc}") from None
         except PluginFailed as exc:

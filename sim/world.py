@@ -322,6 +322,17 @@ class World:
     def arrive(self, uncertainty: float) -> None:
         """The robot is at the door: it arrived with the start covariance, its true pose drawn from it."""
 
+    def next_door(self, beta: float, uncertainty: float) -> None:
+        """A corridor's next door: the scene's door swung to ``beta`` degrees, and the robot arrived before it
+        with ``uncertainty`` metres, its true pose drawn from that, as :meth:`at_door` draws it."""
+        axis = uncertainty / UNCERTAINTY_SIGMAS
+        cov = np.diag([axis ** 2, axis ** 2, HEADING_SIGMA ** 2])
+        self.set_door(beta)
+        self.pending_fix = None
+        self.belief = PoseBelief(np.array(ARRIVAL, dtype=float), cov)
+        self.pose = self.belief.mean + self.rng.multivariate_normal(np.zeros(3), cov)
+        self._place_robot()
+
     def modules(self) -> list:
         """The three purposive modules of chapter 7, each with a view of the robot only."""
         from .modules.purposive import modules
