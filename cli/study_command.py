@@ -15,6 +15,7 @@ from sensorplan.sim.facts import check_beta
 from sensorplan.sim.study.deadlines import Deadlines
 from sensorplan.sim.worlds import WORLDS
 
+from .bag_study import designs as bag_designs, is_bag, report as report_bag
 from .common import (add_engine, add_evidence, add_files, add_plugins, add_truth, named_plugins, parse_modules,
                      parse_truth, plugin_files, run_evidence, runs, seed, task_requests, world_state)
 from .errors import BadInput
@@ -86,10 +87,12 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_engine(parser)
     add_lifelong(parser, study=True)
     parser.add_argument("--planners", type=_planners, default=None, metavar="LIST",
-                        help="with --task: compare planners on the same episodes, each in its own folder DIR/NAME: "
+                        help="compare planners on the same episodes, each in its own folder DIR/NAME. With --task: "
                              "fixed (the files' tables), learning (learns while it works, with --forget, "
                              "--prior-strength and --bins), oracle (knows the worn tables, with --wear); e.g. "
-                             "fixed,learning,oracle")
+                             "fixed,learning,oracle. In the door study, the bag of tricks (ch. 8, files default: "
+                             "the door_bag set): paper (the three modules), bag (all six), without-NAME (one "
+                             "removed), rules (the hand rules); bag-of-tricks names them all")
     parser.add_argument("--last", type=runs, default=None, metavar="N",
                         help="with --task: also sum up the last N episodes of each sample point (a robot that "
                              "learns, or whose sensors wear, is judged by how it ends)")
@@ -128,12 +131,22 @@ PLANNERS = ("fixed", "learning", "oracle")
 
 
 def _planners(text: str) -> tuple[str, ...]:
+    from sensorplan.sim.bag.configurations import ALL, NAMES
+
+    from .bag_study import expand
+
+    known = (*PLANNERS, *NAMES, ALL)
     names = tuple(n.strip() for n in text.split(","))
     for name in names:
-        if name not in PLANNERS:
-            close = nearest(name, PLANNERS)
-            raise argparse.ArgumentTypeError(f"{name[:40]!r} is not a planner ({', '.join(PLANNERS)})"
-                                             + (f"; did you mean {close}?" if close else ""))
+        if name not in known:
+            close = nearest(name, known)
+            raise argparse.ArgumentTypeError(
+                f"{name[:40]!r} is not a planner (a task's: {', '.join(PLANNERS)}; the door's bag of tricks: "
+                f"{ALL} or some of {', '.join(NAMES)})" + (f"; did you mean {close}?" if close else ""))
+    names = expand(names)
+    if 0 < sum(n in PLANNERS for n in names) < len(names):
+        raise argparse.ArgumentTypeError(f"{text[:80]!r}: a task's planners ({', '.join(PLANNERS)}) and the bag's "
+                                         "are compared in studies of their own")
     if len(set(names)) != len(names):
         raise argparse.ArgumentTypeError(f"{text[:80]!r}: a planner is named twice")
     return names
@@ -200,6 +213,8 @@ def _check_size(design) -> None:
 def _door_design(args: argparse.Namespace, descriptions):
     from sensorplan.descriptions.compile import State
     from sensorplan.sim.door import model_world_state, parse_uncertainty
+    from sensorplan.sim.bag.configurations import NAMES as BAG_NAMES
+    from sensorplan.sim.bag.facts import TASK as BAG_TASK
     from sensorplan.sim.facts import TASK
     from sensorplan.sim.study.design import StudyDesign
 
@@ -210,7 +225,6 @@ def _door_design(args: argparse.Namespace, descriptions):
     for flag, given in (("--truth", args.truth), ("--request", args.request), ("--state", args.state),
                         ("--module", args.module), ("--plugin", args.plugin), ("--learn", args.learn),
                         ("--wear", args.wear), ("--oracle", args.oracle), ("--last", args.last),
-                        ("--planners", args.planners),
                         ("--forget", args.forget), ("--prior-strength", args.prior_strength), ("--bins", args.bins),
                         ("--learn-state", args.learn_state)):
         if given:
@@ -220,7 +234,10 @@ def _door_design(args: argparse.Namespace, descriptions):
     if missing:
         raise BadInput(f"the door study needs {' and '.join(missing)} (e.g. --beta 5,90 --uncertainty small), or "
                        "give --task NAME to study a task of your files")
-    descriptions.task(TASK)
+    if args.planners and not is_bag(args.planners):
+        raise BadInput(f"--planners {','.join(args.planners)}: are a task's planners (with --task NAME); the door "
+                       f"study compares the bag's: {', '.join(BAG_NAMES)}")
+    descriptions.task(BAG_TASK if args.planners else TASK)
     betas = _numbers(args.beta, "--beta", _finite)
     for beta in betas:
         try:
@@ -240,6 +257,8 @@ def _door_design(args: argparse.Namespace, descriptions):
     perturbations, samples = _perturbations(args, descriptions, TASK, State(model_world_state(uncertainties[0])))
     design = StudyDesign(args.world, tuple(betas), tuple(uncertainties), args.runs, args.seed, perturbations, samples)
     _check_size(design)
+    if args.planners:
+        return bag_designs(design, args.planners, args.world)
     return design
 
 
@@ -254,6 +273,9 @@ def _task_design(args: argparse.Namespace, descriptions):
     if args.world == "sim":
         raise BadInput("--world sim: the pybullet world is the door's; a study of a task runs in its model world "
                        "or a world plug-in")
+    if is_bag(args.planners):
+        raise BadInput(f"--planners {','.join(args.planners)}: are the door's bag of tricks, compared in the door "
+                       "study (--beta and --uncertainty, no --task)")
     task = descriptions.task(args.task)
     chosen = parse_modules(args.module, task)
     named_plugins(args, chosen)  # checked here; the workers load them again
@@ -341,7 +363,8 @@ def run(args: argparse.Namespace) -> int:
     _check_where(args)
     from sensorplan.sim.study.episodes import Files
 
-    files = Files.of(args.files, args.trust)  # read once: what is checked here is what the workers run
+    # read once: what is checked here is what the workers run; the bag's planners default to the bag's set
+    files = Files.of(args.files, args.trust, "door_bag" if is_bag(args.planners) else "door")
     descriptions = files.load()
     design = _task_design(args, descriptions) if args.task is not None else _door_design(args, descriptions)
     if isinstance(design, dict):
@@ -351,6 +374,8 @@ def run(args: argparse.Namespace) -> int:
         for name, arm in design.items():
             _check_task(descriptions, arm, args.engine)
             results[name] = _run(args, arm, files, str(Path(args.output) / name))
+        if args.task is None:
+            return report_bag(args, results)
         if "learning" in results:
             _save_learned(args, results["learning"], descriptions, files)
         return _report_planners(args, results, descriptions)

@@ -1,15 +1,17 @@
-"""A set of descriptions with some module models' tables written anew, in memory.
+"""A set of descriptions with some module models' tables written anew, or a task's modules fewer, in memory.
 
 A table learned from runs (sec. 9.2), or a worn sensor's true table, is a model's
 ``probs`` with other entries: each is an expression, read as the model's file reads
 its own (its functions and declared names), and checked as it is evaluated.  The
 files, the tasks, the sensors and the digest stay as they were: the runs made with
-the result are still of the files given.
+the result are still of the files given.  A task with fewer modules is the same
+task with some of its purposive modules left out (a study that removes each in
+turn, ch. 8).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import replace
 from typing import cast
 
@@ -55,3 +57,23 @@ def with_tables(descriptions: Descriptions, tables: Mapping[str, Mapping[tuple[s
                  for key, old in model.probs.items()}
         models[name] = replace(model, probs=probs)
     return replace(descriptions, models=models)
+
+
+def with_modules(descriptions: Descriptions, task: str, keep: Collection[str]) -> Descriptions:
+    """``descriptions`` with task ``task``'s modules cut down to those in ``keep``, in the task's order; a name
+    the task lacks is a :class:`~.errors.DescriptionError`.
+
+    Examples
+    --------
+    >>> from sensorplan.descriptions import load_library
+    >>> d = with_modules(load_library("door"), "door_traverser", ["pinger", "finder"])
+    >>> d.task("door_traverser").module_names()
+    ('finder', 'pinger')
+    """
+    old = descriptions.task(task)
+    unknown = sorted(set(keep) - old.module_set())
+    if unknown:
+        raise DescriptionError.at(Given.TASK, f"task {task!r} has no module {unknown[0]!r} (its modules: "
+                                              f"{', '.join(old.module_names())})")
+    cut = replace(old, modules=tuple(m for m in old.modules if m.text in keep))
+    return replace(descriptions, tasks={**descriptions.tasks, task: cut})

@@ -37,7 +37,7 @@ from .facts import TASK, UNCERTAINTY, door_closed
 from .lifelong import Lifelong
 from .model_world import ModelWorld
 from .plugin_api import ModuleFactory
-from .task_episode import TaskRun, task_episode
+from .task_episode import PlannerFactory, TaskRun, task_episode
 
 #: Table 7.2 as printed: type, beta, uncertainty, actions, actuator action.
 TABLE_72 = (
@@ -117,6 +117,8 @@ async def door_episode(
     shared: bool = False,
     modules: Mapping[str, ModuleFactory] | None = None,
     lifelong: Lifelong = Lifelong(),
+    task: str = TASK,
+    planner: PlannerFactory | None = None,
 ) -> Episode:
     """One drive from room A to room B through a door at ``beta`` degrees.
 
@@ -127,7 +129,9 @@ async def door_episode(
     builds the pybullet scene on the process's one connection (a study's worker).
     ``modules`` are module plug-ins standing for some of the three modules, by name.
     ``lifelong`` is what the robot brings from the episodes before (its learned
-    tables, its worn sensors).
+    tables, its worn sensors).  ``task`` is the door task of ``descriptions`` to run
+    (the bag's, ``door_bag``, has more modules); ``planner`` stands for the sensor
+    planner (:func:`~sensorplan.sim.task_episode.task_episode`).
 
     Examples
     --------
@@ -144,9 +148,9 @@ async def door_episode(
             at_end(world.scene, world.made)
         seen["error"] = world.position_error()
 
-    run = await task_episode(descriptions, TASK, (), {"uncertainty": uncertainty}, None, seed, config,
+    run = await task_episode(descriptions, task, (), {"uncertainty": uncertainty}, None, seed, config,
                              log or EventLog(), clock, world=DoorWorld.at_beta(world, beta, shared),
-                             modules=modules, at_end=ended, lifelong=lifelong)
+                             modules=modules, at_end=ended, lifelong=lifelong, planner=planner)
     return Episode(beta, uncertainty, world, run, seen["error"])
 
 

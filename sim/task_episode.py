@@ -14,7 +14,7 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -34,6 +34,17 @@ from .plugin_api import ModuleFactory, PluginFailed, World, WorldFactory, WorldS
 from .task_world import TaskWorld, Truth
 from .lifelong import Lifelong
 from .wear import worn, wear_rng
+
+
+class Planner(Protocol):
+    """What plans one plan of a task: the sensor planner, or a baseline standing for it."""
+
+    async def run(self) -> TaskResult:
+        """Plan the task to its actuator action."""
+
+
+#: Makes a plan's planner from what :class:`~sensorplan.planner.control.TaskControl` is made with.
+PlannerFactory = Callable[..., Planner]
 
 
 @dataclass
@@ -112,7 +123,8 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
                        modules: Mapping[str, ModuleFactory] | None = None,
                        at_end: Callable[[World], None] | None = None,
                        evidence: Sequence[Finding] = (), lifelong: Lifelong = Lifelong(),
-                       options: Mapping[str, float] | None = None) -> TaskRun:
+                       options: Mapping[str, float] | None = None,
+                       planner: "PlannerFactory | None" = None) -> TaskRun:
     """Run ``task`` once in the world ``world`` opens (its model world by default), with ``requests`` as
     its modules' requests and ``modules`` as plug-ins for some of them.
 
@@ -126,7 +138,9 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
     corridor of doors) is scored by its last plan, and each plan by itself in
     :attr:`TaskRun.plans`; each plan meets the world's modules afresh.  ``evidence`` is what is known before the task starts: the
     model world draws its truth given it, and the planner starts from it.  ``options`` are the world's
-    own (``doors``: :class:`~sensorplan.sim.plugin_api.WorldSpec`).
+    own (``doors``: :class:`~sensorplan.sim.plugin_api.WorldSpec`).  ``planner`` makes what plans each
+    plan in place of the sensor planner (:class:`~sensorplan.planner.control.TaskControl`, made with the same
+    arguments): a baseline's hand rules (:class:`~sensorplan.sim.bag.rules.RulePlanner`).
 
     ``lifelong`` is what the robot brings from its episodes before (:mod:`.lifelong`):
     its worn sensors wear its reports, and where it plans with tables of its own
@@ -150,8 +164,8 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
             purposive = opened.modules()  # a machine that plans again meets its modules afresh
             if lifelong.wear:
                 purposive = worn(purposive, descriptions, lifelong.wear, lifelong.age, wear_rng(seed + len(plans)))
-            control = TaskControl(believed or descriptions, task, purposive, opened, clock, log, config, planning,
-                                  memo, evidence)
+            control = (planner or TaskControl)(believed or descriptions, task, purposive, opened, clock, log, config,
+                                               planning, memo, evidence)
             result = await control.run()
             plans.append(scored(task, seed, compiler, opened, result, log))
             return result.actuator_action

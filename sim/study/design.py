@@ -31,10 +31,12 @@ from sensorplan.planner.control import PlannerConfig
 from sensorplan.planner.perturb import Setting
 
 from ..door import door_episode
-from ..facts import door_closed
+from ..facts import TASK, door_closed
 
 if TYPE_CHECKING:
     from sensorplan.descriptions.loader import Descriptions
+
+    from ..task_episode import PlannerFactory
 
 #: Episodes one study may have, so that a typo in a range cannot ask for years of work.
 MAX_EPISODES = 1_000_000
@@ -163,8 +165,21 @@ class StudyDesign:
     seed: int
     perturbations: tuple[Perturbation, ...] = ()
     samples: int = 0
+    #: The door task of the files, its modules cut down to these (empty: all of them), and whether the hand
+    #: rules plan in place of the sensor planner (ch. 8's comparison, :mod:`sensorplan.sim.bag.configurations`).
+    task: str = TASK
+    modules: tuple[str, ...] = ()
+    rules: bool = False
 
     key_columns = ("beta", "uncertainty", "seed")
+
+    @property
+    def variant(self) -> str:
+        """What the task, modules and planner are when they are not the paper's door study's ('' when they are):
+        part of every key and of the folder's record, so that two planners' rows never mix."""
+        if (self.task, self.modules, self.rules) == (TASK, (), False):
+            return ""
+        return json.dumps([self.task, list(self.modules), "rules" if self.rules else "planner"])
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -201,24 +216,36 @@ class StudyDesign:
         return COLUMNS
 
     def meta(self, files_digest: str) -> dict[str, Any]:
-        return {"world": self.world, "files": files_digest, "parameters": list(self.names)}
+        variant = {"variant": self.variant} if self.variant else {}
+        return {"world": self.world, "files": files_digest, "parameters": list(self.names), **variant}
 
     def key(self, spec: EpisodeSpec, files_digest: str) -> str:
-        return spec_key(spec, self.world, files_digest)
+        return spec_key(spec, self.world + self.variant, files_digest)
 
     def row_key(self, row: Mapping[str, Any], files_digest: str) -> str:
-        return episode_key(self.world, files_digest, row["beta"], row["uncertainty"], row["seed"],
+        return episode_key(self.world + self.variant, files_digest, row["beta"], row["uncertainty"], row["seed"],
                            [row[n] for n in self.names])
 
     def rows(self, specs: Sequence[EpisodeSpec], descriptions: "Descriptions", engine: str) -> list[dict[str, Any]]:
-        return [run_episode(spec, self.world, descriptions, engine) for spec in specs]
+        planner = None
+        if self.modules:
+            from sensorplan.descriptions.replaced import with_modules
+
+            descriptions = with_modules(descriptions, self.task, self.modules)
+        if self.rules:
+            from ..bag.rules import RulePlanner
+
+            planner = RulePlanner
+        return [run_episode(spec, self.world, descriptions, engine, self.task, planner) for spec in specs]
 
 
-def run_episode(spec: EpisodeSpec, world: str, descriptions: "Descriptions", engine: str = "auto") -> dict:
+def run_episode(spec: EpisodeSpec, world: str, descriptions: "Descriptions", engine: str = "auto", task: str = TASK,
+                planner: "PlannerFactory | None" = None) -> dict:
     """The row of one door episode (see :data:`COLUMNS`), its settings' values under their names."""
     started = time.perf_counter()
     episode = asyncio.run(door_episode(spec.beta, spec.uncertainty, world, spec.seed, descriptions=descriptions,
-                                       config=PlannerConfig(settings=spec.settings, engine=engine), shared=True))
+                                       config=PlannerConfig(settings=spec.settings, engine=engine), shared=True,
+                                       task=task, planner=planner))
     result = episode.result
     row = {
         "beta": spec.beta, "uncertainty": spec.uncertainty, "seed": spec.seed,

@@ -38,10 +38,11 @@ class Files:
     networks: tuple[tuple[tuple[str, str], NetworkText], ...] = ()
 
     @classmethod
-    def of(cls, paths: Sequence[str], trust: bool) -> "Files":
-        """The files read once, here, and loaded once to read the networks they name; a file that cannot be
-        read is a DescriptionError.  The digest covers the networks' texts too."""
-        chosen = [str(Path(p).resolve()) for p in paths] or [str(p) for p in library_files("door")]
+    def of(cls, paths: Sequence[str], trust: bool, library: str = "door") -> "Files":
+        """The files read once, here, and loaded once to read the networks they name (none given: the shipped
+        set ``library``); a file that cannot be read is a DescriptionError.  The digest covers the networks'
+        texts too."""
+        chosen = [str(Path(p).resolve()) for p in paths] or [str(p) for p in library_files(library)]
         sources = tuple(read_sources(chosen))
         trusted = trusted_sources(sources, trust)
         named = any("network" in s.text for s in sources)  # only a task that names a network file has one

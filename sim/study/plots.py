@@ -118,3 +118,43 @@ def draw_over_episodes(right: Mapping[str, Sequence[bool]], design: "TaskStudy",
     ax.set_title(f"task {design.task}: {', '.join(right)}" + (f" ({worn_text})" if worn_text else ""), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+
+
+#: The colour of each door module in a picture of which module is chosen.
+MODULE_COLOURS = {"": "#dddddd", "finder": "#4c72b0", "beta_est": "#dd8452", "pinger": "#55a868", "camera": "#c44e52",
+                  "lidar": "#8172b3", "touch": "#937860"}
+
+
+def draw_first_modules(panels: Mapping[str, Sequence[Cell]], design: StudyDesign, path: str) -> None:
+    """A PNG, one panel per planner: per (beta, uncertainty) cell, the module granted first most often (the best
+    ratio of the first cycle), coloured by module and labelled with how often; grey where none was granted."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Patch
+
+    found = {c.first for cells in panels.values() for c in cells}
+    order = ["", *(n for n in MODULE_COLOURS if n), *sorted(found - set(MODULE_COLOURS))]
+    colours = ListedColormap([MODULE_COLOURS.get(n, "#999999") for n in order])
+    fig = Figure(figsize=(1.0 + 5.2 * len(panels), 4.8))
+    for k, (name, cells) in enumerate(panels.items(), 1):
+        ax = fig.add_subplot(1, len(panels), k)
+        at = {(c.beta, c.uncertainty): c for c in cells}
+        grid = np.array([[order.index(at[(b, u)].first) for b in design.betas] for u in design.uncertainties])
+        ax.imshow(grid, origin="lower", aspect="auto", cmap=colours, vmin=-0.5, vmax=len(order) - 0.5)
+        if grid.size <= 150:
+            for i, u in enumerate(design.uncertainties):
+                for j, b in enumerate(design.betas):
+                    cell = at[(b, u)]
+                    share = cell.first_count / cell.episodes if cell.episodes else 0.0
+                    ax.text(j, i, f"{cell.first or 'none'}\n{share:.0%}", ha="center", va="center", fontsize=7)
+        ax.set_xticks(range(len(design.betas)), [f"{b:g}" for b in design.betas])
+        ax.set_yticks(range(len(design.uncertainties)), [f"{u:g}" for u in design.uncertainties])
+        ax.set_xlabel("door angle beta [deg]")
+        ax.set_ylabel("positional uncertainty [m]")
+        per_cell = max((c.episodes for c in cells), default=0)
+        ax.set_title(f"{name}: module granted first ({per_cell} per cell)", fontsize=10)
+    used = [n for n in order if n and n in found]
+    fig.legend(handles=[Patch(color=MODULE_COLOURS.get(n, "#999999"), label=n) for n in used], loc="lower center",
+               ncol=max(1, len(used)), fontsize=8)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.savefig(path, dpi=110)

@@ -8,8 +8,9 @@ has a million rows); a list of rows is taken as one at the boundary.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
@@ -88,6 +89,11 @@ class Cell:
     sequence_count: int
     actuator_action: str
     sensing_time: float
+    #: The module granted first most often ('' when none was), and how many episodes granted it first.
+    first: str = ""
+    first_count: int = 0
+    #: Each module granted in the cell: the share of its episodes that granted it.
+    chosen: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def rate(self) -> float:
@@ -98,7 +104,9 @@ class Cell:
                 "right_rate": self.rate, "wilson_95": [self.low, self.high], "sequence": self.sequence.split(",")
                 if self.sequence else [], "sequence_frequency": self.sequence_count / self.episodes
                 if self.episodes else math.nan, "actuator_action": self.actuator_action,
-                "mean_sensing_time": self.sensing_time}
+                "mean_sensing_time": self.sensing_time, "first_module": self.first or None,
+                "first_module_frequency": self.first_count / self.episodes if self.episodes else math.nan,
+                "modules_chosen": dict(self.chosen)}
 
 
 def cells(rows: Rows, design: StudyDesign) -> list[Cell]:
@@ -110,22 +118,36 @@ def cells(rows: Rows, design: StudyDesign) -> list[Cell]:
     found: dict[tuple, dict] = {}
     sequences: dict[tuple, tuple[str, int]] = {}
     actions: dict[tuple, tuple[str, int]] = {}
+    firsts: dict[tuple, tuple[str, int]] = {}
+    chosen: dict[tuple, dict[str, float]] = {}
     if table.num_rows:
+        split = pc.split_pattern(table.column("actions"), ",")
+        modules = sorted(m for m in pc.unique(pc.list_flatten(split)).to_pylist() if m)
         table = table.append_column("_right", pc.cast(table.column("right"), "int64"))
+        table = table.append_column("_first", pc.list_element(split, 0))
+        for k, m in enumerate(modules):  # granted in the episode: a whole name of its comma-joined actions
+            granted = pc.match_substring_regex(table.column("actions"), f"(^|,){re.escape(m)}(,|$)")
+            table = table.append_column(f"_m{k}", pc.cast(granted, "int64"))
         grouped = table.group_by(keys, use_threads=False).aggregate(
-            [("_right", "sum"), ([], "count_all"), ("sensing_time", "mean")])
+            [("_right", "sum"), ([], "count_all"), ("sensing_time", "mean"),
+             *((f"_m{k}", "mean") for k in range(len(modules)))])
         found = {(r["beta"], r["uncertainty"]): r for r in grouped.to_pylist()}
+        chosen = {cell: {m: float(r[f"_m{k}_mean"]) for k, m in enumerate(modules) if r[f"_m{k}_mean"]}
+                  for cell, r in found.items()}
         sequences = most_frequent(table, keys, "actions")
         actions = most_frequent(table, keys, "actuator_action")
+        firsts = most_frequent(table, keys, "_first")
     out = []
     for b in design.betas:
         for u in design.uncertainties:
             row = found.get((b, u))
             n, right = (int(row["count_all"]), int(row["_right_sum"])) if row else (0, 0)
             sequence, count = sequences.get((b, u), ("", 0))
+            first, first_count = firsts.get((b, u), ("", 0))
             low, high = wilson(right, n)
             out.append(Cell(b, u, n, right, low, high, sequence, count, actions.get((b, u), ("", 0))[0],
-                            float(row["sensing_time_mean"]) if row else math.nan))
+                            float(row["sensing_time_mean"]) if row else math.nan, first, first_count if first else 0,
+                            MappingProxyType(chosen.get((b, u), {}))))
     return out
 
 

@@ -44,7 +44,8 @@ def test_cells_give_the_most_frequent_sequence_ties_to_the_first_in_order():
 
 _ROW = st.fixed_dictionaries({
     "beta": st.sampled_from([5.0, 45.0, 90.0]), "uncertainty": st.sampled_from([0.05, 0.4]),
-    "right": st.booleans(), "actions": st.sampled_from(["", "pinger", "pinger,beta_est", "finder"]),
+    "right": st.booleans(), "actions": st.sampled_from(["", "pinger", "pinger,beta_est", "finder", "beta_est,finder",
+                                                         "camera,lidar", "lidar,camera,pinger"]),
     "actuator_action": st.sampled_from(["go", "abort"]), "sensing_time": st.floats(0, 200)})
 
 
@@ -70,6 +71,20 @@ def test_cells_grouped_in_columns_are_what_counting_row_by_row_gives(rows):
         assert (cell.episodes, cell.right, cell.sequence, cell.sequence_count, cell.actuator_action) == \
             (n, right, sequence, count, action)
         assert (math.isnan(cell.sensing_time) if time is None else cell.sensing_time == pytest.approx(time))
+        first, first_count, chosen = _modules_by_hand(rows, cell.beta, cell.uncertainty)
+        assert (cell.first, cell.first_count, dict(cell.chosen)) == (first, first_count, pytest.approx(chosen))
+
+
+def _modules_by_hand(rows, b, u):
+    """The module granted first most often (ties: the first in order, none counted as ''), and each module's
+    share of the episodes that granted it, counted row by row."""
+    from collections import Counter
+
+    mine = [r["actions"].split(",") if r["actions"] else [] for r in rows if (r["beta"], r["uncertainty"]) == (b, u)]
+    firsts = Counter(a[0] if a else "" for a in mine)
+    first, count = min(firsts.items(), key=lambda kv: (-kv[1], kv[0]), default=("", 0))
+    shares = Counter(m for a in mine for m in set(a))
+    return first, count if first else 0, {m: k / len(mine) for m, k in shares.items()}
 
 
 @given(st.lists(st.fixed_dictionaries({

@@ -1,0 +1,151 @@
+"""The door study of ch. 8's bag of tricks (``study --planners paper,bag,...``): the module sets and the hand
+rules on the same episodes, each in DIR/NAME, summed up side by side."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from sensorplan.sim.bag.configurations import ALL, NAMES, configuration
+from sensorplan.sim.bag.facts import BAG, TASK
+
+from .errors import BadInput
+from .output import format_table, print_json
+from .outputs import open_output
+
+if TYPE_CHECKING:
+    from sensorplan.sim.study.design import StudyDesign
+    from sensorplan.sim.study.summary import Cell
+
+#: The bag's own modules, which only the pybullet world's sensors serve.
+BAG_MODULES = frozenset(m.name for m in BAG)
+
+
+def expand(names: Sequence[str]) -> tuple[str, ...]:
+    """``--planners`` with ``bag-of-tricks`` standing for every configuration, in order."""
+    out: list[str] = []
+    for name in names:
+        out.extend(NAMES if name == ALL else (name,))
+    return tuple(out)
+
+
+def is_bag(names: Sequence[str] | None) -> bool:
+    """Whether ``--planners`` names the bag's configurations (a door study), not a task's planners."""
+    return bool(names) and all(n in NAMES for n in names or ())
+
+
+def designs(design: "StudyDesign", names: Sequence[str], world: str) -> dict[str, "StudyDesign"]:
+    """The door study ``design`` once per configuration named: the bag's task cut to its modules, planned by
+    the sensor planner or the hand rules."""
+    out = {}
+    for name in names:
+        c = configuration(name)
+        if world != "sim" and BAG_MODULES & set(c.modules):
+            raise BadInput(f"--planners {name}: the bag's camera, laser scanner and touch probe read the pybullet "
+                           f"world's sensors; give --world sim (or plan with paper or rules only)")
+        out[name] = replace(design, task=TASK, modules=c.modules, rules=c.rules)
+    return out
+
+
+@dataclass(frozen=True)
+class PlannerSummary:
+    """One configuration's episodes summed over the cells: right actions with Wilson's interval, the mean
+    sensing time, and the share of episodes that granted each module."""
+
+    name: str
+    episodes: int
+    right: int
+    low: float
+    high: float
+    sensing_time: float
+    chosen: Mapping[str, float]
+
+    @classmethod
+    def of(cls, name: str, cells: Sequence["Cell"]) -> "PlannerSummary":
+        from sensorplan.sim.study.summary import wilson
+
+        n = sum(c.episodes for c in cells)
+        right = sum(c.right for c in cells)
+        low, high = wilson(right, n)
+        time = sum(c.sensing_time * c.episodes for c in cells if c.episodes) / n if n else math.nan
+        modules = sorted({m for c in cells for m in c.chosen})
+        chosen = {m: sum(c.chosen.get(m, 0.0) * c.episodes for c in cells) / n for m in modules} if n else {}
+        return cls(name, n, right, low, high, time, chosen)
+
+    @property
+    def rate(self) -> float:
+        return self.right / self.episodes if self.episodes else math.nan
+
+    def to_json(self) -> dict[str, Any]:
+        return {"planner": self.name, "episodes": self.episodes, "right": self.right, "right_rate": self.rate,
+                "wilson_95": [self.low, self.high], "mean_sensing_time": self.sensing_time,
+                "modules_chosen": dict(self.chosen)}
+
+
+def not_as_right(bag: Sequence["Cell"], paper: Sequence["Cell"]) -> list[tuple[float, float]]:
+    """The cells where the bag is less right than the paper's three beyond the intervals: its interval lies
+    wholly below theirs."""
+    return [(b.beta, b.uncertainty) for b, p in zip(bag, paper) if b.high < p.low]
+
+
+def report(args: argparse.Namespace, results: Mapping[str, Any]) -> int:
+    """Each configuration's cells and totals; the bag against the paper's three; ``--plot``: which module the
+    paper's three and the bag grant first in each cell."""
+    from sensorplan.sim.study.summary import cells
+
+    design = next(iter(results.values())).design
+    by_cell = {name: cells(result.rows, result.design) for name, result in results.items()}
+    totals = {name: PlannerSummary.of(name, c) for name, c in by_cell.items()}
+    compared: dict[str, Any] | None = None
+    if "bag" in by_cell and "paper" in by_cell:
+        less = not_as_right(by_cell["bag"], by_cell["paper"])
+        compared = {"cells_less_right": [{"beta": b, "uncertainty": u} for b, u in less],
+                    "at_least_as_right_in_every_cell": not less,
+                    "sensing_time_lower": totals["bag"].sensing_time < totals["paper"].sensing_time}
+    shown = "bag" if "bag" in by_cell else next(iter(by_cell))
+    if args.plot:
+        from sensorplan.sim.study.plots import draw_first_modules
+
+        drawn: list[str] = [n for n in ("paper", "bag") if n in by_cell] or [shown]
+        with open_output("--plot", args.plot) as temporary:
+            draw_first_modules({n: by_cell[n] for n in drawn}, design, str(temporary))
+    if args.json:
+        print_json({"dir": str(args.output), "world": design.world, "task": TASK,
+                    "planners": [{**totals[name].to_json(), "dir": str(Path(args.output) / name),
+                                  "ran": results[name].ran, "kept_before": results[name].kept_before,
+                                  "cells": [c.to_json() for c in by_cell[name]]} for name in results],
+                    "comparison": compared})
+        return 0
+    out = sys.stdout
+    out.write(f"study: the door with a bag of tricks, {design.world} world, {len(results)} planners on the same "
+              f"{design.size()} episodes each, in {args.output}/NAME\n")
+    out.write(format_table(
+        ("planner", "episodes", "right", "rate", "Wilson 95%", "sensing s", "modules granted (share of episodes)"),
+        [(t.name, str(t.episodes), str(t.right), f"{t.rate:.3f}", f"[{t.low:.3f}, {t.high:.3f}]",
+          f"{t.sensing_time:.2f}", ", ".join(f"{m} {s:.2f}" for m, s in sorted(t.chosen.items(), key=lambda i: -i[1])))
+         for t in totals.values()], right=(1, 2, 3, 5)))
+    columns = [n for n in ("paper", "bag", "rules") if n in by_cell] or list(by_cell)[:3]
+    rows = []
+    for k, cell in enumerate(by_cell[columns[0]]):
+        rows.append((f"{cell.beta:g}", f"{cell.uncertainty:g}",
+                     *(f"{c.rate:.2f} [{c.low:.2f}, {c.high:.2f}] {c.sensing_time:.1f} s"
+                       for c in (by_cell[n][k] for n in columns)),
+                     f"{by_cell[shown][k].first or 'none'} ({by_cell[shown][k].first_count}/{by_cell[shown][k].episodes})"))
+    out.write("\nper cell: right-action rate [Wilson 95%] and mean sensing time\n")
+    out.write(format_table(("beta", "uncertainty", *columns, f"{shown}: granted first"), rows, right=(0, 1)))
+    if compared is not None:
+        worse = ", ".join(f"beta {c['beta']:g} / {c['uncertainty']:g} m" for c in compared["cells_less_right"])
+        out.write("\nthe bag against the paper's three: as right in every cell within the intervals: "
+                  + (f"no, less right at {worse}" if worse else "yes")
+                  + f"; mean sensing time {totals['bag'].sensing_time:.2f} s against "
+                    f"{totals['paper'].sensing_time:.2f} s\n")
+    out.write("right: the actuator action was go if and only if beta >= 60; rules: the paper's three modules under "
+              "the hand rules (pinger if close; else the beta estimator; else the finder)\n")
+    if args.plot:
+        out.write(f"plot in {args.plot}\n")
+    return 0
