@@ -9,7 +9,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from sensorplan.sim.bag.configurations import ALL, NAMES, configuration
 from sensorplan.sim.bag.facts import BAG, TASK
@@ -19,6 +19,7 @@ from .output import format_table, print_json
 from .outputs import open_output
 
 if TYPE_CHECKING:
+    from sensorplan.sim.study.corridor_study import CorridorStudy
     from sensorplan.sim.study.design import StudyDesign
     from sensorplan.sim.study.summary import Cell
 
@@ -39,13 +40,16 @@ def is_bag(names: Sequence[str] | None) -> bool:
     return bool(names) and all(n in NAMES for n in names or ())
 
 
-def designs(design: "StudyDesign", names: Sequence[str], world: str) -> dict[str, "StudyDesign"]:
+Study = TypeVar("Study", "StudyDesign", "CorridorStudy")
+
+
+def designs(design: Study, names: Sequence[str], world: str) -> dict[str, Study]:
     """The door study ``design`` once per configuration named: the bag's task cut to its modules, planned by
     the sensor planner or the hand rules."""
     out = {}
     for name in names:
         c = configuration(name)
-        if world != "sim" and BAG_MODULES & set(c.modules):
+        if world not in ("sim", "corridor") and BAG_MODULES & set(c.modules):
             raise BadInput(f"--planners {name}: the bag's camera, laser scanner and touch probe read the pybullet "
                            f"world's sensors; give --world sim (or plan with paper or rules only)")
         out[name] = replace(design, task=TASK, modules=c.modules, rules=c.rules)
@@ -96,9 +100,12 @@ def not_as_right(bag: Sequence["Cell"], paper: Sequence["Cell"]) -> list[tuple[f
 def report(args: argparse.Namespace, results: Mapping[str, Any]) -> int:
     """Each configuration's cells and totals; the bag against the paper's three; ``--plot``: which module the
     paper's three and the bag grant first in each cell."""
+    from sensorplan.sim.study.corridor_study import CorridorStudy
     from sensorplan.sim.study.summary import cells
 
     design = next(iter(results.values())).design
+    if isinstance(design, CorridorStudy):
+        return report_corridor(args, results)
     by_cell = {name: cells(result.rows, result.design) for name, result in results.items()}
     totals = {name: PlannerSummary.of(name, c) for name, c in by_cell.items()}
     compared: dict[str, Any] | None = None
@@ -148,4 +155,47 @@ def report(args: argparse.Namespace, results: Mapping[str, Any]) -> int:
               "the hand rules (pinger if close; else the beta estimator; else the finder)\n")
     if args.plot:
         out.write(f"plot in {args.plot}\n")
+    return 0
+
+
+def report_corridor(args: argparse.Namespace, results: Mapping[str, Any]) -> int:
+    """Each configuration's doors over the corridors, by band of the uncertainty on arrival and in all."""
+    from sensorplan.sim.study.corridor_study import bands
+
+    design = next(iter(results.values())).design
+    by_band = {name: bands(result.rows) for name, result in results.items()}
+    compared: dict[str, Any] | None = None
+    if "bag" in by_band and "paper" in by_band:
+        less = [b.label() for b, p in zip(by_band["bag"], by_band["paper"]) if b.right_high < p.right_low]
+        compared = {"bands_less_right": less, "at_least_as_right_in_every_band": not less,
+                    "sensing_time_lower": by_band["bag"][-1].sensing_time < by_band["paper"][-1].sensing_time}
+    if args.json:
+        print_json({"dir": str(args.output), "world": design.world, "task": TASK, "doors": design.doors,
+                    "corridors": design.runs,
+                    "planners": [{"planner": name, "dir": str(Path(args.output) / name), "ran": results[name].ran,
+                                  "kept_before": results[name].kept_before, **b[-1].to_json(),
+                                  "bands": [band.to_json() for band in b[:-1]]} for name, b in by_band.items()],
+                    "comparison": compared})
+        return 0
+    out = sys.stdout
+    out.write(f"study: the corridor, {len(results)} planners on the same {design.runs} corridors of {design.doors} "
+              f"doors each, in {args.output}/NAME\n")
+    out.write(format_table(
+        ("planner", "doors", "right", "rate", "Wilson 95%", "sensing s per door", "modules granted (share of doors)"),
+        [(name, str(a.doors), str(a.right), f"{a.rate:.3f}", f"[{a.right_low:.3f}, {a.right_high:.3f}]",
+          f"{a.sensing_time:.2f}", ", ".join(f"{m} {s:.2f}" for m, s in sorted(a.chosen.items(), key=lambda i: -i[1])))
+         for name, a in ((n, b[-1]) for n, b in by_band.items())], right=(1, 2, 3, 5)))
+    columns = [n for n in ("paper", "bag", "rules") if n in by_band] or list(by_band)[:3]
+    rows = [(band.label(), *(f"{by_band[n][k].rate:.2f} [{by_band[n][k].right_low:.2f}, {by_band[n][k].right_high:.2f}]"
+                              f" {by_band[n][k].sensing_time:.1f} s ({by_band[n][k].doors})" for n in columns))
+            for k, band in enumerate(by_band[columns[0]][:-1])]
+    out.write("\nby the uncertainty on arrival: right-action rate [Wilson 95%], mean sensing time (doors)\n")
+    out.write(format_table(("uncertainty", *columns), rows))
+    if compared is not None:
+        short = ", ".join(compared["bands_less_right"])
+        out.write("\nthe bag against the paper's three: as right in every band within the intervals: "
+                  + (f"no, less right at {short}" if short else "yes")
+                  + f"; mean sensing time per door {by_band['bag'][-1].sensing_time:.2f} s against "
+                    f"{by_band['paper'][-1].sensing_time:.2f} s\n")
+    out.write("right: at each door, go if and only if it was open\n")
     return 0

@@ -19,6 +19,7 @@ from .bag_study import designs as bag_designs, is_bag, report as report_bag
 from .common import (add_engine, add_evidence, add_files, add_plugins, add_truth, named_plugins, parse_modules,
                      parse_truth, plugin_files, run_evidence, runs, seed, task_requests, world_state)
 from .errors import BadInput
+from .run_command import doors
 from .lifelong_options import add_lifelong, lifelong_from_args, save_tracking
 from .output import format_table, print_json
 from .outputs import check_output, check_output_folder, open_output, output_file
@@ -26,6 +27,8 @@ from .outputs import check_output, check_output_folder, open_output, output_file
 if TYPE_CHECKING:
     from sensorplan.sim.study.scheduler import SchedulerAddress, TlsFiles
 
+#: Doors in a corridor of the corridor study unless --doors says (sensorplan.sim.corridor.DOORS).
+DEFAULT_DOORS = 5
 #: Workers a LocalCluster may have.
 MAX_WORKERS = 256
 
@@ -60,7 +63,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--uncertainty", metavar="LIST",
                         help="positional uncertainties on arrival: small, medium, large or metres, e.g. small,0.3 "
                              "(the door study)")
-    parser.add_argument("--runs", type=runs, default=1, metavar="N", help="episodes per cell and sample point")
+    parser.add_argument("--runs", type=runs, default=1, metavar="N",
+                        help="episodes per cell and sample point (corridors, in the corridor)")
+    parser.add_argument("--doors", type=doors, default=None, metavar="N",
+                        help=f"with --world corridor: doors in each corridor (default {DEFAULT_DOORS})")
     parser.add_argument("--seed", type=seed, default=0, metavar="S", help="episode k of a cell uses seed S + k")
     parser.add_argument("--perturb", action="append", default=[], metavar="PARAM=LOW:HIGH",
                         help="a parameter varied over [LOW, HIGH], named as 'sensorplan sensitivity' names it: "
@@ -218,9 +224,14 @@ def _door_design(args: argparse.Namespace, descriptions):
     from sensorplan.sim.facts import TASK
     from sensorplan.sim.study.design import StudyDesign
 
+    if args.world == "corridor":
+        return _corridor_design(args)
+    if args.doors is not None:
+        raise BadInput(f"--doors: is the corridor's; add --world corridor (the door study's --world {args.world} "
+                       "has one door)")
     if args.world not in WORLDS:
-        close = nearest(args.world, WORLDS)
-        raise BadInput(f"--world {args.world[:80]!r}: the door study's worlds are {' and '.join(WORLDS)}"
+        close = nearest(args.world, (*WORLDS, "corridor"))
+        raise BadInput(f"--world {args.world[:80]!r}: the door study's worlds are {', '.join(WORLDS)} and corridor"
                        + (f"; did you mean {close}?" if close else "") + " (world plug-ins are for --task)")
     for flag, given in (("--truth", args.truth), ("--request", args.request), ("--state", args.state),
                         ("--module", args.module), ("--plugin", args.plugin), ("--learn", args.learn),
@@ -260,6 +271,25 @@ def _door_design(args: argparse.Namespace, descriptions):
     if args.planners:
         return bag_designs(design, args.planners, args.world)
     return design
+
+
+def _corridor_design(args: argparse.Namespace):
+    """The corridor study: ``--runs`` corridors of ``--doors`` doors, the bag's task, once per ``--planners``
+    configuration (none given: the full bag)."""
+    from sensorplan.sim.study.corridor_study import CorridorStudy
+
+    for flag, given in (("--beta", args.beta), ("--uncertainty", args.uncertainty), ("--truth", args.truth),
+                        ("--perturb", args.perturb), ("--state", args.state), ("--request", args.request),
+                        ("--module", args.module), ("--learn", args.learn), ("--wear", args.wear),
+                        ("--last", args.last)):
+        if given:
+            raise BadInput(f"{flag}: the corridor draws its doors and their angles from the seed; its study takes "
+                           "--doors, --runs, --seed and --planners")
+    if args.planners and not is_bag(args.planners):
+        raise BadInput(f"--planners {','.join(args.planners)}: the corridor study compares the bag's planners")
+    design = CorridorStudy(args.doors or DEFAULT_DOORS, args.runs, args.seed)
+    _check_size(design)
+    return bag_designs(design, args.planners or ("bag",), "sim")
 
 
 def _task_design(args: argparse.Namespace, descriptions):
@@ -364,7 +394,8 @@ def run(args: argparse.Namespace) -> int:
     from sensorplan.sim.study.episodes import Files
 
     # read once: what is checked here is what the workers run; the bag's planners default to the bag's set
-    files = Files.of(args.files, args.trust, "door_bag" if is_bag(args.planners) else "door")
+    files = Files.of(args.files, args.trust,
+                     "door_bag" if is_bag(args.planners) or args.world == "corridor" else "door")
     descriptions = files.load()
     design = _task_design(args, descriptions) if args.task is not None else _door_design(args, descriptions)
     if isinstance(design, dict):
@@ -372,7 +403,8 @@ def run(args: argparse.Namespace) -> int:
         Path(args.output).mkdir(exist_ok=True)
         results = {}
         for name, arm in design.items():
-            _check_task(descriptions, arm, args.engine)
+            if args.task is not None:
+                _check_task(descriptions, arm, args.engine)
             results[name] = _run(args, arm, files, str(Path(args.output) / name))
         if args.task is None:
             return report_bag(args, results)
