@@ -57,6 +57,10 @@ GALLERY = (
             ("study", *FACTORY, "--task", "inspect_machine", "--runs", "1000", "--wear", "vibration:0.001",
              "--planners", "fixed,learning,oracle", "--forget", "0.98", "--last", "200", "-o", "{folder}/wear",
              "--plot", "{out}")),
+    Picture("bag-first-modules.png", "a bag of tricks: the module the paper's three and the full bag grant first, "
+            "per cell", ("study", "--world", "sim", "--beta", "5,30,45,60,90,135", "--uncertainty",
+                         "0.05,0.1,0.18,0.3,0.4,0.6,0.8", "--runs", "1", "--seed", "0", "--planners", "paper,bag",
+                         "--workers", "1", "-o", "{folder}/bag", "--plot", "{out}")),
     Picture("scene-door.png", "the pybullet scene from above, titled with what happened",
             ("door", "--world", "sim", "--beta", "30", "--uncertainty", "small", "--seed", "1", "--snapshot",
              "{out}")),
