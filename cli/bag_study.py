@@ -145,6 +145,12 @@ def report(args: argparse.Namespace, results: Mapping[str, Any]) -> int:
                      f"{by_cell[shown][k].first or 'none'} ({by_cell[shown][k].first_count}/{by_cell[shown][k].episodes})"))
     out.write("\nper cell: right-action rate [Wilson 95%] and mean sensing time\n")
     out.write(format_table(("beta", "uncertainty", *columns, f"{shown}: granted first"), rows, right=(0, 1)))
+    modules = sorted({m for c in by_cell[shown] for m in c.chosen}, key=lambda m: -max(
+        c.chosen.get(m, 0.0) for c in by_cell[shown]))
+    out.write(f"\n{shown}: the share of each cell's episodes that granted each module\n")
+    out.write(format_table(("beta", "uncertainty", *modules),
+                           [(f"{c.beta:g}", f"{c.uncertainty:g}", *(f"{c.chosen.get(m, 0.0):.2f}" for m in modules))
+                            for c in by_cell[shown]], right=tuple(range(2 + len(modules)))))
     if compared is not None:
         worse = ", ".join(f"beta {c['beta']:g} / {c['uncertainty']:g} m" for c in compared["cells_less_right"])
         out.write("\nthe bag against the paper's three: as right in every cell within the intervals: "

@@ -147,8 +147,8 @@ def _planners(text: str) -> tuple[str, ...]:
         if name not in known:
             close = nearest(name, known)
             raise argparse.ArgumentTypeError(
-                f"{name[:40]!r} is not a planner (a task's: {', '.join(PLANNERS)}; the door's bag of tricks: "
-                f"{ALL} or some of {', '.join(NAMES)})" + (f"; did you mean {close}?" if close else ""))
+                f"{name[:40]!r} is not a planner" + (f"; did you mean {close}?" if close else "")
+                + f" (a task's: {', '.join(PLANNERS)}; the door's bag of tricks: {ALL} or some of {', '.join(NAMES)})")
     names = expand(names)
     if 0 < sum(n in PLANNERS for n in names) < len(names):
         raise argparse.ArgumentTypeError(f"{text[:80]!r}: a task's planners ({', '.join(PLANNERS)}) and the bag's "

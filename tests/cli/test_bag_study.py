@@ -53,6 +53,7 @@ def test_a_bag_study_resumes_from_its_folders_and_prints_its_table(capsys, tmp_p
     assert code == 0 and all(p["ran"] == 0 and p["kept_before"] == 6 for p in doc["planners"])
     assert first.startswith("study: the door with a bag of tricks, model world, 2 planners on the same 6 episodes")
     assert "per cell: right-action rate [Wilson 95%] and mean sensing time" in first
+    assert "paper: the share of each cell's episodes that granted each module" in first
 
 
 @pytest.mark.parametrize("argv, message", [

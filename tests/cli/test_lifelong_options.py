@@ -138,8 +138,9 @@ def test_the_door_grid_study_refuses_learning_and_wear_naming_the_task_study(cap
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--planners", "fixed,lerning"], "--planners: 'lerning' is not a planner (fixed, learning, oracle); did you mean "
-                                      "learning?"),
+    (["--planners", "fixed,lerning"], "--planners: 'lerning' is not a planner; did you mean learning? (a task's: "
+                                      "fixed, learning, oracle; the door's bag of tricks: bag-of-tricks or some of "
+                                      "paper, bag, without-finder"),
     (["--planners", "fixed,fixed"], "--planners: 'fixed,fixed': a planner is named twice"),
     (["--planners", "fixed,oracle"], "--planners: the oracle knows the worn tables; add --wear MODEL:RATE"),
     (["--planners", "fixed,learning", "--learn"], "--learn: --planners names the planners to compare; drop --learn"),

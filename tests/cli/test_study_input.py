@@ -37,7 +37,7 @@ def run(capsys, *argv):
     ([*GRID, "--workers", "2", "--scheduler", "tcp://h:1"], "not allowed with argument"),
     (["--beta", "0:180:0.01", "--uncertainty", "0:100:0.01", "--runs", "100"], "episodes; at most 1000000"),
     ([*GRID, "--plot", "x.svg"], "--plot x.svg: the plot is a PNG"),
-    ([*GRID, "--world", "mars"], "--world 'mars': the door study's worlds are model and sim"),
+    ([*GRID, "--world", "mars"], "--world 'mars': the door study's worlds are model, sim and corridor"),
     ([*GRID, "--world", "smi"], "did you mean sim?"),
     ([*GRID, "--runs", "0"], "--runs"),
 ])

@@ -1,4 +1,5 @@
-"""The module conformance checker: the six door modules keep the protocol, broken modules are caught."""
+"""The module conformance checker: the six door modules and the bag's three keep the protocol, broken modules
+are caught."""
 
 import pytest
 
@@ -38,6 +39,24 @@ def test_each_pybullet_world_module_keeps_the_protocol(index):
         result = check(module, world)
     assert result.module == MODULES[index].name
     assert result.reports and set(result.reports.values()) <= set(DOOR.models[MODULES[index].model].report_names())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["camera", "lidar", "touch"])
+def test_each_module_of_the_bag_keeps_the_protocol(name):
+    from sensorplan.sim.plugin_api import ModuleContext
+    from sensorplan.sim.plugins import Plugins
+    from sensorplan.sim.robot import Robot
+    from sensorplan.sim.world import World
+
+    bag = load_library("door_bag")
+    factory = Plugins.find().module(name).load()
+    with World.at_door(30.0, 0.05, seed=2) as world:
+        module = factory(ModuleContext(name, (), Robot(world)))
+        result = check_module(module, bag, "door_bag", world.variables())
+    assert result.module == name and result.preempted
+    assert {r.model for r in result.requests} == {module.facts.model}
+    assert set(result.reports.values()) == {"shut"}  # a door at 30 degrees, seen from 5 cm
 
 
 class Pinger(AskingModule):
