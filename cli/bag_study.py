@@ -91,6 +91,23 @@ class PlannerSummary:
                 "modules_chosen": dict(self.chosen)}
 
 
+def _totals_table(names: tuple[str, str, str], totals: Sequence[PlannerSummary]) -> str:
+    """One row per planner: its episodes (or doors), right actions, rate, Wilson's interval, mean sensing time
+    and each module's share, most granted first; ``names`` are the count's, the time's and the shares'
+    columns."""
+    count, time, shares = names
+    return format_table(
+        ("planner", count, "right", "rate", "Wilson 95%", time, shares),
+        [(t.name, str(t.episodes), str(t.right), f"{t.rate:.3f}", f"[{t.low:.3f}, {t.high:.3f}]",
+          f"{t.sensing_time:.2f}", ", ".join(f"{m} {s:.2f}" for m, s in sorted(t.chosen.items(), key=lambda i: -i[1])))
+         for t in totals], right=(1, 2, 3, 5))
+
+
+def _first(cell: "Cell") -> str:
+    """The module a cell grants first most often, and in how many of its episodes."""
+    return f"{cell.first or 'none'} ({cell.first_count}/{cell.episodes})"
+
+
 def not_as_right(bag: Sequence["Cell"], paper: Sequence["Cell"]) -> list[tuple[float, float]]:
     """The cells where the bag is less right than the paper's three beyond the intervals: its interval lies
     wholly below theirs."""
@@ -131,18 +148,14 @@ def report(args: argparse.Namespace, results: Mapping[str, Any]) -> int:
     out = sys.stdout
     out.write(f"study: the door with a bag of tricks, {design.world} world, {len(results)} planners on the same "
               f"{design.size()} episodes each, in {args.output}/NAME\n")
-    out.write(format_table(
-        ("planner", "episodes", "right", "rate", "Wilson 95%", "sensing s", "modules granted (share of episodes)"),
-        [(t.name, str(t.episodes), str(t.right), f"{t.rate:.3f}", f"[{t.low:.3f}, {t.high:.3f}]",
-          f"{t.sensing_time:.2f}", ", ".join(f"{m} {s:.2f}" for m, s in sorted(t.chosen.items(), key=lambda i: -i[1])))
-         for t in totals.values()], right=(1, 2, 3, 5)))
+    out.write(_totals_table(("episodes", "sensing s", "modules granted (share of episodes)"), list(totals.values())))
     columns = [n for n in ("paper", "bag", "rules") if n in by_cell] or list(by_cell)[:3]
     rows = []
     for k, cell in enumerate(by_cell[columns[0]]):
         rows.append((f"{cell.beta:g}", f"{cell.uncertainty:g}",
                      *(f"{c.rate:.2f} [{c.low:.2f}, {c.high:.2f}] {c.sensing_time:.1f} s"
                        for c in (by_cell[n][k] for n in columns)),
-                     f"{by_cell[shown][k].first or 'none'} ({by_cell[shown][k].first_count}/{by_cell[shown][k].episodes})"))
+                     _first(by_cell[shown][k])))
     out.write("\nper cell: right-action rate [Wilson 95%] and mean sensing time\n")
     out.write(format_table(("beta", "uncertainty", *columns, f"{shown}: granted first"), rows, right=(0, 1)))
     modules = sorted({m for c in by_cell[shown] for m in c.chosen}, key=lambda m: -max(
@@ -172,9 +185,10 @@ def report_corridor(args: argparse.Namespace, results: Mapping[str, Any]) -> int
     by_band = {name: bands(result.rows) for name, result in results.items()}
     compared: dict[str, Any] | None = None
     if "bag" in by_band and "paper" in by_band:
-        less = [b.label() for b, p in zip(by_band["bag"], by_band["paper"]) if b.right_high < p.right_low]
+        less = [b.label() for b, p in zip(by_band["bag"], by_band["paper"]) if b.cell.high < p.cell.low]
         compared = {"bands_less_right": less, "at_least_as_right_in_every_band": not less,
-                    "sensing_time_lower": by_band["bag"][-1].sensing_time < by_band["paper"][-1].sensing_time}
+                    "sensing_time_lower": (by_band["bag"][-1].cell.sensing_time
+                                           < by_band["paper"][-1].cell.sensing_time)}
     if args.json:
         print_json({"dir": str(args.output), "world": design.world, "task": TASK, "doors": design.doors,
                     "corridors": design.runs,
@@ -186,14 +200,11 @@ def report_corridor(args: argparse.Namespace, results: Mapping[str, Any]) -> int
     out = sys.stdout
     out.write(f"study: the corridor, {len(results)} planners on the same {design.runs} corridors of {design.doors} "
               f"doors each, in {args.output}/NAME\n")
-    out.write(format_table(
-        ("planner", "doors", "right", "rate", "Wilson 95%", "sensing s per door", "modules granted (share of doors)"),
-        [(name, str(a.doors), str(a.right), f"{a.rate:.3f}", f"[{a.right_low:.3f}, {a.right_high:.3f}]",
-          f"{a.sensing_time:.2f}", ", ".join(f"{m} {s:.2f}" for m, s in sorted(a.chosen.items(), key=lambda i: -i[1])))
-         for name, a in ((n, b[-1]) for n, b in by_band.items())], right=(1, 2, 3, 5)))
+    out.write(_totals_table(("doors", "sensing s per door", "modules granted (share of doors)"),
+                            [PlannerSummary.of(name, [b[-1].cell]) for name, b in by_band.items()]))
     columns = [n for n in ("paper", "bag", "rules") if n in by_band] or list(by_band)[:3]
-    rows = [(band.label(), *(f"{by_band[n][k].rate:.2f} [{by_band[n][k].right_low:.2f}, {by_band[n][k].right_high:.2f}]"
-                              f" {by_band[n][k].sensing_time:.1f} s ({by_band[n][k].doors})" for n in columns))
+    rows = [(band.label(), *(f"{c.rate:.2f} [{c.low:.2f}, {c.high:.2f}] {c.sensing_time:.1f} s ({c.episodes})"
+                              for c in (by_band[n][k].cell for n in columns)))
             for k, band in enumerate(by_band[columns[0]][:-1])]
     out.write("\nby the uncertainty on arrival: right-action rate [Wilson 95%], mean sensing time (doors)\n")
     out.write(format_table(("uncertainty", *columns), rows))
@@ -201,7 +212,7 @@ def report_corridor(args: argparse.Namespace, results: Mapping[str, Any]) -> int
         short = ", ".join(compared["bands_less_right"])
         out.write("\nthe bag against the paper's three: as right in every band within the intervals: "
                   + (f"no, less right at {short}" if short else "yes")
-                  + f"; mean sensing time per door {by_band['bag'][-1].sensing_time:.2f} s against "
-                    f"{by_band['paper'][-1].sensing_time:.2f} s\n")
+                  + f"; mean sensing time per door {by_band['bag'][-1].cell.sensing_time:.2f} s against "
+                    f"{by_band['paper'][-1].cell.sensing_time:.2f} s\n")
     out.write("right: at each door, go if and only if it was open\n")
     return 0

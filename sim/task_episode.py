@@ -136,8 +136,9 @@ async def task_episode(descriptions: Descriptions, task: str, requests: Sequence
     with the world when its task state machine has ended, before the world is closed
     (for pictures of it).  A world whose machine plans the task more than once (a
     corridor of doors) is scored by its last plan, and each plan by itself in
-    :attr:`TaskRun.plans`; each plan meets the world's modules afresh.  ``evidence`` is what is known before the task starts: the
-    model world draws its truth given it, and the planner starts from it.  ``options`` are the world's
+    :attr:`TaskRun.plans`; each plan meets the world's modules afresh.
+    ``evidence`` is what is known before the task starts: the model world draws its
+    truth given it, and the planner starts from it.  ``options`` are the world's
     own (``doors``: :class:`~sensorplan.sim.plugin_api.WorldSpec`).  ``planner`` makes what plans each
     plan in place of the sensor planner (:class:`~sensorplan.planner.control.TaskControl`, made with the same
     arguments): a baseline's hand rules (:class:`~sensorplan.sim.bag.rules.RulePlanner`).

@@ -21,15 +21,15 @@ import json
 import math
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from sensorplan.planner.control import PlannerConfig
 from sensorplan.planner.log import EventLog
 
 from ..bag.facts import TASK
-from .design import Column, Perturbation
-from .summary import most_frequent, rows_table, wilson
+from .design import Column, Perturbation, StudyDesign
+from .summary import Cell, cells, rows_table
 
 if TYPE_CHECKING:
     from sensorplan.descriptions.loader import Descriptions
@@ -138,23 +138,13 @@ class CorridorStudy:
 
 @dataclass(frozen=True)
 class Band:
-    """The doors of a study that arrived with an uncertainty in (low, high]: right actions, Wilson's interval,
-    the mean sensing time, the module granted first most often and each module's share of the doors."""
+    """The doors of a study that arrived with an uncertainty in (low, high], counted as a door study counts a
+    cell (:class:`~.summary.Cell`: right actions with Wilson's interval, the mean sensing time, the module
+    granted first most often and each module's share of the doors)."""
 
     low: float
     high: float
-    doors: int
-    right: int
-    right_low: float
-    right_high: float
-    sensing_time: float
-    first: str
-    first_count: int
-    chosen: Mapping[str, float] = field(default_factory=dict)
-
-    @property
-    def rate(self) -> float:
-        return self.right / self.doors if self.doors else math.nan
+    cell: Cell
 
     def label(self) -> str:
         """The band as a table shows it: ``<= 0.1 m``, ``0.1-0.2 m``, ``> 0.4 m`` or ``all``."""
@@ -163,39 +153,31 @@ class Band:
         return f"> {self.low:g} m" if math.isinf(self.high) else f"{self.low:g}-{self.high:g} m"
 
     def to_json(self) -> dict[str, Any]:
+        c = self.cell
         return {"uncertainty_above": None if math.isinf(self.low) else self.low,
                 "uncertainty_up_to": None if math.isinf(self.high) else self.high,
-                "doors": self.doors, "right": self.right, "right_rate": self.rate if self.doors else None,
-                "wilson_95": [self.right_low, self.right_high],
-                "mean_sensing_time": self.sensing_time if self.doors else None,
-                "first_module": self.first or None, "modules_chosen": dict(self.chosen)}
+                "doors": c.episodes, "right": c.right, "right_rate": c.rate if c.episodes else None,
+                "wilson_95": [c.low, c.high], "mean_sensing_time": c.sensing_time if c.episodes else None,
+                "first_module": c.first or None, "modules_chosen": dict(c.chosen)}
 
 
 def door_rows(rows: Any) -> "list[dict[str, Any]]":
-    """Every door of the corridors' rows, one row each (its corridor's seed with it)."""
+    """Every door of the corridors' rows, one row each (its corridor's seed with it, its actions joined as a
+    door study's row joins them)."""
     table = rows_table(rows)
     out = []
     for seed, detail in zip(table.column("seed").to_pylist(), table.column("detail").to_pylist()):
         for k, door in enumerate(json.loads(detail)):
-            out.append({**door, "seed": seed, "door_number": k + 1,
-                        "actions": ",".join(door["actions"]), "first": door["actions"][0] if door["actions"] else ""})
+            out.append({**door, "seed": seed, "door_number": k + 1, "actions": ",".join(door["actions"])})
     return out
 
 
 def bands(rows: Any, edges: Sequence[float] = BANDS) -> list[Band]:
-    """The doors by the band of their uncertainty on arrival, then all of them as the last band."""
-    import pyarrow as pa
-
-    doors = door_rows(rows)
-    out = []
-    for low, high in [*zip((-math.inf, *edges[:-1]), edges), (-math.inf, math.inf)]:
-        mine = [d for d in doors if low < d["uncertainty"] <= high]
-        n, right = len(mine), sum(d["right"] for d in mine)
-        lo, hi = wilson(right, n)
-        first, count = most_frequent(pa.Table.from_pylist([{"k": 0, "first": d["first"]} for d in mine]), ["k"],
-                                     "first").get((0,), ("", 0)) if mine else ("", 0)
-        modules = sorted({m for d in mine for m in d["actions"].split(",") if m})
-        chosen = {m: sum(m in d["actions"].split(",") for d in mine) / n for m in modules}
-        out.append(Band(low, high, n, right, lo, hi, sum(d["sensing_time"] for d in mine) / n if n else math.nan,
-                        first, count if first else 0, chosen))
-    return out
+    """The doors by the band of their uncertainty on arrival, then all of them as the last band: each band a
+    cell of a one-column grid, summed up as the door study's cells are (:func:`~.summary.cells`)."""
+    ranges = [*zip((-math.inf, *edges[:-1]), edges), (-math.inf, math.inf)]
+    grid = StudyDesign("corridor", (0.0,), tuple(float(k) for k in range(len(ranges))), 1, 0)
+    placed = [{"beta": 0.0, "uncertainty": float(k), "right": bool(d["right"]), "actions": d["actions"],
+               "actuator_action": d["actuator_action"], "sensing_time": float(d["sensing_time"])}
+              for d in door_rows(rows) for k, (low, high) in enumerate(ranges) if low < d["uncertainty"] <= high]
+    return [Band(low, high, cell) for (low, high), cell in zip(ranges, cells(placed, grid))]

@@ -36,9 +36,10 @@ def test_the_bands_count_every_door_once_and_all_of_them_last():
     rows = [{"seed": 1, "doors": 4, "right": 3, "sensing_time": 3.0, "wall_time": 0.0, "detail": json.dumps(detail)}]
     found = bands(rows)
     assert [b.label() for b in found] == ["<= 0.1 m", "0.1-0.2 m", "0.2-0.4 m", "> 0.4 m", "all"]
-    assert [b.doors for b in found] == [2, 1, 0, 1, 4] and [b.right for b in found] == [2, 0, 0, 1, 3]
-    assert found[0].first == "camera" and found[0].chosen == {"camera": 1.0, "lidar": 0.5}
-    assert found[-1].sensing_time == pytest.approx(0.75) and math.isnan(found[2].sensing_time)
+    assert [b.cell.episodes for b in found] == [2, 1, 0, 1, 4] and [b.cell.right for b in found] == [2, 0, 0, 1, 3]
+    assert found[0].cell.first == "camera" and found[0].cell.chosen == {"camera": 1.0, "lidar": 0.5}
+    assert found[-1].cell.sensing_time == pytest.approx(0.75) and math.isnan(found[2].cell.sensing_time)
+    assert found[2].to_json()["right_rate"] is None and found[0].to_json()["uncertainty_up_to"] == 0.1
 
 
 @pytest.mark.slow
