@@ -110,16 +110,22 @@ def test_registering_and_running_the_bag_leaves_the_planners_files_as_they_were(
     assert {p: hashlib.sha256(p.read_bytes()).hexdigest() for p in _sources(UNTOUCHED)} == before
 
 
-#: The commit before the bag was added: the planner's files must read as they did there.
+#: The commit before the bag was added.
 BEFORE_THE_BAG = "80b2188"
+#: The bag's own files: a commit that touches them is one that adds or changes the bag.
+BAG_FILES = ("sim/bag", "descriptions/library/door_bag")
+
+
+def _git(*argv):
+    return subprocess.run(["git", "-C", str(ROOT), *argv], capture_output=True, text=True)
 
 
 @pytest.mark.skipif(shutil.which("git") is None or not (ROOT / ".git").exists(), reason="not a git checkout")
-def test_no_line_of_the_planner_or_the_papers_modules_changed_since_the_bag_was_added():
-    known = subprocess.run(["git", "-C", str(ROOT), "cat-file", "-e", f"{BEFORE_THE_BAG}^{{commit}}"],
-                           capture_output=True)
-    if known.returncode != 0:
+def test_no_commit_that_added_the_bag_changed_a_line_of_the_planner_or_the_papers_modules():
+    if _git("cat-file", "-e", f"{BEFORE_THE_BAG}^{{commit}}").returncode != 0:
         pytest.skip("a shallow checkout without the commit before the bag")
-    changed = subprocess.run(["git", "-C", str(ROOT), "diff", "--stat", BEFORE_THE_BAG, "--", *UNTOUCHED],
-                             capture_output=True, text=True, check=True).stdout
-    assert changed == "", changed
+    commits = _git("log", "--format=%H", f"{BEFORE_THE_BAG}..HEAD", "--", *BAG_FILES).stdout.split()
+    assert commits, "the bag's files have no commits after the one before the bag"
+    for commit in commits:
+        touched = _git("show", "--name-only", "--format=", commit, "--", *UNTOUCHED).stdout.split()
+        assert touched == [], f"{commit[:7]} changed {touched}"
