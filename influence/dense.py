@@ -20,6 +20,7 @@ Example, a clock that tells the time, which tells about the door:
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -68,13 +69,18 @@ def network_product(problem: SensingProblem, order: Sequence[int] | None = None)
     return np.einsum(*operands, list(range(len(where))) if order is None else list(order))
 
 
+#: Joints of at most this many entries have their axis tables read in one matrix product
+#: (:func:`axis_marginals`); beyond, the indicator matrix would outgrow the joint.
+SMALL_JOINT = 4096
+
+
 def axis_marginals(joint: np.ndarray) -> list[np.ndarray]:
     """The table of each axis but the last with the last: ``out[k][i, j]`` is the sum of the entries of
     ``joint`` with axis k at i and the last axis at j.
 
-    Summed off one leading axis at a time, each axis's table is read off on the way, so the work is about
-    twice the joint's size whatever the number of axes (summing all but two axes for each axis in turn
-    costs the joint's size once per axis).
+    A small joint is read in one product with the indicator matrix of its leading axes (one row per
+    axis and state); a larger one is summed off one leading axis at a time, each axis's table read off
+    on the way, so that the work is about twice the joint's size whatever the number of axes.
 
     >>> import numpy as np
     >>> joint = np.arange(24.0).reshape(2, 3, 4)
@@ -82,12 +88,29 @@ def axis_marginals(joint: np.ndarray) -> list[np.ndarray]:
     [[[12.0, 15.0, 18.0, 21.0], [48.0, 51.0, 54.0, 57.0]], [[12.0, 14.0, 16.0, 18.0], [20.0, 22.0, 24.0, 26.0], [28.0, 30.0, 32.0, 34.0]]]
     """
     last = joint.shape[-1]
+    lead = joint.shape[:-1]
+    if joint.size <= SMALL_JOINT:
+        indicators, rows = _indicators(lead)
+        stacked = indicators @ joint.reshape(-1, last)
+        return [stacked[part] for part in rows]
     rest = np.ascontiguousarray(joint).reshape(-1)
     out = []
-    for n in joint.shape[:-1]:
+    for n in lead:
         out.append(np.add.reduce(rest.reshape(n, -1, last), axis=1))
         rest = np.add.reduce(rest.reshape(n, -1), axis=0)
     return out
+
+
+@functools.lru_cache(maxsize=128)
+def _indicators(shape: tuple[int, ...]) -> tuple[np.ndarray, tuple[slice, ...]]:
+    """The (sum(shape), prod(shape)) matrix whose row for axis k at state i is 1 where the flattened
+    array's index has axis k at i (read only: it is shared by every joint of this shape), and each axis's
+    rows in it."""
+    index = np.indices(shape).reshape(len(shape), -1)
+    out = np.concatenate([index[k][None, :] == np.arange(n)[:, None] for k, n in enumerate(shape)]).astype(float)
+    out.setflags(write=False)
+    ends = [int(e) for e in np.cumsum(shape)]
+    return out, tuple(slice(end - n, end) for n, end in zip(shape, ends))
 
 
 def posterior(problem: SensingProblem) -> np.ndarray:
