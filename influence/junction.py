@@ -27,10 +27,12 @@ over its clique's table and the messages into it.
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -117,14 +119,31 @@ def _eliminated(cards: Sequence[int], adjacent: list[int]) -> tuple[list[int], l
 
 def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]] = ()) -> JunctionTree:
     """The junction tree of ``variables`` (a network: every parent among them), with each set of variables in
-    ``together`` (what a finding speaks of) inside one clique."""
-    names = [v.name for v in variables]
+    ``together`` (what a finding speaks of) inside one clique.
+
+    A tree depends only on the network's structure (names, states' counts, parents) and on ``together``,
+    not on its tables: the planner values the same network cycle after cycle, so the trees of the last
+    :data:`TREES_KEPT` structures are kept, by structure, for the process.
+    """
+    structure = tuple((v.name, v.card, tuple(v.parents)) for v in variables)
+    return _built(structure, tuple(tuple(t) for t in together))
+
+
+#: Junction trees kept by network structure (:func:`build`): a planner has a network or a few.
+TREES_KEPT = 16
+
+
+@functools.lru_cache(maxsize=TREES_KEPT)
+def _built(structure: tuple[tuple[str, int, tuple[str, ...]], ...],
+           together: tuple[tuple[str, ...], ...]) -> JunctionTree:
+    """The junction tree of a network's ``structure`` ((name, states, parents) per variable): :func:`build`."""
+    names = [name for name, _, _ in structure]
     index = {n: i for i, n in enumerate(names)}
-    cards = [v.card for v in variables]
+    cards = [card for _, card, _ in structure]
     adjacent = [0] * len(names)
     # Moralise: a variable with its parents, and the parents with each other; so too each set of variables
     # a finding is about, so that one clique holds it.
-    for family in [[v.name, *v.parents] for v in variables] + [list(t) for t in together]:
+    for family in [[name, *parents] for name, _, parents in structure] + [list(t) for t in together]:
         mask = 0
         for n in family:
             mask |= 1 << index[n]
@@ -176,15 +195,15 @@ def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]]
             neighbours[j].append(i)
             edges += 1
     home = {}
-    for variable in variables:
+    for name, _, parents in structure:
         wanted = 0
-        for n in (variable.name, *variable.parents):
+        for n in (name, *parents):
             wanted |= 1 << index[n]
-        home[variable.name] = min((k for k in holding[index[variable.name]] if wanted & ~kept[k] == 0),
-                                  key=sizes.__getitem__)
+        home[name] = min((k for k in holding[index[name]] if wanted & ~kept[k] == 0), key=sizes.__getitem__)
     holder = {n: min(holding[i], key=sizes.__getitem__) for i, n in enumerate(names)}
     return JunctionTree(tuple(tuple(names[a] for a in members[v]) for v in chosen),
-                        tuple(tuple(sorted(n)) for n in neighbours), home, holder)
+                        tuple(tuple(sorted(n)) for n in neighbours), MappingProxyType(home),
+                        MappingProxyType(holder))
 
 
 #: A clique's tables are multiplied once into one table when it has at least this many entries; a smaller

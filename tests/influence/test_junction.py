@@ -111,3 +111,23 @@ def test_a_finding_about_variables_no_family_joins_is_held_by_one_clique():
     beliefs, p_e = junction.marginals(tree, variables, (finding,))
     joint, _ = enumerated(variables, (finding,))
     assert p_e == pytest.approx(joint.sum(), rel=1e-12)
+
+
+def test_a_tree_is_built_once_per_structure_whatever_the_tables():
+    import numpy as np
+
+    from sensorplan.influence.chance import ChanceVariable
+    from sensorplan.influence.junction import build
+
+    def network(p):
+        a = ChanceVariable.root("a", ("x", "y"), np.array([p, 1 - p]))
+        b = ChanceVariable("b", ("x", "y"), ("a",), np.array([[p, 0.5], [1 - p, 0.5]]))
+        c = ChanceVariable("c", ("x", "y", "z"), ("b",), np.full((3, 2), 1 / 3))
+        return a, b, c
+
+    first = build(network(0.3))
+    assert build(network(0.9)) is first                       # other tables, the same structure
+    assert build(network(0.3), [("a", "c")]) is not first     # a finding about a and c: one clique holds both
+    assert any({"a", "c"} <= set(c) for c in build(network(0.3), [("a", "c")]).cliques)
+    with pytest.raises(TypeError):
+        first.home["a"] = 0                                   # a kept tree is read only
