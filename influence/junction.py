@@ -47,7 +47,7 @@ except ImportError:  # pragma: no cover - another numpy's layout: the public fun
     _einsum = np.einsum
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class JunctionTree:
     """Cliques (variable names, in the network's order), the tree's edges, and where each table goes."""
 
@@ -236,51 +236,76 @@ class Calibration:
     def contract(self, clique: int, without: int, out: Sequence[int]) -> np.ndarray:
         """The clique's tables times the messages into it (but from ``without``), summed down to ``out``
         (numbers in the network's order)."""
+        local = self.local[clique]
+        return self.contract_local(clique, without, [local[a] for a in out])
+
+    def contract_local(self, clique: int, without: int, out: list[int]) -> np.ndarray:
+        """:meth:`contract` with ``out`` in the clique's own numbering."""
         args = list(self.factors[clique])
         for k in self.tree.neighbours[clique]:
             if k != without:
                 args += self.messages[(k, clique)]
-        local = self.local[clique]
-        return _einsum(*args, [local[a] for a in out])
+        return _einsum(*args, out)
 
     def belief(self, clique: int, keep: Sequence[int] | None = None) -> np.ndarray:
         """P(C, e) (with H as a last axis when the clique lacks it), or summed down to ``keep``."""
         return self.contract(clique, -1, self.scopes[clique] if keep is None else keep)
 
 
-def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str | None = None,
-               findings: Sequence[Finding] = ()) -> Calibration:
-    """The tree calibrated for the network times ``findings``: with a ``hypothesis``, for each of its states."""
-    index = {v.name: i for i, v in enumerate(variables)}
-    cards = [v.card for v in variables]
+@dataclass(frozen=True)
+class _Plan:
+    """What a calibration does that depends only on the tree, the network's structure, the hypothesis and
+    the findings' variables, not on any table: each clique's scope and numbering, what is multiplied into
+    it, and the messages in the order they are sent."""
+
+    scopes: tuple[tuple[int, ...], ...]
+    local: tuple[Mapping[int, int], ...]
+    #: Per clique, each table's source and labels in the clique's numbering: ("cpt", variable),
+    #: ("finding", k), or ("ones", array) for a variable no table of the clique covers.
+    tables: tuple[tuple[tuple[tuple[str, Any], list[int]], ...], ...]
+    #: Per clique, its labels when its tables are multiplied into one first (a large clique), else None.
+    product: tuple[list[int] | None, ...]
+    #: (sender, receiver, the labels summed to in the sender's numbering, and in the receiver's), collect
+    #: then distribute.
+    messages: tuple[tuple[int, int, list[int], list[int]], ...]
+    hypothesis: int | None
+
+
+class _Unplaced(Exception):
+    """The finding numbered ``args[0]`` is about variables no clique holds."""
+
+
+@functools.lru_cache(maxsize=4 * TREES_KEPT)
+def _plan(tree: JunctionTree, structure: tuple[tuple[str, int, tuple[str, ...]], ...], hypothesis: str | None,
+          finding_variables: tuple[tuple[str, ...], ...]) -> _Plan:
+    """The calibration's plan (:class:`_Plan`), made once per tree (the trees are kept, :func:`build`),
+    structure, hypothesis and findings' variables."""
+    index = {name: i for i, (name, _, _) in enumerate(structure)}
+    cards = [card for _, card, _ in structure]
     h = index[hypothesis] if hypothesis is not None else None
     labels = [tuple(index[n] for n in c) for c in tree.cliques]
     scopes = tuple(c + (h,) if h is not None and h not in c else c for c in labels)
     sizes = [math.prod(cards[a] for a in c) for c in scopes]
     largest = max(range(len(scopes)), key=sizes.__getitem__)
-    check_size("the junction tree's largest clique", [variables[a].name for a in scopes[largest]],
-               sizes[largest])
-    tables: list[list[tuple[np.ndarray, tuple[int, ...]]]] = [[] for _ in labels]
-    for v in variables:
-        tables[tree.home[v.name]].append((v.cpt, (index[v.name], *(index[p] for p in v.parents))))
-    sets = [set(c) for c in labels]
-    for f in findings:
-        wanted = {index[n] for n in f.variables}
-        into = min((k for k, s in enumerate(sets) if wanted <= s), key=sizes.__getitem__, default=None)
-        if into is None:
-            raise ValueError(f"the finding {f.name} is about {', '.join(f.variables)}, which no clique holds")
-        tables[into].append((f.likelihood, tuple(index[n] for n in f.variables)))
+    check_size("the junction tree's largest clique", [structure[a][0] for a in scopes[largest]], sizes[largest])
     local = tuple({a: k for k, a in enumerate(c)} for c in scopes)
-    factors = []
+    placed: list[list[tuple[tuple[str, Any], tuple[int, ...]]]] = [[] for _ in labels]
+    for i, (name, _, parents) in enumerate(structure):
+        placed[tree.home[name]].append((("cpt", i), (i, *(index[p] for p in parents))))
+    sets = [set(c) for c in labels]
+    for k, variables in enumerate(finding_variables):
+        wanted = {index[n] for n in variables}
+        into = min((j for j, c in enumerate(sets) if wanted <= c), key=sizes.__getitem__, default=None)
+        if into is None:
+            raise _Unplaced(k)
+        placed[into].append((("finding", k), tuple(index[n] for n in variables)))
+    tables, product = [], []
     for k, c in enumerate(labels):
-        covered = {a for _, ls in tables[k] for a in ls}
-        tables[k] += [(np.ones(cards[a]), (a,)) for a in c if a not in covered]
-        args: list[Any] = []
-        for table, ls in tables[k]:
-            args += [table, [local[k][a] for a in ls]]
-        if len(tables[k]) > 1 and sizes[k] >= POTENTIAL_ENTRIES:
-            args = [_einsum(*args, [local[k][a] for a in c]), [local[k][a] for a in c]]
-        factors.append(tuple(args))
+        covered = {a for _, ls in placed[k] for a in ls}
+        ones = [(("ones", _read_only(np.ones(cards[a]))), (a,)) for a in c if a not in covered]
+        clique = placed[k] + ones
+        tables.append(tuple((source, [local[k][a] for a in ls]) for source, ls in clique))
+        product.append([local[k][a] for a in c] if len(clique) > 1 and sizes[k] >= POTENTIAL_ENTRIES else None)
     root = tree.holder[hypothesis] if hypothesis is not None else 0
     visit: list[tuple[int, int]] = []
     stack, seen = [(root, -1)], {root}
@@ -291,17 +316,48 @@ def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothes
             if k not in seen:
                 seen.add(k)
                 stack.append((k, node))
-    messages: dict[tuple[int, int], tuple[np.ndarray, list[int]]] = {}
-    calibration = Calibration(tree, scopes, local, tuple(factors), messages, h)
     order = [(n, p) for n, p in reversed(visit) if p >= 0]  # (child, parent), children first
+    messages = []
     for child, parent in order:  # collect: below the root nothing depends on H's state
         out = [a for a in labels[child] if a in sets[parent]]
-        messages[(child, parent)] = (calibration.contract(child, parent, out), [local[parent][a] for a in out])
+        messages.append((child, parent, [local[child][a] for a in out], [local[parent][a] for a in out]))
     for child, parent in reversed(order):  # distribute: each message keeps H
         out = [a for a in labels[parent] if a in sets[child]]
         if h is not None and h not in out:
             out.append(h)
-        messages[(parent, child)] = (calibration.contract(parent, child, out), [local[child][a] for a in out])
+        messages.append((parent, child, [local[parent][a] for a in out], [local[child][a] for a in out]))
+    return _Plan(scopes, local, tuple(tables), tuple(product), tuple(messages), h)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str | None = None,
+               findings: Sequence[Finding] = ()) -> Calibration:
+    """The tree calibrated for the network times ``findings``: with a ``hypothesis``, for each of its states.
+
+    Everything but the tables' numbers is planned once (:func:`_plan`); each call multiplies the tables in
+    and sends the messages.
+    """
+    structure = tuple((v.name, v.card, tuple(v.parents)) for v in variables)
+    try:
+        plan = _plan(tree, structure, hypothesis, tuple(tuple(f.variables) for f in findings))
+    except _Unplaced as unplaced:
+        f = findings[unplaced.args[0]]
+        raise ValueError(f"the finding {f.name} is about {', '.join(f.variables)}, which no clique holds") from None
+    sources = {"cpt": [v.cpt for v in variables], "finding": [f.likelihood for f in findings]}
+    factors = []
+    for clique, labels in zip(plan.tables, plan.product):
+        args: list[Any] = []
+        for (kind, what), ls in clique:
+            args += [what if kind == "ones" else sources[kind][what], ls]
+        factors.append(tuple(args) if labels is None else (_einsum(*args, labels), labels))
+    messages: dict[tuple[int, int], tuple[np.ndarray, list[int]]] = {}
+    calibration = Calibration(tree, plan.scopes, plan.local, tuple(factors), messages, plan.hypothesis)
+    for sender, receiver, out, into in plan.messages:
+        messages[(sender, receiver)] = (calibration.contract_local(sender, receiver, out), into)
     return calibration
 
 
