@@ -76,7 +76,7 @@ def stack_batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.nda
 
 def _aimed(problem: SensingProblem) -> list[str]:
     """The variables with a utility other than 0."""
-    return [name for name, table in problem.utilities.items() if np.count_nonzero(table)]
+    return [name for name, table in problem.utilities.items() if table.any()]
 
 
 def _hypothesis(problem: SensingProblem) -> str | None:
@@ -112,10 +112,10 @@ def evpi_at_network_scale(problem: SensingProblem, variables: Sequence[str]) -> 
     return hypothesis is not None and (hypothesis in variables or len(variables) == 1)
 
 
-def _pairs(problem: SensingProblem, hypothesis: str) -> tuple[dict[str, np.ndarray], float]:
+def _pairs(problem: SensingProblem, hypothesis: str, beyond: bool) -> tuple[dict[str, np.ndarray], float]:
     """P(O, H, e) of every variable O, shape (|O|, |H|), and P(e) (what to divide a value by to have it
-    given e): from the dense joint, or beyond it from a junction tree calibrated for every state of H."""
-    if _beyond_dense(problem):
+    given e): from the dense joint, or ``beyond`` it from a junction tree calibrated for every state of H."""
+    if beyond:
         tree = junction.build(problem.variables, [f.variables for f in problem.findings])
         pairs = junction.pair_marginals(tree, problem.variables, hypothesis, problem.findings)
         p_e = float(pairs[hypothesis].sum())
@@ -192,18 +192,21 @@ class FastEngine:
         if problem.independent:
             return self._independent_valuation(problem, semantics, batches)
         hypothesis = _hypothesis(problem)
-        if hypothesis is not None and (semantics == "joint" or _beyond_dense(problem)):
-            return self._pair_valuation(problem, hypothesis, semantics)
+        if hypothesis is not None:
+            beyond = _beyond_dense(problem)
+            if semantics == "joint" or beyond:
+                return self._pair_valuation(problem, hypothesis, semantics, beyond)
         return self._dense_valuation(problem, semantics)
 
-    def _pair_valuation(self, problem: SensingProblem, hypothesis: str, semantics: str) -> Valuation:
+    def _pair_valuation(self, problem: SensingProblem, hypothesis: str, semantics: str,
+                        beyond: bool) -> Valuation:
         """Every request's EVSI from P(O, H | e) of the variable O it speaks of, H the one variable the
         utility depends on: sum_x max_a sum_h P(x | o) P(o, h | e) U(a, h) (eq. 4.2).  The pairs come from
         the dense joint, or beyond it from one junction tree calibrated for every state of H
         (:mod:`.junction`); the requests with tables of one shape are valued in one product.  In
         ``paper`` semantics a request about another variable than H aims at that variable's utilities,
         all 0: its EVSI and baseline are 0."""
-        pairs, p_e = _pairs(problem, hypothesis)
+        pairs, p_e = _pairs(problem, hypothesis, beyond)
         utility = problem.utilities[hypothesis]
         base = float((utility @ pairs[hypothesis].sum(axis=0)).max()) / p_e
         scale = float(np.abs(utility).max())
@@ -340,7 +343,7 @@ class FastEngine:
             # The utility depends on H alone: knowing H is worth all that knowing anything can be.
             hypothesis = _hypothesis(problem)
             assert hypothesis is not None
-            pairs, p_e = _pairs(problem, hypothesis)
+            pairs, p_e = _pairs(problem, hypothesis, True)
             known = hypothesis if hypothesis in variables else variables[0]
             joint = pairs[known]  # P(known, h, e)
             utility = problem.utilities[hypothesis]
