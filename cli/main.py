@@ -39,7 +39,8 @@ from . import (
     tree_command,
     voi_command,
 )
-from .console import interrupt, interrupted_status, taken, terminate
+from .console import (EXIT_INTERRUPTED, EXIT_TERMINATED, RECEIVED, interrupt, interrupted_status, taken,
+                      terminate)
 from .errors import BadInput, described, printable
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
@@ -160,6 +161,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
+    signals_before = len(RECEIVED)
     parser = build_parser()
     words = list(sys.argv[1:] if argv is None else argv)
     try:
@@ -194,6 +196,10 @@ def _main(argv: Sequence[str] | None) -> int:
         sys.stderr.close()
         return EXIT_OK
     except Exception as exc:  # noqa: BLE001 - the last line of defence: no traceback
+        if len(RECEIVED) > signals_before:  # an interrupt that came out as another error (one arriving
+            taken()                          # inside a C extension's import, which reports an ImportError)
+            print("interrupted", file=sys.stderr)
+            return EXIT_TERMINATED if RECEIVED[signals_before] == signal.SIGTERM else EXIT_INTERRUPTED
         if os.environ.get("SENSORPLAN_TRACEBACK"):
             traceback.print_exc()
         print(

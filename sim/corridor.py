@@ -10,8 +10,9 @@ the next door.  The route's machine is fig. 4.1's with one state per kind of wor
 ``go-to-next-door`` and ``traverse-door``, until the corridor ends.
 
 The doors' states are drawn from the task's priors, one door at a time, their
-angles within the state's range, and the legs' lengths uniformly in [2, 12] m, all
-from the seed.  Each door is the pybullet door scene of ``door-sim``, its door
+angles within the state's range, the legs' lengths uniformly in [2, 12] m, and a
+quarter of the doors dark (their lights off: a camera sees little there), all from
+the seed.  Each door is the pybullet door scene of ``door-sim``, its door
 swung and the robot placed before it on arrival, its true pose drawn from its
 belief.  The run is scored door by door (:attr:`~.task_episode.TaskRun.plans`).
 """
@@ -46,14 +47,19 @@ START_UNCERTAINTY = 0.05
 LEG = (2.0, 12.0)
 #: Growth of the positional uncertainty per metre driven (metres per metre, as the state variable gives it).
 GROWTH = 0.04
+#: The share of the corridor's doors that are dark (their lights off), and how dark they are (0 to 1).
+DARK_DOORS = 0.25
+DARK_LIGHTING = 0.1
 
 
 @dataclass(frozen=True)
 class Door:
-    """One door of the corridor: its angle (degrees) and the metres driven to it from the one before."""
+    """One door of the corridor: its angle (degrees), the metres driven to it from the one before, and how
+    well it is lit (0 to 1)."""
 
     beta: float
     distance: float
+    lighting: float = 1.0
 
 
 class CorridorWorld(DoorWorld):
@@ -74,7 +80,8 @@ class CorridorWorld(DoorWorld):
             state = draw_truth(self.compiler, State({"uncertainty": self.start, "heading_uncertainty": 2.0}), {},
                                rng).states[self._door]
             low, high = BETA_RANGES[state]
-            drawn.append(Door(float(low + (high - low) * rng.random()), float(rng.uniform(*LEG))))
+            beta, leg = float(low + (high - low) * rng.random()), float(rng.uniform(*LEG))
+            drawn.append(Door(beta, leg, DARK_LIGHTING if rng.random() < DARK_DOORS else 1.0))
         self.doors = tuple(drawn)
         #: How many doors the robot has reached.
         self.reached = 0
@@ -89,7 +96,8 @@ class CorridorWorld(DoorWorld):
             before = self.start if self.reached == 0 else self.scene.variables()["uncertainty"]
             await clock.sleep(door.distance / APPROACH_SPEED)
             self.beta = door.beta
-            cast(World, self.scene).next_door(door.beta, math.hypot(before, GROWTH * door.distance))
+            arriving = math.hypot(before, GROWTH * door.distance)
+            cast(World, self.scene).next_door(door.beta, arriving, door.lighting)
             self.reached += 1
             log.write(clock.now(), MotionEvent(f"go-to-door-{self.reached}", door.distance,
                                                self.scene.variables()["uncertainty"]))

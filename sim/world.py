@@ -144,6 +144,8 @@ class World:
     gui: bool = False
     #: Build the scene on the process's one DIRECT connection (kept open) instead of a new one.
     shared: bool = False
+    #: How well the doorway is lit, from 0 (dark) to 1 (the lab's lights): what a camera's image gets.
+    lighting: float = 1.0
     step: float = 0.05                           # metres per motion step
     client: int = field(init=False)
     pending_fix: tuple | None = field(init=False, default=None)
@@ -322,9 +324,11 @@ class World:
     def arrive(self, uncertainty: float) -> None:
         """The robot is at the door: it arrived with the start covariance, its true pose drawn from it."""
 
-    def next_door(self, beta: float, uncertainty: float) -> None:
-        """A corridor's next door: the scene's door swung to ``beta`` degrees, and the robot arrived before it
-        with ``uncertainty`` metres, its true pose drawn from that, as :meth:`at_door` draws it."""
+    def next_door(self, beta: float, uncertainty: float, lighting: float = 1.0) -> None:
+        """A corridor's next door: the scene's door swung to ``beta`` degrees and lit by ``lighting``, and the
+        robot arrived before it with ``uncertainty`` metres, its true pose drawn from that, as :meth:`at_door`
+        draws it."""
+        self.lighting = float(lighting)
         axis = uncertainty / UNCERTAINTY_SIGMAS
         cov = np.diag([axis ** 2, axis ** 2, HEADING_SIGMA ** 2])
         self.set_door(beta)

@@ -2,7 +2,11 @@
 
 A depth camera on the mast (pybullet's renderer, headless) looks ahead; its depth
 noise grows with the square of the range, as a stereo or structured-light camera's
-does, so it is worse at a distance.  The module lifts each pixel to a 3-D point,
+does, so it is worse at a distance, and it needs light: in a dimmer scene the
+noise grows and pixels go without depth.  Its exposure tells the module how well
+the scene is lit, and below :data:`DARK` the module does not ask for the camera at
+all (as the pinger does not ask where its beam cannot pass): its model, calibrated
+in the lit lab, holds where it asks.  The module lifts each pixel to a 3-D point,
 places the points in the doorway's frame by the robot's *belief* about its pose,
 keeps those at the leaf's height, and reads beta from the points between the door
 posts (:mod:`.leaf`).  Half a second of the camera, nothing else: cheap, but its
@@ -39,7 +43,8 @@ class DepthCamera:
     far: float = 6.0
     mount_height: float = 0.95
     forward: float = 0.30
-    #: The depth's standard deviation is this times the squared depth (metres per square metre).
+    #: The depth's standard deviation is this times the squared depth (metres per square metre), in full light;
+    #: it grows as the light falls.
     noise_per_m2: float = 0.01
 
     def _frame(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -58,8 +63,12 @@ class DepthCamera:
                                   physicsClientId=world.client)
         buffer = np.reshape(np.asarray(image[3], dtype=float), (self.height, self.width))
         depth = self.far * self.near / (self.far - (self.far - self.near) * buffer)
-        depth = depth + world.rng.normal(0.0, 1.0, depth.shape) * self.noise_per_m2 * depth ** 2
-        return np.where(buffer >= 1.0 - 1e-6, np.inf, depth)
+        light = max(world.lighting, 1e-3)
+        depth = depth + world.rng.normal(0.0, 1.0, depth.shape) * self.noise_per_m2 * depth ** 2 / light
+        unseen = buffer >= 1.0 - 1e-6
+        if light < DARK:  # too dim: a share of the pixels find no depth
+            unseen = unseen | (world.rng.random(depth.shape) > light / DARK)
+        return np.where(unseen, np.inf, depth)
 
     def points(self, depth: np.ndarray, pose: np.ndarray) -> np.ndarray:
         """The 3-D points of a depth image, as seen from ``pose`` (the robot's belief, for a module)."""
@@ -75,6 +84,18 @@ class DepthCamera:
                                              + vv[seen][:, None] * np.array([0, 0, 1.0])[None, :]))
 
 
+#: Below this lighting the camera's pixels start to go without depth, and the module does not ask for it.
+DARK = 0.3
+
+
+@dataclass(frozen=True)
+class Exposure:
+    """The camera's exposure meter: how well the scene before it is lit, 0 to 1."""
+
+    def read(self, world: World) -> float:
+        return float(np.clip(world.lighting, 0.0, 1.0))
+
+
 #: Heights at which a point is the leaf's, not the floor's (metres).
 LEAF_HEIGHTS = (0.3, 1.6)
 
@@ -88,8 +109,13 @@ class CameraDoorDetector(AskingModule):
     def __init__(self, robot: Robot) -> None:
         super().__init__(robot)
         self.camera = DepthCamera()
+        self.exposure = Exposure()
         #: The beta it read last (None: no leaf in the doorway), for pictures and calibration.
         self.beta: float | None = None
+
+    def wants_sensors(self) -> bool:
+        """Only where the scene is lit well enough for the camera to see depth."""
+        return self.robot.read(self.exposure) >= DARK
 
     def work(self) -> tuple[str, dict[str, float]]:
         points = self.camera.points(self.robot.read(self.camera), self.robot.belief.mean)

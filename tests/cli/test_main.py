@@ -100,3 +100,26 @@ def test_version_prints_the_installed_version_on_stdout_and_exits_0(capsys):
     assert main(["--version"]) == 0
     out, err = capsys.readouterr()
     assert out == f"sensorplan {version('sensorplan')}\n" and err == ""
+
+
+@pytest.mark.parametrize("signalled, code, said", [(True, 130, "interrupted"), (False, 1, "internal error: ImportError")])
+def test_an_error_an_interrupt_caused_is_the_interrupt_and_any_other_is_internal(capsys, monkeypatch, signalled,
+                                                                                 code, said):
+    import signal
+
+    from sensorplan.cli import console, run_command
+
+    def broken(args):
+        if signalled:  # Ctrl-C inside a C extension's import comes out as an ImportError
+            console.RECEIVED.append(signal.SIGINT)
+        raise ImportError("PyCapsule_Import could not import module 'datetime'")
+
+    monkeypatch.setattr(run_command, "run", broken)
+    before = len(console.RECEIVED)
+    try:
+        assert main(["run", "--task", "door_traverser"]) == code
+    finally:
+        del console.RECEIVED[before:]
+    err = capsys.readouterr().err
+    assert said in err and "Traceback" not in err
+    assert ("internal error" in err) is not signalled

@@ -56,3 +56,37 @@ def test_a_corridor_run_is_the_same_for_the_same_seed(capsys):
 def test_bad_corridor_flags_are_usage_errors_naming_the_flag(capsys, argv, message):
     code, out, err = run(capsys, "run", "--world", "corridor", *argv)
     assert code == 2 and message in err and "Traceback" not in err, err
+
+
+@pytest.mark.slow
+def test_at_a_dark_door_the_camera_does_not_ask_and_at_a_lit_one_it_looks_first():
+    from sensorplan.descriptions.loader import load_library
+    from sensorplan.sim.bag.camera import DARK
+    from sensorplan.sim.corridor import open_corridor
+    from sensorplan.sim.plugin_api import WorldSetup
+    from sensorplan.sim.task_episode import run_task
+
+    bag = load_library("door_bag")
+    world = open_corridor(WorldSetup(bag, "door_bag", (), seed=2, options={"doors": 6}))
+    doors = world.doors
+    world.close()
+    dark = [door.lighting < DARK for door in doors]
+    assert any(dark) and not all(dark)
+    run = run_task(bag, "door_bag", (), seed=2, world=open_corridor, options={"doors": 6})
+    assert len(run.plans) == 6
+    for is_dark, plan in zip(dark, run.plans):
+        assert ("camera" not in plan.result.actions) if is_dark else plan.result.actions[0] == "camera"
+
+
+def test_a_dark_doorway_leaves_the_depth_camera_few_pixels_and_more_noise():
+    import numpy as np
+
+    from sensorplan.sim.bag.camera import DepthCamera
+    from sensorplan.sim.world import World
+
+    with World.at_door(30.0, 0.05, 4) as world:
+        camera = DepthCamera()
+        lit = camera.read(world)
+        world.lighting = 0.06
+        dim = camera.read(world)
+    assert np.isfinite(dim).sum() < 0.4 * np.isfinite(lit).sum()

@@ -82,3 +82,11 @@ def test_the_bag_asks_as_its_facts_say_and_the_lidar_asks_for_the_sonars_mast():
 def test_a_bag_module_refuses_a_world_without_its_sensor():
     with pytest.raises(TypeError, match="module camera reads a rendered depth image.*ModelRobot"):
         camera(ModuleContext("camera", (), ModelRobot(ModelWorld(90.0, 0.05))))
+
+
+def test_the_camera_asks_only_where_the_doorway_is_lit():
+    world = World.at_door(30.0, 0.05, 1, shared=True)
+    detector = CameraDoorDetector(Robot(world))
+    assert detector.wants_sensors()
+    world.next_door(30.0, 0.05, lighting=0.1)
+    assert not detector.wants_sensors()
