@@ -7,6 +7,7 @@ from the pgmpy adapter so that what needs only the tables never imports pgmpy.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -74,3 +75,18 @@ class ChanceVariable:
     def card(self) -> int:
         """The number of states."""
         return len(self.states)
+
+
+#: A network's structure: each variable's name, number of states and parents, in order.  What a junction
+#: tree and a dense product's plan depend on, not the tables' numbers.
+Structure = tuple[tuple[str, int, tuple[str, ...]], ...]
+
+
+def structure(variables: Sequence[ChanceVariable]) -> Structure:
+    """The :data:`Structure` of a network of ``variables``.
+
+    >>> rain = ChanceVariable.root("rain", ("yes", "no"), np.array([0.2, 0.8]))
+    >>> structure((rain, ChanceVariable("wet", ("yes", "no"), ("rain",), np.eye(2))))
+    (('rain', 2, ()), ('wet', 2, ('rain',)))
+    """
+    return tuple((v.name, len(v.states), v.parents) for v in variables)

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from . import chance
 from .limits import check_size
 from .sensing import SensingProblem
 
@@ -59,14 +60,46 @@ def spread(problem: SensingProblem, table: np.ndarray, variables: Sequence[str])
 
 
 def network_product(problem: SensingProblem, order: Sequence[int] | None = None) -> np.ndarray:
-    """P(Z): the product of the network's tables in one contraction, axes in variable order or in ``order``
-    (positions in it); it sums to 1."""
+    """P(Z): the product of the network's tables, axes in variable order or in ``order`` (positions in
+    it); it sums to 1.
+
+    A joint of at most :data:`SMALL_JOINT` entries is each table's entries gathered onto it and multiplied
+    (:func:`_gathering`, planned once per structure); a larger one is one ``numpy.einsum`` contraction.
+    """
     check_dense(problem)
+    variables = problem.variables
+    if variables and problem.joint_entries <= SMALL_JOINT:
+        index, shape = _gathering(chance.structure(variables), None if order is None else tuple(order))
+        tables = np.concatenate([v.cpt.reshape(-1) for v in variables])
+        return np.multiply.reduce(tables[index], axis=0).reshape(shape)
     where = axes(problem)
     operands: list[Any] = []
-    for v in problem.variables:
+    for v in variables:
         operands += [v.cpt, [where[v.name], *(where[q] for q in v.parents)]]
     return np.einsum(*operands, list(range(len(where))) if order is None else list(order))
+
+
+@functools.lru_cache(maxsize=64)
+def _gathering(structure: chance.Structure, order: tuple[int, ...] | None) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Where each entry of a small joint reads each table: row k holds, for every entry of the joint
+    (flattened, axes in ``order`` or the variables' order), the position of variable k's table entry in
+    all the tables flattened one after another; and the joint's shape.  Read only: shared by every
+    network of this structure."""
+    number = {name: i for i, (name, _, _) in enumerate(structure)}
+    cards = [card for _, card, _ in structure]
+    axis_of = list(range(len(structure))) if order is None else list(order)
+    shape = tuple(cards[a] for a in axis_of)
+    grid = np.indices(shape).reshape(len(shape), -1)
+    state = {a: grid[k] for k, a in enumerate(axis_of)}
+    rows, offset = [], 0
+    for name, card, parents in structure:
+        family = [number[name], *(number[p] for p in parents)]
+        dims = [cards[a] for a in family]
+        rows.append(offset + np.ravel_multi_index([state[a] for a in family], dims))
+        offset += math.prod(dims)
+    index = np.array(rows)
+    index.setflags(write=False)
+    return index, shape
 
 
 #: Joints of at most this many entries have their axis tables read in one matrix product

@@ -76,7 +76,7 @@ def stack_batches(problem: SensingProblem) -> dict[str, tuple[np.ndarray, np.nda
 
 def _aimed(problem: SensingProblem) -> list[str]:
     """The variables with a utility other than 0."""
-    return [name for name, table in problem.utilities.items() if table.any()]
+    return [name for name, table in problem.utilities.items() if np.count_nonzero(table)]
 
 
 def _hypothesis(problem: SensingProblem) -> str | None:
@@ -208,8 +208,7 @@ class FastEngine:
         all 0: its EVSI and baseline are 0."""
         pairs, p_e = _pairs(problem, hypothesis, beyond)
         utility = problem.utilities[hypothesis]
-        base = float((utility @ pairs[hypothesis].sum(axis=0)).max()) / p_e
-        scale = float(np.abs(utility).max())
+        base = float((utility @ pairs[hypothesis].diagonal()).max()) / p_e
         m = len(problem.sensing)
         evsi = np.zeros(m)
         by_shape: dict[tuple[int, ...], list[int]] = {}
@@ -219,12 +218,13 @@ class FastEngine:
         for index in by_shape.values():
             likelihoods = np.array([problem.sensing[i].likelihood for i in index])
             joint = likelihoods @ np.array([pairs[problem.sensing[i].variables[0]] for i in index])  # P(x, h | e)
-            gains = np.add.reduce(np.maximum.reduce(joint @ utility.T, axis=2), axis=1) / p_e - base
-            gains[values.is_round_off(gains, scale)] = 0.0
-            evsi[index] = gains
+            evsi[index] = np.add.reduce(np.maximum.reduce(joint @ utility.T, axis=2), axis=1)
+        evsi = evsi / p_e - base
         baseline = np.full(m, base)
         if semantics != "joint":
-            baseline[[s.variables[0] != hypothesis for s in problem.sensing]] = 0.0
+            aside = np.array([s.variables[0] != hypothesis for s in problem.sensing], dtype=bool)
+            evsi[aside], baseline[aside] = 0.0, 0.0
+        evsi[values.is_round_off(evsi, float(np.abs(utility).max()))] = 0.0
         return Valuation(tuple(s.name for s in problem.sensing), evsi, baseline + evsi, baseline,
                          problem.action_costs(), semantics)
 

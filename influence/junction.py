@@ -37,7 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from .chance import ChanceVariable
+from . import chance, dense
+from .chance import ChanceVariable, Structure
 from .limits import check_size
 from .sensing import Finding
 
@@ -58,6 +59,8 @@ class JunctionTree:
     home: Mapping[str, int]
     #: variable -> the smallest clique that holds it, for its marginals.
     holder: Mapping[str, int]
+    #: The network's structure the tree is of: (name, states, parents) per variable, in order.
+    structure: Structure
 
 
 def _bits(mask: int) -> Iterator[int]:
@@ -125,8 +128,7 @@ def build(variables: Sequence[ChanceVariable], together: Sequence[Sequence[str]]
     not on its tables: the planner values the same network cycle after cycle, so the trees of the last
     :data:`TREES_KEPT` structures are kept, by structure, for the process.
     """
-    structure = tuple((v.name, v.card, tuple(v.parents)) for v in variables)
-    return _built(structure, tuple(tuple(t) for t in together))
+    return _built(chance.structure(variables), tuple(tuple(t) for t in together))
 
 
 #: Junction trees kept by network structure (:func:`build`): a planner has a network or a few.
@@ -134,7 +136,7 @@ TREES_KEPT = 16
 
 
 @functools.lru_cache(maxsize=TREES_KEPT)
-def _built(structure: tuple[tuple[str, int, tuple[str, ...]], ...],
+def _built(structure: Structure,
            together: tuple[tuple[str, ...], ...]) -> JunctionTree:
     """The junction tree of a network's ``structure`` ((name, states, parents) per variable): :func:`build`."""
     names = [name for name, _, _ in structure]
@@ -203,7 +205,7 @@ def _built(structure: tuple[tuple[str, int, tuple[str, ...]], ...],
     holder = {n: min(holding[i], key=sizes.__getitem__) for i, n in enumerate(names)}
     return JunctionTree(tuple(tuple(names[a] for a in members[v]) for v in chosen),
                         tuple(tuple(sorted(n)) for n in neighbours), MappingProxyType(home),
-                        MappingProxyType(holder))
+                        MappingProxyType(holder), structure)
 
 
 #: A clique's tables are multiplied once into one table when it has at least this many entries; a smaller
@@ -216,40 +218,40 @@ class Calibration:
     """A calibrated tree: each clique's tables and the messages into it, from which any clique's belief
     P(C [, H], e) is one contraction (:meth:`belief`).
 
-    Each clique numbers its scope's variables from 0 for ``numpy.einsum`` (:attr:`local`); its tables and
-    the messages into it are kept with their labels in that numbering, ready to contract.
+    Each clique numbers its scope's variables from 0 for ``numpy.einsum`` (the plan's ``local``); its
+    tables and the messages into it are kept with their labels in that numbering, ready to contract.
     """
 
     tree: JunctionTree
-    #: Each clique's variables (and H when it lacks it, for the beliefs), as numbers: positions in the
-    #: network's order.
-    scopes: tuple[tuple[int, ...], ...]
-    #: Each clique's numbering of its scope's variables from 0.
-    local: tuple[Mapping[int, int], ...]
+    #: What the calibration did that depends on no table (:class:`_Plan`).
+    plan: "_Plan"
     #: Each clique's tables, table and labels in turn: their product is its potential.
     factors: tuple[tuple[Any, ...], ...]
     #: (from, to) -> the message and its labels in the receiver's numbering.
     messages: Mapping[tuple[int, int], tuple[np.ndarray, list[int]]]
-    #: The hypothesis's number, or None.
-    hypothesis: int | None
+
+    @property
+    def hypothesis(self) -> int | None:
+        """The hypothesis's number, or None."""
+        return self.plan.hypothesis
 
     def contract(self, clique: int, without: int, out: Sequence[int]) -> np.ndarray:
         """The clique's tables times the messages into it (but from ``without``), summed down to ``out``
         (numbers in the network's order)."""
-        local = self.local[clique]
+        local = self.plan.local[clique]
         return self.contract_local(clique, without, [local[a] for a in out])
 
     def contract_local(self, clique: int, without: int, out: list[int]) -> np.ndarray:
         """:meth:`contract` with ``out`` in the clique's own numbering."""
         args = list(self.factors[clique])
-        for k in self.tree.neighbours[clique]:
+        for k in self.plan.inputs[clique]:
             if k != without:
                 args += self.messages[(k, clique)]
         return _einsum(*args, out)
 
     def belief(self, clique: int, keep: Sequence[int] | None = None) -> np.ndarray:
         """P(C, e) (with H as a last axis when the clique lacks it), or summed down to ``keep``."""
-        return self.contract(clique, -1, self.scopes[clique] if keep is None else keep)
+        return self.contract(clique, -1, self.plan.scopes[clique] if keep is None else keep)
 
 
 @dataclass(frozen=True)
@@ -266,8 +268,14 @@ class _Plan:
     #: Per clique, its labels when its tables are multiplied into one first (a large clique), else None.
     product: tuple[list[int] | None, ...]
     #: (sender, receiver, the labels summed to in the sender's numbering, and in the receiver's), collect
-    #: then distribute.
+    #: then distribute; a collect message that is all 1 is not sent.
     messages: tuple[tuple[int, int, list[int], list[int]], ...]
+    #: Per clique, the neighbours whose messages it receives.
+    inputs: tuple[tuple[int, ...], ...]
+    #: Per clique that holds variables: what its belief is summed to (their labels in its numbering, H's
+    #: last when there is a hypothesis), the numbers of the variables it holds but H in that order, and
+    #: whether it holds H.
+    reads: tuple[tuple[int, list[int], tuple[int, ...], bool], ...]
     hypothesis: int | None
 
 
@@ -276,7 +284,7 @@ class _Unplaced(Exception):
 
 
 @functools.lru_cache(maxsize=4 * TREES_KEPT)
-def _plan(tree: JunctionTree, structure: tuple[tuple[str, int, tuple[str, ...]], ...], hypothesis: str | None,
+def _plan(tree: JunctionTree, structure: Structure, hypothesis: str | None,
           finding_variables: tuple[tuple[str, ...], ...]) -> _Plan:
     """The calibration's plan (:class:`_Plan`), made once per tree (the trees are kept, :func:`build`),
     structure, hypothesis and findings' variables."""
@@ -317,16 +325,34 @@ def _plan(tree: JunctionTree, structure: tuple[tuple[str, int, tuple[str, ...]],
                 seen.add(k)
                 stack.append((k, node))
     order = [(n, p) for n, p in reversed(visit) if p >= 0]  # (child, parent), children first
+    # A collect message from a subtree with no finding, whose tables' own variables are all summed out, is
+    # all 1 (each P(v | parents) sums to 1, the last in the network's order first): it is not sent.
+    own = [{i for (kind, i), _ in placed[k] if kind == "cpt"} for k in range(len(labels))]
+    observed = [any(kind == "finding" for (kind, _), _ in placed[k]) for k in range(len(labels))]
     messages = []
     for child, parent in order:  # collect: below the root nothing depends on H's state
         out = [a for a in labels[child] if a in sets[parent]]
-        messages.append((child, parent, [local[child][a] for a in out], [local[parent][a] for a in out]))
+        if observed[child] or own[child] & set(out):
+            messages.append((child, parent, [local[child][a] for a in out], [local[parent][a] for a in out]))
+        own[parent] |= own[child]
+        observed[parent] = observed[parent] or observed[child]
     for child, parent in reversed(order):  # distribute: each message keeps H
         out = [a for a in labels[parent] if a in sets[child]]
         if h is not None and h not in out:
             out.append(h)
         messages.append((parent, child, [local[parent][a] for a in out], [local[child][a] for a in out]))
-    return _Plan(scopes, local, tuple(tables), tuple(product), tuple(messages), h)
+    inputs: list[list[int]] = [[] for _ in labels]
+    for sender, receiver, _, _ in messages:
+        inputs[receiver].append(sender)
+    held: dict[int, list[int]] = {}
+    for i, (name, _, _) in enumerate(structure):
+        held.setdefault(tree.holder[name], []).append(i)
+    reads = []
+    for k, members in held.items():
+        kept = tuple(a for a in members if a != h)
+        reads.append((k, [local[k][a] for a in (*kept, h) if a is not None], kept, h in members))
+    return _Plan(scopes, local, tuple(tables), tuple(product), tuple(messages),
+                 tuple(tuple(sorted(i)) for i in inputs), tuple(reads), h)
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
@@ -341,12 +367,7 @@ def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothes
     Everything but the tables' numbers is planned once (:func:`_plan`); each call multiplies the tables in
     and sends the messages.
     """
-    structure = tuple((v.name, v.card, tuple(v.parents)) for v in variables)
-    try:
-        plan = _plan(tree, structure, hypothesis, tuple(tuple(f.variables) for f in findings))
-    except _Unplaced as unplaced:
-        f = findings[unplaced.args[0]]
-        raise ValueError(f"the finding {f.name} is about {', '.join(f.variables)}, which no clique holds") from None
+    plan = _planned(tree, variables, hypothesis, findings)
     sources = {"cpt": [v.cpt for v in variables], "finding": [f.likelihood for f in findings]}
     factors = []
     for clique, labels in zip(plan.tables, plan.product):
@@ -355,28 +376,41 @@ def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothes
             args += [what if kind == "ones" else sources[kind][what], ls]
         factors.append(tuple(args) if labels is None else (_einsum(*args, labels), labels))
     messages: dict[tuple[int, int], tuple[np.ndarray, list[int]]] = {}
-    calibration = Calibration(tree, plan.scopes, plan.local, tuple(factors), messages, plan.hypothesis)
+    calibration = Calibration(tree, plan, tuple(factors), messages)
     for sender, receiver, out, into in plan.messages:
         messages[(sender, receiver)] = (calibration.contract_local(sender, receiver, out), into)
     return calibration
 
 
-def _held(calibration: Calibration, variables: Sequence[ChanceVariable],
-          keep: Callable[[int], tuple[int, ...]]) -> dict[str, np.ndarray]:
-    """Each variable's table summed from its holder's belief down to ``keep(its number)``."""
-    by_clique: dict[int, list[int]] = {}
-    for i, v in enumerate(variables):
-        by_clique.setdefault(calibration.tree.holder[v.name], []).append(i)
-    out = {}
-    for k, members in by_clique.items():
-        if len(members) == 1:
-            out[variables[members[0]].name] = calibration.belief(k, keep(members[0]))
+def _planned(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str | None,
+             findings: Sequence[Finding]) -> _Plan:
+    """The plan of calibrating ``tree`` (built for ``variables``'s structure) for ``hypothesis`` and
+    ``findings``."""
+    if len(variables) != len(tree.structure):
+        raise ValueError(f"the tree is of {len(tree.structure)} variables, not {len(variables)}")
+    try:
+        return _plan(tree, tree.structure, hypothesis, tuple(tuple(f.variables) for f in findings))
+    except _Unplaced as unplaced:
+        f = findings[unplaced.args[0]]
+        raise ValueError(f"the finding {f.name} is about {', '.join(f.variables)}, which no clique holds") from None
+
+
+def _held(calibration: Calibration) -> list[tuple[int, np.ndarray]]:
+    """Each variable's number and its table P(v [, H], e), read off its holder's belief: one contraction
+    per clique, down to the variables it holds (and H), and their tables in one product
+    (:func:`~sensorplan.influence.dense.axis_marginals`)."""
+    plan = calibration.plan
+    h = plan.hypothesis
+    out: list[tuple[int, np.ndarray]] = []
+    for k, labels, kept, holds_h in plan.reads:
+        belief = calibration.contract_local(k, -1, labels)
+        if h is None:
+            out += zip(kept, [belief] if len(kept) == 1 else [t[:, 0] for t in dense.axis_marginals(belief[..., None])])
             continue
-        belief = calibration.belief(k)
-        local = calibration.local[k]
-        scope = [local[a] for a in calibration.scopes[k]]
-        for i in members:
-            out[variables[i].name] = _einsum(belief, scope, [local[a] for a in keep(i)])
+        tables = [belief] if len(kept) == 1 else dense.axis_marginals(belief) if kept else []
+        out += zip(kept, tables)
+        if holds_h:
+            out.append((h, tables[0].sum(axis=0) if kept else belief))
     return out
 
 
@@ -385,16 +419,13 @@ def pair_marginals(tree: JunctionTree, variables: Sequence[ChanceVariable], hypo
     """P(O, H, e) of every variable O, shape (|O|, |H|), from one calibration (P(H, H, e) is diagonal)."""
     calibration = calibrated(tree, variables, hypothesis, findings)
     h = calibration.hypothesis
-    assert h is not None
-    out = _held(calibration, variables, lambda i: (i,) if i == h else (i, h))
-    out[hypothesis] = np.diag(out[hypothesis])
-    return out
+    return {variables[i].name: np.diag(t) if i == h else t for i, t in _held(calibration)}
 
 
 def marginals(tree: JunctionTree, variables: Sequence[ChanceVariable],
               findings: Sequence[Finding]) -> tuple[dict[str, np.ndarray], float]:
     """P(v | e) of every variable and P(e), from one calibration."""
-    out = _held(calibrated(tree, variables, None, findings), variables, lambda i: (i,))
+    out = {variables[i].name: t for i, t in _held(calibrated(tree, variables, None, findings))}
     p_e = float(out[variables[0].name].sum())
     if not p_e > 0:
         raise ValueError("the reports taken in are impossible together under the task's network")

@@ -1,10 +1,17 @@
-"""The dense joint's tables: every axis with the last, read in one product for a small joint and summed off
-axis by axis for a large one, equal to summing out the other axes by brute force."""
+"""The dense joint: the network's product, gathered for a small joint and contracted for a large one, equal
+to the tables multiplied entry by entry; and its tables, every axis with the last, read in one product for
+a small joint and summed off axis by axis for a large one, equal to summing out the other axes by brute
+force."""
+
+import itertools
 
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
 from sensorplan.influence import dense
+from sensorplan.influence.chance import ChanceVariable
+from sensorplan.influence.sensing import SensingProblem
+from support.random_networks import random_variables
 
 
 @given(st.lists(st.integers(1, 5), min_size=2, max_size=7), st.integers(0, 2**32 - 1))
@@ -28,3 +35,40 @@ def test_a_joint_beyond_the_small_limit_is_summed_off_axis_by_axis_to_the_same_t
         for k, table in enumerate(dense.axis_marginals(joint)):
             others = tuple(i for i in range(joint.ndim - 1) if i != k)
             np.testing.assert_allclose(table, joint.sum(axis=others), rtol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10**6), st.booleans())
+def test_a_small_joint_gathered_is_the_product_of_its_tables_in_any_axis_order(seed, permuted):
+    variables = random_variables(seed)
+    problem = SensingProblem(tuple(variables), ("a",), {})
+    rng = np.random.default_rng(seed)
+    order = [int(k) for k in rng.permutation(len(variables))] if permuted else None
+    joint = dense.network_product(problem, order)
+    assert problem.joint_entries <= dense.SMALL_JOINT
+    index = {v.name: k for k, v in enumerate(variables)}
+    axis_of = order or list(range(len(variables)))
+    for entry in itertools.product(*(range(n) for n in joint.shape)):
+        state = {axis_of[k]: s for k, s in enumerate(entry)}
+        expected = np.prod([v.cpt[(state[index[v.name]], *(state[index[q]] for q in v.parents))]
+                            for v in variables])
+        assert abs(joint[entry] - expected) <= 1e-15 * expected
+
+
+def test_a_joint_beyond_the_small_limit_is_contracted_to_the_same_product_as_a_small_one():
+    rng = np.random.default_rng(3)
+    tables = [rng.gamma(1.0, size=(5,)), rng.gamma(1.0, size=(5, 5)), rng.gamma(1.0, size=(4, 5, 5))]
+    parents = [(), ("v0",), ("v0", "v1")]
+    cards = [5, 5, 4]
+
+    def network(extra: int) -> SensingProblem:
+        variables = [ChanceVariable(f"v{k}", tuple(f"s{j}" for j in range(cards[k])), parents[k],
+                                    t / t.sum(axis=0, keepdims=True)) for k, t in enumerate(tables)]
+        variables += [ChanceVariable.root(f"w{k}", tuple(f"s{j}" for j in range(8)), np.full(8, 1 / 8))
+                      for k in range(extra)]
+        return SensingProblem(tuple(variables), ("a",), {})
+
+    small, large = network(0), network(2)
+    assert small.joint_entries <= dense.SMALL_JOINT < large.joint_entries
+    np.testing.assert_allclose(dense.network_product(large)[..., 0, 0] * 64, dense.network_product(small),
+                               rtol=1e-13)

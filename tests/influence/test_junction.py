@@ -10,21 +10,7 @@ from sensorplan.descriptions.networks import read_network
 from sensorplan.influence import engines, junction
 from sensorplan.influence.chance import ChanceVariable
 from sensorplan.influence.sensing import Finding, SensingProblem, SensoryAction
-
-
-def random_variables(seed: int) -> list[ChanceVariable]:
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(2, 8))
-    out: list[ChanceVariable] = []
-    for i in range(n):
-        card = int(rng.integers(2, 4))
-        parents = [out[p].name for p in sorted(rng.choice(i, size=min(i, int(rng.integers(0, 4))), replace=False))] \
-            if i else []
-        shape = (card, *(next(v.card for v in out if v.name == p) for p in parents))
-        table = rng.gamma(0.8, size=shape)
-        out.append(ChanceVariable(f"v{i}", tuple(f"s{k}" for k in range(card)), tuple(parents),
-                                  table / table.sum(axis=0, keepdims=True)))
-    return out
+from support.random_networks import random_variables
 
 
 def enumerated(variables, findings):
@@ -42,14 +28,14 @@ def enumerated(variables, findings):
     return joint, index
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(st.integers(0, 10**6), st.integers(0, 10**6))
 def test_pair_marginals_and_beliefs_match_enumeration(seed, hypothesis_seed):
     variables = random_variables(seed)
     rng = np.random.default_rng(hypothesis_seed)
     h = variables[int(rng.integers(len(variables)))].name
-    seen = variables[int(rng.integers(len(variables)))]
-    findings = (Finding("f", (seen.name,), rng.random(seen.card) * 0.98 + 0.01),)
+    seen = [variables[int(k)] for k in rng.integers(len(variables), size=int(rng.integers(0, 3)))]
+    findings = tuple(Finding(f"f{k}", (v.name,), rng.random(v.card) * 0.98 + 0.01) for k, v in enumerate(seen))
     joint, index = enumerated(variables, findings)
     tree = junction.build(variables)
     pairs = junction.pair_marginals(tree, variables, h, findings)
@@ -66,6 +52,25 @@ def test_pair_marginals_and_beliefs_match_enumeration(seed, hypothesis_seed):
     for v in variables:
         expected = joint.sum(axis=tuple(k for k in range(joint.ndim) if k != index[v.name])) / joint.sum()
         np.testing.assert_allclose(beliefs[v.name], expected, rtol=1e-10, atol=1e-15)
+
+
+def test_a_subtree_without_findings_whose_tables_sum_out_sends_no_collect_message():
+    """b's children c and d each sum their own table out: their messages to b's clique would be all 1."""
+    a = ChanceVariable.root("a", ("0", "1"), np.array([0.3, 0.7]))
+    b = ChanceVariable("b", ("0", "1"), ("a",), np.array([[0.9, 0.2], [0.1, 0.8]]))
+    c = ChanceVariable("c", ("0", "1"), ("b",), np.array([[0.6, 0.1], [0.4, 0.9]]))
+    d = ChanceVariable("d", ("0", "1", "2"), ("b",), np.array([[0.5, 0.2], [0.3, 0.3], [0.2, 0.5]]))
+    variables = (a, b, c, d)
+    tree = junction.build(variables)
+    home = tree.holder
+    collect = {(home["c"], home["a"]), (home["d"], home["a"])}
+    assert not collect & set(junction.calibrated(tree, variables, "a").messages)
+    seen = Finding("f", ("c",), np.array([0.9, 0.3]))
+    sent = set(junction.calibrated(tree, variables, "a", (seen,)).messages)
+    assert (home["c"], home["a"]) in sent and (home["d"], home["a"]) not in sent
+    pairs = junction.pair_marginals(tree, variables, "a", (seen,))
+    joint, index = enumerated(variables, (seen,))
+    np.testing.assert_allclose(pairs["d"], joint.sum(axis=(1, 2)).T, rtol=1e-12)
 
 
 def test_every_tree_has_the_running_intersection_property():

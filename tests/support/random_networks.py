@@ -14,6 +14,7 @@ import itertools
 import numpy as np
 
 from sensorplan.descriptions.model import Request
+from sensorplan.influence.chance import ChanceVariable
 
 
 def _column(rng: np.random.Generator, n: int) -> list[str]:
@@ -76,3 +77,19 @@ def network_task(seed: int) -> tuple[dict[str, str], list[Request]]:
         lines += ["    }", "}", ""]
     requests = [Request(name, {"s": float(rng.integers(1, 5))}) for name, _, _ in models]
     return {"net.desc": "\n".join(lines)}, requests
+
+
+def random_variables(seed: int) -> list[ChanceVariable]:
+    """Two to seven variables of two or three states, each with up to three parents before it, by seed."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 8))
+    out: list[ChanceVariable] = []
+    for i in range(n):
+        card = int(rng.integers(2, 4))
+        parents = [out[p].name for p in sorted(rng.choice(i, size=min(i, int(rng.integers(0, 4))), replace=False))] \
+            if i else []
+        shape = (card, *(next(v.card for v in out if v.name == p) for p in parents))
+        table = rng.gamma(0.8, size=shape)
+        out.append(ChanceVariable(f"v{i}", tuple(f"s{k}" for k in range(card)), tuple(parents),
+                                  table / table.sum(axis=0, keepdims=True)))
+    return out
