@@ -69,12 +69,15 @@ def median_time(fn, repeat: int, inner: int = 1) -> float:
     return statistics.median(times)
 
 
-def steady_time(fn, repeat: int, least: float = 0.02) -> float:
-    """Median seconds of ``fn()``, each timing of enough calls to last ``least`` seconds: one call of a
-    sub-millisecond function is timed mostly by cold caches and the clock."""
+def steady_time(fn, repeat: int, least: float = 0.02, warm: float = 0.2) -> float:
+    """Median seconds of ``fn()``, each timing of enough calls to last ``least`` seconds, after calls for
+    ``warm`` seconds: one call of a sub-millisecond function is timed mostly by cold caches and the clock,
+    and the first tenths of a second of a loop run slow while the processor's clock rises."""
     start = time.perf_counter()
     fn()
     once = time.perf_counter() - start
+    while time.perf_counter() - start < warm:
+        fn()
     return median_time(fn, repeat, max(1, int(least / max(once, 1e-9))))
 
 
@@ -759,6 +762,10 @@ def _pyagrum_limid(bn, problem, hypothesis, nodes) -> list[float]:
     return [solved(n) - base for n in nodes]
 
 
+#: Seconds beyond which one LIMID re-solve of every node is timed once rather than three times.
+LIMID_ONCE = 2.0
+
+
 def bnlearn_voi(repeat: int) -> None:
     """Every node of a bnlearn network valued as an observation, for one decision on one hypothesis node."""
     from sensorplan.influence.engines import valuation as value
@@ -788,13 +795,16 @@ def bnlearn_voi(repeat: int) -> None:
             started = time.perf_counter()
             limid = _pyagrum_limid(bn, problem, hypothesis, nodes)
             limid_time = time.perf_counter() - started
+            if limid_time < LIMID_ONCE:
+                limid_time = median_time(lambda: _pyagrum_limid(bn, problem, hypothesis, nodes), 3)
             diff = max(float(np.max(np.abs(evsi - theirs))), float(np.max(np.abs(evsi - np.array(limid)))))
             print(row + f" {hand * 1e3:>9.1f}ms {ours / hand:>5.2f}x {limid_time * 1e3:>13.0f}ms "
                         f"{limid_time / ours:>6.0f}x {diff:>10.1e}")
     print("ours: the fast engine's valuation (the dense joint up to 2**16 entries, else the junction tree built "
           "and calibrated for the |H| cases at once); pyAgrum LP: LazyPropagation with |H| + 1 evidence runs "
           "(both: medians of timings of at least 20 ms);\nLIMID re-solve: the influence diagram solved once and "
-          "again with each observation arc (timed once); ratio = ours / pyAgrum LP")
+          "again with each observation arc (the median of 3 timings, or one timing where one takes over "
+          f"{LIMID_ONCE:.0f} s); ratio = ours / pyAgrum LP")
 
 
 def main() -> None:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from . import chance
-from .limits import check_size
+from .limits import MAX_TABLE_ENTRIES, check_size
 from .sensing import SensingProblem
 
 #: Variables one dense belief holds at most (a numpy array has at most 64 axes).
@@ -40,11 +40,14 @@ def axes(problem: SensingProblem) -> dict[str, int]:
     return {v.name: i for i, v in enumerate(problem.variables)}
 
 
-def check_dense(problem: SensingProblem, what: str = "the joint belief over the world variables") -> None:
-    """Refuse a dense belief of more than the table limit (or more axes than numpy has)."""
-    names = [v.name for v in problem.variables]
-    check_size(what, names, len(names), MAX_VARIABLES, "variables")
-    check_size(what, names, problem.joint_entries)
+def check_dense(problem: SensingProblem, what: str = "the joint belief over the world variables") -> int:
+    """Refuse a dense belief of more than the table limit (or more axes than numpy has); else its entries."""
+    entries = problem.joint_entries
+    if len(problem.variables) > MAX_VARIABLES or entries > MAX_TABLE_ENTRIES:
+        names = [v.name for v in problem.variables]
+        check_size(what, names, len(names), MAX_VARIABLES, "variables")
+        check_size(what, names, entries)
+    return entries
 
 
 def spread(problem: SensingProblem, table: np.ndarray, variables: Sequence[str]) -> np.ndarray:
@@ -66,9 +69,9 @@ def network_product(problem: SensingProblem, order: Sequence[int] | None = None)
     A joint of at most :data:`SMALL_JOINT` entries is each table's entries gathered onto it and multiplied
     (:func:`_gathering`, planned once per structure); a larger one is one ``numpy.einsum`` contraction.
     """
-    check_dense(problem)
+    entries = check_dense(problem)
     variables = problem.variables
-    if variables and problem.joint_entries <= SMALL_JOINT:
+    if variables and entries <= SMALL_JOINT:
         index, shape = _gathering(chance.structure(variables), None if order is None else tuple(order))
         tables = np.concatenate([v.cpt.reshape(-1) for v in variables])
         return np.multiply.reduce(tables[index], axis=0).reshape(shape)
@@ -123,15 +126,59 @@ def axis_marginals(joint: np.ndarray) -> list[np.ndarray]:
     last = joint.shape[-1]
     lead = joint.shape[:-1]
     if joint.size <= SMALL_JOINT:
-        indicators, rows = _indicators(lead)
-        stacked = indicators @ joint.reshape(-1, last)
-        return [stacked[part] for part in rows]
+        stacked = axis_stack(joint)
+        return [stacked[part] for part in _indicators(lead)[1]]
     rest = np.ascontiguousarray(joint).reshape(-1)
     out = []
     for n in lead:
         out.append(np.add.reduce(rest.reshape(n, -1, last), axis=1))
         rest = np.add.reduce(rest.reshape(n, -1), axis=0)
     return out
+
+
+def axis_stack(joint: np.ndarray) -> np.ndarray:
+    """The tables of :func:`axis_marginals` one above another, shape (sum of the leading axes, last).
+
+    >>> import numpy as np
+    >>> axis_stack(np.arange(6.0).reshape(1, 2, 3)).tolist()
+    [[3.0, 5.0, 7.0], [0.0, 1.0, 2.0], [3.0, 4.0, 5.0]]
+    """
+    if joint.size <= SMALL_JOINT:
+        return _indicators(joint.shape[:-1])[0] @ joint.reshape(-1, joint.shape[-1])
+    return np.concatenate(axis_marginals(joint))
+
+
+def pair_stack(joint: np.ndarray) -> np.ndarray:
+    """Every axis's table with the last, one above another: :func:`axis_stack`, then the last axis's own,
+    diagonal (``out[-n:]`` is ``diag(p)``, p the last axis's marginal, n its length).
+
+    A small joint is read in one product and one mask (:func:`_pair_indicators`).
+
+    >>> import numpy as np
+    >>> pair_stack(np.arange(6.0).reshape(2, 3)).tolist()
+    [[0.0, 1.0, 2.0], [3.0, 4.0, 5.0], [3.0, 0.0, 0.0], [0.0, 5.0, 0.0], [0.0, 0.0, 7.0]]
+    """
+    last = joint.shape[-1]
+    if joint.ndim == 1:
+        return np.diag(joint)
+    if joint.size <= SMALL_JOINT:
+        indicators, mask = _pair_indicators(joint.shape)
+        return (indicators @ joint.reshape(-1, last)) * mask
+    marginal = np.add.reduce(joint.reshape(-1, last), axis=0)
+    return np.concatenate(axis_marginals(joint) + [np.diag(marginal)])
+
+
+@functools.lru_cache(maxsize=128)
+def _pair_indicators(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_indicators` of the leading axes with a row of ones for each of the last axis's states, and
+    the mask that keeps every leading axis's rows and the diagonal of the last's (read only)."""
+    last = shape[-1]
+    lead, _ = _indicators(shape[:-1])
+    indicators = np.concatenate([lead, np.ones((last, lead.shape[1]))])
+    mask = np.concatenate([np.ones((lead.shape[0], last)), np.eye(last)])
+    for a in (indicators, mask):
+        a.setflags(write=False)
+    return indicators, mask
 
 
 @functools.lru_cache(maxsize=128)

@@ -20,15 +20,19 @@ Examples
 
 from __future__ import annotations
 
+import functools
+import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
-from . import dense, junction, values
+from . import chance, dense, junction, values
 from .engines import Batches
 from .limits import check_size
-from .sensing import SensingProblem, Valuation
+from .sensing import ChanceVariable, SensingProblem, Valuation
 
 #: Entries of the stacked weighted beliefs valued at once: requests beyond it go in further chunks.
 CHUNK_ENTRIES = 2**20
@@ -112,26 +116,64 @@ def evpi_at_network_scale(problem: SensingProblem, variables: Sequence[str]) -> 
     return hypothesis is not None and (hypothesis in variables or len(variables) == 1)
 
 
-def _pairs(problem: SensingProblem, hypothesis: str, beyond: bool) -> tuple[dict[str, np.ndarray], float]:
-    """P(O, H, e) of every variable O, shape (|O|, |H|), and P(e) (what to divide a value by to have it
-    given e): from the dense joint, or ``beyond`` it from a junction tree calibrated for every state of H."""
+@dataclass(frozen=True)
+class _Pairs:
+    """P(O, H, e) of every variable O, shape (|O|, |H|), one above another: O's rows start at ``first[O]``
+    (H's own, diagonal, are last); P(H, e); and P(e), what to divide a value by to have it given e."""
+
+    table: np.ndarray
+    first: Mapping[str, int]
+    hypothesis: np.ndarray
+    p_e: float
+
+    def of(self, variable: ChanceVariable) -> np.ndarray:
+        start = self.first[variable.name]
+        return self.table[start:start + len(variable.states)]
+
+
+def _pairs(problem: SensingProblem, hypothesis: str, beyond: bool) -> _Pairs:
+    """The pairs of every variable with H: from the dense joint, or ``beyond`` it from a junction tree
+    calibrated for every state of H."""
+    h, order, first = _layout(chance.structure(problem.variables), hypothesis)
     if beyond:
         tree = junction.build(problem.variables, [f.variables for f in problem.findings])
         pairs = junction.pair_marginals(tree, problem.variables, hypothesis, problem.findings)
-        p_e = float(pairs[hypothesis].sum())
+        marginal = pairs[hypothesis].diagonal()
+        p_e = float(marginal.sum())
         if not p_e > 0:
             raise ValueError("the reports taken in are impossible together under the task's network")
-        return pairs, p_e
-    h = next(k for k, v in enumerate(problem.variables) if v.name == hypothesis)
-    # The joint with H's axis last, so that summing all but one other axis leaves (|O|, |H|) in order.
+        return _Pairs(np.concatenate([pairs[problem.variables[k].name] for k in order]), first, marginal, p_e)
+    # The joint with H's axis last: each other axis's table with the last is its pairs (|O|, |H|).
     if problem.findings:
         joint = np.ascontiguousarray(np.moveaxis(dense.posterior(problem), h, -1))
     else:
-        joint = dense.network_product(problem, [k for k in range(len(problem.variables)) if k != h] + [h])
-    others = [v.name for k, v in enumerate(problem.variables) if k != h]
-    out = dict(zip(others, dense.axis_marginals(joint)))
-    out[hypothesis] = np.diag(np.add.reduce(joint.reshape(-1, joint.shape[-1]), axis=0))
-    return out, 1.0
+        joint = dense.network_product(problem, order)
+    table = dense.pair_stack(joint)
+    return _Pairs(table, first, table[-joint.shape[-1]:].diagonal(), 1.0)
+
+
+@functools.lru_cache(maxsize=64)
+def _layout(structure: chance.Structure, hypothesis: str) -> tuple[int, tuple[int, ...], Mapping[str, int]]:
+    """H's position, the variables' order with H last, and each variable's first row in the stacked pairs
+    (in that order).  Read only: shared by every network of this structure."""
+    h = next(k for k, (name, _, _) in enumerate(structure) if name == hypothesis)
+    order = tuple(k for k in range(len(structure)) if k != h) + (h,)
+    starts = itertools.accumulate((structure[k][1] for k in order), initial=0)
+    return h, order, MappingProxyType({structure[k][0]: start for k, start in zip(order, starts)})
+
+
+@functools.lru_cache(maxsize=64)
+def _reading(blocks: tuple[tuple[int, int, int], ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """How requests read the stacked pairs, each request given as (its variable's first row, |O|, |X|)
+    with a likelihood of |X| reports over |O| states: the row each likelihood entry (row-major, request
+    after request) reads, where each report's entries start, and where each request's reports start.
+    Read only: shared by every problem whose requests read alike."""
+    rows = np.concatenate([first + np.tile(np.arange(o), x) for first, o, x in blocks])
+    reports = np.cumsum([0] + [o for _, o, x in blocks for _ in range(x)])[:-1]
+    requests = np.cumsum([0] + [x for _, _, x in blocks])[:-1]
+    for a in (rows, reports, requests):
+        a.setflags(write=False)
+    return rows, reports, requests
 
 
 class FastEngine:
@@ -203,23 +245,21 @@ class FastEngine:
         """Every request's EVSI from P(O, H | e) of the variable O it speaks of, H the one variable the
         utility depends on: sum_x max_a sum_h P(x | o) P(o, h | e) U(a, h) (eq. 4.2).  The pairs come from
         the dense joint, or beyond it from one junction tree calibrated for every state of H
-        (:mod:`.junction`); the requests with tables of one shape are valued in one product.  In
-        ``paper`` semantics a request about another variable than H aims at that variable's utilities,
-        all 0: its EVSI and baseline are 0."""
-        pairs, p_e = _pairs(problem, hypothesis, beyond)
+        (:mod:`.junction`); every request's P(x, h | e) is then one gather and sum over them all
+        (:func:`_reading`).  In ``paper`` semantics a request about another variable than H aims at that
+        variable's utilities, all 0: its EVSI and baseline are 0."""
+        pairs = _pairs(problem, hypothesis, beyond)
         utility = problem.utilities[hypothesis]
-        base = float((utility @ pairs[hypothesis].diagonal()).max()) / p_e
+        base = float((utility @ pairs.hypothesis).max()) / pairs.p_e
         m = len(problem.sensing)
         evsi = np.zeros(m)
-        by_shape: dict[tuple[int, ...], list[int]] = {}
-        for i, s in enumerate(problem.sensing):
-            if semantics == "joint" or s.variables[0] == hypothesis:
-                by_shape.setdefault(s.likelihood.shape, []).append(i)
-        for index in by_shape.values():
-            likelihoods = np.array([problem.sensing[i].likelihood for i in index])
-            joint = likelihoods @ np.array([pairs[problem.sensing[i].variables[0]] for i in index])  # P(x, h | e)
-            evsi[index] = np.add.reduce(np.maximum.reduce(joint @ utility.T, axis=2), axis=1)
-        evsi = evsi / p_e - base
+        if m:
+            rows, reports, requests = _reading(tuple((pairs.first[s.variables[0]], *s.likelihood.shape[::-1])
+                                                     for s in problem.sensing))
+            weights = np.concatenate([s.likelihood.reshape(-1) for s in problem.sensing])
+            joint = np.add.reduceat(weights[:, None] * pairs.table[rows], reports, axis=0)  # P(x, h, e)
+            informed = np.add.reduceat(np.maximum.reduce(joint @ utility.T, axis=1), requests)
+            evsi = (informed if pairs.p_e == 1.0 else informed / pairs.p_e) - base
         baseline = np.full(m, base)
         if semantics != "joint":
             aside = np.array([s.variables[0] != hypothesis for s in problem.sensing], dtype=bool)
@@ -343,9 +383,10 @@ class FastEngine:
             # The utility depends on H alone: knowing H is worth all that knowing anything can be.
             hypothesis = _hypothesis(problem)
             assert hypothesis is not None
-            pairs, p_e = _pairs(problem, hypothesis, True)
+            pairs = _pairs(problem, hypothesis, True)
+            p_e = pairs.p_e
             known = hypothesis if hypothesis in variables else variables[0]
-            joint = pairs[known]  # P(known, h, e)
+            joint = pairs.of(problem.variable(known))  # P(known, h, e)
             utility = problem.utilities[hypothesis]
             informed = float((joint @ utility.T).max(axis=1).sum())
             return (informed - float(np.max(utility @ joint.sum(axis=0)))) / p_e

@@ -72,3 +72,24 @@ def test_a_joint_beyond_the_small_limit_is_contracted_to_the_same_product_as_a_s
     assert small.joint_entries <= dense.SMALL_JOINT < large.joint_entries
     np.testing.assert_allclose(dense.network_product(large)[..., 0, 0] * 64, dense.network_product(small),
                                rtol=1e-13)
+
+
+@given(st.lists(st.integers(1, 5), min_size=1, max_size=6), st.integers(0, 2**32 - 1))
+@settings(max_examples=80, deadline=None)
+def test_each_axis_pairs_with_the_last_and_the_last_with_itself_on_the_diagonal(shape, seed):
+    joint = np.random.default_rng(seed).random(shape)
+    stacked = dense.pair_stack(joint)
+    last = shape[-1]
+    expected = [joint.sum(axis=tuple(i for i in range(len(shape) - 1) if i != k)) for k in range(len(shape) - 1)]
+    expected.append(np.diag(joint.reshape(-1, last).sum(axis=0)))
+    np.testing.assert_allclose(stacked, np.concatenate(expected), rtol=1e-12, atol=1e-12)
+
+
+def test_the_pairs_of_a_joint_beyond_the_small_limit_are_the_same_as_of_a_small_one():
+    large = np.random.default_rng(4).random((4, 4, 4, 4, 4, 4, 2))
+    assert large.size > dense.SMALL_JOINT
+    small = large[:, :, :, :, :, :1, :]
+    for joint in (small, large):
+        stacked = dense.pair_stack(joint)
+        np.testing.assert_allclose(stacked[:4], joint.sum(axis=(1, 2, 3, 4, 5)), rtol=1e-12)
+        np.testing.assert_allclose(stacked[-2:], np.diag(joint.sum(axis=(0, 1, 2, 3, 4, 5))), rtol=1e-12)
