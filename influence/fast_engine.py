@@ -32,6 +32,7 @@ import numpy as np
 from . import chance, dense, junction, values
 from .engines import Batches
 from .limits import check_size
+from .registry import AUTO_DENSE_LIMIT
 from .sensing import ChanceVariable, SensingProblem, Valuation
 
 #: Entries of the stacked weighted beliefs valued at once: requests beyond it go in further chunks.
@@ -94,8 +95,6 @@ def _hypothesis(problem: SensingProblem) -> str | None:
 
 def _beyond_dense(problem: SensingProblem) -> bool:
     """Whether the network's dense belief is larger than ``auto`` would value densely."""
-    from .registry import AUTO_DENSE_LIMIT
-
     return problem.joint_entries > AUTO_DENSE_LIMIT
 
 
