@@ -784,7 +784,7 @@ def bnlearn_voi(repeat: int) -> None:
             ours = steady_time(lambda: value(problem, engine="fast"), repeat)
             evsi = value(problem, engine="fast").evsi
             row = f"{name:>11} {len(problem.variables):>5} {hypothesis.name[:14]:>14} {hypothesis.card:>3} " \
-                  f"{ours * 1e3:>7.1f}ms"
+                  f"{ours * 1e3:>7.2f}ms"
             if pyagrum is None:
                 print(row + "  (pyAgrum not installed)")
                 continue
@@ -798,7 +798,7 @@ def bnlearn_voi(repeat: int) -> None:
             if limid_time < LIMID_ONCE:
                 limid_time = median_time(lambda: _pyagrum_limid(bn, problem, hypothesis, nodes), 3)
             diff = max(float(np.max(np.abs(evsi - theirs))), float(np.max(np.abs(evsi - np.array(limid)))))
-            print(row + f" {hand * 1e3:>9.1f}ms {ours / hand:>5.2f}x {limid_time * 1e3:>13.0f}ms "
+            print(row + f" {hand * 1e3:>9.2f}ms {ours / hand:>5.2f}x {limid_time * 1e3:>13.0f}ms "
                         f"{limid_time / ours:>6.0f}x {diff:>10.1e}")
     print("ours: the fast engine's valuation (the dense joint up to 2**16 entries, else the junction tree built "
           "and calibrated for the |H| cases at once); pyAgrum LP: LazyPropagation with |H| + 1 evidence runs "
