@@ -70,7 +70,7 @@ def test_bnlearn_posteriors_and_p_e_agree_with_pyagrum(tmp_path, name, hypothesi
     from pgmpy.readwrite import BIFReader, XMLBIFWriter
 
     # pyAgrum's BIF reader refuses state names such as Asy/Patch; it reads the same network as BIFXML.
-    XMLBIFWriter(BIFReader(string=_bif_text(name)).get_model()).write_xmlbif(str(tmp_path / f"{name}.bifxml"))
+    XMLBIFWriter(BIFReader(string=_bif_text(name)).get_model()).write(str(tmp_path / f"{name}.bifxml"))
     bn = gum.loadBN(str(tmp_path / f"{name}.bifxml"))
     d = load([task_file(tmp_path, f"bnlearn:{name}", hypothesis, *_two(bn, hypothesis))])
     grouping = d.variables(d.task("clinic"))
@@ -167,10 +167,10 @@ def test_every_format_gives_the_same_values_as_the_network_it_was_written_from(t
         model = get_example_model("asia")
     target = tmp_path / f"asia{ending}"
     plain = tmp_path / ("asia.bif" if ending == ".bif.gz" else target.name)
-    {".bif": lambda: BIFWriter(model).write_bif(str(plain)), ".bif.gz": lambda: BIFWriter(model).write_bif(str(plain)),
-     ".xmlbif": lambda: XMLBIFWriter(model).write_xmlbif(str(plain)),
-     ".bifxml": lambda: XMLBIFWriter(model).write_xmlbif(str(plain)),
-     ".xdsl": lambda: XDSLWriter(model).write_xdsl(str(plain)), ".net": lambda: NETWriter(model).write_net(str(plain))
+    {".bif": lambda: BIFWriter(model).write(str(plain)), ".bif.gz": lambda: BIFWriter(model).write(str(plain)),
+     ".xmlbif": lambda: XMLBIFWriter(model).write(str(plain)),
+     ".bifxml": lambda: XMLBIFWriter(model).write(str(plain)),
+     ".xdsl": lambda: XDSLWriter(model).write(str(plain)), ".net": lambda: NETWriter(model).write(str(plain))
      }[ending]()
     if ending.endswith(".gz"):
         target.write_bytes(gzip.compress(plain.read_bytes()))
