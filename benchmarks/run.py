@@ -762,7 +762,10 @@ def _pyagrum_limid(bn, problem, hypothesis, nodes) -> list[float]:
     return [solved(n) - base for n in nodes]
 
 
-#: Seconds beyond which one LIMID re-solve of every node is timed once rather than three times.
+#: Rounds of the bnlearn section: each times ours, the hand-written pyAgrum and the LIMID re-solve in turn.
+ROUNDS = 3
+
+#: Seconds beyond which one LIMID re-solve of every node is timed once rather than once a round.
 LIMID_ONCE = 2.0
 
 
@@ -781,30 +784,35 @@ def bnlearn_voi(repeat: int) -> None:
     with tempfile.TemporaryDirectory() as folder:
         for name in BNLEARN:
             problem, hypothesis = _bnlearn_problem(name, rng)
-            ours = steady_time(lambda: value(problem, engine="fast"), repeat)
-            evsi = value(problem, engine="fast").evsi
-            row = f"{name:>11} {len(problem.variables):>5} {hypothesis.name[:14]:>14} {hypothesis.card:>3} " \
-                  f"{ours * 1e3:>7.2f}ms"
+            ours_fn = lambda: value(problem, engine="fast")  # noqa: E731
+            evsi = ours_fn().evsi
+            row = f"{name:>11} {len(problem.variables):>5} {hypothesis.name[:14]:>14} {hypothesis.card:>3} "
             if pyagrum is None:
-                print(row + "  (pyAgrum not installed)")
+                print(row + f"{steady_time(ours_fn, repeat) * 1e3:>7.2f}ms  (pyAgrum not installed)")
                 continue
             bn = _pyagrum_network(problem, folder)
-            hand = steady_time(lambda: _pyagrum_hand_written(bn, problem, hypothesis), repeat)
-            theirs = np.array(_pyagrum_hand_written(bn, problem, hypothesis))
+            hand_fn = lambda: _pyagrum_hand_written(bn, problem, hypothesis)  # noqa: E731
+            theirs = np.array(hand_fn())
             nodes = [s.variables[0] for s in problem.sensing]
-            started = time.perf_counter()
-            limid = _pyagrum_limid(bn, problem, hypothesis, nodes)
-            limid_time = time.perf_counter() - started
-            if limid_time < LIMID_ONCE:
-                limid_time = median_time(lambda: _pyagrum_limid(bn, problem, hypothesis, nodes), 3)
+            # Rounds of the three, one after another, so that a spell of a busy machine slows all three alike.
+            ours_times, hand_times, limid_times = [], [], []
+            for _ in range(ROUNDS):
+                ours_times.append(steady_time(ours_fn, repeat))
+                hand_times.append(steady_time(hand_fn, repeat))
+                if not limid_times or limid_times[0] < LIMID_ONCE:
+                    started = time.perf_counter()
+                    limid = _pyagrum_limid(bn, problem, hypothesis, nodes)
+                    limid_times.append(time.perf_counter() - started)
+            ours, hand = statistics.median(ours_times), statistics.median(hand_times)
+            limid_time = statistics.median(limid_times)
             diff = max(float(np.max(np.abs(evsi - theirs))), float(np.max(np.abs(evsi - np.array(limid)))))
-            print(row + f" {hand * 1e3:>9.2f}ms {ours / hand:>5.2f}x {limid_time * 1e3:>13.0f}ms "
+            print(row + f"{ours * 1e3:>7.2f}ms {hand * 1e3:>9.2f}ms {ours / hand:>5.2f}x {limid_time * 1e3:>13.0f}ms "
                         f"{limid_time / ours:>6.0f}x {diff:>10.1e}")
     print("ours: the fast engine's valuation (the dense joint up to 2**16 entries, else the junction tree built "
           "and calibrated for the |H| cases at once); pyAgrum LP: LazyPropagation with |H| + 1 evidence runs "
-          "(both: medians of timings of at least 20 ms);\nLIMID re-solve: the influence diagram solved once and "
-          "again with each observation arc (the median of 3 timings, or one timing where one takes over "
-          f"{LIMID_ONCE:.0f} s); ratio = ours / pyAgrum LP")
+          f"(both: medians of timings of at least 20 ms, in each of {ROUNDS} rounds);\nLIMID re-solve: the influence "
+          "diagram solved once and again with each observation arc (once a round, or once where that takes over "
+          f"{LIMID_ONCE:.0f} s); each column the median of its rounds; ratio = ours / pyAgrum LP")
 
 
 def main() -> None:
