@@ -11,7 +11,7 @@ from sensorplan.influence.chance import ChanceVariable
 from sensorplan.influence.diagram_io import BN_FORMATS, bn_text
 from sensorplan.influence.network import ChanceNetwork
 
-#: Random networks written in every format: 300 in all, cut evenly across the formats' tests.
+#: Random networks, the same ones written in every format.
 NETWORKS = 300
 
 
@@ -32,9 +32,9 @@ def random_network(rng: np.random.Generator) -> ChanceNetwork:
 
 @pytest.mark.parametrize("fmt", BN_FORMATS)
 def test_random_networks_come_back_from_every_format_with_identical_tables(tmp_path, fmt):
-    rng = np.random.default_rng(BN_FORMATS.index(fmt))
+    rng = np.random.default_rng(0)
     ending = {"xmlbif": ".xmlbif", "bif": ".bif", "xdsl": ".xdsl", "net": ".net"}[fmt]
-    for k in range(NETWORKS // len(BN_FORMATS)):
+    for k in range(NETWORKS):
         net = random_network(rng)
         path = tmp_path / f"n{k}{ending}"
         with warnings.catch_warnings():
