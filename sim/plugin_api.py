@@ -211,11 +211,14 @@ def world_plugin(options: Sequence[str] = (), library: str | None = None,
 
     Examples
     --------
-    >>> @world_plugin(options=["doors"])
+    A world plug-in that takes a ``doors`` option and opens the door task's model world:
+
+    >>> from sensorplan.sim.door_worlds import open_door_model
+    >>> @world_plugin(options=["doors"], library="door")
     ... def open_hall(setup):
-    ...     raise NotImplementedError
-    >>> sorted(world_spec(open_hall).options)
-    ['doors']
+    ...     return open_door_model(setup)
+    >>> sorted(world_spec(open_hall).options), world_spec(open_hall).library
+    (['doors'], 'door')
     """
     spec = WorldSpec(frozenset(options), library, task)
 
