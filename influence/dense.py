@@ -168,36 +168,6 @@ def pair_stack(joint: np.ndarray) -> np.ndarray:
     return np.concatenate(axis_marginals(joint) + [np.diag(marginal)])
 
 
-def network_pairs(problem: SensingProblem, order: Sequence[int]) -> np.ndarray:
-    """:func:`pair_stack` of the network's product with axes in ``order``: P(v, w) of every variable v
-    with the last in ``order``, w.  A small joint's is one planned gather, product and mask
-    (:func:`_pair_plan`).
-
-    >>> import numpy as np
-    >>> from sensorplan.influence.sensing import ChanceVariable, SensingProblem
-    >>> rain = ChanceVariable.root("rain", ("yes", "no"), np.array([0.2, 0.8]))
-    >>> wet = ChanceVariable("wet", ("yes", "no"), ("rain",), np.array([[0.9, 0.2], [0.1, 0.8]]))
-    >>> network_pairs(SensingProblem((rain, wet), ("a",), {}), [1, 0]).round(2).tolist()
-    [[0.18, 0.16], [0.02, 0.64], [0.2, 0.0], [0.0, 0.8]]
-    """
-    entries = check_dense(problem)
-    if not problem.variables or entries > SMALL_JOINT:
-        return pair_stack(network_product(problem, order))
-    index, indicators, mask = _pair_plan(chance.structure(problem.variables), tuple(order))
-    tables = np.concatenate([v.cpt.reshape(-1) for v in problem.variables])
-    joint = np.multiply.reduce(tables[index], axis=0).reshape(indicators.shape[1], -1)
-    return (indicators @ joint) * mask
-
-
-@functools.lru_cache(maxsize=64)
-def _pair_plan(structure: chance.Structure, order: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`_gathering` and :func:`_pair_indicators` of a small joint, found in one look-up."""
-    index, shape = _gathering(structure, order)
-    if len(shape) == 1:
-        return index, np.ones((1, 1)), np.eye(shape[0])  # only the last axis: its own pairs
-    return (index, *_pair_indicators(shape))
-
-
 @functools.lru_cache(maxsize=128)
 def _pair_indicators(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_indicators` of the leading axes with a row of ones for each of the last axis's states, and

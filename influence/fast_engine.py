@@ -144,10 +144,11 @@ def _pairs(problem: SensingProblem, hypothesis: str, beyond: bool) -> _Pairs:
         return _Pairs(np.concatenate([pairs[problem.variables[k].name] for k in order]), first, marginal, p_e)
     # The joint with H's axis last: each other axis's table with the last is its pairs (|O|, |H|).
     if problem.findings:
-        table = dense.pair_stack(np.ascontiguousarray(np.moveaxis(dense.posterior(problem), h, -1)))
+        joint = np.ascontiguousarray(np.moveaxis(dense.posterior(problem), h, -1))
     else:
-        table = dense.network_pairs(problem, order)
-    return _Pairs(table, first, table[-len(problem.variables[h].states):].diagonal(), 1.0)
+        joint = dense.network_product(problem, order)
+    table = dense.pair_stack(joint)
+    return _Pairs(table, first, table[-joint.shape[-1]:].diagonal(), 1.0)
 
 
 @functools.lru_cache(maxsize=64)

@@ -95,20 +95,10 @@ def test_the_pairs_of_a_joint_beyond_the_small_limit_are_the_same_as_of_a_small_
         np.testing.assert_allclose(stacked[-2:], np.diag(joint.sum(axis=(0, 1, 2, 3, 4, 5))), rtol=1e-12)
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.integers(0, 10**6))
-def test_the_network_pairs_with_any_last_variable_are_the_pairs_of_its_product(seed):
-    variables = random_variables(seed)
-    problem = SensingProblem(tuple(variables), ("a",), {})
-    rng = np.random.default_rng(seed)
-    order = [int(k) for k in rng.permutation(len(variables))]
-    expected = dense.pair_stack(dense.network_product(problem, order))
-    np.testing.assert_allclose(dense.network_pairs(problem, order), expected, rtol=1e-13, atol=1e-16)
-
-
 def test_the_pairs_of_a_network_of_one_variable_are_its_prior_on_the_diagonal():
     rain = ChanceVariable.root("rain", ("yes", "no"), np.array([0.2, 0.8]))
-    assert dense.network_pairs(SensingProblem((rain,), ("a",), {}), [0]).tolist() == [[0.2, 0.0], [0.0, 0.8]]
+    joint = dense.network_product(SensingProblem((rain,), ("a",), {}), [0])
+    assert dense.pair_stack(joint).tolist() == [[0.2, 0.0], [0.0, 0.8]]
 
 
 def test_the_pairs_of_a_network_beyond_the_small_limit_are_summed_as_a_small_ones_are():
@@ -116,7 +106,7 @@ def test_the_pairs_of_a_network_beyond_the_small_limit_are_summed_as_a_small_one
                  for k in range(5))
     problem = SensingProblem(wide, ("a",), {})
     assert problem.joint_entries > dense.SMALL_JOINT
-    pairs = dense.network_pairs(problem, [4, 3, 2, 1, 0])
+    pairs = dense.pair_stack(dense.network_product(problem, [4, 3, 2, 1, 0]))
     prior = np.arange(1.0, 9.0) / 36
     np.testing.assert_allclose(pairs[:8], np.outer(prior, prior), rtol=1e-13)
     np.testing.assert_allclose(pairs[-8:], np.diag(prior), rtol=1e-13)
