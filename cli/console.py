@@ -176,6 +176,15 @@ def run() -> None:
         taken()
         print("interrupted", file=sys.stderr)
         status = interrupted_status(exc)
+    except Exception as exc:  # noqa: BLE001 - while the command's modules load: no traceback
+        if not RECEIVED:
+            print(f"sensorplan: internal error while loading: {type(exc).__name__}: {exc}", file=sys.stderr)
+            sys.exit(1)
+        # An interrupt that came out as another error: Python wraps one raised in a class's ``__set_name__``
+        # (a dataclass field) in a RuntimeError, and a C extension's import reports it as an ImportError.
+        taken()
+        print("interrupted", file=sys.stderr)
+        status = EXIT_TERMINATED if RECEIVED[0] == signal.SIGTERM else EXIT_INTERRUPTED
     if RECEIVED and status not in (EXIT_INTERRUPTED, EXIT_TERMINATED):  # its interrupt was dropped
         print("interrupted", file=sys.stderr)
         status = EXIT_TERMINATED if RECEIVED[0] == signal.SIGTERM else EXIT_INTERRUPTED

@@ -255,3 +255,42 @@ return 0""")
     _, err = process.communicate(timeout=30)
     assert process.returncode == 143, err
     assert err.strip().splitlines() == ["started whole", "interrupted"]
+
+
+#: The console script with a finder that runs ``body`` when ``sensorplan.cli.main`` is first imported.
+_LOADING = """import os, signal, sys
+class Finder:
+    def find_spec(self, name, path, target=None):
+        if name == "sensorplan.cli.main":
+{body}
+        return None
+sys.meta_path.insert(0, Finder())
+from sensorplan.cli.console import run
+run()
+"""
+
+#: A class whose attribute's ``__set_name__`` takes a signal: Python raises the handler's interrupt there as
+#: a RuntimeError "Error calling __set_name__" caused by it, as a dataclass's field does.
+_SIGNAL_IN_SET_NAME = """            class Field:
+                def __set_name__(self, owner, name):
+                    os.kill(os.getpid(), signal.{stop})
+                    for _ in range(10 ** 7):
+                        pass
+            class Holder:
+                times = Field()"""
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupt_python_wraps_in_another_error_while_the_commands_load_ends_interrupted(stop):
+    script = _LOADING.format(body=_SIGNAL_IN_SET_NAME.format(stop=signal.Signals(stop).name))
+    done = subprocess.run([sys.executable, "-c", script, "--version"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == STATUS[stop], done.stderr[-2000:]
+    assert done.stderr.strip().splitlines() == ["interrupted"]
+
+
+def test_an_error_while_the_commands_load_is_an_internal_error_without_a_traceback():
+    script = _LOADING.format(body="            raise ValueError('a broken installation')")
+    done = subprocess.run([sys.executable, "-c", script, "--version"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1, done.stderr[-2000:]
+    assert done.stderr.strip().splitlines() == [
+        "sensorplan: internal error while loading: ValueError: a broken installation"]
