@@ -17,9 +17,10 @@ class BadInput(Exception):
     """
 
 
-def described(error: DescriptionError) -> str:
-    """The error's message, with the inputs named by their flags (``--state: ...``)."""
-    return error.render(FLAGS)
+def described(error: DescriptionError, command: str) -> str:
+    """The error's message, with the inputs named by their flags, each said as a usage error of ``command``
+    is (``sensorplan voi: --state: ...``); a problem in a file stays ``FILE:LINE:COL: ...``."""
+    return error.render(FLAGS, f"sensorplan {command}")
 
 
 def printable(text: str) -> str:

@@ -179,7 +179,7 @@ def _main(argv: Sequence[str] | None) -> int:
         print(printable(f"sensorplan {args.command}: {exc}"), file=sys.stderr)
         return EXIT_BAD_INPUT
     except DescriptionError as exc:
-        print(printable(described(exc)), file=sys.stderr)
+        print(printable(described(exc, args.command)), file=sys.stderr)
         return EXIT_BAD_INPUT
     except TooLarge as exc:
         print(printable(f"sensorplan {args.command}: {exc}"), file=sys.stderr)

@@ -97,9 +97,11 @@ class Problem:
         where = names.get(self.where, self.where.value) if isinstance(self.where, Given) else str(self.where)
         return where, message
 
-    def render(self, names: Mapping[Given, str] | None = None) -> str:
-        """``WHERE: message``, with the inputs named by ``names``."""
-        return ": ".join(self.parts(names))
+    def render(self, names: Mapping[Given, str] | None = None, caller: str = "") -> str:
+        """``WHERE: message``, with the inputs named by ``names``; one placed on an input begins with
+        ``caller: `` when a caller is named (the command that was given it)."""
+        line = ": ".join(self.parts(names))
+        return f"{caller}: {line}" if caller and isinstance(self.where, Given) else line
 
     def __str__(self) -> str:
         return self.render()
@@ -117,9 +119,10 @@ class DescriptionError(Exception):
         self.problems = sorted(problems, key=_order)
         super().__init__(self.render())
 
-    def render(self, names: Mapping[Given, str] | None = None) -> str:
-        """The message, with the caller's inputs named by ``names`` (see :class:`Given`)."""
-        lines = [p.render(names) for p in self.problems[:MAX_PROBLEMS_SHOWN]]
+    def render(self, names: Mapping[Given, str] | None = None, caller: str = "") -> str:
+        """The message, with the caller's inputs named by ``names`` (see :class:`Given`) and a problem placed
+        on one of them begun by ``caller`` (see :meth:`Problem.render`)."""
+        lines = [p.render(names, caller) for p in self.problems[:MAX_PROBLEMS_SHOWN]]
         if len(self.problems) > MAX_PROBLEMS_SHOWN:
             lines.append(f"... and {len(self.problems) - MAX_PROBLEMS_SHOWN} more problems")
         return "\n".join(lines)

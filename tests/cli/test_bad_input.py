@@ -31,7 +31,7 @@ def test_an_unknown_or_out_of_range_state_is_refused_by_every_command(capsys, co
     extra = ["--format", "xmlbif"] if command == "export" else []
     code, out, err = run(capsys, command, *DOOR, "--state", state, *extra)
     assert code == 2 and out == ""
-    assert err.startswith("--state: ") and message in err
+    assert err.startswith(f"sensorplan {command}: --state: ") and message in err
 
 
 def test_door_and_voi_share_one_check_of_the_uncertainty(capsys):
@@ -109,7 +109,7 @@ def test_a_cost_near_zero_is_refused_naming_the_request(tmp_path, capsys):
         code, out, err = run(capsys, "voi", *LOTTERY, str(tiny), "--task", "lottery",
                              "--request", "loose:tiny=1", *extra)
         assert code == 2 and out == ""
-        assert err.startswith("--request: loose:tiny=1: the ratio EVSI / cost (eq. 4.4) = 27.16 / ")
+        assert err.startswith("sensorplan voi: --request: loose:tiny=1: the ratio EVSI / cost (eq. 4.4) = 27.16 / ")
         assert "is not a finite number" in err
     code, _, err = run(capsys, "sweep", *LOTTERY, str(tiny), "--task", "lottery", "--var", "mood_good",
                        "--range", "0.5:0.7:0.1", "--request", "loose:tiny=1", "--json")

@@ -68,7 +68,8 @@ def test_impossible_evidence_is_refused_by_every_command_that_takes_it(capsys, c
     requests = [] if command == "query" else ["--request", "clock_watch:lights=1"]
     code, _, err = run(capsys, command, *NIGHT, "--task", "night_door", "--state", "is_night=1", *requests,
                        "--evidence", "time=is_day")
-    assert code == 2 and "time=is_day" in err and "P(e) = 0" in err and "--evidence" in err, err
+    assert code == 2 and "time=is_day" in err and "P(e) = 0" in err, err
+    assert err.startswith(f"sensorplan {command}: --evidence: "), err  # said as every usage error is
 
 
 @pytest.mark.parametrize("command", ["voi", "tree", "lookahead", "sensitivity"])
