@@ -16,6 +16,7 @@ from pathlib import Path
 from .code import is_library_source, refuse_untrusted, run_code
 from .errors import DescriptionError, Given, Problem
 from .expressions import compile_expression, namespace
+from .inheritance import inherit
 from .model import DescriptionFile, Expression, ModuleModel, Sensor, Task
 from .networks import NetworkText
 from .parser import parse_text
@@ -70,13 +71,19 @@ class Descriptions:
 
 
 def _compile_file(file: DescriptionFile, symbols: frozenset[str],
-                  functions: dict[str, Callable[..., object]]) -> tuple[DescriptionFile, list[Problem]]:
+                  functions: Mapping[str, dict[str, Callable[..., object]]]) -> tuple[DescriptionFile, list[Problem]]:
+    """The file with every expression compiled with the functions of the file it is written in (``functions``
+    by file): its own, or, for what a task takes from the task it extends, that task's file's."""
     problems: list[Problem] = []
-    scope = namespace(symbols, functions)
+    scopes: dict[str, dict[str, object]] = {}
 
     def compiled(expr: Expression) -> Expression:
+        written_in = expr.where.file if expr.where.file in functions else file.path
+        mine = functions.get(written_in, {})
+        if written_in not in scopes:
+            scopes[written_in] = namespace(symbols, mine)
         try:
-            return compile_expression(expr, symbols, functions, scope)
+            return compile_expression(expr, symbols, mine, scopes[written_in])
         except DescriptionError as exc:
             problems.extend(exc.problems)
             return compile_expression(Expression("0", expr.where, head=expr.head))
@@ -184,27 +191,31 @@ def _load_sources(sources: Sequence[Source], trusted_files: Sequence[bool], prob
             parsed.append((file, trusted))
         except DescriptionError as exc:
             problems.extend(exc.problems)
-    resolved, found = resolve_states([f for f, _ in parsed], [t for _, t in parsed], networks)
+    whole, found = inherit([f for f, _ in parsed])
+    problems += found
+    resolved, found = resolve_states(whole, [t for _, t in parsed], networks)
     problems += found
     parsed = list(zip(resolved, (t for _, t in parsed)))
     declared = {n.text: n for f, _ in parsed
                 for n in (*f.declarations.actions, *f.declarations.world_states, *f.declarations.reports)}
     symbols = frozenset(declared)
     files: list[DescriptionFile] = []
-    defined: set[str] = set()
+    functions: dict[str, dict[str, Callable[..., object]]] = {}  # by file
     for file, trusted in parsed:
         try:
-            functions = run_code(file) if trusted else {}
+            functions[file.path] = run_code(file) if trusted else {}
         except DescriptionError as exc:
             problems.extend(exc.problems)
             continue
         problems += [Problem(declared[name].where, f"'{name}' is declared here and is also a function of "
                                                    f"{file.path}; rename one of them")
-                     for name in sorted(symbols & set(functions))]
-        defined |= set(functions)
-        compiled, found = _compile_file(file, symbols, functions)
-        problems += found
-        files.append(compiled)
+                     for name in sorted(symbols & set(functions[file.path]))]
+    for file, _ in parsed:
+        if file.path in functions:
+            compiled, found = _compile_file(file, symbols, functions)
+            problems += found
+            files.append(compiled)
+    defined = set().union(*functions.values())
     if problems:
         raise DescriptionError(problems)
     try:

@@ -128,6 +128,11 @@ class Task:
     #: The network file's variables, read by the loader: each with its states as the task knows them, its
     #: parents and its table P(z | parents).
     tables: Mapping[str, "ChanceVariable"] = field(default_factory=dict)
+    #: ``task "b" extends "a"``: the task whose blocks it takes where it writes none of its own
+    #: (:mod:`sensorplan.descriptions.inheritance`), as written; ``None`` once they are taken.
+    extends: Name | None = None
+    #: The blocks the task writes itself (``modules``, ``utilities``, ...), as the grammar names them.
+    blocks: frozenset[str] = frozenset()
     #: The module names as a set, made at construction.
     modules_set: frozenset[str] = field(init=False, repr=False, compare=False)
 

@@ -310,6 +310,8 @@ class _Builder:
     def _fields(self, tree: Tree, kind: str, label: str, required: tuple[str, ...]) -> dict[str, Tree]:
         fields: dict[str, Tree] = {}
         for child in tree.children[1:]:
+            if child.data == "extends":
+                continue
             if child.data in fields:
                 name = tree.children[0]
                 self.problem(self.at(child, name), f"{kind} '{label}': a second '{child.data}' block "
@@ -324,9 +326,12 @@ class _Builder:
 
     def task(self, tree: Tree) -> Task:
         label = self.label(tree.children[0])
+        extends = next((child.children[0] for child in tree.children[1:] if child.data == "extends"), None)
         required: tuple[str, ...] = ("modules", "actuator_actions", "world_states", "delta", "utilities")
         if any(child.data == "network" for child in tree.children[1:]):  # the network supplies the world states
             required = tuple(r for r in required if r != "world_states")
+        if extends is not None:  # the task it extends supplies what it does not write
+            required = ()
         fields = self._fields(tree, "task", label, required)
         empty: Tree[Any] = Tree("none", [])
         every = self.entries(fields.get("utilities", empty), "U( {} , {} )")
@@ -355,6 +360,8 @@ class _Builder:
             conditional_priors=conditional,
             joint_utilities=joint,
             network=self.network(fields.get("network")),
+            extends=None if extends is None else Name(self.label(extends), self.at(extends)),
+            blocks=frozenset(fields),
         )
 
     def network(self, field: Any) -> Expression | None:

@@ -111,25 +111,26 @@ def _entries(entries: Mapping[tuple[str, ...], Expression], skip: int, letter: s
     return out
 
 
-def _network(task: Task, path: str, trusted: bool, problems: list[Problem],
+def _network(task: Task, trusted: Mapping[str, bool], problems: list[Problem],
              texts: dict[tuple[str, str], NetworkText]) -> Network | None:
-    """The task's network: from ``texts`` when it was read before (a study's worker loads what its client
-    read), else read now and kept there."""
+    """The task's network, beside the description file that names it and read as that file is trusted: from
+    ``texts`` when it was read before (a study's worker loads what its client read), else read now and kept
+    there."""
     assert task.network is not None
-    written = task.network.source.strip()
+    written, path = task.network.source.strip(), task.network.where.file
     try:
         key = (path, written)
         if key not in texts:
-            texts[key] = network_text(written, Path(path).parent, trusted)
+            texts[key] = network_text(written, Path(path).parent, trusted.get(path, False))
         return parse_network(written, texts[key])
     except NetworkError as exc:
         problems.append(Problem(task.network.where, f"task '{task.name}': network {exc}"))
         return None
 
 
-def _task(task: Task, models: list[ModuleModel], path: str, trusted: bool, problems: list[Problem],
+def _task(task: Task, models: list[ModuleModel], trusted: Mapping[str, bool], problems: list[Problem],
           texts: dict[tuple[str, str], NetworkText]) -> tuple[Task, list[ModuleModel]]:
-    network = _network(task, path, trusted, problems, texts) if task.network is not None else None
+    network = _network(task, trusted, problems, texts) if task.network is not None else None
     if task.network is not None and network is None:
         return task, models
     if not task.variables and network is None:
@@ -237,10 +238,11 @@ def resolve_states(files: Sequence[DescriptionFile], trusted: Sequence[bool],
     models = {m.name: m for f in files for m in f.models}
     new_models: dict[str, ModuleModel] = {}
     new_tasks: dict[tuple[str, str], Task] = {}
-    for f, trust in zip(files, trusted):
+    trust = {f.path: t for f, t in zip(files, trusted, strict=True)}
+    for f in files:
         for t in f.tasks:
             mine = [m for m in models.values() if m.module(t.module_set()) is not None and m.name not in new_models]
-            task, served = _task(t, mine, f.path, trust, problems, texts)
+            task, served = _task(t, mine, trust, problems, texts)
             new_tasks[(f.path, t.name)] = task
             new_models.update((m.name, m) for m in served if m is not models[m.name])
     out = [replace(f, tasks=tuple(new_tasks[(f.path, t.name)] for t in f.tasks),
