@@ -14,8 +14,10 @@ down so that the claim is measured rather than argued:
    ``pos_bad`` aborts.
 
 When no rule is left (the finder has run and the position is still too poor), the
-robot aborts.  Each module runs alone, for the time it asks for; no value of
-information is computed.  The rules know only the paper's three modules: a bag
+robot aborts.  Each module runs alone, for the time it asks for, and answers the
+rules' message after the latency it answers the planner's with
+(:data:`~sensorplan.sim.asking.LATENCY`), so that the two are timed alike; no value
+of information is computed.  The rules know only the paper's three modules: a bag
 module is never used by them.
 """
 
@@ -28,7 +30,7 @@ from sensorplan.planner.clock import Clock
 from sensorplan.planner.control import TaskEnd, TaskResult
 from sensorplan.planner.modules import PurposiveModule
 
-from ..asking import AskingModule
+from ..asking import LATENCY, AskingModule
 
 #: The beta estimator's stripe sees the door within this positional uncertainty (table C.1, metres).
 GOOD_POSITION = 0.20
@@ -48,6 +50,7 @@ class RulePlanner:
 
     async def _use(self, name: str, actions: list[str]) -> str:
         module = self.modules[name]
+        await self.clock.sleep(LATENCY)
         report, changes = module.work()
         await self.clock.sleep(module.facts.duration)
         self.world.apply(changes)
