@@ -46,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
             "sensors": [{"name": s.name, "tokens": s.tokens, "cost": s.cost.source} for s in d.sensors.values()],
             "tasks": [{"name": t.name, "modules": list(t.module_names()), "actuator_actions": list(t.action_names()),
                        "world_states": list(t.state_names()), "cost_rule": t.cost_rule.value,
+                       "extends": t.extends.text if t.extends is not None else None,
                        "variables": {v.name: list(v.states) for v in d.variables(t).variables}}
                       for t in d.tasks.values()],
             "models": [{"name": m.name, "reports": list(m.report_names()), "world_states": list(m.state_names())}
@@ -60,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{f.path}: ok ({', '.join(p for p in parts if p)})")
     for t in d.tasks.values():
         groups = "; ".join(f"{v.name} = {{{', '.join(v.labels)}}}" for v in d.variables(t).variables)
-        print(f"task {t.name}: variables {groups}; cost rule {t.cost_rule.value}")
+        based = f" (extends {t.extends.text})" if t.extends is not None else ""
+        print(f"task {t.name}{based}: variables {groups}; cost rule {t.cost_rule.value}")
     for note in notes:
         print(f"note: {note}", file=sys.stderr)
     return 0

@@ -53,7 +53,7 @@ def extended(base: Task, task: Task) -> Task:
     ('v', '0.2', ['m'])
     """
     written = {name: getattr(task, name) for block in task.blocks for name in BLOCK_FIELDS[block]}
-    return replace(base, name=task.name, where=task.where, extends=None, blocks=base.blocks | task.blocks,
+    return replace(base, name=task.name, where=task.where, extends=task.extends, blocks=base.blocks | task.blocks,
                    **written)
 
 
@@ -65,7 +65,7 @@ def inherit(files: Sequence[DescriptionFile]) -> tuple[list[DescriptionFile], li
         for t in f.tasks:
             written.setdefault(t.name, t)
     problems: list[Problem] = []
-    whole: dict[str, Task] = {name: t for name, t in written.items() if t.extends is None}
+    whole: dict[str, Task] = {name: t for name, t in written.items() if t.extends is None}  # made whole as read
     for name in written:
         _make_whole(name, written, whole, problems)
     out = [replace(f, tasks=tuple(whole.get(t.name, t) if t is written[t.name] else t for t in f.tasks))
@@ -81,7 +81,7 @@ def _make_whole(name: str, written: dict[str, Task], whole: dict[str, Task], pro
     current = name
     while current not in whole:
         task = written[current]
-        assert task.extends is not None
+        assert task.extends is not None  # every task that extends none is whole from the start
         chain.append(task)
         on_chain.add(current)
         base = task.extends.text

@@ -129,7 +129,7 @@ class Task:
     #: parents and its table P(z | parents).
     tables: Mapping[str, "ChanceVariable"] = field(default_factory=dict)
     #: ``task "b" extends "a"``: the task whose blocks it takes where it writes none of its own
-    #: (:mod:`sensorplan.descriptions.inheritance`), as written; ``None`` once they are taken.
+    #: (:mod:`sensorplan.descriptions.inheritance`, at load), as written.
     extends: Name | None = None
     #: The blocks the task writes itself (``modules``, ``utilities``, ...), as the grammar names them.
     blocks: frozenset[str] = frozenset()

@@ -1,5 +1,6 @@
 """``task "b" extends "a" { ... }``: task a with the blocks b writes, each replacing a's whole."""
 
+import json
 import subprocess
 import sys
 import time
@@ -183,3 +184,17 @@ def test_a_variant_is_valued_as_its_base_with_what_it_writes(tmp_path_factory, s
         got = {a.name: a for a in engines.assess_all(variant)}
         assert want.keys() == got.keys()
         assert all(got[k] == want[k] for k in want)
+
+
+def test_check_says_which_task_a_variant_extends(capsys):
+    from sensorplan.descriptions.loader import library_files
+
+    files = [str(p) for p in library_files("door_bag")]
+    assert main(["check", *files]) == 0
+    out = capsys.readouterr().out
+    assert "task door_bag (extends door_traverser): variables pos = {pos_cor, pos_wrong}" in out
+    assert "task door_traverser: variables" in out
+    assert main(["check", *files, "--json"]) == 0
+    tasks = {t["name"]: t for t in json.loads(capsys.readouterr().out)["tasks"]}
+    assert tasks["door_bag"]["extends"] == "door_traverser" and tasks["door_traverser"]["extends"] is None
+    assert tasks["door_bag"]["cost_rule"] == "max" and len(tasks["door_bag"]["modules"]) == 6
