@@ -53,7 +53,7 @@ def extended(base: Task, task: Task) -> Task:
     ('v', '0.2', ['m'])
     """
     written = {name: getattr(task, name) for block in task.blocks for name in BLOCK_FIELDS[block]}
-    return replace(base, name=task.name, where=task.where, extends=task.extends, blocks=base.blocks | task.blocks,
+    return replace(base, name=task.name, where=task.where, extends=task.extends, blocks=task.blocks,
                    **written)
 
 

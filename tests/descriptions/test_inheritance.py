@@ -48,6 +48,7 @@ def test_a_block_the_variant_writes_replaces_the_bases_whole_and_the_rest_is_the
                                                                     ("skip", "on"): "0", ("skip", "off"): "0"}
     assert cautious.priors == probe.priors and cautious.delta == probe.delta
     assert cautious.cost_rule is CostRule.MAX and probe.cost_rule is CostRule.SUM
+    assert cautious.blocks == {"modules", "utilities", "cost_rule"} and cautious.extends.text == "probe"
     assert str(cautious.where).startswith(str(tmp_path / "a_variant.desc"))
     c = compile_task(d, "cautious", State(), [Request("slow", {"arm": 1.0})])
     assert c.priors == {"on": 0.5, "off": 0.5} and c.problem.cost_rule is CostRule.MAX
