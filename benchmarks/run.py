@@ -677,6 +677,9 @@ def learning(repeat: int) -> None:
 
 #: The bnlearn networks of the ``bnlearn`` section, smallest first.
 BNLEARN = ("asia", "child", "insurance", "alarm", "hailfinder", "hepar2", "win95pts", "andes", "pathfinder")
+#: Networks whose junction tree, calibrated for every state of H at once, would pass the size limit: valued
+#: for some of H's states at a time.
+SLICED = ("water", "mildew", "munin")
 
 
 def _bnlearn_problem(name: str, rng: np.random.Generator):
@@ -813,6 +816,39 @@ def bnlearn_voi(repeat: int) -> None:
           f"(both: medians of timings of at least 20 ms, in each of {ROUNDS} rounds);\nLIMID re-solve: the influence "
           "diagram solved once and again with each observation arc (once a round, or once where that takes over "
           f"{LIMID_ONCE:.0f} s); each column the median of its rounds; ratio = ours / pyAgrum LP")
+    if pyagrum is not None:
+        _bnlearn_sliced(repeat)
+
+
+def _bnlearn_sliced(repeat: int) -> None:
+    """The networks of :data:`SLICED`, ours against the hand-written pyAgrum (a LIMID re-solve of every node
+    would take hours)."""
+    from sensorplan.influence import junction
+    from sensorplan.influence.engines import valuation as value
+    from sensorplan.influence.limits import MAX_TABLE_ENTRIES
+
+    rng = np.random.default_rng(0)
+    print("\nbnlearn, beyond the limit for every state of H at once: the junction tree calibrated for some of "
+          "H's states at a time")
+    print(f"{'network':>11} {'nodes':>5} {'H':>14} {'|H|':>3} {'slices':>6} {'ours':>9} {'pyAgrum LP':>11} "
+          f"{'ratio':>6} {'max |diff|':>10}")
+    with tempfile.TemporaryDirectory() as folder:
+        for name in SLICED:
+            problem, hypothesis = _bnlearn_problem(name, rng)
+            one, _ = junction.per_state_entries(junction.build(problem.variables), hypothesis.name)
+            slices = -(-hypothesis.card // max(1, MAX_TABLE_ENTRIES // one))
+            ours_fn = lambda: value(problem, engine="fast")  # noqa: E731
+            evsi = ours_fn().evsi
+            bn = _pyagrum_network(problem, folder)
+            hand_fn = lambda: _pyagrum_hand_written(bn, problem, hypothesis)  # noqa: E731
+            diff = float(np.max(np.abs(evsi - np.array(hand_fn()))))
+            ours_times, hand_times = [], []
+            for _ in range(ROUNDS):  # a call takes seconds: 3 timings a round
+                ours_times.append(steady_time(ours_fn, min(repeat, 3)))
+                hand_times.append(steady_time(hand_fn, min(repeat, 3)))
+            ours, hand = statistics.median(ours_times), statistics.median(hand_times)
+            print(f"{name:>11} {len(problem.variables):>5} {hypothesis.name[:14]:>14} {hypothesis.card:>3} "
+                  f"{slices:>6} {ours * 1e3:>7.0f}ms {hand * 1e3:>9.0f}ms {ours / hand:>5.2f}x {diff:>10.1e}")
 
 
 def main() -> None:

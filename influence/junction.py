@@ -39,7 +39,7 @@ import numpy as np
 
 from . import chance, dense
 from .chance import ChanceVariable, Structure
-from .limits import check_size
+from .limits import MAX_TABLE_ENTRIES, check_size
 from .sensing import Finding
 
 try:  # numpy's own contraction, without ``numpy.einsum``'s checks of its arguments (a third of a message's time)
@@ -361,14 +361,24 @@ def _read_only(array: np.ndarray) -> np.ndarray:
 
 
 def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str | None = None,
-               findings: Sequence[Finding] = ()) -> Calibration:
-    """The tree calibrated for the network times ``findings``: with a ``hypothesis``, for each of its states.
+               findings: Sequence[Finding] = (), states: Sequence[int] | None = None) -> Calibration:
+    """The tree calibrated for the network times ``findings``: with a ``hypothesis``, for each of its states,
+    or for those numbered ``states`` alone.
 
     Everything but the tables' numbers is planned once (:func:`_plan`); each call multiplies the tables in
-    and sends the messages.
+    and sends the messages.  A calibration for some of H's states is one of the network whose tables are cut
+    to them along H's axis (H's own, its children's, the findings' about it): P(C, H = h, e) of each h kept
+    is a sum of the same products, and the cliques' tables shrink by as much.
     """
-    plan = _planned(tree, variables, hypothesis, findings)
-    sources = {"cpt": [v.cpt for v in variables], "finding": [f.likelihood for f in findings]}
+    if states is None:
+        plan = _planned(tree, variables, hypothesis, findings)
+        sources = {"cpt": [v.cpt for v in variables], "finding": [f.likelihood for f in findings]}
+    else:
+        assert hypothesis is not None
+        plan = _planned(tree, variables, hypothesis, findings, len(states))
+        kept = np.asarray(states)
+        sources = {"cpt": [_cut(v.cpt, (v.name, *v.parents), hypothesis, kept) for v in variables],
+                   "finding": [_cut(f.likelihood, f.variables, hypothesis, kept) for f in findings]}
     factors = []
     for clique, labels in zip(plan.tables, plan.product):
         args: list[Any] = []
@@ -382,14 +392,22 @@ def calibrated(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothes
     return calibration
 
 
+def _cut(table: np.ndarray, axes: Sequence[str], hypothesis: str, kept: np.ndarray) -> np.ndarray:
+    """``table`` (one axis per name in ``axes``) with only the ``kept`` states of H on H's axis."""
+    return np.take(table, kept, axis=list(axes).index(hypothesis)) if hypothesis in axes else table
+
+
 def _planned(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str | None,
-             findings: Sequence[Finding]) -> _Plan:
+             findings: Sequence[Finding], hypothesis_states: int | None = None) -> _Plan:
     """The plan of calibrating ``tree`` (built for ``variables``'s structure) for ``hypothesis`` and
-    ``findings``."""
+    ``findings``; for ``hypothesis_states`` of H's states at a time when given."""
     if len(variables) != len(tree.structure):
         raise ValueError(f"the tree is of {len(tree.structure)} variables, not {len(variables)}")
+    structure = tree.structure
+    if hypothesis_states is not None:
+        structure = tuple((n, hypothesis_states if n == hypothesis else c, p) for n, c, p in structure)
     try:
-        return _plan(tree, tree.structure, hypothesis, tuple(tuple(f.variables) for f in findings))
+        return _plan(tree, structure, hypothesis, tuple(tuple(f.variables) for f in findings))
     except _Unplaced as unplaced:
         f = findings[unplaced.args[0]]
         raise ValueError(f"the finding {f.name} is about {', '.join(f.variables)}, which no clique holds") from None
@@ -414,12 +432,40 @@ def _held(calibration: Calibration) -> list[tuple[int, np.ndarray]]:
     return out
 
 
+@functools.lru_cache(maxsize=4 * TREES_KEPT)
+def per_state_entries(tree: JunctionTree, hypothesis: str) -> tuple[int, tuple[str, ...]]:
+    """The entries of the largest clique's table for one state of H, and its variables: what a calibration
+    for k of H's states needs k times (the cliques that lack H gain its axis)."""
+    cards = {name: card for name, card, _ in tree.structure}
+    sizes = [math.prod(cards[n] for n in c if n != hypothesis) for c in tree.cliques]
+    largest = max(range(len(sizes)), key=sizes.__getitem__)
+    return sizes[largest], tuple(dict.fromkeys((*tree.cliques[largest], hypothesis)))
+
+
 def pair_marginals(tree: JunctionTree, variables: Sequence[ChanceVariable], hypothesis: str,
-                   findings: Sequence[Finding]) -> dict[str, np.ndarray]:
-    """P(O, H, e) of every variable O, shape (|O|, |H|), from one calibration (P(H, H, e) is diagonal)."""
-    calibration = calibrated(tree, variables, hypothesis, findings)
-    h = calibration.hypothesis
-    return {variables[i].name: np.diag(t) if i == h else t for i, t in _held(calibration)}
+                   findings: Sequence[Finding], limit: int = MAX_TABLE_ENTRIES) -> dict[str, np.ndarray]:
+    """P(O, H, e) of every variable O, shape (|O|, |H|) (P(H, H, e) is diagonal): from one calibration for
+    every state of H, or, where its cliques would pass ``limit`` entries, from as few calibrations for some
+    of H's states at a time as keep every clique within it.  Refused (:class:`~.limits.TooLarge`) only
+    where one state of H at a time would pass it."""
+    one, names = per_state_entries(tree, hypothesis)
+    check_size(f"one state of the hypothesis {hypothesis} at a time, the junction tree's largest clique", names,
+               one, limit)
+    card = next(c for n, c, _ in tree.structure if n == hypothesis)
+    step = max(1, limit // one)
+    if step >= card:
+        calibration = calibrated(tree, variables, hypothesis, findings)
+        h = calibration.hypothesis
+        return {variables[i].name: np.diag(t) if i == h else t for i, t in _held(calibration)}
+    pieces: dict[int, list[np.ndarray]] = {}
+    h = None
+    for start in range(0, card, step):
+        calibration = calibrated(tree, variables, hypothesis, findings, range(start, min(card, start + step)))
+        h = calibration.hypothesis
+        for i, t in _held(calibration):
+            pieces.setdefault(i, []).append(t)
+    return {variables[i].name: np.diag(np.concatenate(ts)) if i == h else np.concatenate(ts, axis=1)
+            for i, ts in pieces.items()}
 
 
 def marginals(tree: JunctionTree, variables: Sequence[ChanceVariable],

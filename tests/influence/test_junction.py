@@ -9,6 +9,7 @@ from hypothesis import given, settings, strategies as st
 from sensorplan.descriptions.networks import read_network
 from sensorplan.influence import engines, junction
 from sensorplan.influence.chance import ChanceVariable
+from sensorplan.influence.limits import TooLarge
 from sensorplan.influence.sensing import Finding, SensingProblem, SensoryAction
 from support.random_networks import random_variables
 
@@ -136,3 +137,84 @@ def test_a_tree_is_built_once_per_structure_whatever_the_tables():
     assert any({"a", "c"} <= set(c) for c in build(network(0.3), [("a", "c")]).cliques)
     with pytest.raises(TypeError):
         first.home["a"] = 0                                   # a kept tree is read only
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 10**6), st.integers(0, 10**6), st.integers(1, 5))
+def test_pair_marginals_in_slices_of_the_hypothesis_are_those_of_one_calibration(seed, hypothesis_seed, slice_size):
+    """Where the cliques with every state of H would pass the limit, H's states are taken some at a time, with
+    the tables cut to them (findings on H among them): the pairs come out the same."""
+    variables = random_variables(seed)
+    rng = np.random.default_rng(hypothesis_seed)
+    hypothesis = variables[int(rng.integers(len(variables)))]
+    seen = [variables[int(k)] for k in rng.integers(len(variables), size=int(rng.integers(0, 3)))] + [hypothesis]
+    findings = tuple(Finding(f"f{k}", (v.name,), rng.random(v.card) * 0.98 + 0.01) for k, v in enumerate(seen))
+    tree = junction.build(variables)
+    whole = junction.pair_marginals(tree, variables, hypothesis.name, findings)
+    one, names = junction.per_state_entries(tree, hypothesis.name)
+    assert hypothesis.name in names
+    sliced = junction.pair_marginals(tree, variables, hypothesis.name, findings, limit=one * slice_size)
+    assert sliced.keys() == whole.keys()
+    for name, table in whole.items():
+        np.testing.assert_allclose(sliced[name], table, rtol=1e-12, atol=1e-16)
+    joint, index = enumerated(variables, findings)
+    assert sliced[hypothesis.name].sum() == pytest.approx(joint.sum(), rel=1e-12)
+
+
+def test_a_network_beyond_the_limit_for_one_state_of_the_hypothesis_is_refused_naming_its_clique():
+    variables = random_variables(5)
+    tree = junction.build(variables)
+    h = variables[0].name
+    one, names = junction.per_state_entries(tree, h)
+    with pytest.raises(TooLarge) as info:
+        junction.pair_marginals(tree, variables, h, (), limit=one - 1)
+    assert info.value.size == one and info.value.limit == one - 1
+    assert str(info.value).startswith(f"one state of the hypothesis {h} at a time, the junction tree's largest "
+                                      f"clique over ")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["water", "munin", "mildew"])
+def test_networks_whose_cliques_pass_the_limit_with_every_state_of_the_hypothesis_are_valued_in_slices(name):
+    """bnlearn's water, munin and mildew: a calibration for all of H's states at once would pass 4,194,304
+    entries, one for a slice of them does not; every node's EVSI as pyAgrum's LazyPropagation gives it."""
+    import tempfile
+
+    import pyagrum as gum
+
+    from sensorplan.influence.diagram_io import bn_text
+    from sensorplan.influence.network import ChanceNetwork
+    from sensorplan.influence.limits import MAX_TABLE_ENTRIES
+
+    rng = np.random.default_rng(0)
+    variables = tuple(ChanceVariable(v.name, v.states, v.parents, v.cpt)
+                      for v in read_network(f"bnlearn:{name}", ".", True).variables)
+    hypothesis = variables[len(variables) // 2]
+    tree = junction.build(variables)
+    one, _ = junction.per_state_entries(tree, hypothesis.name)
+    assert one <= MAX_TABLE_ENTRIES < one * hypothesis.card  # sliced, not whole
+    utility = rng.normal(0, 10, size=(hypothesis.card, hypothesis.card))
+    sensing = tuple(SensoryAction(f"see_{v.name}", v.name, v.states, np.eye(v.card)) for v in variables
+                    if v is not hypothesis)
+    problem = SensingProblem(variables, tuple(f"a{k}" for k in range(hypothesis.card)), {hypothesis.name: utility},
+                             sensing)
+    ours = engines.valuation(problem, engine="fast").evsi
+    plain = [ChanceVariable(v.name, tuple(f"s{k}" for k in range(v.card)), v.parents, v.cpt) for v in variables]
+    with tempfile.TemporaryDirectory() as folder:
+        path = f"{folder}/network.bifxml"
+        with open(path, "w") as f:
+            f.write(bn_text(ChanceNetwork(plain), "xmlbif"))
+        bn = gum.loadBN(path)
+    inference = gum.LazyPropagation(bn)
+    inference.makeInference()
+    prior = np.array(inference.posterior(hypothesis.name).toarray())
+    given_h = {s.variables[0]: [] for s in sensing}
+    for h in range(hypothesis.card):
+        inference.setEvidence({hypothesis.name: h})
+        inference.makeInference()
+        for node in given_h:
+            given_h[node].append(np.array(inference.posterior(node).toarray()))
+    base = float(np.max(utility @ prior))
+    theirs = [float(((np.stack(given_h[s.variables[0]], axis=1) * prior) @ utility.T).max(axis=1).sum()) - base
+              for s in sensing]
+    np.testing.assert_allclose(ours, theirs, atol=1e-9)
