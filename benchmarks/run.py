@@ -698,42 +698,6 @@ def _bnlearn_problem(name: str, rng: np.random.Generator):
     return SensingProblem(variables, actions, {hypothesis.name: utility}, sensing), hypothesis
 
 
-def _pyagrum_network(problem, folder: str):
-    import pyagrum as gum
-
-    from sensorplan.influence.diagram_io import bn_text
-
-    path = os.path.join(folder, "network.bifxml")  # BIFXML: pyAgrum reads .bif numbers in single precision
-    # States by position: pyAgrum makes names such as <7.5 and >=7.5 (child) one and the same.
-    plain = [ChanceVariable(v.name, tuple(f"s{k}" for k in range(v.card)), v.parents, v.cpt)
-             for v in problem.variables]
-    with open(path, "w") as f:
-        f.write(bn_text(ChanceNetwork(plain), "xmlbif"))
-    return gum.loadBN(path)
-
-
-def _pyagrum_hand_written(bn, problem, hypothesis) -> list[float]:
-    """Every node's EVSI from pyAgrum's LazyPropagation: one run for P(H), one per state of H for P(O | h)."""
-    import pyagrum as gum
-
-    utility = problem.utilities[hypothesis.name]
-    inference = gum.LazyPropagation(bn)
-    inference.makeInference()
-    prior = np.array(inference.posterior(hypothesis.name).toarray())
-    given: dict[str, list[np.ndarray]] = {s.variables[0]: [] for s in problem.sensing}
-    for h in range(hypothesis.card):
-        inference.setEvidence({hypothesis.name: h})
-        inference.makeInference()
-        for name in given:
-            given[name].append(np.array(inference.posterior(name).toarray()))
-    base = float(np.max(utility @ prior))
-    out = []
-    for s in problem.sensing:
-        joint = np.stack(given[s.variables[0]], axis=1) * prior[None, :]  # P(o, h)
-        out.append(float((joint @ utility.T).max(axis=1).sum()) - base)
-    return out
-
-
 def _pyagrum_limid(bn, problem, hypothesis, nodes) -> list[float]:
     """The EVSI of observing each of ``nodes``, by building the influence diagram and re-solving it with each
     observation arc: what pyAgrum's LIMID solver offers."""
@@ -774,6 +738,8 @@ LIMID_ONCE = 2.0
 
 def bnlearn_voi(repeat: int) -> None:
     """Every node of a bnlearn network valued as an observation, for one decision on one hypothesis node."""
+    from support.pyagrum_bridge import pyagrum_bn, pyagrum_pair_evsi
+
     from sensorplan.influence.engines import valuation as value
 
     rng = np.random.default_rng(0)
@@ -793,8 +759,8 @@ def bnlearn_voi(repeat: int) -> None:
             if pyagrum is None:
                 print(row + f"{steady_time(ours_fn, repeat) * 1e3:>7.2f}ms  (pyAgrum not installed)")
                 continue
-            bn = _pyagrum_network(problem, folder)
-            hand_fn = lambda: _pyagrum_hand_written(bn, problem, hypothesis)  # noqa: E731
+            bn = pyagrum_bn(problem.variables, folder)
+            hand_fn = lambda: pyagrum_pair_evsi(bn, problem, hypothesis)  # noqa: E731
             theirs = np.array(hand_fn())
             nodes = [s.variables[0] for s in problem.sensing]
             # Rounds of the three, one after another, so that a spell of a busy machine slows all three alike.
@@ -826,6 +792,7 @@ def _bnlearn_sliced(repeat: int) -> None:
     from sensorplan.influence import junction
     from sensorplan.influence.engines import valuation as value
     from sensorplan.influence.limits import MAX_TABLE_ENTRIES
+    from support.pyagrum_bridge import pyagrum_bn, pyagrum_pair_evsi
 
     rng = np.random.default_rng(0)
     print("\nbnlearn, beyond the limit for every state of H at once: the junction tree calibrated for some of "
@@ -839,8 +806,8 @@ def _bnlearn_sliced(repeat: int) -> None:
             slices = -(-hypothesis.card // max(1, MAX_TABLE_ENTRIES // one))
             ours_fn = lambda: value(problem, engine="fast")  # noqa: E731
             evsi = ours_fn().evsi
-            bn = _pyagrum_network(problem, folder)
-            hand_fn = lambda: _pyagrum_hand_written(bn, problem, hypothesis)  # noqa: E731
+            bn = pyagrum_bn(problem.variables, folder)
+            hand_fn = lambda: pyagrum_pair_evsi(bn, problem, hypothesis)  # noqa: E731
             diff = float(np.max(np.abs(evsi - np.array(hand_fn()))))
             ours_times, hand_times = [], []
             for _ in range(ROUNDS):  # a call takes seconds: 3 timings a round

@@ -180,11 +180,8 @@ def test_networks_whose_cliques_pass_the_limit_with_every_state_of_the_hypothesi
     entries, one for a slice of them does not; every node's EVSI as pyAgrum's LazyPropagation gives it."""
     import tempfile
 
-    import pyagrum as gum
-
-    from sensorplan.influence.diagram_io import bn_text
-    from sensorplan.influence.network import ChanceNetwork
     from sensorplan.influence.limits import MAX_TABLE_ENTRIES
+    from support.pyagrum_bridge import pyagrum_bn, pyagrum_pair_evsi
 
     rng = np.random.default_rng(0)
     variables = tuple(ChanceVariable(v.name, v.states, v.parents, v.cpt)
@@ -199,22 +196,6 @@ def test_networks_whose_cliques_pass_the_limit_with_every_state_of_the_hypothesi
     problem = SensingProblem(variables, tuple(f"a{k}" for k in range(hypothesis.card)), {hypothesis.name: utility},
                              sensing)
     ours = engines.valuation(problem, engine="fast").evsi
-    plain = [ChanceVariable(v.name, tuple(f"s{k}" for k in range(v.card)), v.parents, v.cpt) for v in variables]
     with tempfile.TemporaryDirectory() as folder:
-        path = f"{folder}/network.bifxml"
-        with open(path, "w") as f:
-            f.write(bn_text(ChanceNetwork(plain), "xmlbif"))
-        bn = gum.loadBN(path)
-    inference = gum.LazyPropagation(bn)
-    inference.makeInference()
-    prior = np.array(inference.posterior(hypothesis.name).toarray())
-    given_h = {s.variables[0]: [] for s in sensing}
-    for h in range(hypothesis.card):
-        inference.setEvidence({hypothesis.name: h})
-        inference.makeInference()
-        for node in given_h:
-            given_h[node].append(np.array(inference.posterior(node).toarray()))
-    base = float(np.max(utility @ prior))
-    theirs = [float(((np.stack(given_h[s.variables[0]], axis=1) * prior) @ utility.T).max(axis=1).sum()) - base
-              for s in sensing]
+        theirs = pyagrum_pair_evsi(pyagrum_bn(variables, folder), problem, hypothesis)
     np.testing.assert_allclose(ours, theirs, atol=1e-9)

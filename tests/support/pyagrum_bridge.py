@@ -78,3 +78,41 @@ def pyagrum_network_meu(problem, observe) -> float:
         inference.addEvidence(f"finding{k}", "seen")
     inference.makeInference()
     return float(inference.MEU()["mean"])
+
+
+def pyagrum_bn(variables, folder) -> gum.BayesNet:
+    """Our network in pyAgrum, through a BIFXML file in ``folder`` (pyAgrum reads a .bif file's numbers in
+    single precision); states by position, since pyAgrum makes names such as <7.5 and >=7.5 (child) one."""
+    import os
+
+    from sensorplan.influence.diagram_io import bn_text
+    from sensorplan.influence.network import ChanceNetwork, ChanceVariable
+
+    path = os.path.join(str(folder), "network.bifxml")
+    plain = [ChanceVariable(v.name, tuple(f"s{k}" for k in range(v.card)), v.parents, v.cpt) for v in variables]
+    with open(path, "w") as f:
+        f.write(bn_text(ChanceNetwork(plain), "xmlbif"))
+    return gum.loadBN(path)
+
+
+def pyagrum_pair_evsi(bn: gum.BayesNet, problem, hypothesis) -> list[float]:
+    """The EVSI of each of ``problem``'s requests (each a perfect observation of one node), for a utility on
+    ``hypothesis`` alone, from pyAgrum's LazyPropagation: one run for P(H), one per state of H for P(O | h)."""
+    import numpy as np
+
+    utility = problem.utilities[hypothesis.name]
+    inference = gum.LazyPropagation(bn)
+    inference.makeInference()
+    prior = np.array(inference.posterior(hypothesis.name).toarray())
+    given: dict[str, list[np.ndarray]] = {s.variables[0]: [] for s in problem.sensing}
+    for h in range(hypothesis.card):
+        inference.setEvidence({hypothesis.name: h})
+        inference.makeInference()
+        for name in given:
+            given[name].append(np.array(inference.posterior(name).toarray()))
+    base = float(np.max(utility @ prior))
+    out = []
+    for s in problem.sensing:
+        joint = np.stack(given[s.variables[0]], axis=1) * prior[None, :]  # P(o, h)
+        out.append(float((joint @ utility.T).max(axis=1).sum()) - base)
+    return out
