@@ -435,7 +435,17 @@ def _held(calibration: Calibration) -> list[tuple[int, np.ndarray]]:
 @functools.lru_cache(maxsize=4 * TREES_KEPT)
 def per_state_entries(tree: JunctionTree, hypothesis: str) -> tuple[int, tuple[str, ...]]:
     """The entries of the largest clique's table for one state of H, and its variables: what a calibration
-    for k of H's states needs k times (the cliques that lack H gain its axis)."""
+    for k of H's states needs k times (the cliques that lack H gain its axis).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sensorplan.influence.chance import ChanceVariable
+    >>> rain = ChanceVariable.root("rain", ("yes", "no"), np.array([0.2, 0.8]))
+    >>> wet = ChanceVariable("wet", ("yes", "no", "soaked"), ("rain",), np.full((3, 2), 1 / 3))
+    >>> per_state_entries(build((rain, wet)), "rain")  # the clique {rain, wet}: 3 entries for each rain
+    (3, ('rain', 'wet'))
+    """
     cards = {name: card for name, card, _ in tree.structure}
     sizes = [math.prod(cards[n] for n in c if n != hypothesis) for c in tree.cliques]
     largest = max(range(len(sizes)), key=sizes.__getitem__)
