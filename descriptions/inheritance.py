@@ -66,20 +66,26 @@ def inherit(files: Sequence[DescriptionFile]) -> tuple[list[DescriptionFile], li
             written.setdefault(t.name, t)
     problems: list[Problem] = []
     whole: dict[str, Task] = {name: t for name, t in written.items() if t.extends is None}  # made whole as read
+    failed: set[str] = set()
     for name in written:
-        _make_whole(name, written, whole, problems)
+        _make_whole(name, written, whole, failed, problems)
     out = [replace(f, tasks=tuple(whole.get(t.name, t) if t is written[t.name] else t for t in f.tasks))
            for f in files]
     return out, problems
 
 
-def _make_whole(name: str, written: dict[str, Task], whole: dict[str, Task], problems: list[Problem]) -> None:
+def _make_whole(name: str, written: dict[str, Task], whole: dict[str, Task], failed: set[str],
+                problems: list[Problem]) -> None:
     """Walk ``name``'s chain of bases (without recursion: a chain may be long) and make each task on it whole,
-    from the first that extends nothing."""
+    from the first that extends nothing.  A chain that ends at an unknown base or in a loop is a problem once,
+    where it breaks; its tasks join ``failed``, and a chain that reaches one of them stops there, said."""
     chain: list[Task] = []
     on_chain: set[str] = set()
     current = name
     while current not in whole:
+        if current in failed:
+            failed.update(on_chain)
+            return
         task = written[current]
         assert task.extends is not None  # every task that extends none is whole from the start
         chain.append(task)
@@ -90,11 +96,13 @@ def _make_whole(name: str, written: dict[str, Task], whole: dict[str, Task], pro
             problems.append(Problem(task.extends.where, f"task '{task.name}' extends '{base}', which is not a "
                                                         "task of these files"
                                     + (f"; did you mean '{close}'?" if close else "")))
+            failed.update(on_chain)
             return
         if base in on_chain:
             loop = [t.name for t in chain[[t.name for t in chain].index(base):]]
             problems.append(Problem(task.extends.where, f"task '{task.name}' extends itself: "
                                                         + " -> ".join([*loop, base])))
+            failed.update(on_chain)
             return
         current = base
     for task in reversed(chain):

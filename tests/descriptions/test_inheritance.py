@@ -62,6 +62,16 @@ def test_a_chain_of_variants_takes_each_block_from_the_nearest_task_that_writes_
     assert d.tasks["c"].utilities == d.tasks["probe"].utilities
 
 
+def test_a_long_chain_to_an_unknown_base_is_one_problem_found_in_linear_time(tmp_path):
+    chain = "".join(f'task "v{k}" extends "{"nothing" if k == 0 else f"v{k - 1}"}" {{ }}\n' for k in range(3000))
+    started = time.perf_counter()
+    with pytest.raises(DescriptionError) as info:
+        with_variant(tmp_path, chain)
+    assert time.perf_counter() - started < 60
+    assert [p.message for p in info.value.problems] == [
+        "task 'v0' extends 'nothing', which is not a task of these files"]
+
+
 def test_a_long_chain_loads_without_recursion(tmp_path):
     chain = "".join(f'task "v{k}" extends "{"probe" if k == 0 else f"v{k - 1}"}" {{ }}\n' for k in range(3000))
     started = time.perf_counter()
@@ -86,8 +96,7 @@ def test_an_unknown_base_is_refused_at_its_name_with_the_nearest_task(tmp_path, 
 def test_a_chain_that_comes_back_to_itself_is_refused_naming_the_loop(tmp_path, variant, loop):
     with pytest.raises(DescriptionError) as info:
         with_variant(tmp_path, variant)
-    assert f"extends itself: {loop}" in str(info.value)
-    assert "Traceback" not in str(info.value)
+    assert [p.message.split(": ", 1)[1] for p in info.value.problems] == [loop]  # said once, where it closes
 
 
 def test_a_variant_still_refuses_a_block_written_twice_and_a_bad_value(tmp_path):
