@@ -93,7 +93,7 @@ def _watching() -> None:
             return
         if time.monotonic() - started >= HARD_SECONDS:
             os.write(2, b"interrupted\n")
-            os._exit(EXIT_TERMINATED if RECEIVED[0] == signal.SIGTERM else EXIT_INTERRUPTED)
+            os._exit(received_status())
         signal.pthread_kill(_Watch.main_thread or 0, signal.SIGUSR2)
 
 
@@ -152,6 +152,11 @@ def redeliver(unraisable: sys.UnraisableHookArgs) -> None:
         _thread.start_new_thread(_send_again, (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT,))
 
 
+def received_status(index: int = 0) -> int:
+    """The exit status of a command ended by the signal numbered ``index`` among those it took."""
+    return EXIT_TERMINATED if RECEIVED[index] == signal.SIGTERM else EXIT_INTERRUPTED
+
+
 def interrupted_status(exc: BaseException) -> int:
     """The exit status of a command ended by ``exc`` (an interrupt, or an error raised from one)."""
     terminated = isinstance(exc, Terminated) or isinstance(exc.__cause__, Terminated)
@@ -180,15 +185,14 @@ def run() -> None:
         if not RECEIVED:
             print(f"sensorplan: internal error while loading: {type(exc).__name__}: {exc}", file=sys.stderr)
             sys.exit(1)
-        # An interrupt that came out as another error: Python wraps one raised in a class's ``__set_name__``
-        # (a dataclass field) in a RuntimeError, and a C extension's import reports it as an ImportError.
-        taken()
-        print("interrupted", file=sys.stderr)
-        status = EXIT_TERMINATED if RECEIVED[0] == signal.SIGTERM else EXIT_INTERRUPTED
-    if RECEIVED and status not in (EXIT_INTERRUPTED, EXIT_TERMINATED):  # its interrupt was dropped
-        print("interrupted", file=sys.stderr)
-        status = EXIT_TERMINATED if RECEIVED[0] == signal.SIGTERM else EXIT_INTERRUPTED
+        # An interrupt that came out as another error (Python wraps one raised in a class's ``__set_name__``,
+        # a dataclass field, in a RuntimeError; a C extension's import reports it as an ImportError): it ends
+        # as the interrupt, below.
+        status = 1
     taken()
+    if RECEIVED and status not in (EXIT_INTERRUPTED, EXIT_TERMINATED):  # its interrupt was dropped or turned
+        print("interrupted", file=sys.stderr)
+        status = received_status()
     if status in (EXIT_INTERRUPTED, EXIT_TERMINATED):
         # Stop now: what was written is flushed, and tearing the interpreter down
         # (pybullet, pgmpy) would keep the user waiting, or be interrupted again.

@@ -39,8 +39,7 @@ from . import (
     tree_command,
     voi_command,
 )
-from .console import (EXIT_INTERRUPTED, EXIT_TERMINATED, RECEIVED, interrupt, interrupted_status, taken,
-                      terminate)
+from .console import RECEIVED, interrupt, interrupted_status, received_status, taken, terminate
 from .errors import BadInput, described, printable
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
@@ -199,7 +198,7 @@ def _main(argv: Sequence[str] | None) -> int:
         if len(RECEIVED) > signals_before:  # an interrupt that came out as another error (one arriving
             taken()                          # inside a C extension's import, which reports an ImportError)
             print("interrupted", file=sys.stderr)
-            return EXIT_TERMINATED if RECEIVED[signals_before] == signal.SIGTERM else EXIT_INTERRUPTED
+            return received_status(signals_before)
         if os.environ.get("SENSORPLAN_TRACEBACK"):
             traceback.print_exc()
         print(
