@@ -78,7 +78,7 @@ def _compile_file(file: DescriptionFile, symbols: frozenset[str],
     scopes: dict[str, dict[str, object]] = {}
 
     def compiled(expr: Expression) -> Expression:
-        written_in = expr.where.file if expr.where.file in functions else file.path
+        written_in = expr.where.file
         mine = functions.get(written_in, {})
         if written_in not in scopes:
             scopes[written_in] = namespace(symbols, mine)

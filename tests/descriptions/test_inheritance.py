@@ -208,3 +208,17 @@ def test_check_says_which_task_a_variant_extends(capsys):
     tasks = {t["name"]: t for t in json.loads(capsys.readouterr().out)["tasks"]}
     assert tasks["door_bag"]["extends"] == "door_traverser" and tasks["door_traverser"]["extends"] is None
     assert tasks["door_bag"]["cost_rule"] == "max" and len(tasks["door_bag"]["modules"]) == 6
+
+
+def test_every_block_the_grammar_lets_a_task_write_is_one_a_variant_can_replace():
+    from dataclasses import fields
+    from importlib.resources import files
+
+    from sensorplan.descriptions.inheritance import BLOCK_FIELDS
+    from sensorplan.descriptions.model import Task
+
+    grammar = files("sensorplan.descriptions").joinpath("grammar.lark").read_text()
+    rule = grammar.split("?task_field:", 1)[1].split("\n", 2)
+    blocks = {b.strip() for b in (rule[0] + rule[1]).replace("|", " ").split()}
+    assert blocks == set(BLOCK_FIELDS)
+    assert {f for names in BLOCK_FIELDS.values() for f in names} <= {f.name for f in fields(Task)}
